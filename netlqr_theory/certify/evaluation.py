@@ -126,6 +126,11 @@ class SystemFacts:
     R: StructuredMatrix
     Psi: Ball
     psi_symmetric: bool
+    #: the diagonals of ``Q`` and ``Psi`` when they are exactly diagonal matrices, else None
+    q_diag: np.ndarray | None = None
+    psi_diag: np.ndarray | None = None
+    #: flat indices of the nonzero entries of ``A`` when ``A`` is sparse (at most a quarter full), else None
+    a_support: np.ndarray | None = None
 
 
 _FACTS: "weakref.WeakKeyDictionary[NetworkedSystem, SystemFacts]" = weakref.WeakKeyDictionary()
@@ -137,6 +142,14 @@ def _exact_sum_enclosure(values: np.ndarray, method: str) -> Enclosure:
 
     err = mul_up(sum_upper(np.abs(values)), gamma(max(values.size, 1)))
     return Enclosure.from_midrad(s, err, method=method)
+
+
+def _exact_diagonal(X: np.ndarray) -> np.ndarray | None:
+    """The diagonal of ``X`` if ``X`` is a square diagonal matrix (exactly), else None."""
+    if X.ndim != 2 or X.shape[0] != X.shape[1]:
+        return None
+    d = np.diag(X).copy()
+    return d if np.count_nonzero(X) == np.count_nonzero(d) else None
 
 
 def system_facts(system: NetworkedSystem) -> SystemFacts:
@@ -165,9 +178,16 @@ def system_facts(system: NetworkedSystem) -> SystemFacts:
     noise = Enclosure.from_bounds(mul_down(s2.lo, trR.lo) if trR.lo >= 0 else mul_down(s2.hi, trR.lo),
                                   mul_up(s2.hi, trR.hi) if trR.hi >= 0 else mul_up(s2.lo, trR.hi),
                                   estimate=s0 * s0 * float(np.trace(R)), method="exact")
-    facts = SystemFacts(q_min, psi_min, True if r_psd_ok else None, tr, nuc, noise, Ball.exact(system.A),
-                        StructuredMatrix(system.B), Ball.exact(system.Q), StructuredMatrix(R), Ball.exact(Psi),
-                        psi_sym)
+    Qa = np.asarray(system.Q, float)
+    A = np.asarray(system.A, float)
+    a_support = np.flatnonzero(A)
+    if a_support.size > A.size // 4:
+        a_support = None
+    Qb, Psib = Ball.exact(Qa), Ball.exact(Psi)
+    Qb.sym, Psib.sym = bool(np.array_equal(Qa, Qa.T)), psi_sym
+    facts = SystemFacts(q_min, psi_min, True if r_psd_ok else None, tr, nuc, noise, Ball.exact(A),
+                        StructuredMatrix(system.B), Qb, StructuredMatrix(R), Psib, psi_sym,
+                        _exact_diagonal(Qa), _exact_diagonal(Psi), a_support)
     try:
         _FACTS[system] = facts
     except TypeError:
@@ -235,11 +255,29 @@ def closed_loop_ball(system: NetworkedSystem, K: np.ndarray) -> tuple[Ball, Ball
         return facts.A, None
     Kb = Ball.exact(K)
     BK = facts.B.left(Kb)
-    c, e = two_diff(facts.A.c, BK.c)
     rad = BK.rad
-    if np.any(e):
-        rad = float(inflate(rad + abs_norm2_upper(e), 2))
+    sup = facts.a_support
+    if sup is None:
+        c, e = two_diff(facts.A.c, BK.c)
+        if np.any(e):
+            rad = float(inflate(rad + abs_norm2_upper(e), 2))
+    else:
+        # A sparse: a - b is exact where a = 0, so the rounding error lives on A's support
+        c = facts.A.c - BK.c
+        _, e = two_diff(facts.A.c.ravel()[sup], BK.c.ravel()[sup])
+        nz = e != 0
+        if nz.any():
+            rad = float(inflate(rad + _sparse_abs_norm2_upper(sup[nz], np.abs(e[nz]), c.shape), 2))
     return Ball(c, rad), facts.R.left(Kb)
+
+
+def _sparse_abs_norm2_upper(flat: np.ndarray, v: np.ndarray, shape: tuple[int, int]) -> float:
+    """``sqrt(||E||_1 ||E||_inf)`` (rounded up) for the nonnegative matrix ``E`` with entries ``v`` at ``flat``."""
+    m, n = shape
+    rows, cols = np.divmod(flat, n)
+    n1 = float(inflate(float(np.bincount(cols, v, minlength=n).max()), m))
+    ninf = float(inflate(float(np.bincount(rows, v, minlength=m).max()), n))
+    return float(inflate(math.sqrt(float(inflate(n1 * ninf, 1))), 1))
 
 
 def closed_loop_midrad(system: NetworkedSystem, K: np.ndarray) -> MidRad:
@@ -276,10 +314,29 @@ def frobenius_bounds(X: np.ndarray) -> tuple[float, float]:
 
 def _norm_ball_enclosure(center: np.ndarray, rad2: float, method: str) -> Enclosure:
     """Enclosure of ``||X||_F`` for every ``X`` with ``||X - center||_2 <= rad2``."""
-    lo, hi = frobenius_bounds(center)
+    v = np.ravel(center)
+    ss = float(np.dot(v, v))
+    m = v.size + 1
+    lo, hi = sqrt_down(float(deflate(ss, m))), sqrt_up(float(inflate(ss, m)))
     frad = mul_up(sqrt_up(float(min(center.shape))), rad2)    # ||D||_F <= sqrt(rank) ||D||_2
     return Enclosure.from_bounds(max(add_down(lo, -frad), 0.0), add_up(hi, frad),
-                                 estimate=float(np.linalg.norm(center)), method=method)
+                                 estimate=math.sqrt(ss), method=method)
+
+
+def _add_diagonal(X: Ball, d: np.ndarray) -> Ball:
+    """Enclosure of ``X + diag(d)`` for exact ``d``, updating the (fresh, owned) center of ``X`` in place.
+
+    Only the diagonal is rounded: a diagonal error matrix of norm ``<= u max_i |fl(c_ii + d_i)|``.
+    """
+    c = X.c
+    idx = np.diag_indices(c.shape[0])
+    new = c[idx] + d
+    c[idx] = new
+    dmax = float(np.abs(d).max()) if d.size else 0.0
+    rad = X.rad + U * (float(np.abs(new).max()) if new.size else 0.0)
+    out = Ball(c, inflate(rad, 3), sym=X.sym)
+    out._absbound = inflate((X.absbound() + dmax) * (1.0 + U), 3)
+    return out
 
 
 def _rel_residual_enclosure(res: Ball, X: np.ndarray) -> Enclosure:
@@ -371,12 +428,16 @@ def _cheap_rho_estimate(evaluation) -> float:
 def _certify(system: NetworkedSystem, K: np.ndarray, facts: SystemFacts, P: np.ndarray, Xi: np.ndarray,
              rho_est: float, tight: bool) -> CertifiedEvaluation:
     F, RK = closed_loop_ball(system, K)
+    m_diag = None
     if RK is None:
         M = facts.Q
+        m_diag = facts.q_diag
     else:
-        M = (facts.Q + Ball.exact(K.T) @ RK).symmetric_part()
+        Kt = RK.T if RK.c is K else Ball.exact(K.T)      # R = I: K^T K (a syrk, exactly symmetric)
+        KRK = Kt @ RK
+        M = (_add_diagonal(KRK, facts.q_diag) if facts.q_diag is not None else facts.Q + KRK).symmetric_part()
     # P_K: its own certificate, lambda_min(M) >= lambda_min(Q) since K^T R K >= 0
-    cp = enclose_lyapunov(F, M, P, transpose_left=True, c_lower=facts.q_min.lo, tight=tight)
+    cp = enclose_lyapunov(F, M, P, transpose_left=True, c_lower=facts.q_min.lo, tight=tight, c_diag=m_diag)
     n = P.shape[0]
     use_arb = n <= ARB_MAX_N
     if cp.stable is None or (tight and use_arb):
@@ -399,7 +460,8 @@ def _certify(system: NetworkedSystem, K: np.ndarray, facts: SystemFacts, P: np.n
                                 method="lyapunov-certificate P_K (upper bound; lower bound 0)")
     # Xi_K, knowing rho(F) < 1
     psi_lo = facts.psi_min.lo if facts.psi_min.certified and facts.psi_min.lo > 0 else None
-    cx = enclose_lyapunov(F, facts.Psi, Xi, transpose_left=False, c_lower=psi_lo, known_stable=True, tight=tight)
+    cx = enclose_lyapunov(F, facts.Psi, Xi, transpose_left=False, c_lower=psi_lo, known_stable=True, tight=tight,
+                          c_diag=facts.psi_diag)
     if not cx.enclosure.certified or (tight and use_arb):
         cx2 = enclose_lyapunov(closed_loop_midrad(system, K), MidRad.exact(facts.Psi.c), Xi, transpose_left=False,
                                c_lower=psi_lo, known_stable=True, tight=tight, arb=use_arb)
@@ -409,8 +471,8 @@ def _certify(system: NetworkedSystem, K: np.ndarray, facts: SystemFacts, P: np.n
     Xc = Xe.center
     # cost via P: tr(P Psi) with |tr((P - P~) Psi)| <= ||P - P~|| ||Psi||_*
     W = facts.Psi.c if facts.psi_symmetric else facts.Psi.c.T
-    c1 = trace_product_enclosure(Pe, W, w_nuclear_upper=facts.psi_nuclear_upper, method="fast-residual") \
-        + facts.noise
+    c1 = trace_product_enclosure(Pe, W, w_nuclear_upper=facts.psi_nuclear_upper, method="fast-residual",
+                                 w_diag=facts.psi_diag) + facts.noise
     cost = c1
     if Xe.certified and tight:
         # cost via Xi: tr(M Xi) with M in a ball and Xi~ > 0 (L2(Xi~) >= c I and rho < 1)
@@ -432,7 +494,8 @@ def _certify(system: NetworkedSystem, K: np.ndarray, facts: SystemFacts, P: np.n
     E = (RK - BtPF) if RK is not None else -BtPF
     Xb = cx.center_ball if cx.center_ball is not None else Ball.exact(Xc)
     G = E @ Xb
-    Gc = 2.0 * G.c
+    Gc = G.c                                          # a fresh product: doubled in place (exact)
+    Gc *= 2.0
     if Xe.certified and Pe.certified:
         e_norm = E.norm2_upper()
         f_norm = F.norm2_upper()

@@ -213,8 +213,19 @@ class MidRad:
         return MidRad(c, r)
 
 
-def abs_norm2_upper(c: np.ndarray) -> float:
-    """An upper bound of ``|| |c| ||_2`` (hence of ``||c||_2``), in ``O(mn)``."""
+def abs_norm2_upper(c: np.ndarray, *, symmetric: bool = False) -> float:
+    """An upper bound of ``|| |c| ||_2`` (hence of ``||c||_2``), in ``O(mn)``.
+
+    ``symmetric=True`` promises that ``c`` is exactly symmetric: then ``|c|`` is a symmetric
+    nonnegative matrix, ``|| |c| ||_2 = rho(|c|) <= || |c| ||_inf`` (the same number as
+    ``sqrt(||c||_1 ||c||_inf)``, with one reduction instead of two).
+
+    >>> S = np.array([[1.0, -2.0], [-2.0, 3.0]])
+    >>> bool(abs_norm2_upper(S, symmetric=True) >= np.linalg.norm(np.abs(S), 2))
+    True
+    """
+    if symmetric and c.ndim == 2 and c.shape[0] == c.shape[1] and c.shape[0] > 1:
+        return float(inflate(float(np.abs(c).sum(axis=1).max()), c.shape[1]))
     return nonneg_norm2_upper(np.abs(c))
 
 
@@ -232,14 +243,16 @@ class Ball:
     True
     """
 
-    __slots__ = ("c", "rad", "_absnorm", "_absbound")
+    __slots__ = ("c", "rad", "_absnorm", "_absbound", "sym")
     __array_ufunc__ = None   # make ``ndarray @ Ball`` defer to Ball.__rmatmul__
 
-    def __init__(self, c: np.ndarray, rad: float = 0.0) -> None:
+    def __init__(self, c: np.ndarray, rad: float = 0.0, *, sym: bool = False) -> None:
         self.c = c if type(c) is np.ndarray and c.dtype == np.float64 else np.asarray(c, dtype=float)
         self.rad = float(rad)
         self._absnorm: float | None = None
         self._absbound: float | None = None     # a propagated (cheaper, looser) bound of || |c| ||_2
+        #: the center is exactly symmetric (set only where that holds by construction or was checked)
+        self.sym = sym
 
     @classmethod
     def exact(cls, X: np.ndarray) -> "Ball":
@@ -255,6 +268,10 @@ class Ball:
 
     @property
     def T(self) -> "Ball":
+        if self.sym:
+            return self
+        if self._absnorm is None:
+            self.absnorm()                   # computed once, shared by the transpose
         b = Ball(self.c.T, self.rad)
         b._absnorm = self._absnorm
         b._absbound = self._absbound
@@ -263,7 +280,7 @@ class Ball:
     def absnorm(self) -> float:
         """An upper bound of ``|| |c| ||_2``."""
         if self._absnorm is None:
-            self._absnorm = abs_norm2_upper(self.c)
+            self._absnorm = abs_norm2_upper(self.c, symmetric=self.sym)
         return self._absnorm
 
     def absbound(self) -> float:
@@ -304,23 +321,36 @@ class Ball:
         return _ball_addsub(as_ball(other), self, -1.0)
 
     def __neg__(self) -> "Ball":
-        return Ball(-self.c, self.rad)
+        b = Ball(-self.c, self.rad, sym=self.sym)
+        b._absnorm, b._absbound = self._absnorm, self._absbound     # |-c| = |c|
+        return b
 
     def scale(self, s: float) -> "Ball":
         """Enclosure of ``s X`` for a binary64 ``s``."""
         c = s * self.c
         nb = abs(s) * self.absbound() * (1.0 + U)
         rad = abs(s) * self.rad + U * nb
-        out = Ball(c, inflate(rad, 4))
+        out = Ball(c, inflate(rad, 4), sym=self.sym)
         out._absbound = inflate(nb, 3)
         return out
 
     def symmetric_part(self) -> "Ball":
-        """Enclosure of ``(X + X^T)/2`` (whose distance to the symmetric center is at most ``rad`` plus rounding)."""
-        c = 0.5 * (self.c + self.c.T)       # exactly symmetric: fl(a + b) = fl(b + a)
+        """Enclosure of ``(X + X^T)/2`` (whose distance to the symmetric center is at most ``rad`` plus rounding).
+
+        A center that is already exactly symmetric is kept with the same radius
+        (``||(X + X^T)/2 - c||_2 <= ||X - c||_2`` for a symmetric ``c``); no rounding.
+        """
+        if self.sym:
+            return self
+        if np.array_equal(self.c, self.c.T):
+            b = Ball(self.c, self.rad, sym=True)
+            b._absnorm, b._absbound = self._absnorm, self._absbound
+            return b
+        c = self.c + self.c.T               # exactly symmetric: fl(a + b) = fl(b + a)
+        c *= 0.5
         # |fl((a + b)/2) - (a + b)/2| <= u |(a + b)/2| entrywise, and || |(c + c^T)/2| || <= || |c| ||
         nb = self.absbound()
-        b = Ball(c, inflate(self.rad + U * nb, 2))
+        b = Ball(c, inflate(self.rad + U * nb, 2), sym=True)
         b._absbound = inflate(nb, 2)
         return b
 
@@ -357,7 +387,7 @@ def _ball_addsub(a: Ball, b: Ball, sign: float) -> Ball:
     # |fl(x +- y) - (x +- y)| <= u |x +- y| <= u (|x| + |y|), so the norm is at most u (|||a||| + |||b|||)
     na, nb = a.absbound(), b.absbound()
     rad = a.rad + b.rad + U * (na + nb)
-    out = Ball(c, inflate(rad, 5))
+    out = Ball(c, inflate(rad, 5), sym=a.sym and b.sym)      # fl(a_ij + b_ij) = fl(a_ji + b_ji)
     out._absbound = inflate((na + nb) * (1.0 + U), 3)
     return out
 
@@ -446,7 +476,7 @@ def certify_pd(S, *, scale: bool = True) -> tuple[bool, str | None]:
     n = c.shape[0]
     if n == 0:
         return True, None
-    if not np.array_equal(c, c.T):
+    if not (getattr(S, "sym", False) or np.array_equal(c, c.T)):
         return False, "center matrix is not exactly symmetric"
     if not np.all(np.isfinite(c)):
         return False, "non-finite entries"

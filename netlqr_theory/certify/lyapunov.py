@@ -34,7 +34,7 @@ import numpy as np
 
 from ..errors import InputError
 from .enclosure import Enclosure, add_down, add_up, div_up, mul_up
-from .fast import Ball, MidRad, as_ball, certify_pd, inflate, sum_upper
+from .fast import U, Ball, MidRad, as_ball, certify_pd, inflate, sum_upper
 from .primitives import (_as_square, _min_eig, as_symmetric_midrad, lyapunov_operator, max_eigenvalue_upper,
                          solve_identity_lyapunov, stability_from_certificate)
 
@@ -105,8 +105,54 @@ class LyapunovCertificate:
     center_ball: Ball | None = None   # Ball.exact(center), with its cached norms
 
 
+def _ball_residual(Fb: Ball, Cb: Ball, Xb: Ball, *, transpose_left: bool,
+                   c_diag: np.ndarray | None = None) -> tuple[Ball, Ball]:
+    """Norm-wise enclosures of ``Res = C - L(X~)`` (its symmetric part, exactly symmetric center) and of ``X~ F``
+    (``F X~``), for a symmetric center ``Xb``.
+
+    Fused form of ``(Cb - (Xb - F^T Xb F)).symmetric_part()``: with ``T = fl(F^T (X~ F))`` (a fresh
+    array, updated in place), ``R = fl(fl(T - X~) + C)`` and ``S = fl(fl(R + R^T) / 2)``, every
+    rounding of a sum is at most ``u |fl(a +- b)| <= u (|a| + |b|)`` entrywise, so in norm at
+    most ``u (|||a||| + |||b|||)``; with ``c_diag`` (``C`` exactly the diagonal matrix of
+    ``c_diag``) only the diagonal is touched, the off-diagonal sums ``r + 0`` are exact and the
+    rounding of the diagonal is a diagonal matrix of norm ``<= u max_i |fl(R_ii)|``.
+    """
+    if transpose_left:
+        prod = Xb @ Fb             # X F
+        T = Fb.T @ prod            # F^T X F
+    else:
+        prod = Fb @ Xb             # F X
+        T = prod @ Fb.T            # F X F^T
+    nX, nT = Xb.absbound(), T.absbound()
+    R = T.c                        # a fresh product: ours to overwrite
+    np.subtract(R, Xb.c, out=R)
+    rad = T.rad + U * (nX + nT)
+    nR = (nX + nT) * (1.0 + U)
+    if c_diag is not None:
+        idx = np.diag_indices(R.shape[0])
+        d = R[idx] + c_diag
+        R[idx] = d
+        dmax = float(np.abs(d).max()) if d.size else 0.0
+        rad = rad + U * dmax
+        nR2 = (nR + float(np.abs(c_diag).max() if c_diag.size else 0.0)) * (1.0 + U)
+    else:
+        nC = Cb.absbound()
+        np.add(R, Cb.c, out=R)
+        rad = rad + U * (nR + nC)
+        nR2 = (nR + nC) * (1.0 + U)
+    S = R + R.T                    # exactly symmetric: fl(a + b) = fl(b + a)
+    S *= 0.5
+    rad = Cb.rad + rad + U * nR2
+    # about 20 roundings of nonnegative numbers above (the absbounds included), plus the
+    # underflow of the halving (at most eta / 2 per entry), covered by inflate's realmin term
+    res = Ball(S, inflate(rad, 24), sym=True)
+    res._absbound = inflate(nR2, 2)
+    return res, prod
+
+
 def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower: float | None = None,
-                     known_stable: bool = False, tight: bool = False, arb: bool = False) -> LyapunovCertificate:
+                     known_stable: bool = False, tight: bool = False, arb: bool = False,
+                     c_diag: np.ndarray | None = None) -> LyapunovCertificate:
     """Certify a floating center of ``X = C + F X F^T`` (``X = C + F^T X F`` if ``transpose_left``).
 
     Parameters
@@ -124,6 +170,9 @@ def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower:
         Bound ``lambda_max(Y)`` by eigenvalues (``O(n^3)``) rather than by norms.
     arb : bool
         Also bound the residual in ball arithmetic (:mod:`.arb`) and keep the smaller bound.
+    c_diag : ndarray, optional
+        (Norm-wise path) the diagonal of ``C`` when ``C``'s center is exactly that diagonal
+        matrix: the residual then adds it to the diagonal only.
     """
     method = "fast-residual"
     if isinstance(F, MidRad):          # entrywise bounds throughout (tighter, one more product each)
@@ -139,13 +188,17 @@ def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower:
         Fb = as_ball(F)
         Cb = as_ball(C)
     X = np.asarray(center, dtype=float)
-    X = 0.5 * (X + X.T)            # exactly symmetric (a no-op on a symmetric center)
-    if not np.all(np.isfinite(X)):
+    if not np.array_equal(X, X.T):
+        X = 0.5 * (X + X.T)        # exactly symmetric
+    if not np.isfinite(X).all():
         return LyapunovCertificate(MatrixEnclosure.undecided(X, "non-finite floating solution", method),
                                    None, None, None, None, None, "non-finite floating solution")
-    Xb = Ball.exact(X)                 # one ball: its | |-norm is computed once and reused
-    LX, prod = lyapunov_operator(Fb, Xb if not isinstance(Fb, MidRad) else X, transpose_left=transpose_left)
-    Res = (Cb - LX).symmetric_part()
+    Xb = Ball(X, 0.0, sym=True)        # one ball: its | |-norm is computed once and reused
+    if isinstance(Fb, MidRad):
+        LX, prod = lyapunov_operator(Fb, X, transpose_left=transpose_left)
+        Res = (Cb - LX).symmetric_part()
+    else:
+        Res, prod = _ball_residual(Fb, Cb, Xb, transpose_left=transpose_left, c_diag=c_diag)
     r = Res.norm2_upper()
     if arb:
         from .arb import arb_residual_norm
@@ -177,7 +230,7 @@ def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower:
         reason = "the floating Lyapunov certificate could not be computed"
         return LyapunovCertificate(MatrixEnclosure.undecided(X, reason, method), None, None, Res, prod, None, reason)
     if not known_stable:
-        stable, rho_up, _, reason = stability_from_certificate(Y, cY, tight=tight)
+        stable, rho_up, _, reason = stability_from_certificate(Xb if Y is X else Y, cY, tight=tight)
         if stable is not True:
             reason = reason or "the closed loop is proven unstable: no Lyapunov solution exists as a limit"
             if stable is False:
@@ -241,15 +294,22 @@ def lyapunov_enclosure(F, C, *, transpose_left: bool = False, tight: bool = Fals
 
 
 def trace_product_enclosure(X: MatrixEnclosure, W: np.ndarray, *, w_nuclear_upper: float,
-                            method: str = "") -> Enclosure:
+                            method: str = "", w_diag: np.ndarray | None = None) -> Enclosure:
     """Enclosure of ``tr(X W^T) = sum_ij X_ij W_ij`` given ``||X - c||_2 <= radius`` and ``||W||_* <= w_nuclear_upper``.
 
     ``|tr((X - c) W^T)| <= ||X - c||_2 ||W||_*``; the floating sum of ``c * W``
-    has error at most ``gamma_{n^2} sum |c| |W|``.
+    has error at most ``gamma_{n^2} sum |c| |W|``.  With ``w_diag`` (``W`` exactly the
+    diagonal matrix of ``w_diag``) the sum has ``n`` terms, ``sum_i c_ii w_i``, and error
+    at most ``gamma_{n+1} sum_i |c_ii| |w_i|``.
     """
     c = X.center
-    s = float(np.sum(c * W))
-    err = float(inflate(mul_up(sum_upper(np.abs(c) * np.abs(W)), _gamma(c.size + 1)), 1))
+    if w_diag is not None:
+        cd = np.diag(c)
+        s = float(np.dot(cd, w_diag))
+        err = float(inflate(mul_up(sum_upper(np.abs(cd) * np.abs(w_diag)), _gamma(cd.size + 1)), 1))
+    else:
+        s = float(np.sum(c * W))
+        err = float(inflate(mul_up(sum_upper(np.abs(c) * np.abs(W)), _gamma(c.size + 1)), 1))
     if not X.certified:
         return Enclosure.undecided(s, X.reason or "not certified", method=method)
     rad = add_up(err, mul_up(X.radius, w_nuclear_upper))

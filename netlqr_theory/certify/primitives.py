@@ -404,13 +404,18 @@ def stability_from_certificate(Y: np.ndarray, c_lo: float, LY: MidRad | None = N
     """
     if not c_lo > 0:
         return None, None, None, "the Lyapunov certificate L(Y) is not proven positive definite"
-    Ym = MidRad.exact(Y)
+    if isinstance(Y, Ball):            # an exact ball (its cached | |-norm is reused)
+        Yb, Y = Y, Y.c
+        Ym = Yb if Yb.rad == 0.0 else MidRad.exact(Y)
+    else:
+        Ym = MidRad.exact(Y)
     ok, why = certify_pd(Ym)
     if ok:
         ymax = max_eigenvalue_upper(Ym, tight=tight)
         q = div_down(c_lo, ymax)
         rho_up = sqrt_up(add_up(1.0, -q)) if q < 1 else 0.0
         return True, min(rho_up, 1.0), None, None
+    Ym = MidRad.exact(Y)
     est, v = _eig_min_estimate(Y)
     hi = _rayleigh_upper(Ym, v)
     if hi < 0:
