@@ -113,21 +113,23 @@ class LocalizedEvaluation:
 class _RealEigenbasis:
     """A real eigen-decomposition ``F = V D W`` (``W = V^{-1}``) with block-diagonal ``D``.
 
-    Columns of ``V`` are ordered ``[R | A | B]``: eigenvectors of the ``dR`` real
-    eigenvalues, then the real parts and the imaginary parts of one eigenvector
-    of each of the ``c`` complex-conjugate pairs ``lambda_p = alpha_p + i beta_p``
-    (``beta_p > 0``).  ``F [Re v, Im v] = [Re v, Im v] [[alpha, beta], [-beta, alpha]]``.
+    Columns of ``V`` are ordered ``[R | A_1 B_1 A_2 B_2 ...]``: eigenvectors of the
+    ``dR`` real eigenvalues, then for each of the ``c`` complex-conjugate pairs
+    ``lambda_p = alpha_p + i beta_p`` (``beta_p > 0``) the real part ``A_p`` and
+    the imaginary part ``B_p`` of one eigenvector, side by side.
+    ``F [Re v, Im v] = [Re v, Im v] [[alpha, beta], [-beta, alpha]]``.
 
     In this basis the Lyapunov equations become ``X = C + D^T X D`` (:meth:`left`)
     and ``Y = C + D Y D^T`` (:meth:`right`); for real eigenvalues both are the
     entrywise division ``C_ab / (1 - lambda_a lambda_b)``, and the rows and
     columns of a complex pair are solved through the complex eigen-coordinates
-    ``c_p = x_A + i x_B`` (derived here; ``docs/algorithm.md``).
+    ``c_p = x_A + i x_B`` (derived here; ``docs/algorithm.md``).  Because the two
+    columns of a pair are adjacent, ``x_A + i x_B`` is a complex view of the
+    real array, so each strip is one complex product.
     """
 
     __slots__ = ("V", "W", "lamR", "lamC", "dR", "c", "method", "condition", "spectral_radius",
-                 "_GRR", "_GRC", "_GCC", "_GCCb", "_Gbulk",
-                 "_gr", "_gi", "_g1r", "_g1i", "_g2r", "_g2i")
+                 "_Gbulk", "_g", "_g1", "_g2c")
 
     @classmethod
     def of(cls, F: np.ndarray) -> "_RealEigenbasis":
@@ -140,90 +142,98 @@ class _RealEigenbasis:
             self.method, self.condition = "eigh", 1.0
         else:
             lam, Vc = np.linalg.eig(F)
-            re = np.imag(lam) == 0
-            up = np.imag(lam) > 0
+            im = np.imag(lam)
+            re, up = im == 0, im > 0
             self.lamR = np.real(lam[re])
             self.lamC = lam[up]
-            Vr = np.real(Vc[:, re])
-            V = np.concatenate([Vr, np.real(Vc[:, up]), np.imag(Vc[:, up])], axis=1)
-            try:
-                W = np.linalg.inv(V)
-                cond = float(np.linalg.norm(V) * np.linalg.norm(W) / max(d, 1))
-            except np.linalg.LinAlgError:
-                W, cond = np.full_like(V, np.nan), float("inf")
-            if not np.isfinite(cond):
-                cond = float("inf")
+            dR, c = self.lamR.size, self.lamC.size
+            V = np.empty((d, d))
+            cond = float("inf")
+            W = None
+            if dR + 2 * c == d:                    # conjugate pairs complete (always, for a real F)
+                V[:, :dR] = np.real(Vc[:, re])
+                Vu = Vc[:, up]
+                V[:, dR::2] = np.real(Vu)
+                V[:, dR + 1::2] = np.imag(Vu)
+                try:
+                    W = np.linalg.inv(V)
+                    cond = float(np.linalg.norm(V) * np.linalg.norm(W) / max(d, 1))
+                except np.linalg.LinAlgError:
+                    W = None
+            if W is None or not np.isfinite(cond):
+                W, cond = np.full((d, d), np.nan), float("inf")
             self.V, self.W = V, W
-            self.method = "eig" if self.lamC.size == 0 else "eig-complex"
+            self.method = "eig" if c == 0 else "eig-complex"
             self.condition = cond
         self.dR, self.c = self.lamR.size, self.lamC.size
         mags = np.concatenate([np.abs(self.lamR), np.abs(self.lamC)])
         self.spectral_radius = float(mags.max()) if mags.size else 0.0
         lR, lC = self.lamR, self.lamC
-        self._GRR = 1.0 / (1.0 - np.multiply.outer(lR, lR))
-        self._GRC = 1.0 / (1.0 - np.multiply.outer(lR, lC))
-        self._GCC = 1.0 / (1.0 - np.multiply.outer(lC, lC))
-        self._GCCb = 1.0 / (1.0 - np.multiply.outer(lC, np.conj(lC)))
+        GRR = 1.0 / (1.0 - np.multiply.outer(lR, lR))
         if self.c:
             self._Gbulk = np.zeros((d, d))
-            self._Gbulk[:self.dR, :self.dR] = self._GRR
-            self._gr, self._gi = self._GRC.real.copy(), self._GRC.imag.copy()
-            self._g1r, self._g1i = self._GCC.real.copy(), self._GCC.imag.copy()
-            self._g2r, self._g2i = self._GCCb.real.copy(), self._GCCb.imag.copy()
+            self._Gbulk[:self.dR, :self.dR] = GRR
+            self._g = 1.0 / (1.0 - np.multiply.outer(lR, lC))                    # real row, pair column
+            self._g1 = 1.0 / (1.0 - np.multiply.outer(lC, lC))                   # pair-pair, lambda_p lambda_q
+            self._g2c = np.conj(1.0 / (1.0 - np.multiply.outer(lC, np.conj(lC))))  # conj of lambda_p conj(lambda_q)
+        else:
+            self._Gbulk = GRR
         return self
 
     def left(self, C: np.ndarray, *, overwrite: bool = False) -> np.ndarray:
         """Solve ``X = C + D^T X D`` (batched over leading axes; in place with ``overwrite``)."""
-        return self._solve(C, 1.0, overwrite)
+        return self._solve(C, False, overwrite)
 
     def right(self, C: np.ndarray) -> np.ndarray:
         """Solve ``Y = C + D Y D^T`` (``D^T`` carries the conjugate eigenvalues)."""
-        return self._solve(C, -1.0, False)
+        return self._solve(C, True, False)
 
     def _solve(self, C, conj, overwrite):
-        """The Stein solution in the real basis; ``conj = -1`` conjugates every pair (the right equation).
+        """The Stein solution in the real basis; ``conj`` conjugates every pair (the right equation).
 
-        With ``g = 1 / (1 - lambda_a lambda_p) = g_r + i g_i`` and ``c = C[a, A_p] + i C[a, B_p]``,
-        ``X[a, A_p] + i X[a, B_p] = c g`` (real arithmetic below); the pair-pair blocks follow
-        ``docs/algorithm.md`` section 2.3.
+        With ``g = 1 / (1 - lambda_a lambda_p)`` and ``c = C[a, A_p] + i C[a, B_p]``,
+        ``X[a, A_p] + i X[a, B_p] = c g`` (``docs/algorithm.md`` section 2.3); the
+        pair rows and real columns are the same applied to ``C^T`` (``X^T`` solves the
+        equation of ``C^T``).  For two pairs ``p, q`` with the complex rows
+        ``c_A = C[A_p, A_q] + i C[A_p, B_q]``, ``c_B = C[B_p, A_q] + i C[B_p, B_q]``:
+        ``s = (c_A + i c_B) g_1``, ``t' = (c_A - i c_B) conj(g_2)`` (``g_1``, ``g_2`` the
+        weights of ``lambda_p lambda_q`` and ``lambda_p conj(lambda_q)``), and
+        ``X[A_p, A_q] + i X[A_p, B_q] = (s + t') / 2``, ``X[B_p, A_q] + i X[B_p, B_q] = i (t' - s) / 2``.
         """
         dR, c = self.dR, self.c
         if c == 0:
-            return np.multiply(C, self._GRR, out=C) if overwrite else C * self._GRR
-        R, A, B = slice(0, dR), slice(dR, dR + c), slice(dR + c, dR + 2 * c)
-        # the rows and columns of the complex pairs are solved from copies of C's strips,
-        # the bulk is one entrywise product (zero weight on the strips, overwritten below)
-        cA, cB = C[..., R, A].copy(), C[..., R, B].copy()          # real rows, pair columns
-        rA, rB = C[..., A, R].copy(), C[..., B, R].copy()          # pair rows, real columns
-        pp = C[..., dR:, dR:].copy()
+            return np.multiply(C, self._Gbulk, out=C) if overwrite else C * self._Gbulk
+        if not C.flags.c_contiguous:
+            C, overwrite = np.ascontiguousarray(C), True
+        g, g1, g2c = self._g, self._g1, self._g2c
+        if conj:
+            g, g1, g2c = np.conj(g), np.conj(g1), np.conj(g2c)
+        rs = C[..., :dR, dR:].view(np.complex128) * g                    # real rows, pair columns
+        sr = np.ascontiguousarray(np.swapaxes(C[..., dR:, :dR], -1, -2)).view(np.complex128)
+        sr *= g                                                           # (pair rows, real columns)^T
+        pp = C[..., dR:, dR:].view(np.complex128)                         # (2c, c): rows A_1, B_1, ...
+        cA, cB = pp[..., 0::2, :], pp[..., 1::2, :]
+        icB = 1j * cB
+        s = (cA + icB) * g1
+        t = (cA - icB) * g2c
         T = np.multiply(C, self._Gbulk, out=C if overwrite else None)
-        gr, gi = self._gr, conj * self._gi
-        T[..., R, A] = cA * gr - cB * gi
-        T[..., R, B] = cA * gi + cB * gr
-        grT, giT = gr.T, gi.T
-        T[..., A, R] = rA * grT - rB * giT
-        T[..., B, R] = rA * giT + rB * grT
-        caa, cab, cba, cbb = pp[..., :c, :c], pp[..., :c, c:], pp[..., c:, :c], pp[..., c:, c:]
-        u, v, w, z = caa - cbb, cba + cab, caa + cbb, cba - cab
-        g1r, g1i, g2r, g2i = self._g1r, conj * self._g1i, self._g2r, conj * self._g2i
-        sr, si = u * g1r - v * g1i, u * g1i + v * g1r
-        tr, ti = w * g2r - z * g2i, w * g2i + z * g2r
-        T[..., A, A] = 0.5 * (sr + tr)
-        T[..., A, B] = 0.5 * (si - ti)
-        T[..., B, A] = 0.5 * (si + ti)
-        T[..., B, B] = 0.5 * (tr - sr)
+        T[..., :dR, dR:].view(np.complex128)[...] = rs
+        T[..., dR:, :dR] = np.swapaxes(sr.view(np.float64), -1, -2)
+        Tpp = T[..., dR:, dR:].view(np.complex128)
+        Tpp[..., 0::2, :] = 0.5 * (s + t)
+        Tpp[..., 1::2, :] = 0.5j * (t - s)
         return T
 
     def times_D(self, Y: np.ndarray) -> np.ndarray:
         """``D Y``."""
         dR, c = self.dR, self.c
         out = np.empty_like(Y)
-        out[:dR] = self.lamR[:, None] * Y[:dR]
+        np.multiply(self.lamR[:, None], Y[:dR], out=out[:dR])
         if c:
             al, be = self.lamC.real[:, None], self.lamC.imag[:, None]
-            YA, YB = Y[dR:dR + c], Y[dR + c:]
-            out[dR:dR + c] = al * YA + be * YB
-            out[dR + c:] = -be * YA + al * YB
+            YA, YB = Y[dR::2], Y[dR + 1::2]
+            out[dR::2] = al * YA + be * YB
+            out[dR + 1::2] = al * YB - be * YA
         return out
 
 
@@ -234,10 +244,15 @@ def _sym(X: np.ndarray) -> np.ndarray:
 class LocalizedGradient:
     """Evaluator of the localized gradient for a fixed ``(system, kappa, r)``.
 
-    Building it precomputes the neighbourhood structure; each call then costs
-    one real eigen-decomposition of the closed loop ``F = A - B K`` (``eigh``
-    when ``F`` is symmetric) and dense products, instead of one Lyapunov solve
-    per agent, and returns the exact cost, ``rho``, gradient and errors as well.
+    Building it precomputes the neighbourhood structure (the source order, the
+    prefix-sum plan and the padded supports of the local costs); each call then
+    costs one real eigen-decomposition of the closed loop ``F = A - B K``
+    (``eigh`` when ``F`` is symmetric) and dense products, instead of one
+    Lyapunov solve per agent, and returns the exact cost, ``rho``, gradient and
+    errors as well.  When ``kappa`` reaches the diameter the localized gradient
+    is the exact one and the call is :func:`netlqr_theory.lqr.evaluate` (its
+    prepared solver: ``eigh`` of the symmetric part or the warm-start basis of a
+    symmetric ``A`` for a numerically symmetric closed loop, doubling otherwise).
 
     Method (derived here; ``docs/algorithm.md``).  With ``F = V D W``,
     ``W = V^{-1}`` and ``D`` block diagonal (:class:`_RealEigenbasis`), every
@@ -284,13 +299,12 @@ class LocalizedGradient:
         self.system = system
         self.kappa = _check_range(kappa, "kappa")
         self.r = _check_range(r, "r")
-        part = system.partition
-        n = system.n
         self._mask_r = system.mask(self.r)
         near = system.graph.within(self.kappa)
         self._near = near
         self.full_range = bool(near.all())
-        self._chunks, self._base, self._rmax = _prefix_plan(system, near)
+        self._st = lqr._structure(system)
+        self._plan = None if self.full_range else _prefix_plan(system, near, self._st)
         self._tls = threading.local()
 
     # ------------------------------------------------------------------ calls
@@ -308,7 +322,9 @@ class LocalizedGradient:
         """
         system = self.system
         K = as_matrix(K, "K", (system.d_u, system.d_x))
-        F = system.A - system.B @ K
+        F = system.A - self._st.B.left(K)
+        if self.full_range and self._st._nearly_symmetric(F):
+            return self._exact(K)
         basis = _RealEigenbasis.of(F)
         if not basis.spectral_radius < 1.0:
             rho = basis.spectral_radius
@@ -320,83 +336,100 @@ class LocalizedGradient:
                 return out
         return self._reference(K, basis.spectral_radius)
 
+    # ------------------------------------------------------------- full range
+    def _exact(self, K: np.ndarray) -> LocalizedEvaluation:
+        """``kappa`` at least the diameter: ``h = P_{M^r} grad C(K)``, from :func:`lqr.evaluate`."""
+        ev = lqr.evaluate(self.system, K)               # raises UnstableControllerError
+        G = np.array(ev.gradient)
+        cond = 1.0 if ev.method == "eigh" else float("nan")
+        return self._finish(K, float(ev.spectral_radius), np.array(ev.P), np.array(ev.Xi), G, G,
+                            ev.residual_P, ev.residual_Xi, ev.method, cond)
+
     # ------------------------------------------------------------ spectral path
     def _spectral(self, K: np.ndarray, F: np.ndarray, eb: "_RealEigenbasis") -> LocalizedEvaluation | None:
-        system = self.system
+        system, st = self.system, self._st
         n = system.n
         V, W = eb.V, eb.W
         Wt = W.T
-        M = system.Q + K.T @ system.R @ K
-        Zfull = Wt @ eb.left((V.T @ (n * M)) @ V)           # n P = Zfull W
-        Yhat = eb.right((W @ system.Psi) @ Wt) @ V.T         # W Xi
+        M = K.T @ st.R.left(K)
+        if st.Q.kind == "scalar":
+            M.flat[:: M.shape[0] + 1] += st.Q.c
+        else:
+            M += st.Q.X
+        Zfull = Wt @ eb.left((V.T @ (n * M)) @ V, overwrite=True)     # n P = Zfull W
+        if st.Psi.kind == "scalar":
+            WPW = W @ Wt
+            WPW *= st.Psi.c
+        else:
+            WPW = (W @ system.Psi) @ Wt
+        Yhat = eb.right(WPW) @ V.T                                     # W Xi
         Xi = _sym(V @ Yhat)
         P = _sym(Zfull @ W) / n
-        res_P = _residual(P, M, F, True)
-        res_Xi = _residual(Xi, system.Psi, F, False)
+        res_P = mateqn.left_residual(F, P, M)
+        res_Xi = mateqn.right_residual(F, Xi, system.Psi)
         if not (res_P <= RESIDUAL_LIMIT and res_Xi <= RESIDUAL_LIMIT):
             return None
-        DY = eb.times_D(Yhat)                                # W F Xi = D W Xi
-        RKXi = system.R @ K @ Xi
+        DY = eb.times_D(Yhat)                                          # W F Xi = D W Xi
+        RKXi = st.R.left(K) @ Xi
         full_term = Zfull @ DY
-        grad = 2.0 * (RKXi - system.B.T @ full_term / n)
+        grad = 2.0 * (RKXi - st.B.tleft(full_term) / n)
         if self.full_range:
-            loc_term = full_term
+            h = grad
         else:
             loc_term = self._rows(K, eb, Wt, Zfull) @ DY
-        h = 2.0 * (RKXi - system.B.T @ loc_term / n)
+            h = 2.0 * (RKXi - st.B.tleft(loc_term) / n)
         return self._finish(K, eb.spectral_radius, P, Xi, grad, h, res_P, res_Xi, eb.method, eb.condition)
 
     def _rows(self, K: np.ndarray, eb: "_RealEigenbasis", Wt: np.ndarray, Zfull: np.ndarray) -> np.ndarray:
         """Stacked ``Z_i`` (state rows ``x_i`` of ``S_i``, times ``V``) from prefix sums over the sources.
 
         With the source agents in a fixed order and ``Pre_k = sum of the first k
-        matrices T_j = (X^j o G)``, every ``Z_i`` is a signed sum of
+        matrices T_j = G(X^j)``, every ``Z_i`` is a signed sum of
         ``W[:, x_i]^T Pre_k`` over the ends of the intervals its source set
         (``N_i^kappa``, or its complement subtracted from the full row) forms in
         that order -- two ends for a line, a few for a grid -- instead of one
-        product per source.  Sources are processed in chunks of :data:`CHUNK`
-        with per-thread buffers, so the ``d x d`` intermediates stay in cache.
+        product per source.  The rank-``m`` factors of all ``X^j`` and the rows of
+        ``W`` every end needs are gathered once; sources are then processed in
+        chunks of :data:`CHUNK` with per-thread buffers, so the ``d x d``
+        intermediates stay in cache, and one sparse product scatters the signed
+        rows into ``Z``.
         """
+        plan = self._plan
         V = eb.V
         d = V.shape[0]
         Gam = K @ V
-        Wt = np.ascontiguousarray(Wt)
-        Z = self._base[:, None] * Zfull
+        Y = np.concatenate([V[plan.Ix], Gam[plan.Iu]], axis=1)             # (n, m, d)
+        OmY = plan.om[:, :, None] * Y if plan.om is not None else np.matmul(plan.Om, Y)
+        YT = np.ascontiguousarray(Y.transpose(0, 2, 1))                   # (n, d, m)
         bufs = getattr(self._tls, "bufs", None)
         if bufs is None or bufs[0].shape[1] != d:
-            rmax, slots = self._rmax
-            bufs = (np.empty((CHUNK, d, d)), np.empty(CHUNK * rmax * d), np.empty(slots * d), np.empty((d, d)))
+            bufs = (np.empty((CHUNK, d, d)), np.empty((plan.slots, d)), np.empty((plan.slots, d)), np.empty((d, d)))
             self._tls.bufs = bufs
-        Xb, Wb, Ob, carry = bufs
+        Xb, Wg, Ob, carry = bufs
+        np.take(np.ascontiguousarray(Wt), plan.rows, axis=0, out=Wg)        # every end's receiving rows of W^T
         carry[:] = 0.0
-        for ch in self._chunks:
-            nb = ch.Ix.shape[0]
-            Y = np.concatenate([V[ch.Ix], Gam[ch.Iu]], axis=1)               # (nb, m, d)
-            X = np.matmul(np.ascontiguousarray(Y.transpose(0, 2, 1)), np.matmul(ch.Om, Y), out=Xb[:nb])
+        for start, stop, groups in plan.chunks:
+            nb = stop - start
+            X = np.matmul(YT[start:stop], OmY[start:stop], out=Xb[:nb])
             eb.left(X, overwrite=True)
             X[0] += carry
             for m in range(1, nb):                                            # prefix sums
                 X[m] += X[m - 1]
-            off = 0
-            for kpos, all_pos, Rows in ch.groups:
-                nk, rmax = Rows.shape
-                size = nk * rmax * d
-                P = X if all_pos else X[kpos]
-                Wg = Wb[:size].reshape(nk, rmax, d)
-                np.take(Wt, Rows, axis=0, out=Wg)
-                np.matmul(Wg, P, out=Ob[off:off + size].reshape(nk, rmax, d))
-                off += size
-            if off:
-                Z += ch.S @ Ob[:off].reshape(-1, d)
+            for sel, lo, hi, shape in groups:
+                P = X[sel]
+                np.matmul(Wg[lo:hi].reshape(shape), P, out=Ob[lo:hi].reshape(shape))
             carry[:] = X[nb - 1]
+        Z = plan.base[:, None] * Zfull
+        if plan.slots:
+            Z += plan.S @ Ob
         return Z
 
     def _finish(self, K, rho, P, Xi, grad, h, res_P, res_Xi, method, cond) -> LocalizedEvaluation:
         system = self.system
-        noise = system.sigma0 ** 2 * float(np.trace(system.R))
+        noise = system.sigma0 ** 2 * self._st.trR
         cost = float(np.sum(P * system.Psi)) + noise
         pg = np.where(self._mask_r, grad, 0.0)
-        h = np.where(self._mask_r, h, 0.0)
+        h = pg if h is grad else np.where(self._mask_r, h, 0.0)
         errs = _row_block_norms(system, h - pg)
         for X in (P, Xi, grad, pg, h, errs):
             X.setflags(write=False)
@@ -423,16 +456,20 @@ class LocalizedGradient:
 
 
 @dataclass(frozen=True, eq=False)
-class _Chunk:
-    """Consecutive source agents (in the plan's order) and the prefix ends that fall among them."""
+class _Plan:
+    """Source order and prefix-sum plan of :meth:`LocalizedGradient._rows` for one ``(system, kappa)``."""
 
-    Ix: np.ndarray       # (nb, mq) state indices of supp Q_j (padded; padding has zero weight)
-    Iu: np.ndarray       # (nb, mu) input indices of agent j
-    Om: np.ndarray       # (nb, mq + mu, mq + mu) blockdiag(Q_j, R_jj)
-    groups: tuple        # (kpos, all_positions, Rows): positions m in the chunk whose prefix
-                         # (sources up to m) is needed, whether that is every position, and the
-                         # receiving state rows (len(kpos), rmax) padded; grouped by similar row counts
-    S: Any               # sparse (d_x, sum of len(kpos) * rmax) signed scatter matrix of the chunk
+    Ix: np.ndarray       # (n, mq) state indices of supp Q_j, sources in plan order (padding has zero weight)
+    Iu: np.ndarray       # (n, mu) input indices of agent j
+    Om: np.ndarray       # (n, m, m) blockdiag(Q_j, R_jj) on those indices, m = mq + mu
+    om: Any              # (n, m) its diagonal when every Om is diagonal, else None
+    chunks: tuple        # (start, stop, groups) per chunk of CHUNK sources; a group is
+                         # (selector of the chunk positions whose prefix is needed, lo, hi, (nk, rmax, d)):
+                         # rows lo:hi of the gathered W^T rows / products, padded to rmax per end
+    rows: np.ndarray     # (slots,) state row of W^T gathered into each slot (0 for padding)
+    S: Any               # sparse (d_x, slots) signed scatter matrix
+    base: np.ndarray     # (d_x,) coefficient of the full sum Pre_n (far mode) per state row
+    slots: int
 
 
 def _ends(positions: np.ndarray, n: int, sign: float) -> tuple[list[tuple[int, float]], float]:
@@ -478,8 +515,8 @@ def _plan_for_order(near: np.ndarray, order: np.ndarray):
     return plan, total
 
 
-def _prefix_plan(system: NetworkedSystem, near: np.ndarray, waste: float = 0.6):
-    """Source order, chunks and per-row base coefficients of :meth:`LocalizedGradient._rows`."""
+def _prefix_plan(system: NetworkedSystem, near: np.ndarray, st: Any, waste: float = 0.6) -> _Plan:
+    """Source order, padded supports, chunks and per-row base coefficients of :meth:`LocalizedGradient._rows`."""
     import scipy.sparse as sps
     from scipy.sparse.csgraph import reverse_cuthill_mckee
 
@@ -500,29 +537,26 @@ def _prefix_plan(system: NetworkedSystem, near: np.ndarray, waste: float = 0.6):
         base[xi] = full
         for k, sgn in ends:
             by_end.setdefault(k, []).extend((int(p), sgn) for p in xi)
+    # the local costs by their supports (as lqr stores them), padded to common sizes
+    sup = st.local_supports(system)
+    mq = max(max(s[0].size for s in sup), 1)
+    mu = max(max(s[2].size for s in sup), 1)
+    Ix = np.zeros((n, mq), int)
+    Iu = np.zeros((n, mu), int)
+    Om = np.zeros((n, mq + mu, mq + mu))
+    for b, j in enumerate(order):
+        xs, Qs, us, Rs, _ = sup[int(j)]
+        Ix[b, :xs.size] = xs
+        Iu[b, :us.size] = us
+        Om[b, :xs.size, :xs.size] = Qs
+        Om[b, mq:mq + us.size, mq:mq + us.size] = Rs
+    diag = np.einsum("bii->bi", Om)
+    om = diag.copy() if np.count_nonzero(Om) == np.count_nonzero(diag) else None
     chunks = []
-    rmax_all = slots = 0
+    rows_all: list[int] = []
+    ri, ci, vals = [], [], []
     for start in range(0, n, CHUNK):
-        src = order[start:start + CHUNK]
-        nb = src.size
-        supports, urows, omegas = [], [], []
-        for j in src:
-            Qj = system.local_Q[j]
-            xs = np.flatnonzero(np.any(Qj != 0, axis=1))
-            uj = np.arange(*part.u_slice(int(j)).indices(system.d_u))
-            supports.append(xs)
-            urows.append(uj)
-            omegas.append((Qj[np.ix_(xs, xs)], system.local_R[j][np.ix_(uj, uj)]))
-        mq = max(x.size for x in supports)
-        mu = max(u.size for u in urows)
-        Ix = np.zeros((nb, mq), int)
-        Iu = np.zeros((nb, mu), int)
-        Om = np.zeros((nb, mq + mu, mq + mu))
-        for b, (xs, us, (Oq, Or)) in enumerate(zip(supports, urows, omegas)):
-            Ix[b, :xs.size] = xs
-            Iu[b, :us.size] = us
-            Om[b, :xs.size, :xs.size] = Oq
-            Om[b, mq:mq + us.size, mq:mq + us.size] = Or
+        nb = min(CHUNK, n - start)
         # Pre_k with start < k <= start + nb is the chunk's cumulative sum at position k - start - 1;
         # ends with similar numbers of receiving rows share one padded batched product
         ks = sorted((k for k in range(start + 1, start + nb + 1) if k in by_end), key=lambda k: -len(by_end[k]))
@@ -533,27 +567,29 @@ def _prefix_plan(system: NetworkedSystem, near: np.ndarray, waste: float = 0.6):
             else:
                 grouped.append([k])
         groups = []
-        ri, ci, vals = [], [], []
-        col = 0
         for g in grouped:
             g.sort()
             kpos = np.array([k - start - 1 for k in g], int)
-            rmax = len(by_end[g[0]]) if len(g) == 1 else max(len(by_end[k]) for k in g)
-            rmax_all = max(rmax_all, rmax)
-            Rows = np.zeros((len(g), rmax), int)
+            rmax = max(len(by_end[k]) for k in g)
+            lo = len(rows_all)
             for b, k in enumerate(g):
                 rows = [p for p, _ in by_end[k]]
-                Rows[b, :len(rows)] = rows
+                col = lo + b * rmax
                 ri.extend(rows)
-                ci.extend(col + b * rmax + np.arange(len(rows)))
+                ci.extend(range(col, col + len(rows)))
                 vals.extend(sg for _, sg in by_end[k])
-            col += len(g) * rmax
-            groups.append((kpos, bool(kpos.size == nb and np.array_equal(kpos, np.arange(nb))), Rows))
-        S = sps.csr_matrix((np.array(vals, float), (np.array(ri, int), np.array(ci, int))),
-                           shape=(system.d_x, col))
-        slots = max(slots, col)
-        chunks.append(_Chunk(Ix, Iu, Om, tuple(groups), S))
-    return chunks, base, (rmax_all, slots)
+                rows_all.extend(rows + [0] * (rmax - len(rows)))
+            hi = len(rows_all)
+            if kpos.size == 1 or np.all(np.diff(kpos) == 1):
+                sel = slice(int(kpos[0]), int(kpos[-1]) + 1)     # consecutive positions: a view
+            else:
+                sel = kpos
+            groups.append((sel, lo, hi, (len(g), rmax, system.d_x)))
+        chunks.append((start, start + nb, tuple(groups)))
+    slots = len(rows_all)
+    S = sps.csr_matrix((np.array(vals, float), (np.array(ri, int), np.array(ci, int))),
+                       shape=(system.d_x, slots))
+    return _Plan(Ix, Iu, Om, om, tuple(chunks), np.array(rows_all, int), S, base, slots)
 
 
 def _residual(X: np.ndarray, C: np.ndarray, F: np.ndarray, transpose_left: bool) -> float:
