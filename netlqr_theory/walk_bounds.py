@@ -56,7 +56,7 @@ import sympy as sp
 
 from .errors import InputError, NotCertifiedError
 from .graphs import NetworkGraph, as_graph
-from .walks import _sparse_expanded, iter_walk_counts
+from .walks import _sparse_expanded
 
 #: Symbols of the table: walk length, distance, number of nodes, tree arity.
 t_sym = sp.Symbol("t", integer=True, nonnegative=True)
@@ -500,18 +500,6 @@ class WalkBoundCheck:
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
 
 
-def _pairs_by_distance(graph: NetworkGraph, kmax: int) -> list[np.ndarray]:
-    """Flat indices ``i*n + j`` of the ordered pairs at distance ``d``, for ``d = 0..kmax``."""
-    flat = graph.dist.ravel()
-    return [np.flatnonzero(flat == d) for d in range(kmax + 1)]
-
-
-def _flat_counts(w) -> np.ndarray:
-    """All-pairs counts as a flat array (int64 when they fit, else Python ints)."""
-    arr = w.limbs[:, 0, :] if w.fits_int64() else w.to_object_array()
-    return np.asarray(arr).ravel()
-
-
 def _check_pairs(pairs: str) -> str:
     if pairs not in PAIR_READINGS:
         raise InputError(f"pairs must be one of {list(PAIR_READINGS)}, got {pairs!r}", culprit="pairs")
@@ -558,27 +546,100 @@ class WalkProfile:
     pairs: str
 
 
+#: Largest number of int64 limbs held per array (128 MB) when the sources are processed in blocks.
+_BLOCK_ELEMENTS = 1 << 24
+
+
+def _source_blocks(graph: NetworkGraph, r: int, tmax: int) -> list[tuple[int, int]]:
+    """Column blocks ``[c0, c1)`` of sources such that ``n * L * (c1 - c0)`` stays within the block budget."""
+    from .walks import _limbs_needed
+
+    n = graph.n
+    per_col = max(1, n * _limbs_needed(graph, r, tmax))
+    m = max(1, min(n, _BLOCK_ELEMENTS // per_col))
+    return [(c0, min(n, c0 + m)) for c0 in range(0, n, m)]
+
+
+def _block_classes(graph: NetworkGraph, c0: int, c1: int, kmax: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``(rows, cols)`` of the pairs ``(i, c0 + col)`` at distance ``d``, ``d = 0..kmax``, in row-major order."""
+    sub = graph.dist[:, c0:c1]
+    out = []
+    for d in range(kmax + 1):
+        rows, cols = np.nonzero(sub == d)
+        out.append((rows, cols))
+    return out
+
+
+def _lex_argmax(X: np.ndarray, rows: np.ndarray, cols: np.ndarray, bits: int) -> tuple[int, int]:
+    """Largest count among the entries ``X[rows, :, cols]`` (normalised limbs) and its first position.
+
+    Limbs are compared from the top one down (the counts are normalised, so
+    the lexicographic order of the limbs is the order of the integers); only
+    the entries tied so far are read again.
+    """
+    pos = None
+    value = 0
+    for k in range(X.shape[1] - 1, -1, -1):
+        v = X[rows, k, cols]
+        mx = int(v.max())
+        value |= mx << (bits * k)
+        keep = v == mx
+        if not keep.all():
+            idx = np.flatnonzero(keep)
+            rows, cols = rows[idx], cols[idx]
+            pos = idx if pos is None else pos[idx]
+    return value, 0 if pos is None else int(pos[0])
+
+
+def _count_above(X: np.ndarray, rows: np.ndarray, cols: np.ndarray, bits: int, threshold: int) -> int:
+    """Number of entries ``X[rows, :, cols]`` (normalised limbs) whose count exceeds ``threshold >= 0``."""
+    L = X.shape[1]
+    if threshold >> (bits * L):
+        return 0
+    mask = (1 << bits) - 1
+    gt = np.zeros(rows.size, dtype=bool)
+    eq = np.ones(rows.size, dtype=bool)
+    for k in range(L - 1, -1, -1):
+        v = X[rows, k, cols]
+        f = (threshold >> (bits * k)) & mask
+        gt |= eq & (v > f)
+        eq &= v == f
+        if not eq.any():
+            break
+    return int(np.count_nonzero(gt))
+
+
 @lru_cache(maxsize=8)
 def _distance_profile(graph: NetworkGraph, r: int, tmax: int, kappamax: int):
-    """Per ``(t, d)``: the largest count over pairs at distance exactly ``d``, and its first pair."""
-    classes = _pairs_by_distance(graph, kappamax)
+    """Per ``(t, d)``: the largest count over pairs at distance exactly ``d``, and its first pair.
+
+    "First" is the smallest ``i * n + j`` among the pairs attaining the maximum.
+    The sources are processed in column blocks (:func:`_source_blocks`); the
+    maxima are found on the limbs, without forming Python integers.
+    """
+    from .walks import _limb_steps
+
     n = graph.n
-    counts, wit = [], []
-    for w in iter_walk_counts(graph, r, tmax):
-        vals = _flat_counts(w)
-        row_c, row_w = [], []
-        for idx in classes:
-            if idx.size == 0:
-                row_c.append(0)
-                row_w.append(None)
-                continue
-            sub = vals[idx]
-            k = int(np.argmax(sub))
-            row_c.append(int(sub[k]))
-            row_w.append(divmod(int(idx[k]), n))
-        counts.append(tuple(row_c))
-        wit.append(tuple(row_w))
-    return tuple(counts), tuple(wit), tuple(int(c.size) for c in classes)
+    K = kappamax + 1
+    best: list[list] = [[None] * K for _ in range(tmax + 1)]
+    npairs = [0] * K
+    for c0, c1 in _source_blocks(graph, r, tmax):
+        classes = _block_classes(graph, c0, c1, kappamax)
+        for d, (rows, _) in enumerate(classes):
+            npairs[d] += int(rows.size)
+        for t, X, bits in _limb_steps(graph, r, tmax, range(c0, c1)):
+            row = best[t]
+            for d, (rows, cols) in enumerate(classes):
+                if rows.size == 0:
+                    continue
+                value, k = _lex_argmax(X, rows, cols, bits)
+                flat = int(rows[k]) * n + c0 + int(cols[k])
+                cur = row[d]
+                if cur is None or value > cur[0] or (value == cur[0] and flat < cur[1]):
+                    row[d] = (value, flat)
+    counts = tuple(tuple(0 if c is None else c[0] for c in row) for row in best)
+    wit = tuple(tuple(None if c is None else divmod(c[1], n) for c in row) for row in best)
+    return counts, wit, tuple(npairs)
 
 
 def walk_profile(graph, r: int, *, tmax: int = 20, kappamax: int = 20,
@@ -632,19 +693,47 @@ def walk_profile(graph, r: int, *, tmax: int = 20, kappamax: int = 20,
     return WalkProfile(counts, wit, npairs, graph.describe(), int(r), tmax, kappamax, pairs)
 
 
+_VIOLATION_CACHE: dict = {}
+
+
 def _violating_pairs(graph: NetworkGraph, r: int, pairs: str, cells: dict, kappamax: int) -> dict:
-    """Number of ordered pairs violating, per violated ``(t, kappa)`` (``cells`` maps it to the floor)."""
-    classes = _pairs_by_distance(graph, kappamax)
-    tmax = max(t for t, _ in cells)
+    """Number of ordered pairs violating, per violated ``(t, kappa)`` (``cells`` maps it to the floor).
+
+    One pass over the walk counts (up to the largest ``t`` needed) answers
+    every ``(t, d, floor)`` not already known; the answers are kept per graph
+    and ``r`` (the checks of one instance ask for the same cells again, e.g.
+    the ``t >= 1`` reading of the same bound).
+    """
+    from .walks import _limb_steps
+
+    key = (graph, int(r))
+    known = _VIOLATION_CACHE.get(key)
+    if known is None:
+        if len(_VIOLATION_CACHE) >= 8:
+            _VIOLATION_CACHE.pop(next(iter(_VIOLATION_CACHE)))
+        known = _VIOLATION_CACHE[key] = {}
+    need: dict[int, set] = {}
+    for (t, k), fl in cells.items():
+        members = [k] if pairs == "dist==kappa" else range(k + 1)
+        for d in members:
+            if (t, d, fl) not in known:
+                need.setdefault(t, set()).add((d, fl))
+    if need:
+        tmax = max(need)
+        dmax = max(d for s in need.values() for d, _ in s)
+        found = {(t, d, fl): 0 for t, s in need.items() for d, fl in s}
+        for c0, c1 in _source_blocks(graph, r, tmax):
+            classes = _block_classes(graph, c0, c1, dmax)
+            for t, X, bits in _limb_steps(graph, r, tmax, range(c0, c1)):
+                for d, fl in need.get(t, ()):
+                    rows, cols = classes[d]
+                    if rows.size:
+                        found[(t, d, fl)] += _count_above(X, rows, cols, bits, fl)
+        known.update(found)
     out = {}
-    for w in iter_walk_counts(graph, r, tmax):
-        todo = [(t, k) for (t, k) in cells if t == w.t]
-        if not todo:
-            continue
-        vals = _flat_counts(w)
-        for t, k in todo:
-            members = [k] if pairs == "dist==kappa" else range(k + 1)
-            out[(t, k)] = int(sum(np.count_nonzero(vals[classes[d]] > cells[(t, k)]) for d in members))
+    for (t, k), fl in cells.items():
+        members = [k] if pairs == "dist==kappa" else range(k + 1)
+        out[(t, k)] = int(sum(known[(t, d, fl)] for d in members))
     return out
 
 
@@ -975,14 +1064,28 @@ class TightestConstants:
 
 def _spectral_radius(graph: NetworkGraph, r: int) -> float:
     """``lambda_max(A_r)`` (float; only used to cut the front where no bound can hold for all t)."""
-    S, _ = _sparse_expanded(graph, r)
-    if S.nnz == 0:
+    from .walks import _product_plan
+
+    plan = _product_plan(graph, r)
+    if plan.degree == 0:
         return 0.0
     if graph.n <= 600:
+        S, _ = _sparse_expanded(graph, r)
         return float(np.max(np.abs(np.linalg.eigvalsh(S.toarray().astype(float)))))
-    from scipy.sparse.linalg import eigsh
+    from scipy.sparse.linalg import LinearOperator, eigsh
 
-    return float(abs(eigsh(S.astype(float), k=1, which="LA", return_eigenvectors=False)[0]))
+    if plan.kind == "sparse":
+        op = plan.matrix.astype(float)
+    else:                      # A_r = J - I - B, never formed
+        B = None if plan.matrix is None else plan.matrix.astype(float)
+
+        def mv(v):
+            v = np.asarray(v, dtype=float).reshape(-1)
+            out = v.sum() - v
+            return out if B is None else out - B @ v
+
+        op = LinearOperator((graph.n, graph.n), matvec=mv, dtype=float)
+    return float(abs(eigsh(op, k=1, which="LA", return_eigenvectors=False)[0]))
 
 
 def _log_profile(prof: WalkProfile, tmin: int = 0):

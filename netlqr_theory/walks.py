@@ -12,13 +12,17 @@ with ``A_r`` the 0/1 adjacency matrix of ``G(r)``.  These counts grow like
 ``lambda_max(A_r)^t`` and pass ``2**63`` quickly (on the 21x21 grid with
 ``r = 3`` already at ``t = 16``), so every count here is an exact integer.
 
-How the counts are kept exact: ``A_r^t`` is built column block by column block
+How the counts are kept exact: the columns ``A_r^t[:, sources]`` are built
 as ``X_{s+1} = A_r X_s`` with a sparse ``A_r`` and ``X_s`` stored in base
 ``2**B`` limbs (``int64`` arrays, every limb in ``[0, 2**B)``).  With
 ``Delta`` the largest degree of ``G(r)`` and ``B = 62 - bit_length(Delta)``,
 one product adds at most ``Delta`` limbs below ``2**B`` plus a carry below
 ``Delta + 1``, which stays below ``2**63``: no step can overflow, whatever
-``t`` is; a new limb is appended when a carry leaves the top limb.
+``t`` is; a new limb is appended when a carry leaves the top limb.  When
+``G(r)`` has more edges than its complement (for ``r`` at least the diameter
+it is complete), the step is ``A_r X = 1 (1^T X) - X - B X`` with the sparse
+complement ``B`` and ``B = 62 - bit_length(n + 1)`` (signed carries), which
+costs ``O(n + nnz(B))`` per column instead of ``O(nnz(A_r))``.
 
 Examples
 --------
@@ -33,6 +37,7 @@ True
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Iterator, Sequence
@@ -66,6 +71,89 @@ def _sparse_expanded(graph: NetworkGraph, r: int):
     S = csr_matrix(M.astype(np.int64))
     degree = int(np.diff(S.indptr).max()) if graph.n else 0
     return S, degree
+
+
+@dataclass(frozen=True, eq=False)
+class _ProductPlan:
+    """How one step ``X -> A_r X`` is computed exactly on base-``2**bits`` limbs.
+
+    ``kind == "sparse"``: ``A_r X`` with the CSR adjacency ``S`` of ``G(r)``.
+    ``kind == "complement"``: ``A_r = J - I - B`` with ``B`` the CSR adjacency of
+    the off-diagonal pairs *not* joined in ``G(r)`` (``None`` when ``G(r)`` is
+    complete on its nodes), so ``A_r X = 1 (1^T X) - X - B X`` costs
+    ``O(n m + nnz(B) m)`` per limb instead of ``O(nnz(A_r) m)``; chosen when
+    ``G(r)`` has more edges than its complement (for ``r >= diameter`` it is
+    the complete graph).
+
+    Overflow: in the sparse plan a limb of ``S X`` is a sum of at most
+    ``degree`` limbs below ``2**bits`` (``bits = 62 - bit_length(degree)``); in
+    the complement plan ``1^T X - X - B X`` lies in ``(-n 2**bits, n 2**bits)``
+    and a (signed, floor) carry in ``[-n - 1, n + 1]`` is added, so
+    ``bits = 62 - bit_length(n + 1)`` keeps every intermediate below ``2**62``.
+    """
+
+    kind: str
+    matrix: object
+    degree: int
+    bits: int
+
+
+@lru_cache(maxsize=16)
+def _product_plan(graph: NetworkGraph, r: int) -> _ProductPlan:
+    from scipy.sparse import csr_matrix
+
+    n = graph.n
+    D = graph.dist
+    M = (D >= 1) & (D <= r)
+    deg = M.sum(axis=1)
+    degree = int(deg.max()) if n else 0
+    nnz = int(deg.sum())
+    n_missing = n * n - n - nnz
+    if n and n_missing + 2 * n < nnz:
+        if n_missing:
+            Bm = ~M
+            np.fill_diagonal(Bm, False)
+            B = csr_matrix(Bm.astype(np.int64))
+        else:
+            B = None
+        return _ProductPlan("complement", B, degree, 62 - (n + 1).bit_length())
+    S, degree = _sparse_expanded(graph, r)
+    return _ProductPlan("sparse", S, degree, 62 - max(degree, 1).bit_length())
+
+
+def _step(plan: _ProductPlan, X: np.ndarray) -> np.ndarray:
+    """``A_r X`` on normalised limbs ``X`` of shape ``(n, L, m)``, normalised again."""
+    n, L, m = X.shape
+    if plan.kind == "sparse":
+        Y = (plan.matrix @ X.reshape(n, L * m)).reshape(n, L, m)
+        return _normalise(np.ascontiguousarray(Y, dtype=np.int64), plan.bits)
+    Y = X.sum(axis=0)[None, :, :] - X
+    if plan.matrix is not None:
+        Y -= (plan.matrix @ X.reshape(n, L * m)).reshape(n, L, m)
+    return _normalise(Y, plan.bits)
+
+
+def _limb_steps(graph: NetworkGraph, r: int, tmax: int, src: Sequence[int]) -> Iterator[tuple[int, np.ndarray, int]]:
+    """``(t, X, bits)`` for ``t = 0..tmax``: ``X`` the limbs ``(n, L, len(src))`` of ``A_r^t[:, src]``.
+
+    The arrays yielded are not copied: do not modify them.
+    """
+    plan = _product_plan(graph, r)
+    n, m = graph.n, len(src)
+    X = np.zeros((n, 1, m), dtype=np.int64)
+    X[list(src), 0, np.arange(m)] = 1
+    for t in range(tmax + 1):
+        yield t, X, plan.bits
+        if t == tmax:
+            break
+        X = _step(plan, X)
+
+
+def _limbs_needed(graph: NetworkGraph, r: int, tmax: int) -> int:
+    """An upper bound on the number of limbs of ``A_r^t``, ``t <= tmax`` (entries are at most ``degree^t``)."""
+    plan = _product_plan(graph, r)
+    bits_needed = tmax * math.log2(max(plan.degree, 1)) + 2
+    return int(math.ceil(bits_needed / plan.bits)) + 1
 
 
 # ------------------------------------------------------------ exact matrices
@@ -183,8 +271,8 @@ def iter_walk_counts(graph, r: int, tmax: int, *, sources: Sequence[int] | None 
 
     Yields one :class:`WalkCounts` per ``t``, the counts from each source in
     ``sources`` (default: every node, i.e. the whole matrix ``A_r^t``) to every
-    node.  Costs one sparse product per step and never overflows (see the
-    module docstring).
+    node.  Costs one sparse product per step (by ``A_r`` or, for a dense
+    ``G(r)``, by its complement) and never overflows (see the module docstring).
 
     Parameters
     ----------
@@ -220,20 +308,10 @@ def iter_walk_counts(graph, r: int, tmax: int, *, sources: Sequence[int] | None 
         src = tuple(range(graph.n))
     else:
         src = tuple(_check_node(graph, s, "source") for s in sources)
-    S, degree = _sparse_expanded(graph, r)
-    bits = 62 - max(degree, 1).bit_length()
-    n, m = graph.n, len(src)
-    X = np.zeros((n, 1, m), dtype=np.int64)
-    X[list(src), 0, np.arange(m)] = 1
-    for t in range(tmax + 1):
+    for t, X, bits in _limb_steps(graph, r, tmax, src):
         if t >= tmin:
             X.setflags(write=False)
             yield WalkCounts(t=t, r=r, sources=src, limbs=X, base_bits=bits)
-        if t == tmax:
-            break
-        L = X.shape[1]
-        Y = (S @ X.reshape(n, L * m)).reshape(n, L, m)
-        X = _normalise(np.ascontiguousarray(Y, dtype=np.int64), bits)
 
 
 def _last(graph, r: int, t: int, sources) -> WalkCounts:
