@@ -1,0 +1,131 @@
+"""Dense G(r) (complement products), limb-wise maxima and violating-pair counts, source blocks:
+all against exact fmpz_mat powers of the adjacency of G(r)."""
+from fractions import Fraction
+
+import flint
+import networkx as nx
+import numpy as np
+import pytest
+
+from netlqr_theory import walk_bounds
+from netlqr_theory.graphs import as_graph, cycle, grid, line, tree
+from netlqr_theory.walk_bounds import check_bound, walk_profile
+from netlqr_theory.walks import _product_plan, iter_walk_counts
+
+
+def adjacency(g, r):
+    D = g.dist
+    return ((D >= 1) & (D <= r)).astype(int)
+
+
+def exact_powers(g, r, tmax):
+    A = flint.fmpz_mat(adjacency(g, r).tolist())
+    P = flint.fmpz_mat(g.n, g.n, [int(i == j) for i in range(g.n) for j in range(g.n)])
+    out = [P]
+    for _ in range(tmax):
+        P = P * A
+        out.append(P)
+    return [[[int(M[i, j]) for j in range(g.n)] for i in range(g.n)] for M in out]
+
+
+def reference_profile(g, r, tmax, kmax):
+    """Per (t, d): the largest count over pairs at distance d, and the first (i, j) in row-major order."""
+    mats = exact_powers(g, r, tmax)
+    counts, wit = [], []
+    for M in mats:
+        rc, rw = [], []
+        for d in range(kmax + 1):
+            best, at = 0, None
+            for i in range(g.n):
+                for j in range(g.n):
+                    if g.dist[i, j] == d and (at is None or M[i][j] > best):
+                        best, at = M[i][j], (i, j)
+            rc.append(best)
+            rw.append(at)
+        counts.append(tuple(rc))
+        wit.append(tuple(rw))
+    return tuple(counts), tuple(wit), mats
+
+
+def two_components():
+    return as_graph(nx.disjoint_union(nx.path_graph(2), nx.cycle_graph(9)))
+
+
+CASES = [  # (graph, r, expected plan)
+    (grid(4, 5), 7, "complement"),     # r = diameter: complete
+    (grid(4, 5), 5, "complement"),     # complement with missing pairs
+    (grid(4, 5), 2, "sparse"),
+    (cycle(9), 4, "complement"),
+    (line(7), 6, "complement"),
+    (tree(2, 3), 5, "complement"),
+    (two_components(), 4, "complement"),   # complete on each component, nothing across
+    (two_components(), 1, "sparse"),
+]
+
+
+@pytest.mark.parametrize("g,r,kind", CASES)
+def test_counts_match_exact_powers(g, r, kind):
+    assert _product_plan(g, r).kind == kind
+    tmax = 18
+    mats = exact_powers(g, r, tmax)
+    limbs = 1
+    for w in iter_walk_counts(g, r, tmax):
+        assert w.to_object_array().tolist() == mats[w.t]
+        limbs = max(limbs, w.limbs.shape[1])
+    src = [g.n - 1, 0, 2]
+    for w in iter_walk_counts(g, r, tmax, sources=src, tmin=5):
+        for c, s in enumerate(src):
+            assert w.column(c) == [mats[w.t][i][s] for i in range(g.n)]
+    if kind == "complement" and g.n >= 20:
+        assert limbs >= 2               # the counts pass one limb: carries are exercised
+
+
+@pytest.mark.parametrize("g,r,kind", CASES)
+@pytest.mark.parametrize("block", [None, 3])
+def test_profile_and_violating_pairs_match_reference(g, r, kind, block, monkeypatch):
+    if block is not None:        # tiny source blocks: every block boundary is crossed
+        from netlqr_theory.walks import _limbs_needed
+        monkeypatch.setattr(walk_bounds, "_BLOCK_ELEMENTS", block * g.n * _limbs_needed(g, r, 14))
+        walk_bounds._distance_profile.cache_clear()
+        walk_bounds._VIOLATION_CACHE.clear()
+        assert len(walk_bounds._source_blocks(g, r, 14)) > 1
+    tmax, kmax = 14, 4
+    counts, wit, mats = reference_profile(g, r, tmax, kmax)
+    prof = walk_profile(g, r, tmax=tmax, kappamax=kmax)
+    assert prof.counts == counts and prof.witness == wit
+    # a bound violated almost everywhere: every violating pair is counted exactly
+    C, D, rho = Fraction(1), Fraction(3, 2), Fraction(1, 2)
+    for pairs in ("dist==kappa", "dist<=kappa"):
+        res = check_bound(g, r, C, D, rho, tmax=tmax, kappamax=kmax, pairs=pairs)
+        assert res.verdict == "violated"
+        for v in res.violations:
+            t, k, fl = v["t"], v["kappa"], v["floor"]
+            assert fl == (C * D ** t * rho ** k).__floor__()
+            near = (lambda d: d == k) if pairs == "dist==kappa" else (lambda d: d <= k)
+            n_ref = sum(1 for i in range(g.n) for j in range(g.n) if near(g.dist[i, j]) and mats[t][i][j] > fl)
+            assert v["n_pairs"] == n_ref
+    walk_bounds._distance_profile.cache_clear()
+    walk_bounds._VIOLATION_CACHE.clear()
+
+
+def test_count_above_decides_at_limb_boundaries():
+    bits = 5
+    values = [0, 31, 32, 33, 1023, 1024, 1025, 32 * 32 * 7 + 3]
+    L = 3
+    X = np.array([[[(v >> (bits * k)) & 31] for k in range(L)] for v in values], dtype=np.int64)
+    rows, cols = np.arange(len(values)), np.zeros(len(values), dtype=int)
+    for thr in [0, 30, 31, 32, 33, 1023, 1024, 1025, 7170, 7171, 2**15 - 1, 2**15, 2**40]:
+        assert walk_bounds._count_above(X, rows, cols, bits, thr) == sum(v > thr for v in values)
+    value, k = walk_bounds._lex_argmax(X, rows, cols, bits)
+    assert (value, k) == (max(values), values.index(max(values)))
+
+
+def test_complete_graph_closed_form_and_spectral_radius():
+    # G(r) for r >= diameter is K_n: A^t = ((n-1)^t - (-1)^t)/n J + (-1)^t I
+    g = grid(7, 7)
+    n, r = g.n, 12
+    for w in iter_walk_counts(g, r, 25, sources=[0, 24], tmin=20):
+        off = ((n - 1) ** w.t - (-1) ** w.t) // n
+        col = w.column(1)
+        assert col[24] == off + (-1) ** w.t and all(col[i] == off for i in range(n) if i != 24)
+    assert walk_bounds._spectral_radius(g, r) == pytest.approx(n - 1, rel=1e-12)
