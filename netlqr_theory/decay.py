@@ -179,8 +179,65 @@ def _ratio(num: float, den: float) -> float:
     return num / den
 
 
+def _ratios(num: np.ndarray, den: np.ndarray) -> np.ndarray:
+    """:func:`_ratio` elementwise."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(den > 0, num / np.where(den > 0, den, 1.0), math.inf)
+    return np.where(num == 0, 0.0, out)
+
+
+class _DistanceSegments:
+    """Column-wise reductions of an ``n x n`` array over the rows at each distance from the column's node.
+
+    ``reduce(X, np.maximum)[d, j] = max {X[i, j] : dist(i, j) = d}`` for ``d = 0..d_max``
+    (``-inf``/``+inf`` when no row is at that distance; unreachable rows are ignored), in
+    ``O(n^2)`` per call with one sort of the distances done up front.  ``cumulative`` reduces over
+    ``dist(i, j) <= d`` instead.
+    """
+
+    def __init__(self, D: np.ndarray, dmax: int) -> None:
+        n = D.shape[0]
+        self.n, self.dmax, self.D = n, dmax, D
+        Dc = np.where(np.isfinite(D), D, dmax + 1).astype(np.int64).T      # row j: distances from node j
+        self.order = np.argsort(Dc, axis=1, kind="stable")
+        Ds = np.take_along_axis(Dc, self.order, axis=1)
+        counts = np.zeros((n, dmax + 2), dtype=np.int64)
+        np.add.at(counts, (np.repeat(np.arange(n), n), Ds.ravel()), 1)
+        self.counts = counts[:, : dmax + 1].T                               # (d, j)
+        self._cum = np.cumsum(self.counts, axis=0) > 0                      # (d, j): a row within d
+        starts = np.zeros((n, dmax + 2), dtype=np.int64)
+        starts[:, 1:] = np.cumsum(counts, axis=1)[:, :-1]
+        self._nz = counts > 0                 # the unreachable class d_max + 1 included, so that
+        self._idx = (starts + (np.arange(n) * n)[:, None])[self._nz]    # every segment ends where the next starts
+
+    def has(self, d: int, cumulative: bool = False) -> np.ndarray:
+        """Columns with at least one row at distance ``d`` (``<= d`` when cumulative)."""
+        if d > self.dmax:
+            return np.zeros(self.n, dtype=bool)
+        return self._cum[d] if cumulative else self.counts[d] > 0
+
+    def reduce(self, X: np.ndarray, op: Any, cumulative: bool = False) -> np.ndarray:
+        fill = -np.inf if op is np.maximum else np.inf
+        Xs = np.take_along_axis(np.asarray(X, float).T, self.order, axis=1).ravel()
+        out = np.full((self.n, self.dmax + 2), fill)
+        if self._idx.size:
+            out[self._nz] = op.reduceat(Xs, self._idx)
+        out = out[:, : self.dmax + 1]
+        if cumulative:
+            out = op.accumulate(out, axis=1)
+        return out.T
+
+    def arg(self, X: np.ndarray, j: int, d: int, cumulative: bool, fn: Any) -> int:
+        """The first row ``i`` (in index order) attaining ``fn`` (``np.argmax``/``np.argmin``) of
+        ``X[i, j]`` over the rows at distance ``d`` (``<= d`` when cumulative) from ``j``."""
+        dist = self.D[:, j]
+        mask = (dist <= d) if cumulative else (dist == d)
+        fill = -np.inf if fn is np.argmax else np.inf
+        return int(fn(np.where(mask, X[:, j], fill)))
+
+
 def lemma1_check(system: Any, K: Any, *, t_max: int = 20, kappas: Sequence[int] | None = None,
-                 reading: str = "exact", certify: bool = True) -> Lemma1Check:
+                 reading: str = "exact", certify: bool = True, powers: Any = None) -> Lemma1Check:
     """Check the hypothesis of ``lem:conditionsForLQR1`` for ``t = 1..t_max``.
 
     For ``F = A - B K``, every ``t``, every ``kappa`` in ``kappas`` (default
@@ -200,6 +257,9 @@ def lemma1_check(system: Any, K: Any, *, t_max: int = 20, kappas: Sequence[int] 
     kappas : sequence of int, optional
     reading : {"exact", "within", "literal"}
     certify : bool
+    powers : iterable of ``(t, M_t, E_t)``, optional
+        The powers of ``A - B K`` as :func:`netlqr_theory.sed.closed_loop_powers` yields them
+        (with error bounds when ``certify``); computed when omitted.
 
     Returns
     -------
@@ -235,18 +295,19 @@ def lemma1_check(system: Any, K: Any, *, t_max: int = 20, kappas: Sequence[int] 
     if not kap:
         return Lemma1Check("holds", 0.0, 0.0, None, None, (), (), t_max, (), reading, certify,
                            "no pair (i, i') at kappa, kappa + 1 hops: the hypothesis holds vacuously")
-    masks = []
-    for k in kap:
-        Smask = (D == k) if reading == "exact" else (D <= k)
-        Pmask = (D == k + 1) if reading != "literal" else (D <= k + 1)
-        masks.append((k, Smask, Pmask))
+    seg = _DistanceSegments(D, dmax)
+    cum_s = reading != "exact"          # S = {dist(i, j) <= kappa}
+    cum_p = reading == "literal"        # P = {dist(i', j) <= kappa + 1}
     rho_t: list[float] = []
     rho_k = {k: 0.0 for k in kap}
     best_est = (-1.0, None)
     best_up = 0.0
     witness = None
     undecided = None
-    for t, M, E in closed_loop_powers(system.A, system.B, K, t_max, error_bounds=certify):
+    for t, M, E in powers if powers is not None else closed_loop_powers(system.A, system.B, K, t_max,
+                                                                         error_bounds=certify):
+        if t > t_max:
+            break
         if certify:
             est, lo, hi = block_norm_bounds(M, x, x, abs_error=E)
         else:
@@ -256,49 +317,55 @@ def lemma1_check(system: Any, K: Any, *, t_max: int = 20, kappas: Sequence[int] 
             lo = hi = est
         r_t = 0.0
         scale = 1e3 * np.finfo(float).eps * float(est.max())
-        for k, Smask, Pmask in masks:
-            colsP = Pmask.any(axis=0)
-            colsS = Smask.any(axis=0)
-            cols = colsP & colsS
+        # per (distance d, column j): extreme block norms over the rows i at distance d from j
+        est_max, est_min = seg.reduce(est, np.maximum, cum_p), seg.reduce(est, np.minimum, cum_s)
+        hi_max, hi_min = seg.reduce(hi, np.maximum, cum_p), seg.reduce(hi, np.minimum, cum_s)
+        lo_max, lo_min = seg.reduce(lo, np.maximum, cum_p), seg.reduce(lo, np.minimum, cum_s)
+        lo_max_s = seg.reduce(lo, np.maximum, True) if reading == "literal" else None
+        for k in kap:
+            cols = seg.has(k + 1, cum_p) & seg.has(k, cum_s)
             if not cols.any():
                 continue
-            num_est = np.where(Pmask, est, -np.inf).max(axis=0)
-            num_lo_arg = np.where(Pmask, lo, -np.inf).argmax(axis=0)
-            num_lo = lo[num_lo_arg, np.arange(n)]
-            num_hi = np.where(Pmask, hi, -np.inf).max(axis=0)
-            den_est = np.where(Smask, est, np.inf).min(axis=0)
-            den_hi_arg = np.where(Smask, hi, np.inf).argmin(axis=0)
-            den_hi = hi[den_hi_arg, np.arange(n)]
-            den_lo = np.where(Smask, lo, np.inf).min(axis=0)
-            for j in np.flatnonzero(cols):
-                r_est = _ratio(num_est[j], den_est[j])
-                r_up = _ratio(num_hi[j], den_lo[j])
-                r_t = max(r_t, r_est)
-                rho_k[k] = max(rho_k[k], float(r_est))
-                best_up = max(best_up, r_up)
-                if r_est > best_est[0]:
-                    ip = int(np.where(Pmask[:, j], est[:, j], -np.inf).argmax())
-                    ii = int(np.where(Smask[:, j], est[:, j], np.inf).argmin())
-                    best_est = (r_est, {"t": t, "kappa": k, "j": int(j), "i": ii, "i_prime": ip,
-                                        "norm_i": float(est[ii, j]), "norm_i_prime": float(est[ip, j])})
-                if witness is None:
-                    ip, ii = int(num_lo_arg[j]), int(den_hi_arg[j])
-                    certain = num_lo[j] > 0 and num_lo[j] >= den_hi[j]
-                    if reading == "literal" and not certain:
-                        # i' = i is allowed: any block provably non-zero within kappa violates
-                        blk = np.where(Smask[:, j], lo[:, j], -np.inf)
-                        if blk.max() > 0:
-                            ip = ii = int(blk.argmax())
-                            certain = True
-                    if certain:
-                        witness = {"t": t, "kappa": k, "j": int(j), "i": ii, "i_prime": ip,
-                                   "norm_i": float(est[ii, j]), "norm_i_prime": float(est[ip, j]),
-                                   "norm_i_bounds": [float(lo[ii, j]), float(hi[ii, j])],
-                                   "norm_i_prime_bounds": [float(lo[ip, j]), float(hi[ip, j])],
-                                   "certified": bool(certify),
-                                   "norm_i_at_rounding_level": bool(0 < est[ii, j] <= scale)}
-                    elif r_up >= 1 and undecided is None:
-                        undecided = {"t": t, "kappa": k, "j": int(j)}
+            js = np.flatnonzero(cols)
+            num_est, den_est = est_max[k + 1, js], est_min[k, js]
+            num_hi, den_lo = hi_max[k + 1, js], lo_min[k, js]
+            num_lo, den_hi = lo_max[k + 1, js], hi_min[k, js]
+            r_est = _ratios(num_est, den_est)
+            r_up = _ratios(num_hi, den_lo)
+            m_est = float(r_est.max())
+            r_t = max(r_t, m_est)
+            rho_k[k] = max(rho_k[k], m_est)
+            best_up = max(best_up, float(r_up.max()))
+            if m_est > best_est[0]:
+                j = int(js[int(np.argmax(r_est))])
+                ip, ii = seg.arg(est, j, k + 1, cum_p, np.argmax), seg.arg(est, j, k, cum_s, np.argmin)
+                best_est = (m_est, {"t": t, "kappa": k, "j": j, "i": ii, "i_prime": ip,
+                                    "norm_i": float(est[ii, j]), "norm_i_prime": float(est[ip, j])})
+            if witness is not None:
+                continue
+            certain = (num_lo > 0) & (num_lo >= den_hi)
+            literal = np.zeros_like(certain)
+            if reading == "literal":
+                # i' = i is allowed: any block provably non-zero within kappa violates
+                literal = ~certain & (lo_max_s[k, js] > 0)
+            hit = np.flatnonzero(certain | literal)
+            first = int(hit[0]) if hit.size else js.size
+            if undecided is None:
+                und = np.flatnonzero(r_up[:first] >= 1)
+                if und.size:
+                    undecided = {"t": t, "kappa": k, "j": int(js[int(und[0])])}
+            if hit.size:
+                j = int(js[first])
+                if certain[first]:
+                    ip, ii = seg.arg(lo, j, k + 1, cum_p, np.argmax), seg.arg(hi, j, k, cum_s, np.argmin)
+                else:
+                    ip = ii = seg.arg(lo, j, k, True, np.argmax)
+                witness = {"t": t, "kappa": k, "j": j, "i": ii, "i_prime": ip,
+                           "norm_i": float(est[ii, j]), "norm_i_prime": float(est[ip, j]),
+                           "norm_i_bounds": [float(lo[ii, j]), float(hi[ii, j])],
+                           "norm_i_prime_bounds": [float(lo[ip, j]), float(hi[ip, j])],
+                           "certified": bool(certify),
+                           "norm_i_at_rounding_level": bool(0 < est[ii, j] <= scale)}
         rho_t.append(float(r_t))
     rho = best_est[0] if best_est[0] >= 0 else 0.0
     if witness is not None:

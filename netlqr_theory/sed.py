@@ -600,24 +600,43 @@ def _matmul_error_factor(k: int) -> float:
     return 4.0 * (k + 4) * _U
 
 
-def closed_loop_error(A: np.ndarray, B: np.ndarray, K: np.ndarray, F: np.ndarray | None = None) -> np.ndarray:
+#: Largest ``A - B K`` (entries) whose rounding error :func:`closed_loop_error` encloses in ``arb`` balls
+#: by default; larger ones use the float bound (``method="fast"``), ``O(n^2)`` for ``B = I``.
+ARB_ERROR_MAX_ENTRIES = 40_000
+
+
+def closed_loop_error(A: np.ndarray, B: np.ndarray, K: np.ndarray, F: np.ndarray | None = None, *,
+                      method: str = "auto") -> np.ndarray:
     """Entrywise rigorous bound ``E >= |fl(A - B K) - (A - B K)|`` for float inputs ``A, B, K``.
 
-    The exact ``A - B K`` is enclosed in python-flint ``arb`` balls at 256 bits
-    (exact whenever the products fit, as with ``B = I``), and the distance of
-    each float entry to its ball is rounded up.
+    ``method="arb"``: the exact ``A - B K`` is enclosed in python-flint ``arb``
+    balls at 256 bits (exact whenever the products fit, as with ``B = I``), and
+    the distance of each float entry to its ball is rounded up.  ``"fast"``:
+    with ``P = fl(B K)`` (``P = K`` exactly when ``B`` is the identity),
+    ``|P - B K| <= gamma_k |B| |K| + k eta`` (Higham, *Accuracy and Stability of
+    Numerical Algorithms*, Sec. 3.5), and ``A - P = c + e``, ``F - c = d + f``
+    exactly by error-free transformations (``two_diff``), so
+    ``|F - (A - B K)| <= |d| + |f| + |e| + |P - B K|``, evaluated and rounded up.
+    ``"auto"`` (default): ``"arb"`` up to :data:`ARB_ERROR_MAX_ENTRIES` entries, else ``"fast"``.
 
     >>> import numpy as np
     >>> A = np.array([[0.1, 0.2], [0.3, 0.4]]); K = np.array([[0.3, 0.0], [0.0, 0.7]])
     >>> bool(closed_loop_error(A, np.eye(2), K).max() <= 1e-16)      # B = I: only the subtraction rounds
     True
+    >>> E = closed_loop_error(A, np.eye(2), K, method="fast")
+    >>> bool((E >= closed_loop_error(A, np.eye(2), K, method="arb")).all() and E.max() <= 1e-16)
+    True
     """
+    if method not in ("auto", "arb", "fast"):
+        raise InputError(f"method must be 'auto', 'arb' or 'fast', got {method!r}", culprit="method")
     A = np.asarray(A, float)
     B = np.asarray(B, float)
     K = np.asarray(K, float)
     F = A - B @ K if F is None else np.asarray(F, float)
     if not K.any():
         return np.zeros_like(F)                 # A - B 0 = A exactly
+    if method == "fast" or (method == "auto" and F.size > ARB_ERROR_MAX_ENTRIES):
+        return _closed_loop_error_fast(A, B, K, F)
     import flint
 
     with flint.ctx.workprec(256):
@@ -630,6 +649,35 @@ def closed_loop_error(A: np.ndarray, B: np.ndarray, K: np.ndarray, F: np.ndarray
                 e = Dm[i, j]
                 E[i, j] = 0.0 if (e.is_exact() and e.is_zero()) else _float_up(abs(e))
     return E
+
+
+def _two_diff(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``a - b = c + e`` exactly with ``c = fl(a - b)`` (Knuth's TwoSum; binary64, round to nearest, no overflow)."""
+    nb = -b
+    c = a + nb
+    bv = c - a
+    e = (a - (c - bv)) + (nb - bv)
+    return c, e
+
+
+def _closed_loop_error_fast(A: np.ndarray, B: np.ndarray, K: np.ndarray, F: np.ndarray) -> np.ndarray:
+    k = B.shape[1]
+    if B.shape[0] == B.shape[1] and np.array_equal(B, np.eye(k)):
+        P, EP, m = K, None, 0                    # B K = K exactly
+    else:
+        P = B @ K
+        # |fl(B K) - B K| <= gamma_k |B| |K| + k eta; the float product of the nonnegative |B| |K|
+        # underestimates the exact one by at most a factor (1 + gamma_k)
+        g = _matmul_error_factor(k)
+        EP = _up(g * (np.abs(B) @ np.abs(K)), 2 * g) + (k + 1) * _TINY
+        m = 1
+    c, e = _two_diff(A, P)
+    d, f = _two_diff(F, c)
+    W = np.abs(d) + np.abs(f) + np.abs(e)
+    if EP is not None:
+        W = W + EP
+    # three (four) additions of nonnegative terms, each with relative error <= u
+    return _up(W, 8 * _U * (3 + m))
 
 
 def closed_loop_powers(A: np.ndarray, B: np.ndarray, K: np.ndarray, t_max: int, *, error_bounds: bool = True
@@ -664,11 +712,13 @@ def closed_loop_powers(A: np.ndarray, B: np.ndarray, K: np.ndarray, t_max: int, 
     if isinstance(t_max, bool) or int(t_max) != t_max or t_max < 1:
         raise InputError(f"t_max must be a positive integer, got {t_max!r}", culprit="t_max")
     F = A - B @ K
+    sparse = _sparse_enough(F)
+    Fs = _csr(F) if sparse else F
     if not error_bounds:
         M = F.copy()
         yield 1, M, None
         for t in range(2, int(t_max) + 1):
-            M = F @ M
+            M = Fs @ M
             yield t, M, None
         return
     E1 = closed_loop_error(A, B, K, F)
@@ -680,17 +730,39 @@ def closed_loop_powers(A: np.ndarray, B: np.ndarray, K: np.ndarray, t_max: int, 
     has_e1 = bool(E1.any())
     # support of the exact powers: underflow can only occur inside it, so the absolute
     # slack for gradual underflow is added there and structural zeros stay exact
-    S1 = ((aF > 0) | (E1 > 0)).astype(float)
+    S1 = (aF > 0) | (E1 > 0)
     S = S1.copy()
+    full = bool(S.all())
+    if sparse:
+        aFs, S1s = _csr(aF), _csr(S1.astype(float))
+        E1s = _csr(E1) if has_e1 and _sparse_enough(E1) else E1
+    else:
+        aFs, S1s, E1s = aF, S1.astype(float), E1
     for t in range(2, int(t_max) + 1):
         aM = np.abs(M)
-        E_new = aF @ E + fk * (aF @ aM)
+        # |F^| E + gamma |F^| |M| = |F^| (E + gamma |M|); the extra rounding of the inner sum is
+        # covered by the inflation below (3 fk >> (k + 2) u)
+        E_new = np.asarray(aFs @ (E + fk * aM))
         if has_e1:
-            E_new = E_new + E1 @ E + E1 @ aM
-        S = ((S1 @ S) > 0).astype(float)
-        E = _up(E_new + (2 * k + 4) * _TINY * S, 3 * fk)
-        M = F @ M
+            E_new = E_new + np.asarray(E1s @ (E + aM))
+        if not full:
+            S = np.asarray(S1s @ S.astype(float)) > 0
+            full = bool(S.all())
+        slack = (2 * k + 4) * _TINY
+        E = _up(E_new + (slack if full else slack * S), 3 * fk)
+        M = np.asarray(Fs @ M)
         yield t, M, E
+
+
+def _sparse_enough(X: np.ndarray) -> bool:
+    """Whether products with ``X`` are cheaper in CSR form (fewer than 10% nonzeros, and large)."""
+    return X.ndim == 2 and X.shape[0] >= 200 and np.count_nonzero(X) < 0.1 * X.size
+
+
+def _csr(X: np.ndarray):
+    import scipy.sparse as sps
+
+    return sps.csr_matrix(X)
 
 
 # ------------------------------------------------------ controller matrices

@@ -299,3 +299,56 @@ def test_cycle_and_grid_examples():
         f = sed.sed_fit(optimal_controller(s).K, s.graph)
         assert f.decays and f.gamma < 0.6
     assert cycle(5).n == 5
+
+
+def _fmpq_mat(X):
+    import flint
+
+    X = np.asarray(X, float)
+    return flint.fmpq_mat(X.shape[0], X.shape[1], [flint.fmpq(*float(v).as_integer_ratio()) for v in X.ravel()])
+
+
+@given(nst.systems_with_controllers(r=1, max_agents=4), st.booleans(), st.integers(0, 2**32 - 1))
+@settings(max_examples=15)
+def test_fast_closed_loop_error_contains_the_exact_error(pair, general_B, seed):
+    """The float bound of |fl(A - BK) - (A - BK)| (used for large systems) against exact rationals."""
+    import flint
+
+    system, K = pair
+    B = system.B
+    if general_B:
+        B = B + 1e-3 * np.random.default_rng(seed).normal(size=B.shape)
+    F = system.A - B @ K
+    exact = _fmpq_mat(system.A) - _fmpq_mat(B) * _fmpq_mat(K)
+    for method in ("fast", "arb"):
+        E = sed.closed_loop_error(system.A, B, K, F, method=method)
+        for a in range(F.shape[0]):
+            for b in range(F.shape[1]):
+                assert abs(flint.fmpq(*float(F[a, b]).as_integer_ratio()) - exact[a, b]) \
+                    <= flint.fmpq(*float(E[a, b]).as_integer_ratio())
+    # the float bound is at most a few units of rounding of |A| + |B K| per entry
+    E = sed.closed_loop_error(system.A, B, K, F, method="fast")
+    assert (E <= 1e-13 * (np.abs(system.A) + np.abs(B) @ np.abs(K)) + 1e-300).all()
+
+
+def test_sparse_power_path_bounds_contain_the_exact_power():
+    """Large sparse closed loops take CSR products; the bounds still contain the exact powers (arb, 300 bits)."""
+    import flint
+
+    from netlqr_theory.examples import paper_system
+
+    s = paper_system("line", n=220)
+    rng = np.random.default_rng(3)
+    K = np.diag(0.1 * rng.random(s.n))                      # F = A - K stays sparse
+    assert sed._sparse_enough(s.A - K)
+    with flint.ctx.workprec(300):
+        exact1 = flint.arb_mat(s.A.tolist()) - flint.arb_mat(K.tolist())
+        P = exact1
+        dense = list(sed.closed_loop_powers(s.A, s.B, K, 4))
+        for t, M, E in dense:
+            if t > 1:
+                P = P * exact1
+            D = flint.arb_mat(M.tolist()) - P
+            for a in range(0, s.n, 7):
+                for b in range(max(0, a - 5), min(s.n, a + 6)):
+                    assert abs(D[a, b]).upper() <= flint.arb(float(E[a, b])), (t, a, b)
