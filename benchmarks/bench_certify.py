@@ -13,8 +13,8 @@ times
 * ``certified``: ``certify.certified_evaluation(system, K)``, which runs the same
   floating evaluation and then proves rho < 1 and encloses C(K) and grad C(K);
 
-and prints the ratios certified / uncertified (best of several repeats, same
-run) and the widths obtained: the relative width of the C(K) enclosure, the
+and prints the ratios certified / uncertified (best of 40 repeats at n = 121 and 7 at
+n = 441, the three timings interleaved round by round in the same run) and the widths obtained: the relative width of the C(K) enclosure, the
 spectral-norm radius of the grad C(K) ball next to ||grad C(K)||_2 (at K* the
 gradient is rounding noise, so only the radius is meaningful there), and the
 certified upper bound of rho next to the floating rho.  The per-system facts (lambda_min(Q),
@@ -32,12 +32,15 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import numpy as np  # noqa: E402
 
 
-def best_of(f, repeat: int) -> tuple[float, object]:
-    best, out = float("inf"), None
+def best_of_interleaved(fs, repeat: int) -> tuple[list[float], list[object]]:
+    """Best-of-``repeat`` times of each function, the functions run in turn in every round
+    (so that a change of machine load hits the baseline and the candidate alike)."""
+    best, out = [float("inf")] * len(fs), [None] * len(fs)
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = f()
-        best = min(best, time.perf_counter() - t0)
+        for i, f in enumerate(fs):
+            t0 = time.perf_counter()
+            out[i] = f()
+            best[i] = min(best[i], time.perf_counter() - t0)
     return best, out
 
 
@@ -57,7 +60,7 @@ def main() -> None:
               f"{'rho_upper':>10} {'rho_float':>10} {'C relw':>9} {'grad rad':>9} {'|grad|_2':>9} {'facts s':>8}")
     print(header)
     print("-" * len(header))
-    for side, repeat in ((11, 5), (21, 3)):
+    for side, repeat in ((11, 40), (21, 7)):
         system = paper_system("grid", n=side)
         t0 = time.perf_counter()
         system_facts(system)
@@ -67,9 +70,10 @@ def main() -> None:
         Kpath = system.K0 - 1e-3 * g0                # one gradient step with the paper's eta
         for name, K in (("K0", system.K0), ("K_path", Kpath), ("K*", opt.K)):
             evaluate(system, K)                      # warm up
-            t_u, ev = best_of(lambda: evaluate(system, K), repeat)
-            t_r, _ = best_of(lambda: evaluate(system, K).spectral_radius, repeat)
-            t_c, ce = best_of(lambda: certified_evaluation(system, K), repeat)
+            certified_evaluation(system, K)
+            (t_u, t_r, t_c), (ev, _, ce) = best_of_interleaved(
+                (lambda: evaluate(system, K), lambda: evaluate(system, K).spectral_radius,
+                 lambda: certified_evaluation(system, K)), repeat)
             gn = float(np.linalg.norm(ev.gradient, 2))
             rho_f = float(getattr(ev, "spectral_radius", float("nan")))
             print(f"{'grid':>6}{side}x{side:<2} {name:>6} {system.n:>4} {t_u:9.4f} {t_r:9.4f} {t_c:9.4f} "

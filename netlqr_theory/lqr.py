@@ -373,6 +373,17 @@ def evaluate(system: NetworkedSystem, K: Any) -> Evaluation:
     >>> bool(np.isclose(ev.cost, ev.cost_via_xi)), ev.residual_P < 1e-13, ev.spectral_radius < 1
     (True, True, True)
     """
+    return _evaluate(system, K)[0]
+
+
+def _evaluate(system: NetworkedSystem, K: Any) -> tuple[Evaluation, tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
+    """:func:`evaluate`, plus (eigh path; else None) the floating products its residuals were computed from.
+
+    ``(PF, FtPF, FXiFt)`` with ``PF = P @ F``, ``FtPF = F.T @ PF``, ``FXiFt = (F @ Xi) @ F.T``, each a
+    plain ``numpy`` matmul of exactly ``ev.P``, ``ev.closed_loop``, ``ev.Xi``; fresh arrays that the
+    evaluation does not keep.  :func:`netlqr_theory.certify.certified_evaluation` bounds their
+    rounding errors instead of recomputing them.
+    """
     K = _K(system, K)
     st = _structure(system)
     s = _solver(system, st, K)
@@ -385,9 +396,15 @@ def evaluate(system: NetworkedSystem, K: Any) -> Evaluation:
         Xi = mateqn._sym((s.V * t.xd) @ s.V.T if t.xd is not None else s.from_eigenbasis(t.Xt))
         E = t.Y @ s.V.T
         G = 2.0 * (_times_Xt(t.Y, t) @ s.V.T)
-        rP = mateqn.left_residual(F, P, M)
-        rX = mateqn.right_residual(F, Xi, system.Psi)
+        # mateqn.left_residual / right_residual, with their products kept for the certification
+        PF = P @ F
+        FtPF = F.T @ PF
+        FXiFt = (F @ Xi) @ F.T
+        rP = mateqn._rel(M + FtPF - P, P)
+        rX = mateqn._rel(system.Psi + FXiFt - Xi, Xi)
+        products = (PF, FtPF, FXiFt)
     else:
+        products = None
         P, rP = s.solve_with_residual(M, left=True)
         Xi, rX = s.solve_with_residual(system.Psi, left=False)
         rP = mateqn.left_residual(F, P, M) if rP is None else rP
@@ -398,7 +415,7 @@ def evaluate(system: NetworkedSystem, K: Any) -> Evaluation:
         E = st.R.left(K) - st.B.tleft(P @ F)
         G = 2.0 * (E @ Xi)
     rho = s.spectral_radius if s.method == "eigh" else None     # free on the eigh path, lazy otherwise
-    return Evaluation(K, F, P, Xi, c1, c2, E, G, rP, rX, s.method, rho)
+    return Evaluation(K, F, P, Xi, c1, c2, E, G, rP, rX, s.method, rho), products
 
 
 def lyapunov_pair_for(system: NetworkedSystem, K: Any) -> mateqn.LyapunovPair:

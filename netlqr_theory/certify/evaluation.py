@@ -395,9 +395,10 @@ def certified_evaluation(system: NetworkedSystem, K: Any, *, evaluation=None, ti
         return _undecided(K, "R is not proven positive semidefinite", math.nan)
     if evaluation is not None and not np.array_equal(evaluation.K, K):
         evaluation = None
+    products = None
     if evaluation is None:
         try:
-            evaluation = lqr.evaluate(system, K)
+            evaluation, products = lqr._evaluate(system, K)
         except UnstableControllerError as exc:
             rho_est = float(getattr(exc, "spectral_radius", math.nan))
             cert = certify_stability(closed_loop_midrad(system, K), estimate=rho_est)
@@ -410,7 +411,8 @@ def certified_evaluation(system: NetworkedSystem, K: Any, *, evaluation=None, ti
                       else f"floating rho(A - B K) = {rho_est:.6g} >= 1 and stability is undecided: {cert.reason}")
             return _undecided(K, reason, rho_est, cert.stable, cert.rho if cert.stable is False else None,
                               cost_est=math.inf)
-    return _certify(system, K, facts, evaluation.P, evaluation.Xi, _cheap_rho_estimate(evaluation), tight)
+    return _certify(system, K, facts, evaluation.P, evaluation.Xi, _cheap_rho_estimate(evaluation), tight,
+                    products=products, closed_loop=evaluation.closed_loop)
 
 
 def _cheap_rho_estimate(evaluation) -> float:
@@ -426,8 +428,17 @@ def _cheap_rho_estimate(evaluation) -> float:
 
 
 def _certify(system: NetworkedSystem, K: np.ndarray, facts: SystemFacts, P: np.ndarray, Xi: np.ndarray,
-             rho_est: float, tight: bool) -> CertifiedEvaluation:
+             rho_est: float, tight: bool, products=None, closed_loop: np.ndarray | None = None
+             ) -> CertifiedEvaluation:
+    """The certification proper.  ``products = (PF, FtPF, FXiFt)``: the floating residual products of the
+    evaluation (:func:`netlqr_theory.lqr._evaluate`), computed from ``P``, ``Xi`` and ``closed_loop``;
+    reused (their rounding errors bounded, not recomputed) when ``closed_loop`` is bit for bit the
+    center of the enclosure of ``F`` used here.  ``FtPF`` and ``FXiFt`` are overwritten."""
     F, RK = closed_loop_ball(system, K)
+    p_products = x_products = None
+    if products is not None and closed_loop is not None and np.array_equal(F.c, closed_loop):
+        p_products = (products[0], products[1])
+        x_products = (None, products[2])
     m_diag = None
     if RK is None:
         M = facts.Q
@@ -435,9 +446,11 @@ def _certify(system: NetworkedSystem, K: np.ndarray, facts: SystemFacts, P: np.n
     else:
         Kt = RK.T if RK.c is K else Ball.exact(K.T)      # R = I: K^T K (a syrk, exactly symmetric)
         KRK = Kt @ RK
-        M = (_add_diagonal(KRK, facts.q_diag) if facts.q_diag is not None else facts.Q + KRK).symmetric_part()
+        # (the center need not be symmetric: the residual is symmetrized after C is added)
+        M = _add_diagonal(KRK, facts.q_diag) if facts.q_diag is not None else facts.Q + KRK
     # P_K: its own certificate, lambda_min(M) >= lambda_min(Q) since K^T R K >= 0
-    cp = enclose_lyapunov(F, M, P, transpose_left=True, c_lower=facts.q_min.lo, tight=tight, c_diag=m_diag)
+    cp = enclose_lyapunov(F, M, P, transpose_left=True, c_lower=facts.q_min.lo, tight=tight, c_diag=m_diag,
+                          products=p_products)
     n = P.shape[0]
     use_arb = n <= ARB_MAX_N
     if cp.stable is None or (tight and use_arb):
@@ -461,7 +474,7 @@ def _certify(system: NetworkedSystem, K: np.ndarray, facts: SystemFacts, P: np.n
     # Xi_K, knowing rho(F) < 1
     psi_lo = facts.psi_min.lo if facts.psi_min.certified and facts.psi_min.lo > 0 else None
     cx = enclose_lyapunov(F, facts.Psi, Xi, transpose_left=False, c_lower=psi_lo, known_stable=True, tight=tight,
-                          c_diag=facts.psi_diag)
+                          c_diag=facts.psi_diag, products=x_products)
     if not cx.enclosure.certified or (tight and use_arb):
         cx2 = enclose_lyapunov(closed_loop_midrad(system, K), MidRad.exact(facts.Psi.c), Xi, transpose_left=False,
                                c_lower=psi_lo, known_stable=True, tight=tight, arb=use_arb)

@@ -243,7 +243,7 @@ class Ball:
     True
     """
 
-    __slots__ = ("c", "rad", "_absnorm", "_absbound", "sym")
+    __slots__ = ("c", "rad", "_absnorm", "_absbound", "sym", "_shape")
     __array_ufunc__ = None   # make ``ndarray @ Ball`` defer to Ball.__rmatmul__
 
     def __init__(self, c: np.ndarray, rad: float = 0.0, *, sym: bool = False) -> None:
@@ -253,6 +253,7 @@ class Ball:
         self._absbound: float | None = None     # a propagated (cheaper, looser) bound of || |c| ||_2
         #: the center is exactly symmetric (set only where that holds by construction or was checked)
         self.sym = sym
+        self._shape = None
 
     @classmethod
     def exact(cls, X: np.ndarray) -> "Ball":
@@ -264,7 +265,7 @@ class Ball:
 
     @property
     def shape(self) -> tuple[int, ...]:
-        return self.c.shape
+        return self.c.shape if self.c is not None else self._shape
 
     @property
     def T(self) -> "Ball":
@@ -369,14 +370,29 @@ def ball_matmul(a: Ball, b: Ball) -> Ball:
 
     ``||XY - fl(c_a c_b)|| <= gamma_k |||c_a||| |||c_b||| + |||c_a||| r_b + r_a |||c_b||| + r_a r_b + underflow``.
     """
-    k = a.c.shape[-1]
-    c = a.c @ b.c
+    return ball_product(a, b, a.c @ b.c)
+
+
+def ball_product(a: Ball, b: Ball, c: np.ndarray | None) -> Ball:
+    """The enclosure of :func:`ball_matmul` for a center ``c`` already computed as ``fl(a.c @ b.c)``.
+
+    ``c`` must be the result of one floating matrix product of exactly these operands
+    (any order of the inner products, as for :func:`ball_matmul`); it is not recomputed.
+    ``c = None`` gives a *ghost* ball (radius and ``| |``-norm bound only, no center), usable
+    only as an operand of a further :func:`ball_product` whose center is given.
+    """
+    k = a.shape[-1]
     na, nb = a.absbound(), b.absbound()
     g = gamma(k)
     rad = g * na * nb + na * b.rad + a.rad * nb + a.rad * b.rad
-    m = max(c.shape) if c.ndim == 2 else c.size
+    shape = a.shape[:-1] + b.shape[1:]          # of the product (vectors included)
+    m = max(shape) if shape else 1
     rad = inflate(rad + (k + 1) * m * REALMIN, 8)
-    out = Ball(c, rad)
+    if c is None:
+        out = Ball.__new__(Ball)
+        out.c, out.rad, out._absnorm, out.sym, out._shape = None, float(rad), None, False, shape
+    else:
+        out = Ball(c, rad)
     # |fl(c_a c_b)| <= (1 + gamma_k) |c_a| |c_b| + k eta
     out._absbound = inflate(na * nb * (1.0 + g) + (k + 1) * m * REALMIN, 4)
     return out
@@ -533,5 +549,5 @@ def shifted(S, t: float):
     return MidRad(c, r)
 
 
-__all__ = ["two_diff", "Ball", "as_ball", "ball_matmul", "abs_norm2_upper", "U", "ETA", "REALMIN", "gamma", "inflate", "deflate", "sum_upper", "nonneg_norm2_upper",
+__all__ = ["two_diff", "Ball", "as_ball", "ball_matmul", "ball_product", "abs_norm2_upper", "U", "ETA", "REALMIN", "gamma", "inflate", "deflate", "sum_upper", "nonneg_norm2_upper",
            "nonneg_norm2_lower_vec", "MidRad", "midrad_matmul", "matmul3", "certify_pd", "shifted"]

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..errors import InputError
 from .enclosure import Enclosure, add_down, add_up, div_up, mul_up
-from .fast import U, Ball, MidRad, as_ball, certify_pd, inflate, sum_upper
+from .fast import U, Ball, MidRad, as_ball, ball_product, certify_pd, inflate, sum_upper
 from .primitives import (_as_square, _min_eig, as_symmetric_midrad, lyapunov_operator, max_eigenvalue_upper,
                          solve_identity_lyapunov, stability_from_certificate)
 
@@ -106,7 +106,7 @@ class LyapunovCertificate:
 
 
 def _ball_residual(Fb: Ball, Cb: Ball, Xb: Ball, *, transpose_left: bool,
-                   c_diag: np.ndarray | None = None) -> tuple[Ball, Ball]:
+                   c_diag: np.ndarray | None = None, given=None) -> tuple[Ball, Ball]:
     """Norm-wise enclosures of ``Res = C - L(X~)`` (its symmetric part, exactly symmetric center) and of ``X~ F``
     (``F X~``), for a symmetric center ``Xb``.
 
@@ -116,8 +116,20 @@ def _ball_residual(Fb: Ball, Cb: Ball, Xb: Ball, *, transpose_left: bool,
     most ``u (|||a||| + |||b|||)``; with ``c_diag`` (``C`` exactly the diagonal matrix of
     ``c_diag``) only the diagonal is touched, the off-diagonal sums ``r + 0`` are exact and the
     rounding of the diagonal is a diagonal matrix of norm ``<= u max_i |fl(R_ii)|``.
+
+    ``given = (first, second)``: the two floating products already computed (``fl(X~ F)``
+    and ``fl(F^T fl(X~ F))``, or ``fl(F X~)`` and ``fl(fl(F X~) F^T)``), of exactly these
+    centers; ``first`` may be None (only its norm bounds enter).  ``second`` is overwritten.
     """
-    if transpose_left:
+    if given is not None:
+        first, second = given
+        if transpose_left:
+            prod = ball_product(Xb, Fb, first)
+            T = ball_product(Fb.T, prod, second)
+        else:
+            prod = ball_product(Fb, Xb, first)
+            T = ball_product(prod, Fb.T, second)
+    elif transpose_left:
         prod = Xb @ Fb             # X F
         T = Fb.T @ prod            # F^T X F
     else:
@@ -152,7 +164,7 @@ def _ball_residual(Fb: Ball, Cb: Ball, Xb: Ball, *, transpose_left: bool,
 
 def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower: float | None = None,
                      known_stable: bool = False, tight: bool = False, arb: bool = False,
-                     c_diag: np.ndarray | None = None) -> LyapunovCertificate:
+                     c_diag: np.ndarray | None = None, products=None) -> LyapunovCertificate:
     """Certify a floating center of ``X = C + F X F^T`` (``X = C + F^T X F`` if ``transpose_left``).
 
     Parameters
@@ -173,6 +185,10 @@ def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower:
     c_diag : ndarray, optional
         (Norm-wise path) the diagonal of ``C`` when ``C``'s center is exactly that diagonal
         matrix: the residual then adds it to the diagonal only.
+    products : (ndarray or None, ndarray), optional
+        (Norm-wise path) the floating products of the residual, already computed from exactly
+        ``center`` and ``F.c`` (see :func:`_ball_residual`); used only when ``center`` is exactly
+        symmetric (so that it is the center certified).  The second array is overwritten.
     """
     method = "fast-residual"
     if isinstance(F, MidRad):          # entrywise bounds throughout (tighter, one more product each)
@@ -190,6 +206,7 @@ def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower:
     X = np.asarray(center, dtype=float)
     if not np.array_equal(X, X.T):
         X = 0.5 * (X + X.T)        # exactly symmetric
+        products = None            # they were computed from the unsymmetrized center
     if not np.isfinite(X).all():
         return LyapunovCertificate(MatrixEnclosure.undecided(X, "non-finite floating solution", method),
                                    None, None, None, None, None, "non-finite floating solution")
@@ -198,7 +215,7 @@ def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower:
         LX, prod = lyapunov_operator(Fb, X, transpose_left=transpose_left)
         Res = (Cb - LX).symmetric_part()
     else:
-        Res, prod = _ball_residual(Fb, Cb, Xb, transpose_left=transpose_left, c_diag=c_diag)
+        Res, prod = _ball_residual(Fb, Cb, Xb, transpose_left=transpose_left, c_diag=c_diag, given=products)
     r = Res.norm2_upper()
     if arb:
         from .arb import arb_residual_norm
