@@ -534,6 +534,10 @@ class WalkProfile:
     graph : str
     r, tmax, kappamax : int
     pairs : str
+    minima : tuple of tuple or None
+        ``minima[t][kappa]``: the smallest count over the same pairs (``None``
+        without pairs); a bound below it is exceeded by all ``n_pairs[kappa]``
+        pairs, so violating pairs need no second pass over the counts.
     """
 
     counts: tuple
@@ -544,6 +548,7 @@ class WalkProfile:
     tmax: int
     kappamax: int
     pairs: str
+    minima: tuple | None = None
 
 
 #: Largest number of int64 limbs held per array (128 MB) when the sources are processed in blocks.
@@ -560,47 +565,65 @@ def _source_blocks(graph: NetworkGraph, r: int, tmax: int) -> list[tuple[int, in
     return [(c0, min(n, c0 + m)) for c0 in range(0, n, m)]
 
 
-def _block_classes(graph: NetworkGraph, c0: int, c1: int, kmax: int) -> list[tuple[np.ndarray, np.ndarray]]:
-    """``(rows, cols)`` of the pairs ``(i, c0 + col)`` at distance ``d``, ``d = 0..kmax``, in row-major order."""
-    sub = graph.dist[:, c0:c1]
-    out = []
-    for d in range(kmax + 1):
-        rows, cols = np.nonzero(sub == d)
-        out.append((rows, cols))
-    return out
+def _block_classes(graph: NetworkGraph, c0: int, c1: int, kmax: int) -> list[np.ndarray]:
+    """Flat positions ``i * m + col`` (``m = c1 - c0``, ascending) of the pairs ``(i, c0 + col)`` at distance
+    ``d``, ``d = 0..kmax``."""
+    flat = graph.dist[:, c0:c1].ravel()
+    return [np.flatnonzero(flat == d) for d in range(kmax + 1)]
 
 
-def _lex_argmax(X: np.ndarray, rows: np.ndarray, cols: np.ndarray, bits: int) -> tuple[int, int]:
-    """Largest count among the entries ``X[rows, :, cols]`` (normalised limbs) and its first position.
+def _lex_argmax(X: np.ndarray, idx: np.ndarray, bits: int) -> tuple[int, int]:
+    """Largest count among the entries ``idx`` of the limb-major counts ``X`` (``(L, n, m)``, normalised)
+    and its first position in ``idx``.
 
     Limbs are compared from the top one down (the counts are normalised, so
     the lexicographic order of the limbs is the order of the integers); only
     the entries tied so far are read again.
     """
+    value, pos, _ = _lex_extremes(X, idx, bits, minimum=False)
+    return value, pos
+
+
+def _lex_extremes(X: np.ndarray, idx: np.ndarray, bits: int,
+                  minimum: bool = True) -> tuple[int, int, int | None]:
+    """``(largest count, first position in idx attaining it, smallest count or None)``, as :func:`_lex_argmax`."""
     pos = None
     value = 0
-    for k in range(X.shape[1] - 1, -1, -1):
-        v = X[rows, k, cols]
+    lo = None                    # candidates for the minimum (None: the same entries as for the maximum)
+    low = 0 if minimum else None
+    for k in range(X.shape[0] - 1, -1, -1):
+        limb = X[k].reshape(-1)
+        v = limb.take(idx)
         mx = int(v.max())
         value |= mx << (bits * k)
+        if minimum:
+            w = v if lo is None else limb.take(lo)
+            mn = int(w.min())
+            low |= mn << (bits * k)
+            if lo is not None or mn != mx:         # the two searches part here
+                if lo is None:
+                    lo = idx
+                keep_lo = w == mn
+                if not keep_lo.all():
+                    lo = lo[keep_lo]
         keep = v == mx
         if not keep.all():
-            idx = np.flatnonzero(keep)
-            rows, cols = rows[idx], cols[idx]
-            pos = idx if pos is None else pos[idx]
-    return value, 0 if pos is None else int(pos[0])
+            sel = np.flatnonzero(keep)
+            idx = idx[sel]
+            pos = sel if pos is None else pos[sel]
+    return value, 0 if pos is None else int(pos[0]), low
 
 
-def _count_above(X: np.ndarray, rows: np.ndarray, cols: np.ndarray, bits: int, threshold: int) -> int:
-    """Number of entries ``X[rows, :, cols]`` (normalised limbs) whose count exceeds ``threshold >= 0``."""
-    L = X.shape[1]
+def _count_above(X: np.ndarray, idx: np.ndarray, bits: int, threshold: int) -> int:
+    """Number of entries ``idx`` of the limb-major counts ``X`` (normalised) exceeding ``threshold >= 0``."""
+    L = X.shape[0]
     if threshold >> (bits * L):
         return 0
     mask = (1 << bits) - 1
-    gt = np.zeros(rows.size, dtype=bool)
-    eq = np.ones(rows.size, dtype=bool)
+    gt = np.zeros(idx.size, dtype=bool)
+    eq = np.ones(idx.size, dtype=bool)
     for k in range(L - 1, -1, -1):
-        v = X[rows, k, cols]
+        v = X[k].reshape(-1).take(idx)
         f = (threshold >> (bits * k)) & mask
         gt |= eq & (v > f)
         eq &= v == f
@@ -622,24 +645,29 @@ def _distance_profile(graph: NetworkGraph, r: int, tmax: int, kappamax: int):
     n = graph.n
     K = kappamax + 1
     best: list[list] = [[None] * K for _ in range(tmax + 1)]
+    low: list[list] = [[None] * K for _ in range(tmax + 1)]
     npairs = [0] * K
     for c0, c1 in _source_blocks(graph, r, tmax):
         classes = _block_classes(graph, c0, c1, kappamax)
-        for d, (rows, _) in enumerate(classes):
-            npairs[d] += int(rows.size)
+        m = c1 - c0
+        for d, idx in enumerate(classes):
+            npairs[d] += int(idx.size)
         for t, X, bits in _limb_steps(graph, r, tmax, range(c0, c1)):
-            row = best[t]
-            for d, (rows, cols) in enumerate(classes):
-                if rows.size == 0:
+            row, lrow = best[t], low[t]
+            for d, idx in enumerate(classes):
+                if idx.size == 0:
                     continue
-                value, k = _lex_argmax(X, rows, cols, bits)
-                flat = int(rows[k]) * n + c0 + int(cols[k])
+                value, k, mn = _lex_extremes(X, idx, bits)
+                i, col = divmod(int(idx[k]), m)
+                flat = i * n + c0 + col
                 cur = row[d]
                 if cur is None or value > cur[0] or (value == cur[0] and flat < cur[1]):
                     row[d] = (value, flat)
+                if lrow[d] is None or mn < lrow[d]:
+                    lrow[d] = mn
     counts = tuple(tuple(0 if c is None else c[0] for c in row) for row in best)
     wit = tuple(tuple(None if c is None else divmod(c[1], n) for c in row) for row in best)
-    return counts, wit, tuple(npairs)
+    return counts, wit, tuple(npairs), tuple(tuple(lrow) for lrow in low)
 
 
 def walk_profile(graph, r: int, *, tmax: int = 20, kappamax: int = 20,
@@ -676,21 +704,25 @@ def walk_profile(graph, r: int, *, tmax: int = 20, kappamax: int = 20,
     _, tmax, kappamax = _check_range(0, tmax, kappamax)
     if isinstance(r, bool) or not isinstance(r, (int, np.integer)) or r < 0:
         raise InputError(f"r must be a non-negative integer, got {r!r}", culprit="r")
-    counts, wit, npairs = _distance_profile(graph, int(r), tmax, kappamax)
+    counts, wit, npairs, low = _distance_profile(graph, int(r), tmax, kappamax)
     if pairs == "dist<=kappa":
-        cum_c, cum_w = [], []
+        cum_c, cum_w, cum_l = [], [], []
         for t in range(tmax + 1):
-            best, at, rc, rw = 0, None, [], []
+            best, at, mn, rc, rw, rl = 0, None, None, [], [], []
             for k in range(kappamax + 1):
                 if wit[t][k] is not None and (at is None or counts[t][k] > best):
                     best, at = counts[t][k], wit[t][k]
+                if low[t][k] is not None and (mn is None or low[t][k] < mn):
+                    mn = low[t][k]
                 rc.append(best)
                 rw.append(at)
+                rl.append(mn)
             cum_c.append(tuple(rc))
             cum_w.append(tuple(rw))
-        counts, wit = tuple(cum_c), tuple(cum_w)
+            cum_l.append(tuple(rl))
+        counts, wit, low = tuple(cum_c), tuple(cum_w), tuple(cum_l)
         npairs = tuple(int(sum(npairs[: k + 1])) for k in range(kappamax + 1))
-    return WalkProfile(counts, wit, npairs, graph.describe(), int(r), tmax, kappamax, pairs)
+    return WalkProfile(counts, wit, npairs, graph.describe(), int(r), tmax, kappamax, pairs, low)
 
 
 _VIOLATION_CACHE: dict = {}
@@ -726,9 +758,8 @@ def _violating_pairs(graph: NetworkGraph, r: int, pairs: str, cells: dict, kappa
             classes = _block_classes(graph, c0, c1, dmax)
             for t, X, bits in _limb_steps(graph, r, tmax, range(c0, c1)):
                 for d, fl in need.get(t, ()):
-                    rows, cols = classes[d]
-                    if rows.size:
-                        found[(t, d, fl)] += _count_above(X, rows, cols, bits, fl)
+                    if classes[d].size:
+                        found[(t, d, fl)] += _count_above(X, classes[d], bits, fl)
         known.update(found)
     out = {}
     for (t, k), fl in cells.items():
@@ -821,14 +852,19 @@ def _decide(graph: NetworkGraph, prof: WalkProfile, bound: "_Bound", tmin: int,
                 n_undecided += 1
                 continue
             if mx > fl:
-                cells[(t, kappa)] = fl
+                low = None if prof.minima is None else prof.minima[t][kappa]
+                every = low is not None and low > fl       # even the smallest count exceeds the bound
+                if not every:
+                    cells[(t, kappa)] = fl
                 violations.append({"t": t, "kappa": kappa, "i": i, "j": j, "count": mx,
                                    "bound": bound.as_float(t, kappa), "floor": fl,
-                                   "dist": int(graph.dist[i, j]), "n_pairs": None})
-    if violations and count_pairs:
+                                   "dist": int(graph.dist[i, j]),
+                                   "n_pairs": prof.n_pairs[kappa] if (every and count_pairs) else None})
+    if cells and count_pairs:
         npairs = _violating_pairs(graph, prof.r, prof.pairs, cells, prof.kappamax)
         for v in violations:
-            v["n_pairs"] = npairs[(v["t"], v["kappa"])]
+            if (v["t"], v["kappa"]) in cells:
+                v["n_pairs"] = npairs[(v["t"], v["kappa"])]
     if violations:
         verdict = "violated"
     elif n_undecided:
@@ -1149,7 +1185,8 @@ def smallest_D(graph, r: int, C: Any, rho: Any, *, tmax: int = 20, kappamax: int
 
 def _truncate(prof: WalkProfile, tmax: int) -> WalkProfile:
     return WalkProfile(prof.counts[: tmax + 1], prof.witness[: tmax + 1], prof.n_pairs, prof.graph,
-                       prof.r, tmax, prof.kappamax, prof.pairs)
+                       prof.r, tmax, prof.kappamax, prof.pairs,
+                       None if prof.minima is None else prof.minima[: tmax + 1])
 
 
 def _same_number(a: Any, b: Any) -> bool:

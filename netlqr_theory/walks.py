@@ -122,26 +122,30 @@ def _product_plan(graph: NetworkGraph, r: int) -> _ProductPlan:
 
 
 def _step(plan: _ProductPlan, X: np.ndarray) -> np.ndarray:
-    """``A_r X`` on normalised limbs ``X`` of shape ``(n, L, m)``, normalised again."""
-    n, L, m = X.shape
+    """``A_r X`` on normalised limbs ``X`` of shape ``(L, n, m)``, normalised again."""
+    L, n, m = X.shape
     if plan.kind == "sparse":
-        Y = (plan.matrix @ X.reshape(n, L * m)).reshape(n, L, m)
-        return _normalise(np.ascontiguousarray(Y, dtype=np.int64), plan.bits)
-    Y = X.sum(axis=0)[None, :, :] - X
+        Y = np.empty((L, n, m), dtype=np.int64)
+        for k in range(L):
+            Y[k] = plan.matrix @ X[k]
+        return _normalise(Y, plan.bits)
+    Y = X.sum(axis=1)[:, None, :] - X
     if plan.matrix is not None:
-        Y -= (plan.matrix @ X.reshape(n, L * m)).reshape(n, L, m)
+        for k in range(L):
+            Y[k] -= plan.matrix @ X[k]
     return _normalise(Y, plan.bits)
 
 
 def _limb_steps(graph: NetworkGraph, r: int, tmax: int, src: Sequence[int]) -> Iterator[tuple[int, np.ndarray, int]]:
-    """``(t, X, bits)`` for ``t = 0..tmax``: ``X`` the limbs ``(n, L, len(src))`` of ``A_r^t[:, src]``.
+    """``(t, X, bits)`` for ``t = 0..tmax``: ``X`` the limbs of ``A_r^t[:, src]``, shape ``(L, n, len(src))``
+    (limb-major: each limb is one contiguous ``n x m`` array).
 
     The arrays yielded are not copied: do not modify them.
     """
     plan = _product_plan(graph, r)
     n, m = graph.n, len(src)
-    X = np.zeros((n, 1, m), dtype=np.int64)
-    X[list(src), 0, np.arange(m)] = 1
+    X = np.zeros((1, n, m), dtype=np.int64)
+    X[0, list(src), np.arange(m)] = 1
     for t in range(tmax + 1):
         yield t, X, plan.bits
         if t == tmax:
@@ -248,20 +252,25 @@ class WalkCounts:
 
 
 def _normalise(Y: np.ndarray, bits: int) -> np.ndarray:
-    """Carry propagation so that every limb lies in ``[0, 2**bits)``."""
+    """Carry propagation (in place) so that every limb of ``Y`` (shape ``(L, n, m)``) lies in ``[0, 2**bits)``.
+
+    Carries are floors (arithmetic shifts), so negative intermediate limbs are
+    fine as long as every count is non-negative; a limb is appended while the
+    top one carries.
+    """
     mask = (1 << bits) - 1
-    L = Y.shape[1]
+    L = Y.shape[0]
+    carry = np.empty(Y.shape[1:], dtype=np.int64)
     for k in range(L - 1):
-        carry = Y[:, k, :] >> bits
-        if carry.any():
-            Y[:, k, :] &= mask
-            Y[:, k + 1, :] += carry
-    top = Y[:, L - 1, :] >> bits
+        np.right_shift(Y[k], bits, out=carry)
+        np.bitwise_and(Y[k], mask, out=Y[k])
+        np.add(Y[k + 1], carry, out=Y[k + 1])
+    top = Y[L - 1] >> bits
     while top.any():
-        Y[:, L - 1, :] &= mask
-        Y = np.concatenate([Y, top[:, None, :]], axis=1)
+        Y[L - 1] &= mask
+        Y = np.concatenate([Y, top[None]], axis=0)
         L += 1
-        top = Y[:, L - 1, :] >> bits
+        top = Y[L - 1] >> bits
     return Y
 
 
@@ -310,8 +319,9 @@ def iter_walk_counts(graph, r: int, tmax: int, *, sources: Sequence[int] | None 
         src = tuple(_check_node(graph, s, "source") for s in sources)
     for t, X, bits in _limb_steps(graph, r, tmax, src):
         if t >= tmin:
-            X.setflags(write=False)
-            yield WalkCounts(t=t, r=r, sources=src, limbs=X, base_bits=bits)
+            limbs = np.moveaxis(X, 0, 1)          # (n, L, m) view of the limb-major array
+            limbs.setflags(write=False)
+            yield WalkCounts(t=t, r=r, sources=src, limbs=limbs, base_bits=bits)
 
 
 def _last(graph, r: int, t: int, sources) -> WalkCounts:

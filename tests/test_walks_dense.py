@@ -93,6 +93,12 @@ def test_profile_and_violating_pairs_match_reference(g, r, kind, block, monkeypa
     counts, wit, mats = reference_profile(g, r, tmax, kmax)
     prof = walk_profile(g, r, tmax=tmax, kappamax=kmax)
     assert prof.counts == counts and prof.witness == wit
+    for pairs in ("dist==kappa", "dist<=kappa"):
+        near = (lambda d, k: d == k) if pairs == "dist==kappa" else (lambda d, k: d <= k)
+        low = walk_profile(g, r, tmax=tmax, kappamax=kmax, pairs=pairs).minima
+        assert low == tuple(tuple(min((M[i][j] for i in range(g.n) for j in range(g.n) if near(g.dist[i, j], k)),
+                                      default=None) for k in range(kmax + 1)) for M in mats)
+    shortcut = passes = 0
     # a bound violated almost everywhere: every violating pair is counted exactly
     C, D, rho = Fraction(1), Fraction(3, 2), Fraction(1, 2)
     for pairs in ("dist==kappa", "dist<=kappa"):
@@ -104,6 +110,9 @@ def test_profile_and_violating_pairs_match_reference(g, r, kind, block, monkeypa
             near = (lambda d: d == k) if pairs == "dist==kappa" else (lambda d: d <= k)
             n_ref = sum(1 for i in range(g.n) for j in range(g.n) if near(g.dist[i, j]) and mats[t][i][j] > fl)
             assert v["n_pairs"] == n_ref
+            every = n_ref == sum(1 for i in range(g.n) for j in range(g.n) if near(g.dist[i, j]))
+            shortcut, passes = shortcut + every, passes + (not every)
+    assert shortcut and passes        # both routes: every pair (from the minima) and the counting pass
     walk_bounds._distance_profile.cache_clear()
     walk_bounds._VIOLATION_CACHE.clear()
 
@@ -112,12 +121,14 @@ def test_count_above_decides_at_limb_boundaries():
     bits = 5
     values = [0, 31, 32, 33, 1023, 1024, 1025, 32 * 32 * 7 + 3]
     L = 3
-    X = np.array([[[(v >> (bits * k)) & 31] for k in range(L)] for v in values], dtype=np.int64)
-    rows, cols = np.arange(len(values)), np.zeros(len(values), dtype=int)
+    X = np.array([[[(v >> (bits * k)) & 31] for v in values] for k in range(L)], dtype=np.int64)  # (L, n, 1)
+    idx = np.arange(len(values))
     for thr in [0, 30, 31, 32, 33, 1023, 1024, 1025, 7170, 7171, 2**15 - 1, 2**15, 2**40]:
-        assert walk_bounds._count_above(X, rows, cols, bits, thr) == sum(v > thr for v in values)
-    value, k = walk_bounds._lex_argmax(X, rows, cols, bits)
-    assert (value, k) == (max(values), values.index(max(values)))
+        assert walk_bounds._count_above(X, idx, bits, thr) == sum(v > thr for v in values)
+    value, k, low = walk_bounds._lex_extremes(X, idx, bits)
+    assert (value, k, low) == (max(values), values.index(max(values)), min(values))
+    sub = idx[[1, 3, 4, 6]]
+    assert walk_bounds._lex_extremes(X, sub, bits) == (1025, 3, 31)
 
 
 def test_complete_graph_closed_form_and_spectral_radius():
