@@ -376,11 +376,12 @@ def evaluate(system: NetworkedSystem, K: Any) -> Evaluation:
     return _evaluate(system, K)[0]
 
 
-def _evaluate(system: NetworkedSystem, K: Any) -> tuple[Evaluation, tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
+def _evaluate(system: NetworkedSystem, K: Any) -> tuple[Evaluation, tuple[np.ndarray, ...] | None]:
     """:func:`evaluate`, plus (eigh path; else None) the floating products its residuals were computed from.
 
-    ``(PF, FtPF, FXiFt)`` with ``PF = P @ F``, ``FtPF = F.T @ PF``, ``FXiFt = (F @ Xi) @ F.T``, each a
-    plain ``numpy`` matmul of exactly ``ev.P``, ``ev.closed_loop``, ``ev.Xi``; fresh arrays that the
+    ``(PF, FtPF, FXiFt, M)`` with ``PF = P @ F``, ``FtPF = F.T @ PF``, ``FXiFt = (F @ Xi) @ F.T``, each a
+    plain ``numpy`` matmul of exactly ``ev.P``, ``ev.closed_loop``, ``ev.Xi``, and
+    ``M = Q + K.T @ (R K)`` (``R K`` is ``K`` itself when ``R = I``); fresh arrays that the
     evaluation does not keep.  :func:`netlqr_theory.certify.certified_evaluation` bounds their
     rounding errors instead of recomputing them.
     """
@@ -402,7 +403,7 @@ def _evaluate(system: NetworkedSystem, K: Any) -> tuple[Evaluation, tuple[np.nda
         FXiFt = (F @ Xi) @ F.T
         rP = mateqn._rel(M + FtPF - P, P)
         rX = mateqn._rel(system.Psi + FXiFt - Xi, Xi)
-        products = (PF, FtPF, FXiFt)
+        products = (PF, FtPF, FXiFt, M)
     else:
         products = None
         P, rP = s.solve_with_residual(M, left=True)

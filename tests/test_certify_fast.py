@@ -164,8 +164,9 @@ def test_certified_evaluation_with_reused_products_contains_arb_reference(kind, 
 def test_residual_products_of_evaluate_are_the_plain_products():
     system = paper_system("grid", n=3)
     K = lqr.optimal_controller(system).K
-    ev, (PF, FtPF, FXiFt) = lqr._evaluate(system, K)
+    ev, (PF, FtPF, FXiFt, M) = lqr._evaluate(system, K)
     F = ev.closed_loop
+    assert np.array_equal(M, system.Q + K.T @ K)          # R = I
     assert np.array_equal(PF, ev.P @ F)
     assert np.array_equal(FtPF, F.T @ (ev.P @ F))
     assert np.array_equal(FXiFt, (F @ ev.Xi) @ F.T)

@@ -44,7 +44,8 @@ import numpy as np
 from ..errors import UnstableControllerError
 from ..system import NetworkedSystem, as_matrix
 from .enclosure import Enclosure, add_down, add_up, div_down, div_up, mul_down, mul_up, sqrt_down, sqrt_up
-from .fast import REALMIN, U, Ball, MidRad, abs_norm2_upper, as_ball, certify_pd, deflate, inflate, sum_upper, two_diff
+from .fast import (REALMIN, U, Ball, MidRad, abs_norm2_upper, as_ball, ball_product, certify_pd, deflate, inflate,
+                   sum_upper, two_diff)
 from .arb import ARB_MAX_N
 from .lyapunov import MatrixEnclosure, enclose_lyapunov, trace_product_enclosure
 from .primitives import _min_eig, certify_stability, max_eigenvalue_upper
@@ -323,15 +324,21 @@ def _norm_ball_enclosure(center: np.ndarray, rad2: float, method: str) -> Enclos
                                  estimate=math.sqrt(ss), method=method)
 
 
-def _add_diagonal(X: Ball, d: np.ndarray) -> Ball:
+def _add_diagonal(X: Ball, d: np.ndarray, *, center: np.ndarray | None = None) -> Ball:
     """Enclosure of ``X + diag(d)`` for exact ``d``, updating the (fresh, owned) center of ``X`` in place.
 
-    Only the diagonal is rounded: a diagonal error matrix of norm ``<= u max_i |fl(c_ii + d_i)|``.
+    Only the diagonal is rounded: a diagonal error matrix of norm ``<= u max_i |fl(c_ii + d_i)|``
+    (off the diagonal ``c_ij + 0`` is exact).  ``center``: the sum ``fl(X.c + diag(d))`` already
+    computed (entrywise, by any code), ``X`` may then be a ghost ball.
     """
-    c = X.c
-    idx = np.diag_indices(c.shape[0])
-    new = c[idx] + d
-    c[idx] = new
+    if center is not None:
+        c = center
+        new = np.diagonal(c)
+    else:
+        c = X.c
+        idx = np.diag_indices(c.shape[0])
+        new = c[idx] + d
+        c[idx] = new
     dmax = float(np.abs(d).max()) if d.size else 0.0
     rad = X.rad + U * (float(np.abs(new).max()) if new.size else 0.0)
     out = Ball(c, inflate(rad, 3), sym=X.sym)
@@ -445,9 +452,13 @@ def _certify(system: NetworkedSystem, K: np.ndarray, facts: SystemFacts, P: np.n
         m_diag = facts.q_diag
     else:
         Kt = RK.T if RK.c is K else Ball.exact(K.T)      # R = I: K^T K (a syrk, exactly symmetric)
-        KRK = Kt @ RK
         # (the center need not be symmetric: the residual is symmetrized after C is added)
-        M = _add_diagonal(KRK, facts.q_diag) if facts.q_diag is not None else facts.Q + KRK
+        if facts.q_diag is not None and p_products is not None and facts.R.kind == "identity":
+            # the evaluation's M = fl(Q + fl(K^T K)): bound the product (not recomputed), then the diagonal sum
+            M = _add_diagonal(ball_product(Kt, RK, None), facts.q_diag, center=products[3])
+        else:
+            KRK = Kt @ RK
+            M = _add_diagonal(KRK, facts.q_diag) if facts.q_diag is not None else facts.Q + KRK
     # P_K: its own certificate, lambda_min(M) >= lambda_min(Q) since K^T R K >= 0
     cp = enclose_lyapunov(F, M, P, transpose_left=True, c_lower=facts.q_min.lo, tight=tight, c_diag=m_diag,
                           products=p_products)

@@ -494,10 +494,13 @@ def certify_pd(S, *, scale: bool = True) -> tuple[bool, str | None]:
         return True, None
     if not (getattr(S, "sym", False) or np.array_equal(c, c.T)):
         return False, "center matrix is not exactly symmetric"
-    if not np.all(np.isfinite(c)):
+    # a finite bound of || |c| ||_2 (sums of |c_ij|) already shows every entry finite
+    known_finite = isinstance(S, Ball) and S._absnorm is not None and math.isfinite(S._absnorm)
+    if not (known_finite or np.isfinite(c).all()):
         return False, "non-finite entries"
-    diag = np.diag(c).copy()
-    if scale and np.all(diag > 0) and float(diag.max()) <= 16.0 * float(diag.min()):
+    diag = c.diagonal()
+    dmin, dmax = float(diag.min()), float(diag.max())
+    if scale and dmin > 0 and dmax <= 16.0 * dmin:
         scale = False                  # a well-scaled diagonal gains nothing from scaling
     if scale:
         d = _power_of_two_scaling(diag)
@@ -512,21 +515,23 @@ def certify_pd(S, *, scale: bool = True) -> tuple[bool, str | None]:
             rho = float(inflate(S.rad * float(d.max()) ** 2, 2)) if S.rad else 0.0
         else:
             rho = 0.0 if S.is_exact else nonneg_norm2_upper(inflate(S.r * d[:, None] * d[None, :], 2))
+        dg = cs.diagonal()
+        dmin, dmax = float(dg.min()), float(dg.max())
     else:
         cs = c
         rho = S.radius_norm2_upper()
-    dg = np.diag(cs)
-    if not np.all(dg > 0):
+        dg = diag
+    if not dmin > 0:
         return False, "a diagonal entry is not positive"
     tr = float(inflate(float(np.sum(dg)), n))
     g = gamma(n + 2)
-    under = 4.0 * n * (2.0 * (n + 1) + float(dg.max())) * ETA
+    under = 4.0 * n * (2.0 * (n + 1) + dmax) * ETA
     shift = float(inflate(2.0 * g * tr + rho + under + REALMIN, 4))
-    At = cs.copy()
-    idx = np.diag_indices(n)
-    At[idx] = np.nextafter(dg - shift, -np.inf)
-    if not np.all(At[idx] > 0):
+    shifted_diag = np.nextafter(dg - shift, -np.inf)
+    if not shifted_diag.min() > 0:
         return False, "the verification shift exceeds a diagonal entry (ill-conditioned or not positive definite)"
+    At = cs.copy()
+    At[np.diag_indices(n)] = shifted_diag
     _, info = lapack.dpotrf(At, lower=1, clean=0, overwrite_a=1)
     if info != 0:
         return False, "Cholesky factorization of the shifted matrix failed (not proven positive definite)"

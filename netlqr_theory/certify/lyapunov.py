@@ -204,13 +204,18 @@ def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower:
         Fb = as_ball(F)
         Cb = as_ball(C)
     X = np.asarray(center, dtype=float)
-    if not np.array_equal(X, X.T):
-        X = 0.5 * (X + X.T)        # exactly symmetric
-        products = None            # they were computed from the unsymmetrized center
-    if not np.isfinite(X).all():
+    Xb = Ball(X, 0.0)                  # one ball: its | |-norm is computed once and reused
+    # one sequential pass first (the | |-norm bound: finite exactly when every entry is), then the
+    # symmetry test on data now in cache
+    if not math.isfinite(Xb.absnorm()):
         return LyapunovCertificate(MatrixEnclosure.undecided(X, "non-finite floating solution", method),
                                    None, None, None, None, None, "non-finite floating solution")
-    Xb = Ball(X, 0.0, sym=True)        # one ball: its | |-norm is computed once and reused
+    if np.array_equal(X, X.T):
+        Xb.sym = True
+    else:
+        X = 0.5 * (X + X.T)            # exactly symmetric
+        products = None                # they were computed from the unsymmetrized center
+        Xb = Ball(X, 0.0, sym=True)
     if isinstance(Fb, MidRad):
         LX, prod = lyapunov_operator(Fb, X, transpose_left=transpose_left)
         Res = (Cb - LX).symmetric_part()
