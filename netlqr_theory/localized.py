@@ -49,7 +49,25 @@ EIGENVECTOR_CONDITION_LIMIT = 1e6
 #: Largest accepted relative Lyapunov residual of the spectral solution.
 RESIDUAL_LIMIT = 1e-9
 #: Source agents processed together in the batched neighbourhood products.
-CHUNK = 8
+CHUNK = 6
+
+
+_GEEV_LWORK: dict[int, int] = {}
+
+
+def _lapack():
+    from scipy.linalg import lapack
+
+    return lapack
+
+
+def _geev_lwork(d: int) -> int:
+    """Optimal workspace of ``dgeev`` (right eigenvectors only) for order ``d`` (queried once)."""
+    lw = _GEEV_LWORK.get(d)
+    if lw is None:
+        q = _lapack().dgeev_lwork(d, compute_vl=0, compute_vr=1)
+        lw = _GEEV_LWORK[d] = max(int(q[0]), 4 * d, 1)
+    return lw
 
 
 def _check_range(value: Any, name: str) -> float:
@@ -141,29 +159,32 @@ class _RealEigenbasis:
             self.lamR, self.lamC = lam, np.zeros(0, complex)
             self.method, self.condition = "eigh", 1.0
         else:
-            lam, Vc = np.linalg.eig(F)
-            im = np.imag(lam)
-            re, up = im == 0, im > 0
-            self.lamR = np.real(lam[re])
-            self.lamC = lam[up]
-            dR, c = self.lamR.size, self.lamC.size
-            V = np.empty((d, d))
+            # LAPACK's real form directly: a conjugate pair is two adjacent columns [Re v, Im v] of VR,
+            # the one with the positive imaginary part first -- the layout of this basis
+            wr, wi, _, VR, info = _lapack().dgeev(F, compute_vl=0, compute_vr=1, lwork=_geev_lwork(d))
             cond = float("inf")
             W = None
-            if dR + 2 * c == d:                    # conjugate pairs complete (always, for a real F)
-                V[:, :dR] = np.real(Vc[:, re])
-                Vu = Vc[:, up]
-                V[:, dR::2] = np.real(Vu)
-                V[:, dR + 1::2] = np.imag(Vu)
-                try:
-                    W = np.linalg.inv(V)
-                    cond = float(np.linalg.norm(V) * np.linalg.norm(W) / max(d, 1))
-                except np.linalg.LinAlgError:
-                    W = None
+            if info == 0:
+                re = np.flatnonzero(wi == 0)
+                up = np.flatnonzero(wi > 0)
+                self.lamR = wr[re]
+                self.lamC = wr[up] + 1j * wi[up]
+                dR, c = re.size, up.size
+                V = VR[:, np.concatenate([re, np.stack([up, up + 1], axis=1).ravel()])]
+                if dR + 2 * c == d and np.all(wi[up + 1] == -wi[up]):
+                    try:
+                        W = np.linalg.inv(V)
+                        cond = float(np.linalg.norm(V) * np.linalg.norm(W) / max(d, 1))
+                    except np.linalg.LinAlgError:
+                        W = None
+            else:                                  # no convergence: eigenvalues only, reference path
+                lam = np.linalg.eigvals(F)
+                self.lamR, self.lamC = np.abs(lam), np.zeros(0, complex)
+                V = np.full((d, d), np.nan)
             if W is None or not np.isfinite(cond):
                 W, cond = np.full((d, d), np.nan), float("inf")
             self.V, self.W = V, W
-            self.method = "eig" if c == 0 else "eig-complex"
+            self.method = "eig" if self.lamC.size == 0 else "eig-complex"
             self.condition = cond
         self.dR, self.c = self.lamR.size, self.lamC.size
         mags = np.concatenate([np.abs(self.lamR), np.abs(self.lamC)])
@@ -203,26 +224,40 @@ class _RealEigenbasis:
         dR, c = self.dR, self.c
         if c == 0:
             return np.multiply(C, self._Gbulk, out=C) if overwrite else C * self._Gbulk
-        if not C.flags.c_contiguous:
-            C, overwrite = np.ascontiguousarray(C), True
+        col, rowT = self.strips(np.ascontiguousarray(C[..., :, dR:]),
+                                np.ascontiguousarray(np.swapaxes(C[..., dR:, :dR], -1, -2)), conj)
+        T = np.multiply(C, self._Gbulk, out=C if overwrite else None)
+        T[..., :, dR:] = col
+        T[..., dR:, :dR] = np.swapaxes(rowT, -1, -2)
+        return T
+
+    def strips(self, col: np.ndarray, rowT: np.ndarray, conj: bool = False, *,
+               out: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The pair columns and pair rows of the solution from those of ``C`` (see :meth:`_solve`).
+
+        ``col = C[..., :, dR:]`` (every row, pair columns) and ``rowT`` the transpose of
+        ``C[..., dR:, :dR]`` (pair rows, real columns), both C-contiguous; returns the same
+        two strips of the solution (the second one in place of ``rowT``; the first one in
+        ``out`` if given).  The rest of the solution is ``C o G`` entrywise.
+        """
+        dR = self.dR
         g, g1, g2c = self._g, self._g1, self._g2c
         if conj:
             g, g1, g2c = np.conj(g), np.conj(g1), np.conj(g2c)
-        rs = C[..., :dR, dR:].view(np.complex128) * g                    # real rows, pair columns
-        sr = np.ascontiguousarray(np.swapaxes(C[..., dR:, :dR], -1, -2)).view(np.complex128)
-        sr *= g                                                           # (pair rows, real columns)^T
-        pp = C[..., dR:, dR:].view(np.complex128)                         # (2c, c): rows A_1, B_1, ...
-        cA, cB = pp[..., 0::2, :], pp[..., 1::2, :]
+        cv = col.view(np.complex128)                                     # (..., d, c)
+        if out is None:
+            out = np.empty_like(col)
+        ov = out.view(np.complex128)
+        np.multiply(cv[..., :dR, :], g, out=ov[..., :dR, :])              # real rows, pair columns
+        cA, cB = cv[..., dR::2, :], cv[..., dR + 1::2, :]                 # pair rows A_p, B_p
         icB = 1j * cB
         s = (cA + icB) * g1
         t = (cA - icB) * g2c
-        T = np.multiply(C, self._Gbulk, out=C if overwrite else None)
-        T[..., :dR, dR:].view(np.complex128)[...] = rs
-        T[..., dR:, :dR] = np.swapaxes(sr.view(np.float64), -1, -2)
-        Tpp = T[..., dR:, dR:].view(np.complex128)
-        Tpp[..., 0::2, :] = 0.5 * (s + t)
-        Tpp[..., 1::2, :] = 0.5j * (t - s)
-        return T
+        ov[..., dR::2, :] = 0.5 * (s + t)
+        ov[..., dR + 1::2, :] = 0.5j * (t - s)
+        rv = rowT.view(np.complex128)                                     # (pair rows, real columns)^T
+        rv *= g
+        return out, rowT
 
     def times_D(self, Y: np.ndarray) -> np.ndarray:
         """``D Y``."""
@@ -239,6 +274,29 @@ class _RealEigenbasis:
 
 def _sym(X: np.ndarray) -> np.ndarray:
     return 0.5 * (X + X.T)
+
+
+class _Workspace:
+    """Per-thread scratch arrays reused across calls.
+
+    The large temporaries of one evaluation (hundreds of kB to MB) would otherwise
+    be fresh allocations each time, which the allocator maps and unmaps: measured
+    about 1500 page faults per call at ``n = 121``.
+    """
+
+    __slots__ = ("_bufs",)
+
+    def __init__(self) -> None:
+        self._bufs: dict[str, np.ndarray] = {}
+
+    def get(self, name: str, shape: tuple[int, ...]) -> np.ndarray:
+        size = 1
+        for s in shape:
+            size *= int(s)
+        b = self._bufs.get(name)
+        if b is None or b.size < size:
+            b = self._bufs[name] = np.empty(max(size, 1))
+        return b[:size].reshape(shape)
 
 
 class LocalizedGradient:
@@ -397,28 +455,51 @@ class LocalizedGradient:
         plan = self._plan
         V = eb.V
         d = V.shape[0]
-        Gam = K @ V
-        Y = np.concatenate([V[plan.Ix], Gam[plan.Iu]], axis=1)             # (n, m, d)
-        OmY = plan.om[:, :, None] * Y if plan.om is not None else np.matmul(plan.Om, Y)
-        YT = np.ascontiguousarray(Y.transpose(0, 2, 1))                   # (n, d, m)
-        bufs = getattr(self._tls, "bufs", None)
-        if bufs is None or bufs[0].shape[1] != d:
-            bufs = (np.empty((CHUNK, d, d)), np.empty((plan.slots, d)), np.empty((plan.slots, d)), np.empty((d, d)))
-            self._tls.bufs = bufs
-        Xb, Wg, Ob, carry = bufs
-        np.take(np.ascontiguousarray(Wt), plan.rows, axis=0, out=Wg)        # every end's receiving rows of W^T
-        carry[:] = 0.0
+        ns, mq = plan.Ix.shape
+        m = mq + plan.Iu.shape[1]
+        ws = getattr(self._tls, "ws", None)
+        if ws is None:
+            ws = self._tls.ws = _Workspace()
+        # the rank-m factors Y_j = [V[supp Q_j]; (K V)[u_j]] and Om_j Y_j of every source
+        Y = ws.get("Y", (ns, m, d))
+        np.take(V, plan.Ix, axis=0, out=Y[:, :mq], mode="clip")
+        np.take(K @ V, plan.Iu, axis=0, out=Y[:, mq:], mode="clip")
+        OmY = ws.get("OmY", (ns, m, d))
+        if plan.om is not None:
+            np.multiply(plan.om[:, :, None], Y, out=OmY)
+        else:
+            np.matmul(plan.Om, Y, out=OmY)
+        YT = Y.transpose(0, 2, 1)                                          # (ns, d, m), a view BLAS takes as is
+        Wg = ws.get("Wg", (plan.slots, d))                                 # every end's receiving rows of W^T
+        np.take(np.ascontiguousarray(Wt), plan.rows, axis=0, out=Wg, mode="clip")
+        Ob = ws.get("Ob", (plan.slots, d))
+        Xb = ws.get("X", (CHUNK, d, d))
+        carry = ws.get("carry", (d, d))
+        dR, c, G = eb.dR, eb.c, eb._Gbulk
+        if c:
+            # the complex-pair strips of every G(X^j), from the rank-m factors, in one batch
+            col = np.matmul(YT, OmY[:, :, dR:], out=ws.get("col", (ns, d, 2 * c)))
+            rowT = np.matmul(OmY[:, :, :dR].transpose(0, 2, 1), Y[:, :, dR:], out=ws.get("rowT", (ns, dR, 2 * c)))
+            colS, rowST = eb.strips(col, rowT, out=ws.get("colS", (ns, d, 2 * c)))
+            rowS = np.swapaxes(rowST, -1, -2)
+        carry[...] = 0.0
         for start, stop, groups in plan.chunks:
             nb = stop - start
             X = np.matmul(YT[start:stop], OmY[start:stop], out=Xb[:nb])
-            eb.left(X, overwrite=True)
+            X *= G                                                            # G(X^j) off the strips
+            if c:
+                X[:, :, dR:] = colS[start:stop]
+                X[:, dR:, :dR] = rowS[start:stop]
             X[0] += carry
-            for m in range(1, nb):                                            # prefix sums
-                X[m] += X[m - 1]
+            for k in range(1, nb):                                            # prefix sums
+                X[k] += X[k - 1]
             for sel, lo, hi, shape in groups:
-                P = X[sel]
+                if isinstance(sel, slice):
+                    P = X[sel]
+                else:
+                    P = np.take(X, sel, axis=0, out=ws.get("sel", (sel.size, d, d)), mode="clip")
                 np.matmul(Wg[lo:hi].reshape(shape), P, out=Ob[lo:hi].reshape(shape))
-            carry[:] = X[nb - 1]
+            carry[...] = X[nb - 1]
         Z = plan.base[:, None] * Zfull
         if plan.slots:
             Z += plan.S @ Ob
@@ -515,7 +596,7 @@ def _plan_for_order(near: np.ndarray, order: np.ndarray):
     return plan, total
 
 
-def _prefix_plan(system: NetworkedSystem, near: np.ndarray, st: Any, waste: float = 0.6) -> _Plan:
+def _prefix_plan(system: NetworkedSystem, near: np.ndarray, st: Any, waste: float = 1.0) -> _Plan:
     """Source order, padded supports, chunks and per-row base coefficients of :meth:`LocalizedGradient._rows`."""
     import scipy.sparse as sps
     from scipy.sparse.csgraph import reverse_cuthill_mckee
