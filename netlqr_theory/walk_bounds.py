@@ -457,8 +457,8 @@ class WalkBoundCheck:
     verdict : str
         ``"holds"`` (every comparison decided and satisfied), ``"violated"``
         (at least one certified violation), ``"inconclusive"`` (no violation but
-        some comparison undecided) or ``"vacuous"`` (no pair of the reading in
-        the range).
+        some comparison undecided, or only a subset of the pairs checked:
+        see ``sources``) or ``"vacuous"`` (no pair of the reading in the range).
     violations : list of dict
         One entry per violated ``(t, kappa)``: the worst pair ``i -> j`` (largest
         count), ``count`` (exact int), ``bound`` (float value of
@@ -479,6 +479,17 @@ class WalkBoundCheck:
         The range checked (``t in [tmin, tmax]``, ``kappa in [kappamin, kappamax]``).
     graph : str
         ``graph.describe()``.
+    sources : tuple of int or None
+        ``None``: every ordered pair was checked.  Otherwise the work budget
+        restricted the check to the pairs ``(i, j)`` with ``j`` in ``sources``
+        (:attr:`WalkProfile.sources`): a violation found is a violation of the
+        graph (with its witness), ``n_pairs`` and ``n_checked`` count the
+        checked pairs only, and no violation gives ``"inconclusive"``, not
+        ``"holds"`` (``holds_on_sources`` then says whether every checked
+        comparison held).
+    holds_on_sources : bool or None
+        With ``sources``: True when every checked comparison was decided and
+        held (the bound holds on the checked pairs); None for a full check.
     """
 
     verdict: str
@@ -494,6 +505,8 @@ class WalkBoundCheck:
     kappamax: int = 20
     graph: str = ""
     kappamin: int = 0
+    sources: tuple | None = None
+    holds_on_sources: bool | None = None
 
     def to_dict(self) -> dict:
         """Plain JSON data."""
@@ -538,6 +551,12 @@ class WalkProfile:
         ``minima[t][kappa]``: the smallest count over the same pairs (``None``
         without pairs); a bound below it is exceeded by all ``n_pairs[kappa]``
         pairs, so violating pairs need no second pass over the counts.
+    sources : tuple of int or None
+        ``None``: every ordered pair was counted (exact all-pairs profile).
+        Otherwise the work budget (``max_work``) restricted the pairs to those
+        ``(i, j)`` with ``j`` in ``sources``: every count, maximum, minimum,
+        witness and ``n_pairs`` is then exact *for those pairs*, so the maxima
+        are lower bounds of the graph's.
     """
 
     counts: tuple
@@ -549,26 +568,52 @@ class WalkProfile:
     kappamax: int
     pairs: str
     minima: tuple | None = None
+    sources: tuple | None = None
 
 
 #: Largest number of int64 limbs held per array (128 MB) when the sources are processed in blocks.
 _BLOCK_ELEMENTS = 1 << 24
 
 
-def _source_blocks(graph: NetworkGraph, r: int, tmax: int) -> list[tuple[int, int]]:
-    """Column blocks ``[c0, c1)`` of sources such that ``n * L * (c1 - c0)`` stays within the block budget."""
+#: Default work budget of one walk profile: estimated element operations
+#: (:func:`netlqr_theory.walks._work_per_source` times the number of sources), about half a minute
+#: on one core.  Above it the pairs are restricted to a stated subset of sources (``WalkProfile.sources``).
+DEFAULT_MAX_WORK = 2e10
+
+
+def _profile_sources(graph: NetworkGraph, r: int, tmax: int, max_work: Any) -> tuple | None:
+    """``None`` (all sources) if the all-pairs profile fits the work budget, else the sources to use."""
+    from .walks import _spread_sources, _work_per_source
+
+    if max_work is None:
+        budget = DEFAULT_MAX_WORK
+    elif isinstance(max_work, bool) or not isinstance(max_work, (int, float, np.integer, np.floating)) \
+            or not max_work > 0:
+        raise InputError(f"max_work must be a positive number, got {max_work!r}", culprit="max_work")
+    else:
+        budget = float(max_work)
+    per = _work_per_source(graph, r, tmax)
+    if per * graph.n <= budget:
+        return None
+    return _spread_sources(graph, r, max(1, int(budget // per)))
+
+
+def _source_blocks(graph: NetworkGraph, r: int, tmax: int, sources: tuple | None = None) -> list[tuple]:
+    """The sources (default all nodes) cut in blocks such that ``n * L * len(block)`` stays within
+    ``_BLOCK_ELEMENTS``."""
     from .walks import _limbs_needed
 
     n = graph.n
+    src = tuple(range(n)) if sources is None else tuple(sources)
     per_col = max(1, n * _limbs_needed(graph, r, tmax))
-    m = max(1, min(n, _BLOCK_ELEMENTS // per_col))
-    return [(c0, min(n, c0 + m)) for c0 in range(0, n, m)]
+    m = max(1, min(max(len(src), 1), _BLOCK_ELEMENTS // per_col))
+    return [src[c0:c0 + m] for c0 in range(0, len(src), m)]
 
 
-def _block_classes(graph: NetworkGraph, c0: int, c1: int, kmax: int) -> list[np.ndarray]:
-    """Flat positions ``i * m + col`` (``m = c1 - c0``, ascending) of the pairs ``(i, c0 + col)`` at distance
-    ``d``, ``d = 0..kmax``."""
-    flat = graph.dist[:, c0:c1].ravel()
+def _block_classes(graph: NetworkGraph, block: tuple, kmax: int) -> list[np.ndarray]:
+    """Flat positions ``i * m + col`` (``m = len(block)``, ascending) of the pairs ``(i, block[col])`` at
+    distance ``d``, ``d = 0..kmax``."""
+    flat = graph.dist[:, list(block)].ravel()
     return [np.flatnonzero(flat == d) for d in range(kmax + 1)]
 
 
@@ -633,11 +678,12 @@ def _count_above(X: np.ndarray, idx: np.ndarray, bits: int, threshold: int) -> i
 
 
 @lru_cache(maxsize=8)
-def _distance_profile(graph: NetworkGraph, r: int, tmax: int, kappamax: int):
+def _distance_profile(graph: NetworkGraph, r: int, tmax: int, kappamax: int, sources: tuple | None = None):
     """Per ``(t, d)``: the largest count over pairs at distance exactly ``d``, and its first pair.
 
     "First" is the smallest ``i * n + j`` among the pairs attaining the maximum.
-    The sources are processed in column blocks (:func:`_source_blocks`); the
+    The sources (default all; else the pairs ``(i, j)`` with ``j`` in
+    ``sources``) are processed in column blocks (:func:`_source_blocks`); the
     maxima are found on the limbs, without forming Python integers.
     """
     from .walks import _limb_steps
@@ -647,19 +693,19 @@ def _distance_profile(graph: NetworkGraph, r: int, tmax: int, kappamax: int):
     best: list[list] = [[None] * K for _ in range(tmax + 1)]
     low: list[list] = [[None] * K for _ in range(tmax + 1)]
     npairs = [0] * K
-    for c0, c1 in _source_blocks(graph, r, tmax):
-        classes = _block_classes(graph, c0, c1, kappamax)
-        m = c1 - c0
+    for block in _source_blocks(graph, r, tmax, sources):
+        classes = _block_classes(graph, block, kappamax)
+        m = len(block)
         for d, idx in enumerate(classes):
             npairs[d] += int(idx.size)
-        for t, X, bits in _limb_steps(graph, r, tmax, range(c0, c1)):
+        for t, X, bits in _limb_steps(graph, r, tmax, block):
             row, lrow = best[t], low[t]
             for d, idx in enumerate(classes):
                 if idx.size == 0:
                     continue
                 value, k, mn = _lex_extremes(X, idx, bits)
                 i, col = divmod(int(idx[k]), m)
-                flat = i * n + c0 + col
+                flat = i * n + block[col]
                 cur = row[d]
                 if cur is None or value > cur[0] or (value == cur[0] and flat < cur[1]):
                     row[d] = (value, flat)
@@ -671,7 +717,7 @@ def _distance_profile(graph: NetworkGraph, r: int, tmax: int, kappamax: int):
 
 
 def walk_profile(graph, r: int, *, tmax: int = 20, kappamax: int = 20,
-                 pairs: str = "dist==kappa") -> WalkProfile:
+                 pairs: str = "dist==kappa", max_work: float | None = None) -> WalkProfile:
     """The largest exact walk count ``M(t, kappa)`` for each length and distance (``lem:conditionsForLQR2``).
 
     Parameters
@@ -683,6 +729,13 @@ def walk_profile(graph, r: int, *, tmax: int = 20, kappamax: int = 20,
         ``t = 0..tmax``, ``kappa = 0..kappamax``.
     pairs : str
         ``"dist==kappa"`` (default) or ``"dist<=kappa"``.
+    max_work : float, optional
+        Work budget in estimated element operations (default
+        :data:`DEFAULT_MAX_WORK`; ``math.inf`` for no budget).  When the exact
+        all-pairs profile would exceed it, only the pairs ``(i, j)`` with ``j``
+        in a deterministic subset of sources are counted (half the nodes with
+        the most walks, half evenly spaced), recorded in
+        :attr:`WalkProfile.sources`.
 
     Returns
     -------
@@ -704,7 +757,8 @@ def walk_profile(graph, r: int, *, tmax: int = 20, kappamax: int = 20,
     _, tmax, kappamax = _check_range(0, tmax, kappamax)
     if isinstance(r, bool) or not isinstance(r, (int, np.integer)) or r < 0:
         raise InputError(f"r must be a non-negative integer, got {r!r}", culprit="r")
-    counts, wit, npairs, low = _distance_profile(graph, int(r), tmax, kappamax)
+    sources = _profile_sources(graph, int(r), tmax, max_work)
+    counts, wit, npairs, low = _distance_profile(graph, int(r), tmax, kappamax, sources)
     if pairs == "dist<=kappa":
         cum_c, cum_w, cum_l = [], [], []
         for t in range(tmax + 1):
@@ -722,23 +776,25 @@ def walk_profile(graph, r: int, *, tmax: int = 20, kappamax: int = 20,
             cum_l.append(tuple(rl))
         counts, wit, low = tuple(cum_c), tuple(cum_w), tuple(cum_l)
         npairs = tuple(int(sum(npairs[: k + 1])) for k in range(kappamax + 1))
-    return WalkProfile(counts, wit, npairs, graph.describe(), int(r), tmax, kappamax, pairs, low)
+    return WalkProfile(counts, wit, npairs, graph.describe(), int(r), tmax, kappamax, pairs, low, sources)
 
 
 _VIOLATION_CACHE: dict = {}
 
 
-def _violating_pairs(graph: NetworkGraph, r: int, pairs: str, cells: dict, kappamax: int) -> dict:
+def _violating_pairs(graph: NetworkGraph, r: int, pairs: str, cells: dict, kappamax: int,
+                     sources: tuple | None = None) -> dict:
     """Number of ordered pairs violating, per violated ``(t, kappa)`` (``cells`` maps it to the floor).
 
     One pass over the walk counts (up to the largest ``t`` needed) answers
-    every ``(t, d, floor)`` not already known; the answers are kept per graph
-    and ``r`` (the checks of one instance ask for the same cells again, e.g.
-    the ``t >= 1`` reading of the same bound).
+    every ``(t, d, floor)`` not already known; the answers are kept per graph,
+    ``r`` and sources (the checks of one instance ask for the same cells
+    again, e.g. the ``t >= 1`` reading of the same bound).  With ``sources``,
+    only the pairs ``(i, j)``, ``j`` in ``sources``, are counted.
     """
     from .walks import _limb_steps
 
-    key = (graph, int(r))
+    key = (graph, int(r), sources)
     known = _VIOLATION_CACHE.get(key)
     if known is None:
         if len(_VIOLATION_CACHE) >= 8:
@@ -754,9 +810,9 @@ def _violating_pairs(graph: NetworkGraph, r: int, pairs: str, cells: dict, kappa
         tmax = max(need)
         dmax = max(d for s in need.values() for d, _ in s)
         found = {(t, d, fl): 0 for t, s in need.items() for d, fl in s}
-        for c0, c1 in _source_blocks(graph, r, tmax):
-            classes = _block_classes(graph, c0, c1, dmax)
-            for t, X, bits in _limb_steps(graph, r, tmax, range(c0, c1)):
+        for block in _source_blocks(graph, r, tmax, sources):
+            classes = _block_classes(graph, block, dmax)
+            for t, X, bits in _limb_steps(graph, r, tmax, block):
                 for d, fl in need.get(t, ()):
                     if classes[d].size:
                         found[(t, d, fl)] += _count_above(X, classes[d], bits, fl)
@@ -769,7 +825,8 @@ def _violating_pairs(graph: NetworkGraph, r: int, pairs: str, cells: dict, kappa
 
 
 def check_bound(graph, r: int, C: Any, D: Any, rho: Any, *, tmax: int = 20, kappamax: int = 20,
-                pairs: str = "dist==kappa", tmin: int = 0, kappamin: int = 0) -> WalkBoundCheck:
+                pairs: str = "dist==kappa", tmin: int = 0, kappamin: int = 0,
+                max_work: float | None = None) -> WalkBoundCheck:
     """Check ``|W^t_{i->j}(r)| <= C D^t rho^kappa`` for every ``t``, ``kappa`` and pair in range.
 
     The condition of ``lem:conditionsForLQR2`` on one graph, for
@@ -795,6 +852,9 @@ def check_bound(graph, r: int, C: Any, D: Any, rho: Any, *, tmax: int = 20, kapp
         The range ``tmin <= t <= tmax``, ``kappamin <= kappa <= kappamax``.
     pairs : str
         ``"dist==kappa"`` (default) or ``"dist<=kappa"``.
+    max_work : float, optional
+        Work budget of the exact counts (:func:`walk_profile`); above it only a
+        stated subset of sources is checked (:attr:`WalkBoundCheck.sources`).
 
     Returns
     -------
@@ -824,7 +884,7 @@ def check_bound(graph, r: int, C: Any, D: Any, rho: Any, *, tmax: int = 20, kapp
     if isinstance(kappamin, bool) or not isinstance(kappamin, (int, np.integer)) or not 0 <= kappamin:
         raise InputError(f"kappamin must be a non-negative integer, got {kappamin!r}", culprit="kappamin")
     bound = _Bound(C, D, rho, graph)
-    prof = walk_profile(graph, r, tmax=tmax, kappamax=kappamax, pairs=pairs)
+    prof = walk_profile(graph, r, tmax=tmax, kappamax=kappamax, pairs=pairs, max_work=max_work)
     return _decide(graph, prof, bound, tmin, kappamin=int(kappamin))
 
 
@@ -861,13 +921,14 @@ def _decide(graph: NetworkGraph, prof: WalkProfile, bound: "_Bound", tmin: int,
                                    "dist": int(graph.dist[i, j]),
                                    "n_pairs": prof.n_pairs[kappa] if (every and count_pairs) else None})
     if cells and count_pairs:
-        npairs = _violating_pairs(graph, prof.r, prof.pairs, cells, prof.kappamax)
+        npairs = _violating_pairs(graph, prof.r, prof.pairs, cells, prof.kappamax, prof.sources)
         for v in violations:
             if (v["t"], v["kappa"]) in cells:
                 v["n_pairs"] = npairs[(v["t"], v["kappa"])]
+    partial = prof.sources is not None
     if violations:
         verdict = "violated"
-    elif n_undecided:
+    elif n_undecided or partial:
         verdict = "inconclusive"
     elif n_checked == 0:
         verdict = "vacuous"
@@ -876,7 +937,9 @@ def _decide(graph: NetworkGraph, prof: WalkProfile, bound: "_Bound", tmin: int,
     return WalkBoundCheck(verdict=verdict, violations=violations, tightness=None if best is None else best[0],
                           n_checked=n_checked, reading=prof.pairs, tightness_at=None if best is None else best[1],
                           n_undecided=n_undecided, r=prof.r, tmin=tmin, tmax=prof.tmax,
-                          kappamax=prof.kappamax, graph=graph.describe(), kappamin=kappamin)
+                          kappamax=prof.kappamax, graph=graph.describe(), kappamin=kappamin,
+                          sources=prof.sources,
+                          holds_on_sources=(not violations and not n_undecided) if partial else None)
 
 
 # ----------------------------------------------------- analytic bounds (derived here)
@@ -1066,10 +1129,16 @@ class TightestConstants:
     spectral_radius : float
         ``lambda_max(A_r)``, the least ``D`` valid for every ``t``.
     certified : bool
-        Every point was certified to hold over the range.
+        Every point was certified to hold over the range (False when only a
+        subset of sources was checked).
     r, tmax, kappamax : int
     pairs : str
     graph : str
+    sources : tuple of int or None
+        ``None``: computed from every pair.  Otherwise the work budget
+        restricted the counts to the pairs ``(i, j)`` with ``j`` in ``sources``
+        (:attr:`WalkProfile.sources`): the points hold on those pairs only and
+        are *lower bounds* of the tightest constants of the graph.
     """
 
     front: tuple
@@ -1082,6 +1151,7 @@ class TightestConstants:
     kappamax: int
     pairs: str
     graph: str
+    sources: tuple | None = None
 
     def __iter__(self):
         return iter(self.front)
@@ -1138,7 +1208,7 @@ def _certify(graph, prof: WalkProfile, C: Fraction, D: Fraction, rho: Any, digit
     """Raise ``D`` (or ``C``) by decimal steps until the bound is certified on the profile."""
     for _ in range(50):
         res = _decide(graph, prof, _Bound(C, D, rho, graph), 0, count_pairs=False)
-        if res.verdict == "holds":
+        if res.verdict == "holds" or res.holds_on_sources:
             return C, D
         if res.verdict != "violated":
             return None
@@ -1150,12 +1220,14 @@ def _certify(graph, prof: WalkProfile, C: Fraction, D: Fraction, rho: Any, digit
 
 
 def smallest_D(graph, r: int, C: Any, rho: Any, *, tmax: int = 20, kappamax: int = 20,
-               pairs: str = "dist==kappa", digits: int = 4) -> Fraction | None:
+               pairs: str = "dist==kappa", digits: int = 4, max_work: float | None = None) -> Fraction | None:
     """The least ``D`` (rounded up to ``digits`` significant digits, certified) with ``C``, ``rho`` fixed.
 
     ``D = max_{t >= 1, kappa} (M(t, kappa) / (C rho^kappa))^(1/t)`` over the
     range; ``None`` when no ``D`` works because ``C`` fails at ``t = 0``
-    (``C < 1``: a node has one walk of length 0 to itself).
+    (``C < 1``: a node has one walk of length 0 to itself).  Past the work
+    budget ``max_work`` (:func:`walk_profile`) the maxima are those of a subset
+    of sources, and the ``D`` returned is only a lower bound of the least ``D``.
 
     Examples
     --------
@@ -1167,10 +1239,11 @@ def smallest_D(graph, r: int, C: Any, rho: Any, *, tmax: int = 20, kappamax: int
     True
     """
     graph = as_graph(graph)
-    prof = walk_profile(graph, r, tmax=tmax, kappamax=kappamax, pairs=pairs)
+    prof = walk_profile(graph, r, tmax=tmax, kappamax=kappamax, pairs=pairs, max_work=max_work)
     b = _Bound(C, 1, rho, graph)
     lc, lr = math.log(b.as_float(0, 0)), math.log(float(_to_arb(b.raw[2], 64).mid()))
-    if not _decide(graph, _truncate(prof, 0), b, 0, count_pairs=False).verdict == "holds":
+    at0 = _decide(graph, _truncate(prof, 0), b, 0, count_pairs=False)
+    if not (at0.verdict == "holds" or at0.holds_on_sources):
         return None
     d = -math.inf
     for t, cells in _log_profile(prof, 1):
@@ -1186,7 +1259,7 @@ def smallest_D(graph, r: int, C: Any, rho: Any, *, tmax: int = 20, kappamax: int
 def _truncate(prof: WalkProfile, tmax: int) -> WalkProfile:
     return WalkProfile(prof.counts[: tmax + 1], prof.witness[: tmax + 1], prof.n_pairs, prof.graph,
                        prof.r, tmax, prof.kappamax, prof.pairs,
-                       None if prof.minima is None else prof.minima[: tmax + 1])
+                       None if prof.minima is None else prof.minima[: tmax + 1], prof.sources)
 
 
 def _same_number(a: Any, b: Any) -> bool:
@@ -1218,7 +1291,8 @@ def _default_rhos(graph: NetworkGraph) -> list:
 
 
 def tightest_constants(graph, r: int, *, tmax: int = 20, kappamax: int = 20, rhos: Sequence | None = None,
-                       pairs: str = "dist==kappa", rho_ref: Any = None, digits: int = 4) -> TightestConstants:
+                       pairs: str = "dist==kappa", rho_ref: Any = None, digits: int = 4,
+                       max_work: float | None = None) -> TightestConstants:
     """Pareto front of the constants ``(C, D, rho)`` of ``lem:conditionsForLQR2`` on one instance.
 
     See :class:`TightestConstants` for the construction.  The front is exact
@@ -1239,6 +1313,10 @@ def tightest_constants(graph, r: int, *, tmax: int = 20, kappamax: int = 20, rho
         The ``rho`` of :attr:`TightestConstants.best`.
     digits : int
         Significant digits of the rounded-up ``C`` and ``D``.
+    max_work : float, optional
+        Work budget of the exact counts (:func:`walk_profile`); above it the
+        front comes from a subset of sources (:attr:`TightestConstants.sources`)
+        and is only a lower bound.
 
     Returns
     -------
@@ -1258,7 +1336,7 @@ def tightest_constants(graph, r: int, *, tmax: int = 20, kappamax: int = 20, rho
 
     _threads.apply_default()
     graph = as_graph(graph)
-    prof = walk_profile(graph, r, tmax=tmax, kappamax=kappamax, pairs=pairs)
+    prof = walk_profile(graph, r, tmax=tmax, kappamax=kappamax, pairs=pairs, max_work=max_work)
     if rhos is None:
         rhos = _default_rhos(graph)
         rho_ref = _reference_rho(graph) if rho_ref is None else _sympy_number(rho_ref, "rho_ref")
@@ -1310,8 +1388,8 @@ def tightest_constants(graph, r: int, *, tmax: int = 20, kappamax: int = 20, rho
                 best = front[-1]
     if best is None and front:
         best = front[0]
-    return TightestConstants(tuple(front), best, rho_ref, lam, certified, int(r), prof.tmax, prof.kappamax,
-                             pairs, graph.describe())
+    return TightestConstants(tuple(front), best, rho_ref, lam, certified and prof.sources is None, int(r),
+                             prof.tmax, prof.kappamax, pairs, graph.describe(), prof.sources)
 
 
 # ------------------------------------------------------------------ the table

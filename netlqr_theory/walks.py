@@ -153,6 +153,62 @@ def _limb_steps(graph: NetworkGraph, r: int, tmax: int, src: Sequence[int]) -> I
         X = _step(plan, X)
 
 
+def _work_per_source(graph: NetworkGraph, r: int, tmax: int) -> float:
+    """Estimated element operations for ``t = 0..tmax`` per source column (products, carries, maxima).
+
+    Per step and limb: ``nnz(A_r) + 4n`` for the sparse plan, ``nnz(B) + 5n``
+    for the complement plan; the number of limbs at step ``t`` is bounded by
+    ``degree^t`` (an entry of ``A_r^t`` is at most that).
+    """
+    plan = _product_plan(graph, r)
+    n = graph.n
+    if plan.kind == "sparse":
+        per_limb = plan.matrix.nnz + 4 * n
+    else:
+        per_limb = (0 if plan.matrix is None else plan.matrix.nnz) + 5 * n
+    lg = math.log2(max(plan.degree, 1))
+    return float(sum(per_limb * (1 + int(t * lg) // plan.bits) for t in range(1, tmax + 1)) + n)
+
+
+def _spread_sources(graph: NetworkGraph, r: int, m: int) -> tuple[int, ...]:
+    """``m`` source nodes (sorted) for a budgeted check: half with the most walks, half evenly spaced.
+
+    "Most walks": the largest entries of ``A_r^30 1`` (30 normalised float
+    power steps), where the largest counts sit; the rest are the nodes
+    ``round(k (n - 1) / (m' - 1))`` so that the whole graph is sampled.
+    Deterministic.
+    """
+    n = graph.n
+    m = max(1, min(int(m), n))
+    if m >= n:
+        return tuple(range(n))
+    plan = _product_plan(graph, r)
+    v = np.ones(n)
+    M = None if plan.matrix is None else plan.matrix.astype(float)
+    for _ in range(30):
+        if plan.kind == "sparse":
+            w = M @ v
+        else:
+            w = v.sum() - v - (0.0 if M is None else M @ v)
+        nrm = float(np.max(np.abs(w)))
+        if nrm == 0.0:
+            break
+        v = w / nrm
+    top = [int(i) for i in np.argsort(-v, kind="stable")[: (m + 1) // 2]]
+    chosen = set(top)
+    rest = m - len(chosen)
+    if rest > 0:
+        for x in np.linspace(0, n - 1, rest + 2).round().astype(int):
+            if len(chosen) >= m:
+                break
+            chosen.add(int(x))
+        k = 0
+        while len(chosen) < m:          # fill (linspace may have hit chosen nodes)
+            chosen.add(k)
+            k += 1
+    return tuple(sorted(chosen))
+
+
 def _limbs_needed(graph: NetworkGraph, r: int, tmax: int) -> int:
     """An upper bound on the number of limbs of ``A_r^t``, ``t <= tmax`` (entries are at most ``degree^t``)."""
     plan = _product_plan(graph, r)

@@ -140,3 +140,60 @@ def test_complete_graph_closed_form_and_spectral_radius():
         col = w.column(1)
         assert col[24] == off + (-1) ** w.t and all(col[i] == off for i in range(n) if i != 24)
     assert walk_bounds._spectral_radius(g, r) == pytest.approx(n - 1, rel=1e-12)
+
+
+# ------------------------------------------------------------------ work budget
+def test_budget_restricts_sources_and_stays_honest():
+    import math
+
+    from netlqr_theory.errors import InputError
+    from netlqr_theory.walk_bounds import tightest_constants
+    from netlqr_theory.walks import _work_per_source
+
+    g, r, tmax, kmax = grid(6, 6), 2, 10, 5
+    per = _work_per_source(g, r, tmax)
+    budget = 7.5 * per                                    # room for 7 of 36 sources
+    full = walk_profile(g, r, tmax=tmax, kappamax=kmax, max_work=math.inf)
+    part = walk_profile(g, r, tmax=tmax, kappamax=kmax, max_work=budget)
+    assert full.sources is None and len(part.sources) == 7 and len(set(part.sources)) == 7
+    assert 14 in part.sources or 21 in part.sources       # one of the central nodes (most walks)
+    # exact on the pairs (i, j), j in the sources
+    mats = exact_powers(g, r, tmax)
+    for t in range(tmax + 1):
+        for k in range(kmax + 1):
+            vals = [(mats[t][i][j], i * g.n + j) for j in part.sources for i in range(g.n) if g.dist[i, j] == k]
+            assert part.n_pairs[k] == len(vals)
+            best = max(v for v, _ in vals)
+            assert part.counts[t][k] == best and part.counts[t][k] <= full.counts[t][k]
+            assert part.witness[t][k] == divmod(min(f for v, f in vals if v == best), g.n)
+            assert part.minima[t][k] == min(v for v, _ in vals)
+    # a bound that holds on the graph: only "inconclusive" on a subset, but held on it
+    ok = check_bound(g, r, 1, 13, Fraction(1, 2), tmax=tmax, kappamax=kmax, max_work=budget)
+    assert check_bound(g, r, 1, 13, Fraction(1, 2), tmax=tmax, kappamax=kmax).verdict == "holds"
+    assert ok.verdict == "inconclusive" and ok.holds_on_sources is True and ok.sources == part.sources
+    # a violated bound: still violated, with a true witness; n_pairs counts the checked pairs
+    bad = check_bound(g, r, 1, 2, Fraction(1, 2), tmax=tmax, kappamax=kmax, max_work=budget)
+    assert bad.verdict == "violated" and bad.holds_on_sources is False
+    for v in bad.violations:
+        assert mats[v["t"]][v["i"]][v["j"]] == v["count"] > v["floor"] and v["j"] in part.sources
+        assert v["n_pairs"] == sum(1 for j in part.sources for i in range(g.n)
+                                   if g.dist[i, j] == v["kappa"] and mats[v["t"]][i][j] > v["floor"])
+    # tightest constants on a subset: not certified, and lower bounds of the graph's
+    tf = tightest_constants(g, r, tmax=tmax, kappamax=kmax, rhos=[Fraction(1, 2)], max_work=math.inf)
+    tp = tightest_constants(g, r, tmax=tmax, kappamax=kmax, rhos=[Fraction(1, 2)], max_work=budget)
+    assert tf.certified and tf.sources is None
+    assert not tp.certified and tp.sources == part.sources
+    assert tp.best[0] == tf.best[0] == 1 and tp.best[1] <= tf.best[1]
+    with pytest.raises(InputError) as exc:
+        walk_profile(g, r, max_work=0)
+    assert exc.value.culprit == "max_work"
+
+
+def test_default_budget_keeps_the_paper_instances_exact():
+    from netlqr_theory.walk_bounds import _profile_sources
+
+    g = grid(50, 50)
+    assert _profile_sources(g, 1, 20, None) is None          # K0: G(1)
+    assert _profile_sources(g, 98, 20, None) is None         # K_star: G(diameter), complete
+    mid = _profile_sources(g, 49, 20, None)                  # neither sparse nor nearly complete
+    assert mid is not None and 0 < len(mid) < g.n
