@@ -209,6 +209,8 @@ class _DistanceSegments:
         starts[:, 1:] = np.cumsum(counts, axis=1)[:, :-1]
         self._nz = counts > 0                 # the unreachable class d_max + 1 included, so that
         self._idx = (starts + (np.arange(n) * n)[:, None])[self._nz]    # every segment ends where the next starts
+        # X.T[j, order[j, p]] = X[order[j, p], j]: one gather from the C-ordered X
+        self._gather = (self.order * n + np.arange(n)[:, None]).ravel()
 
     def has(self, d: int, cumulative: bool = False) -> np.ndarray:
         """Columns with at least one row at distance ``d`` (``<= d`` when cumulative)."""
@@ -217,8 +219,18 @@ class _DistanceSegments:
         return self._cum[d] if cumulative else self.counts[d] > 0
 
     def reduce(self, X: np.ndarray, op: Any, cumulative: bool = False) -> np.ndarray:
+        return self._reduce(self._sorted(X), op, cumulative)
+
+    def extremes(self, X: np.ndarray, cum_max: bool, cum_min: bool) -> tuple[np.ndarray, np.ndarray]:
+        """``(reduce(X, np.maximum, cum_max), reduce(X, np.minimum, cum_min))`` from one gather."""
+        Xs = self._sorted(X)
+        return self._reduce(Xs, np.maximum, cum_max), self._reduce(Xs, np.minimum, cum_min)
+
+    def _sorted(self, X: np.ndarray) -> np.ndarray:
+        return np.take(np.ascontiguousarray(X, dtype=float).ravel(), self._gather)
+
+    def _reduce(self, Xs: np.ndarray, op: Any, cumulative: bool) -> np.ndarray:
         fill = -np.inf if op is np.maximum else np.inf
-        Xs = np.take_along_axis(np.asarray(X, float).T, self.order, axis=1).ravel()
         out = np.full((self.n, self.dmax + 2), fill)
         if self._idx.size:
             out[self._nz] = op.reduceat(Xs, self._idx)
@@ -318,9 +330,12 @@ def lemma1_check(system: Any, K: Any, *, t_max: int = 20, kappas: Sequence[int] 
         r_t = 0.0
         scale = 1e3 * np.finfo(float).eps * float(est.max())
         # per (distance d, column j): extreme block norms over the rows i at distance d from j
-        est_max, est_min = seg.reduce(est, np.maximum, cum_p), seg.reduce(est, np.minimum, cum_s)
-        hi_max, hi_min = seg.reduce(hi, np.maximum, cum_p), seg.reduce(hi, np.minimum, cum_s)
-        lo_max, lo_min = seg.reduce(lo, np.maximum, cum_p), seg.reduce(lo, np.minimum, cum_s)
+        est_max, est_min = seg.extremes(est, cum_p, cum_s)
+        if certify:
+            hi_max, hi_min = seg.extremes(hi, cum_p, cum_s)
+            lo_max, lo_min = seg.extremes(lo, cum_p, cum_s)
+        else:
+            hi_max, hi_min, lo_max, lo_min = est_max, est_min, est_max, est_min
         lo_max_s = seg.reduce(lo, np.maximum, True) if reading == "literal" else None
         for k in kap:
             cols = seg.has(k + 1, cum_p) & seg.has(k, cum_s)
@@ -812,10 +827,31 @@ def representative_agents(graph: Any, k: int = 6) -> tuple[int, ...]:
     return tuple(order[i] for i in idx)
 
 
+#: Largest number of coordinates of ``z = (x, u)`` for which :func:`measure_ed` takes dense eigenvalues
+#: of the Gram matrix ``H^i H^i``; above it, batched Lanczos iterations on ``H^i[:, out]``
+#: (:func:`_ed_lanczos`), which never form ``H^i``.
+ED_DENSE_MAX = 1000
+
+#: Relative accuracy of the Lanczos path: iterations stop when the Ritz residual bound of the
+#: largest eigenvalue of ``H[:, out]^T H[:, out]`` is below this times the value.
+ED_LANCZOS_TOL = 1e-10
+
+#: ``kappa`` values measured per batch of the Lanczos path.
+ED_BATCH = 12
+
+
 def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
-               agents: Sequence[int] | None = None) -> EDMeasurement:
+               agents: Sequence[int] | None = None, method: str = "auto",
+               progress: Any = None) -> EDMeasurement:
     """Measure ``eps_i(kappa)`` for the given agents (default: all) and ``kappas`` (default ``0..d_max-1``)
     and fit ``(C, rho)`` (``def: Exponential Decay Property``, normalization of :data:`NORMALIZATION`).
+
+    ``method``: ``"dense"`` (largest eigenvalue of ``(H^i H^i)[out, out]`` by LAPACK), ``"lanczos"``
+    (batched Lanczos on ``H^i[:, out]`` to relative accuracy :data:`ED_LANCZOS_TOL`, ``O(n^2)`` per
+    iteration) or ``"auto"`` (dense up to :data:`ED_DENSE_MAX` coordinates).  On the Lanczos path
+    with the default ``kappas``, the ``kappa`` after which every agent's ``eps_i`` is below
+    :data:`NOISE_FLOOR` times its ``eps_i(0)`` are not measured: ``eps_i`` is non-increasing in
+    ``kappa`` (a sub-matrix of fewer columns), so they are rounding noise that is never fitted.
 
     Raises
     ------
@@ -829,21 +865,33 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     >>> m = measure_ed(s, s.K0)
     >>> bool(0 < m.rho < 1 and all(a >= b for a, b in zip(m.max_epsilon, m.max_epsilon[1:])))
     True
+    >>> l = measure_ed(s, s.K0, method="lanczos")
+    >>> bool(np.allclose(l.epsilon, m.epsilon, rtol=1e-8, atol=1e-12 * m.epsilon.max()))
+    True
     """
     from .lqr import evaluate, local_q_function
 
+    if method not in ("auto", "dense", "lanczos"):
+        raise InputError(f"method must be 'auto', 'dense' or 'lanczos', got {method!r}", culprit="method")
     K = _K(system, K)
-    evaluate(system, K)           # raises UnstableControllerError early
+    ev = evaluate(system, K)           # raises UnstableControllerError early
     g = system.graph
     dmax = _dmax(g)
     kap = _kappa_list(kappas, range(max(dmax, 1)))
     ags = tuple(range(g.n)) if agents is None else tuple(sorted({_int(a, "agents") for a in agents}))
     if any(a >= g.n for a in ags):
         raise InputError(f"agents must be in 0..{g.n - 1}, got {list(ags)}", culprit="agents")
-    eps = np.zeros((len(ags), len(kap)))
-    for r, i in enumerate(ags):
-        H = local_q_function(system, K, i).H
-        eps[r] = _eps_all(system, H, i, kap)
+    if method == "auto":
+        method = "dense" if system.d_x + system.d_u <= ED_DENSE_MAX else "lanczos"
+    say = progress or (lambda m: None)
+    truncated = None
+    if method == "dense":
+        eps = np.zeros((len(ags), len(kap)))
+        for r, i in enumerate(ags):
+            H = local_q_function(system, K, i).H
+            eps[r] = _eps_all(system, H, i, kap)
+    else:
+        eps, kap, truncated = _ed_lanczos(system, K, ev, ags, kap, stop_early=kappas is None, say=say)
     mx = tuple(float(v) for v in eps.max(axis=0)) if ags else tuple(0.0 for _ in kap)
     # H^i comes from Lyapunov solves with absolute errors ~ eps ||H^i||: smaller values are noise
     floor = NOISE_FLOOR * max(mx, default=0.0)
@@ -859,6 +907,12 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     else:
         C, rho = 0.0, None
         note = "Q_K^i does not depend on the coordinates outside N_i^kappa for any kappa measured"
+    if method == "lanczos":
+        extra = f"eps_i by Lanczos iterations (relative accuracy {ED_LANCZOS_TOL:g})"
+        if truncated is not None:
+            extra += (f"; kappa > {truncated} not measured: every eps_i is non-increasing in kappa and was "
+                      f"below {NOISE_FLOOR:g} eps_i(0) by then")
+        note = (note + "; " if note else "") + extra
     steps = []
     for a, b in zip(range(len(kap)), range(1, len(kap))):
         if kap[b] != kap[a] + 1:
@@ -868,7 +922,164 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
                 steps.append(eps[r, b] / eps[r, a])
     rho_step = max(steps) if steps else None
     eps.setflags(write=False)
-    return EDMeasurement(kap, ags, eps, mx, float(C), rho, rho_step, NORMALIZATION, note)
+    return EDMeasurement(tuple(kap), ags, eps, mx, float(C), rho, rho_step, NORMALIZATION, note)
+
+
+def _local_cost_parts(system: Any, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(x support, Q_i on it, u support, R_i on it)`` of agent ``i``'s local costs."""
+    LQ, LR = system.local_Q, system.local_R
+    if hasattr(LQ, "compact") and hasattr(LR, "compact"):
+        return LQ.support(i), LQ.compact(i), LR.support(i), LR.compact(i)
+    Qi, Ri = np.asarray(LQ[i], float), np.asarray(LR[i], float)
+    xs = np.flatnonzero(np.any(Qi != 0, axis=0) | np.any(Qi != 0, axis=1))
+    us = np.flatnonzero(np.any(Ri != 0, axis=0) | np.any(Ri != 0, axis=1))
+    return xs, Qi[np.ix_(xs, xs)], us, Ri[np.ix_(us, us)]
+
+
+def _sparse_if_sparse(X: np.ndarray) -> Any:
+    """``X`` in CSR form when fewer than 10% of its entries are nonzero (cheaper products), else ``X``."""
+    import scipy.sparse as sps
+
+    X = np.asarray(X, float)
+    return sps.csr_matrix(X) if X.ndim == 2 and np.count_nonzero(X) < 0.1 * X.size else X
+
+
+class _LocalQOperator:
+    """``Z -> H^i Z`` for the matrix ``H^i = diag(Q_i, R_i) + W^T P_K^i W`` of ``Q_K^i``, ``W = [A B]``,
+    without forming ``H^i`` (or ``P_K^i`` on the eigh path: ``P_K^i = V Y V^T``)."""
+
+    def __init__(self, system: Any, K: np.ndarray, solver: Any, WtV: np.ndarray | None, i: int) -> None:
+        self.dx = system.d_x
+        xs, Qc, us, Rc = _local_cost_parts(system, i)
+        self.xs, self.Qc, self.us, self.Rc = xs, Qc, us, Rc
+        if WtV is not None:
+            V = solver.V
+            Vx = V[xs]
+            KV = K[us] @ V
+            Ct = Vx.T @ (Qc @ Vx) + KV.T @ (Rc @ KV)
+            self.Y = solver.divide(0.5 * (Ct + Ct.T))
+            self.WtV = WtV
+            self.P = None
+        else:
+            Ci = np.zeros((system.d_x, system.d_x))
+            Ci[np.ix_(xs, xs)] += Qc
+            Ku = K[us]
+            Ci += Ku.T @ Rc @ Ku
+            self.P = solver.solve_left(0.5 * (Ci + Ci.T))
+            self.A, self.B = _sparse_if_sparse(system.A), _sparse_if_sparse(system.B)
+
+    def __call__(self, Z: np.ndarray) -> np.ndarray:
+        dx = self.dx
+        out = np.zeros_like(Z)
+        out[self.xs] += self.Qc @ Z[self.xs]
+        out[dx + self.us] += self.Rc @ Z[dx + self.us]
+        if self.P is None:
+            out += self.WtV @ (self.Y @ (self.WtV.T @ Z))
+        else:
+            w = self.P @ np.asarray(self.A @ Z[:dx] + self.B @ Z[dx:])
+            out[:dx] += np.asarray(self.A.T @ w)
+            out[dx:] += np.asarray(self.B.T @ w)
+        return out
+
+
+def _ed_lanczos(system: Any, K: np.ndarray, ev: Any, agents: Sequence[int], kappas: Sequence[int], *,
+                stop_early: bool, say: Any) -> tuple[np.ndarray, list[int], int | None]:
+    from .lqr import closed_loop_solver
+
+    solver = closed_loop_solver(system, K)
+    WtV = None
+    if getattr(solver, "method", None) == "eigh" and getattr(solver, "V", None) is not None:
+        V = solver.V
+        WtV = np.vstack([_sparse_if_sparse(system.A).T @ V, _sparse_if_sparse(system.B).T @ V])
+    kap = list(kappas)
+    values: dict[int, dict[int, float]] = {}
+    stops: dict[int, int] = {}
+    for c, i in enumerate(agents):
+        say(f"ED: agent {i} ({c + 1}/{len(agents)})")
+        op = _LocalQOperator(system, K, solver, WtV, int(i))
+        vals: dict[int, float] = {}
+        pos = 0
+        while pos < len(kap):
+            chunk = kap[pos:pos + ED_BATCH]
+            for k, v in zip(chunk, _top_singular_values(system, op, int(i), chunk)):
+                vals[k] = v
+            pos += len(chunk)
+            first = vals.get(kap[0], 0.0)
+            if stop_early and kap[0] == 0 and vals[chunk[-1]] <= NOISE_FLOOR * first:
+                break
+        values[i] = vals
+        stops[i] = pos
+    need = max(stops.values(), default=0)
+    for i in agents:              # agents that stopped early: measure up to the common range
+        if stops[i] < need:
+            op = _LocalQOperator(system, K, solver, WtV, int(i))
+            rest = kap[stops[i]:need]
+            for p in range(0, len(rest), ED_BATCH):
+                ch = rest[p:p + ED_BATCH]
+                values[i].update(zip(ch, _top_singular_values(system, op, int(i), ch)))
+    used = kap[:need]
+    eps = np.array([[values[i][k] for k in used] for i in agents]).reshape(len(agents), len(used))
+    truncated = used[-1] if need < len(kap) else None
+    return eps, used, truncated
+
+
+def _top_singular_values(system: Any, op: _LocalQOperator, i: int, kappas: Sequence[int]) -> list[float]:
+    """``||H^i[:, out_i(kappa)]||_2`` for several ``kappa`` at once: Lanczos with full
+    reorthogonalization on each ``(H H)[out, out]``, the operator applied to all columns in one product."""
+    import scipy.linalg as sla
+
+    N = system.d_x + system.d_u
+    m = len(kappas)
+    mask = np.zeros((N, m))
+    for c, k in enumerate(kappas):
+        mask[_out_coordinates(system, i, k), c] = 1.0
+    sizes = mask.sum(axis=0)
+    live = sizes > 0
+    result = np.zeros(m)
+    if not live.any():
+        return result.tolist()
+    rng = np.random.default_rng(12345 + i)
+    q = rng.standard_normal((N, m)) * mask
+    q[:, live] /= np.linalg.norm(q[:, live], axis=0)
+    basis = [q]
+    alphas, betas = [], []
+    q_prev = np.zeros_like(q)
+    b_prev = np.zeros(m)
+    done = ~live
+    theta = np.zeros(m)
+    max_iter = int(min(N, 200))
+    for it in range(max_iter):
+        w = op(op(q * mask)) * mask
+        a = np.einsum("ij,ij->j", q, w)
+        w -= a * q + b_prev * q_prev
+        for _ in range(2):                      # full reorthogonalization, twice
+            for qq in basis:
+                w -= qq * np.einsum("ij,ij->j", qq, w)
+        b = np.linalg.norm(w, axis=0)
+        alphas.append(a)
+        betas.append(b)
+        k = len(alphas)
+        if k % 4 == 0 or k == max_iter or np.all((b <= 1e-300) | done):
+            for c in np.flatnonzero(~done):
+                al = np.array([x[c] for x in alphas])
+                be = np.array([x[c] for x in betas])
+                if k == 1:
+                    th, res = al[0], abs(be[0])
+                else:
+                    lam, vec = sla.eigh_tridiagonal(al, be[:-1], select="i", select_range=(k - 1, k - 1))
+                    th, res = float(lam[0]), abs(be[-1] * vec[-1, 0])
+                theta[c] = th
+                if res <= ED_LANCZOS_TOL * max(th, 0.0) or be[-1] <= 1e-300 or k >= sizes[c]:
+                    done[c] = True
+            if done.all():
+                break
+        safe = np.where(b > 0, b, 1.0)
+        q_prev, q = q, w / safe
+        q[:, b <= 0] = 0.0
+        b_prev = b
+        basis.append(q)
+    result[live] = np.sqrt(np.maximum(theta[live], 0.0))
+    return result.tolist()
 
 
 # ============================================================= gradient error
@@ -886,16 +1097,18 @@ class GradientErrorProfile:
     kappas : tuple of int
     r : float
         Control range of the projection (default: the diameter, so no truncation of ``K``).
-    errors : ndarray, shape (n, len(kappas))
+    errors : ndarray, shape (n, len(kappas)) or (len(agents), len(kappas))
         ``||h_i(K) - [P_{M^r} grad C(K)]_i||_F``.
     max_error : tuple of float
-        ``max_i`` per ``kappa``.
+        ``max_i`` per ``kappa`` (over ``agents`` when given).
     relative : tuple of float or None
         ``max_error / ||P_{M^r} grad C(K)||_F`` (``None`` at a stationary ``K`` such as ``K*``,
         where ``||grad C(K)|| <= 1e-9 max(1, C(K))`` and the ratio is meaningless).
     C, rho : float or None
         Envelope ``max_error(kappa) <= C rho^(kappa + 1)`` over the ``kappa`` with a positive error.
     truncation : str
+    agents : tuple of int or None
+        The agents measured (``None``: all).
     """
 
     kappas: tuple[int, ...]
@@ -906,20 +1119,28 @@ class GradientErrorProfile:
     C: float
     rho: float | None
     truncation: str
+    agents: tuple[int, ...] | None = None
 
     def to_dict(self) -> dict:
-        return _json({"kappas": list(self.kappas), "r": self.r, "max_error": list(self.max_error),
-                      "relative": list(self.relative), "C": self.C, "rho": self.rho,
-                      "truncation": self.truncation})
+        d = {"kappas": list(self.kappas), "r": self.r, "max_error": list(self.max_error),
+             "relative": list(self.relative), "C": self.C, "rho": self.rho, "truncation": self.truncation}
+        if self.agents is not None:
+            d["agents"] = list(self.agents)
+            d["agents_note"] = (f"errors of {len(self.agents)} representative agents only: max_error is a lower "
+                                "bound of the maximum over all agents")
+        return _json(d)
 
 
 def gradient_error_profile(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
-                           r: float | None = None) -> GradientErrorProfile:
+                           r: float | None = None, agents: Sequence[int] | None = None) -> GradientErrorProfile:
     """``||h_i(K) - grad_{K_i} C(K)||_F`` for each agent and ``kappa`` (default ``0..d_max``).
 
     Uses :func:`netlqr_theory.localized.localized_gradient_errors` with the
     truncation stated in :data:`TRUNCATION`; the error vanishes once ``kappa``
-    reaches the diameter.
+    reaches the diameter.  With ``agents``, only those agents' errors are
+    computed, each from the value matrix of the costs outside (or inside)
+    ``N_i^kappa`` (:func:`_agent_gradient_errors`: ``O(|N| n^2)`` per agent on a
+    symmetric closed loop instead of ``O(n^3)`` for all agents at once).
 
     Examples
     --------
@@ -928,6 +1149,9 @@ def gradient_error_profile(system: Any, K: Any, *, kappas: Sequence[int] | None 
     >>> p = gradient_error_profile(s, s.K0)
     >>> p.kappas[-1], p.max_error[-1] < 1e-12, p.max_error[0] > 1e-6
     (4, True, True)
+    >>> q = gradient_error_profile(s, s.K0, agents=[0, 4])
+    >>> bool(np.allclose(q.errors, p.errors[[0, 4]], rtol=1e-9, atol=1e-12))
+    True
     """
     from . import localized
     from .lqr import evaluate
@@ -940,10 +1164,16 @@ def gradient_error_profile(system: Any, K: Any, *, kappas: Sequence[int] | None 
     rr = float(dmax) if r is None else float(r)
     pg = system.project(ev.gradient, rr)
     ref = float(np.linalg.norm(pg))
-    errs = np.zeros((g.n, len(kap)))
-    for c, k in enumerate(kap):
-        errs[:, c] = localized.localized_gradient_errors(system, K, k, rr)
-    mx = tuple(float(v) for v in errs.max(axis=0))
+    ags = None if agents is None else tuple(sorted({_int(a, "agents") for a in agents}))
+    if ags is not None and any(a >= g.n for a in ags):
+        raise InputError(f"agents must be in 0..{g.n - 1}, got {list(ags)}", culprit="agents")
+    if ags is None:
+        errs = np.zeros((g.n, len(kap)))
+        for c, k in enumerate(kap):
+            errs[:, c] = localized.localized_gradient_errors(system, K, k, rr)
+    else:
+        errs = _agent_gradient_errors(system, K, ev, ags, kap, rr)
+    mx = tuple(float(v) for v in errs.max(axis=0)) if errs.size else tuple(0.0 for _ in kap)
     stationary = not ref > 1e-9 * max(1.0, abs(ev.cost))
     rel = tuple(None if stationary else v / ref for v in mx)
     # only errors well above rounding are fitted
@@ -954,7 +1184,78 @@ def gradient_error_profile(system: Any, K: Any, *, kappas: Sequence[int] | None 
     else:
         C, rho = 0.0, None
     errs.setflags(write=False)
-    return GradientErrorProfile(kap, rr, errs, mx, rel, float(C), rho, TRUNCATION)
+    return GradientErrorProfile(kap, rr, errs, mx, rel, float(C), rho, TRUNCATION, ags)
+
+
+def _agent_gradient_errors(system: Any, K: np.ndarray, ev: Any, agents: Sequence[int], kappas: Sequence[int],
+                           r: float) -> np.ndarray:
+    """``||h_i(K) - [P_{M^r} grad C(K)]_i||_F`` for the given agents only (derived here).
+
+    With ``S = N_i^kappa``, ``P^S`` the value matrix of ``sum_{j in S} (Q_j + K^T R_j K)`` and
+    ``n P_K = P^S + P^{S^c}``, the localized gradient of :data:`TRUNCATION` differs from the exact one
+    by ``h_i - grad_i = (2/n) [B^T P^{S^c} A_K Xi_K]_i`` (the ``R K Xi_K`` terms agree), so each
+    error needs one row block of ``P^{S^c}`` -- or of ``n P_K - P^S`` when ``S`` is the smaller
+    set.  On a symmetric closed loop ``A_K = V diag(lambda) V^T`` (the eigh solver),
+    ``P^S = V ((V^T C_S V) / (1 - lambda_a lambda_b)) V^T`` with ``V^T C_S V`` of rank the support
+    of ``C_S``; otherwise ``P^S`` is one Lyapunov solve.
+    """
+    from .lqr import closed_loop_solver
+
+    n = system.n
+    part = system.partition
+    solver = closed_loop_solver(system, K)
+    eig = getattr(solver, "method", None) == "eigh" and getattr(solver, "V", None) is not None
+    F = np.asarray(ev.closed_loop, float)
+    FXi = _sparse_if_sparse(F) @ np.asarray(ev.Xi, float)
+    Bs = _sparse_if_sparse(system.B)
+    P = np.asarray(ev.P, float)
+    if eig:
+        V = solver.V
+        VtFXi = V.T @ FXi
+        BtV = np.asarray(Bs.T @ V)
+    mask = system.mask(r)
+    parts = [_local_cost_parts(system, j) for j in range(n)]
+    within = system.graph.within
+    errs = np.zeros((len(agents), len(kappas)))
+    for a, i in enumerate(agents):
+        ui = part.u_index([i])
+        bi = np.asarray(Bs[:, ui].todense()) if hasattr(Bs, "todense") else Bs[:, ui]
+        full_row = None
+        for c, k in enumerate(kappas):
+            near = within(k)[i]
+            inside = np.flatnonzero(near)
+            outside = np.flatnonzero(~near)
+            if outside.size == 0:
+                continue                                   # h_i is the exact gradient
+            use = outside if outside.size <= inside.size else inside
+            xs = np.unique(np.concatenate([parts[j][0] for j in use]))
+            us = np.unique(np.concatenate([parts[j][2] for j in use]))
+            Qs = np.zeros((xs.size, xs.size))
+            Rs = np.zeros((us.size, us.size))
+            for j in use:
+                px = np.searchsorted(xs, parts[j][0])
+                pu = np.searchsorted(us, parts[j][2])
+                Qs[np.ix_(px, px)] += parts[j][1]
+                Rs[np.ix_(pu, pu)] += parts[j][3]
+            if eig:
+                Vx = V[xs]
+                KV = K[us] @ V
+                Ct = Vx.T @ (Qs @ Vx) + KV.T @ (Rs @ KV)
+                Y = solver.divide(0.5 * (Ct + Ct.T))
+                row = (BtV[ui] @ Y) @ VtFXi                # [B^T P^use A_K Xi]_i
+            else:
+                C = np.zeros((system.d_x, system.d_x))
+                C[np.ix_(xs, xs)] += Qs
+                C += K[us].T @ Rs @ K[us]
+                Puse = solver.solve_left(0.5 * (C + C.T))
+                row = bi.T @ (Puse @ FXi)
+            if use is inside:
+                if full_row is None:
+                    full_row = n * (bi.T @ (P @ FXi))
+                row = full_row - row
+            d = (2.0 / n) * row * mask[ui]
+            errs[a, c] = float(np.linalg.norm(d))
+    return errs
 
 
 # ================================================================ controllers
@@ -1030,13 +1331,16 @@ def analyze_controller(system: Any, K: Any, name: str = "K", *, t_max: int = 20,
                        lemma1_kappas: Sequence[int] | None = None, ed_kappas: Sequence[int] | None = None,
                        ed_agents: Sequence[int] | None = None, gradient_kappas: Sequence[int] | None = None,
                        powers: Sequence[int] = (1, 2, 5, 10), certify: bool = True, certified: Any = None,
-                       walk_t_max: int = 20, lemma1_reading: str = "exact") -> ControllerDecay:
+                       walk_t_max: int = 20, lemma1_reading: str = "exact", gradient_agents: Sequence[int] | None = None,
+                       progress: Any = None) -> ControllerDecay:
     """All decay checks of one controller.
 
     Lemma 1 and Lemma 2 need no stability; the ED measurement, the gradient
     error and the SED fits of ``P_K``, ``Xi_K``, ``grad C`` need a stabilizing
     ``K`` (``None`` otherwise).  ``statements`` records the implication of each
-    lemma on this instance (:func:`_statement`).
+    lemma on this instance (:func:`_statement`).  ``gradient_agents`` restricts
+    the gradient errors to those agents (default: all); ``progress(message)``
+    is called before each check.
 
     Examples
     --------
@@ -1052,17 +1356,35 @@ def analyze_controller(system: Any, K: Any, name: str = "K", *, t_max: int = 20,
     K = _K(system, K)
     rho_cl = spectral_radius(closed_loop(system, K))
     stable = rho_cl < 1
-    l1 = lemma1_check(system, K, t_max=t_max, kappas=lemma1_kappas, certify=certify, reading=lemma1_reading)
+    # one pass over the powers of A - B K serves Lemma 1 and the SED fits of the powers
+    keep = {int(t) for t in powers or ()}
+    kept: dict[int, tuple] = {}
+
+    def _powers():
+        for t, M, E in closed_loop_powers(system.A, system.B, K, t_max, error_bounds=certify):
+            if t in keep:
+                kept[t] = (M, E)
+            yield t, M, E
+
+    say = progress or (lambda m: None)
+    say(f"{name}: Lemma 1 (powers t = 1..{t_max})")
+    l1 = lemma1_check(system, K, t_max=t_max, kappas=lemma1_kappas, certify=certify, reading=lemma1_reading,
+                      powers=_powers())
+    say(f"{name}: Lemma 2 (walk counts)")
     l2 = lemma2_check(system, K, t_max=walk_t_max)
     ed = ge = None
     sed: dict = {}
     if stable:
         ev = evaluate(system, K)
-        ed = measure_ed(system, K, kappas=ed_kappas, agents=ed_agents)
-        ge = gradient_error_profile(system, K, kappas=gradient_kappas)
+        say(f"{name}: exponential decay of Q_K^i")
+        ed = measure_ed(system, K, kappas=ed_kappas, agents=ed_agents,
+                        progress=lambda m: say(f"{name}: {m}"))
+        say(f"{name}: localized gradient errors")
+        ge = gradient_error_profile(system, K, kappas=gradient_kappas, agents=gradient_agents)
+        say(f"{name}: SED fits")
         sed = dict(controller_sed(system, K, evaluation=ev, certified=certified, certify=certify))
     if powers:
-        sed["powers"] = power_sed(system, K, powers, certify=certify)
+        sed["powers"] = power_sed(system, K, powers, certify=certify, powers=kept)
     l1_rho = l1.rho if (l1.rho is not None and l1.rho < 1) else None
     statements = {"lemma1": _statement(l1.verdict, l1_rho, ed), "lemma2": _statement(l2.verdict, l2.rho, ed),
                   "lemma2_tightest": _statement(l2.verdict_tightest, l2.rho_tightest, ed)}
@@ -1117,6 +1439,10 @@ def _sdp_controller(system: Any, result: Any = None) -> np.ndarray | None:
 
 # ============================================================ report section
 #: Default ranges of the ``decay`` section (kept small enough for ``verify`` on the 11x11 grid).
+#: Above this many coordinates (``d_x + d_u``) the decay section measures the localized gradient
+#: errors of the representative agents only (the ED measurement always uses them).
+LARGE_SYSTEM = 1000
+
 SECTION_DEFAULTS = {"t_max": 20, "walk_t_max": 20, "ed_agents": 6, "powers": (1, 2, 5, 10),
                     "gradient_kappas": (0, 1, 2, 3, 5, 10, 20)}
 
@@ -1138,6 +1464,8 @@ def report_section(ctx: Any) -> dict:
     g = system.graph
     dmax = _dmax(g)
     agents = representative_agents(g, int(opts["ed_agents"]))
+    large = system.d_x + system.d_u > LARGE_SYSTEM
+    grad_agents = agents if large else None
     gk = tuple(sorted({k for k in opts["gradient_kappas"] if k <= dmax} | {dmax}))
     extra = ctx.cache.get("controllers") if isinstance(ctx.cache.get("controllers"), dict) else None
     want_sdp = bool((ctx.options or {}).get("sdp"))
@@ -1150,7 +1478,8 @@ def report_section(ctx: Any) -> dict:
         "lemma2": {"t_range": [0, int(opts["walk_t_max"])], "kappa_range": [0, min(20, dmax)],
                    "pairs": "dist==kappa"},
         "ed": {"agents": list(agents), "kappa_range": [0, max(dmax - 1, 0)], "normalization": NORMALIZATION},
-        "gradient_error": {"kappas": list(gk), "r": dmax, "truncation": TRUNCATION},
+        "gradient_error": {"kappas": list(gk), "r": dmax, "truncation": TRUNCATION,
+                           "agents": "all" if grad_agents is None else list(grad_agents)},
         "sed_powers": list(opts["powers"]),
         "certified": bool(ctx.certify)},
         "controllers": {}}
@@ -1159,7 +1488,8 @@ def report_section(ctx: Any) -> dict:
         cert = _certified_evaluation(ctx, name, K) if ctx.certify else None
         a = analyze_controller(system, K, name, t_max=int(opts["t_max"]), ed_agents=agents, gradient_kappas=gk,
                                powers=tuple(opts["powers"]), certify=bool(ctx.certify), certified=cert,
-                               walk_t_max=int(opts["walk_t_max"]))
+                               walk_t_max=int(opts["walk_t_max"]), gradient_agents=grad_agents,
+                               progress=lambda m: ctx.progress(f"decay: {m}"))
         out["controllers"][name] = a.to_dict()
         certified[name] = cert is not None
     out["settings"]["certified_P_Xi_grad"] = certified

@@ -827,9 +827,10 @@ def controller_sed(system: Any, K: Any, *, evaluation: Any = None, certified: An
 
 
 def power_sed(system: Any, K: Any, ts: Sequence[int], *, certify: bool = False,
-              base_bounds: tuple[float, float] = (1e-12, 1 - 1e-12)) -> dict[int, SEDFit]:
+              base_bounds: tuple[float, float] = (1e-12, 1 - 1e-12), powers: Any = None) -> dict[int, SEDFit]:
     """SED fits of the powers ``(A - B K)^t`` for the requested ``t`` (certified with the bounds of
-    :func:`closed_loop_powers`).
+    :func:`closed_loop_powers`).  ``powers``: a mapping ``t -> (M_t, E_t)`` already computed
+    (as :func:`closed_loop_powers` gives them, with bounds when ``certify``); missing ones are computed.
 
     >>> import numpy as np
     >>> from netlqr_theory.examples import paper_system
@@ -843,9 +844,15 @@ def power_sed(system: Any, K: Any, ts: Sequence[int], *, certify: bool = False,
         raise InputError(f"ts must be positive integers, got {list(ts)!r}", culprit="ts")
     x = system.partition.x
     out: dict[int, SEDFit] = {}
-    for t, M, E in closed_loop_powers(system.A, system.B, np.asarray(K, float), want[-1], error_bounds=certify):
-        if t in want:
-            out[t] = sed_fit(M, system.graph, x, x, abs_error=E, certified=certify, base_bounds=base_bounds)
+    have = dict(powers or {})
+    if any(t not in have for t in want):
+        for t, M, E in closed_loop_powers(system.A, system.B, np.asarray(K, float), want[-1],
+                                          error_bounds=certify):
+            if t in want:
+                have[t] = (M, E)
+    for t in want:
+        M, E = have[t]
+        out[t] = sed_fit(M, system.graph, x, x, abs_error=E, certified=certify, base_bounds=base_bounds)
     return out
 
 

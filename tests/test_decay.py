@@ -268,3 +268,37 @@ def test_optional_controllers_sdp_and_iterates():
     Ks = decay.decay_controllers(s, sdp=True)["K_sdp"]
     assert np.abs(Ks - optimal_controller(s).K).max() < 1e-3       # the SDP recovers K* (inexactly)
     assert out["controllers"]["K_iter_5"]["lemma2"]["r"] == 1
+
+
+# ------------------------------------------------- large-system paths on small systems
+@given(nst.systems_with_controllers(r=1, max_agents=6))
+@settings(max_examples=10, deadline=None)
+def test_lanczos_ed_equals_dense_eigenvalues(pair):
+    system, K = pair
+    try:
+        dense = decay.measure_ed(system, K, method="dense")
+    except UnstableControllerError:
+        return
+    lz = decay.measure_ed(system, K, method="lanczos")
+    k = len(lz.kappas)
+    assert lz.kappas == dense.kappas[:k]
+    scale = max(float(dense.epsilon.max()), 1e-300)
+    assert np.allclose(lz.epsilon, dense.epsilon[:, :k], rtol=1e-8, atol=1e-11 * scale)
+    # kappas left out are below the noise floor of every agent (eps_i is non-increasing in kappa)
+    assert np.all(dense.epsilon[:, k:] <= decay.NOISE_FLOOR * dense.epsilon[:, :1] * (1 + 1e-6) + 1e-11 * scale)
+
+
+@given(nst.systems_with_controllers(r=1, max_agents=6), st.data())
+@settings(max_examples=10, deadline=None)
+def test_gradient_errors_of_selected_agents_equal_the_full_computation(pair, data):
+    system, K = pair
+    agents = data.draw(st.lists(st.integers(0, system.n - 1), min_size=1, max_size=3, unique=True))
+    r = data.draw(st.sampled_from([None, 1.0]))
+    try:
+        full = decay.gradient_error_profile(system, K, r=r)
+    except UnstableControllerError:
+        return
+    part = decay.gradient_error_profile(system, K, r=r, agents=agents)
+    scale = max(float(full.errors.max()), 1e-300)
+    assert np.allclose(part.errors, full.errors[sorted(agents)], rtol=1e-8, atol=1e-10 * scale)
+    assert part.to_dict()["agents"] == sorted(agents)
