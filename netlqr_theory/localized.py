@@ -165,8 +165,13 @@ class _RealEigenbasis:
             cond = float("inf")
             W = None
             if info == 0:
-                re = np.flatnonzero(wi == 0)
-                up = np.flatnonzero(wi > 0)
+                # a pair whose imaginary part is below the backward error of the decomposition
+                # (d eps ||F||_F) is a numerically repeated real eigenvalue: LAPACK's two columns are
+                # then two real eigenvectors of alpha (F [Re v, Im v] = [Re v, Im v] alpha + O(beta)),
+                # and the pair costs nothing extra
+                tiny = np.abs(wi) <= d * np.finfo(float).eps * float(np.sqrt(np.einsum("ij,ij->", F, F)))
+                re = np.flatnonzero((wi == 0) | tiny)
+                up = np.flatnonzero((wi > 0) & ~tiny)
                 self.lamR = wr[re]
                 self.lamC = wr[up] + 1j * wi[up]
                 dR, c = re.size, up.size
