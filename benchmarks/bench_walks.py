@@ -17,6 +17,12 @@ Compared in the same run (ratio = baseline time / library time):
   is printed).
 
 All exact routes are checked to agree at t = 10, 20, 30, 40 (outside the timings).
+
+``--scale``: the walk part of ``decay.lemma2_check`` at the decay section's sizes
+(issue #7): on the 30x30 and 50x50 grids, ``r = 1`` (the range of K0 = 0 is taken as 1)
+and ``r = diameter`` (the range of K_star: G(r) is complete), a cold all-pairs
+``walk_profile`` (t <= 20, kappa <= 20), the Grid row checked with ``check_bound``
+(t >= 0 and t >= 1) and ``tightest_constants`` with the check of its point.
 """
 from __future__ import annotations
 
@@ -118,5 +124,35 @@ def main() -> None:
           f"{time.perf_counter() - t0:.2f} s")
 
 
+def scale() -> None:
+    from netlqr_theory import _threads, walk_bounds
+    from netlqr_theory.graphs import grid
+    from netlqr_theory.walks import _product_plan
+
+    _threads.apply_default()
+    print(f"{'graph':>12} {'r':>3} {'plan':>10} {'profile':>8} {'checks':>7} {'tightest':>9} {'total':>7}  verdict")
+    for side in (30, 50):
+        g = grid(side, side)
+        for r in (1, 2 * side - 2):
+            walk_bounds._distance_profile.cache_clear()
+            walk_bounds._VIOLATION_CACHE.clear()
+            C, D, rho = walk_bounds.paper_constants_exact(g)
+            t0 = time.perf_counter()
+            prof = walk_bounds.walk_profile(g, r, tmax=20, kappamax=20)
+            t1 = time.perf_counter()
+            res = walk_bounds.check_bound(g, r, C, D, rho, tmax=20, kappamax=20)
+            walk_bounds.check_bound(g, r, C, D, rho, tmax=20, kappamax=20, tmin=1)
+            t2 = time.perf_counter()
+            tc = walk_bounds.tightest_constants(g, r, tmax=20, kappamax=20)
+            walk_bounds.check_bound(g, r, *min(tc.front, key=lambda c: (c[1], c[2])), tmax=20, kappamax=20)
+            t3 = time.perf_counter()
+            src = "all sources" if prof.sources is None else f"{len(prof.sources)} of {g.n} sources"
+            print(f"{g.describe():>12} {r:>3} {_product_plan(g, r).kind:>10} {t1 - t0:>7.2f}s {t2 - t1:>6.2f}s "
+                  f"{t3 - t2:>8.2f}s {t3 - t0:>6.2f}s  {res.verdict} ({len(res.violations)} cells, {src})")
+
+
 if __name__ == "__main__":
-    main()
+    if "--scale" in sys.argv[1:]:
+        scale()
+    else:
+        main()

@@ -651,6 +651,9 @@ def _lex_extremes(X: np.ndarray, idx: np.ndarray, bits: int,
                 keep_lo = w == mn
                 if not keep_lo.all():
                     lo = lo[keep_lo]
+        if k == 0:                                 # last limb: the first maximum among the ties
+            first = int(np.argmax(v))
+            return value, first if pos is None else int(pos[first]), low
         keep = v == mx
         if not keep.all():
             sel = np.flatnonzero(keep)

@@ -125,10 +125,13 @@ def _step(plan: _ProductPlan, X: np.ndarray) -> np.ndarray:
     """``A_r X`` on normalised limbs ``X`` of shape ``(L, n, m)``, normalised again."""
     L, n, m = X.shape
     if plan.kind == "sparse":
-        Y = np.empty((L, n, m), dtype=np.int64)
-        for k in range(L):
-            Y[k] = plan.matrix @ X[k]
-        return _normalise(Y, plan.bits)
+        if L == 1:
+            Y = (plan.matrix @ X[0])[None]
+        else:
+            Y = np.empty((L, n, m), dtype=np.int64)
+            for k in range(L):
+                Y[k] = plan.matrix @ X[k]
+        return _normalise(np.asarray(Y, dtype=np.int64), plan.bits)
     Y = X.sum(axis=1)[:, None, :] - X
     if plan.matrix is not None:
         for k in range(L):
@@ -321,12 +324,11 @@ def _normalise(Y: np.ndarray, bits: int) -> np.ndarray:
         np.right_shift(Y[k], bits, out=carry)
         np.bitwise_and(Y[k], mask, out=Y[k])
         np.add(Y[k + 1], carry, out=Y[k + 1])
-    top = Y[L - 1] >> bits
-    while top.any():
+    while int(Y[L - 1].max()) > mask:       # the top limb carries (counts are >= 0, so carries are too)
+        top = Y[L - 1] >> bits
         Y[L - 1] &= mask
         Y = np.concatenate([Y, top[None]], axis=0)
         L += 1
-        top = Y[L - 1] >> bits
     return Y
 
 
