@@ -46,7 +46,7 @@ import numpy as np
 from ..system import NetworkedSystem
 from .enclosure import Enclosure, add_down, mul_down
 from .evaluation import certified_evaluation, system_facts
-from .fast import MidRad, certify_pd, midrad_matmul
+from .fast import ETA, U, MidRad, certify_pd, inflate, midrad_matmul
 from .lyapunov import MatrixEnclosure, trace_product_enclosure
 
 #: Exponents k of delta = 2^-k tried, smallest delta (tightest bound) first.
@@ -54,19 +54,50 @@ DELTA_EXPONENTS = (40, 36, 32, 28, 24, 20, 16, 12, 8)
 
 
 def _lmi_blocks(system: NetworkedSystem, K: np.ndarray, P: np.ndarray):
-    """Midpoint-radius enclosures of the pieces of ``T^T H(s P) T`` that do not depend on the scale ``s``."""
-    A, B, Q, R = (MidRad.exact(np.asarray(X, float)) for X in (system.A, system.B, system.Q, system.R))
+    """Midpoint-radius enclosures of the pieces of ``T^T H(s P) T`` that do not depend on the scale ``s``.
+
+    ``P`` must be exactly symmetric (then ``F^T P = (P F)^T`` exactly).  An identity ``B`` and a
+    diagonal ``R`` (the paper's systems) are used as such: three matrix products instead of nine.
+    """
     Km = MidRad.exact(K)
     Pm = MidRad.exact(P)
-    F = A - midrad_matmul(B, Km)
-    M = Q + midrad_matmul(Km.T, midrad_matmul(R, Km))
+    A, Q = MidRad.exact(np.asarray(system.A, float)), MidRad.exact(np.asarray(system.Q, float))
+    Bn, Rn = np.asarray(system.B, float), np.asarray(system.R, float)
+    b_identity = Bn.shape[0] == Bn.shape[1] and np.array_equal(Bn, np.eye(Bn.shape[0]))
+    r_diag = np.array_equal(Rn, np.diag(np.diag(Rn)))
+    R = MidRad.exact(Rn)
+    if b_identity:
+        F = A - Km
+    else:
+        B = MidRad.exact(Bn)
+        F = A - midrad_matmul(B, Km)
+    if r_diag:
+        RK = _scale_rows(Km, np.diag(Rn))                   # R K
+        KR = RK.T                                           # K^T R = (R K)^T, R diagonal
+    else:
+        RK = midrad_matmul(R, Km)
+        KR = midrad_matmul(Km.T, R)
+    M = Q + midrad_matmul(Km.T, RK)
     PF = midrad_matmul(Pm, F)
     G1 = midrad_matmul(F.T, PF) - Pm            # F^T P F - P
-    PB = midrad_matmul(Pm, B)
-    G2 = midrad_matmul(F.T, PB)                 # F^T P B
-    G3 = midrad_matmul(B.T, PB)                 # B^T P B
-    KR = midrad_matmul(Km.T, R)                 # K^T R
+    if b_identity:
+        G2 = PF.T                               # F^T P B = (P F)^T
+        G3 = Pm                                 # B^T P B = P
+    else:
+        PB = midrad_matmul(Pm, B)
+        G2 = midrad_matmul(F.T, PB)             # F^T P B
+        G3 = midrad_matmul(B.T, PB)             # B^T P B
     return M, G1, G2, G3, KR, R
+
+
+def _scale_rows(X: MidRad, d: np.ndarray) -> MidRad:
+    """Enclosure of ``diag(d) X`` for an exact ``d``: one rounding per entry (``|fl(ab) - ab| <= u |fl(ab)|``
+    up to underflow)."""
+    c = d[:, None] * X.c
+    r = U * np.abs(c) + ETA
+    if not X.is_exact:
+        r = r + np.abs(d)[:, None] * X.radius_array()
+    return MidRad(c, inflate(r, 3))
 
 
 def _assemble(s: float, M, G1, G2, G3, KR, R) -> MidRad:
