@@ -524,17 +524,28 @@ class LocalizedGradient:
 
     # ----------------------------------------------------------- reference path
     def _reference(self, K: np.ndarray, rho: float) -> LocalizedEvaluation:
-        """One Lyapunov solve per agent (``S_i = M_(i) + F^T S_i F``); slow but factorization-free."""
+        """One Lyapunov solve per agent (``S_i = M_(i) + F^T S_i F``); slow but factorization-free.
+
+        The ``n`` solves share one prepared solver of the closed loop
+        (:func:`netlqr_theory.lqr.closed_loop_solver`), and ``M_(i)`` is assembled from the
+        supports of the local costs.
+        """
         system = self.system
         ev = lqr.evaluate(system, K)
+        solver = lqr.closed_loop_solver(system, K)
+        sup = self._st.local_supports(system)
         part = system.partition
         F, Xi = ev.closed_loop, ev.Xi
         h = np.zeros((system.d_u, system.d_x))
         for i in range(system.n):
             ui, xi = part.u_slice(i), part.x_slice(i)
-            near = np.flatnonzero(self._near[i])
-            M = sum(system.local_Q[j] + K.T @ system.local_R[j] @ K for j in near)
-            S = mateqn.solve_lyapunov(F, M, transpose_left=True)
+            M = np.zeros((system.d_x, system.d_x))
+            for j in np.flatnonzero(self._near[i]):
+                xs, Qs, us, Rs, _ = sup[j]
+                M[np.ix_(xs, xs)] += Qs
+                Ku = K[us]
+                M += Ku.T @ (Rs @ Ku)
+            S = solver.solve_left(M)
             h[ui] = 2.0 * (system.local_R[i][ui, ui] @ K[ui] - system.B[xi, ui].T @ S[xi] @ F) @ Xi
         h /= system.n
         return self._finish(K, rho, np.array(ev.P), np.array(ev.Xi), np.array(ev.gradient), h,
