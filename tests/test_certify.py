@@ -501,3 +501,21 @@ def test_report_hook_near_the_unit_circle(monkeypatch, sign):
             assert enc[1] < 1
         if ini["stable"] is False:
             assert enc[0] > 1
+
+
+def test_large_system_rho_enclosure_of_a_nearly_symmetric_closed_loop():
+    """The norm-bound path of the report's rho enclosure (used above n = 1000), forced on small systems."""
+    from netlqr_theory.certify.evaluation import closed_loop_midrad
+    from netlqr_theory.certify.report import _rho_enclosure
+    from netlqr_theory.examples import paper_system
+    from netlqr_theory.lqr import optimal_controller
+
+    for kind in ("grid", "line", "tree"):
+        s = paper_system(kind)
+        opt = optimal_controller(s)
+        F = closed_loop_midrad(s, opt.K)
+        assert not np.array_equal(F.c, F.c.T)          # nearly, not exactly, symmetric
+        e = _rho_enclosure(F, opt.spectral_radius, large_n=0)
+        rho = float(np.max(np.abs(np.linalg.eigvals(F.c))))
+        assert e.certified and e.lo <= rho <= e.hi and e.hi <= rho * (1 + 1e-9)
+        assert "skew" in e.method

@@ -42,7 +42,8 @@ METHODS = {
     "stability": "verified Lyapunov certificate: floating P~ with L(P~) = Q + K^T R K - Res >= (lambda_min(Q) - "
                  "||Res||) I proven, P~ > 0 proven by isspd (Rump 2006); instability by an indefinite certificate",
     "spectral_radius": "two-sided: exact symmetric eigenvalue enclosures when A - BK is exactly symmetric, "
-                       "else Lyapunov certificates of the scaled matrices A_K / (rho~ (1 +- m))",
+                       "else Lyapunov certificates of the scaled matrices A_K / (rho~ (1 +- m)); above "
+                       "n = 1000 for a nearly symmetric A - BK: upper bound ||sym||_2 + ||skew||_2",
     "cost": "C(K) = tr(P_K Psi) + sigma0^2 tr R with ||P_K - P~||_2 <= ||Res|| lambda_max(P~) / c "
             "(monotone inverse Lyapunov operator), intersected with the same bound via tr(M Xi_K)",
     "optimal.cost": "bracket on C(K*): lower from the Riccati LMI H((1 - delta) P~) >= 0 proven by isspd, "
@@ -80,6 +81,51 @@ def _label(section: dict, key: str, why: str) -> None:
         section[f"{key}_note"] = f"{UNCERTIFIED}: {why}"
 
 
+#: Above this order the two-sided scaled-Lyapunov enclosure of ``rho`` (a few dense Lyapunov
+#: solves) is replaced, for nearly symmetric closed loops, by the norm bound of :func:`_rho_enclosure`.
+LARGE_N = 1000
+
+
+def _rho_enclosure(F: Any, estimate: float | None, *, large_n: int | None = None) -> Enclosure:
+    """Enclosure of ``rho(F)`` for the report.
+
+    Up to :data:`LARGE_N` (or for an exactly symmetric ``F``, where symmetric eigenvalue enclosures
+    cost two factorizations): :func:`~netlqr_theory.certify.primitives.spectral_radius_enclosure`.
+    Larger nearly symmetric ``F = S + N`` (``S``, ``N`` the exact symmetric and skew parts):
+    ``rho(F) <= ||F||_2 <= ||S||_2 + ||N||_2`` with ``||S||_2 = max(lambda_max(S), -lambda_min(S))``
+    from symmetric eigenvalue enclosures and ``||N||_2`` bounded by ``|N|``'s norm; the lower end is
+    the generic bound (Collatz-Wielandt for a nonnegative ``F``, else 0).
+    """
+    from .fast import MidRad, inflate, nonneg_norm2_upper
+    from .primitives import _min_eig, _rho_lower_generic, spectral_radius_enclosure
+    from .enclosure import add_up
+
+    Fm = F if isinstance(F, MidRad) else MidRad.exact(np.asarray(F, float))
+    c = Fm.c
+    n = c.shape[0]
+    exact_sym = Fm.is_exact and np.array_equal(c, c.T)
+    limit = LARGE_N if large_n is None else large_n
+    if n <= limit or exact_sym:
+        return spectral_radius_enclosure(Fm, estimate=estimate)
+    skew = c - c.T
+    if not float(np.abs(skew).max()) <= 1e-8 * max(float(np.abs(c).max()), 1e-300):
+        return spectral_radius_enclosure(Fm, estimate=estimate)
+    S = Fm.symmetric_part()
+    lo_e, hi_e = _min_eig(S), -_min_eig(-S)
+    if not (lo_e.certified and hi_e.certified):
+        return spectral_radius_enclosure(Fm, estimate=estimate)
+    r = Fm.radius_array()
+    # |N| <= (|c - c^T| + r + r^T) / 2 entrywise (two roundings of nonnegative sums, one halving)
+    nabs = inflate(0.5 * (np.abs(skew) + r + r.T), 3)
+    hi = add_up(max(hi_e.hi, -lo_e.lo, 0.0), nonneg_norm2_upper(nabs))
+    lo, how = _rho_lower_generic(Fm)
+    est = estimate if estimate is not None and math.isfinite(estimate) else max(abs(lo_e.estimate),
+                                                                                 abs(hi_e.estimate))
+    return Enclosure.from_bounds(min(lo, hi), hi, estimate=est,
+                                 method=f"upper: ||sym(F)||_2 + ||skew(F)||_2 (nearly symmetric, n > {limit}); "
+                                        f"lower: {how}")
+
+
 def enclose_report(ctx: Any, report: dict) -> None:
     """Post-hook: add enclosures to ``report["optimal"]`` and ``report["initial"]`` and a ``certification`` section.
 
@@ -103,7 +149,7 @@ def enclose_report(ctx: Any, report: dict) -> None:
     """
     from .bracket import optimal_cost_bracket
     from .evaluation import certified_evaluation, closed_loop_midrad, system_facts
-    from .primitives import certify_stability, spectral_radius_enclosure
+    from .primitives import certify_stability
 
     system = ctx.system
     timings: dict[str, float] = {}
@@ -130,7 +176,7 @@ def enclose_report(ctx: Any, report: dict) -> None:
         t0 = time.perf_counter()
         if ce.stable:
             F = closed_loop_midrad(system, opt.K)
-            rho = spectral_radius_enclosure(F, estimate=float(opt.spectral_radius)).intersect(ce.rho)
+            rho = _rho_enclosure(F, float(opt.spectral_radius)).intersect(ce.rho)
         else:
             rho = ce.rho
         timings["optimal_spectral_radius"] = time.perf_counter() - t0
@@ -166,7 +212,7 @@ def enclose_report(ctx: Any, report: dict) -> None:
         if ce0.stable is None:
             rho0 = ce0.rho
         else:
-            rho0 = spectral_radius_enclosure(F0, estimate=_float_or_none(ini.get("spectral_radius")))
+            rho0 = _rho_enclosure(F0, _float_or_none(ini.get("spectral_radius")))
             rho0 = rho0.intersect(ce0.rho if ce0.stable else certify_stability(F0).rho)
         timings["initial_spectral_radius"] = time.perf_counter() - t0
         floating_stable = ini.get("stable")
