@@ -171,3 +171,30 @@ def test_residual_products_of_evaluate_are_the_plain_products():
     assert np.array_equal(FtPF, F.T @ (ev.P @ F))
     assert np.array_equal(FXiFt, (F @ ev.Xi) @ F.T)
     assert ev.residual_P == lqr.evaluate(system, K).residual_P
+
+
+def test_reused_products_with_dense_weights_and_a_scaled_R_contain_arb_reference():
+    """Dense Q and Psi, R = 3 I: the products are reused, M is recomputed, nothing is added on a diagonal."""
+    base = paper_system("line", n=4)
+    n = base.d_x
+    rng = np.random.default_rng(11)
+    W = 0.05 * rng.normal(size=(n, n))
+    Q = np.eye(n) + 0.05 * np.asarray(base.A)            # graph-local, not diagonal
+    Psi = 0.5 * np.eye(n) + 0.5 * (W @ W.T)
+    system = base.with_(Q=Q, R=3.0 * np.eye(base.d_u), Psi=Psi)
+    facts = cev.system_facts(system)
+    assert facts.q_diag is None and facts.psi_diag is None and facts.R.kind == "diag"
+    for K in (system.K0, 0.01 * np.eye(n)):
+        ev, products = lqr._evaluate(system, K)
+        assert products is not None and np.array_equal(cev.closed_loop_ball(system, K)[0].c, ev.closed_loop)
+        ce = cev.certified_evaluation(system, K)
+        assert ce.stable is True
+        with arb_precision(200):
+            cost, G, P = arb_lqr(system, K)
+            assert encloses(ce.cost, cost)
+            for enc, ref in ((ce.P, P), (ce.gradient, G)):
+                d = sum(((ref[i, j] - flint.arb(float(enc.center[i, j]))) ** 2
+                         for i in range(n) for j in range(n)), flint.arb(0))
+                assert bool(d <= flint.arb(enc.radius) ** 2 * n)
+        again = cev.certified_evaluation(system, K, evaluation=lqr.evaluate(system, K))
+        assert (again.cost.lo, again.cost.hi, again.gradient.radius) == (ce.cost.lo, ce.cost.hi, ce.gradient.radius)
