@@ -174,8 +174,24 @@ def _lower_by_cholesky(S: MidRad, estimate: float, tries: int = 6) -> float | No
     return None
 
 
+#: Above this order the floating estimate of an extreme eigenvalue (the center of the
+#: certificates; it is never trusted) comes from Lanczos iterations instead of a LAPACK
+#: tridiagonalization.
+LANCZOS_MIN_N = 1000
+
+
 def _eig_min_estimate(c: np.ndarray) -> tuple[float, np.ndarray]:
     n = c.shape[0]
+    if n > LANCZOS_MIN_N:
+        from scipy.sparse.linalg import ArpackNoConvergence, eigsh
+
+        try:
+            w, V = eigsh(c, k=1, which="SA", tol=1e-12, maxiter=20 * n,
+                         v0=np.random.default_rng(0).standard_normal(n))
+            if np.all(np.isfinite(w)) and np.all(np.isfinite(V)):
+                return float(w[0]), V[:, 0]
+        except (ArpackNoConvergence, ValueError):
+            pass
     w, V = sla.eigh(c, subset_by_index=[0, 0], check_finite=False, driver="evr") if n > 1 else \
         (np.array([c[0, 0]]), np.ones((1, 1)))
     return float(w[0]), V[:, 0]
@@ -286,13 +302,12 @@ def _spectral_norm(M: MidRad) -> Enclosure:
     lam = -_min_eig(MidRad(-G.c, G.r))
     hi_sq = lam.hi if lam.certified else nonneg_norm2_upper(G.magnitude())
     hi = min(sqrt_up(max(hi_sq, 0.0)), nonneg_norm2_upper(M.magnitude()))
-    w, V = np.linalg.eigh(G.c)
-    v = V[:, -1]
+    neg_top, v = _eig_min_estimate(-G.c)                     # top eigenpair of the Gram matrix
     y = midrad_matmul(A, MidRad.exact(v[:, None]))
     num = nonneg_norm2_lower_vec(y.c[:, 0], y.radius_array()[:, 0])
     den = sqrt_up(float(inflate(float(np.dot(v, v)), v.size + 1)))
     lo = div_down(num, den) if den > 0 else 0.0
-    est = math.sqrt(max(float(w[-1]), 0.0))
+    est = math.sqrt(max(-neg_top, 0.0))
     return Enclosure.from_bounds(min(lo, hi), hi, estimate=est, method="gram-isspd+vector")
 
 
