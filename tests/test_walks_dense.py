@@ -197,3 +197,10 @@ def test_default_budget_keeps_the_paper_instances_exact():
     assert _profile_sources(g, 98, 20, None) is None         # K_star: G(diameter), complete
     mid = _profile_sources(g, 49, 20, None)                  # neither sparse nor nearly complete
     assert mid is not None and 0 < len(mid) < g.n
+
+
+@pytest.mark.parametrize("r", [48, 30, 2])
+def test_spectral_radius_above_600_nodes_without_forming_a_dense_graph(r):
+    g = grid(25, 25)                                   # n = 625: the Lanczos route
+    A = ((g.dist >= 1) & (g.dist <= r)).astype(float)
+    assert walk_bounds._spectral_radius(g, r) == pytest.approx(np.linalg.eigvalsh(A).max(), rel=1e-9)
