@@ -11,12 +11,18 @@ candidates alike):
 
 * ``exact``: ``lqr.evaluate(system, K)`` with its ``spectral_radius`` (what one
   step of plain projected gradient descent needs for the run's records);
-* ``exact (no rho)``: ``lqr.gradient(system, K)``;
+* ``exact (no rho)``: ``lqr.gradient(system, K)`` (computing ``grad C(K)`` for
+  the step: the issue's "one exact-gradient step"; column ``/ grad``);
 * ``naive localized``: one Lyapunov solve per agent for ``S_i`` (the per-agent
-  method a user would write first; ``LocalizedGradient._reference``);
+  method a user would write first; ``LocalizedGradient._reference``, which shares
+  one prepared closed-loop solver across the agents);
 * ``localized kappa=k``: :class:`netlqr_theory.localized.LocalizedGradient`
   (one eigen-decomposition for all agents; includes the cost, ``rho``, the
-  exact gradient and the per-agent errors it also returns).
+  exact gradient and the per-agent errors it also returns).  At ``kappa`` = the
+  diameter (20) it is the exact evaluation with ``rho``.
+
+The load average is printed with each table: other processes on the machine
+slow every candidate, so compare the ratios of one run.
 """
 from __future__ import annotations
 
@@ -32,6 +38,13 @@ def _timer(f, cpu: bool) -> float:
     t = clock()
     f()
     return clock() - t
+
+
+def _load() -> str:
+    try:
+        return " ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:  # pragma: no cover
+        return "unknown"
 
 
 def main() -> None:
@@ -77,11 +90,14 @@ def main() -> None:
         naive_op = ops[kappas[0]]
         naive = [_timer(lambda: naive_op._reference(KK, 0.0), True) for _ in range(2)]
         base = min(res["exact"][0])
-        print(f"\ngrid {args.n}x{args.n} (n = {n}), {label}; method {ops[kappas[0]].evaluate(KK).method}")
-        print(f"{'candidate':<22} {'cpu ms':>9} {'wall ms':>9} {'/ exact':>8}")
+        grad = min(res["exact (no rho)"][0])
+        print(f"\ngrid {args.n}x{args.n} (n = {n}), {label}; method {ops[kappas[0]].evaluate(KK).method}; "
+              f"load average {_load()}")
+        print(f"{'candidate':<22} {'cpu ms':>9} {'wall ms':>9} {'/ exact':>8} {'/ grad':>8}")
         for name, (c, w) in res.items():
-            print(f"{name:<22} {1e3 * min(c):9.2f} {1e3 * min(w):9.2f} {min(c) / base:8.2f}")
-        print(f"{'naive localized':<22} {1e3 * min(naive):9.2f} {'':>9} {min(naive) / base:8.2f}   "
+            print(f"{name:<22} {1e3 * min(c):9.2f} {1e3 * min(w):9.2f} {min(c) / base:8.2f} {min(c) / grad:8.2f}")
+        print(f"{'naive localized':<22} {1e3 * min(naive):9.2f} {'':>9} {min(naive) / base:8.2f} "
+              f"{min(naive) / grad:8.2f}   "
               f"(kappa={kappas[0]}; {min(naive) / min(res[f'localized kappa={kappas[0]}'][0]):.0f}x the fast one)")
 
 
