@@ -946,57 +946,69 @@ def _sparse_if_sparse(X: np.ndarray) -> Any:
 
 class _LocalQOperator:
     """``Z -> H^i Z`` for the matrix ``H^i = diag(Q_i, R_i) + W^T P_K^i W`` of ``Q_K^i``, ``W = [A B]``,
-    without forming ``H^i`` (or ``P_K^i`` on the eigh path: ``P_K^i = V Y V^T``)."""
+    without forming ``H^i`` (or ``P_K^i`` on the eigh path, where ``P_K^i = V Y V^T``)."""
 
-    def __init__(self, system: Any, K: np.ndarray, solver: Any, WtV: np.ndarray | None, i: int) -> None:
+    def __init__(self, system: Any, K: np.ndarray, solver: Any, i: int, A: Any, B: Any) -> None:
         self.dx = system.d_x
+        self.A, self.B = A, B
         xs, Qc, us, Rc = _local_cost_parts(system, i)
         self.xs, self.Qc, self.us, self.Rc = xs, Qc, us, Rc
-        if WtV is not None:
+        if _eigh_solver(solver):
             V = solver.V
             Vx = V[xs]
             KV = K[us] @ V
             Ct = Vx.T @ (Qc @ Vx) + KV.T @ (Rc @ KV)
-            self.Y = solver.divide(0.5 * (Ct + Ct.T))
-            self.WtV = WtV
-            self.P = None
+            self.V, self.Y, self.P = V, solver.divide(0.5 * (Ct + Ct.T)), None
         else:
             Ci = np.zeros((system.d_x, system.d_x))
             Ci[np.ix_(xs, xs)] += Qc
             Ku = K[us]
             Ci += Ku.T @ Rc @ Ku
             self.P = solver.solve_left(0.5 * (Ci + Ci.T))
-            self.A, self.B = _sparse_if_sparse(system.A), _sparse_if_sparse(system.B)
 
     def __call__(self, Z: np.ndarray) -> np.ndarray:
         dx = self.dx
         out = np.zeros_like(Z)
         out[self.xs] += self.Qc @ Z[self.xs]
         out[dx + self.us] += self.Rc @ Z[dx + self.us]
-        if self.P is None:
-            out += self.WtV @ (self.Y @ (self.WtV.T @ Z))
-        else:
-            w = self.P @ np.asarray(self.A @ Z[:dx] + self.B @ Z[dx:])
-            out[:dx] += np.asarray(self.A.T @ w)
-            out[dx:] += np.asarray(self.B.T @ w)
+        w = np.asarray(self.A @ Z[:dx]) + np.asarray(self.B @ Z[dx:])            # W z
+        Pw = self.P @ w if self.P is not None else self.V @ (self.Y @ (self.V.T @ w))
+        out[:dx] += np.asarray(self.A.T @ Pw)
+        out[dx:] += np.asarray(self.B.T @ Pw)
         return out
+
+
+def _eigh_solver(solver: Any) -> bool:
+    return getattr(solver, "method", None) == "eigh" and getattr(solver, "V", None) is not None
+
+
+_SOLVER_CACHE: dict = {}
+
+
+def _closed_loop_solver(system: Any, K: np.ndarray) -> Any:
+    """:func:`netlqr_theory.lqr.closed_loop_solver`, kept for the last controller (the decay checks of one
+    controller share it)."""
+    from .lqr import closed_loop_solver
+
+    key = (id(system), K.shape, hash(K.tobytes()))
+    hit = _SOLVER_CACHE.get("entry")
+    if hit is not None and hit[0] == key and hit[1] is system and np.array_equal(hit[2], K):
+        return hit[3]
+    solver = closed_loop_solver(system, K)
+    _SOLVER_CACHE["entry"] = (key, system, K.copy(), solver)
+    return solver
 
 
 def _ed_lanczos(system: Any, K: np.ndarray, ev: Any, agents: Sequence[int], kappas: Sequence[int], *,
                 stop_early: bool, say: Any) -> tuple[np.ndarray, list[int], int | None]:
-    from .lqr import closed_loop_solver
-
-    solver = closed_loop_solver(system, K)
-    WtV = None
-    if getattr(solver, "method", None) == "eigh" and getattr(solver, "V", None) is not None:
-        V = solver.V
-        WtV = np.vstack([_sparse_if_sparse(system.A).T @ V, _sparse_if_sparse(system.B).T @ V])
+    solver = _closed_loop_solver(system, K)
+    A, B = _sparse_if_sparse(system.A), _sparse_if_sparse(system.B)
     kap = list(kappas)
     values: dict[int, dict[int, float]] = {}
     stops: dict[int, int] = {}
     for c, i in enumerate(agents):
         say(f"ED: agent {i} ({c + 1}/{len(agents)})")
-        op = _LocalQOperator(system, K, solver, WtV, int(i))
+        op = _LocalQOperator(system, K, solver, int(i), A, B)
         vals: dict[int, float] = {}
         pos = 0
         while pos < len(kap):
@@ -1012,7 +1024,7 @@ def _ed_lanczos(system: Any, K: np.ndarray, ev: Any, agents: Sequence[int], kapp
     need = max(stops.values(), default=0)
     for i in agents:              # agents that stopped early: measure up to the common range
         if stops[i] < need:
-            op = _LocalQOperator(system, K, solver, WtV, int(i))
+            op = _LocalQOperator(system, K, solver, int(i), A, B)
             rest = kap[stops[i]:need]
             for p in range(0, len(rest), ED_BATCH):
                 ch = rest[p:p + ED_BATCH]
@@ -1199,12 +1211,10 @@ def _agent_gradient_errors(system: Any, K: np.ndarray, ev: Any, agents: Sequence
     ``P^S = V ((V^T C_S V) / (1 - lambda_a lambda_b)) V^T`` with ``V^T C_S V`` of rank the support
     of ``C_S``; otherwise ``P^S`` is one Lyapunov solve.
     """
-    from .lqr import closed_loop_solver
-
     n = system.n
     part = system.partition
-    solver = closed_loop_solver(system, K)
-    eig = getattr(solver, "method", None) == "eigh" and getattr(solver, "V", None) is not None
+    solver = _closed_loop_solver(system, K)
+    eig = _eigh_solver(solver)
     F = np.asarray(ev.closed_loop, float)
     FXi = _sparse_if_sparse(F) @ np.asarray(ev.Xi, float)
     Bs = _sparse_if_sparse(system.B)

@@ -379,6 +379,12 @@ def render_markdown(report: dict) -> str:
     return "\n".join(out)
 
 
+_PROGRESS_START: list[float] = []
+
+
 def stderr_progress(msg: str) -> None:
-    sys.stderr.write(f"[netlqr] {msg}\n")
+    """Write ``[netlqr <seconds since the first message>s] msg`` to stderr."""
+    if not _PROGRESS_START:
+        _PROGRESS_START.append(time.perf_counter())
+    sys.stderr.write(f"[netlqr {time.perf_counter() - _PROGRESS_START[0]:7.1f}s] {msg}\n")
     sys.stderr.flush()
