@@ -1261,7 +1261,7 @@ def _agent_gradient_errors(system: Any, K: np.ndarray, ev: Any, agents: Sequence
                 row = bi.T @ (Puse @ FXi)
             if use is inside:
                 if full_row is None:
-                    full_row = n * (bi.T @ (P @ FXi))
+                    full_row = n * ((bi.T @ P) @ FXi)
                 row = full_row - row
             d = (2.0 / n) * row * mask[ui]
             errs[a, c] = float(np.linalg.norm(d))

@@ -728,6 +728,10 @@ def closed_loop_powers(A: np.ndarray, B: np.ndarray, K: np.ndarray, t_max: int, 
     M, E = F.copy(), E1
     yield 1, M, E
     has_e1 = bool(E1.any())
+    # E1 <= c1 |F^| entrywise (typical: E1 is the rounding of A - B K, c1 ~ u): then
+    # (|F^| + E1) E + E1 |M| + gamma |F^| |M| <= |F^| ((1 + c1) E + (gamma + c1) |M|), one product
+    c1 = _relative_bound(E1, aF) if has_e1 else 0.0
+    fold = has_e1 and c1 <= 1e-8
     # support of the exact powers: underflow can only occur inside it, so the absolute
     # slack for gradual underflow is added there and structural zeros stay exact
     S1 = (aF > 0) | (E1 > 0)
@@ -742,9 +746,12 @@ def closed_loop_powers(A: np.ndarray, B: np.ndarray, K: np.ndarray, t_max: int, 
         aM = np.abs(M)
         # |F^| E + gamma |F^| |M| = |F^| (E + gamma |M|); the extra rounding of the inner sum is
         # covered by the inflation below (3 fk >> (k + 2) u)
-        E_new = np.asarray(aFs @ (E + fk * aM))
-        if has_e1:
-            E_new = E_new + np.asarray(E1s @ (E + aM))
+        if fold:
+            E_new = np.asarray(aFs @ ((1.0 + c1) * E + (fk + c1) * aM))
+        else:
+            E_new = np.asarray(aFs @ (E + fk * aM))
+            if has_e1:
+                E_new = E_new + np.asarray(E1s @ (E + aM))
         if not full:
             S = np.asarray(S1s @ S.astype(float)) > 0
             full = bool(S.all())
@@ -752,6 +759,16 @@ def closed_loop_powers(A: np.ndarray, B: np.ndarray, K: np.ndarray, t_max: int, 
         E = _up(E_new + (slack if full else slack * S), 3 * fk)
         M = np.asarray(Fs @ M)
         yield t, M, E
+
+
+def _relative_bound(E: np.ndarray, aF: np.ndarray) -> float:
+    """The smallest ``c`` (rounded up) with ``E <= c |F|`` entrywise, ``inf`` if ``E > 0`` where ``F = 0``."""
+    pos = E > 0
+    if not pos.any():
+        return 0.0
+    if np.any(pos & (aF == 0)):
+        return math.inf
+    return float(np.nextafter(np.max(E[pos] / aF[pos]) * (1 + 4 * _U), np.inf))
 
 
 def _sparse_enough(X: np.ndarray) -> bool:
