@@ -102,6 +102,8 @@ def norm2(M: np.ndarray) -> float:
     M = np.asarray(M, float)
     if M.size == 0 or not M.any():
         return 0.0
+    if M.shape[0] == M.shape[1] and not np.any(M - np.diag(np.diag(M))):
+        return float(np.max(np.abs(np.diag(M))))             # diagonal (the identity B, a scalar R)
     if max(M.shape) <= _DENSE_LIMIT:
         return float(np.linalg.norm(M, 2))
     from scipy.sparse.linalg import svds

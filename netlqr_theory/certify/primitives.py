@@ -292,6 +292,16 @@ def spectral_norm(M) -> Enclosure:
         raise InputError(f"M must be a finite 2-D matrix, got shape {X.shape}", culprit="M")
     if X.size == 0:
         return Enclosure.exact(0.0, method="exact")
+    if X.shape[0] == X.shape[1] and not np.any(X - np.diag(np.diag(X))):
+        return Enclosure.exact(float(np.max(np.abs(np.diag(X)))), method="diagonal (exact)")
+    if X.shape[0] == X.shape[1] and np.array_equal(X, X.T):
+        # ||X||_2 = max(lambda_max, -lambda_min) for a symmetric X: no Gram product
+        lo_e, hi_e = _min_eig(MidRad.exact(X)), -_min_eig(MidRad.exact(-X))
+        if lo_e.certified and hi_e.certified:
+            lo = max(hi_e.lo, -lo_e.hi, 0.0)
+            hi = max(hi_e.hi, -lo_e.lo)
+            est = max(abs(lo_e.estimate), abs(hi_e.estimate))
+            return Enclosure.from_bounds(min(lo, hi), hi, estimate=est, method="symmetric eigenvalue enclosures")
     return _spectral_norm(MidRad.exact(X))
 
 
