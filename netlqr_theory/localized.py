@@ -50,6 +50,8 @@ EIGENVECTOR_CONDITION_LIMIT = 1e6
 RESIDUAL_LIMIT = 1e-9
 #: Source agents processed together in the batched neighbourhood products.
 CHUNK = 6
+#: Largest scratch array (in doubles, 16 MB) of one block of sources in the neighbourhood products.
+BLOCK_DOUBLES = 1 << 21
 
 
 _GEEV_LWORK: dict[int, int] = {}
@@ -451,11 +453,12 @@ class LocalizedGradient:
         ``W[:, x_i]^T Pre_k`` over the ends of the intervals its source set
         (``N_i^kappa``, or its complement subtracted from the full row) forms in
         that order -- two ends for a line, a few for a grid -- instead of one
-        product per source.  The rank-``m`` factors of all ``X^j`` and the rows of
-        ``W`` every end needs are gathered once; sources are then processed in
-        chunks of :data:`CHUNK` with per-thread buffers, so the ``d x d``
-        intermediates stay in cache, and one sparse product scatters the signed
-        rows into ``Z``.
+        product per source.  The rank-``m`` factors of the ``X^j`` and the rows of
+        ``W`` the ends need are gathered once per block of sources (one block
+        unless the buffers would exceed :data:`BLOCK_DOUBLES`); sources are then
+        processed in chunks of :data:`CHUNK` with per-thread buffers, so the
+        ``d x d`` intermediates stay in cache, and one sparse product per block
+        scatters the signed rows into ``Z``.
         """
         plan = self._plan
         V = eb.V
@@ -465,49 +468,54 @@ class LocalizedGradient:
         ws = getattr(self._tls, "ws", None)
         if ws is None:
             ws = self._tls.ws = _Workspace()
-        # the rank-m factors Y_j = [V[supp Q_j]; (K V)[u_j]] and Om_j Y_j of every source
-        Y = ws.get("Y", (ns, m, d))
-        np.take(V, plan.Ix, axis=0, out=Y[:, :mq], mode="clip")
-        np.take(K @ V, plan.Iu, axis=0, out=Y[:, mq:], mode="clip")
-        OmY = ws.get("OmY", (ns, m, d))
-        if plan.om is not None:
-            np.multiply(plan.om[:, :, None], Y, out=OmY)
-        else:
-            np.matmul(plan.Om, Y, out=OmY)
-        YT = Y.transpose(0, 2, 1)                                          # (ns, d, m), a view BLAS takes as is
-        Wg = ws.get("Wg", (plan.slots, d))                                 # every end's receiving rows of W^T
-        np.take(np.ascontiguousarray(Wt), plan.rows, axis=0, out=Wg, mode="clip")
-        Ob = ws.get("Ob", (plan.slots, d))
+        KV = K @ V
+        Wt = np.ascontiguousarray(Wt)
         Xb = ws.get("X", (CHUNK, d, d))
         carry = ws.get("carry", (d, d))
         dR, c, G = eb.dR, eb.c, eb._Gbulk
-        if c:
-            # the complex-pair strips of every G(X^j), from the rank-m factors, in one batch
-            col = np.matmul(YT, OmY[:, :, dR:], out=ws.get("col", (ns, d, 2 * c)))
-            rowT = np.matmul(OmY[:, :, :dR].transpose(0, 2, 1), Y[:, :, dR:], out=ws.get("rowT", (ns, dR, 2 * c)))
-            colS, rowST = eb.strips(col, rowT, out=ws.get("colS", (ns, d, 2 * c)))
-            rowS = np.swapaxes(rowST, -1, -2)
-        carry[...] = 0.0
-        for start, stop, groups in plan.chunks:
-            nb = stop - start
-            X = np.matmul(YT[start:stop], OmY[start:stop], out=Xb[:nb])
-            X *= G                                                            # G(X^j) off the strips
-            if c:
-                X[:, :, dR:] = colS[start:stop]
-                X[:, dR:, :dR] = rowS[start:stop]
-            X[0] += carry
-            for k in range(1, nb):                                            # prefix sums
-                X[k] += X[k - 1]
-            for sel, lo, hi, shape in groups:
-                if isinstance(sel, slice):
-                    P = X[sel]
-                else:
-                    P = np.take(X, sel, axis=0, out=ws.get("sel", (sel.size, d, d)), mode="clip")
-                np.matmul(Wg[lo:hi].reshape(shape), P, out=Ob[lo:hi].reshape(shape))
-            carry[...] = X[nb - 1]
         Z = plan.base[:, None] * Zfull
-        if plan.slots:
-            Z += plan.S @ Ob
+        carry[...] = 0.0
+        for s0, s1, slots, chunks, S in plan.blocks:           # one block for small systems (bounded memory)
+            nsb = s1 - s0
+            # the rank-m factors Y_j = [V[supp Q_j]; (K V)[u_j]] and Om_j Y_j of the block's sources
+            Y = ws.get("Y", (nsb, m, d))
+            np.take(V, plan.Ix[s0:s1], axis=0, out=Y[:, :mq], mode="clip")
+            np.take(KV, plan.Iu[s0:s1], axis=0, out=Y[:, mq:], mode="clip")
+            OmY = ws.get("OmY", (nsb, m, d))
+            if plan.om is not None:
+                np.multiply(plan.om[s0:s1, :, None], Y, out=OmY)
+            else:
+                np.matmul(plan.Om[s0:s1], Y, out=OmY)
+            YT = Y.transpose(0, 2, 1)                                      # (nsb, d, m), a view BLAS takes as is
+            Wg = ws.get("Wg", (slots.stop - slots.start, d))              # the receiving rows of W^T, every end
+            np.take(Wt, plan.rows[slots], axis=0, out=Wg, mode="clip")
+            Ob = ws.get("Ob", Wg.shape)
+            if c:
+                # the complex-pair strips of every G(X^j), from the rank-m factors, in one batch
+                col = np.matmul(YT, OmY[:, :, dR:], out=ws.get("col", (nsb, d, 2 * c)))
+                rowT = np.matmul(OmY[:, :, :dR].transpose(0, 2, 1), Y[:, :, dR:],
+                                 out=ws.get("rowT", (nsb, dR, 2 * c)))
+                colS, rowST = eb.strips(col, rowT, out=ws.get("colS", (nsb, d, 2 * c)))
+                rowS = np.swapaxes(rowST, -1, -2)
+            for start, stop, groups in chunks:                           # positions within the block
+                nb = stop - start
+                X = np.matmul(YT[start:stop], OmY[start:stop], out=Xb[:nb])
+                X *= G                                                        # G(X^j) off the strips
+                if c:
+                    X[:, :, dR:] = colS[start:stop]
+                    X[:, dR:, :dR] = rowS[start:stop]
+                X[0] += carry
+                for k in range(1, nb):                                        # prefix sums
+                    X[k] += X[k - 1]
+                for sel, lo, hi, shape in groups:
+                    if isinstance(sel, slice):
+                        P = X[sel]
+                    else:
+                        P = np.take(X, sel, axis=0, out=ws.get("sel", (sel.size, d, d)), mode="clip")
+                    np.matmul(Wg[lo:hi].reshape(shape), P, out=Ob[lo:hi].reshape(shape))
+                carry[...] = X[nb - 1]
+            if Ob.shape[0]:
+                Z += S @ Ob
         return Z
 
     def _finish(self, K, rho, P, Xi, grad, h, res_P, res_Xi, method, cond) -> LocalizedEvaluation:
@@ -560,11 +568,12 @@ class _Plan:
     Iu: np.ndarray       # (n, mu) input indices of agent j
     Om: np.ndarray       # (n, m, m) blockdiag(Q_j, R_jj) on those indices, m = mq + mu
     om: Any              # (n, m) its diagonal when every Om is diagonal, else None
-    chunks: tuple        # (start, stop, groups) per chunk of CHUNK sources; a group is
-                         # (selector of the chunk positions whose prefix is needed, lo, hi, (nk, rmax, d)):
-                         # rows lo:hi of the gathered W^T rows / products, padded to rmax per end
+    blocks: tuple        # (s0, s1, slot slice, chunks, S) per block of consecutive sources: chunks are
+                         # (start, stop, groups) relative to s0, a group is (selector of the chunk positions
+                         # whose prefix is needed, lo, hi, (nk, rmax, d)) with rows lo:hi (relative to the
+                         # block's slots) of the gathered W^T rows / products, rmax rows per end;
+                         # S the sparse (d_x, block slots) signed scatter matrix
     rows: np.ndarray     # (slots,) state row of W^T gathered into each slot (0 for padding)
-    S: Any               # sparse (d_x, slots) signed scatter matrix
     base: np.ndarray     # (d_x,) coefficient of the full sum Pre_n (far mode) per state row
     slots: int
 
@@ -686,7 +695,28 @@ def _prefix_plan(system: NetworkedSystem, near: np.ndarray, st: Any, waste: floa
     slots = len(rows_all)
     S = sps.csr_matrix((np.array(vals, float), (np.array(ri, int), np.array(ci, int))),
                        shape=(system.d_x, slots))
-    return _Plan(Ix, Iu, Om, om, tuple(chunks), np.array(rows_all, int), S, base, slots)
+    # blocks of consecutive chunks whose gathered factors and rows stay within BLOCK_DOUBLES each
+    d = system.d_x
+    blocks = []
+    i = 0
+    while i < len(chunks):
+        j = i + 1
+        while j < len(chunks):
+            s_hi = chunks[j][1]
+            sl_hi = max((g[2] for g in chunks[j][2]), default=0)
+            sl_lo = min((g[1] for ch in chunks[i:j + 1] for g in ch[2]), default=sl_hi)
+            if (s_hi - chunks[i][0]) * (mq + mu) * d > BLOCK_DOUBLES or (sl_hi - sl_lo) * d > BLOCK_DOUBLES:
+                break
+            j += 1
+        s0, s1 = chunks[i][0], chunks[j - 1][1]
+        his = [g[2] for ch in chunks[i:j] for g in ch[2]]
+        los = [g[1] for ch in chunks[i:j] for g in ch[2]]
+        lo, hi = (min(los), max(his)) if his else (0, 0)
+        rel = tuple((a - s0, b - s0, tuple((sel, glo - lo, ghi - lo, shape) for sel, glo, ghi, shape in groups))
+                    for a, b, groups in chunks[i:j])
+        blocks.append((s0, s1, slice(lo, hi), rel, S[:, lo:hi].tocsr()))
+        i = j
+    return _Plan(Ix, Iu, Om, om, tuple(blocks), np.array(rows_all, int), base, slots)
 
 
 def _residual(X: np.ndarray, C: np.ndarray, F: np.ndarray, transpose_left: bool) -> float:

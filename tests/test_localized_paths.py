@@ -142,3 +142,18 @@ def test_threads_share_an_evaluator():
         t.join()
     for got, exp in zip(out, expected):
         assert np.array_equal(got, exp)
+
+
+def test_blocks_of_sources_give_the_same_rows(monkeypatch):
+    """Large systems process the sources in memory-bounded blocks; the result does not depend on it."""
+    import netlqr_theory.localized as loc
+
+    system = paper_system("grid", n=6)
+    rng = np.random.default_rng(5)
+    K = system.project(0.02 * rng.standard_normal((36, 36)), 3)
+    one = LocalizedGradient(system, 2, np.inf)
+    monkeypatch.setattr(loc, "BLOCK_DOUBLES", 2000)
+    many = LocalizedGradient(system, 2, np.inf)
+    assert len(one._plan.blocks) == 1 and len(many._plan.blocks) > 3
+    a, b = one.evaluate(K).localized, many.evaluate(K).localized
+    assert np.abs(a - b).max() <= 1e-13 * np.abs(a).max()
