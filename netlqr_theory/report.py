@@ -87,10 +87,27 @@ class VerifyContext:
         if key not in self.cache:
             from .certify import certified_evaluation
 
+            ev = None                # reuse a floating evaluation the context already holds
+            if "optimal" in self.__dict__ and np.array_equal(K, self.optimal.K):
+                ev = self.optimal.evaluation
+            elif "initial" in self.__dict__ and self.initial is not None and np.array_equal(K, self.system.K0):
+                ev = self.initial
             try:
-                self.cache[key] = certified_evaluation(self.system, K)
+                self.cache[key] = certified_evaluation(self.system, K, evaluation=ev)
             except Exception:       # certification is optional for the sections that ask
                 self.cache[key] = None
+        return self.cache[key]
+
+    def optimal_bracket(self):
+        """``certify.optimal_cost_bracket`` of the optimum, computed once (from the shared certified
+        evaluation of ``K_star``) for the bounds section and the certification hook."""
+        key = ("optimal_bracket",)
+        if key not in self.cache:
+            from .certify.bracket import optimal_cost_bracket
+
+            opt = self.optimal
+            self.cache[key] = optimal_cost_bracket(self.system, opt,
+                                                   certified=self.certified_evaluation("K_star", opt.K))
         return self.cache[key]
 
     @cached_property

@@ -151,7 +151,7 @@ def primitives(system: NetworkedSystem, K: Any = None, *, r: float,
                optimal: lqr.OptimalController | None = None,
                evaluation: lqr.Evaluation | None = None,
                evaluation0: lqr.Evaluation | None = None,
-               certify: bool = True, certified: Any = None) -> Primitives:
+               certify: bool = True, certified: Any = None, bracket: Any = None) -> Primitives:
     """Compute every scalar of :data:`PRIMITIVES` at ``K`` (default ``K0``).
 
     Parameters
@@ -168,6 +168,8 @@ def primitives(system: NetworkedSystem, K: Any = None, *, r: float,
         Enclose every quantity with :mod:`netlqr_theory.certify` when available.
     certified : CertifiedEvaluation, optional
         A precomputed ``certify.certified_evaluation(system, K)`` (reused).
+    bracket : Enclosure, optional
+        A precomputed ``certify.optimal_cost_bracket(system, optimal)`` (reused for ``C_star``).
 
     Returns
     -------
@@ -228,7 +230,7 @@ def primitives(system: NetworkedSystem, K: Any = None, *, r: float,
     done = False
     extras: dict[str, Any] = {}
     if certify:
-        done = _certify(system, K, ev, ev0, opt, r, values, balls, reasons, extras, certified)
+        done = _certify(system, K, ev, ev0, opt, r, values, balls, reasons, extras, certified, bracket)
     return Primitives(values, balls, reasons, system.d, system.n, r, K, ev, ev0, opt, done, extras)
 
 
@@ -267,7 +269,7 @@ def at_range(p: Primitives, system: NetworkedSystem, r: float) -> Primitives:
 # ------------------------------------------------------------ certification
 def _certify(system: NetworkedSystem, K: np.ndarray, ev: lqr.Evaluation, ev0: lqr.Evaluation,
              opt: lqr.OptimalController, r: float, values: dict, balls: dict, reasons: dict,
-             extras: dict, given: Any = None) -> bool:
+             extras: dict, given: Any = None, bracket: Any = None) -> bool:
     """Fill ``balls`` from :mod:`netlqr_theory.certify`; returns whether it was available."""
     try:
         from .. import certify as cert
@@ -327,7 +329,7 @@ def _certify(system: NetworkedSystem, K: np.ndarray, ev: lqr.Evaluation, ev0: lq
     ce0 = ce if same0 else safe("certified_evaluation", system, system.K0, evaluation=ev0)
     from_enc("C", getattr(ce, "cost", ce))
     from_enc("C0", getattr(ce0, "cost", ce0))
-    from_enc("C_star", safe("optimal_cost_bracket", system, opt))
+    from_enc("C_star", bracket if bracket is not None else safe("optimal_cost_bracket", system, opt))
     reasons["norm_Xi_star"] = (f"{UNCERTIFIED}: ||Xi_K*|| is evaluated at the computed K*, whose distance "
                                "to the exact K* is not enclosed")
 

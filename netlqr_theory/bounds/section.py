@@ -233,8 +233,14 @@ def report_section(ctx: Any) -> dict:
     dmax = int(diam) if math.isfinite(diam) else system.n
     say("bounds: primitives (costs, eigenvalues, norms)")
     cert = _certified_K0(ctx) if ctx.certify else None
+    bracket = None
+    if ctx.certify and hasattr(ctx, "optimal_bracket"):
+        try:
+            bracket = ctx.optimal_bracket()
+        except Exception:            # reported by primitives' own attempt
+            bracket = None
     prims = primitives(system, system.K0, r=r, optimal=ctx.optimal, evaluation=ctx.initial,
-                       certify=bool(ctx.certify), certified=cert)
+                       certify=bool(ctx.certify), certified=cert, bracket=bracket)
     fit_k = sorted({k for k in PAPER_PARAMETERS["kappa_values"] if k < max(dmax, 1)} | {min(int(kappa), max(dmax - 1, 0))})
     say("bounds: ED constants")
     ed = ed_constants(system, system.K0, r=r, evaluation=ctx.initial, fit_kappas=fit_k)

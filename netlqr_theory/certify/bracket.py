@@ -136,7 +136,7 @@ def riccati_lmi_lower_bound(system: NetworkedSystem, K: np.ndarray, P: np.ndarra
     return None, None, "the Riccati LMI could not be proven for any delta tried"
 
 
-def optimal_cost_bracket(system: NetworkedSystem, optimal=None) -> Enclosure:
+def optimal_cost_bracket(system: NetworkedSystem, optimal=None, *, certified=None) -> Enclosure:
     """Enclosure ``[lower, upper]`` of the optimal cost ``C(K*)`` (``K*`` the exact DARE optimum).
 
     Parameters
@@ -153,11 +153,15 @@ def optimal_cost_bracket(system: NetworkedSystem, optimal=None) -> Enclosure:
         ``tr(Q Psi) + sigma0^2 tr R`` if the LMI cannot be proven (``method`` says
         which).  The enclosure contains both ``C(K*)`` and ``C(K~)``.  Undecided if
         ``K~`` is not proven stabilizing.
+    certified : CertifiedEvaluation, optional
+        ``certified_evaluation(system, K~)`` if already computed (reused).
     """
     from .. import lqr
 
     opt = optimal if optimal is not None else lqr.optimal_controller(system)
-    ce = certified_evaluation(system, opt.K, evaluation=opt.evaluation)
+    ce = certified
+    if ce is None or not np.array_equal(getattr(ce, "K", None), opt.K):
+        ce = certified_evaluation(system, opt.K, evaluation=opt.evaluation)
     if ce.stable is not True or not ce.cost.certified:
         return Enclosure.undecided(float(opt.cost), f"the computed optimal gain is not certified: {ce.reason}",
                                    method="bracket")

@@ -171,7 +171,12 @@ def enclose_report(ctx: Any, report: dict) -> None:
         ce = certified_evaluation(system, opt.K, evaluation=opt.evaluation, tight=True)
         timings["optimal_evaluation"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        bracket = optimal_cost_bracket(system, opt) if ce.stable else Enclosure.undecided(opt.cost, ce.reason or "")
+        if not ce.stable:
+            bracket = Enclosure.undecided(opt.cost, ce.reason or "")
+        elif hasattr(ctx, "optimal_bracket"):
+            bracket = ctx.optimal_bracket()
+        else:
+            bracket = optimal_cost_bracket(system, opt)
         timings["optimal_bracket"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         if ce.stable:
