@@ -94,7 +94,7 @@ class _Mat:
 class _Structure:
     """Per-system data computed once: structure of B, Q, R, Psi and the supports of Q_i, R_i."""
 
-    __slots__ = ("B", "Q", "R", "Psi", "trR", "local", "basis", "basis_done", "A", "__weakref__")
+    __slots__ = ("B", "Q", "R", "Psi", "trR", "local", "basis", "basis_done", "A", "a_eig", "__weakref__")
 
     def __init__(self, system: NetworkedSystem) -> None:
         self.B, self.Q, self.R, self.Psi = (_Mat(system.B), _Mat(system.Q), _Mat(system.R), _Mat(system.Psi))
@@ -104,15 +104,22 @@ class _Structure:
         # checked, never trusted).  It depends on the system only, so results depend only on (system, K).
         self.basis = None
         self.basis_done = False
+        self.a_eig = None
         self.A = system.A
+
+    def a_eigh(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``numpy.linalg.eigh(A)`` for an exactly symmetric ``A`` (computed once), else ``None``."""
+        if not self.basis_done:
+            if np.array_equal(self.A, self.A.T):
+                self.a_eig = np.linalg.eigh(self.A)
+                self.basis = self.a_eig[1]
+            self.basis_done = True
+        return self.a_eig
 
     def solver(self, F: np.ndarray) -> mateqn.LyapunovSolver:
         hint = None
         if self._nearly_symmetric(F):
-            if not self.basis_done:
-                if np.array_equal(self.A, self.A.T):
-                    self.basis = np.linalg.eigh(self.A)[1]
-                self.basis_done = True
+            self.a_eigh()
             hint = self.basis
         return mateqn.LyapunovSolver(F, basis=hint)
 
@@ -793,7 +800,8 @@ def optimal_controller(system: NetworkedSystem) -> OptimalController:
     >>> opt.stabilizing, opt.riccati_residual < 1e-13, opt.cost <= cost(sys, sys.K0)
     (True, True, True)
     """
-    sol = mateqn.solve_dare(system.A, system.B, system.Q, system.R)
+    # the eigen-decomposition of a symmetric A serves the closed-form DARE and the evaluations
+    sol = mateqn.solve_dare(system.A, system.B, system.Q, system.R, eig=_structure(system).a_eigh())
     P = sol.X
     A, B, R = system.A, system.B, system.R
     K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)

@@ -557,7 +557,7 @@ def _scalar_structure(X: np.ndarray) -> float | None:
     return c
 
 
-def _dare_scalar_eigh(A, B, Q, R) -> DareSolution | None:
+def _dare_scalar_eigh(A, B, Q, R, eig=None) -> DareSolution | None:
     if not np.array_equal(A, A.T):
         return None
     q = _scalar_structure(Q)
@@ -567,7 +567,7 @@ def _dare_scalar_eigh(A, B, Q, R) -> DareSolution | None:
     g = float(np.mean(np.diag(G)))
     if np.abs(G - g * np.eye(G.shape[0])).max() > 1e-14 * abs(g):
         return None
-    lam, V = np.linalg.eigh(A)
+    lam, V = np.linalg.eigh(A) if eig is None else eig
     x = scalar_dare(lam, g, q)
     if not np.all(np.isfinite(x)):
         return None
@@ -604,7 +604,8 @@ def _dare_sda(A, B, Q, R, tol, max_iter) -> DareSolution | None:
 
 
 def solve_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, *,
-               tol: float = 1e-14, max_iter: int = 100, method: str = "auto") -> DareSolution:
+               tol: float = 1e-14, max_iter: int = 100, method: str = "auto",
+               eig: tuple[np.ndarray, np.ndarray] | None = None) -> DareSolution:
     """Stabilizing solution of the discrete algebraic Riccati equation.
 
     ``X = Q + A^T X A - A^T X B (R + B^T X B)^{-1} B^T X A`` with
@@ -631,6 +632,8 @@ def solve_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, *,
     A : (m, m), B : (m, p), Q : (m, m) symmetric, R : (p, p) symmetric positive definite
     tol, max_iter : SDA stopping rule
     method : {"auto", "scalar-eigh", "sda", "scipy"}
+    eig : (eigenvalues, eigenvectors), optional
+        ``numpy.linalg.eigh(A)`` if already computed (used by ``"scalar-eigh"`` only).
 
     Returns
     -------
@@ -654,7 +657,7 @@ def solve_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, *,
     A = np.asarray(A, float); B = np.asarray(B, float); Q = np.asarray(Q, float); R = np.asarray(R, float)
     accept = 1e-10
     if method in ("auto", "scalar-eigh"):
-        sol = _dare_scalar_eigh(A, B, Q, R)
+        sol = _dare_scalar_eigh(A, B, Q, R, eig)
         if sol is not None and sol.residual <= accept:
             return sol
         if method == "scalar-eigh":

@@ -114,7 +114,20 @@ class VerifyContext:
     def initial_spectral_radius(self) -> float:
         from .lqr import closed_loop, spectral_radius
 
+        if not np.any(self.system.K0):                # A - B 0 = A
+            return _open_loop_rho(self.system)
         return spectral_radius(closed_loop(self.system, self.system.K0))
+
+
+def _open_loop_rho(system: NetworkedSystem) -> float:
+    """``rho(A)`` in floating point, from the eigen-decomposition of a symmetric ``A`` that the
+    evaluations and the DARE share (computed once per system), else ``lqr.spectral_radius``."""
+    from .lqr import _structure, spectral_radius
+
+    eig = _structure(system).a_eigh()
+    if eig is not None:
+        return float(np.abs(eig[0]).max()) if eig[0].size else 0.0
+    return spectral_radius(system.A)
 
 
 def _num(x: float) -> float | None:
@@ -146,7 +159,7 @@ def system_section(ctx: VerifyContext) -> dict:
             "connected": s.graph.is_connected,
         },
         "sigma0": s.sigma0,
-        "open_loop_spectral_radius": spectral_radius(s.A),
+        "open_loop_spectral_radius": _open_loop_rho(s),
         "local_costs": s.local_costs_source,
         "local_costs_psd": s.local_costs_psd,
         "paper_flags": list(s.meta.get("paper_flags", [])),
