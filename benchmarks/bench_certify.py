@@ -13,7 +13,7 @@ times
 * ``certified``: ``certify.certified_evaluation(system, K)``, which runs the same
   floating evaluation and then proves rho < 1 and encloses C(K) and grad C(K);
 
-and prints the ratios certified / uncertified (best of 40 repeats at n = 121 and 7 at
+and prints the ratios certified / uncertified (best of 40 repeats at n = 121 and 12 at
 n = 441, the three timings interleaved round by round in the same run) and the widths obtained: the relative width of the C(K) enclosure, the
 spectral-norm radius of the grad C(K) ball next to ||grad C(K)||_2 (at K* the
 gradient is rounding noise, so only the radius is meaningful there), and the
@@ -60,7 +60,7 @@ def main() -> None:
               f"{'rho_upper':>10} {'rho_float':>10} {'C relw':>9} {'grad rad':>9} {'|grad|_2':>9} {'facts s':>8}")
     print(header)
     print("-" * len(header))
-    for side, repeat in ((11, 40), (21, 7)):
+    for side, repeat in ((11, 40), (21, 12)):
         system = paper_system("grid", n=side)
         t0 = time.perf_counter()
         system_facts(system)

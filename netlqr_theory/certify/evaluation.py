@@ -18,8 +18,12 @@ For the exact system matrices (the binary64 numbers stored in the
   ``-B^T Delta F``, so ``||grad - G~||_2 <= rad(G~) + 2 ||E~|| ||Xi - Xi~|| +
   2 ||B|| ||Delta|| ||F|| ||Xi||``.
 
-Cost: nine floating matrix products (six when ``K = 0``) and one Cholesky
-factorization beyond the floating evaluation; see ``benchmarks/bench_certify.py``.
+Cost: at most nine floating matrix products (dense ``B`` and ``R``; six with identity
+``B``, ``R``) and one Cholesky factorization beyond the floating evaluation.  When
+:func:`certified_evaluation` runs the evaluation itself on the eigh path, it reuses the
+residual products and ``M`` the evaluation computed (:func:`netlqr_theory.lqr._evaluate`),
+bounding their rounding errors: on the paper systems one product (``E~ Xi~``) and the
+Cholesky factorization remain; see ``benchmarks/bench_certify.py``.
 
 Examples
 --------
