@@ -163,12 +163,16 @@ def test_ed_quantity_against_brute_force(pair, data):
     out = decay._out_coordinates(system, i, kappa)
     inside = np.setdiff1d(np.arange(system.d_x + system.d_u), out)
     rng = np.random.default_rng(data.draw(st.integers(0, 2 ** 31)))
+    # the rollout is truncated: its error is about rho^(2 horizon) for the closed loop's rho
+    # (the strategy sets rho(A); rho(A - BK) can be near 1)
+    rho = float(np.abs(np.linalg.eigvals(system.A - system.B @ K)).max())
+    horizon = int(min(50_000, max(400, 20.0 / max(-math.log(rho), 1e-6))))
     worst = 0.0
     for _ in range(30):
         z = rng.uniform(-1, 1, system.d_x + system.d_u)
         z2 = rng.uniform(-1, 1, system.d_x + system.d_u)
         z2[inside] = z[inside]
-        diff = _rollout_difference(system, K, i, z, z2)
+        diff = _rollout_difference(system, K, i, z, z2, horizon=horizon)
         assert diff == pytest.approx(q(z[:system.d_x], z[system.d_x:]) - q(z2[:system.d_x], z2[system.d_x:]),
                                      rel=1e-7, abs=1e-9)
         bound = eps * np.linalg.norm(z + z2) * np.linalg.norm(z - z2)
@@ -182,7 +186,7 @@ def test_ed_quantity_against_brute_force(pair, data):
         delta = np.zeros_like(s)
         delta[out] = Vt[0]
         z, z2 = (s + delta) / 2, (s - delta) / 2
-        diff = _rollout_difference(system, K, i, z, z2)
+        diff = _rollout_difference(system, K, i, z, z2, horizon=horizon)
         assert abs(diff) == pytest.approx(eps * np.linalg.norm(z + z2) * np.linalg.norm(z - z2), rel=1e-6)
     assert worst <= 1 + 1e-7
 
