@@ -519,20 +519,3 @@ def test_large_system_rho_enclosure_of_a_nearly_symmetric_closed_loop():
         rho = float(np.max(np.abs(np.linalg.eigvals(F.c))))
         assert e.certified and e.lo <= rho <= e.hi and e.hi <= rho * (1 + 1e-9)
         assert "skew" in e.method
-
-
-def test_lanczos_estimates_keep_the_enclosures(monkeypatch):
-    """Large matrices take Lanczos estimates for the certificates' centers; force that path on small ones."""
-    import netlqr_theory.certify.primitives as prim
-    from netlqr_theory.examples import paper_system
-    from netlqr_theory.lqr import optimal_controller
-
-    monkeypatch.setattr(prim, "LANCZOS_MIN_N", 10)
-    s = paper_system("grid")
-    opt = optimal_controller(s)
-    for M in (s.A, s.A - opt.K, opt.evaluation.P, opt.evaluation.gradient):
-        e = prim.spectral_norm(M)
-        assert e.certified and e.lo <= np.linalg.norm(M, 2) <= e.hi and e.rel_width < 1e-10
-    lam = np.linalg.eigvalsh(opt.evaluation.P)
-    e = prim.min_eigenvalue(opt.evaluation.P)
-    assert e.lo <= lam[0] <= e.hi and e.rel_width < 1e-10

@@ -174,24 +174,10 @@ def _lower_by_cholesky(S: MidRad, estimate: float, tries: int = 6) -> float | No
     return None
 
 
-#: Above this order the floating estimate of an extreme eigenvalue (the center of the
-#: certificates; it is never trusted) comes from Lanczos iterations instead of a LAPACK
-#: tridiagonalization.
-LANCZOS_MIN_N = 1000
-
-
 def _eig_min_estimate(c: np.ndarray) -> tuple[float, np.ndarray]:
     n = c.shape[0]
-    if n > LANCZOS_MIN_N:
-        from scipy.sparse.linalg import ArpackNoConvergence, eigsh
-
-        try:
-            w, V = eigsh(c, k=1, which="SA", tol=1e-12, maxiter=20 * n,
-                         v0=np.random.default_rng(0).standard_normal(n))
-            if np.all(np.isfinite(w)) and np.all(np.isfinite(V)):
-                return float(w[0]), V[:, 0]
-        except (ArpackNoConvergence, ValueError):
-            pass
+    # LAPACK's subset eigensolver, not Lanczos: at n = 2500 it takes 1.8 s, while ARPACK's smallest
+    # eigenvalue took 12-17 s and converged to a wrong (interior) value on clustered spectra
     w, V = sla.eigh(c, subset_by_index=[0, 0], check_finite=False, driver="evr") if n > 1 else \
         (np.array([c[0, 0]]), np.ones((1, 1)))
     return float(w[0]), V[:, 0]
