@@ -216,11 +216,11 @@ def min_eigenvalue(S) -> Enclosure:
     return _min_eig(M)
 
 
-def _min_eig(M) -> Enclosure:
+def _min_eig(M, estimate: tuple[float, np.ndarray] | None = None) -> Enclosure:
     """Enclosure of ``lambda_min`` over a symmetric :class:`MidRad` or :class:`Ball` (Weyl: a ball of radius
-    ``r`` moves every eigenvalue by at most ``r``)."""
+    ``r`` moves every eigenvalue by at most ``r``).  ``estimate``: ``_eig_min_estimate(M.c)`` if known."""
     if isinstance(M, Ball):
-        e = _min_eig(MidRad.exact(M.c))
+        e = _min_eig(MidRad.exact(M.c), estimate)
         if M.rad == 0.0 or not e.certified:
             return e
         return Enclosure.from_bounds(add_down(e.lo, -M.rad), add_up(e.hi, M.rad), estimate=e.estimate,
@@ -228,7 +228,7 @@ def _min_eig(M) -> Enclosure:
     n = M.c.shape[0]
     if n == 0:
         raise InputError("S must not be empty", culprit="S")
-    est, v = _eig_min_estimate(M.c)
+    est, v = _eig_min_estimate(M.c) if estimate is None else estimate
     hi = min(_rayleigh_upper(M, v), _diag_upper_min(M))
     lo = _lower_by_cholesky(M, est)
     lo_g = _gershgorin_lower(M)
@@ -295,10 +295,10 @@ def _spectral_norm(M: MidRad) -> Enclosure:
     X = M.c
     A = M if X.shape[0] >= X.shape[1] else M.T           # tall: Gram A^T A is the small one
     G = midrad_matmul(A.T, A).symmetric_part()
-    lam = -_min_eig(MidRad(-G.c, G.r))
+    neg_top, v = _eig_min_estimate(-G.c)                     # top eigenpair of the Gram matrix, once
+    lam = -_min_eig(MidRad(-G.c, G.r), (neg_top, v))
     hi_sq = lam.hi if lam.certified else nonneg_norm2_upper(G.magnitude())
     hi = min(sqrt_up(max(hi_sq, 0.0)), nonneg_norm2_upper(M.magnitude()))
-    neg_top, v = _eig_min_estimate(-G.c)                     # top eigenpair of the Gram matrix
     y = midrad_matmul(A, MidRad.exact(v[:, None]))
     num = nonneg_norm2_lower_vec(y.c[:, 0], y.radius_array()[:, 0])
     den = sqrt_up(float(inflate(float(np.dot(v, v)), v.size + 1)))
