@@ -406,3 +406,18 @@ def test_ed_constants_inputs_and_fit():
         assert np.all(err <= bound * (1 + 1e-12))
         ratios.append(float(np.max(err / bound)))
     assert max(ratios) == pytest.approx(1.0, rel=1e-9)
+
+
+def test_hessian_vector_product_on_a_large_sparse_closed_loop():
+    """The CSR path (sparse A - BK, n >= 200) against central differences of the gradient."""
+    from netlqr_theory import lqr
+    from netlqr_theory.bounds.empirical import hessian_vector_product
+    from netlqr_theory.examples import paper_system
+
+    s = paper_system("line", n=220)
+    rng = np.random.default_rng(5)
+    D = s.project(rng.normal(size=(s.n, s.n)), 1)
+    H = hessian_vector_product(s, s.K0, D)
+    h = 1e-5
+    fd = (lqr.gradient(s, s.K0 + h * D) - lqr.gradient(s, s.K0 - h * D)) / (2 * h)
+    assert np.allclose(H, fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())

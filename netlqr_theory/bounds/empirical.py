@@ -91,15 +91,43 @@ def hessian_vector_product(system: NetworkedSystem, K: Any, D: Any, *,
         raise InputError(f"D must have shape {K.shape}, got {D.shape}", culprit="D")
     ev = evaluation if evaluation is not None else lqr.evaluate(system, K)
     left, right = _solves(ev)
-    B, R = system.B, system.R
-    F, E, Xi, P = ev.closed_loop, ev.E, ev.Xi, ev.P
+    st = lqr._structure(system)
+    F, E, Xi = ev.closed_loop, ev.E, ev.Xi
+    Fs = _sparse_operand(ev, F)
     M = D.T @ E
     dP = left(M + M.T)
-    N = (B @ D) @ Xi @ F.T
+    N = np.asarray(Fs @ (st.B.left(D) @ Xi).T).T           # (B D) Xi F^T
     dXi = right(-(N + N.T))
-    RK = R + B.T @ P @ B
-    dE = RK @ D - B.T @ (dP @ F)
+    dE = _RK(system, ev) @ D - st.B.tleft(np.asarray((Fs.T @ dP.T).T))      # (R + B^T P B) D - B^T dP F
     return 2.0 * (dE @ Xi) + 2.0 * (E @ dXi)
+
+
+_HVP_CACHE: dict = {}
+
+
+def _RK(system: NetworkedSystem, ev: lqr.Evaluation) -> np.ndarray:
+    """``R + B^T P_K B`` of one evaluation (kept for the last evaluation: every product along a
+    Lanczos run shares it)."""
+    hit = _HVP_CACHE.get("RK")
+    if hit is not None and hit[0] is ev:
+        return hit[1]
+    st = lqr._structure(system)
+    RK = st.R.left(np.eye(system.d_u)) + st.B.tleft(st.B.tleft(ev.P).T).T if st.B.kind != "dense" else \
+        system.R + system.B.T @ ev.P @ system.B
+    _HVP_CACHE["RK"] = (ev, RK)
+    return RK
+
+
+def _sparse_operand(ev: lqr.Evaluation, F: np.ndarray):
+    """``F`` in CSR form when it has fewer than 10% nonzeros (a closed loop of a sparse ``A`` at ``K = 0``)."""
+    hit = _HVP_CACHE.get("F")
+    if hit is not None and hit[0] is ev:
+        return hit[1]
+    import scipy.sparse as sps
+
+    Fs = sps.csr_matrix(F) if F.shape[0] >= 200 and np.count_nonzero(F) < 0.1 * F.size else F
+    _HVP_CACHE["F"] = (ev, Fs)
+    return Fs
 
 
 @dataclass(frozen=True)
