@@ -842,7 +842,7 @@ ED_BATCH = 12
 
 def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
                agents: Sequence[int] | None = None, method: str = "auto",
-               progress: Any = None) -> EDMeasurement:
+               progress: Any = None, evaluation: Any = None) -> EDMeasurement:
     """Measure ``eps_i(kappa)`` for the given agents (default: all) and ``kappas`` (default ``0..d_max-1``)
     and fit ``(C, rho)`` (``def: Exponential Decay Property``, normalization of :data:`NORMALIZATION`).
 
@@ -874,7 +874,7 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     if method not in ("auto", "dense", "lanczos"):
         raise InputError(f"method must be 'auto', 'dense' or 'lanczos', got {method!r}", culprit="method")
     K = _K(system, K)
-    ev = evaluate(system, K)           # raises UnstableControllerError early
+    ev = _evaluation(system, K, evaluation)          # raises UnstableControllerError early
     g = system.graph
     dmax = _dmax(g)
     kap = _kappa_list(kappas, range(max(dmax, 1)))
@@ -923,6 +923,15 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     rho_step = max(steps) if steps else None
     eps.setflags(write=False)
     return EDMeasurement(tuple(kap), ags, eps, mx, float(C), rho, rho_step, NORMALIZATION, note)
+
+
+def _evaluation(system: Any, K: np.ndarray, evaluation: Any = None) -> Any:
+    """``evaluation`` if it is the floating evaluation of this ``K``, else ``lqr.evaluate(system, K)``."""
+    from .lqr import evaluate
+
+    if evaluation is not None and np.array_equal(getattr(evaluation, "K", None), K):
+        return evaluation
+    return evaluate(system, K)
 
 
 def _local_cost_parts(system: Any, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -1144,7 +1153,8 @@ class GradientErrorProfile:
 
 
 def gradient_error_profile(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
-                           r: float | None = None, agents: Sequence[int] | None = None) -> GradientErrorProfile:
+                           r: float | None = None, agents: Sequence[int] | None = None,
+                           evaluation: Any = None) -> GradientErrorProfile:
     """``||h_i(K) - grad_{K_i} C(K)||_F`` for each agent and ``kappa`` (default ``0..d_max``).
 
     Uses :func:`netlqr_theory.localized.localized_gradient_errors` with the
@@ -1169,7 +1179,7 @@ def gradient_error_profile(system: Any, K: Any, *, kappas: Sequence[int] | None 
     from .lqr import evaluate
 
     K = _K(system, K)
-    ev = evaluate(system, K)
+    ev = _evaluation(system, K, evaluation)
     g = system.graph
     dmax = _dmax(g)
     kap = _kappa_list(kappas, range(dmax + 1))
@@ -1364,8 +1374,13 @@ def analyze_controller(system: Any, K: Any, name: str = "K", *, t_max: int = 20,
 
     t0 = time.perf_counter()
     K = _K(system, K)
-    rho_cl = spectral_radius(closed_loop(system, K))
-    stable = rho_cl < 1
+    try:                        # the evaluation decides stability and gives rho without a separate eigvals
+        ev = evaluate(system, K)
+        rho_cl = float(ev.spectral_radius)
+    except UnstableControllerError:
+        ev = None
+        rho_cl = spectral_radius(closed_loop(system, K))
+    stable = ev is not None and rho_cl < 1
     # one pass over the powers of A - B K serves Lemma 1 and the SED fits of the powers
     keep = {int(t) for t in powers or ()}
     kept: dict[int, tuple] = {}
@@ -1385,12 +1400,11 @@ def analyze_controller(system: Any, K: Any, name: str = "K", *, t_max: int = 20,
     ed = ge = None
     sed: dict = {}
     if stable:
-        ev = evaluate(system, K)
         say(f"{name}: exponential decay of Q_K^i")
         ed = measure_ed(system, K, kappas=ed_kappas, agents=ed_agents,
-                        progress=lambda m: say(f"{name}: {m}"))
+                        progress=lambda m: say(f"{name}: {m}"), evaluation=ev)
         say(f"{name}: localized gradient errors")
-        ge = gradient_error_profile(system, K, kappas=gradient_kappas, agents=gradient_agents)
+        ge = gradient_error_profile(system, K, kappas=gradient_kappas, agents=gradient_agents, evaluation=ev)
         say(f"{name}: SED fits")
         sed = dict(controller_sed(system, K, evaluation=ev, certified=certified, certify=certify))
     if powers:
