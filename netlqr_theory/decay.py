@@ -548,11 +548,18 @@ def _walk_check(graph: Any, r: int, C: Any, D: Any, rho: Any, t_max: int, kappa_
     if res.tightness is None:
         value = 0.0
     wit = res.violations[0] if res.violations else res.tightness_at
+    sources = getattr(res, "sources", None)
     consts = {"C": float(C), "D": float(D), "rho": float(rho), "source": source, "pairs": pairs,
-              "t_range": [res.tmin, res.tmax], "kappa_range": [0, res.kappamax]}
+              "t_range": [res.tmin, res.tmax], "kappa_range": [0, res.kappamax],
+              "sources": "all" if sources is None else
+                         f"{len(sources)} of {graph.n} (work budget): {list(sources)}"}
+    note = f"{len(res.violations)} violated (t, kappa) cells" if res.violations else None
+    if sources is not None:
+        extra = (f"only the pairs from {len(sources)} of {graph.n} sources checked (work budget)"
+                 + ("; every checked comparison held" if getattr(res, "holds_on_sources", False) else ""))
+        note = extra if note is None else f"{note}; {extra}"
     return ConditionCheck(res.verdict, value, None if value is None else 1.0 - value, consts,
-                          None if wit is None else dict(wit),
-                          f"{len(res.violations)} violated (t, kappa) cells" if res.violations else None)
+                          None if wit is None else dict(wit), note)
 
 
 def _tightest(graph: Any, r: int, t_max: int, kappa_max: int) -> tuple[Any, str | None]:
@@ -671,6 +678,9 @@ def lemma2_check(system: Any, K: Any, *, r: int | None = None, t_max: int = 20, 
                               "interaction": _interaction(ov, walk_bounds.paper_constants_arb(g, name)[1],
                                                           name).to_dict()}
     tight, why = _tightest(g, r_used, t_max, kmax)
+    if tight is not None and getattr(tight, "sources", None) is not None:
+        notes.append(f"tightest constants from {len(tight.sources)} of {g.n} sources (work budget): lower "
+                     "bounds, not certified")
     front = [c for c in _front(tight) if c[2] < 1]
     if not front:
         wt = ConditionCheck("inconclusive", None, None, {"source": "tightest found"}, None,
