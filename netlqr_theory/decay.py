@@ -201,8 +201,8 @@ class _DistanceSegments:
         Dc = np.where(np.isfinite(D), D, dmax + 1).astype(np.int64).T      # row j: distances from node j
         self.order = np.argsort(Dc, axis=1, kind="stable")
         Ds = np.take_along_axis(Dc, self.order, axis=1)
-        counts = np.zeros((n, dmax + 2), dtype=np.int64)
-        np.add.at(counts, (np.repeat(np.arange(n), n), Ds.ravel()), 1)
+        w = dmax + 2
+        counts = np.bincount((np.arange(n)[:, None] * w + Ds).ravel(), minlength=n * w).reshape(n, w)
         self.counts = counts[:, : dmax + 1].T                               # (d, j)
         self._cum = np.cumsum(self.counts, axis=0) > 0                      # (d, j): a row within d
         starts = np.zeros((n, dmax + 2), dtype=np.int64)
