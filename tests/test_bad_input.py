@@ -143,7 +143,11 @@ def test_unknown_example_and_missing_file(tmp_path):
         ps("star")
     for args, fragment in ((["verify", "--example", "star"], "unknown example 'star'"),
                            (["verify", str(tmp_path / "nope.json")], "no such file"),
-                           (["verify", "--format", "yaml"], "invalid choice")):
+                           (["verify", "--format", "yaml"], "invalid choice"),
+                           (["verify", "--example", "grid", "--size", "1"], "--size must be at least 2"),
+                           (["verify", "--example", "grid", "--size", "101"], "10201 agents"),
+                           (["verify", str(tmp_path / "nope.json"), "--size", "4"], "--example only"),
+                           (["verify", "--size", "x"], "invalid int value")):
         proc = _cli(*args)
         assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and fragment in proc.stderr, proc.stderr
 

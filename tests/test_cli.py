@@ -60,3 +60,10 @@ def test_verify_sigma0_adds_trace_R():
     b = json.loads(run_cli("verify", "--example", "line", "--sigma0", "0.5", "--format", "json", "--quiet",
                            "--sections", "optimal").stdout)
     assert np.isclose(b["optimal"]["cost"] - a["optimal"]["cost"], 0.25 * 99, rtol=1e-10)
+
+
+def test_example_size():
+    """``--size`` builds the paper system of another size (the 5x5 grid: 25 agents)."""
+    out = json.loads(run_cli("verify", "--example", "grid", "--size", "5", "--sections", "system,optimal",
+                             "--format", "json", "--quiet").stdout)
+    assert out["system"]["n_agents"] == 25 and out["system"]["graph"]["diameter"] == 8

@@ -13,6 +13,13 @@ def add_system_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", nargs="?", metavar="SPEC", help="system spec file (.json or .npz)")
     p.add_argument("--example", metavar="KIND", help="built-in paper system: line, cycle, tree or grid")
     p.add_argument("--sigma0", type=float, default=None, help="policy noise for --example (default 0)")
+    p.add_argument("--size", type=int, default=None, metavar="N",
+                   help="size of --example: nodes of the line or cycle, depth of the tree, side of the grid "
+                        "(default: the paper's 99, 99, 6, 11)")
+
+
+#: Largest number of agents ``--size`` accepts (dense ``n x n`` matrices: 10,000 agents need 0.8 GB each).
+MAX_EXAMPLE_AGENTS = 10_000
 
 
 def load_system_from_args(args: argparse.Namespace, default: str | None = "grid"):
@@ -21,6 +28,9 @@ def load_system_from_args(args: argparse.Namespace, default: str | None = "grid"
 
     if args.spec and args.example:
         raise InputError("give a SPEC file or --example, not both", culprit="--example")
+    size = getattr(args, "size", None)
+    if args.spec and size is not None:
+        raise InputError("--size applies to --example only, not to a SPEC file", culprit="--size")
     if args.spec:
         from netlqr_theory.spec import load_system
 
@@ -30,7 +40,16 @@ def load_system_from_args(args: argparse.Namespace, default: str | None = "grid"
         raise InputError("give a SPEC file or --example KIND", culprit="SPEC")
     from netlqr_theory.examples import paper_system
 
-    return paper_system(kind, sigma0=args.sigma0 or 0.0)
+    if size is not None:
+        low = {"line": 2, "cycle": 3, "tree": 1, "grid": 2}.get(kind, 1)
+        if size < low:
+            raise InputError(f"--size must be at least {low} for the {kind}, got {size}", culprit="--size")
+        agents = {"tree": 2 ** (min(size, 64) + 1) - 1, "grid": size * size}.get(kind, size)
+        if agents > MAX_EXAMPLE_AGENTS:
+            what = f"{agents} agents" if agents < 2 ** 64 else "more than 2^64 agents"
+            raise InputError(f"--size {size} gives {what}; at most {MAX_EXAMPLE_AGENTS} are supported "
+                             "(the system's matrices are dense n x n)", culprit="--size")
+    return paper_system(kind, n=size, sigma0=args.sigma0 or 0.0)
 
 
 def parse_int_list(text: str, name: str) -> list[int]:
