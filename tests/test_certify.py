@@ -518,4 +518,4 @@ def test_large_system_rho_enclosure_of_a_nearly_symmetric_closed_loop():
         e = _rho_enclosure(F, opt.spectral_radius, large_n=0)
         rho = float(np.max(np.abs(np.linalg.eigvals(F.c))))
         assert e.certified and e.lo <= rho <= e.hi and e.hi <= rho * (1 + 1e-9)
-        assert "skew" in e.method
+        assert e.lo >= rho * (1 - 1e-9) and "skew" in e.method and "continuity" in e.method

@@ -91,14 +91,19 @@ def _rho_enclosure(F: Any, estimate: float | None, *, large_n: int | None = None
 
     Up to :data:`LARGE_N` (or for an exactly symmetric ``F``, where symmetric eigenvalue enclosures
     cost two factorizations): :func:`~netlqr_theory.certify.primitives.spectral_radius_enclosure`.
-    Larger nearly symmetric ``F = S + N`` (``S``, ``N`` the exact symmetric and skew parts):
-    ``rho(F) <= ||F||_2 <= ||S||_2 + ||N||_2`` with ``||S||_2 = max(lambda_max(S), -lambda_min(S))``
-    from symmetric eigenvalue enclosures and ``||N||_2`` bounded by ``|N|``'s norm; the lower end is
-    the generic bound (Collatz-Wielandt for a nonnegative ``F``, else 0).
+    Larger nearly symmetric ``F = S + N`` (``S``, ``N`` the exact symmetric and skew parts,
+    ``||N||_2 <= delta`` bounded by ``|N|``'s norm): ``rho(F) <= ||F||_2 <= ||S||_2 + delta`` with
+    ``||S||_2 = max(lambda_max(S), -lambda_min(S))`` from symmetric eigenvalue enclosures, and
+    ``rho(F) >= rho(S) - (2 n - 1) delta`` (derived here): every eigenvalue of ``S + t N``,
+    ``0 <= t <= 1``, lies in the union ``U`` of the discs of radius ``delta`` around the eigenvalues of
+    the normal ``S`` (Bauer-Fike); eigenvalues move continuously, so the connected component of ``U``
+    that contains the extreme eigenvalue ``a`` of ``S`` holds an eigenvalue of ``F`` for every ``t``,
+    including ``t = 1``; that component is a chain of at most ``n`` discs with real centers, so its
+    points have modulus at least ``|a| - (2 n - 1) delta``.
     """
     from .fast import MidRad, inflate, nonneg_norm2_upper
     from .primitives import _min_eig, _rho_lower_generic, spectral_radius_enclosure
-    from .enclosure import add_up
+    from .enclosure import add_down, add_up, mul_up
 
     Fm = F if isinstance(F, MidRad) else MidRad.exact(np.asarray(F, float))
     c = Fm.c
@@ -117,8 +122,12 @@ def _rho_enclosure(F: Any, estimate: float | None, *, large_n: int | None = None
     r = Fm.radius_array()
     # |N| <= (|c - c^T| + r + r^T) / 2 entrywise (two roundings of nonnegative sums, one halving)
     nabs = inflate(0.5 * (np.abs(skew) + r + r.T), 3)
-    hi = add_up(max(hi_e.hi, -lo_e.lo, 0.0), nonneg_norm2_upper(nabs))
-    lo, how = _rho_lower_generic(Fm)
+    delta = nonneg_norm2_upper(nabs)
+    hi = add_up(max(hi_e.hi, -lo_e.lo, 0.0), delta)
+    lo = max(add_down(max(hi_e.lo, -lo_e.hi, 0.0), -mul_up(float(2 * n - 1), delta)), 0.0)
+    how = "rho(sym(F)) - (2n - 1) ||skew(F)||_2 (eigenvalue continuity)"
+    if not lo > 0:
+        lo, how = _rho_lower_generic(Fm)
     est = estimate if estimate is not None and math.isfinite(estimate) else max(abs(lo_e.estimate),
                                                                                  abs(hi_e.estimate))
     return Enclosure.from_bounds(min(lo, hi), hi, estimate=est,
