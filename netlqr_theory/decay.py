@@ -52,7 +52,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .errors import InputError, UnstableControllerError
-from .sed import SEDFit, block_norm_bounds, closed_loop_error, closed_loop_powers, controller_sed, envelope_fit, power_sed
+from .sed import (SEDFit, block_norm_bounds, closed_loop_error, closed_loop_powers, controller_sed, envelope_fit,
+                  power_sed, sparse_operand)
 
 VERDICTS = ("holds", "violated", "vacuous", "inconclusive")
 LEMMA1_READINGS = ("exact", "within", "literal")
@@ -955,14 +956,6 @@ def _local_cost_parts(system: Any, i: int) -> tuple[np.ndarray, np.ndarray, np.n
     return xs, Qi[np.ix_(xs, xs)], us, Ri[np.ix_(us, us)]
 
 
-def _sparse_if_sparse(X: np.ndarray) -> Any:
-    """``X`` in CSR form when fewer than 10% of its entries are nonzero (cheaper products), else ``X``."""
-    import scipy.sparse as sps
-
-    X = np.asarray(X, float)
-    return sps.csr_matrix(X) if X.ndim == 2 and np.count_nonzero(X) < 0.1 * X.size else X
-
-
 class _LocalQOperator:
     """``Z -> H^i Z`` for the matrix ``H^i = diag(Q_i, R_i) + W^T P_K^i W`` of ``Q_K^i``, ``W = [A B]``,
     without forming ``H^i`` (or ``P_K^i`` on the eigh path, where ``P_K^i = V Y V^T``)."""
@@ -1021,7 +1014,7 @@ def _closed_loop_solver(system: Any, K: np.ndarray) -> Any:
 def _ed_lanczos(system: Any, K: np.ndarray, ev: Any, agents: Sequence[int], kappas: Sequence[int], *,
                 stop_early: bool, say: Any) -> tuple[np.ndarray, list[int], int | None]:
     solver = _closed_loop_solver(system, K)
-    A, B = _sparse_if_sparse(system.A), _sparse_if_sparse(system.B)
+    A, B = sparse_operand(system.A, min_n=0), sparse_operand(system.B, min_n=0)
     kap = list(kappas)
     values: dict[int, dict[int, float]] = {}
     stops: dict[int, int] = {}
@@ -1236,8 +1229,8 @@ def _agent_gradient_errors(system: Any, K: np.ndarray, ev: Any, agents: Sequence
     solver = _closed_loop_solver(system, K)
     eig = _eigh_solver(solver)
     F = np.asarray(ev.closed_loop, float)
-    FXi = _sparse_if_sparse(F) @ np.asarray(ev.Xi, float)
-    Bs = _sparse_if_sparse(system.B)
+    FXi = sparse_operand(F, min_n=0) @ np.asarray(ev.Xi, float)
+    Bs = sparse_operand(system.B, min_n=0)
     P = np.asarray(ev.P, float)
     if eig:
         V = solver.V

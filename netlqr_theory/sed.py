@@ -71,7 +71,7 @@ __all__ = [
     "block_norm_bounds", "decay_profile", "local_decay_profile", "sed_constant", "is_sed",
     "envelope_fit", "sed_fit", "local_sed_fit", "controller_sed", "closed_loop_error", "closed_loop_powers", "power_sed",
     "sed_sum", "sed_product", "sed_plus_connected", "sed_times_connected", "connected_product",
-    "connected_sum", "algebra_counterexample",
+    "connected_sum", "algebra_counterexample", "sparse_operand",
 ]
 
 
@@ -651,15 +651,6 @@ def closed_loop_error(A: np.ndarray, B: np.ndarray, K: np.ndarray, F: np.ndarray
     return E
 
 
-def _two_diff(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``a - b = c + e`` exactly with ``c = fl(a - b)`` (Knuth's TwoSum; binary64, round to nearest, no overflow)."""
-    nb = -b
-    c = a + nb
-    bv = c - a
-    e = (a - (c - bv)) + (nb - bv)
-    return c, e
-
-
 def _closed_loop_error_fast(A: np.ndarray, B: np.ndarray, K: np.ndarray, F: np.ndarray) -> np.ndarray:
     k = B.shape[1]
     if B.shape[0] == B.shape[1] and np.array_equal(B, np.eye(k)):
@@ -671,8 +662,10 @@ def _closed_loop_error_fast(A: np.ndarray, B: np.ndarray, K: np.ndarray, F: np.n
         g = _matmul_error_factor(k)
         EP = _up(g * (np.abs(B) @ np.abs(K)), 2 * g) + (k + 1) * _TINY
         m = 1
-    c, e = _two_diff(A, P)
-    d, f = _two_diff(F, c)
+    from .certify.fast import two_diff
+
+    c, e = two_diff(A, P)
+    d, f = two_diff(F, c)
     W = np.abs(d) + np.abs(f) + np.abs(e)
     if EP is not None:
         W = W + EP
@@ -712,8 +705,8 @@ def closed_loop_powers(A: np.ndarray, B: np.ndarray, K: np.ndarray, t_max: int, 
     if isinstance(t_max, bool) or int(t_max) != t_max or t_max < 1:
         raise InputError(f"t_max must be a positive integer, got {t_max!r}", culprit="t_max")
     F = A - B @ K
-    sparse = _sparse_enough(F)
-    Fs = _csr(F) if sparse else F
+    Fs = sparse_operand(F)
+    sparse = Fs is not F
     if not error_bounds:
         M = F.copy()
         yield 1, M, None
@@ -739,7 +732,7 @@ def closed_loop_powers(A: np.ndarray, B: np.ndarray, K: np.ndarray, t_max: int, 
     full = bool(S.all())
     if sparse:
         aFs, S1s = _csr(aF), _csr(S1.astype(float))
-        E1s = _csr(E1) if has_e1 and _sparse_enough(E1) else E1
+        E1s = sparse_operand(E1) if has_e1 else E1
     else:
         aFs, S1s, E1s = aF, S1.astype(float), E1
     for t in range(2, int(t_max) + 1):
@@ -771,15 +764,26 @@ def _relative_bound(E: np.ndarray, aF: np.ndarray) -> float:
     return float(np.nextafter(np.max(E[pos] / aF[pos]) * (1 + 4 * _U), np.inf))
 
 
-def _sparse_enough(X: np.ndarray) -> bool:
-    """Whether products with ``X`` are cheaper in CSR form (fewer than 10% nonzeros, and large)."""
-    return X.ndim == 2 and X.shape[0] >= 200 and np.count_nonzero(X) < 0.1 * X.size
+def _sparse_enough(X: np.ndarray, min_n: int = 200) -> bool:
+    """Whether products with ``X`` are cheaper in CSR form (fewer than 10% nonzeros, at least ``min_n`` rows)."""
+    return X.ndim == 2 and X.shape[0] >= min_n and np.count_nonzero(X) < 0.1 * X.size
 
 
 def _csr(X: np.ndarray):
     import scipy.sparse as sps
 
     return sps.csr_matrix(X)
+
+
+def sparse_operand(X: Any, *, min_n: int = 200) -> Any:
+    """``X`` in CSR form when products with it are cheaper that way (:func:`_sparse_enough`), else ``X``.
+
+    >>> import numpy as np
+    >>> type(sparse_operand(np.eye(300))).__name__, type(sparse_operand(np.ones((300, 300)))).__name__
+    ('csr_matrix', 'ndarray')
+    """
+    X = np.asarray(X, float)
+    return _csr(X) if _sparse_enough(X, min_n) else X
 
 
 # ------------------------------------------------------ controller matrices

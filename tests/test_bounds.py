@@ -280,11 +280,13 @@ def test_hessian_vector_product_is_symmetric_and_matches_finite_differences(pair
     H1 = hessian_vector_product(s, K, D1)
     H2 = hessian_vector_product(s, K, D2)
     assert np.sum(D2 * H1) == pytest.approx(np.sum(D1 * H2), rel=1e-7, abs=1e-9 * np.abs(H1).max())
-    # second directional derivative of the cost by central differences
+    # second directional derivative of the cost: central differences of the gradient along D1 with
+    # Richardson extrapolation (second differences of the cost lose too many digits when C(K) is large)
     h = 1e-4 / max(1.0, np.linalg.norm(D1))
-    c = lambda t: lqr.cost(s, K + t * D1)
-    fd = (c(h) - 2 * c(0.0) + c(-h)) / h ** 2
-    assert fd == pytest.approx(np.sum(D1 * H1), rel=1e-3, abs=1e-4 * max(1.0, abs(fd)))
+    g = lambda t: float(np.sum(D1 * lqr.gradient(s, K + t * D1)))
+    d1, d2 = (g(h) - g(-h)) / (2 * h), (g(h / 2) - g(-h / 2)) / h
+    fd = (4 * d2 - d1) / 3
+    assert fd == pytest.approx(np.sum(D1 * H1), rel=1e-5, abs=1e-6 * max(1.0, abs(fd)))
 
 
 @settings(max_examples=20)

@@ -123,9 +123,9 @@ def _sparse_operand(ev: lqr.Evaluation, F: np.ndarray):
     hit = _HVP_CACHE.get("F")
     if hit is not None and hit[0] is ev:
         return hit[1]
-    import scipy.sparse as sps
+    from ..sed import sparse_operand
 
-    Fs = sps.csr_matrix(F) if F.shape[0] >= 200 and np.count_nonzero(F) < 0.1 * F.size else F
+    Fs = sparse_operand(F)
     _HVP_CACHE["F"] = (ev, Fs)
     return Fs
 
