@@ -281,14 +281,29 @@ def spectral_norm(M) -> Enclosure:
     if X.shape[0] == X.shape[1] and not np.any(X - np.diag(np.diag(X))):
         return Enclosure.exact(float(np.max(np.abs(np.diag(X)))), method="diagonal (exact)")
     if X.shape[0] == X.shape[1] and np.array_equal(X, X.T):
-        # ||X||_2 = max(lambda_max, -lambda_min) for a symmetric X: no Gram product
-        lo_e, hi_e = _min_eig(MidRad.exact(X)), -_min_eig(MidRad.exact(-X))
-        if lo_e.certified and hi_e.certified:
-            lo = max(hi_e.lo, -lo_e.hi, 0.0)
-            hi = max(hi_e.hi, -lo_e.lo)
-            est = max(abs(lo_e.estimate), abs(hi_e.estimate))
-            return Enclosure.from_bounds(min(lo, hi), hi, estimate=est, method="symmetric eigenvalue enclosures")
+        e = symmetric_norm(MidRad.exact(X))                # no Gram product
+        if e is not None:
+            return e
     return _spectral_norm(MidRad.exact(X))
+
+
+def symmetric_norm(M: MidRad) -> Enclosure | None:
+    """Enclosure of ``||S||_2 = rho(S) = max(lambda_max(S), -lambda_min(S))`` over a symmetric enclosure
+    ``M`` (symmetric center; a radius moves every eigenvalue by at most its norm, Weyl), from the two
+    extreme eigenvalue enclosures; ``None`` when either is undecided.
+
+    >>> import numpy as np
+    >>> e = symmetric_norm(MidRad.exact(np.array([[1.0, 2.0], [2.0, -3.0]])))
+    >>> bool(e.contains(float(np.abs(np.linalg.eigvalsh([[1.0, 2.0], [2.0, -3.0]])).max())))
+    True
+    """
+    lo_e, hi_e = _min_eig(M), -_min_eig(-M)
+    if not (lo_e.certified and hi_e.certified):
+        return None
+    lo = max(hi_e.lo, -lo_e.hi, 0.0)
+    hi = max(hi_e.hi, -lo_e.lo)
+    est = max(abs(lo_e.estimate), abs(hi_e.estimate))
+    return Enclosure.from_bounds(min(lo, hi), hi, estimate=est, method="symmetric eigenvalue enclosures")
 
 
 def _spectral_norm(M: MidRad) -> Enclosure:
@@ -568,12 +583,9 @@ def spectral_radius_enclosure(F, *, estimate: float | None = None,
     if n == 0:
         return Enclosure.exact(0.0)
     if Fm.is_exact and np.array_equal(c, c.T):
-        lo_e, hi_e = _min_eig(MidRad.exact(c)), -_min_eig(MidRad.exact(-c))
-        if lo_e.certified and hi_e.certified:
-            lo = max(hi_e.lo, -lo_e.hi, 0.0)
-            hi = max(hi_e.hi, -lo_e.lo)
-            est = max(abs(lo_e.estimate), abs(hi_e.estimate))
-            return Enclosure.from_bounds(min(lo, hi), hi, estimate=est, method="symmetric eigenvalue enclosures")
+        e = symmetric_norm(MidRad.exact(c))
+        if e is not None:
+            return e
     if estimate is None or not math.isfinite(estimate):
         estimate = float(np.max(np.abs(np.linalg.eigvals(c))))
     if estimate == 0.0:
@@ -608,7 +620,7 @@ def spectral_radius_enclosure(F, *, estimate: float | None = None,
     return Enclosure.from_bounds(min(lo, hi), hi, estimate=estimate, method=method)
 
 
-__all__ = ["spectral_radius_enclosure", "min_eigenvalue", "max_eigenvalue", "spectral_norm", "is_positive_definite", "is_psd",
+__all__ = ["spectral_radius_enclosure", "symmetric_norm", "min_eigenvalue", "max_eigenvalue", "spectral_norm", "is_positive_definite", "is_psd",
            "StabilityCertificate", "certify_stability", "exact_definiteness", "as_symmetric_midrad",
            "lyapunov_operator", "stability_from_certificate", "solve_identity_lyapunov", "max_eigenvalue_upper",
            "EXACT_MAX_N"]

@@ -102,7 +102,7 @@ def _rho_enclosure(F: Any, estimate: float | None, *, large_n: int | None = None
     points have modulus at least ``|a| - (2 n - 1) delta``.
     """
     from .fast import MidRad, inflate, nonneg_norm2_upper
-    from .primitives import _min_eig, _rho_lower_generic, spectral_radius_enclosure
+    from .primitives import _rho_lower_generic, spectral_radius_enclosure, symmetric_norm
     from .enclosure import add_down, add_up, mul_up
 
     Fm = F if isinstance(F, MidRad) else MidRad.exact(np.asarray(F, float))
@@ -115,21 +115,19 @@ def _rho_enclosure(F: Any, estimate: float | None, *, large_n: int | None = None
     skew = c - c.T
     if not float(np.abs(skew).max()) <= 1e-8 * max(float(np.abs(c).max()), 1e-300):
         return spectral_radius_enclosure(Fm, estimate=estimate)
-    S = Fm.symmetric_part()
-    lo_e, hi_e = _min_eig(S), -_min_eig(-S)
-    if not (lo_e.certified and hi_e.certified):
+    rho_s = symmetric_norm(Fm.symmetric_part())
+    if rho_s is None:
         return spectral_radius_enclosure(Fm, estimate=estimate)
     r = Fm.radius_array()
     # |N| <= (|c - c^T| + r + r^T) / 2 entrywise (two roundings of nonnegative sums, one halving)
     nabs = inflate(0.5 * (np.abs(skew) + r + r.T), 3)
     delta = nonneg_norm2_upper(nabs)
-    hi = add_up(max(hi_e.hi, -lo_e.lo, 0.0), delta)
-    lo = max(add_down(max(hi_e.lo, -lo_e.hi, 0.0), -mul_up(float(2 * n - 1), delta)), 0.0)
+    hi = add_up(rho_s.hi, delta)
+    lo = max(add_down(rho_s.lo, -mul_up(float(2 * n - 1), delta)), 0.0)
     how = "rho(sym(F)) - (2n - 1) ||skew(F)||_2 (eigenvalue continuity)"
     if not lo > 0:
         lo, how = _rho_lower_generic(Fm)
-    est = estimate if estimate is not None and math.isfinite(estimate) else max(abs(lo_e.estimate),
-                                                                                 abs(hi_e.estimate))
+    est = estimate if estimate is not None and math.isfinite(estimate) else rho_s.estimate
     return Enclosure.from_bounds(min(lo, hi), hi, estimate=est,
                                  method=f"upper: ||sym(F)||_2 + ||skew(F)||_2 (nearly symmetric, n > {limit}); "
                                         f"lower: {how}")
