@@ -172,16 +172,8 @@ class Lemma1Check:
                       **({"note": self.note} if self.note else {})})
 
 
-def _ratio(num: float, den: float) -> float:
-    if num == 0:
-        return 0.0
-    if den <= 0:
-        return math.inf
-    return num / den
-
-
 def _ratios(num: np.ndarray, den: np.ndarray) -> np.ndarray:
-    """:func:`_ratio` elementwise."""
+    """``num / den`` elementwise, with ``0 / x = 0`` and ``x / 0 = inf`` for ``x > 0``."""
     with np.errstate(divide="ignore", invalid="ignore"):
         out = np.where(den > 0, num / np.where(den > 0, den, 1.0), math.inf)
     return np.where(num == 0, 0.0, out)
@@ -1002,12 +994,11 @@ def _closed_loop_solver(system: Any, K: np.ndarray) -> Any:
     controller share it)."""
     from .lqr import closed_loop_solver
 
-    key = (id(system), K.shape, hash(K.tobytes()))
     hit = _SOLVER_CACHE.get("entry")
-    if hit is not None and hit[0] == key and hit[1] is system and np.array_equal(hit[2], K):
-        return hit[3]
+    if hit is not None and hit[0] is system and np.array_equal(hit[1], K):
+        return hit[2]
     solver = closed_loop_solver(system, K)
-    _SOLVER_CACHE["entry"] = (key, system, K.copy(), solver)
+    _SOLVER_CACHE["entry"] = (system, K.copy(), solver)
     return solver
 
 
