@@ -149,50 +149,59 @@ class _RealEigenbasis:
     """
 
     __slots__ = ("V", "W", "lamR", "lamC", "dR", "c", "method", "condition", "spectral_radius",
-                 "_Gbulk", "_g", "_g1", "_g2c")
+                 "_Gbulk", "_g", "_g1", "_g2c", "_h")
+
+    @classmethod
+    def symmetric(cls, lam: np.ndarray, V: np.ndarray) -> "_RealEigenbasis":
+        """The basis of ``F_0 = V diag(lam) V^T`` (``V`` orthogonal), for example a prepared solver's."""
+        self = cls()
+        self.V, self.W = V, V.T
+        self.lamR, self.lamC = lam, np.zeros(0, complex)
+        self.method, self.condition = "eigh", 1.0
+        return self._weights()
 
     @classmethod
     def of(cls, F: np.ndarray) -> "_RealEigenbasis":
+        if np.array_equal(F, F.T):
+            return cls.symmetric(*np.linalg.eigh(F))
         self = cls()
         d = F.shape[0]
-        if np.array_equal(F, F.T):
-            lam, V = np.linalg.eigh(F)
-            self.V, self.W = V, V.T
-            self.lamR, self.lamC = lam, np.zeros(0, complex)
-            self.method, self.condition = "eigh", 1.0
-        else:
-            # LAPACK's real form directly: a conjugate pair is two adjacent columns [Re v, Im v] of VR,
-            # the one with the positive imaginary part first -- the layout of this basis
-            wr, wi, _, VR, info = _lapack().dgeev(F, compute_vl=0, compute_vr=1, lwork=_geev_lwork(d))
-            cond = float("inf")
-            W = None
-            if info == 0:
-                # a pair whose imaginary part is below the backward error of the decomposition
-                # (d eps ||F||_F) is a numerically repeated real eigenvalue: LAPACK's two columns are
-                # then two real eigenvectors of alpha (F [Re v, Im v] = [Re v, Im v] alpha + O(beta)),
-                # and the pair costs nothing extra
-                tiny = np.abs(wi) <= d * np.finfo(float).eps * float(np.sqrt(np.einsum("ij,ij->", F, F)))
-                re = np.flatnonzero((wi == 0) | tiny)
-                up = np.flatnonzero((wi > 0) & ~tiny)
-                self.lamR = wr[re]
-                self.lamC = wr[up] + 1j * wi[up]
-                dR, c = re.size, up.size
-                V = VR[:, np.concatenate([re, np.stack([up, up + 1], axis=1).ravel()])]
-                if dR + 2 * c == d and np.all(wi[up + 1] == -wi[up]):
-                    try:
-                        W = np.linalg.inv(V)
-                        cond = float(np.linalg.norm(V) * np.linalg.norm(W) / max(d, 1))
-                    except np.linalg.LinAlgError:
-                        W = None
-            else:                                  # no convergence: eigenvalues only, reference path
-                lam = np.linalg.eigvals(F)
-                self.lamR, self.lamC = np.abs(lam), np.zeros(0, complex)
-                V = np.full((d, d), np.nan)
-            if W is None or not np.isfinite(cond):
-                W, cond = np.full((d, d), np.nan), float("inf")
-            self.V, self.W = V, W
-            self.method = "eig" if self.lamC.size == 0 else "eig-complex"
-            self.condition = cond
+        # LAPACK's real form directly: a conjugate pair is two adjacent columns [Re v, Im v] of VR,
+        # the one with the positive imaginary part first -- the layout of this basis
+        wr, wi, _, VR, info = _lapack().dgeev(F, compute_vl=0, compute_vr=1, lwork=_geev_lwork(d))
+        cond = float("inf")
+        W = None
+        if info == 0:
+            # a pair whose imaginary part is below the backward error of the decomposition
+            # (d eps ||F||_F) is a numerically repeated real eigenvalue: LAPACK's two columns are
+            # then two real eigenvectors of alpha (F [Re v, Im v] = [Re v, Im v] alpha + O(beta)),
+            # and the pair costs nothing extra
+            tiny = np.abs(wi) <= d * np.finfo(float).eps * float(np.sqrt(np.einsum("ij,ij->", F, F)))
+            re = np.flatnonzero((wi == 0) | tiny)
+            up = np.flatnonzero((wi > 0) & ~tiny)
+            self.lamR = wr[re]
+            self.lamC = wr[up] + 1j * wi[up]
+            dR, c = re.size, up.size
+            V = VR[:, np.concatenate([re, np.stack([up, up + 1], axis=1).ravel()])]
+            if dR + 2 * c == d and np.all(wi[up + 1] == -wi[up]):
+                try:
+                    W = np.linalg.inv(V)
+                    cond = float(np.linalg.norm(V) * np.linalg.norm(W) / max(d, 1))
+                except np.linalg.LinAlgError:
+                    W = None
+        else:                                  # no convergence: eigenvalues only, reference path
+            lam = np.linalg.eigvals(F)
+            self.lamR, self.lamC = np.abs(lam), np.zeros(0, complex)
+            V = np.full((d, d), np.nan)
+        if W is None or not np.isfinite(cond):
+            W, cond = np.full((d, d), np.nan), float("inf")
+        self.V, self.W = V, W
+        self.method = "eig" if self.lamC.size == 0 else "eig-complex"
+        self.condition = cond
+        return self._weights()
+
+    def _weights(self) -> "_RealEigenbasis":
+        d = self.V.shape[0]
         self.dR, self.c = self.lamR.size, self.lamC.size
         mags = np.concatenate([np.abs(self.lamR), np.abs(self.lamC)])
         self.spectral_radius = float(mags.max()) if mags.size else 0.0
@@ -204,6 +213,7 @@ class _RealEigenbasis:
             self._g = 1.0 / (1.0 - np.multiply.outer(lR, lC))                    # real row, pair column
             self._g1 = 1.0 / (1.0 - np.multiply.outer(lC, lC))                   # pair-pair, lambda_p lambda_q
             self._g2c = np.conj(1.0 / (1.0 - np.multiply.outer(lC, np.conj(lC))))  # conj of lambda_p conj(lambda_q)
+            self._h = (0.5 * (self._g1 + self._g2c), 0.5j * (self._g1 - self._g2c))
         else:
             self._Gbulk = GRR
         return self
@@ -265,6 +275,33 @@ class _RealEigenbasis:
         rv = rowT.view(np.complex128)                                     # (pair rows, real columns)^T
         rv *= g
         return out, rowT
+
+    def solve_symmetric_batch(self, X: np.ndarray, ws: "_Workspace") -> np.ndarray:
+        """:meth:`left` of a batch of symmetric ``C`` (shape ``(nb, d, d)``), in place.
+
+        The solution of a symmetric ``C`` is symmetric (transpose the equation), so
+        only the real block, the pair columns and (as a transpose) the pair rows
+        are computed.  With ``h_1 = (g_1 + conj(g_2)) / 2`` and
+        ``h_2 = i (g_1 - conj(g_2)) / 2`` the pair-pair formulas of :meth:`_solve`
+        read ``X[A_p, :] = h_1 c_A + h_2 c_B`` and ``X[B_p, :] = h_1 c_B - h_2 c_A``
+        (pair columns in complex form), four products per entry of the block.
+        """
+        dR = self.dR
+        X[:, :dR, :dR] *= self._Gbulk[:dR, :dR]
+        cv = X[:, :, dR:].view(np.complex128)                             # (nb, d, c)
+        cv[:, :dR, :] *= self._g                                          # real rows, pair columns
+        cA, cB = cv[:, dR::2, :], cv[:, dR + 1::2, :]
+        h1, h2 = self._h
+        shape = cA.shape
+        tA = np.multiply(cA, h1, out=ws.get("hA", shape + (2,)).view(np.complex128)[..., 0])
+        tB = np.multiply(cB, h2, out=ws.get("hB", shape + (2,)).view(np.complex128)[..., 0])
+        tA += tB
+        np.multiply(cA, h2, out=tB)
+        cB *= h1
+        cB -= tB
+        cA[...] = tA
+        X[:, dR:, :dR] = np.swapaxes(X[:, :dR, dR:], 1, 2)               # pair rows: the transpose
+        return X
 
     def times_D(self, Y: np.ndarray) -> np.ndarray:
         """``D Y``."""
@@ -387,10 +424,23 @@ class LocalizedGradient:
         """
         system = self.system
         K = as_matrix(K, "K", (system.d_u, system.d_x))
-        F = system.A - self._st.B.left(K)
-        if self.full_range and self._st._nearly_symmetric(F):
-            return self._exact(K)
-        basis = _RealEigenbasis.of(F)
+        st = self._st
+        F = system.A - st.B.left(K)
+        basis = None
+        if st._nearly_symmetric(F):
+            if self.full_range:
+                return self._exact(K)
+            # the prepared solver lqr uses: the checked eigenbasis of a symmetric A when it still
+            # diagonalizes F, else eigh of the symmetric part, within the same perturbation bound
+            solver = st.solver(F)
+            if solver.method == "eigh":
+                if not solver.stable:
+                    rho = solver.spectral_radius
+                    raise UnstableControllerError(f"K does not stabilize: rho(A - B K) = {rho:.6g} >= 1",
+                                                  spectral_radius=rho)
+                basis = _RealEigenbasis.symmetric(solver.lam, solver.V)
+        if basis is None:
+            basis = _RealEigenbasis.of(F)
         if not basis.spectral_radius < 1.0:
             rho = basis.spectral_radius
             raise UnstableControllerError(f"K does not stabilize: rho(A - B K) = {rho:.6g} >= 1",
@@ -423,8 +473,12 @@ class LocalizedGradient:
             M += st.Q.X
         Zfull = Wt @ eb.left((V.T @ (n * M)) @ V, overwrite=True)     # n P = Zfull W
         if st.Psi.kind == "scalar":
-            WPW = W @ Wt
-            WPW *= st.Psi.c
+            if eb.method == "eigh":                                    # W W^T = V^T V = I (orthogonal V)
+                WPW = np.zeros((n_x := V.shape[0], n_x))
+                WPW.flat[:: n_x + 1] = st.Psi.c
+            else:
+                WPW = W @ Wt
+                WPW *= st.Psi.c
         else:
             WPW = (W @ system.Psi) @ Wt
         Yhat = eb.right(WPW) @ V.T                                     # W Xi
@@ -472,7 +526,7 @@ class LocalizedGradient:
         Wt = np.ascontiguousarray(Wt)
         Xb = ws.get("X", (CHUNK, d, d))
         carry = ws.get("carry", (d, d))
-        dR, c, G = eb.dR, eb.c, eb._Gbulk
+        c, G = eb.c, eb._Gbulk
         Z = plan.base[:, None] * Zfull
         carry[...] = 0.0
         for s0, s1, slots, chunks, S in plan.blocks:           # one block for small systems (bounded memory)
@@ -490,20 +544,13 @@ class LocalizedGradient:
             Wg = ws.get("Wg", (slots.stop - slots.start, d))              # the receiving rows of W^T, every end
             np.take(Wt, plan.rows[slots], axis=0, out=Wg, mode="clip")
             Ob = ws.get("Ob", Wg.shape)
-            if c:
-                # the complex-pair strips of every G(X^j), from the rank-m factors, in one batch
-                col = np.matmul(YT, OmY[:, :, dR:], out=ws.get("col", (nsb, d, 2 * c)))
-                rowT = np.matmul(OmY[:, :, :dR].transpose(0, 2, 1), Y[:, :, dR:],
-                                 out=ws.get("rowT", (nsb, dR, 2 * c)))
-                colS, rowST = eb.strips(col, rowT, out=ws.get("colS", (nsb, d, 2 * c)))
-                rowS = np.swapaxes(rowST, -1, -2)
             for start, stop, groups in chunks:                           # positions within the block
                 nb = stop - start
                 X = np.matmul(YT[start:stop], OmY[start:stop], out=Xb[:nb])
-                X *= G                                                        # G(X^j) off the strips
                 if c:
-                    X[:, :, dR:] = colS[start:stop]
-                    X[:, dR:, :dR] = rowS[start:stop]
+                    eb.solve_symmetric_batch(X, ws)                           # G(X^j), in place
+                else:
+                    X *= G                                                    # G(X^j)
                 X[0] += carry
                 for k in range(1, nb):                                        # prefix sums
                     X[k] += X[k - 1]

@@ -52,6 +52,44 @@ def test_stein_solves_with_complex_pairs_satisfy_their_equations():
     assert np.abs(eb.times_D(Z) - D @ Z).max() < 1e-12
 
 
+def test_symmetric_batch_solve_is_the_stein_solution():
+    """The in-place batch solve of symmetric right-hand sides (pair rows as a transpose) equals the
+    general solve and satisfies ``X = C + D^T X D``."""
+    from netlqr_theory.localized import _Workspace
+    rng = np.random.default_rng(11)
+    F = rng.standard_normal((11, 11))
+    F *= 0.95 / np.abs(np.linalg.eigvals(F)).max()
+    eb = _RealEigenbasis.of(F)
+    assert eb.c >= 2 and eb.dR >= 1
+    C = rng.standard_normal((4, 11, 11))
+    C = C + np.swapaxes(C, 1, 2)
+    X = eb.solve_symmetric_batch(C.copy(), _Workspace())
+    D = eb.W @ F @ eb.V
+    for k in range(4):
+        assert np.abs(C[k] + D.T @ X[k] @ D - X[k]).max() < 1e-12 * np.abs(X[k]).max()
+        assert np.abs(X[k] - X[k].T).max() < 1e-12 * np.abs(X[k]).max()
+    assert _rel(X, eb.left(C.copy())) < 1e-14
+
+
+@pytest.mark.parametrize("kind, n, kappa", [("grid", 5, 2), ("tree", 3, 1), ("line", 9, 3)])
+def test_symmetric_closed_loops_use_the_prepared_solver(kind, n, kappa):
+    """K = 0 (the exactly symmetric A, through lqr's cached eigenbasis) and K* (a closed loop
+    symmetric only up to rounding) take the eigh path and agree with the per-agent reference."""
+    system = paper_system(kind, n=n)
+    op = LocalizedGradient(system, kappa, np.inf)
+    for K in (np.zeros((system.d_u, system.d_x)), lqr.optimal_controller(system).K):
+        F = system.A - system.B @ K
+        ev = op.evaluate(K)
+        assert ev.method == "eigh"
+        ref = op._reference(K, ev.spectral_radius)
+        assert _rel(ev.localized, ref.localized) < 1e-10
+        G = lqr.reference_gradient(system, K)
+        scale = np.linalg.norm(G) + np.linalg.norm(K) * np.linalg.norm(ev.Xi)   # grad C(K*) = 0
+        assert np.linalg.norm(ev.gradient - G) < 1e-11 * scale
+        assert abs(ev.spectral_radius - np.abs(np.linalg.eigvals(F)).max()) < 1e-12
+        assert ev.residual_P < 1e-12 and ev.residual_Xi < 1e-12
+
+
 @pytest.mark.parametrize("kappa", [0, 1, 2, 3])
 def test_complex_spectrum_matches_the_reference(kappa):
     system = _rotation_system()
@@ -80,12 +118,14 @@ def test_paper_iterates_with_repeated_eigenvalues_match_the_reference(kind, n, k
     eb = _RealEigenbasis.of(F)
     tol = system.d_x * np.finfo(float).eps * np.linalg.norm(F)
     assert np.all(np.abs(eb.lamC.imag) > tol)
-    ev = op.evaluate(K)
-    assert ev.method in ("eig", "eig-complex")
+    ev = op.evaluate(K)          # the cycle's iterates stay (numerically) symmetric: "eigh"
+    forced = op._spectral(K, F, eb)                                # the LAPACK real-basis path itself
+    assert forced is not None and forced.method in ("eig", "eig-complex")
     ref = op._reference(K, ev.spectral_radius)
-    assert _rel(ev.localized, ref.localized) < 1e-10
-    assert _rel(ev.gradient, lqr.reference_gradient(system, K)) < 1e-11
-    assert ev.residual_P < 1e-12 and ev.residual_Xi < 1e-12
+    for out in (ev, forced):
+        assert _rel(out.localized, ref.localized) < 1e-10
+        assert _rel(out.gradient, lqr.reference_gradient(system, K)) < 1e-11
+        assert out.residual_P < 1e-12 and out.residual_Xi < 1e-12
 
 
 def test_full_range_with_a_symmetric_closed_loop_is_lqr_evaluate():
