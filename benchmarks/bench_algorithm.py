@@ -2,24 +2,30 @@
 
     NETLQR_NUM_THREADS=1 OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_algorithm.py [--n 11]
 
-System: the paper's grid (side ``--n``, default 11, so n = 121 agents), at a
-non-symmetric closed loop (``K`` after three localized steps from 0) and at
-``K = 0`` (symmetric closed loop).  Candidates, timed in the same run and
-interleaved (every repeat times each candidate once; the minimum over repeats
-is reported, as CPU time and as wall time, so that a loaded machine slows all
-candidates alike):
+System: the paper's grid (side ``--n``, default 11, so n = 121 agents), at five
+controllers whose closed loops ``A - B K`` take different paths of both sides:
+
+* ``iterate-3`` / ``iterate-50``: ``K`` after 3 / 50 localized steps from 0 (real
+  spectrum, not symmetric; the iterates of a localized run);
+* ``random``: ``0.03 N(0, 1)`` entries, seed 0 (complex eigenvalues);
+* ``zero``: ``K = 0`` (the exactly symmetric ``A``; where every run starts);
+* ``optimal``: ``K*`` from the Riccati equation (symmetric up to rounding).
+
+Candidates, timed in the same run and interleaved (every repeat times each
+candidate once; the minimum over repeats is reported as CPU time, so that a
+loaded machine slows all candidates alike):
 
 * ``exact``: ``lqr.evaluate(system, K)`` with its ``spectral_radius`` (what one
-  step of plain projected gradient descent needs for the run's records);
-* ``exact (no rho)``: ``lqr.gradient(system, K)`` (computing ``grad C(K)`` for
-  the step: the issue's "one exact-gradient step"; column ``/ grad``);
-* ``naive localized``: one Lyapunov solve per agent for ``S_i`` (the per-agent
-  method a user would write first; ``LocalizedGradient._reference``, which shares
-  one prepared closed-loop solver across the agents);
+  recorded step of exact projected gradient descent needs);
+* ``lqr.gradient``: ``grad C(K)`` alone (the issue's "one exact-gradient step";
+  column ``/ grad``);
+* ``scipy exact``: the gradient a user would write first, from two
+  ``scipy.linalg.solve_discrete_lyapunov`` calls (column ``/ scipy``);
 * ``localized kappa=k``: :class:`netlqr_theory.localized.LocalizedGradient`
-  (one eigen-decomposition for all agents; includes the cost, ``rho``, the
-  exact gradient and the per-agent errors it also returns).  At ``kappa`` = the
-  diameter (20) it is the exact evaluation with ``rho``.
+  (includes the cost, ``rho``, the exact gradient and the per-agent errors it
+  also returns).  At ``kappa`` = the diameter (20) it is the exact evaluation;
+* ``naive localized``: one Lyapunov solve per agent for ``S_i``
+  (``LocalizedGradient._reference``; two repeats only).
 
 The load average is printed with each table: other processes on the machine
 slow every candidate, so compare the ratios of one run.
@@ -33,11 +39,10 @@ import time
 import numpy as np
 
 
-def _timer(f, cpu: bool) -> float:
-    clock = time.process_time if cpu else time.perf_counter
-    t = clock()
+def _cpu(f) -> float:
+    t = time.process_time()
     f()
-    return clock() - t
+    return time.process_time() - t
 
 
 def _load() -> str:
@@ -47,12 +52,34 @@ def _load() -> str:
         return "unknown"
 
 
+def controllers(system, which):
+    """The benchmark's controllers by name (see the module docstring)."""
+    from netlqr_theory import lqr
+    from netlqr_theory.localized import LocalizedGradient
+
+    n = system.d_x
+    out = {}
+    warm = LocalizedGradient(system, 2, np.inf)
+    K = np.zeros((system.d_u, n))
+    for t in range(1, 51):
+        K = K - 0.001 * warm(K)
+        if t in (3, 50):
+            out[f"iterate-{t}"] = K.copy()
+    out["random"] = 0.03 * np.random.default_rng(0).standard_normal((system.d_u, n))
+    out["zero"] = np.zeros((system.d_u, n))
+    out["optimal"] = lqr.optimal_controller(system).K
+    return {k: out[k] for k in which}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=11, help="grid side (default 11: n = 121)")
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--kappas", default="2,3,5,10,20")
+    ap.add_argument("--controllers", default="iterate-3,iterate-50,random,zero,optimal")
     args = ap.parse_args()
+
+    import scipy.linalg as sla
 
     from netlqr_theory import lqr
     from netlqr_theory.examples import paper_system
@@ -67,38 +94,46 @@ def main() -> None:
           f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', '(unset)')} "
           f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}; BLAS pools: {blas}")
     system = paper_system("grid", n=args.n)
-    n = system.n
+    A, B, Q, R, Psi = system.A, system.B, system.Q, system.R, system.Psi
     kappas = [int(k) for k in args.kappas.split(",")]
-    K = np.zeros((n, n))
-    warm = LocalizedGradient(system, 2, np.inf)
-    for _ in range(3):
-        K = K - 0.001 * warm(K)
-    for label, KK in (("non-symmetric closed loop (K after 3 steps)", K), ("symmetric closed loop (K = 0)",
-                                                                          np.zeros((n, n)))):
-        ops = {k: LocalizedGradient(system, k, np.inf) for k in kappas}
-        cands = {"exact": lambda: lqr.evaluate(system, KK).spectral_radius,
-                 "exact (no rho)": lambda: lqr.gradient(system, KK)}
+    ops = {k: LocalizedGradient(system, k, np.inf) for k in kappas}
+    summary = []
+
+    def scipy_gradient(K):
+        F = A - B @ K
+        P = sla.solve_discrete_lyapunov(F.T, Q + K.T @ R @ K)
+        Xi = sla.solve_discrete_lyapunov(F, Psi)
+        return 2.0 * ((R + B.T @ P @ B) @ K - B.T @ P @ A) @ Xi
+
+    for label, K in controllers(system, args.controllers.split(",")).items():
+        cands = {"exact": lambda: lqr.evaluate(system, K).spectral_radius,
+                 "lqr.gradient": lambda: lqr.gradient(system, K),
+                 "scipy exact": lambda: scipy_gradient(K)}
         for k, op in ops.items():
-            cands[f"localized kappa={k}"] = (lambda op=op: op.evaluate(KK))
+            cands[f"localized kappa={k}"] = (lambda op=op: op.evaluate(K))
         for f in cands.values():
             f()
-        res = {name: ([], []) for name in cands}
+        res = {name: [] for name in cands}
         for _ in range(args.repeats):
             for name, f in cands.items():
-                res[name][0].append(_timer(f, True))
-                res[name][1].append(_timer(f, False))
-        naive_op = ops[kappas[0]]
-        naive = [_timer(lambda: naive_op._reference(KK, 0.0), True) for _ in range(2)]
-        base = min(res["exact"][0])
-        grad = min(res["exact (no rho)"][0])
-        print(f"\ngrid {args.n}x{args.n} (n = {n}), {label}; method {ops[kappas[0]].evaluate(KK).method}; "
+                res[name].append(_cpu(f))
+        best = {name: min(v) for name, v in res.items()}
+        naive = min(_cpu(lambda: ops[kappas[0]]._reference(K, 0.0)) for _ in range(2))
+        ev = ops[kappas[0]].evaluate(K)
+        base, grad, sp = best["exact"], best["lqr.gradient"], best["scipy exact"]
+        print(f"\ngrid {args.n}x{args.n} (n = {system.n}), K = {label}: rho(A - BK) = {ev.spectral_radius:.3f}, "
+              f"localized method {ev.method}, exact method {lqr.evaluate(system, K).method}; "
               f"load average {_load()}")
-        print(f"{'candidate':<22} {'cpu ms':>9} {'wall ms':>9} {'/ exact':>8} {'/ grad':>8}")
-        for name, (c, w) in res.items():
-            print(f"{name:<22} {1e3 * min(c):9.2f} {1e3 * min(w):9.2f} {min(c) / base:8.2f} {min(c) / grad:8.2f}")
-        print(f"{'naive localized':<22} {1e3 * min(naive):9.2f} {'':>9} {min(naive) / base:8.2f} "
-              f"{min(naive) / grad:8.2f}   "
-              f"(kappa={kappas[0]}; {min(naive) / min(res[f'localized kappa={kappas[0]}'][0]):.0f}x the fast one)")
+        print(f"{'candidate':<22} {'cpu ms':>9} {'/ exact':>8} {'/ grad':>8} {'/ scipy':>8}")
+        for name, c in list(best.items()) + [(f"naive kappa={kappas[0]}", naive)]:
+            print(f"{name:<22} {1e3 * c:9.2f} {c / base:8.2f} {c / grad:8.2f} {c / sp:8.2f}")
+        trunc = [best[f"localized kappa={k}"] for k in kappas if not ops[k].full_range]
+        if trunc:
+            summary.append((label, ev.method, min(trunc) / grad, max(trunc) / grad, max(trunc) / sp))
+    print("\nlocalized (truncated kappa) per step, range over kappa:")
+    print(f"{'K':<12} {'method':<12} {'/ lqr.gradient':>18} {'/ scipy exact':>14}")
+    for label, method, lo, hi, hs in summary:
+        print(f"{label:<12} {method:<12} {lo:8.2f} - {hi:5.2f}  {hs:13.2f}")
 
 
 if __name__ == "__main__":
