@@ -61,6 +61,8 @@ from .system import NetworkedSystem, as_matrix
 ESTIMATORS = ("localized", "surrogate", "montecarlo")
 #: Run statuses.
 STATUSES = ("completed", "destabilized", "non-finite")
+#: Largest number of steps of one run (the per-step records take 48 bytes per step).
+MAX_STEPS = 10 ** 8
 
 
 # ------------------------------------------------------------ step-size checks
@@ -522,8 +524,8 @@ def run_algorithm(system: NetworkedSystem, *, kappa: float = math.inf, r: float 
             or not (math.isfinite(eta) and eta > 0):
         raise InputError(f"eta must be a positive finite number, got {eta!r}", culprit="eta")
     eta = float(eta)
-    if isinstance(T, bool) or not isinstance(T, (int, np.integer)) or T < 0:
-        raise InputError(f"T must be a non-negative integer, got {T!r}", culprit="T")
+    if isinstance(T, bool) or not isinstance(T, (int, np.integer)) or not 0 <= T <= MAX_STEPS:
+        raise InputError(f"T must be an integer from 0 to {MAX_STEPS:.0e}, got {T!r}", culprit="T")
     T = int(T)
     if estimator not in ESTIMATORS:
         raise InputError(f"unknown estimator {estimator!r}: choose one of {', '.join(ESTIMATORS)}",

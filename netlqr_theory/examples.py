@@ -64,8 +64,50 @@ def scaled_adjacency(graph: NetworkGraph, factor: float = 0.9) -> tuple[np.ndarr
     return factor ** m * Adj, m
 
 
+#: Largest number of agents of a built-in example (its matrices are dense ``n x n``: 10,000 agents
+#: need 0.8 GB each).
+MAX_EXAMPLE_AGENTS = 10_000
+#: Smallest size parameter of each example.
+MIN_SIZE = {"line": 2, "cycle": 3, "tree": 1, "grid": 2}
+
+
+def check_size(kind: str, n, name: str = "n") -> None:
+    """Refuse a size parameter ``n`` of example ``kind`` that is not an integer, too small, or too large.
+
+    ``n`` counts nodes of the line and cycle, the depth of the tree and the side of the grid; the
+    number of agents it gives may be at most :data:`MAX_EXAMPLE_AGENTS`.  ``name`` is the culprit
+    named in the error (for example ``"--size"``).
+
+    >>> check_size("tree", 12)
+    >>> check_size("tree", 13)
+    Traceback (most recent call last):
+    ...
+    netlqr_theory.errors.InputError: n = 13 gives 16383 agents; at most 10000 are supported (the system's matrices are dense n x n)
+    """
+    if kind not in KINDS:
+        raise InputError(f"unknown example {kind!r}: choose one of {', '.join(KINDS)}", culprit="example")
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise InputError(f"{name} must be an integer, got {n!r}", culprit=name)
+    n = int(n)
+    if n < MIN_SIZE[kind]:
+        raise InputError(f"{name} must be at least {MIN_SIZE[kind]} for the {kind}, got {n}", culprit=name)
+    agents = {"tree": 2 ** (min(n, 64) + 1) - 1, "grid": n * n}.get(kind, n)
+    if agents > MAX_EXAMPLE_AGENTS:
+        what = f"{agents} agents" if agents < 2 ** 64 else "more than 2^64 agents"
+        raise InputError(f"{name} = {n} gives {what}; at most {MAX_EXAMPLE_AGENTS} are supported "
+                         "(the system's matrices are dense n x n)", culprit=name)
+
+
 def paper_graph(kind: str, n: int | None = None) -> NetworkGraph:
-    """The graph of a paper system; ``n`` overrides the size (grid: side length, tree: depth)."""
+    """The graph of a paper system; ``n`` overrides the size (grid: side length, tree: depth).
+
+    Raises
+    ------
+    InputError
+        Unknown ``kind``, or a size refused by :func:`check_size`.
+    """
+    if n is not None:
+        check_size(kind, n)
     if kind == "line":
         return line(99 if n is None else n)
     if kind == "cycle":
@@ -135,4 +177,5 @@ def _build(g: NetworkGraph, A: np.ndarray, sigma0: float, kind: str, meta: dict)
     return NetworkedSystem(g, A, I, I, I, Psi=0.5 * I, sigma0=sigma0, name=f"paper-{kind}", meta=meta)
 
 
-__all__ = ["paper_system", "paper_graph", "scaled_adjacency", "PAPER_PARAMETERS", "KINDS"]
+__all__ = ["paper_system", "paper_graph", "scaled_adjacency", "check_size", "PAPER_PARAMETERS", "KINDS",
+           "MAX_EXAMPLE_AGENTS"]

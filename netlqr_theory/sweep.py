@@ -77,7 +77,14 @@ _SPECIAL = {"max": "max", "diameter": "max", "inf": "inf", "infinity": "inf"}
 
 
 # -------------------------------------------------------------- configuration
-def _num(v: Any, name: str, *, integer: bool = False, positive: bool = False) -> Any:
+#: Largest seed (SQLite stores it as a signed 64-bit integer).
+MAX_SEED = 2 ** 63 - 1
+#: Options a sweep configuration may set, and the estimator each belongs to (None: every run).
+OPTIONS = {"sigma0": None, "noise_law": "surrogate", "noise_scale": "surrogate", "noise_rho": "surrogate",
+           "montecarlo": "montecarlo"}
+
+
+def _num(v: Any, name: str, *, integer: bool = False, positive: bool = False, maximum: int | None = None) -> Any:
     if isinstance(v, str):
         key = _SPECIAL.get(v.strip().lower())
         if key is None or integer or positive:
@@ -86,8 +93,10 @@ def _num(v: Any, name: str, *, integer: bool = False, positive: bool = False) ->
         return key
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise InputError(f"{name}: {v!r} is not a number", culprit=name)
-    if integer and (not float(v).is_integer() or v < 0):
+    if integer and (not math.isfinite(v) or not float(v).is_integer() or v < 0):
         raise InputError(f"{name}: {v!r} is not a non-negative integer", culprit=name)
+    if maximum is not None and v > maximum:
+        raise InputError(f"{name}: {v!r} is larger than {maximum}", culprit=name)
     if positive and not (math.isfinite(v) and v > 0):
         raise InputError(f"{name}: {v!r} is not a positive number", culprit=name)
     if not integer and not positive and not (v >= 0):
@@ -160,12 +169,16 @@ _SYSTEM_CACHE: dict = {}
 def load_run_system(spec: str, options: dict | None = None):
     """The system named by a sweep's system string, with ``options["sigma0"]`` applied (cached)."""
     options = options or {}
+    if not isinstance(spec, str) or not spec:
+        raise InputError(f"system must be a non-empty string (example:KIND, example:KIND:N or a spec file), "
+                         f"got {spec!r}", culprit="systems")
     sigma0 = options.get("sigma0")
+    if sigma0 is not None and (isinstance(sigma0, bool) or not isinstance(sigma0, (int, float))
+                               or not (math.isfinite(sigma0) and sigma0 >= 0)):
+        raise InputError(f"options.sigma0 must be a non-negative number, got {sigma0!r}", culprit="sigma0")
     cache_key = (spec, sigma0)
     if cache_key in _SYSTEM_CACHE:
         return _SYSTEM_CACHE[cache_key]
-    if not isinstance(spec, str) or not spec:
-        raise InputError(f"system must be a non-empty string, got {spec!r}", culprit="systems")
     if spec.startswith("example:"):
         from .examples import paper_system
 
@@ -178,7 +191,10 @@ def load_run_system(spec: str, options: dict | None = None):
                 n = int(parts[2])
             except ValueError:
                 raise InputError(f"system {spec!r}: size {parts[2]!r} is not an integer", culprit="systems") from None
-        system = paper_system(parts[1], n=n, sigma0=float(sigma0 or 0.0))
+        try:
+            system = paper_system(parts[1], n=n, sigma0=float(sigma0 or 0.0))
+        except InputError as exc:
+            raise InputError(f"system {spec!r}: {exc}", culprit="systems") from None
     else:
         from .spec import load_system
 
@@ -189,6 +205,37 @@ def load_run_system(spec: str, options: dict | None = None):
         _SYSTEM_CACHE.clear()
     _SYSTEM_CACHE[cache_key] = system
     return system
+
+
+def _check_options(system, options: dict, estimators: list) -> None:
+    """Refuse, before any run starts, the options the runs of ``estimators`` on ``system`` would refuse."""
+    from .algorithm import MonteCarloGradient, SurrogateNoise, family_rho
+
+    for key in ("noise_scale", "noise_rho"):                 # noise_rho may be null: the family's rho
+        v = options.get(key, 1.0)
+        if (v is not None or key == "noise_scale") and (isinstance(v, bool) or not isinstance(v, (int, float))):
+            raise InputError(f"options.{key} must be a number, got {v!r}", culprit=key)
+    if "surrogate" in estimators:
+        noise = SurrogateNoise(law=options.get("noise_law", "rho"), scale=float(options.get("noise_scale", 1.0)),
+                               rho=options.get("noise_rho"))
+        if noise.law == "rho" and noise.rho is None and family_rho(system) is None:
+            raise InputError("the surrogate 'rho' law needs rho: the graph has no family of the walk table; "
+                             "set options.noise_rho", culprit="noise_rho")
+    if "montecarlo" in estimators:
+        mc = options.get("montecarlo", {})
+        if not isinstance(mc, dict):
+            raise InputError(f"options.montecarlo must be a JSON object of MonteCarloGradient arguments, "
+                             f"got {mc!r}", culprit="montecarlo")
+        allowed = ("trajectories", "samples", "horizon", "burn_in")
+        bad = sorted(set(mc) - set(allowed))
+        if bad:
+            raise InputError(f"unknown options.montecarlo key(s) {bad}; known: {list(allowed)}", culprit=bad[0])
+        try:
+            MonteCarloGradient(system, 0, 0, **mc)    # its own checks: integers, sigma0 > 0, Phi >= 0
+        except InputError as exc:
+            if exc.culprit != "sigma0":
+                raise
+            raise InputError(f"{exc} -- in a sweep: options.sigma0", culprit="sigma0") from None
 
 
 def _as_list(v: Any) -> list:
@@ -224,18 +271,24 @@ def expand(config: dict) -> list[RunConfig]:
     kappas = [_num(v, "kappa") for v in _as_list(config.get("kappa", ["inf"]))]
     rs = [_num(v, "r") for v in _as_list(config.get("r", ["inf"]))]
     etas = [_num(v, "eta", positive=True) for v in _as_list(config.get("eta", [1e-3]))]
-    Ts = [_num(v, "T", integer=True) for v in _as_list(config.get("T", [4000]))]
+    from .algorithm import MAX_STEPS
+
+    Ts = [_num(v, "T", integer=True, maximum=MAX_STEPS) for v in _as_list(config.get("T", [4000]))]
     ests = _as_list(config.get("estimator", ["localized"]))
     for e in ests:
         if e not in ESTIMATORS:
             raise InputError(f"unknown estimator {e!r}: choose from {', '.join(ESTIMATORS)}", culprit="estimator")
-    seeds = [_num(v, "seed", integer=True) for v in _as_list(config.get("seed", [0]))]
+    seeds = [_num(v, "seed", integer=True, maximum=MAX_SEED) for v in _as_list(config.get("seed", [0]))]
     options = config.get("options", {})
     if not isinstance(options, dict):
         raise InputError("options must be a JSON object", culprit="options")
+    unknown = sorted(set(options) - set(OPTIONS))
+    if unknown:
+        raise InputError(f"unknown sweep option(s) {unknown}; known: {sorted(OPTIONS)}", culprit=unknown[0])
     out = []
     for spec in systems:
         system = load_run_system(spec, options)
+        _check_options(system, options, ests)
         diam = float(system.graph.diameter)
 
         def res(v):

@@ -254,3 +254,23 @@ def test_theorem_step_size_check_is_the_bounds_condition_at_the_evaluated_iterat
         assert run.step_size_bound[t] == pytest.approx(step.value.value, rel=1e-12)
         expected = step.admits(eta)
         assert run.step_size_ok[t] == (-1 if expected is None else int(expected))
+
+
+def test_example_sizes_and_run_lengths_are_bounded():
+    """Sizes that would build more than MAX_EXAMPLE_AGENTS agents, and runs whose records would not
+    fit in memory, are refused up front with the culprit named (they used to hang or fail late)."""
+    from netlqr_theory.errors import InputError
+    from netlqr_theory.examples import MAX_EXAMPLE_AGENTS, check_size, paper_graph
+
+    assert paper_graph("tree", 12).n == 2 ** 13 - 1 <= MAX_EXAMPLE_AGENTS
+    for kind, n, fragment in (("tree", 13, "16383 agents"), ("tree", 10 ** 6, r"more than 2\^64"),
+                              ("grid", 101, "10201 agents"), ("line", 1, "at least 2"),
+                              ("cycle", 2, "at least 3"), ("grid", 2.5, "integer"), ("line", True, "integer")):
+        with pytest.raises(InputError, match=fragment):
+            paper_graph(kind, n)
+    with pytest.raises(InputError, match="--size") as info:
+        check_size("grid", 200, "--size")
+    assert info.value.culprit == "--size"
+    system = paper_system("line", n=4)
+    with pytest.raises(InputError, match="T must be an integer from 0"):
+        run_algorithm(system, T=10 ** 9)

@@ -62,6 +62,27 @@ def test_expand_is_the_cartesian_product_with_max_resolved():
     ({"systems": ["example:line:x"]}, "integer"),
     ({"systems": ["/nonexistent/spec.json"]}, "no such file"),
     ({"systems": ["example:line:5"], "options": []}, "options"),
+    # found by feeding malformed configurations to `netlqr sweep`: each used to end in a traceback
+    ({"systems": [{"example": "line", "n": 6}]}, "non-empty string"),
+    ({"systems": ["example:line:5"], "options": {"sigma0": [0.1]}}, "sigma0"),
+    ({"systems": ["example:line:5"], "options": {"sigma0": -1}}, "sigma0"),
+    ({"systems": ["example:line:5"], "options": {"bogus": 1}}, "unknown sweep option"),
+    ({"systems": ["example:line:5"], "estimator": ["surrogate"], "options": {"noise_scale": "x"}}, "noise_scale"),
+    ({"systems": ["example:line:5"], "estimator": ["surrogate"], "options": {"noise_scale": None}}, "noise_scale"),
+    ({"systems": ["example:line:5"], "estimator": ["surrogate"], "options": {"noise_law": "wild"}}, "law"),
+    ({"systems": ["example:line:5"], "estimator": ["surrogate"], "options": {"noise_rho": 1.5}}, "rho"),
+    ({"systems": ["example:line:5"], "estimator": ["montecarlo"], "options": {"sigma0": 0.5, "montecarlo": 3}},
+     "JSON object"),
+    ({"systems": ["example:line:5"], "estimator": ["montecarlo"],
+      "options": {"sigma0": 0.5, "montecarlo": {"a": 1}}}, "unknown options.montecarlo"),
+    ({"systems": ["example:line:5"], "estimator": ["montecarlo"],
+      "options": {"sigma0": 0.5, "montecarlo": {"samples": 0}}}, "samples"),
+    ({"systems": ["example:line:5"], "estimator": ["montecarlo"]}, "options.sigma0"),
+    ({"systems": ["example:line:5"], "T": 2 ** 70}, "larger than"),
+    ({"systems": ["example:line:5"], "seed": [2 ** 70]}, "larger than"),
+    ({"systems": ["example:line:5"], "T": float("inf")}, "T"),
+    ({"systems": ["example:tree:30"]}, "2147483647 agents"),
+    ({"systems": ["example:grid:1"]}, "at least 2"),
 ])
 def test_bad_configurations(cfg, fragment):
     with pytest.raises(InputError, match=fragment):

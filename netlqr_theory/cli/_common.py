@@ -18,10 +18,6 @@ def add_system_arguments(p: argparse.ArgumentParser) -> None:
                         "(default: the paper's 99, 99, 6, 11)")
 
 
-#: Largest number of agents ``--size`` accepts (dense ``n x n`` matrices: 10,000 agents need 0.8 GB each).
-MAX_EXAMPLE_AGENTS = 10_000
-
-
 def load_system_from_args(args: argparse.Namespace, default: str | None = "grid"):
     """The system named by ``SPEC`` or ``--example`` (the paper's grid system if neither)."""
     from netlqr_theory.errors import InputError
@@ -38,17 +34,10 @@ def load_system_from_args(args: argparse.Namespace, default: str | None = "grid"
     kind = args.example or default
     if kind is None:
         raise InputError("give a SPEC file or --example KIND", culprit="SPEC")
-    from netlqr_theory.examples import paper_system
+    from netlqr_theory.examples import check_size, paper_system
 
     if size is not None:
-        low = {"line": 2, "cycle": 3, "tree": 1, "grid": 2}.get(kind, 1)
-        if size < low:
-            raise InputError(f"--size must be at least {low} for the {kind}, got {size}", culprit="--size")
-        agents = {"tree": 2 ** (min(size, 64) + 1) - 1, "grid": size * size}.get(kind, size)
-        if agents > MAX_EXAMPLE_AGENTS:
-            what = f"{agents} agents" if agents < 2 ** 64 else "more than 2^64 agents"
-            raise InputError(f"--size {size} gives {what}; at most {MAX_EXAMPLE_AGENTS} are supported "
-                             "(the system's matrices are dense n x n)", culprit="--size")
+        check_size(kind, size, "--size")
     return paper_system(kind, n=size, sigma0=args.sigma0 or 0.0)
 
 
