@@ -67,16 +67,18 @@ def scaled_adjacency(graph: NetworkGraph, factor: float = 0.9) -> tuple[np.ndarr
 #: Largest number of agents of a built-in example (its matrices are dense ``n x n``: 10,000 agents
 #: need 0.8 GB each).
 MAX_EXAMPLE_AGENTS = 10_000
-#: Smallest size parameter of each example.
-MIN_SIZE = {"line": 2, "cycle": 3, "tree": 1, "grid": 2}
+#: Smallest size parameter of each example (a single agent, except the cycle).
+MIN_SIZE = {"line": 1, "cycle": 3, "tree": 0, "grid": 1}
+#: Smallest sizes the command line and sweep system strings accept (at least two agents).
+COMMAND_MIN_SIZE = {"line": 2, "cycle": 3, "tree": 1, "grid": 2}
 
 
-def check_size(kind: str, n, name: str = "n") -> None:
+def check_size(kind: str, n, name: str = "n", minimum: dict | None = None) -> None:
     """Refuse a size parameter ``n`` of example ``kind`` that is not an integer, too small, or too large.
 
     ``n`` counts nodes of the line and cycle, the depth of the tree and the side of the grid; the
     number of agents it gives may be at most :data:`MAX_EXAMPLE_AGENTS`.  ``name`` is the culprit
-    named in the error (for example ``"--size"``).
+    named in the error (for example ``"--size"``); ``minimum`` replaces :data:`MIN_SIZE`.
 
     >>> check_size("tree", 12)
     >>> check_size("tree", 13)
@@ -89,8 +91,9 @@ def check_size(kind: str, n, name: str = "n") -> None:
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
         raise InputError(f"{name} must be an integer, got {n!r}", culprit=name)
     n = int(n)
-    if n < MIN_SIZE[kind]:
-        raise InputError(f"{name} must be at least {MIN_SIZE[kind]} for the {kind}, got {n}", culprit=name)
+    low = (minimum or MIN_SIZE)[kind]
+    if n < low:
+        raise InputError(f"{name} must be at least {low} for the {kind}, got {n}", culprit=name)
     agents = {"tree": 2 ** (min(n, 64) + 1) - 1, "grid": n * n}.get(kind, n)
     if agents > MAX_EXAMPLE_AGENTS:
         what = f"{agents} agents" if agents < 2 ** 64 else "more than 2^64 agents"

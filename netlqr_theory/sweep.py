@@ -180,7 +180,7 @@ def load_run_system(spec: str, options: dict | None = None):
     if cache_key in _SYSTEM_CACHE:
         return _SYSTEM_CACHE[cache_key]
     if spec.startswith("example:"):
-        from .examples import paper_system
+        from .examples import COMMAND_MIN_SIZE, check_size, paper_system
 
         parts = spec.split(":")
         if len(parts) not in (2, 3):
@@ -192,6 +192,8 @@ def load_run_system(spec: str, options: dict | None = None):
             except ValueError:
                 raise InputError(f"system {spec!r}: size {parts[2]!r} is not an integer", culprit="systems") from None
         try:
+            if n is not None:
+                check_size(parts[1], n, "N", COMMAND_MIN_SIZE)
             system = paper_system(parts[1], n=n, sigma0=float(sigma0 or 0.0))
         except InputError as exc:
             raise InputError(f"system {spec!r}: {exc}", culprit="systems") from None

@@ -264,7 +264,7 @@ def test_example_sizes_and_run_lengths_are_bounded():
 
     assert paper_graph("tree", 12).n == 2 ** 13 - 1 <= MAX_EXAMPLE_AGENTS
     for kind, n, fragment in (("tree", 13, "16383 agents"), ("tree", 10 ** 6, r"more than 2\^64"),
-                              ("grid", 101, "10201 agents"), ("line", 1, "at least 2"),
+                              ("grid", 101, "10201 agents"), ("line", 0, "at least 1"),
                               ("cycle", 2, "at least 3"), ("grid", 2.5, "integer"), ("line", True, "integer")):
         with pytest.raises(InputError, match=fragment):
             paper_graph(kind, n)

@@ -82,7 +82,7 @@ def test_expand_is_the_cartesian_product_with_max_resolved():
     ({"systems": ["example:line:5"], "seed": [2 ** 70]}, "larger than"),
     ({"systems": ["example:line:5"], "T": float("inf")}, "T"),
     ({"systems": ["example:tree:30"]}, "2147483647 agents"),
-    ({"systems": ["example:grid:1"]}, "at least 2"),
+    ({"systems": ["example:grid:1"]}, "N must be at least 2"),
 ])
 def test_bad_configurations(cfg, fragment):
     with pytest.raises(InputError, match=fragment):

@@ -34,10 +34,10 @@ def load_system_from_args(args: argparse.Namespace, default: str | None = "grid"
     kind = args.example or default
     if kind is None:
         raise InputError("give a SPEC file or --example KIND", culprit="SPEC")
-    from netlqr_theory.examples import check_size, paper_system
+    from netlqr_theory.examples import COMMAND_MIN_SIZE, check_size, paper_system
 
     if size is not None:
-        check_size(kind, size, "--size")
+        check_size(kind, size, "--size", COMMAND_MIN_SIZE)
     return paper_system(kind, n=size, sigma0=args.sigma0 or 0.0)
 
 
