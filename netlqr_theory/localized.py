@@ -290,16 +290,23 @@ class _RealEigenbasis:
         X[:, :dR, :dR] *= self._Gbulk[:dR, :dR]
         cv = X[:, :, dR:].view(np.complex128)                             # (nb, d, c)
         cv[:, :dR, :] *= self._g                                          # real rows, pair columns
-        cA, cB = cv[:, dR::2, :], cv[:, dR + 1::2, :]
+        cA, cB = cv[:, dR::2, :], cv[:, dR + 1::2, :]                     # strided rows A_p, B_p
         h1, h2 = self._h
         shape = cA.shape
-        tA = np.multiply(cA, h1, out=ws.get("hA", shape + (2,)).view(np.complex128)[..., 0])
-        tB = np.multiply(cB, h2, out=ws.get("hB", shape + (2,)).view(np.complex128)[..., 0])
-        tA += tB
-        np.multiply(cA, h2, out=tB)
-        cB *= h1
-        cB -= tB
-        cA[...] = tA
+
+        def buf(name):
+            return ws.get(name, shape + (2,)).view(np.complex128)[..., 0]
+        a, b, ta, tb = buf("hA"), buf("hB"), buf("hT1"), buf("hT2")
+        np.copyto(a, cA)                       # contiguous copies: each product below then costs half
+        np.copyto(b, cB)
+        np.multiply(a, h2, out=ta)
+        np.multiply(b, h2, out=tb)
+        a *= h1
+        a += tb                                # h1 c_A + h2 c_B
+        b *= h1
+        b -= ta                                # h1 c_B - h2 c_A
+        np.copyto(cA, a)
+        np.copyto(cB, b)
         X[:, dR:, :dR] = np.swapaxes(X[:, :dR, dR:], 1, 2)               # pair rows: the transpose
         return X
 
