@@ -63,6 +63,8 @@ ESTIMATORS = ("localized", "surrogate", "montecarlo")
 STATUSES = ("completed", "destabilized", "non-finite")
 #: Largest number of steps of one run (the per-step records take 48 bytes per step).
 MAX_STEPS = 10 ** 8
+#: Largest number of values one Monte-Carlo estimate stores (states, noises and local costs: 8 bytes each).
+MAX_MONTECARLO_CELLS = 1 << 27
 
 
 # ------------------------------------------------------------ step-size checks
@@ -284,6 +286,12 @@ class MonteCarloGradient:
                             ("horizon", horizon, 1), ("burn_in", burn_in, 2)):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
                 raise InputError(f"{name} must be an integer >= {lo}, got {v!r}", culprit=name)
+        # the estimate keeps (d_x + d_u) S nb states and noises and n (S + H) nb local costs
+        cells = ((system.d_x + system.d_u) * samples + system.n * (samples + horizon)) * trajectories
+        if cells > MAX_MONTECARLO_CELLS:
+            raise InputError(f"trajectories = {trajectories}, samples = {samples}, horizon = {horizon} need "
+                             f"{cells:.3g} stored numbers per estimate; at most {MAX_MONTECARLO_CELLS:.0e} "
+                             f"(about {8 * MAX_MONTECARLO_CELLS / 2 ** 30:.1f} GiB)", culprit="trajectories")
         if not system.sigma0 > 0:
             raise InputError("the Monte-Carlo estimator needs a stochastic policy: sigma0 > 0 "
                              "(for example paper_system(kind, sigma0=0.5))", culprit="sigma0")

@@ -172,7 +172,13 @@ def paper_system(kind: str, *, n: int | None = None, sigma0: float = 0.0) -> Net
 def _build(g: NetworkGraph, A: np.ndarray, sigma0: float, kind: str, meta: dict) -> NetworkedSystem:
     # Psi = 0.5 I is what the paper states; it is given directly, so sigma0 only
     # adds sigma0^2 tr R to the cost (the process noise Phi = (0.5 - sigma0^2) I is implicit).
-    if sigma0 ** 2 > 0.5:
+    try:
+        ok = not isinstance(sigma0, bool) and np.isfinite(float(sigma0)) and sigma0 >= 0
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise InputError(f"sigma0 must be a finite non-negative number, got {sigma0!r}", culprit="sigma0")
+    if sigma0 > 0.5 ** 0.5:
         raise AssumptionError(
             f"sigma0 = {sigma0} contradicts the stated Psi = 0.5 I: Psi = Phi + sigma0^2 B B^T with B = I "
             f"needs Phi = (0.5 - sigma0^2) I positive semidefinite, i.e. sigma0^2 <= 0.5", culprit="sigma0")

@@ -22,7 +22,7 @@ from typing import Any, Callable
 import numpy as np
 
 from . import __version__
-from .errors import UnstableControllerError
+from .errors import InputError, UnstableControllerError
 from .system import NetworkedSystem
 
 #: (section name, "module:function", on by default)
@@ -37,6 +37,8 @@ SECTIONS: list[tuple[str, str, bool]] = [
 ]
 
 UNCERTIFIED = "floating point, uncertified"
+#: Largest number of Algorithm 1 steps the report's algorithm section runs (``netlqr verify --iterates``).
+MAX_ITERATES = 100_000
 
 
 @dataclass(eq=False)
@@ -260,6 +262,16 @@ def build_report(system: NetworkedSystem, *, certify: bool = True, sections: lis
         those switched on by ``options``, for example ``{"sdp": True}``).
     """
     options = dict(options or {})
+    if sections is not None:
+        known = [name for name, _, _ in SECTIONS]
+        unknown = [x for x in sections if x not in known]
+        if unknown or not sections:
+            raise InputError(f"unknown section(s) {unknown} -- choose from {', '.join(known)}" if unknown
+                             else f"no section named; choose from {', '.join(known)}", culprit="sections")
+    T = options.get("iterates_T")
+    if T is not None and (isinstance(T, bool) or not isinstance(T, (int, np.integer))
+                          or not 0 <= T <= MAX_ITERATES):
+        raise InputError(f"iterates must be an integer from 0 to {MAX_ITERATES}, got {T!r}", culprit="iterates")
     ctx = VerifyContext(system, certify=certify, options=options, progress=progress or (lambda m: None))
     report: dict[str, Any] = {"netlqr_version": __version__, "certified": certify}
     timings: dict[str, float] = {}

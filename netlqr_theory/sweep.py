@@ -77,6 +77,10 @@ _SPECIAL = {"max": "max", "diameter": "max", "inf": "inf", "infinity": "inf"}
 
 
 # -------------------------------------------------------------- configuration
+#: Seconds to wait for a Dask scheduler to answer.
+DASK_CONNECT_TIMEOUT = 10
+#: Largest sweep configuration file read (bytes).
+MAX_CONFIG_BYTES = 16 << 20
 #: Largest seed (SQLite stores it as a signed 64-bit integer).
 MAX_SEED = 2 ** 63 - 1
 #: Options a sweep configuration may set, and the estimator each belongs to (None: every run).
@@ -93,6 +97,8 @@ def _num(v: Any, name: str, *, integer: bool = False, positive: bool = False, ma
         return key
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise InputError(f"{name}: {v!r} is not a number", culprit=name)
+    if isinstance(v, int) and not integer and abs(v) > 2 ** 1000:
+        raise InputError(f"{name}: {v} is too large", culprit=name)
     if integer and (not math.isfinite(v) or not float(v).is_integer() or v < 0):
         raise InputError(f"{name}: {v!r} is not a non-negative integer", culprit=name)
     if maximum is not None and v > maximum:
@@ -174,7 +180,7 @@ def load_run_system(spec: str, options: dict | None = None):
                          f"got {spec!r}", culprit="systems")
     sigma0 = options.get("sigma0")
     if sigma0 is not None and (isinstance(sigma0, bool) or not isinstance(sigma0, (int, float))
-                               or not (math.isfinite(sigma0) and sigma0 >= 0)):
+                               or not _finite(sigma0) or sigma0 < 0):
         raise InputError(f"options.sigma0 must be a non-negative number, got {sigma0!r}", culprit="sigma0")
     cache_key = (spec, sigma0)
     if cache_key in _SYSTEM_CACHE:
@@ -209,14 +215,22 @@ def load_run_system(spec: str, options: dict | None = None):
     return system
 
 
+def _finite(v: float) -> bool:
+    try:
+        return math.isfinite(v)
+    except OverflowError:                      # an integer beyond the float range
+        return False
+
+
 def _check_options(system, options: dict, estimators: list) -> None:
     """Refuse, before any run starts, the options the runs of ``estimators`` on ``system`` would refuse."""
     from .algorithm import MonteCarloGradient, SurrogateNoise, family_rho
 
     for key in ("noise_scale", "noise_rho"):                 # noise_rho may be null: the family's rho
         v = options.get(key, 1.0)
-        if (v is not None or key == "noise_scale") and (isinstance(v, bool) or not isinstance(v, (int, float))):
-            raise InputError(f"options.{key} must be a number, got {v!r}", culprit=key)
+        if (v is not None or key == "noise_scale") and (isinstance(v, bool) or not isinstance(v, (int, float))
+                                                         or not _finite(v)):
+            raise InputError(f"options.{key} must be a finite number, got {v!r}", culprit=key)
     if "surrogate" in estimators:
         noise = SurrogateNoise(law=options.get("noise_law", "rho"), scale=float(options.get("noise_scale", 1.0)),
                                rho=options.get("noise_rho"))
@@ -240,8 +254,11 @@ def _check_options(system, options: dict, estimators: list) -> None:
             raise InputError(f"{exc} -- in a sweep: options.sigma0", culprit="sigma0") from None
 
 
-def _as_list(v: Any) -> list:
-    return list(v) if isinstance(v, (list, tuple)) else [v]
+def _as_list(v: Any, name: str | None = None) -> list:
+    out = list(v) if isinstance(v, (list, tuple)) else [v]
+    if name is not None and not out:
+        raise InputError(f"{name}: an empty list gives no runs", culprit=name)
+    return out
 
 
 def expand(config: dict) -> list[RunConfig]:
@@ -270,17 +287,17 @@ def expand(config: dict) -> list[RunConfig]:
     from .algorithm import ESTIMATORS
 
     systems = _as_list(config["systems"])
-    kappas = [_num(v, "kappa") for v in _as_list(config.get("kappa", ["inf"]))]
-    rs = [_num(v, "r") for v in _as_list(config.get("r", ["inf"]))]
-    etas = [_num(v, "eta", positive=True) for v in _as_list(config.get("eta", [1e-3]))]
+    kappas = [_num(v, "kappa") for v in _as_list(config.get("kappa", ["inf"]), "kappa")]
+    rs = [_num(v, "r") for v in _as_list(config.get("r", ["inf"]), "r")]
+    etas = [_num(v, "eta", positive=True) for v in _as_list(config.get("eta", [1e-3]), "eta")]
     from .algorithm import MAX_STEPS
 
-    Ts = [_num(v, "T", integer=True, maximum=MAX_STEPS) for v in _as_list(config.get("T", [4000]))]
-    ests = _as_list(config.get("estimator", ["localized"]))
+    Ts = [_num(v, "T", integer=True, maximum=MAX_STEPS) for v in _as_list(config.get("T", [4000]), "T")]
+    ests = _as_list(config.get("estimator", ["localized"]), "estimator")
     for e in ests:
         if e not in ESTIMATORS:
             raise InputError(f"unknown estimator {e!r}: choose from {', '.join(ESTIMATORS)}", culprit="estimator")
-    seeds = [_num(v, "seed", integer=True, maximum=MAX_SEED) for v in _as_list(config.get("seed", [0]))]
+    seeds = [_num(v, "seed", integer=True, maximum=MAX_SEED) for v in _as_list(config.get("seed", [0]), "seed")]
     options = config.get("options", {})
     if not isinstance(options, dict):
         raise InputError("options must be a JSON object", culprit="options")
@@ -306,15 +323,30 @@ def expand(config: dict) -> list[RunConfig]:
 
 def load_config(path: str | os.PathLike) -> dict:
     """Read a sweep configuration file (JSON; never evaluated)."""
+    import stat
+
     p = Path(path)
     if not p.exists():
         raise InputError(f"{p}: no such sweep configuration file", culprit=str(p))
     try:
+        st = p.stat()
+        if not stat.S_ISREG(st.st_mode):
+            raise InputError(f"{p}: not a regular file", culprit=str(p))
+        if st.st_size > MAX_CONFIG_BYTES:
+            raise InputError(f"{p}: {st.st_size} bytes; a sweep configuration may have at most "
+                             f"{MAX_CONFIG_BYTES}", culprit=str(p))
         data = json.loads(p.read_text())
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{p}: cannot read: {exc}", culprit=str(p)) from None
     except json.JSONDecodeError as exc:
         raise InputError(f"{p}: not valid JSON: {exc.msg} at line {exc.lineno}", culprit=str(p)) from None
+    except (RecursionError, ValueError) as exc:           # nesting too deep, integers with too many digits
+        raise InputError(f"{p}: not a usable JSON configuration: {exc}", culprit=str(p)) from None
+    if not isinstance(data, dict):
+        raise InputError(f"{p}: a sweep configuration must be a JSON object, got {type(data).__name__}",
+                         culprit=str(p))
+    if "database" in data and not (isinstance(data["database"], str) and data["database"]):
+        raise InputError(f"{p}: 'database' must be a file name, got {data['database']!r}", culprit="database")
     return data
 
 
@@ -385,9 +417,15 @@ def _connect(database: str | os.PathLike) -> sqlite3.Connection:
         cols = ", ".join(f"{c} {t}" for c, t in COLUMNS)
         con.execute(f"CREATE TABLE IF NOT EXISTS runs ({cols})")
         con.commit()
+        have = [r[1] for r in con.execute("PRAGMA table_info(runs)")]
     except sqlite3.DatabaseError as exc:
         con.close()
         raise InputError(f"{p}: not a sweep database ({exc})", culprit=str(p)) from None
+    missing = [c for c, _ in COLUMNS if c not in have]
+    if missing:
+        con.close()
+        raise InputError(f"{p}: not a sweep database (its 'runs' table lacks the column(s) "
+                         f"{', '.join(missing[:5])}{', ...' if len(missing) > 5 else ''})", culprit=str(p))
     return con
 
 
@@ -553,10 +591,10 @@ def _run_dask(payloads: list[dict], scheduler: Any, record: Callable[[dict], Non
     own = isinstance(scheduler, str)
     if own:
         try:
-            client = Client(scheduler, timeout=30)
+            client = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT)
         except (OSError, TimeoutError, ValueError) as exc:
-            raise InputError(f"cannot connect to the Dask scheduler {scheduler!r}: {exc}",
-                             culprit="scheduler") from None
+            raise InputError(f"cannot connect to the Dask scheduler {scheduler!r} within "
+                             f"{DASK_CONNECT_TIMEOUT} s: {exc}", culprit="scheduler") from None
     else:
         client = scheduler
     try:

@@ -6,7 +6,7 @@ import sys
 import time
 from typing import Sequence
 
-from ._defaults import DEFAULT_BUDGET
+from ._defaults import DEFAULT_BUDGET, MAX_BUDGET
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -39,8 +39,12 @@ def run(args: argparse.Namespace, prog: str = "python -m proofs_check") -> int:
     from . import report, runner
 
     _threads.apply_default()
-    if args.budget < 0:
-        raise InputError(f"--budget must be a non-negative integer, got {args.budget}", culprit="--budget")
+    if not 0 <= args.budget <= MAX_BUDGET:
+        raise InputError(f"--budget must be an integer from 0 to {MAX_BUDGET}, got {args.budget}",
+                         culprit="--budget")
+    from netlqr_theory.cli._common import check_output_file, write_text
+
+    check_output_file(args.output, "--output")           # before the checks run, not after
     progress = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     t0 = time.perf_counter()
     results = runner.run(budget=args.budget, select=args.select, progress=progress)
@@ -54,9 +58,8 @@ def run(args: argparse.Namespace, prog: str = "python -m proofs_check") -> int:
         text = json.dumps(report.to_json(results, command=cmd, budget=args.budget, seconds=secs), indent=1) + "\n"
     else:
         text = report.to_markdown(results, command=cmd, budget=args.budget, seconds=secs)
-    if args.output:
-        with open(args.output, "w", encoding="utf-8") as fh:
-            fh.write(text)
+    if args.output is not None:
+        write_text(args.output, text, "--output")
     else:
         sys.stdout.write(text)
     return 0

@@ -78,12 +78,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def groups_of(parser: argparse.ArgumentParser) -> dict[str, list[str]]:
+    """``{command: [sub-commands]}`` of the commands that group sub-commands."""
+    out: dict[str, list[str]] = {}
+    for action in parser._subparsers._group_actions if parser._subparsers else []:
+        for name, sp in action.choices.items():
+            for a in sp._actions:
+                if isinstance(a, argparse._SubParsersAction):
+                    out[name] = list(a.choices)
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not hasattr(args, "_run"):
-        parser.print_help()
-        return 0 if args.command is None else 2
+        if args.command is None:
+            parser.print_help()
+            return 0
+        names = sorted(groups_of(parser).get(args.command, []))
+        sys.stderr.write(f"error: netlqr {args.command} needs a sub-command: {', '.join(names)} "
+                         f"(see netlqr {args.command} --help)\n")
+        return 2
     from netlqr_theory.errors import AssumptionError, InputError, NetlqrError
 
     try:
@@ -99,6 +115,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    except OSError as exc:                      # for example a full disk or an unwritable standard output
+        sys.stderr.write(f"error: {exc.strerror or exc}{f': {exc.filename}' if exc.filename else ''}\n")
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -22,11 +22,18 @@ def load_system_from_args(args: argparse.Namespace, default: str | None = "grid"
     """The system named by ``SPEC`` or ``--example`` (the paper's grid system if neither)."""
     from netlqr_theory.errors import InputError
 
+    if args.spec == "":
+        raise InputError("SPEC is an empty file name", culprit="SPEC")
+    if args.example == "":
+        raise InputError("--example is empty: choose line, cycle, tree or grid", culprit="--example")
     if args.spec and args.example:
         raise InputError("give a SPEC file or --example, not both", culprit="--example")
     size = getattr(args, "size", None)
     if args.spec and size is not None:
         raise InputError("--size applies to --example only, not to a SPEC file", culprit="--size")
+    if args.spec and getattr(args, "sigma0", None) is not None:
+        raise InputError("--sigma0 applies to --example only; a SPEC file states its own sigma0",
+                         culprit="--sigma0")
     if args.spec:
         from netlqr_theory.spec import load_system
 
@@ -45,7 +52,10 @@ def parse_int_list(text: str, name: str) -> list[int]:
     from netlqr_theory.errors import InputError
 
     try:
-        out = [int(v) for v in text.split(",") if v.strip()]
+        parts = [v.strip() for v in text.split(",") if v.strip()]
+        if not all(v.lstrip("-").isascii() for v in parts):
+            raise ValueError
+        out = [int(v) for v in parts]
     except ValueError:
         raise InputError(f"{name} must be a comma-separated list of integers, got {text!r}", culprit=name) from None
     if not out or any(v < 0 for v in out):
@@ -80,3 +90,32 @@ def jsonable(obj: Any) -> Any:
 def print_json(obj: Any) -> None:
     json.dump(jsonable(obj), sys.stdout, indent=2)
     sys.stdout.write("\n")
+
+
+def check_output_file(path: str | None, name: str) -> None:
+    """Refuse, before any work, an output file that cannot be written: empty, a directory, or in a
+    directory that does not exist."""
+    import os
+
+    from netlqr_theory.errors import InputError
+
+    if path is None:
+        return
+    if path == "":
+        raise InputError(f"{name} is an empty file name", culprit=name)
+    if os.path.isdir(path):
+        raise InputError(f"{name} {path}: is a directory", culprit=name)
+    parent = os.path.dirname(path) or "."
+    if not os.path.isdir(parent):
+        raise InputError(f"{name} {path}: the directory {parent} does not exist", culprit=name)
+
+
+def write_text(path: str, text: str, name: str) -> None:
+    """Write ``text`` to ``path``; a failure is an :class:`InputError` naming the option ``name``."""
+    from netlqr_theory.errors import InputError
+
+    try:
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(text if text.endswith("\n") else text + "\n")
+    except OSError as exc:
+        raise InputError(f"{name} {path}: cannot write: {exc.strerror or exc}", culprit=name) from None

@@ -22,13 +22,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    system = load_system_from_args(args)
     rs = parse_int_list(args.r, "--r")
     from netlqr_theory.errors import InputError
     from netlqr_theory.structured import brackets_report, structured_brackets
 
+    from netlqr_theory.sdp.routes import ROUTES
+
+    routes = [k for k, (_, form) in ROUTES.items() if form == "structured"]
+    if args.sdp_route != "auto" and args.sdp_route not in routes:
+        raise InputError(f"--sdp-route {args.sdp_route!r}: choose auto or one of {', '.join(routes)}",
+                         culprit="--sdp-route")
     if not args.time_limit > 0:
         raise InputError(f"--time-limit must be positive, got {args.time_limit}", culprit="--time-limit")
+    system = load_system_from_args(args)
     brackets = structured_brackets(system, rs, sdp=not args.no_sdp, sdp_route=args.sdp_route,
                                    sdp_time_limit=args.time_limit, descent=not args.no_descent,
                                    certify=not args.no_certify)

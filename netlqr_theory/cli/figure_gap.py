@@ -36,15 +36,40 @@ def run(args: argparse.Namespace) -> int:
     from netlqr_theory.errors import InputError
     from netlqr_theory.gap_figure import ROW_FIELDS, make_figure
 
+    from netlqr_theory.examples import COMMAND_MIN_SIZE, KINDS, check_size
+
     graphs = [g.strip() for g in args.graphs.split(",") if g.strip()]
+    if not graphs:
+        raise InputError(f"--graphs {args.graphs!r} names no graph: choose from {', '.join(KINDS)}",
+                         culprit="--graphs")
     sizes = {}
     for item in args.size:
         g, _, n = item.partition("=")
-        try:
-            sizes[g.strip()] = int(n)
-        except ValueError:
-            raise InputError(f"--size must look like GRAPH=N, got {item!r}", culprit="--size") from None
+        g, n = g.strip(), n.strip()
+        if not (n.isascii() and n.isdigit()):
+            raise InputError(f"--size must look like GRAPH=N (N a positive integer), got {item!r}",
+                             culprit="--size") from None
+        if g not in graphs:
+            raise InputError(f"--size {item!r}: {g or '(empty)'} is not among --graphs {','.join(graphs)}",
+                             culprit="--size")
+        check_size(g, int(n), f"--size {g}", COMMAND_MIN_SIZE)
+        sizes[g] = int(n)
     sweeps = ["kappa", "r"] if args.sweep == "both" else [args.sweep]
+    if args.noise_rho is not None:
+        if args.estimator != "surrogate":
+            raise InputError("--noise-rho applies to --estimator surrogate only", culprit="--noise-rho")
+        if not 0 <= args.noise_rho < 1:
+            raise InputError(f"--noise-rho must be in [0, 1), got {args.noise_rho}", culprit="--noise-rho")
+    if not args.no_plot:
+        out = args.out
+        if out == "" or out.endswith(("/", os.sep)) or os.path.isdir(out):
+            raise InputError(f"--out {out!r} must be a file prefix (PREFIX.png, PREFIX.pdf, ... are written)",
+                             culprit="--out")
+        parent = os.path.dirname(out)
+        if parent and not os.path.isdir(parent):
+            raise InputError(f"--out {out}: the directory {parent} does not exist", culprit="--out")
+    if args.jobs is not None and args.jobs < 1:
+        raise InputError(f"--jobs must be at least 1, got {args.jobs}", culprit="--jobs")
     options = {} if args.noise_rho is None else {"noise_rho": args.noise_rho}
     jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
     command = "netlqr " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else None

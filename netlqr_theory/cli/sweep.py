@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import print_json
+from ._common import check_output_file, print_json, write_text
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -34,9 +34,8 @@ def _database(args: argparse.Namespace, config: dict | None) -> str:
 
 
 def _emit(text: str, output: str | None) -> None:
-    if output:
-        with open(output, "w") as fh:
-            fh.write(text if text.endswith("\n") else text + "\n")
+    if output is not None:
+        write_text(output, text, "--output")
     else:
         print(text.rstrip("\n"))
 
@@ -47,6 +46,11 @@ def run(args: argparse.Namespace) -> int:
     from netlqr_theory import sweep
     from netlqr_theory.errors import InputError
 
+    check_output_file(args.output, "--output")
+    if args.jobs is not None and args.jobs < 1:
+        raise InputError(f"--jobs must be at least 1, got {args.jobs}", culprit="--jobs")
+    if args.config == "":
+        raise InputError("CONFIG is an empty file name", culprit="CONFIG")
     config = sweep.load_config(args.config) if args.config else None
     db = _database(args, config)
     if args.export:
@@ -62,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
                "runs": [{k: r[k] for k in ("graph", "estimator", "kappa", "r", "eta", "T", "seed", "status",
                                            "rel_gap", "final_cost")} for r in res.rows]}
     if args.format == "json":
-        if args.output:
+        if args.output is not None:
             from ._common import jsonable
             import json
 

@@ -9,6 +9,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+#: Largest ``--final-gap`` (steps of exact projected gradient descent per system).
+MAX_FINAL_GAP_T = 1_000_000
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("specs", nargs="*", metavar="SPEC", help="system spec files (.json or .npz)")
@@ -32,13 +35,23 @@ def run(args: argparse.Namespace) -> int:
     from netlqr_theory.examples import KINDS, paper_system
     from netlqr_theory.report import stderr_progress
 
+    if args.final_gap is not None and not 1 <= args.final_gap <= MAX_FINAL_GAP_T:
+        raise InputError(f"--final-gap must be a number of steps from 1 to {MAX_FINAL_GAP_T}, got {args.final_gap}",
+                         culprit="--final-gap")
+    if args.sigma0 is not None and args.example is None and args.specs:
+        raise InputError("--sigma0 applies to the paper systems (--example) only; a SPEC file states its own",
+                         culprit="--sigma0")
     systems = []
     if args.specs:
         from netlqr_theory.spec import load_system
 
         systems += [load_system(s) for s in args.specs]
-    if args.example or not args.specs:
-        kinds = [k.strip() for k in (args.example or ",".join(KINDS)).split(",") if k.strip()]
+    if args.example is not None or not args.specs:
+        kinds = [k.strip() for k in (",".join(KINDS) if args.example is None else args.example).split(",")
+                 if k.strip()]
+        if not kinds:
+            raise InputError(f"--example {args.example!r} names no system: choose from {', '.join(KINDS)}",
+                             culprit="--example")
         for k in kinds:
             if k not in KINDS:
                 raise InputError(f"unknown example {k!r}: choose from {', '.join(KINDS)}", culprit="--example")

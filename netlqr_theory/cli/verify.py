@@ -25,10 +25,22 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import math
+
+    from netlqr_theory.errors import InputError
+    from netlqr_theory.sdp.routes import ROUTES
+
+    routes = [k for k, (_, form) in ROUTES.items() if form != "structured"]
+    if args.sdp_route != "auto" and args.sdp_route not in routes:
+        raise InputError(f"--sdp-route {args.sdp_route!r}: choose auto or one of {', '.join(routes)}",
+                         culprit="--sdp-route")
+    if not (math.isfinite(args.sdp_time_limit) and args.sdp_time_limit > 0):
+        raise InputError(f"--sdp-time-limit must be a positive number of seconds, got {args.sdp_time_limit:g}",
+                         culprit="--sdp-time-limit")
     system = load_system_from_args(args)
     from netlqr_theory.report import build_report, render_markdown, render_text, stderr_progress
 
-    sections = [s.strip() for s in args.sections.split(",")] if args.sections else None
+    sections = [s.strip() for s in args.sections.split(",") if s.strip()] if args.sections is not None else None
     report = build_report(system, certify=not args.no_certify, sections=sections,
                           options={"sdp": args.sdp, "sdp_route": args.sdp_route,
                                    "sdp_time_limit": args.sdp_time_limit, "iterates_T": args.iterates},
