@@ -30,6 +30,8 @@ True
 """
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Sequence
@@ -43,13 +45,29 @@ Sizes = tuple[int, ...]
 
 
 def _sizes(v: Sequence[int], name: str) -> Sizes:
-    try:
-        out = tuple(int(s) for s in v)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a list of positive integers, got {v!r}", culprit=name) from None
-    if any(float(s) != int(s) for s in v) or any(s < 1 for s in out):
-        raise InputError(f"{name} must be a list of positive integers, got {list(v)!r}", culprit=name)
-    return out
+    """Block sizes as a tuple of Python ints, or :class:`InputError` naming ``name``.
+
+    Each size must be a positive integer: an ``int`` or numpy integer, or a
+    finite float with an integral value (``2.0``).  Booleans, strings,
+    non-finite or fractional numbers are refused, never converted.
+    """
+    if isinstance(v, (str, bytes, dict)) or not isinstance(v, (Sequence, np.ndarray)):
+        raise InputError(f"{name} must be a list of positive integers, got {type(v).__name__}", culprit=name)
+    out = []
+    for k, s in enumerate(v):
+        if isinstance(s, (bool, np.bool_)) or not isinstance(s, numbers.Real):
+            raise InputError(f"{name} must be a list of positive integers: {name}[{k}] is {s!r:.40}", culprit=name)
+        if isinstance(s, numbers.Integral):
+            si = int(s)
+        else:
+            f = float(s)
+            if not math.isfinite(f) or f != math.floor(f):
+                raise InputError(f"{name} must be a list of positive integers: {name}[{k}] is {f!r}", culprit=name)
+            si = int(f)
+        if si < 1:
+            raise InputError(f"{name} must be a list of positive integers: {name}[{k}] is {si}", culprit=name)
+        out.append(si)
+    return tuple(out)
 
 
 def offsets(sizes: Sizes) -> np.ndarray:

@@ -17,6 +17,13 @@ The ``.npz`` variant stores the same names as arrays (``graph_nodes``,
 ``(n, d, d)``, ``format`` and ``name`` as 0-d string arrays) and is read with
 ``allow_pickle=False``: an object array is refused, never unpickled.
 
+Limits: only regular files are read (a FIFO, a device or ``/dev/zero`` is
+refused before any read), at most :data:`MAX_SPEC_BYTES` (1 GiB) each; for an
+``.npz`` the uncompressed members together are held to the same limit, and
+each member's ``.npy`` header is checked against it (and against the member's
+actual size) before any array is allocated.  JSON nested too deeply for the
+parser or holding an integer with more than 4300 digits is refused.
+
 Examples
 --------
 >>> import tempfile, os, numpy as np
@@ -31,8 +38,12 @@ True
 from __future__ import annotations
 
 import json
+import math
 import os
+import stat
 import zipfile
+import zlib
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +57,12 @@ FORMAT = "netlqr-system/1"
 KNOWN_KEYS = {"format", "name", "description", "graph", "state_dims", "input_dims", "A", "B", "Q", "R",
               "Psi", "Phi", "sigma0", "local_costs", "K0"}
 REQUIRED = ("format", "graph", "A", "B", "Q", "R")
+
+#: Largest spec file read (bytes): 1 GiB, enough for a dense JSON system with
+#: d_x of about 10,000.  For an ``.npz`` the same limit applies to the sum of the
+#: uncompressed sizes of its members (so that a small archive cannot expand
+#: into an allocation of unbounded size).
+MAX_SPEC_BYTES = 1 << 30
 
 
 def system_from_dict(data: Any, *, source: str = "spec") -> NetworkedSystem:
@@ -87,17 +104,48 @@ def system_from_dict(data: Any, *, source: str = "spec") -> NetworkedSystem:
         if not isinstance(lc, dict) or set(lc) != {"Q", "R"}:
             raise InputError(f'{source}: local_costs must be {{"Q": [...], "R": [...]}}', culprit="local_costs")
         local_costs = (lc["Q"], lc["R"])
+        for key in ("Q", "R"):
+            if not isinstance(lc[key], list):
+                raise InputError(f"{source}: local_costs.{key} must be a list of matrices, one per agent, got "
+                                 f"{_json_type(lc[key])}", culprit=f"local_costs.{key}")
     for key in ("state_dims", "input_dims"):
-        if key in data and not isinstance(data[key], list):
-            raise InputError(f"{source}: {key} must be a list of positive integers", culprit=key)
+        if key in data:
+            dims = data[key]
+            if not isinstance(dims, list):
+                raise InputError(f"{source}: {key} must be a list of positive integers, got {_json_type(dims)}",
+                                 culprit=key)
+            for k, v in enumerate(dims):
+                if type(v) is not int:      # JSON integers only: not true/false, "1" or 1.0
+                    raise InputError(f"{source}: {key} must be a list of positive integers: {key}[{k}] is "
+                                     f"{_json_type(v)} {v!r:.40}", culprit=key)
+    for key in ("name", "description"):
+        if key in data and not isinstance(data[key], str):
+            raise InputError(f"{source}: {key} must be a string, got {_json_type(data[key])}", culprit=key)
     sigma0 = data.get("sigma0", 0.0)
     if isinstance(sigma0, bool) or not isinstance(sigma0, (int, float)):
-        raise InputError(f"{source}: sigma0 must be a number, got {sigma0!r}", culprit="sigma0")
+        raise InputError(f"{source}: sigma0 must be a number, got {sigma0!r:.40}", culprit="sigma0")
     return NetworkedSystem(
         graph, data["A"], data["B"], data["Q"], data["R"], Psi=data.get("Psi"), Phi=data.get("Phi"),
         sigma0=sigma0, state_dims=data.get("state_dims"), input_dims=data.get("input_dims"),
         local_costs=local_costs, K0=data.get("K0"), name=data.get("name"),
         meta={"source": source, "description": data.get("description")})
+
+
+def _json_type(v: Any) -> str:
+    """The JSON name of a parsed value's type, for messages."""
+    if v is None:
+        return "null"
+    if isinstance(v, bool):
+        return "a boolean"
+    if isinstance(v, (int, float)):
+        return "a number"
+    if isinstance(v, str):
+        return "a string"
+    if isinstance(v, list):
+        return "a list"
+    if isinstance(v, dict):
+        return "an object"
+    return f"a {type(v).__name__}"
 
 
 def system_to_dict(system: NetworkedSystem) -> dict:
@@ -122,16 +170,89 @@ def system_to_dict(system: NetworkedSystem) -> dict:
     return out
 
 
-def _load_json(path: Path) -> NetworkedSystem:
+def _open_regular(path: Path):
+    """Open ``path`` for binary reading if it is a regular file of at most :data:`MAX_SPEC_BYTES`.
+
+    The file is opened non-blocking (so a FIFO cannot hang the open) and
+    checked with ``fstat`` on the open descriptor, before anything is read.
+    """
     try:
-        text = path.read_text(encoding="utf-8")
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
+    except OSError as exc:
+        raise InputError(f"{path}: cannot open ({exc.strerror or exc})", culprit=str(path)) from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise InputError(f"{path}: not a regular file (a FIFO, device or socket); refused", culprit=str(path))
+        if st.st_size > MAX_SPEC_BYTES:
+            raise InputError(f"{path}: file of {st.st_size} bytes exceeds the limit of {MAX_SPEC_BYTES} bytes "
+                             f"(MAX_SPEC_BYTES)", culprit=str(path))
+        if hasattr(os, "set_blocking"):
+            os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def _read_limited(path: Path) -> bytes:
+    """The whole file, read in pieces so that no more than :data:`MAX_SPEC_BYTES` (plus one piece) is held.
+
+    The first read asks for the size ``fstat`` reported (plus one byte), so a
+    small file costs a small buffer; files whose reported size is wrong (a
+    file still growing, ``/proc``) are read on until the end or the limit.
+    """
+    chunks: list[bytes] = []
+    total = 0
+    with _open_regular(path) as fh:
+        want = os.fstat(fh.fileno()).st_size + 1
+        try:
+            while True:
+                piece = fh.read(min(want, MAX_SPEC_BYTES + 1 - total))
+                if not piece:
+                    break
+                chunks.append(piece)
+                total += len(piece)
+                if total > MAX_SPEC_BYTES:
+                    raise InputError(f"{path}: more than {MAX_SPEC_BYTES} bytes (MAX_SPEC_BYTES); refused",
+                                     culprit=str(path))
+                want = 1 << 20
+        except OSError as exc:
+            raise InputError(f"{path}: cannot read ({exc.strerror or exc})", culprit=str(path)) from None
+    return b"".join(chunks)
+
+
+def _no_duplicate_keys(pairs: list) -> dict:
+    out = {}
+    for k, v in pairs:
+        if k in out:
+            raise InputError(f"duplicate key {k!r} in a JSON object", culprit=k)
+        out[k] = v
+    return out
+
+
+def _load_json(path: Path) -> NetworkedSystem:
+    raw = _read_limited(path)
+    try:
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise InputError(f"{path}: not a UTF-8 text file", culprit=str(path)) from None
+    del raw
     try:
-        data = json.loads(text)
+        data = json.loads(text, object_pairs_hook=_no_duplicate_keys)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc.message}", culprit=exc.culprit) from None
     except json.JSONDecodeError as exc:
         raise InputError(f"{path}: malformed JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}",
                          culprit=str(path)) from None
+    except RecursionError:
+        raise InputError(f"{path}: JSON nested too deeply to parse (arrays or objects inside each other "
+                         f"about a thousand levels deep)", culprit=str(path)) from None
+    except (ValueError, OverflowError) as exc:
+        # for example an integer literal of more than 4300 digits
+        raise InputError(f"{path}: unreadable JSON number ({str(exc).split(';')[0]})", culprit=str(path)) from None
+    except MemoryError:
+        raise InputError(f"{path}: JSON too large to parse in the available memory", culprit=str(path)) from None
     return system_from_dict(data, source=str(path))
 
 
@@ -139,28 +260,99 @@ NPZ_KEYS = {"format", "name", "graph_nodes", "graph_edges", "state_dims", "input
             "Psi", "Phi", "sigma0", "local_Q", "local_R", "K0"}
 
 
-def _load_npz(path: Path) -> NetworkedSystem:
+_NPY_MAGIC = b"\x93NUMPY"
+_ZIP_MAGICS = (b"PK\x03\x04", b"PK\x05\x06")
+_ZIP_ERRORS = (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError, RuntimeError)
+
+
+def _npy_header(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, key: str):
+    """Shape and dtype from a member's ``.npy`` header, checked against the member's size."""
+    fmt = np.lib.format
     try:
-        archive = np.load(path, allow_pickle=False)
-    except (ValueError, OSError, zipfile.BadZipFile) as exc:
-        raise InputError(f"{path}: not a readable .npz archive ({exc})", culprit=str(path)) from None
-    data: dict[str, Any] = {}
-    with archive:
-        unknown = sorted(set(archive.files) - NPZ_KEYS)
-        if unknown:
-            raise InputError(f"{path}: unknown array {unknown[0]!r} (known: {', '.join(sorted(NPZ_KEYS))})",
-                             culprit=unknown[0])
-        for key in archive.files:
-            try:
-                data[key] = archive[key]
-            except ValueError:
-                raise InputError(f"{path}: array {key!r} is an object array that would need pickle; refused",
-                                 culprit=key) from None
+        with zf.open(info) as fh:
+            version = fmt.read_magic(fh)
+            if version == (1, 0):
+                shape, _, dtype = fmt.read_array_header_1_0(fh)
+            elif version == (2, 0):
+                shape, _, dtype = fmt.read_array_header_2_0(fh)
+            else:
+                raise ValueError(f"unsupported .npy format version {version}")
+            header_end = fh.tell()
+    except _ZIP_ERRORS as exc:
+        raise InputError(f"{path}: array {key!r} is not a valid .npy member ({exc})", culprit=key) from None
+    if dtype.hasobject:
+        raise InputError(f"{path}: array {key!r} is an object array that would need pickle; refused", culprit=key)
+    nbytes = math.prod(shape) * dtype.itemsize
+    if nbytes > MAX_SPEC_BYTES:
+        raise InputError(f"{path}: array {key!r} claims shape {shape} ({nbytes} bytes), more than the limit of "
+                         f"{MAX_SPEC_BYTES} bytes (MAX_SPEC_BYTES); refused", culprit=key)
+    if header_end + nbytes > info.file_size:
+        raise InputError(f"{path}: array {key!r} is truncated or corrupt: its header claims shape {shape} "
+                         f"({nbytes} bytes of data) but the member holds only {info.file_size - header_end}",
+                         culprit=key)
+    return shape, dtype
+
+
+def _read_npz_arrays(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of an ``.npz`` archive, every member checked before it is loaded; never unpickles."""
+    with _open_regular(path) as fh:
+        try:
+            head = fh.read(6)
+            fh.seek(0)
+        except OSError as exc:
+            raise InputError(f"{path}: cannot read ({exc.strerror or exc})", culprit=str(path)) from None
+        if head.startswith(_NPY_MAGIC):
+            raise InputError(f"{path}: is a single .npy array (numpy.save), not an .npz archive (numpy.savez)",
+                             culprit=str(path))
+        if not head.startswith(_ZIP_MAGICS):
+            what = "an empty file" if not head else "not a zip file"
+            raise InputError(f"{path}: not a readable .npz archive ({what})", culprit=str(path))
+        try:
+            zf = zipfile.ZipFile(fh)
+        except _ZIP_ERRORS as exc:
+            raise InputError(f"{path}: not a readable .npz archive ({exc})", culprit=str(path)) from None
+        with zf:
+            infos = zf.infolist()
+            keys = [i.filename[:-4] if i.filename.endswith(".npy") else i.filename for i in infos]
+            unknown = sorted(set(keys) - NPZ_KEYS)
+            if unknown:
+                raise InputError(f"{path}: unknown array {unknown[0]!r} (known: {', '.join(sorted(NPZ_KEYS))})",
+                                 culprit=unknown[0])
+            dup = sorted(k for k, c in Counter(keys).items() if c > 1)
+            if dup:
+                raise InputError(f"{path}: array {dup[0]!r} appears twice in the archive", culprit=dup[0])
+            total = sum(i.file_size for i in infos)
+            if total > MAX_SPEC_BYTES:
+                raise InputError(f"{path}: the archive's members hold {total} bytes uncompressed, more than the "
+                                 f"limit of {MAX_SPEC_BYTES} bytes (MAX_SPEC_BYTES)", culprit=str(path))
+            data: dict[str, np.ndarray] = {}
+            for key, info in zip(keys, infos):
+                _npy_header(zf, info, path, key)
+                try:
+                    with zf.open(info) as member:
+                        data[key] = np.lib.format.read_array(member, allow_pickle=False)
+                except _ZIP_ERRORS as exc:
+                    raise InputError(f"{path}: array {key!r} is truncated or corrupt ({exc})", culprit=key) from None
+    return data
+
+
+def _npz_real(v: np.ndarray, path: Path, key: str, ndim: int | None = None) -> np.ndarray:
+    """Refuse string, bytes, boolean, complex and other non-real arrays (and a wrong ``ndim``)."""
+    if v.dtype.kind not in "iuf":
+        kind = {"c": "complex", "U": "string", "S": "bytes", "b": "boolean"}.get(v.dtype.kind, str(v.dtype))
+        raise InputError(f"{path}: array {key!r} must hold real numbers, got a {kind} array", culprit=key)
+    if ndim is not None and v.ndim != ndim:
+        raise InputError(f"{path}: array {key!r} must have {ndim} dimensions, got shape {v.shape}", culprit=key)
+    return v
+
+
+def _load_npz(path: Path) -> NetworkedSystem:
+    data = _read_npz_arrays(path)
     spec: dict[str, Any] = {}
     for key in ("format", "name"):
         if key in data:
             v = data[key]
-            if v.dtype.kind not in "US" or v.ndim != 0:
+            if v.dtype.kind != "U" or v.ndim != 0:
                 raise InputError(f"{path}: {key!r} must be a 0-d string array", culprit=key)
             spec[key] = str(v)
     if "graph_nodes" not in data:
@@ -174,16 +366,25 @@ def _load_npz(path: Path) -> NetworkedSystem:
     spec["graph"] = {"nodes": int(nodes), "edges": edges.reshape(-1, 2).tolist()}
     for key in ("state_dims", "input_dims"):
         if key in data:
-            spec[key] = data[key].tolist()
+            v = data[key]
+            if v.ndim != 1 or v.dtype.kind not in "iu":
+                raise InputError(f"{path}: {key!r} must be a 1-D integer array, got shape {v.shape} of {v.dtype}",
+                                 culprit=key)
+            spec[key] = v.tolist()
     for key in ("A", "B", "Q", "R", "Psi", "Phi", "K0"):
         if key in data:
-            spec[key] = data[key]
+            spec[key] = _npz_real(data[key], path, key)
     if "sigma0" in data:
-        spec["sigma0"] = float(data["sigma0"])
+        v = _npz_real(data["sigma0"], path, "sigma0")
+        if v.ndim != 0:
+            raise InputError(f"{path}: 'sigma0' must be a 0-d array (one number), got shape {v.shape}",
+                             culprit="sigma0")
+        spec["sigma0"] = float(v)
     if "local_Q" in data or "local_R" in data:
         if not ("local_Q" in data and "local_R" in data):
             raise InputError(f"{path}: give both local_Q and local_R", culprit="local_Q")
-        spec["local_costs"] = {"Q": list(data["local_Q"]), "R": list(data["local_R"])}
+        spec["local_costs"] = {"Q": list(_npz_real(data["local_Q"], path, "local_Q", 3)),
+                               "R": list(_npz_real(data["local_R"], path, "local_R", 3))}
     return system_from_dict(spec, source=str(path))
 
 
@@ -193,14 +394,25 @@ def load_system(path: str | os.PathLike) -> NetworkedSystem:
     Raises
     ------
     InputError
-        Missing or unreadable file, malformed JSON, unknown format version,
-        an npz that would need pickle, or any invalid system (see
+        Missing or unreadable file, anything but a regular file, a file larger
+        than :data:`MAX_SPEC_BYTES`, malformed JSON, unknown format version,
+        an npz that would need pickle or whose members are corrupt, truncated
+        or too large, arrays that are not real numbers, or any invalid system (see
         :class:`~netlqr_theory.system.NetworkedSystem`).
     """
-    p = Path(path)
-    if not p.exists():
-        raise InputError(f"{p}: no such file", culprit=str(p))
-    if p.is_dir():
+    try:
+        p = Path(path)
+    except TypeError:
+        raise InputError(f"a spec path must be a string or path, got {type(path).__name__}", culprit="path") from None
+    try:
+        st = os.stat(p)
+    except (FileNotFoundError, NotADirectoryError):
+        raise InputError(f"{p}: no such file", culprit=str(p)) from None
+    except OSError as exc:
+        raise InputError(f"{p}: cannot access ({exc.strerror or exc})", culprit=str(p)) from None
+    except ValueError as exc:       # for example an embedded NUL character
+        raise InputError(f"{p!r}: invalid path ({exc})", culprit="path") from None
+    if stat.S_ISDIR(st.st_mode):
         raise InputError(f"{p}: is a directory, not a spec file", culprit=str(p))
     if p.suffix.lower() == ".npz":
         return _load_npz(p)

@@ -38,6 +38,7 @@ True
 """
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, field
 from collections.abc import Sequence
 from typing import Any
@@ -51,13 +52,105 @@ from .graphs import NetworkGraph, as_graph
 #: Symmetry tolerance, relative to the Frobenius norm of the matrix.
 SYMMETRY_RTOL = 1e-10
 
+#: Largest absolute value accepted for an entry of ``A``, ``B``, ``Q``, ``R``,
+#: ``Psi``, ``Phi``, ``K0``, the local costs, for ``sigma0`` and for the derived
+#: ``Psi = Phi + sigma0^2 B B^T``.  ``1e50`` is about the sixth root of the
+#: largest binary64 number (``1.8e308``): a product of up to six such
+#: magnitudes (``sigma0^2 tr R``, ``A^T P A`` with ``P`` of the size of
+#: ``A^2 Q``, the squared norms of the bounds) stays below ``1e300``, leaving a
+#: factor ``1e8`` for sums over the coordinates, so nothing the library computes
+#: from an accepted system overflows merely because of its scale.  Rescale the
+#: units of a system whose data exceed it.
+MAX_MAGNITUDE = 1e50
+
+
+def _entry_problem(x: Any) -> str | None:
+    """Why ``x`` is not a real number usable as a matrix entry (``None`` if it is)."""
+    t = type(x)
+    if t is float or t is int:
+        return None
+    if isinstance(x, (bool, np.bool_)):
+        return f"a boolean ({x!r})"
+    if isinstance(x, (str, bytes, np.str_, np.bytes_)):
+        return f"a string ({str(x)[:40]!r})"
+    if isinstance(x, (complex, np.complexfloating)):
+        return f"a complex number ({x!r})"
+    if isinstance(x, numbers.Real):
+        return None
+    if x is None:
+        return "null"
+    return f"a {type(x).__name__}"
+
+
+def _dtype_problem(X: np.ndarray) -> str | None:
+    """Why an array of this dtype is not a real numeric matrix (``None`` if it is)."""
+    kind = X.dtype.kind
+    if kind in "iuf":
+        return None
+    if kind == "b":
+        return "a boolean array"
+    if kind == "c":
+        return "a complex array (only real matrices are accepted; the imaginary part is not dropped)"
+    if kind in "US":
+        return "a string array"
+    if kind == "O":
+        for k, x in enumerate(X.flat):
+            why = _entry_problem(x)
+            if why is not None:
+                return f"an object array whose entry {k} is {why}"
+        return None
+    return f"an array of dtype {X.dtype}"
+
+
+def _check_entries(value: Any, name: str, idx: tuple[int, ...] = ()) -> None:
+    """Refuse anything but real numbers in a (nested) list or array, naming the first bad entry.
+
+    Only the first two levels are inspected (a matrix has two); deeper nesting
+    is refused afterwards as an array with the wrong number of dimensions.
+    """
+    if not isinstance(value, (np.ndarray, list, tuple)) and hasattr(value, "__array__"):
+        try:                                    # an array-like (for example np.matrix or a tensor)
+            value = np.asarray(value)
+        except Exception:                       # noqa: BLE001 - refused below with the conversion's message
+            return
+    if isinstance(value, np.ndarray):
+        why = _dtype_problem(value)
+        if why is not None:
+            where = "".join(f"[{i}]" for i in idx)
+            raise InputError(f"{name} must be a numeric matrix: {name}{where} is {why}", culprit=name)
+        return
+    if not isinstance(value, (list, tuple)):
+        why = _entry_problem(value)
+        if why is not None:
+            where = "".join(f"[{i}]" for i in idx)
+            what = f"entry {name}{where}" if idx else name
+            raise InputError(f"{name} must be a numeric matrix: {what} is {why}", culprit=name)
+        return
+    if len(idx) >= 2:
+        return
+    if set(map(type, value)) <= _PLAIN_NUMBERS:
+        return
+    for k, x in enumerate(value):
+        _check_entries(x, name, idx + (k,))
+
+
+_PLAIN_NUMBERS = {int, float}
+
 
 def as_matrix(value: Any, name: str, shape: tuple[int, int] | None = None) -> np.ndarray:
-    """Convert to a finite 2-D float array or raise :class:`InputError` naming ``name``."""
+    """Convert to a finite 2-D float array or raise :class:`InputError` naming ``name``.
+
+    Entries must be real numbers: strings (even ``"0.1"``), booleans, ``None``,
+    complex numbers and string, boolean or complex arrays are refused rather
+    than converted.
+    """
     if isinstance(value, (str, bytes)):
         raise InputError(f"{name} must be a numeric matrix, got a string", culprit=name)
+    _check_entries(value, name)
     try:
         X = np.array(value, dtype=float)
+    except OverflowError:
+        raise InputError(f"{name} has an entry too large for a binary64 float", culprit=name) from None
     except (TypeError, ValueError):
         raise InputError(f"{name} must be a numeric matrix (a list of equal-length rows of numbers)",
                          culprit=name) from None
@@ -73,6 +166,20 @@ def as_matrix(value: Any, name: str, shape: tuple[int, int] | None = None) -> np
         raise InputError(f"{name} must have shape {shape}, got {X.shape}", culprit=name)
     X.setflags(write=False)
     return X
+
+
+def check_magnitude(X: np.ndarray, name: str, culprit: str | None = None, how: str = "") -> None:
+    """Raise :class:`InputError` if an entry of ``X`` exceeds :data:`MAX_MAGNITUDE` in absolute value."""
+    if not X.size:
+        return
+    M = np.abs(X)
+    k = int(np.argmax(M))
+    if M.flat[k] > MAX_MAGNITUDE:
+        i, j = np.unravel_index(k, X.shape)
+        raise InputError(
+            f"{name}{how} has an entry of magnitude {M.flat[k]:.3g} at ({i}, {j}); entries must be at most "
+            f"{MAX_MAGNITUDE:.0e} in absolute value (so that products of up to six of them stay finite in "
+            f"binary64); rescale the units", culprit=culprit or name)
 
 
 def check_symmetric(X: np.ndarray, name: str, part: BlockPartition | None = None, kind: str = "x") -> np.ndarray:
@@ -262,6 +369,30 @@ def default_local_costs(graph: NetworkGraph, part: BlockPartition, Q: np.ndarray
     return Qs, Rs
 
 
+def _as_tuple(v: Any) -> Any:
+    """``tuple(v)`` for a list-like ``v``; anything else unchanged (refused later, by name)."""
+    if isinstance(v, (str, bytes, dict)) or not hasattr(v, "__iter__"):
+        return v
+    return tuple(v)
+
+
+def _as_sigma0(sigma0: Any) -> float:
+    """``sigma0`` as a float in ``[0, MAX_MAGNITUDE]``, or :class:`InputError`."""
+    if isinstance(sigma0, (bool, np.bool_)) or not isinstance(sigma0, numbers.Real):
+        raise InputError(f"sigma0 must be a finite non-negative number, got {sigma0!r}", culprit="sigma0")
+    try:
+        value = float(sigma0)
+    except (OverflowError, TypeError, ValueError):
+        raise InputError("sigma0 must be a finite non-negative number, got a number too large for a binary64 "
+                         "float", culprit="sigma0") from None
+    if not np.isfinite(value) or value < 0:
+        raise InputError(f"sigma0 must be a finite non-negative number, got {sigma0!r}", culprit="sigma0")
+    if value > MAX_MAGNITUDE:
+        raise InputError(f"sigma0 = {value:.3g} is too large: at most {MAX_MAGNITUDE:.0e} (so that products of up "
+                         f"to six data magnitudes stay finite in binary64); rescale the units", culprit="sigma0")
+    return value
+
+
 @dataclass(frozen=True, eq=False)
 class NetworkedSystem:
     """A networked LQR system (Section III of the paper), validated at construction.
@@ -293,7 +424,11 @@ class NetworkedSystem:
     Raises
     ------
     InputError
-        Malformed matrices, dimensions, structure inconsistent with the graph.
+        Malformed matrices, dimensions, structure inconsistent with the graph;
+        entries that are not real numbers (strings, booleans, complex); an
+        entry of a matrix, ``sigma0`` or the derived ``Psi`` larger than
+        :data:`MAX_MAGNITUDE` (``1e50``) in absolute value; ``local_costs``
+        that is not a pair of lists of ``n`` matrices.
     AssumptionError
         ``Q``, ``R`` or ``Psi`` not positive definite, ``(A, B)`` not stabilizable.
     """
@@ -321,7 +456,7 @@ class NetworkedSystem:
         n = g.n
         sd = self.state_dims if self.state_dims is not None else (1,) * n
         ud = self.input_dims if self.input_dims is not None else (1,) * n
-        part = BlockPartition(tuple(sd), tuple(ud))
+        part = BlockPartition(_as_tuple(sd), _as_tuple(ud))
         if part.n != n:
             raise InputError(f"state_dims/input_dims describe {part.n} agents but the graph has {n} nodes",
                              culprit="state_dims")
@@ -345,28 +480,29 @@ class NetworkedSystem:
         R = as_matrix(self.R, "R")
         if R.shape != (du, du):
             raise InputError(f"R must have shape (d_u, d_u) = ({du}, {du}), got {R.shape}", culprit="R")
+        for k, X in (("A", A), ("B", B), ("Q", Q), ("R", R)):
+            check_magnitude(X, k)
         Q = check_symmetric(Q, "Q", part, "x")
         R = check_symmetric(R, "R", part, "u")
 
-        sigma0 = self.sigma0
-        if isinstance(sigma0, bool) or not isinstance(sigma0, (int, float, np.integer, np.floating)) \
-                or not np.isfinite(sigma0) or sigma0 < 0:
-            raise InputError(f"sigma0 must be a finite non-negative number, got {sigma0!r}", culprit="sigma0")
-        sigma0 = float(sigma0)
+        sigma0 = _as_sigma0(self.sigma0)
         if self.Psi is not None and self.Phi is not None:
             raise InputError("give either Psi or Phi (then Psi = Phi + sigma0^2 B B^T), not both", culprit="Psi")
         Phi = None
         if self.Phi is not None:
             Phi = as_matrix(self.Phi, "Phi", (dx, dx))
+            check_magnitude(Phi, "Phi")
             Phi = check_symmetric(Phi, "Phi", part, "x")
             check_positive_definite(Phi, "Phi", semi=True)
             Psi = Phi + sigma0 ** 2 * (B @ B.T)
             Psi = 0.5 * (Psi + Psi.T)
+            check_magnitude(Psi, "Psi", "sigma0", " = Phi + sigma0^2 B B^T")
             Psi.setflags(write=False)
         elif self.Psi is not None:
             Psi = as_matrix(self.Psi, "Psi")
             if Psi.shape != (dx, dx):
                 raise InputError(f"Psi must have shape (d_x, d_x) = ({dx}, {dx}), got {Psi.shape}", culprit="Psi")
+            check_magnitude(Psi, "Psi")
             Psi = check_symmetric(Psi, "Psi", part, "x")
         else:
             raise InputError("the noise covariance is missing: give Psi or Phi", culprit="Psi")
@@ -401,6 +537,7 @@ class NetworkedSystem:
             K0.setflags(write=False)
         else:
             K0 = as_matrix(self.K0, "K0", (du, dx))
+            check_magnitude(K0, "K0")
         s(self, "K0", K0)
 
         if self.check_stabilizable:
@@ -413,20 +550,32 @@ class NetworkedSystem:
 
     @staticmethod
     def _validate_local_costs(lc: Any, g: NetworkGraph, part: BlockPartition, Q: np.ndarray, R: np.ndarray):
-        try:
-            Qs_in, Rs_in = lc
-        except (TypeError, ValueError):
-            raise InputError("local_costs must be a pair (list of Q_i, list of R_i)", culprit="local_costs") from None
+        if isinstance(lc, (str, bytes, dict)) or not isinstance(lc, (Sequence, np.ndarray)) or len(lc) != 2:
+            raise InputError("local_costs must be a pair (list of Q_i, list of R_i)", culprit="local_costs")
+        Qs_in, Rs_in = lc
         n = g.n
+        for key, mats in (("Q", Qs_in), ("R", Rs_in)):
+            if isinstance(mats, np.ndarray):
+                ok = mats.ndim == 3
+            else:
+                ok = isinstance(mats, Sequence) and not isinstance(mats, (str, bytes))
+            if not ok:
+                what = f"an array with {mats.ndim} dimensions" if isinstance(mats, np.ndarray) \
+                    else type(mats).__name__
+                raise InputError(f"local_costs.{key} must be a list of {n} matrices {key}_i (one per agent), "
+                                 f"got {what}", culprit=f"local_costs.{key}")
         if len(Qs_in) != n or len(Rs_in) != n:
             raise InputError(f"local_costs must give {n} matrices Q_i and {n} matrices R_i, got "
                              f"{len(Qs_in)} and {len(Rs_in)}", culprit="local_costs")
         Qs, Rs = [], []
         near = g.within(1)
         for i in range(n):
-            Qi = check_symmetric(as_matrix(Qs_in[i], f"local_costs.Q[{i}]", Q.shape), f"local_costs.Q[{i}]", part)
-            Ri = check_symmetric(as_matrix(Rs_in[i], f"local_costs.R[{i}]", R.shape), f"local_costs.R[{i}]",
-                                 part, "u")
+            Qi = as_matrix(Qs_in[i], f"local_costs.Q[{i}]", Q.shape)
+            Ri = as_matrix(Rs_in[i], f"local_costs.R[{i}]", R.shape)
+            check_magnitude(Qi, f"local_costs.Q[{i}]")
+            check_magnitude(Ri, f"local_costs.R[{i}]")
+            Qi = check_symmetric(Qi, f"local_costs.Q[{i}]", part)
+            Ri = check_symmetric(Ri, f"local_costs.R[{i}]", part, "u")
             qn = block_norms(Qi, part.x, part.x)
             bad = (qn > 0) & ~(near[i][:, None] & near[i][None, :])
             if bad.any():
@@ -502,5 +651,5 @@ class NetworkedSystem:
                 f"graph={self.graph.describe()}, sigma0={self.sigma0})")
 
 
-__all__ = ["NetworkedSystem", "as_matrix", "check_symmetric", "check_positive_definite",
+__all__ = ["NetworkedSystem", "MAX_MAGNITUDE", "as_matrix", "check_magnitude", "check_symmetric", "check_positive_definite",
            "check_graph_structure", "default_local_costs", "uncontrollable_modes", "LocalCostMatrices"]
