@@ -524,7 +524,10 @@ def dare_residual(X: np.ndarray, A: np.ndarray, B: np.ndarray, Q: np.ndarray, R:
     """
     XB = X @ B
     G = R + B.T @ XB
-    res = Q + A.T @ X @ A - (A.T @ XB) @ np.linalg.solve(G, XB.T @ A) - X
+    try:
+        res = Q + A.T @ X @ A - (A.T @ XB) @ np.linalg.solve(G, XB.T @ A) - X
+    except np.linalg.LinAlgError:      # R + B^T X B numerically singular: no usable candidate
+        return float("inf")
     return _rel(res, X)
 
 
