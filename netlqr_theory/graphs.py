@@ -197,17 +197,65 @@ def _check_range(value: float, name: str) -> None:
 
 
 # --------------------------------------------------------------- the families
+def max_family_nodes() -> int:
+    """The largest number of nodes a family graph may have: ``examples.MAX_EXAMPLE_AGENTS`` (10,000).
+
+    Every graph holds dense ``n x n`` distance and adjacency matrices, so the
+    limit is the one of the library's dense examples.
+    """
+    from .examples import MAX_EXAMPLE_AGENTS   # (lazy: examples imports this module)
+
+    return int(MAX_EXAMPLE_AGENTS)
+
+
+def family_size(kind: str, *params: int) -> int | None:
+    """Number of nodes of ``line(n)``, ``cycle(n)``, ``tree(f, depth)`` or ``grid(rows, cols)``.
+
+    Computed from the parameters without building the graph and in exact
+    integers; ``None`` when it exceeds :func:`max_family_nodes` (a tree's
+    ``(f**(depth+1) - 1)/(f - 1)`` can be astronomically large, so its levels
+    are added only until the limit is passed).
+    """
+    limit = max_family_nodes()
+    if kind == "tree":
+        f, depth = (int(v) for v in params)
+        if f == 1:
+            n = depth + 1
+        else:
+            n, level = 0, 1
+            for _ in range(depth + 1):
+                n += level
+                if n > limit:
+                    return None
+                level *= f
+    elif kind == "grid":
+        n = int(params[0]) * int(params[1])
+    else:
+        n = int(params[0])
+    return n if n <= limit else None
+
+
+def _check_family_size(kind: str, *params: int, spec: str | None = None) -> None:
+    if family_size(kind, *params) is None:
+        what = spec if spec is not None else f"{kind}({', '.join(str(int(v)) for v in params)})"
+        raise InputError(f"{what} has more than {max_family_nodes()} nodes; at most {max_family_nodes()} "
+                         "are supported (the graph's distance matrix is dense n x n)",
+                         culprit="graph" if spec is not None else "n")
+
+
 def line(n: int) -> NetworkGraph:
-    """Path graph ``0 - 1 - ... - (n-1)``."""
+    """Path graph ``0 - 1 - ... - (n-1)``; at most :func:`max_family_nodes` nodes."""
     _positive(n, "n")
+    _check_family_size("line", n)
     return NetworkGraph(n, tuple((i, i + 1) for i in range(n - 1)), family="line", params={"n": n})
 
 
 def cycle(n: int) -> NetworkGraph:
-    """Cycle on ``n >= 3`` nodes."""
+    """Cycle on ``n >= 3`` nodes; at most :func:`max_family_nodes` nodes."""
     _positive(n, "n")
     if n < 3:
         raise InputError(f"a cycle needs at least 3 nodes, got {n}", culprit="n")
+    _check_family_size("cycle", n)
     return NetworkGraph(n, tuple((i, (i + 1) % n) for i in range(n)), family="cycle", params={"n": n})
 
 
@@ -216,20 +264,26 @@ def tree(f: int, depth: int) -> NetworkGraph:
 
     Nodes are numbered breadth first: the root is 0 and the children of node
     ``v`` are ``f*v + 1, ..., f*v + f``.  ``tree(2, 6)`` has ``2**7 - 1 = 127``
-    nodes (seven levels).
+    nodes (seven levels).  At most :func:`max_family_nodes` nodes (checked
+    before the tree is built).
     """
     _positive(f, "f")
     if isinstance(depth, bool) or not isinstance(depth, (int, np.integer)) or depth < 0:
         raise InputError(f"depth must be a non-negative integer, got {depth!r}", culprit="depth")
-    n = sum(f ** k for k in range(depth + 1))
+    _check_family_size("tree", f, depth)
+    n = family_size("tree", f, depth)
     edges = tuple((v, f * v + c) for v in range(n) for c in range(1, f + 1) if f * v + c < n)
     return NetworkGraph(n, edges, family="tree", params={"f": f, "depth": depth})
 
 
 def grid(rows: int, cols: int) -> NetworkGraph:
-    """``rows x cols`` 4-neighbour grid; node ``(i, j)`` is ``i*cols + j`` (row-major)."""
+    """``rows x cols`` 4-neighbour grid; node ``(i, j)`` is ``i*cols + j`` (row-major).
+
+    At most :func:`max_family_nodes` nodes.
+    """
     _positive(rows, "rows")
     _positive(cols, "cols")
+    _check_family_size("grid", rows, cols)
     edges = []
     for i in range(rows):
         for j in range(cols):
@@ -246,27 +300,59 @@ def _positive(v: int, name: str) -> None:
         raise InputError(f"{name} must be a positive integer, got {v!r}", culprit=name)
 
 
+_SPEC_FORMS = "line:N, cycle:N, tree:F:DEPTH or grid:RxC"
+
+
 def parse_graph_spec(spec: str) -> NetworkGraph:
     """Parse ``line:N``, ``cycle:N``, ``tree:F:DEPTH`` or ``grid:RxC``.
 
-    Spec files (JSON/npz system specs) are handled by :mod:`netlqr_theory.spec`.
+    The numbers are ASCII digits (no sign, no underscores, no other scripts'
+    digits); the graph may have at most :func:`max_family_nodes` nodes, which
+    is checked from the numbers before anything is built.  Spec files
+    (JSON/npz system specs) are handled by :mod:`netlqr_theory.spec`.
+
+    >>> parse_graph_spec("tree:2:3").n
+    15
+    >>> parse_graph_spec("tree:2:40")
+    Traceback (most recent call last):
+    ...
+    netlqr_theory.errors.InputError: graph spec 'tree:2:40' has more than 10000 nodes; at most 10000 are supported (the graph's distance matrix is dense n x n)
     """
+    if not isinstance(spec, str):
+        raise InputError(f"a graph spec must be a string, got {type(spec).__name__}", culprit="graph")
+    shown = repr(spec.strip()) if len(spec.strip()) <= 40 else repr(spec.strip()[:37]) + "..."
     parts = spec.strip().split(":")
     kind = parts[0].lower()
-    try:
-        if kind in ("line", "path") and len(parts) == 2:
-            return line(int(parts[1]))
-        if kind == "cycle" and len(parts) == 2:
-            return cycle(int(parts[1]))
-        if kind == "tree" and len(parts) == 3:
-            return tree(int(parts[1]), int(parts[2]))
-        if kind == "grid" and len(parts) == 2:
-            r, c = parts[1].lower().split("x")
-            return grid(int(r), int(c))
-    except ValueError:
-        pass
-    raise InputError(
-        f"unknown graph spec {spec!r}: expected line:N, cycle:N, tree:F:DEPTH or grid:RxC", culprit="graph")
+    if kind == "path":
+        kind = "line"
+    shapes = {"line": 2, "cycle": 2, "tree": 3, "grid": 2}
+    if kind not in shapes or len(parts) != shapes[kind]:
+        raise InputError(f"unknown graph spec {shown}: expected {_SPEC_FORMS}", culprit="graph")
+    fields = parts[1].lower().split("x") if kind == "grid" else parts[1:]
+    if kind == "grid" and len(fields) != 2:
+        raise InputError(f"unknown graph spec {shown}: expected {_SPEC_FORMS}", culprit="graph")
+    names = {"line": ("N",), "cycle": ("N",), "tree": ("F", "DEPTH"), "grid": ("R", "C")}[kind]
+    values = []
+    for name, text in zip(names, fields):
+        text = text.strip()
+        if not text or not all("0" <= ch <= "9" for ch in text):
+            raise InputError(f"graph spec {shown}: {name} must be a non-negative integer written in ASCII "
+                             f"digits, got {text[:20]!r} (expected {_SPEC_FORMS})", culprit="graph")
+        digits = text.lstrip("0") or "0"
+        # more than 12 digits is beyond any size limit; int() of a huge string is refused by Python anyway
+        values.append(int(digits) if len(digits) <= 12 else 10 ** 12)
+    low = {"line": (1,), "cycle": (3,), "tree": (1, 0), "grid": (1, 1)}[kind]
+    for name, v, lo in zip(names, values, low):
+        if v < lo:
+            raise InputError(f"graph spec {shown}: {name} must be at least {lo}, got {v}", culprit="graph")
+    _check_family_size(kind, *values, spec=f"graph spec {shown}")
+    if kind == "line":
+        return line(values[0])
+    if kind == "cycle":
+        return cycle(values[0])
+    if kind == "tree":
+        return tree(values[0], values[1])
+    return grid(values[0], values[1])
 
 
 def as_graph(obj: Any) -> NetworkGraph:
@@ -280,4 +366,5 @@ def as_graph(obj: Any) -> NetworkGraph:
     raise InputError(f"cannot interpret {type(obj).__name__} as a graph", culprit="graph")
 
 
-__all__ = ["NetworkGraph", "line", "cycle", "tree", "grid", "parse_graph_spec", "as_graph"]
+__all__ = ["NetworkGraph", "line", "cycle", "tree", "grid", "parse_graph_spec", "as_graph", "family_size",
+           "max_family_nodes"]

@@ -414,19 +414,40 @@ class _Bound:
             self._arb[prec] = tuple(self._enclosure(v, prec) for v in self.raw)
         return self._arb[prec]
 
+    def _power(self, which: int, e: int, prec: int):
+        """``D**e`` (``which = 1``) or ``rho**e`` (``which = 2``) as an arb ball at ``prec`` bits, kept."""
+        cache = self.__dict__.setdefault("_powers", {})
+        key = (which, e, prec)
+        if key not in cache:
+            import flint
+
+            with flint.ctx.workprec(prec):
+                cache[key] = self._arbs(prec)[which] ** e
+        return cache[key]
+
     def value(self, t: int, kappa: int, prec: int = 128):
         import flint
 
-        C, D, rho = self._arbs(prec)
+        C = self._arbs(prec)[0]
+        Dt, rk = self._power(1, t, prec), self._power(2, kappa, prec)
         with flint.ctx.workprec(prec):
-            return C * D ** t * rho ** kappa
+            return C * Dt * rk
+
+    def _int_power(self, which: int, e: int) -> tuple[int, int]:
+        """Numerator and denominator of ``D**e`` or ``rho**e`` (rational constants), kept."""
+        cache = self.__dict__.setdefault("_int_powers", {})
+        key = (which, e)
+        if key not in cache:
+            q = self.exact[which]
+            cache[key] = (q.numerator ** e, q.denominator ** e)
+        return cache[key]
 
     def floor(self, t: int, kappa: int) -> int | None:
         """``floor(C D^t rho^kappa)`` exactly, or None if undecided at the highest precision."""
         if self.rational:
-            C, D, rho = self.exact
-            q = C * D ** t * rho ** kappa
-            return q.numerator // q.denominator
+            C = self.exact[0]
+            (dn, dd), (rn, rd) = self._int_power(1, t), self._int_power(2, kappa)
+            return (C.numerator * dn * rn) // (C.denominator * dd * rd)
         import flint
 
         for prec in self.PRECS:
@@ -519,13 +540,56 @@ def _check_pairs(pairs: str) -> str:
     return pairs
 
 
-def _check_range(tmin: Any, tmax: Any, kappamax: Any) -> tuple[int, int, int]:
-    for name, v in (("tmax", tmax), ("kappamax", kappamax), ("tmin", tmin)):
+#: Largest ``tmax`` and ``kappamax`` of a walk profile or bound check, and the largest number of
+#: ``(t, kappa)`` cells ``(tmax + 1) (kappamax + 1)``: every cell is an exact comparison with a certified
+#: floor of the bound, so the cells bound the time (about 0.3 ms each, several times over for the
+#: tightest constants).
+MAX_TMAX = 200
+MAX_KAPPAMAX = 1000
+MAX_CELLS = 10_000
+
+
+def range_limits_text(tname: str = "tmax", kname: str = "kappamax") -> str:
+    """The limits of :func:`check_range`, in words (for error messages and help texts)."""
+    return (f"{tname} <= {MAX_TMAX}, {kname} <= {MAX_KAPPAMAX} and ({tname} + 1)({kname} + 1) <= {MAX_CELLS}")
+
+
+def check_range(tmax: Any, kappamax: Any, *, tname: str = "tmax", kname: str = "kappamax",
+                tmin: Any = 0) -> tuple[int, int]:
+    """Refuse a range ``t = 0..tmax``, ``kappa = 0..kappamax`` that is negative, not integer or too large.
+
+    Limits: :data:`MAX_TMAX`, :data:`MAX_KAPPAMAX` and at most :data:`MAX_CELLS`
+    cells ``(tmax + 1)(kappamax + 1)``.  ``tname`` and ``kname`` are the
+    culprits named in the errors (for example ``"--tmax"``).
+
+    >>> check_range(20, 20)
+    (20, 20)
+    >>> check_range(100000, 3, tname="--tmax")
+    Traceback (most recent call last):
+    ...
+    netlqr_theory.errors.InputError: --tmax = 100000 exceeds the limit 200 (--tmax <= 200, ...)
+    """
+    for name, v in ((tname, tmax), (kname, kappamax), ("tmin", tmin)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
             raise InputError(f"{name} must be a non-negative integer, got {v!r}", culprit=name)
+    tmax, kappamax = int(tmax), int(kappamax)
+    limits = range_limits_text(tname, kname)
+    if tmax > MAX_TMAX:
+        raise InputError(f"{tname} = {tmax} exceeds the limit {MAX_TMAX} ({limits})", culprit=tname)
+    if kappamax > MAX_KAPPAMAX:
+        raise InputError(f"{kname} = {kappamax} exceeds the limit {MAX_KAPPAMAX} ({limits}); distances "
+                         "beyond the graph's diameter have no pairs", culprit=kname)
+    if (tmax + 1) * (kappamax + 1) > MAX_CELLS:
+        raise InputError(f"{tname} = {tmax} with {kname} = {kappamax} gives {(tmax + 1) * (kappamax + 1)} "
+                         f"(t, kappa) cells; at most {MAX_CELLS} are supported ({limits})", culprit=tname)
+    return tmax, kappamax
+
+
+def _check_range(tmin: Any, tmax: Any, kappamax: Any) -> tuple[int, int, int]:
+    tmax, kappamax = check_range(tmax, kappamax, tmin=tmin)
     if tmin > tmax:
         raise InputError(f"tmin = {tmin} exceeds tmax = {tmax}", culprit="tmin")
-    return int(tmin), int(tmax), int(kappamax)
+    return int(tmin), tmax, kappamax
 
 
 @dataclass(frozen=True)
@@ -692,12 +756,12 @@ def _distance_profile(graph: NetworkGraph, r: int, tmax: int, kappamax: int, sou
     from .walks import _limb_steps
 
     n = graph.n
-    K = kappamax + 1
+    K = min(kappamax, _max_distance(graph)) + 1     # no pair lies farther apart: the rest is padding
     best: list[list] = [[None] * K for _ in range(tmax + 1)]
     low: list[list] = [[None] * K for _ in range(tmax + 1)]
     npairs = [0] * K
     for block in _source_blocks(graph, r, tmax, sources):
-        classes = _block_classes(graph, block, kappamax)
+        classes = _block_classes(graph, block, K - 1)
         m = len(block)
         for d, idx in enumerate(classes):
             npairs[d] += int(idx.size)
@@ -714,9 +778,19 @@ def _distance_profile(graph: NetworkGraph, r: int, tmax: int, kappamax: int, sou
                     row[d] = (value, flat)
                 if lrow[d] is None or mn < lrow[d]:
                     lrow[d] = mn
-    counts = tuple(tuple(0 if c is None else c[0] for c in row) for row in best)
-    wit = tuple(tuple(None if c is None else divmod(c[1], n) for c in row) for row in best)
-    return counts, wit, tuple(npairs), tuple(tuple(lrow) for lrow in low)
+    pad = kappamax + 1 - K
+    counts = tuple(tuple(0 if c is None else c[0] for c in row) + (0,) * pad for row in best)
+    wit = tuple(tuple(None if c is None else divmod(c[1], n) for c in row) + (None,) * pad for row in best)
+    return (counts, wit, tuple(npairs) + (0,) * pad,
+            tuple(tuple(lrow) + (None,) * pad for lrow in low))
+
+
+@lru_cache(maxsize=16)
+def _max_distance(graph: NetworkGraph) -> int:
+    """The largest finite hop distance of the graph (its diameter when connected; 0 for one node)."""
+    D = graph.dist
+    finite = D[np.isfinite(D)]
+    return int(finite.max()) if finite.size else 0
 
 
 def walk_profile(graph, r: int, *, tmax: int = 20, kappamax: int = 20,
@@ -981,6 +1055,11 @@ def _sympy_number(x: Any, name: str) -> sp.Expr:
     return sp.Rational(q.numerator, q.denominator)
 
 
+#: Largest range ``r`` of :func:`analytic_bound` (its ``D`` is a sum of ``O(r)`` terms); the graphs of the
+#: library have at most 10,000 nodes, so their ``G(r)`` stops changing below it.
+MAX_ANALYTIC_RANGE = 10_000
+
+
 def analytic_bound(graph, r: int, rho: Any) -> AnalyticBound:
     """The bound of ``lem:conditionsForLQR2`` proved for all ``t`` and all sizes of a family (derived here).
 
@@ -1020,7 +1099,7 @@ def analytic_bound(graph, r: int, rho: Any) -> AnalyticBound:
     Raises
     ------
     InputError
-        For another family, ``r < 1`` or ``rho`` outside ``(0, 1)``.
+        For another family, ``r < 1``, ``r > MAX_ANALYTIC_RANGE`` (10,000) or ``rho`` outside ``(0, 1)``.
 
     Examples
     --------
@@ -1036,11 +1115,15 @@ def analytic_bound(graph, r: int, rho: Any) -> AnalyticBound:
     if isinstance(r, bool) or not isinstance(r, (int, np.integer)) or r < 1:
         raise InputError(f"r must be an integer >= 1, got {r!r}", culprit="r")
     r = int(r)
+    if r > MAX_ANALYTIC_RANGE:
+        raise InputError(f"r = {r} exceeds {MAX_ANALYTIC_RANGE}, the largest range of the analytic bound "
+                         f"(a sum of O(r) terms); on a graph whose largest distance is d, G(r) = G(d) "
+                         f"for r >= d", culprit="r")
     rho = _sympy_number(rho, "rho")
     _Bound(1, 1, rho, graph)  # validates 0 < rho < 1
     x = 1 / rho
     one = sp.Integer(1)
-    line_D = sum((rho ** s + x ** s for s in range(1, r + 1)), sp.Integer(0))
+    line_D = sp.Add(*[rho ** s + x ** s for s in range(1, r + 1)])
     if fam == "line":
         return AnalyticBound(one, line_D, rho, fam, r, "potential x^u on the integers (derived here)")
     if fam == "cycle":
@@ -1049,17 +1132,19 @@ def analytic_bound(graph, r: int, rho: Any) -> AnalyticBound:
         return AnalyticBound(C, line_D, rho, fam, r, "lift to the integers, sum over lifts (derived here)")
     if fam == "tree":
         f = int(graph.params["f"])
-        D = sp.Integer(0)
+        coef: dict[int, int] = {}          # exponent of x -> coefficient (the same sum, gathered)
         for s_ in range(1, r + 1):
-            D += f ** s_ * x ** s_ + rho ** s_
-            for m in range(1, s_):
-                D += (f - 1) * f ** (s_ - m - 1) * x ** (s_ - 2 * m)
+            coef[s_] = coef.get(s_, 0) + f ** s_
+            coef[-s_] = coef.get(-s_, 0) + 1
+            if f > 1:
+                for m in range(1, s_):
+                    coef[s_ - 2 * m] = coef.get(s_ - 2 * m, 0) + (f - 1) * f ** (s_ - m - 1)
+        D = sp.Add(*[c * x ** e for e, c in sorted(coef.items()) if c])
         return AnalyticBound(one, D, rho, fam, r, "Busemann potential on the (f+1)-regular tree (derived here)")
-    D = sp.Integer(0)
-    for a in range(-r, r + 1):
-        for b in range(-r, r + 1):
-            if 1 <= abs(a) + abs(b) <= r:
-                D += x ** (a + b)
+    # sum over 1 <= |a| + |b| <= r of x^(a+b): the pairs with a + b = e number |e| + 1 + 2 floor((r - |e|)/2)
+    # (a between 0 and e, then two more per unit of extra length), less the pair (0, 0) for e = 0
+    D = sp.Add(*[(abs(e) + 1 + 2 * ((r - abs(e)) // 2) - (e == 0)) * x ** e for e in range(-r, r + 1)
+                 if abs(e) + 1 + 2 * ((r - abs(e)) // 2) - (e == 0)])
     return AnalyticBound(one, D, rho, fam, r, "potential x^(a+b) on Z^2 (derived here)")
 
 
@@ -1125,8 +1210,11 @@ class TightestConstants:
     ----------
     front : tuple of (Fraction, Fraction, rho)
         Pareto points ``(C, D, rho)`` (``C``, ``D`` rational, rounded up; ``rho`` exact).
-    best : (Fraction, Fraction, rho)
+    best : (Fraction, Fraction, rho) or None
         The single choice: ``C = 1`` and the least ``D`` at ``rho_ref``.
+        ``None`` with an empty front when ``G(r)`` has no edges (one node, or
+        ``r = 0``): there is no walk of length ``t >= 1``, so ``C = 1`` with
+        any ``D > 0`` holds and no least ``D`` exists.
     rho_ref : sympy.Expr
         The reference ``rho`` (the paper's for the family, else ``1/e``).
     spectral_radius : float
@@ -1492,13 +1580,42 @@ def table_rows(graphs: Iterable | None = None, *, r: int | Sequence[int] = 1, tm
     True
     """
     gs = paper_graphs() if graphs is None else [as_graph(g) for g in graphs]
-    rs = [r] if isinstance(r, (int, np.integer)) else list(r)
+    if not gs:
+        raise InputError("no graph selected: give at least one graph", culprit="graphs")
+    rs = [r] if isinstance(r, (int, np.integer)) and not isinstance(r, bool) else list(r)
+    if not rs:
+        raise InputError("no range selected: give at least one r", culprit="r")
+    for rr in rs:
+        low = 1 if tightest else 0
+        if isinstance(rr, bool) or not isinstance(rr, (int, np.integer)) or rr < low:
+            raise InputError(f"r must be an integer >= {low}, got {rr!r}"
+                             + ("" if not tightest else " (the analytic bound of the tightest constants needs "
+                                "r >= 1; skip the tightest constants for r = 0)"), culprit="r")
     pairs = _check_pairs(pairs)
+    _, tmax, kappamax = _check_range(0, tmax, kappamax)
     other = [p for p in PAIR_READINGS if p != pairs][0]
     rows = []
     for g in gs:
         row_def = paper_row(_family_of(g))
-        for rr in rs:
+        maxd = _max_distance(g)
+        for r_req in rs:
+            r_req = int(r_req)
+            # no two nodes are farther apart than maxd: G(r) = G(maxd) for r >= maxd (G(1) for one node)
+            rr = min(r_req, max(maxd, 1)) if r_req >= 1 else 0
+            notes = []
+            if rr != r_req:
+                notes.append(f"r = {r_req} acts as r = {rr}: no two nodes are farther apart than {maxd}, "
+                             f"so G(r) = G({rr}); everything in this row is computed with r = {rr}")
+            edgeless = g.n == 1 or rr == 0
+            if g.n == 1:
+                notes.append("a single node: the only walk is the one of length 0 from the node to itself "
+                             "(count 1 at t = 0, kappa = 0); there is no walk of length t >= 1")
+            elif rr == 0:
+                notes.append("G(0) has no edges: the only walks are those of length 0")
+            if kappamax > maxd:
+                notes.append(f"kappa > {maxd} (the largest distance) has no pair at distance kappa; under "
+                             "dist<=kappa those kappa repeat the pairs of kappa = "
+                             f"{maxd} against a smaller bound")
             for reading in row_def.readings:
                 C, D, rho = paper_constants_exact(g, reading)
                 res = check_bound(g, rr, C, D, rho, tmax=tmax, kappamax=kappamax, pairs=pairs)
@@ -1507,50 +1624,67 @@ def table_rows(graphs: Iterable | None = None, *, r: int | Sequence[int] = 1, tm
                 oth = check_bound(g, rr, C, D, rho, tmax=tmax, kappamax=kappamax, pairs=other)
                 sym = row_def.constants(reading)
                 row = {
-                    "family": g.family, "graph": g.describe(), "n": g.n, "r": int(rr), "reading": reading,
+                    "family": g.family, "graph": g.describe(), "n": g.n, "r": r_req, "r_effective": rr,
+                    "reading": reading,
                     "C": float(C), "D": float(D), "rho": float(rho),
                     "C_expr": sp.latex(sym[0]), "D_expr": sp.latex(sym[1]), "rho_expr": sp.latex(sym[2]),
                     "bound_printed": row_def.printed["Bound"], "row_consistent": row_def.consistent,
-                    "pairs": pairs, "tmax": int(tmax), "kappamax": int(kappamax),
+                    "pairs": pairs, "tmax": int(tmax), "kappamax": int(kappamax), "max_distance": maxd,
                     "holds": res.verdict,
                     "violations": res.violations, "n_violations": len(res.violations),
                     "tightness": res.tightness, "tightness_at": res.tightness_at, "n_checked": res.n_checked,
                     "holds_t_ge_1": res1.verdict, "n_violations_t_ge_1": len(res1.violations),
                     "other_pairs": {"pairs": other, "holds": oth.verdict, "n_violations": len(oth.violations),
                                     "first_violation": oth.violations[0] if oth.violations else None},
+                    "notes": list(notes),
                 }
                 if tightest:
                     an = analytic_bound(g, rr, rho)
                     d_same = smallest_D(g, rr, C, rho, tmax=tmax, kappamax=kappamax, pairs=pairs)
                     d_one = smallest_D(g, rr, 1, rho, tmax=tmax, kappamax=kappamax, pairs=pairs)
                     implied = implied_for_all_t(g, rr, C, D, rho)
+                    scope = ("every t, every size" if rr == r_req else
+                             f"every t on this instance (G({r_req}) = G({rr}) here)")
                     row["holds_all_t"] = ("violated" if res.verdict == "violated" else
                                           "holds" if implied else "inconclusive")
                     row["holds_all_t_reason"] = (
                         "violated on the instance" if res.verdict == "violated" else
-                        "C >= C_an and D >= D_an of the analytic bound (derived here): every t, every size"
+                        f"C >= C_an and D >= D_an of the analytic bound (derived here): {scope}"
                         if implied else "not implied by the analytic bound; checked for t <= tmax only")
+                    any_d = "any D > 0 works: G(r) has no edges, so there is no walk of length t >= 1"
+                    c_fails = "no D works: C < 1 fails at t = 0 (one walk of length 0 from a node to itself)"
                     row["tightest"] = {
                         "D_same_C_rho": _fmt_fraction(d_same),
                         "D_same_C_rho_note": None if d_same is not None else
-                        "no D works: C < 1 fails at t = 0 (one walk of length 0 from a node to itself)",
+                        (any_d if edgeless and float(C) >= 1 else c_fails),
                         "D_C1": _fmt_fraction(d_one),
+                        "D_C1_note": None if d_one is not None else any_d,
                         "analytic": {"C": float(an.C), "D": float(an.D), "rho": float(rho),
                                      "C_expr": sp.latex(sp.nsimplify(an.C)), "D_expr": sp.latex(an.D),
-                                     "method": an.method, "valid": "all t >= 0, every size of the family"},
+                                     "method": an.method, "r": rr,
+                                     "valid": "all t >= 0, every size of the family" if rr == r_req else
+                                     f"all t >= 0, every size of the family at range {rr}, and this "
+                                     f"instance at range {r_req} (G({r_req}) = G({rr}) here)"},
                         "ratio_printed_over_tightest": None if d_same is None else float(D) / float(d_same),
                     }
                 rows.append(row)
         if tightest:
-            for rr in rs:
-                tc = tightest_constants(g, rr, tmax=tmax, kappamax=kappamax, pairs=pairs)
-                front = [[float(c), float(d), float(q)] for c, d, q in tc.front]
-                for row in rows:
-                    if row["graph"] == g.describe() and row["r"] == int(rr) and "tightest" in row:
-                        row["tightest"]["front"] = front
-                        row["tightest"]["best"] = [float(x) for x in tc.best]
-                        row["tightest"]["spectral_radius"] = tc.spectral_radius
-                        row["tightest"]["certified"] = tc.certified
+            done: dict = {}
+            for row in rows:
+                if row["graph"] != g.describe() or "tightest" not in row or "front" in row["tightest"]:
+                    continue
+                rr = row["r_effective"]
+                if rr not in done:
+                    done[rr] = tightest_constants(g, rr, tmax=tmax, kappamax=kappamax, pairs=pairs)
+                tc = done[rr]
+                row["tightest"]["front"] = [[float(c), float(d), float(q)] for c, d, q in tc.front]
+                row["tightest"]["best"] = None if tc.best is None else [float(x) for x in tc.best]
+                if tc.best is None:
+                    row["tightest"]["best_note"] = ("C = 1 and any D > 0: G(r) has no edges, so no walk of "
+                                                    "length t >= 1 exists" if tc.spectral_radius == 0 else
+                                                    "no point of the front could be certified")
+                row["tightest"]["spectral_radius"] = tc.spectral_radius
+                row["tightest"]["certified"] = tc.certified
     return rows
 
 
@@ -1590,8 +1724,9 @@ def _compare_table(rows: list[dict]) -> tuple[list[str], list[list[str]]]:
         if not tt:
             continue
         body.append([row["graph"], row["reading"], _g4(row["rho"]), _g4(row["C"]), _g4(row["D"]),
-                     _g4(tt["D_same_C_rho"]) if tt["D_same_C_rho"] is not None else "none (C<1)",
-                     _g4(tt["D_C1"]), _g4(tt["analytic"]["C"]), _g4(tt["analytic"]["D"]),
+                     _g4(tt["D_same_C_rho"]) if tt["D_same_C_rho"] is not None else
+                     ("any D > 0" if str(tt.get("D_same_C_rho_note", "")).startswith("any") else "none (C<1)"),
+                     _g4(tt["D_C1"]) if tt["D_C1"] is not None else "any D > 0", _g4(tt["analytic"]["C"]), _g4(tt["analytic"]["D"]),
                      _g4(tt["ratio_printed_over_tightest"]), row.get("holds_all_t", "-")])
     return head, body
 
@@ -1620,6 +1755,15 @@ def format_table(rows: list[dict], fmt: str = "markdown", *, command: str | None
     tables = [_check_table(rows)]
     if any("tightest" in row for row in rows):
         tables.append(_compare_table(rows))
+    notes, seen = [], set()
+    for row in rows:
+        for note in row.get("notes", ()):
+            key = (row["graph"], row["r"], note)
+            if key not in seen:
+                seen.add(key)
+                notes.append([row["graph"], str(row["r"]), note])
+    if notes and fmt == "csv":
+        tables.append((["graph", "r", "note"], notes))
     if fmt == "csv":
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
@@ -1636,6 +1780,8 @@ def format_table(rows: list[dict], fmt: str = "markdown", *, command: str | None
             out.append("|" + "|".join("---" for _ in head) + "|")
             out += ["| " + " | ".join(c.replace("|", "\\|") for c in line) + " |" for line in body]
             out.append("")
+        if notes:
+            out += ["Notes:", ""] + [f"- {g}, r = {r_}: {note}" for g, r_, note in notes] + [""]
         return "\n".join(out)
     if fmt == "latex":
         def esc(c: str) -> str:
@@ -1652,6 +1798,7 @@ def format_table(rows: list[dict], fmt: str = "markdown", *, command: str | None
             out.append(r"\hline")
             out.append(r"\end{tabular}")
             out.append("")
+        out += [f"% note: {g}, r = {r_}: {note}" for g, r_, note in notes]
         return "\n".join(out)
     raise InputError(f"format must be latex, markdown, csv or json, got {fmt!r}", culprit="format")
 
@@ -1692,16 +1839,31 @@ def figure_data(rows: int = 21, cols: int = 21, *, t_fixed: int = 20, kappa_fixe
     True
     """
     from .graphs import grid
-    from .walks import walk_counts_from
 
+    for name, v in (("t_fixed", t_fixed), ("kappa_fixed", kappa_fixed), ("tmax", tmax)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+            raise InputError(f"{name} must be a non-negative integer, got {v!r}", culprit=name)
+    if isinstance(r, bool) or not isinstance(r, (int, np.integer)) or r < 1:
+        raise InputError(f"r must be an integer >= 1 (the analytic bound needs it), got {r!r}", culprit="r")
+    t_fixed, kappa_fixed, tmax = int(t_fixed), int(kappa_fixed), int(tmax)
+    kmax = kappa_fixed
+    T = max(tmax, t_fixed)
+    check_range(T, kmax, tname="max(t_fixed, tmax)", kname="kappa_fixed")
     g = grid(rows, cols)
     if source is None:
         source = (rows // 2) * cols + cols // 2
+    if isinstance(source, bool) or not isinstance(source, (int, np.integer)) or not 0 <= source < g.n:
+        raise InputError(f"source {source!r} is not a node of the {rows}x{cols} grid (nodes are 0..{g.n - 1})",
+                         culprit="source")
     src = int(source)
-    if not 0 <= src < g.n:
-        raise InputError(f"source {source} is not a node of the {rows}x{cols} grid", culprit="source")
-    kmax = max(kappa_fixed, 0)
-    T = max(tmax, t_fixed)
+    maxd = _max_distance(g)
+    r_req = int(r)
+    r = min(r_req, max(maxd, 1))          # no pair is farther apart than maxd: G(r) = G(maxd) beyond it
+    notes = []
+    if r != r_req:
+        notes.append(f"r = {r_req} acts as r = {r}: no two nodes are farther apart than {maxd}, so G(r) = G({r})")
+    if kmax > maxd:
+        notes.append(f"no pair is at distance kappa > {maxd}: those points have no count")
     prof = walk_profile(g, r, tmax=T, kappamax=kmax)
     C, D, rho = paper_constants_exact(g)
     printed = _Bound(C, D, rho, g)
@@ -1723,22 +1885,47 @@ def figure_data(rows: int = 21, cols: int = 21, *, t_fixed: int = 20, kappa_fixe
     centre_by_t = {w.t: w.column(0) for w in _iter(g, r, T, sources=[src])}
     left = [point("left", t_fixed, k, centre_by_t[t_fixed]) for k in range(kmax + 1)]
     right = [point("right", t, kappa_fixed, centre_by_t[t]) for t in range(T + 1)]
-    return {"graph": g.describe(), "r": int(r), "source": src, "t_fixed": t_fixed, "kappa_fixed": kappa_fixed,
-            "left": left, "right": right}
+    return {"graph": g.describe(), "r": int(r), "r_requested": r_req, "source": src, "t_fixed": t_fixed,
+            "kappa_fixed": kappa_fixed, "left": left, "right": right, "notes": notes}
 
 
 FIGURE_COLUMNS = ("panel", "t", "kappa", "max_count", "max_i", "max_j", "centre_count", "centre_j",
                   "bound_printed", "bound_analytic")
 
 
-def plot_figure(data: dict, prefix: str) -> list[str]:
-    """Write ``prefix.png``, ``prefix.pdf`` and ``prefix.csv`` for :func:`figure_data`; return the paths.
+def check_figure_prefix(prefix: Any, name: str = "prefix") -> str:
+    """Refuse an output prefix of :func:`plot_figure` that names no file or lies in a missing directory.
 
-    Log y-axis; zero counts (wrong parity) are not drawn.
+    The prefix must end in a file name (not be empty, not end with a path
+    separator) and its directory must exist and be a directory: no directory
+    is created (as ``netlqr figure gap``).  ``name`` is the culprit named in
+    the error (for example ``"--out"``).
     """
-    import csv
     import os
 
+    if not isinstance(prefix, str) or not prefix.strip():
+        raise InputError(f"{name} must name the output files (a path prefix such as docs/figures/walks), "
+                         f"got {prefix!r}", culprit=name)
+    d, base = os.path.split(prefix)
+    if not base or base in (".", ".."):
+        raise InputError(f"{name} = {prefix!r} names a directory, not a file prefix: add a file name "
+                         "(for example DIR/walks)", culprit=name)
+    if d and not os.path.isdir(d):
+        what = "is not a directory" if os.path.exists(d) else "does not exist"
+        raise InputError(f"{name}: the output directory {d} {what} (it is not created)", culprit=name)
+    return prefix
+
+
+def plot_figure(data: dict, prefix: str, *, name: str = "prefix") -> list[str]:
+    """Write ``prefix.png``, ``prefix.pdf`` and ``prefix.csv`` for :func:`figure_data`; return the paths.
+
+    Log y-axis; zero counts (wrong parity) are not drawn.  The directory of
+    ``prefix`` must exist (:func:`check_figure_prefix`); a file that cannot
+    be written raises :class:`InputError` naming ``name``.
+    """
+    import csv
+
+    check_figure_prefix(prefix, name)
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -1777,23 +1964,28 @@ def plot_figure(data: dict, prefix: str) -> list[str]:
     fig.text(0.5, 0.005, "zero counts (odd distance at even t and vice versa: the grid is bipartite) are not drawn",
              ha="center", va="bottom", fontsize=8, color="0.35")
     fig.tight_layout(rect=(0, 0.16, 1, 1))
-    d = os.path.dirname(prefix)
-    if d:
-        os.makedirs(d, exist_ok=True)
     paths = [prefix + ".png", prefix + ".pdf", prefix + ".csv"]
-    fig.savefig(paths[0], dpi=150)
-    fig.savefig(paths[1])
-    plt.close(fig)
-    with open(paths[2], "w", newline="") as fh:
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(FIGURE_COLUMNS)
-        for p in data["left"] + data["right"]:
-            w.writerow(["" if p[c] is None else (f"{p[c]:.17g}" if isinstance(p[c], float) else p[c])
-                        for c in FIGURE_COLUMNS])
+    try:
+        # the format is explicit: matplotlib would otherwise read ".pdf" alone as a name without extension
+        fig.savefig(paths[0], dpi=150, format="png")
+        fig.savefig(paths[1], format="pdf")
+        with open(paths[2], "w", newline="") as fh:
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(FIGURE_COLUMNS)
+            for p in data["left"] + data["right"]:
+                w.writerow(["" if p[c] is None else (f"{p[c]:.17g}" if isinstance(p[c], float) else p[c])
+                            for c in FIGURE_COLUMNS])
+    except OSError as exc:
+        raise InputError(f"{name}: cannot write {exc.filename or prefix}: {exc.strerror or exc}",
+                         culprit=name) from None
+    finally:
+        plt.close(fig)
     return paths
 
 
 __all__ = ["PaperRow", "paper_row", "paper_constants", "paper_constants_exact", "paper_constants_arb",
            "check_bound", "WalkBoundCheck", "walk_profile", "WalkProfile", "analytic_bound", "AnalyticBound",
            "smallest_D", "implied_for_all_t", "tightest_constants", "TightestConstants", "paper_graphs", "table_rows",
-           "format_table", "figure_data", "plot_figure", "PAIR_READINGS", "FAMILIES", "t_sym", "kappa_sym", "n_sym", "f_sym"]
+           "format_table", "figure_data", "plot_figure", "check_figure_prefix", "check_range", "PAIR_READINGS",
+           "FAMILIES", "t_sym", "kappa_sym", "n_sym", "f_sym", "MAX_TMAX", "MAX_KAPPAMAX", "MAX_CELLS",
+           "MAX_ANALYTIC_RANGE"]

@@ -61,11 +61,29 @@ def _check_node(graph: NetworkGraph, i: object, name: str) -> int:
     return int(i)
 
 
+#: Longest walk length of :func:`walk_count`, :func:`walk_counts_from` and :func:`walk_count_matrix`.
+MAX_WALK_LENGTH = 10_000
+
+#: Work budget of one exact count by those functions, in estimated element operations
+#: (:func:`_count_work`): about half a minute on one core.
+MAX_COUNT_WORK = 2e10
+
+#: Estimated cost of the Python-level work per limb and step (a sparse product call and a carry pass),
+#: in element operations; it dominates on small graphs.
+_LIMB_OVERHEAD = 4000
+
+
+def _effective_range(graph: NetworkGraph, r: int) -> int:
+    """``r`` clipped to ``n``: no two nodes are farther apart than ``n - 1``, so ``G(r) = G(n)`` for ``r >= n``."""
+    return min(int(r), graph.n)
+
+
 @lru_cache(maxsize=16)
 def _sparse_expanded(graph: NetworkGraph, r: int):
     """CSR adjacency of ``G(r)`` (int64) and its largest degree."""
     from scipy.sparse import csr_matrix
 
+    r = _effective_range(graph, r)
     D = graph.dist
     M = (D >= 1) & (D <= r)
     S = csr_matrix(M.astype(np.int64))
@@ -103,6 +121,7 @@ def _product_plan(graph: NetworkGraph, r: int) -> _ProductPlan:
     from scipy.sparse import csr_matrix
 
     n = graph.n
+    r = _effective_range(graph, r)
     D = graph.dist
     M = (D >= 1) & (D <= r)
     deg = M.sum(axis=1)
@@ -171,6 +190,64 @@ def _work_per_source(graph: NetworkGraph, r: int, tmax: int) -> float:
         per_limb = (0 if plan.matrix is None else plan.matrix.nnz) + 5 * n
     lg = math.log2(max(plan.degree, 1))
     return float(sum(per_limb * (1 + int(t * lg) // plan.bits) for t in range(1, tmax + 1)) + n)
+
+
+def _count_work(graph: NetworkGraph, r: int, tmax: int, m: int) -> float:
+    """Estimated cost of the exact counts of ``t = 0..tmax`` from ``m`` sources: the element operations of
+    :func:`_work_per_source` plus :data:`_LIMB_OVERHEAD` per limb and step (the Python-level work, which
+    dominates on small graphs).  ``tmax`` must be at most :data:`MAX_WALK_LENGTH`."""
+    plan = _product_plan(graph, r)
+    lg = math.log2(max(plan.degree, 1))
+    limb_steps = sum(1 + int(t * lg) // plan.bits for t in range(1, tmax + 1))
+    return _work_per_source(graph, r, tmax) * m + _LIMB_OVERHEAD * limb_steps
+
+
+def _count_work_lower(graph: NetworkGraph, r: int, tmax: int, m: int) -> float:
+    """A lower bound of :func:`_count_work` from the edges alone (no distance matrix is built).
+
+    For ``r >= 1``, ``G(r)`` contains ``G``, so its largest degree is at least
+    ``G``'s; a limb holds at most 61 bits and costs at least ``4n`` per step.
+    """
+    if r < 1 or not graph.edges:
+        return 0.0
+    deg = int(np.bincount(np.asarray(graph.edges).ravel(), minlength=graph.n).max())
+    lg = math.log2(max(deg, 1))
+    limb_steps = sum(1 + int(t * lg) // 61 for t in range(1, tmax + 1))
+    return float(4 * graph.n * limb_steps * m + _LIMB_OVERHEAD * limb_steps)
+
+
+def check_walk_length(graph, r: int, t: int, *, name: str = "t", n_sources: int = 1) -> int:
+    """Refuse a walk length the exact counts cannot afford; return ``t``.
+
+    ``t`` must be an integer in ``[0, MAX_WALK_LENGTH]`` (10,000) and the
+    estimated work of the counts from ``n_sources`` sources at most
+    :data:`MAX_COUNT_WORK` (about half a minute; the counts of length ``t``
+    have up to ``t log2(degree)`` bits, so long walks on dense ``G(r)`` cost
+    more).  ``name`` is the culprit named in the error.
+
+    >>> from netlqr_theory.graphs import line
+    >>> check_walk_length(line(5), 1, 200000)
+    Traceback (most recent call last):
+    ...
+    netlqr_theory.errors.InputError: t = 200000 exceeds the longest walk length supported, 10000
+    """
+    graph = as_graph(graph)
+    _check_int(r, "r")
+    if isinstance(t, bool) or not isinstance(t, (int, np.integer)) or int(t) < 0:
+        raise InputError(f"{name} must be an integer >= 0, got {t!r}", culprit=name)
+    t = int(t)
+    if t > MAX_WALK_LENGTH:
+        raise InputError(f"{name} = {t} exceeds the longest walk length supported, {MAX_WALK_LENGTH}",
+                         culprit=name)
+    m = max(1, int(n_sources))
+    work = _count_work_lower(graph, int(r), t, m)     # cheap (no distance matrix): refuses at once
+    if work <= MAX_COUNT_WORK:
+        work = _count_work(graph, int(r), t, m)
+    if work > MAX_COUNT_WORK:
+        raise InputError(f"{name} = {t} on {graph.describe()} with r = {int(r)} needs about {work:.2g} element "
+                         f"operations; at most {MAX_COUNT_WORK:.0e} (about half a minute) are allowed: "
+                         f"lower {name}", culprit=name)
+    return t
 
 
 def _spread_sources(graph: NetworkGraph, r: int, m: int) -> tuple[int, ...]:
@@ -383,7 +460,9 @@ def iter_walk_counts(graph, r: int, tmax: int, *, sources: Sequence[int] | None 
 
 
 def _last(graph, r: int, t: int, sources) -> WalkCounts:
-    t = _check_int(t, "t")
+    graph = as_graph(graph)
+    _check_int(r, "r")
+    t = check_walk_length(graph, r, t, n_sources=graph.n if sources is None else len(sources))
     *_, w = iter_walk_counts(graph, r, t, sources=sources, tmin=t)
     return w
 
@@ -411,7 +490,8 @@ def walk_count(graph, r: int, t: int, i: int, j: int) -> int:
     Raises
     ------
     InputError
-        For negative ``r`` or ``t`` or nodes that do not exist.
+        For negative ``r`` or ``t``, nodes that do not exist, or a walk length refused by
+        :func:`check_walk_length` (``t <= 10,000`` and a work budget of about half a minute).
 
     Examples
     --------
@@ -494,4 +574,5 @@ def walk_count_matrix(graph, r: int, t: int):
     return _last(graph, r, t, None).to_fmpz_mat()
 
 
-__all__ = ["walk_count", "walk_counts_from", "walk_count_matrix", "iter_walk_counts", "WalkCounts"]
+__all__ = ["walk_count", "walk_counts_from", "walk_count_matrix", "iter_walk_counts", "WalkCounts",
+           "check_walk_length", "MAX_WALK_LENGTH", "MAX_COUNT_WORK"]

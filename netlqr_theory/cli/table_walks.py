@@ -4,40 +4,79 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ._common import parse_int_list
+_LIMITS = "tmax <= 200, kappamax <= 1000 and (tmax + 1)(kappamax + 1) <= 10000"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--family", default=None, metavar="LIST",
                    help="comma-separated families: line,cycle,tree,grid (default: all four)")
     p.add_argument("--n", default=None, metavar="LIST",
-                   help="comma-separated numbers of nodes (default: the paper's sizes: line 99, cycle 99, "
-                        "tree 127, grid 121 and 441)")
+                   help="comma-separated numbers of nodes, at most 10000 each (default: the paper's sizes: "
+                        "line 99, cycle 99, tree 127, grid 121 and 441)")
     p.add_argument("--graph", action="append", default=None, metavar="SPEC",
-                   help="an explicit graph (line:N, cycle:N, tree:F:DEPTH, grid:RxC); repeatable; "
-                        "replaces --family/--n")
-    p.add_argument("--r", default="1", metavar="LIST", help="comma-separated ranges r (default 1)")
-    p.add_argument("--tmax", type=int, default=20, help="largest walk length t (default 20)")
-    p.add_argument("--kappamax", type=int, default=20, help="largest distance kappa (default 20)")
+                   help="an explicit graph (line:N, cycle:N, tree:F:DEPTH, grid:RxC; at most 10000 nodes); "
+                        "repeatable; replaces --family/--n")
+    p.add_argument("--r", default="1", metavar="LIST",
+                   help="comma-separated ranges r >= 1 (r >= 0 with --no-tightest; default 1); a range beyond "
+                        "a graph's largest distance d acts as d (G(r) = G(d)), which the output says")
+    p.add_argument("--tmax", type=int, default=20, help=f"largest walk length t (default 20; {_LIMITS})")
+    p.add_argument("--kappamax", type=int, default=20,
+                   help="largest distance kappa (default 20); distances beyond a graph's largest distance "
+                        "have no pairs")
     p.add_argument("--pairs", choices=("dist==kappa", "dist<=kappa"), default="dist==kappa",
                    help="reading of 'kappa-hop neighbours' for the verdict (the other is reported too)")
     p.add_argument("--no-tightest", action="store_true", help="skip the tightest constants")
     p.add_argument("--format", choices=("latex", "markdown", "csv", "json"), default="markdown")
 
 
-def run(args: argparse.Namespace) -> int:
-    from netlqr_theory.walk_bounds import format_table, paper_graphs, table_rows
+def int_list(text: str, name: str, minimum: int) -> list[int]:
+    """A non-empty comma-separated list of integers ``>= minimum`` written in ASCII digits."""
+    from netlqr_theory.errors import InputError
 
+    items = [v.strip() for v in text.split(",")]
+    if not any(items):
+        raise InputError(f"{name} must list at least one integer, got {text!r}", culprit=name)
+    out = []
+    for v in items:
+        if not v:
+            continue
+        if not all("0" <= ch <= "9" for ch in v):
+            raise InputError(f"{name} must be a comma-separated list of integers >= {minimum} in ASCII digits, "
+                             f"got {v[:20]!r}", culprit=name)
+        digits = v.lstrip("0") or "0"
+        value = int(digits) if len(digits) <= 30 else 10 ** 30     # beyond any limit; int() refuses huge strings
+        if value < minimum:
+            raise InputError(f"{name} must list integers >= {minimum}, got {value}", culprit=name)
+        out.append(value)
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from netlqr_theory.errors import InputError
+    from netlqr_theory.walk_bounds import check_range, format_table, paper_graphs, table_rows
+
+    tightest = not args.no_tightest
+    rs = int_list(args.r, "--r", 1 if tightest else 0)     # (r = 0: the analytic bound needs r >= 1)
+    tmax, kappamax = check_range(args.tmax, args.kappamax, tname="--tmax", kname="--kappamax")
     if args.graph:
         from .walks_count import graph_from_spec
 
         graphs = [graph_from_spec(s) for s in args.graph]
     else:
-        fams = [f.strip() for f in args.family.split(",") if f.strip()] if args.family else None
-        sizes = parse_int_list(args.n, "--n") if args.n else None
-        graphs = paper_graphs(fams, sizes)
-    rows = table_rows(graphs, r=parse_int_list(args.r, "--r"), tmax=args.tmax, kappamax=args.kappamax,
-                      pairs=args.pairs, tightest=not args.no_tightest)
+        fams = None
+        if args.family is not None:
+            fams = [f.strip() for f in args.family.split(",") if f.strip()]
+            if not fams:
+                raise InputError(f"--family must list at least one of line, cycle, tree, grid, got "
+                                 f"{args.family!r}", culprit="--family")
+        sizes = int_list(args.n, "--n", 1) if args.n is not None else None
+        try:
+            graphs = paper_graphs(fams, sizes)
+        except InputError as exc:
+            name = {"family": "--family", "n": "--n"}.get(exc.culprit, exc.culprit)
+            raise InputError(f"{name}: {exc.message}" if name and name.startswith("--") else exc.message,
+                             culprit=name) from None
+    rows = table_rows(graphs, r=rs, tmax=tmax, kappamax=kappamax, pairs=args.pairs, tightest=tightest)
     command = "netlqr " + " ".join(sys.argv[1:])
     print(format_table(rows, args.format, command=command))
     return 0
