@@ -97,8 +97,8 @@ def _num(v: Any, name: str, *, integer: bool = False, positive: bool = False, ma
         return key
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise InputError(f"{name}: {v!r} is not a number", culprit=name)
-    if isinstance(v, int) and not integer and abs(v) > 2 ** 1000:
-        raise InputError(f"{name}: {v} is too large", culprit=name)
+    if isinstance(v, int) and abs(v) > 2 ** 1000:
+        raise InputError(f"{name}: {str(v)[:20]}... ({len(str(abs(v)))} digits) is too large", culprit=name)
     if integer and (not math.isfinite(v) or not float(v).is_integer() or v < 0):
         raise InputError(f"{name}: {v!r} is not a non-negative integer", culprit=name)
     if maximum is not None and v > maximum:
@@ -304,6 +304,10 @@ def expand(config: dict) -> list[RunConfig]:
     unknown = sorted(set(options) - set(OPTIONS))
     if unknown:
         raise InputError(f"unknown sweep option(s) {unknown}; known: {sorted(OPTIONS)}", culprit=unknown[0])
+    unused = sorted(k for k in options if OPTIONS[k] is not None and OPTIONS[k] not in ests)
+    if unused:
+        raise InputError(f"option(s) {unused} apply to the {OPTIONS[unused[0]]} estimator, which this sweep "
+                         f"does not run", culprit=unused[0])
     out = []
     for spec in systems:
         system = load_run_system(spec, options)

@@ -80,6 +80,8 @@ def test_expand_is_the_cartesian_product_with_max_resolved():
     ({"systems": ["example:line:5"], "estimator": ["montecarlo"]}, "options.sigma0"),
     ({"systems": ["example:line:5"], "T": 2 ** 70}, "larger than"),
     ({"systems": ["example:line:5"], "seed": [2 ** 70]}, "larger than"),
+    ({"systems": ["example:line:5"], "seed": [10 ** 400]}, "401 digits"),
+    ({"systems": ["example:line:5"], "options": {"noise_law": "rho"}}, "apply to the surrogate estimator"),
     ({"systems": ["example:line:5"], "T": float("inf")}, "T"),
     ({"systems": ["example:tree:30"]}, "2147483647 agents"),
     ({"systems": ["example:grid:1"]}, "N must be at least 2"),
