@@ -43,6 +43,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ._output import check_figure_prefix
 from .errors import InputError
 
 GRAPHS = ("line", "cycle", "tree", "grid")
@@ -306,16 +307,14 @@ def plot(rows: Sequence[dict], fits: Sequence[dict], prefix: str, *, command: st
     Raises
     ------
     InputError
-        If the output directory does not exist.
+        If ``prefix`` names no file or its directory does not exist (:func:`check_figure_prefix`).
     """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    d = os.path.dirname(prefix)
-    if d and not os.path.isdir(d):
-        raise InputError(f"output directory {d} does not exist", culprit="--out")
+    check_figure_prefix(prefix, "--out")
     sweeps = [s for s in SWEEPS if any(r["sweep"] == s for r in rows)]
     fig, axes = plt.subplots(1, len(sweeps), figsize=(5.6 * len(sweeps), 4.4), squeeze=False)
     colors = {"line": "tab:blue", "cycle": "tab:orange", "tree": "tab:green", "grid": "tab:red"}

@@ -55,6 +55,7 @@ import numpy as np
 import sympy as sp
 
 from .errors import InputError, NotCertifiedError
+from ._output import check_figure_prefix
 from .graphs import NetworkGraph, as_graph
 from .walks import _sparse_expanded
 
@@ -1891,29 +1892,6 @@ def figure_data(rows: int = 21, cols: int = 21, *, t_fixed: int = 20, kappa_fixe
 
 FIGURE_COLUMNS = ("panel", "t", "kappa", "max_count", "max_i", "max_j", "centre_count", "centre_j",
                   "bound_printed", "bound_analytic")
-
-
-def check_figure_prefix(prefix: Any, name: str = "prefix") -> str:
-    """Refuse an output prefix of :func:`plot_figure` that names no file or lies in a missing directory.
-
-    The prefix must end in a file name (not be empty, not end with a path
-    separator) and its directory must exist and be a directory: no directory
-    is created (as ``netlqr figure gap``).  ``name`` is the culprit named in
-    the error (for example ``"--out"``).
-    """
-    import os
-
-    if not isinstance(prefix, str) or not prefix.strip():
-        raise InputError(f"{name} must name the output files (a path prefix such as docs/figures/walks), "
-                         f"got {prefix!r}", culprit=name)
-    d, base = os.path.split(prefix)
-    if not base or base in (".", ".."):
-        raise InputError(f"{name} = {prefix!r} names a directory, not a file prefix: add a file name "
-                         "(for example DIR/walks)", culprit=name)
-    if d and not os.path.isdir(d):
-        what = "is not a directory" if os.path.exists(d) else "does not exist"
-        raise InputError(f"{name}: the output directory {d} {what} (it is not created)", culprit=name)
-    return prefix
 
 
 def plot_figure(data: dict, prefix: str, *, name: str = "prefix") -> list[str]:

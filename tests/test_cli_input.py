@@ -59,7 +59,7 @@ E5 = ["--example", "line", "--size", "5"]
     (["figure", "gap", "--graphs", "line", "--noise-rho", "0.5", "--no-plot"], "--estimator surrogate only"),
     (["figure", "gap", "--graphs", "line", "--estimator", "surrogate", "--noise-rho", "nan", "--no-plot"],
      "--noise-rho must be in [0, 1)"),
-    (["figure", "gap", "--graphs", "line", "--out", ""], "must be a file prefix"),
+    (["figure", "gap", "--graphs", "line", "--out", ""], "must name the output files"),
     (["figure", "gap", "--graphs", "line", "--jobs", "0", "--no-plot"], "--jobs must be at least 1"),
     (["figure", "gap", "--graphs", "line", "--values", "\u0665", "--no-plot"], "comma-separated list of integers"),
     (["proofs", "--budget", "100000000"], "--budget must be an integer from 0 to"),
@@ -83,7 +83,7 @@ def test_output_paths_are_checked_before_the_work(capsys, tmp_path):
     assert not db.exists()                                         # nothing ran
     _fails(capsys, ["proofs", "--select", "Lemma", "--budget", "0", "--output", str(tmp_path / "no" / "x.md")],
            "does not exist")
-    _fails(capsys, ["figure", "gap", "--graphs", "line", "--out", str(tmp_path) + "/"], "must be a file prefix")
+    _fails(capsys, ["figure", "gap", "--graphs", "line", "--out", str(tmp_path) + "/"], "not a file prefix")
     _fails(capsys, ["figure", "gap", "--graphs", "line", "--out", str(tmp_path / "no" / "fig")], "does not exist")
 
 

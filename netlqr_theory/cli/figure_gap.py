@@ -61,13 +61,9 @@ def run(args: argparse.Namespace) -> int:
         if not 0 <= args.noise_rho < 1:
             raise InputError(f"--noise-rho must be in [0, 1), got {args.noise_rho}", culprit="--noise-rho")
     if not args.no_plot:
-        out = args.out
-        if out == "" or out.endswith(("/", os.sep)) or os.path.isdir(out):
-            raise InputError(f"--out {out!r} must be a file prefix (PREFIX.png, PREFIX.pdf, ... are written)",
-                             culprit="--out")
-        parent = os.path.dirname(out)
-        if parent and not os.path.isdir(parent):
-            raise InputError(f"--out {out}: the directory {parent} does not exist", culprit="--out")
+        from netlqr_theory._output import check_figure_prefix
+
+        check_figure_prefix(args.out, "--out")            # before the runs, not after them
     if args.jobs is not None and args.jobs < 1:
         raise InputError(f"--jobs must be at least 1, got {args.jobs}", culprit="--jobs")
     options = {} if args.noise_rho is None else {"noise_rho": args.noise_rho}
