@@ -61,7 +61,7 @@ E5 = ["--example", "line", "--size", "5"]
      "--noise-rho must be in [0, 1)"),
     (["figure", "gap", "--graphs", "line", "--out", ""], "must name the output files"),
     (["figure", "gap", "--graphs", "line", "--jobs", "0", "--no-plot"], "--jobs must be at least 1"),
-    (["figure", "gap", "--graphs", "line", "--values", "\u0665", "--no-plot"], "comma-separated list of integers"),
+    (["figure", "gap", "--graphs", "line", "--values", "\u0665", "--no-plot"], "in ASCII digits"),
     (["proofs", "--budget", "100000000"], "--budget must be an integer from 0 to"),
 ])
 def test_refused_before_any_work(capsys, argv, fragment):

@@ -48,18 +48,25 @@ def load_system_from_args(args: argparse.Namespace, default: str | None = "grid"
     return paper_system(kind, n=size, sigma0=args.sigma0 or 0.0)
 
 
-def parse_int_list(text: str, name: str) -> list[int]:
+def parse_int_list(text: str, name: str, minimum: int = 0) -> list[int]:
+    """A non-empty comma-separated list of integers ``>= minimum`` written in ASCII digits."""
     from netlqr_theory.errors import InputError
 
-    try:
-        parts = [v.strip() for v in text.split(",") if v.strip()]
-        if not all(v.lstrip("-").isascii() for v in parts):
-            raise ValueError
-        out = [int(v) for v in parts]
-    except ValueError:
-        raise InputError(f"{name} must be a comma-separated list of integers, got {text!r}", culprit=name) from None
-    if not out or any(v < 0 for v in out):
-        raise InputError(f"{name} must list non-negative integers, got {text!r}", culprit=name)
+    items = [v.strip() for v in text.split(",")]
+    if not any(items):
+        raise InputError(f"{name} must list at least one integer, got {text!r}", culprit=name)
+    out = []
+    for v in items:
+        if not v:
+            continue
+        if not all("0" <= ch <= "9" for ch in v):
+            raise InputError(f"{name} must be a comma-separated list of integers >= {minimum} in ASCII digits, "
+                             f"got {v[:20]!r}", culprit=name)
+        digits = v.lstrip("0") or "0"
+        value = int(digits) if len(digits) <= 30 else 10 ** 30     # beyond any limit; int() refuses huge strings
+        if value < minimum:
+            raise InputError(f"{name} must list integers >= {minimum}, got {value}", culprit=name)
+        out.append(value)
     return out
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ._common import parse_int_list
+
 _LIMITS = "tmax <= 200, kappamax <= 1000 and (tmax + 1)(kappamax + 1) <= 10000"
 
 
@@ -29,34 +31,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", choices=("latex", "markdown", "csv", "json"), default="markdown")
 
 
-def int_list(text: str, name: str, minimum: int) -> list[int]:
-    """A non-empty comma-separated list of integers ``>= minimum`` written in ASCII digits."""
-    from netlqr_theory.errors import InputError
-
-    items = [v.strip() for v in text.split(",")]
-    if not any(items):
-        raise InputError(f"{name} must list at least one integer, got {text!r}", culprit=name)
-    out = []
-    for v in items:
-        if not v:
-            continue
-        if not all("0" <= ch <= "9" for ch in v):
-            raise InputError(f"{name} must be a comma-separated list of integers >= {minimum} in ASCII digits, "
-                             f"got {v[:20]!r}", culprit=name)
-        digits = v.lstrip("0") or "0"
-        value = int(digits) if len(digits) <= 30 else 10 ** 30     # beyond any limit; int() refuses huge strings
-        if value < minimum:
-            raise InputError(f"{name} must list integers >= {minimum}, got {value}", culprit=name)
-        out.append(value)
-    return out
-
-
 def run(args: argparse.Namespace) -> int:
     from netlqr_theory.errors import InputError
     from netlqr_theory.walk_bounds import check_range, format_table, paper_graphs, table_rows
 
     tightest = not args.no_tightest
-    rs = int_list(args.r, "--r", 1 if tightest else 0)     # (r = 0: the analytic bound needs r >= 1)
+    rs = parse_int_list(args.r, "--r", 1 if tightest else 0)     # (r = 0: the analytic bound needs r >= 1)
     tmax, kappamax = check_range(args.tmax, args.kappamax, tname="--tmax", kname="--kappamax")
     if args.graph:
         from .walks_count import graph_from_spec
@@ -69,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
             if not fams:
                 raise InputError(f"--family must list at least one of line, cycle, tree, grid, got "
                                  f"{args.family!r}", culprit="--family")
-        sizes = int_list(args.n, "--n", 1) if args.n is not None else None
+        sizes = parse_int_list(args.n, "--n", 1) if args.n is not None else None
         try:
             graphs = paper_graphs(fams, sizes)
         except InputError as exc:
