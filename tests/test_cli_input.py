@@ -63,6 +63,7 @@ E5 = ["--example", "line", "--size", "5"]
     (["figure", "gap", "--graphs", "line", "--jobs", "0", "--no-plot"], "--jobs must be at least 1"),
     (["figure", "gap", "--graphs", "line", "--values", "\u0665", "--no-plot"], "in ASCII digits"),
     (["proofs", "--budget", "100000000"], "--budget must be an integer from 0 to"),
+    (["table", "walks", "--graph", "line:5", "--family", "bogus"], "not both"),
 ])
 def test_refused_before_any_work(capsys, argv, fragment):
     _fails(capsys, argv, fragment)

@@ -38,6 +38,8 @@ def run(args: argparse.Namespace) -> int:
     tightest = not args.no_tightest
     rs = parse_int_list(args.r, "--r", 1 if tightest else 0)     # (r = 0: the analytic bound needs r >= 1)
     tmax, kappamax = check_range(args.tmax, args.kappamax, tname="--tmax", kname="--kappamax")
+    if args.graph and (args.family is not None or args.n is not None):
+        raise InputError("give --graph, or --family and --n, not both", culprit="--family")
     if args.graph:
         from .walks_count import graph_from_spec
 
