@@ -26,7 +26,7 @@ import numpy as np
 
 from .errors import AssumptionError, InputError
 from .graphs import NetworkGraph, cycle, grid, line, tree
-from .system import NetworkedSystem
+from .system import NetworkedSystem, _as_sigma0
 
 KINDS = ("line", "cycle", "tree", "grid")
 
@@ -172,12 +172,7 @@ def paper_system(kind: str, *, n: int | None = None, sigma0: float = 0.0) -> Net
 def _build(g: NetworkGraph, A: np.ndarray, sigma0: float, kind: str, meta: dict) -> NetworkedSystem:
     # Psi = 0.5 I is what the paper states; it is given directly, so sigma0 only
     # adds sigma0^2 tr R to the cost (the process noise Phi = (0.5 - sigma0^2) I is implicit).
-    try:
-        ok = not isinstance(sigma0, bool) and np.isfinite(float(sigma0)) and sigma0 >= 0
-    except (TypeError, ValueError, OverflowError):
-        ok = False
-    if not ok:
-        raise InputError(f"sigma0 must be a finite non-negative number, got {sigma0!r}", culprit="sigma0")
+    sigma0 = _as_sigma0(sigma0)                 # a finite non-negative number before it is squared
     if sigma0 > 0.5 ** 0.5:
         raise AssumptionError(
             f"sigma0 = {sigma0} contradicts the stated Psi = 0.5 I: Psi = Phi + sigma0^2 B B^T with B = I "

@@ -170,12 +170,14 @@ def system_to_dict(system: NetworkedSystem) -> dict:
     return out
 
 
-def _open_regular(path: Path):
-    """Open ``path`` for binary reading if it is a regular file of at most :data:`MAX_SPEC_BYTES`.
+def _open_regular(path: Path, limit: int | None = None):
+    """Open ``path`` for binary reading if it is a regular file of at most ``limit`` bytes
+    (default :data:`MAX_SPEC_BYTES`, read at call time).
 
     The file is opened non-blocking (so a FIFO cannot hang the open) and
     checked with ``fstat`` on the open descriptor, before anything is read.
     """
+    limit = MAX_SPEC_BYTES if limit is None else limit
     try:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
     except OSError as exc:
@@ -184,9 +186,9 @@ def _open_regular(path: Path):
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode):
             raise InputError(f"{path}: not a regular file (a FIFO, device or socket); refused", culprit=str(path))
-        if st.st_size > MAX_SPEC_BYTES:
-            raise InputError(f"{path}: file of {st.st_size} bytes exceeds the limit of {MAX_SPEC_BYTES} bytes "
-                             f"(MAX_SPEC_BYTES)", culprit=str(path))
+        if st.st_size > limit:
+            raise InputError(f"{path}: file of {st.st_size} bytes exceeds the limit of {limit} bytes",
+                             culprit=str(path))
         if hasattr(os, "set_blocking"):
             os.set_blocking(fd, True)
         return os.fdopen(fd, "rb")
@@ -195,27 +197,27 @@ def _open_regular(path: Path):
         raise
 
 
-def _read_limited(path: Path) -> bytes:
-    """The whole file, read in pieces so that no more than :data:`MAX_SPEC_BYTES` (plus one piece) is held.
+def _read_limited(path: Path, limit: int | None = None) -> bytes:
+    """The whole file, read in pieces so that no more than ``limit`` bytes (plus one piece) are held.
 
     The first read asks for the size ``fstat`` reported (plus one byte), so a
     small file costs a small buffer; files whose reported size is wrong (a
     file still growing, ``/proc``) are read on until the end or the limit.
     """
+    limit = MAX_SPEC_BYTES if limit is None else limit
     chunks: list[bytes] = []
     total = 0
-    with _open_regular(path) as fh:
+    with _open_regular(path, limit) as fh:
         want = os.fstat(fh.fileno()).st_size + 1
         try:
             while True:
-                piece = fh.read(min(want, MAX_SPEC_BYTES + 1 - total))
+                piece = fh.read(min(want, limit + 1 - total))
                 if not piece:
                     break
                 chunks.append(piece)
                 total += len(piece)
-                if total > MAX_SPEC_BYTES:
-                    raise InputError(f"{path}: more than {MAX_SPEC_BYTES} bytes (MAX_SPEC_BYTES); refused",
-                                     culprit=str(path))
+                if total > limit:
+                    raise InputError(f"{path}: more than {limit} bytes; refused", culprit=str(path))
                 want = 1 << 20
         except OSError as exc:
             raise InputError(f"{path}: cannot read ({exc.strerror or exc})", culprit=str(path)) from None
@@ -232,7 +234,15 @@ def _no_duplicate_keys(pairs: list) -> dict:
 
 
 def _load_json(path: Path) -> NetworkedSystem:
-    raw = _read_limited(path)
+    return system_from_dict(read_json(path), source=str(path))
+
+
+def read_json(path: str | os.PathLike, limit: int | None = None) -> Any:
+    """Parse a JSON file (never evaluated): only a regular UTF-8 file of at most ``limit`` bytes
+    (default :data:`MAX_SPEC_BYTES`), with no
+    key repeated in an object; every failure is an :class:`InputError` naming the file."""
+    path = Path(path)
+    raw = _read_limited(path, limit)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
@@ -253,7 +263,7 @@ def _load_json(path: Path) -> NetworkedSystem:
         raise InputError(f"{path}: unreadable JSON number ({str(exc).split(';')[0]})", culprit=str(path)) from None
     except MemoryError:
         raise InputError(f"{path}: JSON too large to parse in the available memory", culprit=str(path)) from None
-    return system_from_dict(data, source=str(path))
+    return data
 
 
 NPZ_KEYS = {"format", "name", "graph_nodes", "graph_edges", "state_dims", "input_dims", "A", "B", "Q", "R",
@@ -448,4 +458,4 @@ def save_system(system: NetworkedSystem, path: str | os.PathLike) -> None:
         np.savez(fh, **arrays)
 
 
-__all__ = ["FORMAT", "load_system", "save_system", "system_from_dict", "system_to_dict"]
+__all__ = ["FORMAT", "load_system", "read_json", "save_system", "system_from_dict", "system_to_dict"]

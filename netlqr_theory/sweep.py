@@ -326,26 +326,13 @@ def expand(config: dict) -> list[RunConfig]:
 
 
 def load_config(path: str | os.PathLike) -> dict:
-    """Read a sweep configuration file (JSON; never evaluated)."""
-    import stat
+    """Read a sweep configuration file (JSON; never evaluated; :func:`netlqr_theory.spec.read_json`)."""
+    from .spec import read_json
 
     p = Path(path)
     if not p.exists():
         raise InputError(f"{p}: no such sweep configuration file", culprit=str(p))
-    try:
-        st = p.stat()
-        if not stat.S_ISREG(st.st_mode):
-            raise InputError(f"{p}: not a regular file", culprit=str(p))
-        if st.st_size > MAX_CONFIG_BYTES:
-            raise InputError(f"{p}: {st.st_size} bytes; a sweep configuration may have at most "
-                             f"{MAX_CONFIG_BYTES}", culprit=str(p))
-        data = json.loads(p.read_text())
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot read: {exc}", culprit=str(p)) from None
-    except json.JSONDecodeError as exc:
-        raise InputError(f"{p}: not valid JSON: {exc.msg} at line {exc.lineno}", culprit=str(p)) from None
-    except (RecursionError, ValueError) as exc:           # nesting too deep, integers with too many digits
-        raise InputError(f"{p}: not a usable JSON configuration: {exc}", culprit=str(p)) from None
+    data = read_json(p, MAX_CONFIG_BYTES)
     if not isinstance(data, dict):
         raise InputError(f"{p}: a sweep configuration must be a JSON object, got {type(data).__name__}",
                          culprit=str(p))

@@ -45,7 +45,8 @@ E5 = ["--example", "line", "--size", "5"]
     (["verify", *E5, "--sdp", "--sdp-time-limit", "0"], "--sdp-time-limit"),
     (["verify", *E5, "--sdp-route", "bogus"], "--sdp-route 'bogus'"),
     (["verify", *E5, "--sdp-route", "clarabel-structured"], "--sdp-route"),
-    (["verify", *E5, "--sigma0", "1e200"], "contradicts the stated Psi"),
+    (["verify", *E5, "--sigma0", "1e200"], "sigma0 = 1e+200 is too large"),
+    (["verify", *E5, "--sigma0", "0.8"], "contradicts the stated Psi"),
     (["verify", *E5, "--sigma0", "inf"], "sigma0 must be a finite non-negative number"),
     (["verify", *E5, "--sigma0", "-1"], "sigma0 must be a finite non-negative number"),
     (["controllers", *E5, "--no-sdp", "--sdp-route", "bogus"], "--sdp-route 'bogus'"),
@@ -95,8 +96,8 @@ def test_output_paths_are_checked_before_the_work(capsys, tmp_path):
     ('{"systems": ["example:line:4"], "database": 5}', "'database' must be a file name"),
     ('{"systems": ["example:line:4"], "kappa": []}', "kappa: an empty list gives no runs"),
     ('{"systems": ["example:line:4"], "eta": [' + "9" * 400 + "]}", "too large"),
-    ('{"systems": ["example:line:4"], "T": [' + "9" * 5000 + "]}", "not a usable JSON configuration"),
-    ("[" * 100000 + "]" * 100000, "not a usable JSON configuration"),
+    ('{"systems": ["example:line:4"], "T": [' + "9" * 5000 + "]}", "unreadable JSON number"),
+    ("[" * 100000 + "]" * 100000, "nested too deeply"),
     ('{"systems": ["example:line:4"], "estimator": ["montecarlo"], '
      '"options": {"sigma0": 0.1, "montecarlo": {"trajectories": 1000000000000}}}', "stored numbers"),
 ])

@@ -94,7 +94,7 @@ def test_bad_configurations(cfg, fragment):
 def test_bad_files(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
-    with pytest.raises(InputError, match="not valid JSON"):
+    with pytest.raises(InputError, match="malformed JSON"):
         sweep.load_config(bad)
     with pytest.raises(InputError, match="no such"):
         sweep.load_config(tmp_path / "missing.json")
