@@ -179,9 +179,10 @@ def load_run_system(spec: str, options: dict | None = None):
         raise InputError(f"system must be a non-empty string (example:KIND, example:KIND:N or a spec file), "
                          f"got {spec!r}", culprit="systems")
     sigma0 = options.get("sigma0")
-    if sigma0 is not None and (isinstance(sigma0, bool) or not isinstance(sigma0, (int, float))
-                               or not _finite(sigma0) or sigma0 < 0):
-        raise InputError(f"options.sigma0 must be a non-negative number, got {sigma0!r}", culprit="sigma0")
+    if sigma0 is not None:
+        from .system import _as_sigma0
+
+        sigma0 = _as_sigma0(sigma0)                   # before it is hashed into the cache key
     cache_key = (spec, sigma0)
     if cache_key in _SYSTEM_CACHE:
         return _SYSTEM_CACHE[cache_key]
