@@ -810,8 +810,22 @@ def optimal_controller(system: NetworkedSystem) -> OptimalController:
     return OptimalController(K, P, ev.cost, rho, sol.residual, rho < 1, ev, sol.method)
 
 
+def open_loop_spectral_radius(system: NetworkedSystem) -> float:
+    """``rho(A)`` in floating point, from the eigen-decomposition of a symmetric ``A`` that the
+    evaluations and the DARE share (computed once per system), else :func:`spectral_radius`.
+
+    >>> from netlqr_theory.examples import paper_system
+    >>> round(open_loop_spectral_radius(paper_system("line", n=5)), 12) == round(spectral_radius(paper_system("line", n=5).A), 12)
+    True
+    """
+    eig = _structure(system).a_eigh()
+    if eig is not None:
+        return float(np.abs(eig[0]).max()) if eig[0].size else 0.0
+    return spectral_radius(system.A)
+
+
 __all__ = [
-    "closed_loop", "spectral_radius", "is_stabilizing", "closed_loop_solver", "Evaluation", "evaluate",
+    "closed_loop", "spectral_radius", "open_loop_spectral_radius", "is_stabilizing", "closed_loop_solver", "Evaluation", "evaluate",
     "lyapunov_pair_for", "cost", "gradient", "reference_gradient", "projected_gradient", "in_sublevel_set", "LocalEvaluation",
     "local_evaluation", "local_costs", "local_gradients", "QuadraticQ", "q_function", "local_q_function",
     "OptimalController", "optimal_controller",

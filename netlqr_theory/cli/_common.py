@@ -71,27 +71,10 @@ def parse_int_list(text: str, name: str, minimum: int = 0) -> list[int]:
 
 
 def jsonable(obj: Any) -> Any:
-    """Convert numpy scalars/arrays and non-finite floats to plain JSON (inf, nan -> strings)."""
-    try:
-        import numpy as np
-    except ImportError:  # pragma: no cover
-        np = None
-    if isinstance(obj, dict):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [jsonable(v) for v in obj]
-    if np is not None:
-        if isinstance(obj, np.ndarray):
-            return jsonable(obj.tolist())
-        if isinstance(obj, np.bool_):
-            return bool(obj)
-        if isinstance(obj, np.integer):
-            return int(obj)
-        if isinstance(obj, np.floating):
-            obj = float(obj)
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return "inf" if obj > 0 else ("-inf" if obj < 0 else "nan")
-    return obj
+    """:func:`netlqr_theory.serialize.jsonable` (imported on use: ``netlqr --help`` loads no numpy)."""
+    from netlqr_theory.serialize import jsonable as convert
+
+    return convert(obj)
 
 
 def print_json(obj: Any) -> None:

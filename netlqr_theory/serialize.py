@@ -1,0 +1,48 @@
+"""One conversion of results to plain JSON data.
+
+:func:`jsonable` turns numpy scalars and arrays, tuples, dataclass-like result
+objects with ``to_dict()`` and non-finite floats into data that ``json.dumps``
+writes without loss of meaning: ``inf``, ``-inf`` and ``nan`` become the strings
+``"inf"``, ``"-inf"`` and ``"nan"`` (JSON has no such numbers), dictionary keys
+become strings.
+
+>>> import numpy as np
+>>> jsonable({"a": np.float64(1.5), "b": np.arange(2), 3: float("inf"), "c": (np.bool_(True),)})
+{'a': 1.5, 'b': [0, 1], '3': 'inf', 'c': [True]}
+"""
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["jsonable", "dumps"]
+
+
+def jsonable(obj: Any) -> Any:
+    """``obj`` as plain JSON data (see the module docstring)."""
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.floating):
+        obj = float(obj)
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return "inf" if obj > 0 else ("-inf" if obj < 0 else "nan")
+    to_dict = getattr(obj, "to_dict", None)
+    if callable(to_dict) and not isinstance(obj, type):
+        return jsonable(to_dict())
+    return obj
+
+
+def dumps(obj: Any, *, indent: int | None = 2) -> str:
+    """``json.dumps(jsonable(obj))`` (strict: no NaN literals)."""
+    return json.dumps(jsonable(obj), indent=indent, allow_nan=False)

@@ -1,0 +1,81 @@
+"""One family of validators for the scalars users give (ranges, step sizes, counts, choices).
+
+Every public entry point that takes a scalar from a user (the command line, a
+spec file, the Python API) checks it with one of these, so the same mistake
+gets the same message everywhere.  Each raises
+:class:`~netlqr_theory.errors.InputError` naming the culprit, and returns the
+value in its canonical type (``int`` for counts and ranges, ``float`` for real
+numbers).  Booleans are never numbers here (``True`` is not ``1``).
+
+>>> check_int(3, "kappa", minimum=0)
+3
+>>> check_real("1e-3", "eta", positive=True)
+Traceback (most recent call last):
+...
+netlqr_theory.errors.InputError: eta must be a finite real number, got '1e-3'
+>>> check_real(0.5, "rho", minimum=0, maximum=1, open_interval=True)
+0.5
+>>> check_choice("walks", "ed_constants", ("auto", "table", "walks"))
+'walks'
+"""
+from __future__ import annotations
+
+import math
+import numbers
+from typing import Any, Sequence
+
+from .errors import InputError
+
+__all__ = ["check_int", "check_real", "check_choice"]
+
+
+def check_int(value: Any, name: str, *, minimum: int | None = None, maximum: int | None = None,
+              culprit: str | None = None) -> int:
+    """``value`` as an ``int`` if it is an integer (``int`` or a numpy integer, or a float with an
+    integral value) within ``[minimum, maximum]``; else :class:`InputError`."""
+    culprit = culprit or name
+    ok = isinstance(value, numbers.Integral) and not isinstance(value, bool)
+    if not ok and isinstance(value, float) and math.isfinite(value) and value == int(value):
+        ok, value = True, int(value)
+    if not ok:
+        raise InputError(f"{name} must be an integer, got {value!r}", culprit=culprit)
+    value = int(value)
+    if minimum is not None and value < minimum:
+        raise InputError(f"{name} must be at least {minimum}, got {value}", culprit=culprit)
+    if maximum is not None and value > maximum:
+        raise InputError(f"{name} must be at most {maximum}, got {value}", culprit=culprit)
+    return value
+
+
+def check_real(value: Any, name: str, *, positive: bool = False, minimum: float | None = None,
+               maximum: float | None = None, open_interval: bool = False, culprit: str | None = None) -> float:
+    """``value`` as a finite ``float`` (``int``, ``float`` or a numpy real; never a string or a
+    boolean), ``> 0`` if ``positive``, within ``[minimum, maximum]`` (open ends if ``open_interval``)."""
+    culprit = culprit or name
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InputError(f"{name} must be a finite real number, got {value!r}", culprit=culprit)
+    try:
+        x = float(value)
+    except OverflowError:
+        raise InputError(f"{name} must be a finite real number, got an integer of {len(str(value))} digits",
+                         culprit=culprit) from None
+    if not math.isfinite(x):
+        raise InputError(f"{name} must be a finite real number, got {x!r}", culprit=culprit)
+    if positive and not x > 0:
+        raise InputError(f"{name} must be positive, got {x:g}", culprit=culprit)
+    lo_bad = minimum is not None and (x <= minimum if open_interval else x < minimum)
+    hi_bad = maximum is not None and (x >= maximum if open_interval else x > maximum)
+    if lo_bad or hi_bad:
+        lb = "(" if open_interval else "["
+        rb = ")" if open_interval else "]"
+        lo = "-inf" if minimum is None else f"{minimum:g}"
+        hi = "inf" if maximum is None else f"{maximum:g}"
+        raise InputError(f"{name} must lie in {lb}{lo}, {hi}{rb}, got {x:g}", culprit=culprit)
+    return x
+
+
+def check_choice(value: Any, name: str, choices: Sequence[str], *, culprit: str | None = None) -> str:
+    """``value`` if it is one of ``choices`` (strings), else :class:`InputError` listing them."""
+    if not isinstance(value, str) or value not in choices:
+        raise InputError(f"{name} must be one of {', '.join(choices)}; got {value!r}", culprit=culprit or name)
+    return value
