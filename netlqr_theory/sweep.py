@@ -2,7 +2,13 @@
 
 A sweep is the Cartesian product of systems, ``kappa``, ``r``, ``eta``, ``T``,
 estimators and seeds (:func:`expand`).  Every run is identified by a key, the
-SHA-256 of its canonical configuration, and its result is written to an
+SHA-256 of its canonical configuration: the *content* of its system (the
+SHA-256 of the canonical spec JSON, :func:`netlqr_theory.provenance.system_sha256`,
+never the spec file's path), the library version and the run's parameters
+(:meth:`RunConfig.key_text`; :data:`KEY_FORMAT`).  An edited spec file is a new
+run; an unchanged one, or equal content under another path, is the same run.
+Relative spec paths in a configuration file are taken from the file's folder.
+Its result is written to an
 embedded SQLite database (one row per run: the configuration, the library
 version, the seed, the summary of :class:`~netlqr_theory.algorithm.AlgorithmRun`
 and its per-iteration traces as an ``.npz`` blob) in its own transaction the
@@ -69,8 +75,12 @@ COLUMNS = (
     ("rel_gap", "REAL"), ("final_spectral_radius", "REAL"), ("max_spectral_radius", "REAL"),
     ("max_estimator_error", "REAL"), ("step_size_ok", "INTEGER"), ("step_size_violated", "INTEGER"),
     ("step_size_undecided", "INTEGER"), ("destabilized_at", "INTEGER"), ("wall_time", "REAL"),
-    ("finished_at", "TEXT"), ("host", "TEXT"), ("traces", "BLOB"),
+    ("finished_at", "TEXT"), ("host", "TEXT"), ("system_sha256", "TEXT"), ("key_format", "INTEGER"),
+    ("traces", "BLOB"),
 )
+#: Columns added after the first databases were written: added (empty) to an older database, whose
+#: rows are then recognisably of key format 1 (``key_format`` and ``system_sha256`` empty).
+ADDED_COLUMNS = ("system_sha256", "key_format")
 #: Columns exported by :func:`export` (everything but the blob).
 EXPORT_COLUMNS = tuple(c for c, _ in COLUMNS if c != "traces")
 _SPECIAL = {"max": "max", "diameter": "max", "inf": "inf", "infinity": "inf"}
@@ -123,6 +133,14 @@ def _canon(v: Any) -> Any:
     return v
 
 
+#: Format of the run key's text.  Format 2 (this one) hashes the system's canonical content and the
+#: library version; format 1 (before) hashed the system string, a spec file's *path*, so an edited
+#: spec file kept its key and its stale result.  Rows of format 1 never match a key of format 2, so
+#: a database made before is never reused as if current: its old rows stay in the file (shown by
+#: :func:`export` with an empty ``system_sha256``) and the sweep runs again.
+KEY_FORMAT = 2
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """One run of a sweep: Algorithm 1 on ``system`` with these parameters.
@@ -130,7 +148,7 @@ class RunConfig:
     Attributes
     ----------
     system : str
-        ``example:KIND[:N]`` or a spec-file path.
+        ``example:KIND[:N]`` or a spec-file path (resolved by :func:`expand`).
     kappa, r : float
         Ranges (``inf`` allowed; ``"max"`` is resolved to the diameter by :func:`expand`).
     eta : float
@@ -139,6 +157,10 @@ class RunConfig:
     seed : int
     options : dict
         Extra options (see the module docstring).
+    system_sha256 : str, optional
+        SHA-256 of the canonical content of the system the run uses
+        (:func:`netlqr_theory.provenance.system_sha256`, with ``options["sigma0"]`` applied);
+        computed from ``system`` when not given.  The key hashes it, not the path.
     """
 
     system: str
@@ -149,31 +171,58 @@ class RunConfig:
     estimator: str = "localized"
     seed: int = 0
     options: dict = field(default_factory=dict)
+    system_sha256: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.system_sha256 is None:
+            object.__setattr__(self, "system_sha256", run_system_sha256(self.system, self.options))
 
     def canonical(self) -> dict:
-        """The configuration as canonical JSON data (what the key hashes)."""
-        return _canon({"system": self.system, "kappa": float(self.kappa), "r": float(self.r),
-                       "eta": float(self.eta), "T": int(self.T), "estimator": self.estimator,
+        """The configuration as canonical JSON data (the payload a worker runs)."""
+        return _canon({"system": self.system, "system_sha256": self.system_sha256, "kappa": float(self.kappa),
+                       "r": float(self.r), "eta": float(self.eta), "T": int(self.T), "estimator": self.estimator,
                        "seed": int(self.seed), "options": dict(self.options)})
+
+    def key_text(self) -> str:
+        """The text the key hashes: the key format, the library version, the system's content hash
+        and the run's parameters (not the system string: two paths to equal content are one run,
+        and an edited file is a new one)."""
+        from . import __version__
+
+        data = self.canonical()
+        del data["system"]
+        data["key_format"] = KEY_FORMAT
+        data["version"] = __version__
+        return json.dumps(data, sort_keys=True, separators=(",", ":"))
 
     @property
     def key(self) -> str:
-        """SHA-256 of the canonical configuration."""
-        text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(text.encode()).hexdigest()
+        """SHA-256 of :meth:`key_text`."""
+        return hashlib.sha256(self.key_text().encode()).hexdigest()
 
     @classmethod
     def from_canonical(cls, data: dict) -> "RunConfig":
         f = lambda v: math.inf if v == "inf" else float(v)  # noqa: E731
         return cls(data["system"], f(data["kappa"]), f(data["r"]), float(data["eta"]), int(data["T"]),
-                   data["estimator"], int(data["seed"]), dict(data.get("options", {})))
+                   data["estimator"], int(data["seed"]), dict(data.get("options", {})), data.get("system_sha256"))
 
 
+#: Systems already built, keyed by (system string, SHA-256 of a spec file's bytes, sigma0): an
+#: edited file has a new hash, so a changed file is read again (never a stale cached system).
 _SYSTEM_CACHE: dict = {}
 
 
-def load_run_system(spec: str, options: dict | None = None):
-    """The system named by a sweep's system string, with ``options["sigma0"]`` applied (cached)."""
+def _file_digest(spec: str) -> str | None:
+    from .provenance import file_sha256
+
+    try:
+        return file_sha256(spec)
+    except OSError:                   # missing or unreadable: load_system says why
+        return None
+
+
+def _load_run_system(spec: str, options: dict | None) -> tuple:
+    """``(system, system_sha256)`` of a sweep's system string (cached on the file's content)."""
     options = options or {}
     if not isinstance(spec, str) or not spec:
         raise InputError(f"system must be a non-empty string (example:KIND, example:KIND:N or a spec file), "
@@ -183,10 +232,14 @@ def load_run_system(spec: str, options: dict | None = None):
         from .system import _as_sigma0
 
         sigma0 = _as_sigma0(sigma0)                   # before it is hashed into the cache key
-    cache_key = (spec, sigma0)
-    if cache_key in _SYSTEM_CACHE:
-        return _SYSTEM_CACHE[cache_key]
-    if spec.startswith("example:"):
+    example = spec.startswith("example:")
+    digest = None if example else _file_digest(spec)
+    cache_key = (spec, digest, sigma0)
+    if digest is not None or example:
+        hit = _SYSTEM_CACHE.get(cache_key)
+        if hit is not None:
+            return hit
+    if example:
         from .examples import COMMAND_MIN_SIZE, check_size, paper_system
 
         parts = spec.split(":")
@@ -210,10 +263,30 @@ def load_run_system(spec: str, options: dict | None = None):
         system = load_system(spec)
         if sigma0 is not None:
             system = system.with_(sigma0=float(sigma0))
+        if digest is None or _file_digest(spec) != digest:
+            digest = None                             # changed while read: do not cache
+    from .provenance import system_sha256
+
+    out = (system, system_sha256(system))
     if len(_SYSTEM_CACHE) > 32:
         _SYSTEM_CACHE.clear()
-    _SYSTEM_CACHE[cache_key] = system
-    return system
+    if digest is not None or example:
+        _SYSTEM_CACHE[cache_key] = out
+    return out
+
+
+def load_run_system(spec: str, options: dict | None = None):
+    """The system named by a sweep's system string, with ``options["sigma0"]`` applied.
+
+    Cached per process on the system string, the SHA-256 of a spec file's bytes and ``sigma0``,
+    so a spec file edited between two calls is read again.
+    """
+    return _load_run_system(spec, options)[0]
+
+
+def run_system_sha256(spec: str, options: dict | None = None) -> str:
+    """SHA-256 of the canonical content of the system :func:`load_run_system` gives (what run keys hash)."""
+    return _load_run_system(spec, options)[1]
 
 
 def _finite(v: float) -> bool:
@@ -262,8 +335,27 @@ def _as_list(v: Any, name: str | None = None) -> list:
     return out
 
 
-def expand(config: dict) -> list[RunConfig]:
+def _resolve_spec(spec: Any, base: str | os.PathLike | None) -> Any:
+    """A spec-file system string made absolute: a relative path is taken from ``base``."""
+    if not isinstance(spec, str) or not spec or spec.startswith("example:"):
+        return spec
+    p = Path(spec).expanduser()
+    if not p.is_absolute():
+        p = Path(base if base is not None else os.getcwd()) / p
+    return os.path.abspath(p)
+
+
+def expand(config: dict, *, base: str | os.PathLike | None = None) -> list[RunConfig]:
     """The runs of a sweep configuration (the Cartesian product, ``"max"`` resolved per system).
+
+    Parameters
+    ----------
+    config : dict
+        The configuration (see the module docstring).
+    base : path, optional
+        Directory that relative spec paths in ``systems`` are taken from.  Default: the folder of
+        the configuration file when ``config`` comes from :func:`load_config`, else the working
+        directory.  Spec paths are recorded as absolute paths.
 
     Raises
     ------
@@ -287,7 +379,9 @@ def expand(config: dict) -> list[RunConfig]:
         raise InputError("the sweep configuration needs a non-empty 'systems' list", culprit="systems")
     from .algorithm import ESTIMATORS
 
-    systems = _as_list(config["systems"])
+    if base is None:
+        base = getattr(config, "base", None)
+    systems = [_resolve_spec(s, base) for s in _as_list(config["systems"])]
     kappas = [_num(v, "kappa") for v in _as_list(config.get("kappa", ["inf"]), "kappa")]
     rs = [_num(v, "r") for v in _as_list(config.get("r", ["inf"]), "r")]
     etas = [_num(v, "eta", positive=True) for v in _as_list(config.get("eta", [1e-3]), "eta")]
@@ -320,14 +414,27 @@ def expand(config: dict) -> list[RunConfig]:
             v = diam if v == "max" else (math.inf if v == "inf" else v)
             return min(v, diam)
 
+        digest = run_system_sha256(spec, options)
         for kappa, r, eta, T, est, seed in itertools.product(kappas, rs, etas, Ts, ests, seeds):
-            out.append(RunConfig(spec, res(kappa), res(r), eta, T, est, seed, dict(options)))
+            out.append(RunConfig(spec, res(kappa), res(r), eta, T, est, seed, dict(options), digest))
     out = list({c.key: c for c in out}.values())      # the same run listed twice runs once
     return out
 
 
+class SweepConfig(dict):
+    """A sweep configuration read from a file: a plain dict plus ``base``, the file's folder
+    (where :func:`expand` takes relative spec paths from)."""
+
+    base: str | None = None
+
+
 def load_config(path: str | os.PathLike) -> dict:
-    """Read a sweep configuration file (JSON; never evaluated; :func:`netlqr_theory.spec.read_json`)."""
+    """Read a sweep configuration file (JSON; never evaluated; :func:`netlqr_theory.spec.read_json`).
+
+    Returns a :class:`SweepConfig` (a dict) whose ``base`` is the file's folder, so
+    ``expand(load_config(path))`` resolves relative spec paths against the configuration's folder,
+    not the working directory.
+    """
     from .spec import read_json
 
     p = Path(path)
@@ -339,7 +446,9 @@ def load_config(path: str | os.PathLike) -> dict:
                          culprit=str(p))
     if "database" in data and not (isinstance(data["database"], str) and data["database"]):
         raise InputError(f"{p}: 'database' must be a file name, got {data['database']!r}", culprit="database")
-    return data
+    out = SweepConfig(data)
+    out.base = os.path.abspath(p.parent)
+    return out
 
 
 # ------------------------------------------------------------------ execution
@@ -360,10 +469,16 @@ def execute(config: dict, progress: Callable[[int, int], None] | None = None) ->
 
     _threads.apply_default()
     rc = RunConfig.from_canonical(config)
-    system = load_run_system(rc.system, rc.options)
-    ck = (rc.system, rc.options.get("sigma0"))
+    system, digest = _load_run_system(rc.system, rc.options)
+    if digest != rc.system_sha256:
+        raise InputError(f"{rc.system}: the system changed after the sweep was set up (its content hash is "
+                         f"{digest[:12]}..., the run was keyed on {str(rc.system_sha256)[:12]}...); run the sweep "
+                         f"again", culprit=rc.system)
+    ck = (digest, rc.options.get("sigma0"))
     opt = _OPT_CACHE.get(ck)
     if opt is None:
+        if len(_OPT_CACHE) > 32:
+            _OPT_CACHE.clear()
         opt = _OPT_CACHE[ck] = lqr.optimal_controller(system)
     o = rc.options
     kw: dict = {}
@@ -381,7 +496,7 @@ def execute(config: dict, progress: Callable[[int, int], None] | None = None) ->
                         step_size_ok=run.step_size_ok, step_size_bound=run.step_size_bound, K_final=run.K_final)
     g = system.graph
     row = {
-        "key": rc.key, "system": rc.system, "graph": g.describe(), "n": g.n, "kappa": rc.kappa, "r": rc.r,
+        "key": rc.key, "system": rc.system, "system_sha256": digest, "key_format": KEY_FORMAT, "graph": g.describe(), "n": g.n, "kappa": rc.kappa, "r": rc.r,
         "eta": rc.eta, "T": rc.T, "estimator": rc.estimator, "seed": rc.seed,
         "options": json.dumps(_canon(rc.options), sort_keys=True), "version": __version__,
         "status": s["status"], "message": s["message"], "iterations": s["iterations"],
@@ -414,6 +529,17 @@ def _connect(database: str | os.PathLike) -> sqlite3.Connection:
         con.close()
         raise InputError(f"{p}: not a sweep database ({exc})", culprit=str(p)) from None
     missing = [c for c, _ in COLUMNS if c not in have]
+    if missing and set(missing) <= set(ADDED_COLUMNS):
+        try:
+            for c, t in COLUMNS:
+                if c in missing:
+                    con.execute(f"ALTER TABLE runs ADD COLUMN {c} {t}")
+            con.commit()
+        except sqlite3.DatabaseError as exc:
+            con.close()
+            raise InputError(f"{p}: cannot add the column(s) {', '.join(missing)} to the sweep database ({exc})",
+                             culprit=str(p)) from None
+        missing = []
     if missing:
         con.close()
         raise InputError(f"{p}: not a sweep database (its 'runs' table lacks the column(s) "
@@ -664,5 +790,6 @@ def export(database: str | os.PathLike, fmt: str = "csv", *, rows: Iterable[dict
     return out.getvalue()
 
 
-__all__ = ["RunConfig", "expand", "load_config", "load_run_system", "execute", "run_sweep", "SweepResult",
+__all__ = ["RunConfig", "KEY_FORMAT", "SweepConfig", "expand", "load_config", "load_run_system",
+           "run_system_sha256", "execute", "run_sweep", "SweepResult",
            "read_rows", "load_traces", "export", "COLUMNS", "EXPORT_COLUMNS"]

@@ -277,3 +277,113 @@ def test_figure_cli_writes_plots_and_json(tmp_path, capsys):
         assert len(list(csv.DictReader(fh))) == 4
     assert main(["figure", "gap", "--graphs", "moebius", "--no-plot", "--no-progress"]) == 2
     assert "moebius" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ the run key is the system's content
+def _spec_sweep(tmp_path, sub="specs"):
+    from netlqr_theory.examples import paper_system
+    from netlqr_theory.spec import save_system
+
+    d = tmp_path / sub
+    d.mkdir()
+    spec = d / "line.json"
+    save_system(paper_system("line", n=4, sigma0=0.0), spec)
+    cfg = tmp_path / "cfg" / "sweep.json"
+    cfg.parent.mkdir()
+    # relative to the configuration's folder, not to the working directory
+    cfg.write_text(json.dumps({"systems": [f"../{sub}/line.json"], "kappa": [1], "r": [2], "T": 5,
+                               "database": "runs.sqlite"}))
+    return spec, cfg
+
+
+def test_an_edited_spec_reruns_and_an_unchanged_one_does_not(tmp_path, monkeypatch, capsys):
+    from netlqr_theory.cli import main
+    from netlqr_theory.provenance import system_sha256
+    from netlqr_theory.spec import load_system
+
+    spec, cfg = _spec_sweep(tmp_path)
+    monkeypatch.chdir(tmp_path)                           # a working directory where ../specs does not exist
+    args = ["sweep", str(cfg), "--jobs", "1", "--no-progress", "--format", "json"]
+    assert main(args) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert (first["ran"], first["resumed"]) == (1, 0)
+    sha_before = system_sha256(load_system(spec))
+    assert main(args) == 0                                 # unchanged: nothing runs
+    again = json.loads(capsys.readouterr().out)
+    assert (again["ran"], again["resumed"]) == (0, 1)
+    # edit sigma0 inside the spec file: the same configuration now names a different system
+    data = json.loads(spec.read_text())
+    data["sigma0"] = 0.5
+    spec.write_text(json.dumps(data))
+    assert main(args) == 0
+    edited = json.loads(capsys.readouterr().out)
+    assert (edited["ran"], edited["resumed"]) == (1, 0)
+    rows = sweep.read_rows(tmp_path / "cfg" / "runs.sqlite")
+    sha_after = system_sha256(load_system(spec))
+    assert sha_after != sha_before and sorted(r["system_sha256"] for r in rows) == sorted([sha_before, sha_after])
+    # the new run used the edited file: sigma0 enters the cost, so the recorded optimum moved
+    new = next(r for r in rows if r["system_sha256"] == sha_after)
+    old = next(r for r in rows if r["system_sha256"] == sha_before)
+    assert new["optimal_cost"] > old["optimal_cost"]
+    # the same content under another path (and the library version) is the same key
+    copy = tmp_path / "copy.json"
+    copy.write_bytes(spec.read_bytes())
+    (a,) = sweep.expand({"systems": [str(spec)], "kappa": [1], "r": [2], "T": 5})
+    (b,) = sweep.expand({"systems": [str(copy)], "kappa": [1], "r": [2], "T": 5})
+    assert a.key == b.key and a.system != b.system
+    assert '"key_format":2' in a.key_text() and '"version":' in a.key_text()
+
+
+def test_relative_spec_paths_resolve_from_the_configuration_folder(tmp_path, monkeypatch):
+    spec, cfg = _spec_sweep(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    (run,) = sweep.expand(sweep.load_config(cfg))        # the file's folder is the base
+    assert run.system == str(spec.resolve())
+    with pytest.raises(InputError, match="no such file"):  # a plain dict: the working directory
+        sweep.expand(json.loads(cfg.read_text()))
+    (same,) = sweep.expand(json.loads(cfg.read_text()), base=cfg.parent)
+    assert same == run
+
+
+def test_the_system_cache_sees_an_edited_file(tmp_path):
+    spec, _ = _spec_sweep(tmp_path)
+    s1 = sweep.load_run_system(str(spec))
+    data = json.loads(spec.read_text())
+    data["sigma0"] = 0.25
+    spec.write_text(json.dumps(data))
+    s2 = sweep.load_run_system(str(spec))
+    assert s1.sigma0 == 0.0 and s2.sigma0 == 0.25
+    assert sweep.load_run_system(str(spec)) is s2         # unchanged: the cached system
+
+
+def test_a_file_changed_after_expand_is_refused_by_the_worker(tmp_path):
+    spec, _ = _spec_sweep(tmp_path)
+    (run,) = sweep.expand({"systems": [str(spec)], "kappa": [1], "r": [2], "T": 3})
+    data = json.loads(spec.read_text())
+    data["sigma0"] = 0.25
+    spec.write_text(json.dumps(data))
+    with pytest.raises(InputError, match="changed after the sweep was set up"):
+        sweep.execute(run.canonical())
+
+
+def test_rows_of_the_old_key_format_are_not_reused(tmp_path):
+    """A database written before key format 2 (path-keyed, no system_sha256 column) is upgraded and
+    its old rows never stand in for the current runs."""
+    db = tmp_path / "old.sqlite"
+    cfg = {"systems": ["example:line:4"], "kappa": [1], "r": [2], "T": 3}
+    (run,) = sweep.expand(cfg)
+    row = sweep.execute(run.canonical())
+    old_cols = [c for c, _ in sweep.COLUMNS if c not in sweep.ADDED_COLUMNS]
+    old_key = __import__("hashlib").sha256(json.dumps(
+        {k: v for k, v in run.canonical().items() if k != "system_sha256"}, sort_keys=True,
+        separators=(",", ":")).encode()).hexdigest()
+    with sqlite3.connect(db) as con:
+        con.execute(f"CREATE TABLE runs ({', '.join(f'{c} {t}' for c, t in sweep.COLUMNS if c in old_cols)})")
+        con.execute(f"INSERT INTO runs ({', '.join(old_cols)}) VALUES ({', '.join('?' * len(old_cols))})",
+                    [old_key if c == "key" else row.get(c) for c in old_cols])
+    con.close()
+    res = sweep.run_sweep([run], database=db, progress=False)
+    assert (res.ran, res.skipped) == (1, 0)
+    rows = sweep.read_rows(db)
+    assert len(rows) == 2
+    assert sorted((r["key_format"] or 0, bool(r["system_sha256"])) for r in rows) == [(0, False), (2, True)]

@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if config is None:
         raise InputError("give a sweep CONFIG file (or --export to read a database)", culprit="CONFIG")
-    configs = sweep.expand(config)
+    configs = sweep.expand(config, base=os.path.dirname(os.path.abspath(args.config)))
     jobs = args.jobs if args.jobs is not None else max(1, min(os.cpu_count() or 1, len(configs)))
     res = sweep.run_sweep(configs, database=db, jobs=jobs, scheduler=args.scheduler, progress=not args.no_progress)
     summary = {"database": res.database, "total": res.total, "ran": res.ran, "resumed": res.skipped,
