@@ -1,0 +1,702 @@
+"""The theorem's hypotheses along a run: every iterate, not only ``K(0)``.
+
+``theorem:main theorem`` assumes ``condition:stepsizecondition`` and
+``condition:kappa low limit`` *at every iterate* ``K(t)`` of Algorithm 1 (the
+proof applies ``corollary: large enough kappa`` and ``corollary: Kbf''
+stabilizing`` at ``K = K(t)`` for ``t = 0, ..., T - 1``).  :func:`check_trajectory`
+evaluates both, and stability, at every iterate of a run:
+
+* the step-size condition under the readings ``as_printed`` and ``derived`` of
+  :func:`~netlqr_theory.bounds.theorem_constants` (the same numbers: the
+  constants are computed by that function at each iterate, with the scalars of
+  :mod:`.primitives` recomputed only where they depend on ``K``);
+* the lower limit on ``kappa`` (``condition:kappa low limit`` as printed, which
+  equals the limit derived from ``varpi_0 > 0``);
+* ``rho(A - B K(t)) < 1``.
+
+The lower limit grows without bound as the projected gradient vanishes
+(derived here, ``docs/theory/uniform_constants.md``).  With
+``g = P_{M^r}(grad C(K))``,
+
+    kappa_min(K) = [log(2 sqrt(d) C(K) E(C(K)) C sum_i L_i / sigma_1(Q)) - 2 log ||g||_F] / (-log rho) - 1,
+
+and on the sub-level set ``C(K) <= C(K0)`` the first logarithm is bounded
+above (``E`` is increasing in ``C``), so ``kappa_min -> +inf`` like
+``2 log(1/||g||_F) / (-log rho)`` along any run that converges to a stationary
+point of ``C`` on ``M^r``: for a fixed ``kappa`` the hypothesis fails at some
+finite iterate of every such run, and with it the derived descent term
+(``varpi_0 > 0`` is the same inequality).  :attr:`TrajectoryCheck.growth`
+says where this happens on the run at hand.
+
+Numbers are floating point, uncertified, unless ``certify=True`` (each iterate's
+scalars enclosed by :mod:`netlqr_theory.certify`; the ED inputs are then taken
+as exact).  Every verdict is conditional on the ED constants given (their
+``source`` is recorded): a constant fitted at one controller is a lower bound on
+the uniform constant the theorem needs (:mod:`.uniform`).
+
+Examples
+--------
+>>> from netlqr_theory.examples import paper_system
+>>> from netlqr_theory.algorithm import run_algorithm
+>>> from netlqr_theory.bounds.ed import ed_constants
+>>> sys = paper_system("line", n=5, sigma0=0.2)
+>>> run = run_algorithm(sys, kappa=2, r=2, eta=1e-3, T=4, keep_every=1, step_size_check=None)
+>>> tr = check_trajectory(sys, run.snapshots, kappa=2, r=2, eta=1e-3, ed=ed_constants(sys, r=2))
+>>> tr.iterates_checked, tr.status
+(5, 'violated')
+>>> d = tr.to_dict()
+>>> d["first_failure"]["iterate"], d["kappa_lower_limit"]["min"] <= d["kappa_lower_limit"]["last"]
+(0, True)
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from .. import lqr
+from ..errors import InputError, UnstableControllerError
+from ..system import NetworkedSystem
+from .constants import TERMS, Number, StepSize, theorem_constants
+from .ed import EDConstants, ed_constants
+from .primitives import UNCERTIFIED, Primitives, check_range, controller, norm2, primitives
+
+#: The step-size readings evaluated at every iterate (``derived_oracle`` needs a localized gradient per iterate).
+TRAJECTORY_READINGS = ("as_printed", "derived")
+#: The conditions checked at every iterate, in the order they are reported at one iterate.
+CONDITIONS = ("stability", "step_size", "kappa_lower_limit")
+#: Labels of the paper statements each condition comes from.
+CONDITION_LABELS = {"stability": "theorem:main theorem (K(t) stabilizing)",
+                    "step_size": "condition:stepsizecondition",
+                    "kappa_lower_limit": "condition:kappa low limit"}
+
+
+# ---------------------------------------------------------------- results
+@dataclass(frozen=True)
+class Failure:
+    """The first iterate at which one hypothesis fails.
+
+    Attributes
+    ----------
+    iterate : int
+        ``t`` of ``K(t)``.
+    condition : str
+        One of :data:`CONDITIONS`.
+    value : float
+        The quantity the condition constrains (``eta``, ``kappa`` or ``rho(A - B K)``).
+    bound : float
+        What it is compared with (the step-size bound, the kappa lower limit, 1).
+    reading : str
+    reason : str
+        One sentence naming the binding quantity.
+    vacuous : bool
+        ``True`` when *no* value satisfies the condition there (a step-size term
+        ``<= 0``, or an infinite kappa limit): the theorem says nothing at that iterate.
+    certified : bool
+        Whether the failure is decided on certified enclosures.
+    """
+
+    iterate: int
+    condition: str
+    value: float
+    bound: float
+    reading: str
+    reason: str
+    vacuous: bool = False
+    certified: bool = False
+
+    def to_dict(self) -> dict:
+        out: dict[str, Any] = {"iterate": int(self.iterate), "condition": self.condition,
+                               "value": _json_num(self.value), "bound": _json_num(self.bound),
+                               "reading": self.reading, "reason": self.reason, "vacuous": bool(self.vacuous),
+                               "certified": bool(self.certified)}
+        notes = [f"{k} is {_word(v)} (stored as null)" for k, v in (("value", self.value), ("bound", self.bound))
+                 if not math.isfinite(v)]
+        if notes:
+            out["note"] = "; ".join(notes)
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectoryCheck:
+    """The theorem's hypotheses at every iterate of a run (see the module docstring).
+
+    Attributes
+    ----------
+    iterates_checked : int
+        Number of iterates evaluated (up to and including the first unstable one).
+    t : ndarray of int
+        The iteration numbers ``t`` of the iterates checked.
+    kappa, r, eta : float
+    reading : str
+        The reading that decides :attr:`first_failure` and :attr:`status`.
+    step_size : dict reading -> tuple of StepSize
+        ``condition:stepsizecondition`` at each stable iterate.
+    kappa_lower_limit : tuple of Number
+        ``condition:kappa low limit`` at each stable iterate.
+    spectral_radius, cost, gradient_norm : ndarray
+        ``rho(A - B K(t))`` (from the run's records when an ``AlgorithmRun`` is
+        given, else where the evaluation has it for free, else ``nan``: stability
+        itself is proved by the Lyapunov solve), ``C(K(t))`` and
+        ``||P_{M^r} grad C(K(t))||_F`` (``nan`` for an unstable iterate).
+    first_failure : Failure or None
+        Under :attr:`reading`: the first iterate where some condition fails.
+    failures_at_first : tuple of Failure
+        Every condition failing at that iterate.
+    first_failures : dict
+        ``(condition, reading) -> Failure or None``, every combination.
+    status, reason : str
+        ``holds`` / ``violated`` / ``vacuous`` / ``inconclusive`` with a one-line reason.
+    growth : dict
+        Where the kappa lower limit grows and from which iterate it exceeds ``kappa``.
+    certified : bool
+    ed_source : str
+    notes : tuple of str
+    """
+
+    iterates_checked: int
+    t: np.ndarray
+    kappa: float
+    r: float
+    eta: float
+    reading: str
+    step_size: dict
+    kappa_lower_limit: tuple
+    spectral_radius: np.ndarray
+    cost: np.ndarray
+    gradient_norm: np.ndarray
+    first_failure: Failure | None
+    failures_at_first: tuple
+    first_failures: dict
+    status: str
+    reason: str
+    growth: dict
+    certified: bool
+    ed_source: str
+    notes: tuple = field(default_factory=tuple)
+
+    def __repr__(self) -> str:
+        ff = "none" if self.first_failure is None else (
+            f"{self.first_failure.condition} at t={self.first_failure.iterate}")
+        kl = self.kappa_limits()
+        rng = f"[{np.nanmin(kl):.4g}, {np.nanmax(kl):.4g}]" if kl.size and np.isfinite(kl).any() else (
+            "inf" if kl.size and np.isinf(kl).all() else "n/a")
+        return (f"TrajectoryCheck(iterates={self.iterates_checked}, status={self.status!r}, "
+                f"first_failure={ff}, kappa={self.kappa:g}, kappa_lower_limit={rng}, eta={self.eta:g})")
+
+    # ------------------------------------------------------------ arrays
+    def bounds(self, reading: str | None = None) -> np.ndarray:
+        """The step-size bound (minimum of the six terms) at each stable iterate under ``reading``."""
+        return np.array([s.value.value for s in self.step_size[reading or self.reading]], float)
+
+    def kappa_limits(self) -> np.ndarray:
+        """The kappa lower limit at each stable iterate."""
+        return np.array([k.value for k in self.kappa_lower_limit], float)
+
+    # -------------------------------------------------------------- JSON
+    def to_dict(self, *, per_iterate: bool = False) -> dict:
+        """Plain JSON: ``iterates_checked``, ``first_failure``, ``kappa_lower_limit`` ``{min, max, last}``,
+        ``step_size`` per reading ``{min, max, last, binding_last, ...}``, ``growth``, ``status``, ``reason``,
+        ``certified``; infinite values are ``null`` with a note.  ``per_iterate=True`` adds the arrays."""
+        out: dict[str, Any] = {
+            "iterates_checked": int(self.iterates_checked),
+            "first_failure": None if self.first_failure is None else self.first_failure.to_dict(),
+            "failures_at_first": [f.to_dict() for f in self.failures_at_first],
+            "kappa_lower_limit": _summary(self.kappa_limits(), "condition:kappa low limit as printed "
+                                          "(= the limit derived from varpi_0 > 0)"),
+            "status": self.status,
+            "reason": self.reason,
+            "reading": self.reading,
+            "settings": {"kappa": _json_num(self.kappa), "r": _json_num(self.r), "eta": self.eta,
+                         "iterates": [int(self.t[0]), int(self.t[-1])] if self.t.size else []},
+            "ed_source": self.ed_source,
+        }
+        ss: dict[str, Any] = {}
+        for rd, steps in self.step_size.items():
+            vals = np.array([s.value.value for s in steps], float)
+            d = _summary(vals, "min of the six terms of condition:stepsizecondition")
+            d["binding_last"] = steps[-1].binding if steps else None
+            d["status_counts"] = {k: int(sum(s.status == k for s in steps)) for k in ("ok", "vacuous", "undefined")}
+            bind: dict[str, int] = {}
+            for s in steps:
+                if s.binding is not None:
+                    bind[s.binding] = bind.get(s.binding, 0) + 1
+            d["binding_counts"] = bind
+            terms: dict[str, Any] = {}
+            for name in TERMS:
+                tv = np.array([s.terms[name].value for s in steps], float)
+                terms[name] = _summary(tv, None)
+            d["terms"] = terms
+            ff = self.first_failures.get(("step_size", rd))
+            d["first_failure"] = None if ff is None else ff.to_dict()
+            d["eta_admitted_at"] = int(sum(_decide_step(s, self.eta)[0] is True for s in steps))
+            ss[rd] = d
+        out["step_size"] = ss
+        out["first_failures"] = {f"{c}:{rd}": (None if f is None else f.to_dict())
+                                 for (c, rd), f in self.first_failures.items()}
+        unstable = self.first_failures.get(("stability", self.reading))
+        rr = self.spectral_radius[np.isfinite(self.spectral_radius)]
+        out["stability"] = {"max_spectral_radius": _json_num(rr.max()) if rr.size else None,
+                            "all_stable": unstable is None,
+                            "note": "every checked iterate before a failure is proved stabilizing by its Lyapunov "
+                                    "solve (doubling: ||F^(2^k)||_F < 1, or the eigen-decomposition); "
+                                    "max_spectral_radius over the iterates whose rho is recorded"}
+        cst = self.cost[np.isfinite(self.cost)]
+        inc = np.flatnonzero(np.diff(cst) > 0)
+        out["cost"] = {"first": _json_num(cst[0]) if cst.size else None,
+                       "last": _json_num(cst[-1]) if cst.size else None,
+                       "first_increase": int(self.t[inc[0] + 1]) if inc.size else None,
+                       "note": "C(K(t)); the theorem's proof keeps every iterate in {C(K) <= C(K(0))}"}
+        g = self.gradient_norm[np.isfinite(self.gradient_norm)]
+        out["gradient_norm"] = {"first": _json_num(g[0]) if g.size else None,
+                                "last": _json_num(g[-1]) if g.size else None,
+                                "note": "||P_{M^r} grad C(K(t))||_F"}
+        out["growth"] = _jsonable(self.growth)
+        out["certified"] = bool(self.certified)
+        out["certified_note"] = ("certified enclosures of every scalar at every iterate (ED inputs taken as exact)"
+                                 if self.certified else UNCERTIFIED)
+        out["conditional_note"] = ("conditional on the ED constants (" + self.ed_source + "); a constant fitted at "
+                                   "one controller is a lower bound on the uniform one the theorem needs")
+        if self.notes:
+            out["notes"] = list(self.notes)
+        if per_iterate:
+            out["per_iterate"] = {
+                "t": [int(x) for x in self.t],
+                "spectral_radius": [_json_num(x) for x in self.spectral_radius],
+                "cost": [_json_num(x) for x in self.cost],
+                "gradient_norm": [_json_num(x) for x in self.gradient_norm],
+                "kappa_lower_limit": [_json_num(x) for x in self.kappa_limits()],
+                **{f"step_size_{rd}": [_json_num(x) for x in self.bounds(rd)] for rd in self.step_size},
+            }
+        return out
+
+
+# ---------------------------------------------------------------- helpers
+def _word(v: float) -> str:
+    return "undefined (nan)" if math.isnan(v) else ("+inf" if v > 0 else "-inf")
+
+
+def _json_num(x: Any) -> float | None:
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _summary(vals: np.ndarray, what: str | None) -> dict:
+    """``{min, max, last}`` of an array; non-finite values become ``null`` and are explained in ``note``."""
+    out: dict[str, Any] = {}
+    fin = vals[np.isfinite(vals)]
+    if vals.size == 0:
+        return {"min": None, "max": None, "last": None, "note": "no iterate"}
+    notes = []
+    n_inf, n_nan = int(np.isposinf(vals).sum()), int(np.isnan(vals).sum())
+    out["min"] = float(fin.min()) if fin.size and not np.isneginf(vals).any() else None
+    out["max"] = float(fin.max()) if fin.size and not n_inf else None
+    out["last"] = _json_num(vals[-1])
+    if n_inf:
+        notes.append(f"+inf at {n_inf} iterate(s): max is null")
+    if np.isneginf(vals).any():
+        notes.append("-inf at some iterate: min is null")
+    if n_nan:
+        notes.append(f"undefined (not a real number) at {n_nan} iterate(s)")
+    if not math.isfinite(vals[-1]):
+        notes.append(f"last is {_word(float(vals[-1]))}")
+    if not fin.size and vals.size:
+        if np.isposinf(vals).all():
+            out["min"] = None
+        notes.append("no finite value")
+    if what:
+        out["what"] = what
+    if notes:
+        out["note"] = "; ".join(notes)
+    return out
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        return _json_num(x)
+    return x
+
+
+def _decide_step(step: StepSize, eta: float) -> tuple[bool | None, str, bool, bool, float]:
+    """``(ok, reason, vacuous, certified, bound)`` of ``eta < min(terms)``.
+
+    A term ``<= 0`` makes the condition vacuous; a finite term ``<= eta`` decides a
+    failure even when another term is not a real number; otherwise ``eta`` must be
+    below every term (undecided if one is ``nan``).  With enclosures the decision is
+    certified.
+    """
+    terms = step.terms
+    vals = {k: t.value for k, t in terms.items()}
+    nonpos = [k for k, v in vals.items() if not math.isnan(v) and v <= 0]
+    if nonpos:
+        k = min(nonpos, key=lambda k: vals[k])
+        enc = terms[k].enclosure
+        return (False, f"term {k} = {vals[k]:.6g} <= 0: no step size satisfies condition:stepsizecondition",
+                True, enc is not None and enc[1] <= 0, vals[k])
+    # certified failure: some term's enclosure lies at or below eta
+    for k, t in terms.items():
+        if t.enclosure is not None and t.enclosure[1] <= eta:
+            return False, f"eta = {eta:.6g} >= term {k} = {t.value:.6g} (certified)", False, True, t.value
+    fin_bad = [k for k, v in vals.items() if math.isfinite(v) and v <= eta]
+    if fin_bad:
+        k = min(fin_bad, key=lambda k: vals[k])
+        return False, f"eta = {eta:.6g} >= term {k} = {vals[k]:.6g}", False, False, vals[k]
+    nans = [k for k, v in vals.items() if math.isnan(v)]
+    if nans:
+        return None, f"term(s) {', '.join(nans)} not a real number: undecided", False, False, math.nan
+    m = min(vals, key=lambda k: vals[k])
+    cert = all(t.enclosure is not None and t.enclosure[0] > eta for t in terms.values())
+    return True, f"eta = {eta:.6g} < {vals[m]:.6g} (binding term {m})", False, cert, vals[m]
+
+
+def _decide_kappa(kl: Number, kappa: float) -> tuple[bool | None, str, bool, bool]:
+    """``(ok, reason, vacuous, certified)`` of ``kappa > kappa_min``."""
+    v = kl.value
+    if math.isnan(v):
+        return None, f"the kappa lower limit is not a real number ({kl.note})", False, False
+    if v == math.inf:
+        return False, f"the kappa lower limit is +inf ({kl.note}): no communication range suffices", True, False
+    cert = kl.lt(kappa)
+    if cert is True:
+        return True, f"kappa = {kappa:g} > {v:.6g} (certified)", False, True
+    if cert is False:
+        return False, f"kappa = {kappa:g} <= kappa lower limit {v:.6g} (certified)", False, True
+    if kappa > v:
+        return True, f"kappa = {kappa:g} > {v:.6g}", False, False
+    return False, f"kappa = {kappa:g} <= kappa lower limit {v:.6g}", False, False
+
+
+def _iterates(iterates: Any) -> list[tuple[int, Any]]:
+    snaps = getattr(iterates, "snapshots", None)
+    if snaps is not None and not isinstance(iterates, (list, tuple, np.ndarray)):
+        if not snaps:
+            raise InputError("the run kept no iterates: run_algorithm(..., keep_every=1) keeps every K(t)",
+                             culprit="iterates")
+        iterates = snaps
+    if isinstance(iterates, np.ndarray) and iterates.ndim == 3:
+        iterates = list(iterates)
+    try:
+        items = list(iterates)
+    except TypeError:
+        raise InputError(f"iterates must be a sequence of (t, K) pairs or of arrays, got "
+                         f"{type(iterates).__name__}", culprit="iterates") from None
+    out: list[tuple[int, Any]] = []
+    for i, it in enumerate(items):
+        if isinstance(it, tuple) and len(it) == 2 and not isinstance(it[0], np.ndarray):
+            t, K = it
+            if isinstance(t, bool) or not isinstance(t, (int, np.integer)) or t < 0:
+                raise InputError(f"iterates[{i}]: t must be a non-negative integer, got {t!r}", culprit="iterates")
+            out.append((int(t), K))
+        else:
+            out.append((i, it))
+    ts = [t for t, _ in out]
+    if any(b <= a for a, b in zip(ts, ts[1:])):
+        raise InputError("iterates: the iteration numbers t must increase", culprit="iterates")
+    return out
+
+
+def _fast_primitives(system: NetworkedSystem, K: np.ndarray, ev: lqr.Evaluation, p0: Primitives,
+                     r: float) -> Primitives:
+    """:func:`.primitives` at ``K`` (uncertified) reusing every ``K``-independent scalar of ``p0``.
+
+    The ``K``-dependent values are computed by the same expressions as in
+    :func:`.primitives` (so they are the same floating-point numbers).
+    """
+    A, B, R = system.A, system.B, system.R
+    mu = p0.values["mu"]
+    G = ev.gradient
+    Gp = system.project(G, r)
+    values = dict(p0.values)
+    values.update({
+        "C": ev.cost,
+        "norm_AK": norm2(ev.closed_loop),
+        "grad_proj_2": norm2(Gp),
+        "grad_proj_F": float(np.linalg.norm(Gp)),
+        "grad_out_F": float(np.linalg.norm(G - Gp)),
+        "norm_RK": norm2(R + B.T @ ev.P @ B),
+        "norm_BPA": norm2(B.T @ ev.P @ A),
+        "norm_Rc": norm2(R + (ev.cost / mu) * (B.T @ B)),
+    })
+    balls = {k: None for k in values}
+    reasons = {k: f"{UNCERTIFIED}: certification not requested" for k in values}
+    return Primitives(values, balls, reasons, p0.d, p0.n, r, K, ev, p0.evaluation0, p0.optimal, False, {})
+
+
+# ---------------------------------------------------------------- main
+def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: int, eta: float,
+                     ed: EDConstants | None, epsilon: float | None = None,
+                     optimal: lqr.OptimalController | None = None, certify: bool = False,
+                     progress: Callable[[str], None] | None = None,
+                     reading: str = "as_printed") -> TrajectoryCheck:
+    """The step-size condition, the kappa lower limit and stability at every iterate of a run.
+
+    Parameters
+    ----------
+    system : NetworkedSystem
+    iterates : sequence of (t, K) pairs, sequence of arrays, or an AlgorithmRun
+        The run's iterates, ``K(0)`` first (``AlgorithmRun.snapshots`` of
+        ``run_algorithm(..., keep_every=1)``); bare arrays are numbered ``0, 1, ...``.
+        ``K(0)`` is the first iterate: ``C(K(0))`` enters ``L-bar`` and ``zeta``.
+    kappa, r : int
+        Communication and control range of the theorem.
+    eta : float
+        The step size, ``> 0``.
+    ed : EDConstants
+        The ED inputs ``(C, rho, L_i)`` used at every iterate (``None``:
+        :func:`~netlqr_theory.bounds.ed.ed_constants` at ``K(0)``).
+    epsilon : float, optional
+        Passed to :func:`~netlqr_theory.bounds.theorem_constants`.
+    optimal : OptimalController, optional
+        Reused ``K*``.
+    certify : bool
+        Enclose every scalar at every iterate (one certified evaluation per
+        iterate: costly); otherwise floating point, uncertified.
+    progress : callable(str), optional
+    reading : {"as_printed", "derived"}
+        The step-size reading that decides :attr:`TrajectoryCheck.first_failure`
+        and :attr:`TrajectoryCheck.status` (both are evaluated and reported).
+
+    Returns
+    -------
+    TrajectoryCheck
+
+    Raises
+    ------
+    InputError
+        Bad ``kappa``, ``r``, ``eta``, ``reading`` or iterates (wrong shape, non-increasing ``t``).
+    UnstableControllerError
+        If ``K(0)`` does not stabilize (a later unstable iterate is reported as a failure).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from netlqr_theory.examples import paper_system
+    >>> from netlqr_theory.bounds import theorem_constants
+    >>> from netlqr_theory.bounds.ed import ed_constants
+    >>> sys = paper_system("line", n=4, sigma0=0.2)
+    >>> ed = ed_constants(sys, r=1)
+    >>> tr = check_trajectory(sys, [sys.K0], kappa=3, r=1, eta=1e-9, ed=ed)
+    >>> tc = theorem_constants(sys, r=1, kappa=3, ed=ed, certify=False, oracle=False)
+    >>> bool(tr.bounds("derived")[0] == tc.step_size["derived"].value.value)
+    True
+    """
+    if not isinstance(system, NetworkedSystem):
+        raise InputError(f"system must be a NetworkedSystem, got {type(system).__name__}", culprit="system")
+    kappa = check_range(kappa, "kappa")
+    r = check_range(r, "r")
+    if isinstance(eta, bool) or not isinstance(eta, (int, float, np.integer, np.floating)) \
+            or not (math.isfinite(eta) and eta > 0):
+        raise InputError(f"eta must be a positive finite number, got {eta!r}", culprit="eta")
+    eta = float(eta)
+    if reading not in TRAJECTORY_READINGS:
+        raise InputError(f"reading must be one of {', '.join(TRAJECTORY_READINGS)}, got {reading!r}",
+                         culprit="reading")
+    say = progress or (lambda m: None)
+    items = _iterates(iterates)
+    # an AlgorithmRun: reuse its records of rho(A - B K(t)) (no eigenvalue solve here)
+    run_rho = getattr(iterates, "spectral_radius", None) if hasattr(iterates, "snapshots") else None
+    Ks = [(t, controller(system, K)) for t, K in items]
+    opt = optimal if optimal is not None else lqr.optimal_controller(system)
+    notes: list[str] = []
+
+    n_it = len(Ks)
+    steps: dict[str, list[StepSize]] = {rd: [] for rd in TRAJECTORY_READINGS}
+    kls: list[Number] = []
+    rho_arr = np.full(n_it, np.nan)
+    cost_arr = np.full(n_it, np.nan)
+    g_arr = np.full(n_it, np.nan)
+    ts: list[int] = []
+    first: dict[tuple[str, str], Failure | None] = {(c, rd): None for c in CONDITIONS for rd in TRAJECTORY_READINGS}
+    undecided: dict[str, int | None] = {rd: None for rd in TRAJECTORY_READINGS}
+    all_cert = bool(certify)
+    p0 = None
+    ed_used = ed
+    unstable_at = None
+
+    def fail(key, f):
+        if first[key] is None:
+            first[key] = f
+
+    for i, (t, K) in enumerate(Ks):
+        ts.append(t)
+        try:
+            ev = lqr.evaluate(system, K)
+        except UnstableControllerError as exc:
+            if i == 0:
+                raise
+            rho = float(getattr(exc, "spectral_radius", math.nan))
+            rho_arr[i] = rho
+            for rd in TRAJECTORY_READINGS:
+                fail(("stability", rd), Failure(t, "stability", rho, 1.0, rd,
+                                                f"K({t}) is not stabilizing: rho(A - B K) = {rho:.6g} >= 1"))
+            unstable_at = t
+            notes.append(f"K({t}) is not stabilizing; the iterates after it are not checked")
+            break
+        if run_rho is not None and t < len(run_rho):
+            rho_arr[i] = float(run_rho[t])
+        elif getattr(ev, "_rho", None) is not None:          # free on the eigh path
+            rho_arr[i] = float(ev._rho)
+        cost_arr[i] = ev.cost
+        if i == 0:
+            p0 = primitives(system, K, r=r, optimal=opt, evaluation=ev, evaluation0=ev, certify=bool(certify))
+            if ed_used is None:
+                ed_used = ed_constants(system, K, r=r, evaluation=ev)
+            p = p0
+        elif certify:
+            p = primitives(system, K, r=r, optimal=opt, evaluation=ev, evaluation0=p0.evaluation, certify=True)
+        else:
+            p = _fast_primitives(system, K, ev, p0, r)
+        g_arr[i] = p.values["grad_proj_F"]
+        tc = theorem_constants(system, K, r=r, kappa=kappa, ed=ed_used, eta=eta, epsilon=epsilon, optimal=opt,
+                               certify=bool(certify), oracle=False, prims=p, prims0=p0)
+        kl = tc.kappa_lower_limit["as_printed"]
+        kls.append(kl)
+        okk, why, vac, cert = _decide_kappa(kl, kappa)
+        if okk is False:
+            for rd in TRAJECTORY_READINGS:
+                fail(("kappa_lower_limit", rd), Failure(t, "kappa_lower_limit", kappa, kl.value, "as_printed",
+                                                        why, vac, cert))
+        elif okk is None:
+            for rd in TRAJECTORY_READINGS:
+                undecided[rd] = t if undecided[rd] is None else undecided[rd]
+        all_cert = all_cert and cert
+        for rd in TRAJECTORY_READINGS:
+            s = tc.step_size[rd]
+            steps[rd].append(s)
+            ok, why, vac, cert, bnd = _decide_step(s, eta)
+            all_cert = all_cert and cert
+            if ok is False:
+                fail(("step_size", rd), Failure(t, "step_size", eta, s.value.value if s.status != "undefined"
+                                                else bnd, rd, why, vac, cert))
+            elif ok is None and undecided[rd] is None:
+                undecided[rd] = t
+        if n_it > 10 and (i + 1) % max(1, n_it // 10) == 0:
+            say(f"trajectory: iterate {i + 1}/{n_it}")
+
+    n_done = len(ts)
+    t_arr = np.array(ts, dtype=int)
+    kl_vals = np.array([k.value for k in kls], float)
+    # ---- first failure under the deciding reading
+    cands = [f for c in CONDITIONS for f in [first[(c, reading)]] if f is not None]
+    ff = min(cands, key=lambda f: (f.iterate, CONDITIONS.index(f.condition))) if cands else None
+    at_first = tuple(sorted((f for f in cands if ff is not None and f.iterate == ff.iterate),
+                            key=lambda f: CONDITIONS.index(f.condition)))
+    ed_src = _ed_source(ed_used)
+    if n_done == 0:
+        status, reason = "inconclusive", "no iterate given"
+    elif ff is not None:
+        vac = all(f.vacuous for f in at_first)
+        status = "vacuous" if vac else "violated"
+        where = f"at K({ff.iterate}), the {'first' if ff.iterate == ts[0] else f'iterate {ts.index(ff.iterate)}'} " \
+                f"of {n_done} checked"
+        reason = f"{CONDITION_LABELS[ff.condition]} fails {where}: {ff.reason}"
+        if undecided[reading] is not None and undecided[reading] < ff.iterate:
+            reason += f" (undecided earlier, from K({undecided[reading]}))"
+    elif undecided[reading] is not None:
+        status, reason = "inconclusive", (f"no hypothesis fails, but the {reading} step-size condition or the kappa "
+                                          f"limit is undecided from K({undecided[reading]}) (a term is not a real "
+                                          "number)")
+    else:
+        status = "holds"
+        reason = (f"eta = {eta:g} and kappa = {kappa:g} satisfy condition:stepsizecondition ({reading}) and "
+                  f"condition:kappa low limit at all {n_done} iterates; conditional on the ED constants ({ed_src})"
+                  + ("" if all_cert else f"; {UNCERTIFIED}"))
+    growth = _growth(t_arr, g_arr[:n_done], kl_vals, kappa, ed_used, kls, cost_arr[:n_done], system)
+    return TrajectoryCheck(n_done, t_arr, kappa, r, eta, reading, {rd: tuple(v) for rd, v in steps.items()},
+                           tuple(kls), rho_arr[:n_done], cost_arr[:n_done], g_arr[:n_done], ff, at_first,
+                           dict(first), status, reason, growth, bool(certify and all_cert), ed_src, tuple(notes))
+
+
+def _ed_source(ed: EDConstants | None) -> str:
+    if ed is None:
+        return "none"
+    src = getattr(ed, "source", None)
+    head = f"source {src}: " if src else ""
+    return f"{head}C from {ed.source_C}; rho from {ed.source_rho}; L_i from {ed.source_L}"
+
+
+def _growth(t: np.ndarray, g: np.ndarray, kl: np.ndarray, kappa: float, ed: EDConstants | None,
+            kls: Sequence[Number], cost: np.ndarray, system: NetworkedSystem) -> dict:
+    """Where the kappa lower limit grows as ``||P grad||_F`` shrinks (see the module docstring)."""
+    out: dict[str, Any] = {
+        "formula": "kappa_min(K) = [log(2 sqrt(d) C(K) E(C(K)) C sum_i L_i / sigma_1(Q)) - 2 log ||P_{M^r} grad "
+                   "C(K)||_F] / (-log rho) - 1",
+        "grows_without_bound": None,
+    }
+    n = len(kl)
+    if n == 0:
+        out["statement"] = "no stable iterate"
+        return out
+    if np.isposinf(kl).all():
+        out["statement"] = ("the kappa lower limit is +inf at every iterate (" + (kls[0].note or "") + "): no "
+                            "communication range satisfies condition:kappa low limit anywhere on this run")
+        out["exceeds_kappa_from"] = int(t[0])
+        out["grows_without_bound"] = True
+        return out
+    if ed is None or ed.rho is None or not np.isfinite(kl).any():
+        out["statement"] = "the kappa lower limit is not a real number on this run (ED constants undefined)"
+        return out
+    lr = -math.log(ed.rho)
+    out["slope_per_unit_log_inverse_gradient"] = 2.0 / lr
+    out["slope_note"] = ("d kappa_min / d log(1/||P grad||_F) = 2 / (-log rho) at a fixed C(K); on "
+                         "{C(K) <= C(K(0))} the rest of the logarithm is bounded above (E(.) is increasing), "
+                         "so kappa_min -> +inf as ||P grad||_F -> 0: derived here")
+    out["grows_without_bound"] = True
+    over = np.flatnonzero(~(kappa > kl))          # kappa <= limit (or nan)
+    over = over[np.isfinite(kl[over]) | np.isposinf(kl[over])]
+    out["exceeds_kappa_from"] = int(t[over[0]]) if over.size else None
+    stays = over.size and np.all(~(kappa > kl[over[0]:]))
+    out["exceeds_kappa_to_the_end"] = bool(stays) if over.size else False
+    fin = np.isfinite(kl) & np.isfinite(g) & (g > 0)
+    if fin.sum() >= 2:
+        i0, i1 = np.flatnonzero(fin)[[0, -1]]
+        # the exact change split into its two parts: the gradient and the rest (C(K), E(C(K)))
+        dg = 2.0 * math.log(g[i0] / g[i1]) / lr
+        out["limit_change"] = float(kl[i1] - kl[i0])
+        out["limit_change_from_gradient"] = float(dg)
+        out["limit_change_from_cost"] = float(kl[i1] - kl[i0] - dg)
+        out["gradient_ratio_first_to_last"] = float(g[i0] / g[i1])
+        # extrapolate with the geometric rate of ||P grad||_F over the second half of the run
+        j = np.flatnonzero(fin)
+        j = j[len(j) // 2:]
+        pred = None
+        if len(j) >= 2 and t[j[-1]] > t[j[0]]:
+            slope_g = float(np.polyfit(t[j].astype(float), np.log(g[j]), 1)[0])   # d log g / dt
+            out["gradient_log_rate_per_iterate"] = slope_g
+            if slope_g < 0 and out["exceeds_kappa_from"] is None:
+                per_it = -2.0 * slope_g / lr
+                pred = int(t[j[-1]] + math.ceil((kappa - kl[j[-1]]) / per_it))
+                out["limit_growth_per_iterate"] = per_it
+            out["predicted_exceeds_kappa_at"] = pred
+            out["prediction_note"] = ("extrapolated from the geometric decay of ||P grad||_F over the second half of "
+                                      f"the run, C(K) held fixed; {UNCERTIFIED}")
+    ex = out["exceeds_kappa_from"]
+    lo, hi = float(np.nanmin(kl)), float(np.nanmax(kl))
+    if ex is not None:
+        where = (f"kappa = {kappa:g} <= kappa_min already at K({ex})" + (" and to the last iterate"
+                                                                          if out["exceeds_kappa_to_the_end"] else ""))
+    elif out.get("predicted_exceeds_kappa_at") is not None:
+        where = f"kappa = {kappa:g} stays above it here; extrapolated to be exceeded at t ~ {out['predicted_exceeds_kappa_at']}"
+    else:
+        where = f"kappa = {kappa:g} stays above it on this run"
+    gr = out.get("gradient_ratio_first_to_last")
+    gtxt = f" while ||P grad||_F fell by a factor {gr:.3g}" if gr is not None and gr > 1 else ""
+    out["statement"] = (f"the kappa lower limit grows like 2 log(1/||P grad||_F) / (-log rho) and is unbounded as "
+                        f"the projected gradient vanishes; on this run it ranges over [{lo:.4g}, {hi:.4g}]{gtxt}; "
+                        f"{where}")
+    return out
+
+
+__all__ = ["TRAJECTORY_READINGS", "CONDITIONS", "Failure", "TrajectoryCheck", "check_trajectory"]
