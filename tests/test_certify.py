@@ -451,9 +451,6 @@ def test_spectral_radius_enclosure_contains_mpmath_reference():
 def _report(system, monkeypatch):
     from netlqr_theory import report as R
 
-    hooks = [("netlqr_theory.certify.report:enclose_report", True)] + \
-        [h for h in R.POST_HOOKS if "enclose_report" not in h[0]]
-    monkeypatch.setattr(R, "POST_HOOKS", hooks)
     return R.build_report(system, certify=True, sections=["system", "optimal", "initial"])
 
 

@@ -1,8 +1,9 @@
 """The ``sdp`` section of ``netlqr verify --sdp``.
 
-Options read from ``ctx.options``: ``sdp_route`` (default ``"auto"``),
-``sdp_time_limit`` (default 60 s), ``sdp_memory_mb`` (default: the worker cap
-of :func:`netlqr_theory.sdp.routes.default_memory_limit_mb`).
+The SDP is solved once per verification by :meth:`VerifyContext.sdp_result
+<netlqr_theory.report.VerifyContext.sdp_result>`, with the route and time limit
+of the settings (``sdp_route``, default ``"auto"``; ``sdp_time_limit``, default
+60 s); the decay section checks the same controller.
 """
 from __future__ import annotations
 
@@ -37,16 +38,9 @@ def report_section(ctx) -> dict:
     >>> sec["status"], abs(sec["rel_diff"]) < 1e-8, sec["dual_lower_bound_certified"]
     ('optimal', True, True)
     """
-    from .covariance import sdp_controller
     from .dual import dual_lower_bound
 
-    opts = ctx.options or {}
-    route = opts.get("sdp_route") or "auto"
-    time_limit = float(opts.get("sdp_time_limit") or 60.0)
-    mem = opts.get("sdp_memory_mb")
-    ctx.progress(f"sdp: solving ({route}, {time_limit:g} s budget)")
-    res = sdp_controller(ctx.system, route=route, time_limit=time_limit,
-                         memory_limit_mb=None if mem is None else float(mem))
+    res = ctx.sdp_result()
     opt = ctx.optimal
     out: dict = {
         "route": res.route,

@@ -1,0 +1,328 @@
+"""The typed context of one ``netlqr verify`` run: its settings and the results sections share.
+
+:class:`VerifySettings` holds what the user chose (``kappa``, ``r``, ``eta``,
+``T``, ``epsilon``, the source of the exponential-decay constants, the run
+length and the SDP options), validated once at the boundary with
+:mod:`netlqr_theory.validate`.  :class:`VerifyContext` holds the system, the
+settings and every result that more than one section reads, as named fields:
+the DARE optimum, the evaluation of ``K0``, the Algorithm 1 run, the
+controllers the decay section checks, the SDP solution (solved at most once,
+with the user's route and time limit), the certified evaluations, the summary
+lines and the errors met on the way.  Nothing passes between sections by
+string keys.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any, Callable
+
+import numpy as np
+
+from ..errors import UnstableControllerError
+from ..examples import PAPER_PARAMETERS
+from ..system import NetworkedSystem
+from ..validate import check_choice, check_int, check_real
+
+#: The verdict words of every check.
+VERDICTS = ("holds", "violated", "vacuous", "inconclusive")
+#: Sources of the exponential-decay constants (``--ed-constants``).
+ED_SOURCES = ("auto", "table", "walks", "fitted", "given")
+#: Largest number of Algorithm 1 steps the report's algorithm section runs (``netlqr verify --iterates``).
+MAX_ITERATES = 100_000
+#: Largest kappa, r and T accepted (far beyond any graph this library builds).
+MAX_RANGE = 10**6
+MAX_T = 10**9
+
+#: The message for a K0 that does not stabilize: where to get one that does.
+STABILIZE_HINT = ("find a stabilizing controller in M^r with `netlqr controllers SPEC --save K0.json` "
+                  "or netlqr_theory.stabilizing_controller(system, r)")
+
+
+@dataclass(frozen=True)
+class VerifySettings:
+    """What one verification checks the theorem at.
+
+    Parameters
+    ----------
+    kappa, r : int
+        Communication and control ranges (non-negative integers; default 2, the smallest value of
+        the paper's lists).
+    eta : float
+        Step size (default the paper's 0.001).
+    T : int
+        Number of steps of the theorem (default the paper's 4000).
+    epsilon : float or None
+        Target accuracy of ``result:performance of C(K(T))``; ``None``: ``1e-3 C(K*)``.
+    ed_constants : {"auto", "table", "walks", "fitted", "given"}
+        Source of the exponential-decay constants ``(C, rho)``; ``given`` needs ``ed_C`` and ``ed_rho``
+        (giving them implies ``given``).
+    iterates : int or None
+        Steps of the Algorithm 1 run that the decay and bounds sections check (``None``: 100 for up
+        to 200 agents, else 0).
+    sdp, sdp_route, sdp_time_limit
+        Whether to solve the SDP for the optimal controller, with which route and time limit.
+
+    >>> VerifySettings(kappa=3).kappa, VerifySettings().defaults
+    (3, ('kappa', 'r', 'eta', 'T', 'epsilon', 'ed_constants'))
+    >>> VerifySettings(ed_C=2.0, ed_rho=0.5).ed_constants
+    'given'
+    """
+
+    kappa: int = 2
+    r: int = 2
+    eta: float = PAPER_PARAMETERS["eta"]
+    T: int = PAPER_PARAMETERS["T"]
+    epsilon: float | None = None
+    ed_constants: str = "auto"
+    ed_C: float | None = None
+    ed_rho: float | None = None
+    iterates: int | None = None
+    sdp: bool = False
+    sdp_route: str = "auto"
+    sdp_time_limit: float = 60.0
+
+    def __post_init__(self) -> None:
+        put = object.__setattr__
+        put(self, "kappa", check_int(self.kappa, "kappa", minimum=0, maximum=MAX_RANGE))
+        put(self, "r", check_int(self.r, "r", minimum=0, maximum=MAX_RANGE))
+        put(self, "eta", check_real(self.eta, "eta", positive=True))
+        put(self, "T", check_int(self.T, "T", minimum=1, maximum=MAX_T))
+        if self.epsilon is not None:
+            put(self, "epsilon", check_real(self.epsilon, "epsilon", positive=True))
+        if self.ed_C is not None:
+            put(self, "ed_C", check_real(self.ed_C, "ed_C", positive=True, culprit="--ed-C"))
+        if self.ed_rho is not None:
+            put(self, "ed_rho", check_real(self.ed_rho, "ed_rho", minimum=0.0, maximum=1.0, open_interval=True,
+                                           culprit="--ed-rho"))
+        source = check_choice(self.ed_constants, "ed_constants", ED_SOURCES, culprit="--ed-constants")
+        given = (self.ed_C is not None, self.ed_rho is not None)
+        if any(given) and source == "auto":
+            source = "given"
+        if any(given) and source != "given":
+            raise _input(f"--ed-C/--ed-rho give the constants, but --ed-constants is {source!r}", "--ed-constants")
+        if source == "given" and not all(given):
+            raise _input("--ed-constants given needs both --ed-C and --ed-rho", "--ed-C" if not given[0] else "--ed-rho")
+        put(self, "ed_constants", source)
+        if self.iterates is not None:
+            put(self, "iterates", check_int(self.iterates, "iterates", minimum=0, maximum=MAX_ITERATES,
+                                            culprit="--iterates"))
+        if not isinstance(self.sdp, (bool, np.bool_)):
+            raise _input(f"sdp must be True or False, got {self.sdp!r}", "sdp")
+        put(self, "sdp_time_limit", check_real(self.sdp_time_limit, "sdp_time_limit", positive=True,
+                                               culprit="--sdp-time-limit"))
+
+    @property
+    def defaults(self) -> tuple[str, ...]:
+        """The theorem's settings left at their defaults (the paper's values where the paper has one)."""
+        d = VerifySettings.__dataclass_fields__
+        return tuple(k for k in ("kappa", "r", "eta", "T", "epsilon", "ed_constants")
+                     if getattr(self, k) == d[k].default)
+
+    def is_paper_settings(self, system: NetworkedSystem) -> bool:
+        """True exactly when ``system`` is one of the paper's systems and ``kappa``, ``r``, ``eta``, ``T``
+        are values the paper uses (Section V-A)."""
+        paper = system.meta.get("paper") if isinstance(system.meta, dict) else None
+        if not paper:
+            return False
+        return (self.kappa in paper.get("kappa_values", ()) and self.r in paper.get("r_values", ())
+                and self.eta == paper.get("eta") and self.T == paper.get("T"))
+
+    def to_dict(self, system: NetworkedSystem | None = None) -> dict:
+        """The JSON ``settings`` object (exact values: integers as integers)."""
+        out = {"kappa": self.kappa, "r": self.r, "eta": self.eta, "T": self.T, "epsilon": self.epsilon,
+               "ed_constants": {"source": self.ed_constants, "C": self.ed_C, "rho": self.ed_rho},
+               "iterates": self.iterates, "defaults": list(self.defaults)}
+        if system is not None:
+            out["sigma0"] = system.sigma0
+            out["paper_settings"] = self.is_paper_settings(system)
+        return out
+
+
+def _input(message: str, culprit: str):
+    from ..errors import InputError
+
+    return InputError(message, culprit=culprit)
+
+
+@dataclass(frozen=True)
+class SummaryEntry:
+    """One line of a report's summary: a statement checked, its verdict and why."""
+
+    label: str
+    statement: str
+    verdict: str
+    reason: str
+    section: str = ""
+
+    def __post_init__(self) -> None:
+        if self.verdict not in VERDICTS:
+            raise ValueError(f"verdict must be one of {VERDICTS}, got {self.verdict!r}")
+
+    def to_dict(self) -> dict:
+        return {"label": self.label, "statement": self.statement, "verdict": self.verdict,
+                "reason": self.reason, "section": self.section}
+
+
+@dataclass(frozen=True)
+class RecordedError:
+    """An exception a section met and turned into a label or a verdict: kept, and shown in the report."""
+
+    section: str
+    what: str
+    error: str
+
+    def to_dict(self) -> dict:
+        return {"section": self.section, "what": self.what, "error": self.error}
+
+
+@dataclass(eq=False)
+class VerifyContext:
+    """Shared state of one ``verify`` run (see the module docstring).
+
+    Attributes
+    ----------
+    system : NetworkedSystem
+    settings : VerifySettings
+    certify : bool
+        False with ``--no-certify``: sections skip certification and label their numbers uncertified.
+    progress : callable
+        ``progress(message)`` reports progress.
+    run : AlgorithmRun or None
+        The algorithm section's Algorithm 1 run (every iterate kept), ``None`` if none was made.
+    controllers : dict
+        Extra controllers (name -> K) the decay section checks (the run's last iterate ``K_alg``).
+    summary : list of SummaryEntry
+        Filled by the sections through :meth:`summarize`.
+    errors : list of RecordedError
+        Exceptions turned into labels or verdicts (:meth:`record_error`).
+    """
+
+    system: NetworkedSystem
+    settings: VerifySettings = field(default_factory=VerifySettings)
+    certify: bool = True
+    progress: Callable[[str], None] = field(default=lambda msg: None)
+    run: Any = None
+    controllers: dict = field(default_factory=dict)
+    summary: list = field(default_factory=list)
+    errors: list = field(default_factory=list)
+    section: str = ""
+    _certified: dict = field(default_factory=dict, repr=False)
+    _sdp: Any = field(default=None, repr=False)
+    _sdp_solves: int = field(default=0, repr=False)
+
+    # --------------------------------------------------------------- reporting
+    def summarize(self, label: str, statement: str, verdict: str, reason: str) -> None:
+        """Add one summary line (``verdict`` in holds / violated / vacuous / inconclusive)."""
+        self.summary.append(SummaryEntry(label, statement, verdict, reason, self.section))
+
+    def record_error(self, what: str, exc: BaseException) -> str:
+        """Keep ``exc`` (met while computing ``what``) for the report; returns a one-line description."""
+        text = f"{type(exc).__name__}: {exc}"
+        self.errors.append(RecordedError(self.section, what, text))
+        return text
+
+    @property
+    def paper_settings(self) -> bool:
+        """True when the system is a paper system checked at the paper's settings."""
+        return self.settings.is_paper_settings(self.system)
+
+    # ------------------------------------------- view for sections not yet typed
+    @property
+    def options(self) -> dict:
+        """The settings in the form earlier sections read (``sdp``, ``bounds``: ``{r, kappa}``)."""
+        s = self.settings
+        return {"sdp": s.sdp, "sdp_route": s.sdp_route, "sdp_time_limit": s.sdp_time_limit,
+                "bounds": {"r": s.r, "kappa": s.kappa}}
+
+    @property
+    def cache(self) -> dict:
+        """The shared results in the form earlier sections read: ``controllers`` and, with ``sdp``,
+        ``sdp_result`` (solved once, :meth:`sdp_result`)."""
+        out: dict = {"controllers": self.controllers}
+        if self.settings.sdp:
+            out["sdp_result"] = self.sdp_result()
+        return out
+
+    # ----------------------------------------------------------- shared results
+    @cached_property
+    def optimal(self):
+        """The DARE optimum (:class:`~netlqr_theory.lqr.OptimalController`)."""
+        from ..lqr import optimal_controller
+
+        return optimal_controller(self.system)
+
+    @cached_property
+    def initial(self):
+        """:class:`~netlqr_theory.lqr.Evaluation` of ``K0``, or ``None`` if ``K0`` does not stabilize."""
+        from ..lqr import evaluate
+
+        try:
+            return evaluate(self.system, self.system.K0)
+        except UnstableControllerError:
+            return None
+
+    @cached_property
+    def initial_spectral_radius(self) -> float:
+        from ..lqr import closed_loop, spectral_radius
+
+        if not np.any(self.system.K0):                # A - B 0 = A
+            return open_loop_rho(self.system)
+        return spectral_radius(closed_loop(self.system, self.system.K0))
+
+    def certified_evaluation(self, name: str, K: np.ndarray):
+        """``certify.certified_evaluation(system, K)``, computed once per controller name and shared by
+        the sections; ``None`` when certification failed, with the error recorded (:attr:`errors`)."""
+        if name not in self._certified:
+            from ..certify import certified_evaluation
+            from ..errors import NetlqrError
+
+            ev = None                # reuse a floating evaluation the context already holds
+            if "optimal" in self.__dict__ and np.array_equal(K, self.optimal.K):
+                ev = self.optimal.evaluation
+            elif "initial" in self.__dict__ and self.initial is not None and np.array_equal(K, self.system.K0):
+                ev = self.initial
+            try:
+                self._certified[name] = certified_evaluation(self.system, K, evaluation=ev)
+            except (NetlqrError, ArithmeticError, np.linalg.LinAlgError) as exc:
+                self.record_error(f"certified evaluation of {name}", exc)
+                self._certified[name] = None
+        return self._certified[name]
+
+    @cached_property
+    def _optimal_bracket(self):
+        from ..certify.bracket import optimal_cost_bracket
+
+        opt = self.optimal
+        return optimal_cost_bracket(self.system, opt, certified=self.certified_evaluation("K_star", opt.K))
+
+    def optimal_bracket(self):
+        """``certify.optimal_cost_bracket`` of the optimum, computed once."""
+        return self._optimal_bracket
+
+    def sdp_result(self):
+        """The SDP-derived optimal controller (:func:`netlqr_theory.sdp.sdp_controller`) with the user's
+        route and time limit, solved at most once per run (the sdp and decay sections share it)."""
+        if self._sdp is None:
+            from ..sdp import sdp_controller
+
+            s = self.settings
+            self.progress(f"sdp: solving ({s.sdp_route}, {s.sdp_time_limit:g} s budget)")
+            self._sdp_solves += 1
+            self._sdp = sdp_controller(self.system, route=s.sdp_route, time_limit=s.sdp_time_limit)
+        return self._sdp
+
+
+def open_loop_rho(system: NetworkedSystem) -> float:
+    """``rho(A)`` in floating point, from the eigen-decomposition of a symmetric ``A`` that the
+    evaluations and the DARE share (computed once per system), else ``lqr.spectral_radius``."""
+    from ..lqr import open_loop_spectral_radius
+
+    return open_loop_spectral_radius(system)
+
+
+def finite_or_none(x: float) -> float | None:
+    """``float(x)`` if finite, else ``None`` (JSON has no infinities)."""
+    x = float(x)
+    return x if math.isfinite(x) else None
