@@ -42,6 +42,11 @@ class UnstableControllerError(AssumptionError):
     """A controller K with rho(A - B K) >= 1 where a stabilizing one is needed."""
 
 
+class NoStabilizingControllerError(AssumptionError):
+    """No controller in ``M^r`` was proven to stabilize; ``tried`` lists the candidates, ``fixed_modes``
+    eigenvalues of ``A`` that none of them moved (:func:`netlqr_theory.stabilize.stabilizing_controller`)."""
+
+
 class SolverError(NetlqrError, RuntimeError):
     """A matrix-equation or convex solver failed, or returned an inaccurate answer."""
 
@@ -55,6 +60,7 @@ __all__ = [
     "InputError",
     "AssumptionError",
     "UnstableControllerError",
+    "NoStabilizingControllerError",
     "SolverError",
     "NotCertifiedError",
 ]

@@ -10,7 +10,8 @@ JSON layout (schema: ``docs/spec/netlqr-system-1.schema.json``)::
      "Psi": [[...]]  or  "Phi": [[...]],                 # exactly one
      "sigma0": 0.0,                                      # optional, default 0
      "local_costs": {"Q": [Q_1, ...], "R": [R_1, ...]},   # optional
-     "K0": [[...]]}                                      # optional, default 0
+     "K0": [[...]],                                      # optional, default 0
+     "provenance": {...}}                                # optional, how the file was made (kept in meta)
 
 The ``.npz`` variant stores the same names as arrays (``graph_nodes``,
 ``graph_edges`` of shape ``(E, 2)``, ``local_Q`` and ``local_R`` of shape
@@ -55,7 +56,7 @@ from .system import NetworkedSystem
 
 FORMAT = "netlqr-system/1"
 KNOWN_KEYS = {"format", "name", "description", "graph", "state_dims", "input_dims", "A", "B", "Q", "R",
-              "Psi", "Phi", "sigma0", "local_costs", "K0"}
+              "Psi", "Phi", "sigma0", "local_costs", "K0", "provenance"}
 REQUIRED = ("format", "graph", "A", "B", "Q", "R")
 
 #: Largest spec file read (bytes): 1 GiB, enough for a dense JSON system with
@@ -121,6 +122,9 @@ def system_from_dict(data: Any, *, source: str = "spec") -> NetworkedSystem:
     for key in ("name", "description"):
         if key in data and not isinstance(data[key], str):
             raise InputError(f"{source}: {key} must be a string, got {_json_type(data[key])}", culprit=key)
+    if "provenance" in data and not isinstance(data["provenance"], dict):
+        raise InputError(f"{source}: provenance must be an object, got {_json_type(data['provenance'])}",
+                         culprit="provenance")
     sigma0 = data.get("sigma0", 0.0)
     if isinstance(sigma0, bool) or not isinstance(sigma0, (int, float)):
         raise InputError(f"{source}: sigma0 must be a number, got {sigma0!r:.40}", culprit="sigma0")
@@ -128,7 +132,8 @@ def system_from_dict(data: Any, *, source: str = "spec") -> NetworkedSystem:
         graph, data["A"], data["B"], data["Q"], data["R"], Psi=data.get("Psi"), Phi=data.get("Phi"),
         sigma0=sigma0, state_dims=data.get("state_dims"), input_dims=data.get("input_dims"),
         local_costs=local_costs, K0=data.get("K0"), name=data.get("name"),
-        meta={"source": source, "description": data.get("description")})
+        meta={"source": source, "description": data.get("description"),
+              **({"provenance": data["provenance"]} if "provenance" in data else {})})
 
 
 def _json_type(v: Any) -> str:
