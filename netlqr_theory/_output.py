@@ -1,8 +1,14 @@
-"""Checks of output paths shared by the figure writers (walk figure, gap figure)."""
+"""Checks of output paths shared by the figure writers (walk figure, gap figure, ``netlqr reproduce``).
+
+:func:`check_figure_prefix` refuses a prefix that names no file; :func:`check_overwrite`
+refuses to overwrite a file that git tracks (the committed figures in docs/figures) unless
+``force`` is given, so a command run from the repository root never replaces them by accident.
+"""
 from __future__ import annotations
 
 import os
-from typing import Any
+import subprocess
+from typing import Any, Iterable
 
 from .errors import InputError
 
@@ -28,4 +34,35 @@ def check_figure_prefix(prefix: Any, name: str = "prefix") -> str:
     return prefix
 
 
-__all__ = ["check_figure_prefix"]
+def tracked_by_git(path: str | os.PathLike) -> bool:
+    """Whether ``path`` is a file tracked by a git repository (False without git or outside one)."""
+    path = os.path.abspath(path)
+    d, base = os.path.split(path)
+    if not os.path.isdir(d):
+        return False
+    try:
+        res = subprocess.run(["git", "-C", d, "ls-files", "--error-unmatch", "--", base], stdin=subprocess.DEVNULL,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=30, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return False
+    return res.returncode == 0
+
+
+def check_overwrite(paths: Iterable[str | os.PathLike], *, force: bool = False, name: str = "--out") -> list[str]:
+    """Refuse to overwrite an existing file that git tracks, unless ``force``; returns the paths.
+
+    Raises
+    ------
+    InputError
+        Naming the first tracked file, ``name`` (the option that chose it) and ``--force``.
+    """
+    paths = [os.fspath(p) for p in paths]
+    if not force:
+        for p in paths:
+            if os.path.isfile(p) and tracked_by_git(p):
+                raise InputError(f"{name}: {p} is a file tracked by git (a committed result); choose another "
+                                 f"{name}, or pass --force to overwrite it", culprit=name)
+    return paths
+
+
+__all__ = ["check_figure_prefix", "check_overwrite", "tracked_by_git"]

@@ -22,8 +22,20 @@ and with the measured SED rates of ``K*`` and of ``grad C(K(0))``
 (:func:`netlqr_theory.sed.controller_sed` profiles, fitted over the distances whose
 block norms are above roundoff, :data:`RESOLVED`).
 
+Any system can be drawn: a graph of :data:`GRAPHS` is the paper's system on it
+(:func:`~netlqr_theory.examples.paper_system`, sizes by ``sizes``), and every
+other name is a sweep system string: ``example:KIND[:N]`` or a spec file
+(JSON or NPZ, :mod:`netlqr_theory.spec`; its own ``K0``, ``sigma0`` and
+graph, which must be connected).  Graphs outside the paper's families have
+no row of ``tab:theoretical_bound``: their fit reports no table ``rho``.
+
 Runs go through :mod:`netlqr_theory.sweep` (parallel, optionally resumable
-with a database).
+with a database).  Every written file carries :func:`figure_provenance`: the
+CSV files a leading ``# provenance: {...}`` line, the PNG a ``provenance``
+text chunk and the PDF its ``Subject`` (both the same JSON).  The default
+prefix is ``netlqr_gap`` in the working directory; an existing file tracked
+by git (the committed ``docs/figures/gap_figure.*``) is not overwritten
+without ``force`` (:func:`netlqr_theory._output.check_overwrite`).
 
 Examples
 --------
@@ -43,7 +55,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ._output import check_figure_prefix
+from ._output import check_figure_prefix, check_overwrite
 from .errors import InputError
 
 GRAPHS = ("line", "cycle", "tree", "grid")
@@ -56,13 +68,74 @@ ROW_FIELDS = ("graph", "sweep", "kappa", "r", "rel_gap", "final_cost", "optimal_
 FIT_FIELDS = ("graph", "sweep", "rate", "points", "r_squared", "first_rate", "excess_rates", "theory_rho",
               "theory_source",
               "sed_rate_K_star", "sed_rate_grad_C0", "exponent", "floor_gap")
+#: Default output prefix (in the working directory; never a committed figure).
+DEFAULT_PREFIX = "netlqr_gap"
+#: Suffixes of the files :func:`make_figure` writes after ``PREFIX``.
+SUFFIXES = (".png", ".pdf", ".csv", "_fits.csv")
 #: Points within this factor of the untruncated run's gap are at the finite-T floor and not fitted.
 FLOOR_FACTOR = 10.0
 
 
 def _system_name(graph: str, sizes: dict | None) -> str:
-    n = (sizes or {}).get(graph)
-    return f"example:{graph}" if n is None else f"example:{graph}:{int(n)}"
+    """The sweep system string of a figure graph: a paper family (sized by ``sizes``), else the
+    name itself (``example:KIND[:N]`` or a spec file, see :func:`netlqr_theory.sweep.load_run_system`)."""
+    if graph in GRAPHS:
+        n = (sizes or {}).get(graph)
+        return f"example:{graph}" if n is None else f"example:{graph}:{int(n)}"
+    return graph if graph.startswith("example:") else os.path.abspath(graph)
+
+
+def _check_graph(graph: Any, sizes: dict | None, options: dict) -> None:
+    """Refuse a figure graph that names no system, or whose graph has no diameter (disconnected)."""
+    from . import sweep as sw
+
+    if not isinstance(graph, str) or not graph.strip():
+        raise InputError(f"a figure graph must be a name ({', '.join(GRAPHS)}), example:KIND[:N] or a spec file, "
+                         f"got {graph!r}", culprit="--graphs")
+    if graph not in GRAPHS and not graph.startswith("example:") and not os.path.exists(graph):
+        raise InputError(f"unknown graph {graph!r}: choose from {', '.join(GRAPHS)}, example:KIND[:N] or a spec "
+                         f"file (JSON or NPZ; no such file)", culprit="--graphs")
+    if sizes and graph in sizes and graph not in GRAPHS:
+        raise InputError(f"a size applies to the paper's graphs ({', '.join(GRAPHS)}), not to {graph!r}",
+                         culprit="--size")
+    try:
+        system = sw.load_run_system(_system_name(graph, sizes), options)
+    except InputError as exc:
+        raise InputError(f"--graphs {graph}: {exc.message}", culprit="--graphs") from None
+    if not math.isfinite(system.graph.diameter):
+        raise InputError(f"--graphs {graph}: the graph is disconnected (no diameter); the figure's ranges run up "
+                         f"to the diameter, so it needs a connected graph", culprit="--graphs")
+
+
+def figure_provenance(graphs: Sequence[str], sizes: dict | None = None, options: dict | None = None, *,
+                      command: str | None = None) -> dict:
+    """:func:`netlqr_theory.provenance.provenance` of a figure over ``graphs``.
+
+    ``systems`` lists each graph with the SHA-256 of what it ran: the bytes of a spec file (as
+    ``sha256sum``), else the canonical system (:func:`~netlqr_theory.provenance.system_sha256`).
+    ``spec_sha256`` is that hash when the figure has one system, else the SHA-256 of the
+    ``systems`` list's canonical JSON.
+    """
+    import hashlib
+    import json
+
+    from . import sweep as sw
+    from .provenance import file_sha256, provenance, system_sha256
+
+    systems = []
+    for g in graphs:
+        name = _system_name(g, sizes)
+        if name.startswith("example:"):
+            systems.append({"graph": g, "system": name,
+                            "spec_sha256": system_sha256(sw.load_run_system(name, options or {}))})
+        else:
+            systems.append({"graph": g, "system": name, "spec_sha256": file_sha256(name)})
+    rec = provenance(command=command)
+    rec["spec_sha256"] = (systems[0]["spec_sha256"] if len(systems) == 1 else
+                          hashlib.sha256(json.dumps(systems, sort_keys=True, separators=(",", ":"))
+                                         .encode()).hexdigest())
+    rec["systems"] = systems
+    return rec
 
 
 def _configs(graphs, sweeps, values, T, eta, estimator, sizes, options):
@@ -108,7 +181,9 @@ def gap_rows(*, graphs: Sequence[str] = GRAPHS, sweeps: Sequence[str] = SWEEPS, 
 
     Parameters
     ----------
-    graphs : subset of ``("line", "cycle", "tree", "grid")``
+    graphs : names
+        Paper graphs (``"line"``, ``"cycle"``, ``"tree"``, ``"grid"``), ``example:KIND[:N]`` strings
+        or spec files (a connected graph each); a row's ``graph`` is the name as given.
     sweeps : subset of ``("kappa", "r")``
     values : ints
         The ``kappa`` and ``r`` values (default ``2, 3, 5, 10, 20``);
@@ -135,9 +210,9 @@ def gap_rows(*, graphs: Sequence[str] = GRAPHS, sweeps: Sequence[str] = SWEEPS, 
     """
     from . import sweep as sw
 
+    options = dict(options or {})
     for g in graphs:
-        if g not in GRAPHS:
-            raise InputError(f"unknown graph {g!r}: choose from {', '.join(GRAPHS)}", culprit="--graphs")
+        _check_graph(g, sizes, options)
     for s in sweeps:
         if s not in SWEEPS:
             raise InputError(f"unknown sweep {s!r}: choose kappa or r", culprit="--sweep")
@@ -147,7 +222,6 @@ def gap_rows(*, graphs: Sequence[str] = GRAPHS, sweeps: Sequence[str] = SWEEPS, 
     for v in list(values) + list(kappas or []) + list(rs or []):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
             raise InputError(f"kappa and r values must be non-negative integers, got {v!r}", culprit="values")
-    options = dict(options or {})
     items = []
     for s in sweeps:
         vals = (kappas if s == "kappa" else rs) or values
@@ -285,15 +359,22 @@ def fit_decay(rows: Sequence[dict], *, sizes: dict | None = None, options: dict 
         out.append({"graph": g, "sweep": s, "rate": rate, "points": len(pts), "r_squared": r2, "first_rate": first,
                     "excess_rates": "; ".join(steps),
                     "floor_gap": floor, "theory_rho": rho,
-                    "theory_source": "tab:theoretical_bound (walk table) rho of the family",
+                    "theory_source": ("tab:theoretical_bound (walk table) rho of the family" if rho is not None
+                                      else "none: the graph is not a family of tab:theoretical_bound"),
                     "sed_rate_K_star": sk, "sed_rate_grad_C0": sg,
                     "exponent": "kappa+1" if s == "kappa" else "r"})
     return out
 
 
-def write_csv(rows: Sequence[dict], path: str, fields: Sequence[str] = ROW_FIELDS) -> str:
-    """Write rows (the figure's data) as CSV; returns the path."""
+def write_csv(rows: Sequence[dict], path: str, fields: Sequence[str] = ROW_FIELDS, *,
+              provenance: dict | None = None) -> str:
+    """Write rows (the figure's data) as CSV, after a ``# provenance: {json}`` line when
+    ``provenance`` is given (skip it with ``comment="#"`` in pandas); returns the path."""
+    import json
+
     with open(path, "w", newline="") as fh:
+        if provenance is not None:
+            fh.write("# provenance: " + json.dumps(provenance, sort_keys=True) + "\n")
         w = csv.DictWriter(fh, fieldnames=list(fields), lineterminator="\n", extrasaction="ignore")
         w.writeheader()
         for r in rows:
@@ -301,13 +382,17 @@ def write_csv(rows: Sequence[dict], path: str, fields: Sequence[str] = ROW_FIELD
     return path
 
 
-def plot(rows: Sequence[dict], fits: Sequence[dict], prefix: str, *, command: str | None = None) -> list[str]:
+def plot(rows: Sequence[dict], fits: Sequence[dict], prefix: str, *, command: str | None = None,
+         provenance: dict | None = None, force: bool = False) -> list[str]:
     """Semilog plots (PNG and PDF) of both panels; returns the written paths.
+
+    ``provenance`` goes into the PNG's ``provenance`` text chunk and the PDF's ``Subject``.
 
     Raises
     ------
     InputError
-        If ``prefix`` names no file or its directory does not exist (:func:`check_figure_prefix`).
+        If ``prefix`` names no file or its directory does not exist (:func:`check_figure_prefix`),
+        or a file it would overwrite is tracked by git and ``force`` is false.
     """
     import matplotlib
 
@@ -315,13 +400,20 @@ def plot(rows: Sequence[dict], fits: Sequence[dict], prefix: str, *, command: st
     import matplotlib.pyplot as plt
 
     check_figure_prefix(prefix, "--out")
+    check_overwrite([f"{prefix}.png", f"{prefix}.pdf"], force=force)
     sweeps = [s for s in SWEEPS if any(r["sweep"] == s for r in rows)]
     fig, axes = plt.subplots(1, len(sweeps), figsize=(5.6 * len(sweeps), 4.4), squeeze=False)
     colors = {"line": "tab:blue", "cycle": "tab:orange", "tree": "tab:green", "grid": "tab:red"}
     markers = {"line": "o", "cycle": "s", "tree": "^", "grid": "D"}
+    names = list(dict.fromkeys(r["graph"] for r in rows))
+    others = [g for g in names if g not in colors]
+    cycle = ["tab:purple", "tab:brown", "tab:pink", "tab:gray", "tab:olive", "tab:cyan"]
+    for k, g in enumerate(others):
+        colors[g] = cycle[k % len(cycle)]
+        markers[g] = "PXv<>ph"[k % 7]
     fitmap = {(f["graph"], f["sweep"]): f for f in fits}
     for ax, s in zip(axes[0], sweeps):
-        for g in GRAPHS:
+        for g in names:
             pts = [r for r in rows if r["graph"] == g and r["sweep"] == s and r["rel_gap"] is not None
                    and r["rel_gap"] > 0]
             if not pts:
@@ -361,32 +453,44 @@ def plot(rows: Sequence[dict], fits: Sequence[dict], prefix: str, *, command: st
         fig.text(0.01, 0.005, command, fontsize=6, color="0.4", family="monospace")
     fig.tight_layout(rect=(0, 0.03, 1, 0.95))
     paths = []
+    import json
+
+    text = json.dumps(provenance, sort_keys=True) if provenance is not None else None
     for ext in ("png", "pdf"):
         p = f"{prefix}.{ext}"
-        fig.savefig(p, dpi=150)
+        meta = None if text is None else ({"provenance": text} if ext == "png" else {"Subject": text})
+        fig.savefig(p, dpi=150, metadata=meta)
         paths.append(p)
     plt.close(fig)
     return paths
 
 
-def make_figure(prefix: str | None = "docs/figures/gap_figure", *, command: str | None = None, with_sed: bool = True,
-                **kwargs: Any) -> dict:
+def make_figure(prefix: str | None = DEFAULT_PREFIX, *, command: str | None = None, with_sed: bool = True,
+                force: bool = False, **kwargs: Any) -> dict:
     """Rows, fits and (when ``prefix`` is given) ``PREFIX.png``, ``PREFIX.pdf``, ``PREFIX.csv`` and
-    ``PREFIX_fits.csv``.  Keyword arguments go to :func:`gap_rows`.
+    ``PREFIX_fits.csv``, each with the figure's provenance.  Keyword arguments go to :func:`gap_rows`.
+
+    ``prefix`` defaults to ``netlqr_gap`` in the working directory.  A file that git tracks is
+    not overwritten unless ``force`` (checked before any run).
 
     Returns
     -------
-    dict with ``rows``, ``fits`` and ``files``.
+    dict with ``rows``, ``fits``, ``files`` and ``provenance``.
     """
+    if prefix:
+        check_figure_prefix(prefix, "--out")
+        check_overwrite([f"{prefix}{s}" for s in SUFFIXES], force=force)
     rows = gap_rows(**kwargs)
     fits = fit_decay(rows, sizes=kwargs.get("sizes"), options=kwargs.get("options"), with_sed=with_sed)
+    prov = figure_provenance(kwargs.get("graphs", GRAPHS), kwargs.get("sizes"), kwargs.get("options"),
+                             command=command)
     files: list[str] = []
     if prefix:
-        files = plot(rows, fits, prefix, command=command)
-        files.append(write_csv(rows, f"{prefix}.csv"))
-        files.append(write_csv(fits, f"{prefix}_fits.csv", FIT_FIELDS))
-    return {"rows": rows, "fits": fits, "files": files}
+        files = plot(rows, fits, prefix, command=prov["command"], provenance=prov, force=force)
+        files.append(write_csv(rows, f"{prefix}.csv", provenance=prov))
+        files.append(write_csv(fits, f"{prefix}_fits.csv", FIT_FIELDS, provenance=prov))
+    return {"rows": rows, "fits": fits, "files": files, "provenance": prov}
 
 
-__all__ = ["GRAPHS", "SWEEPS", "VALUES", "ROW_FIELDS", "FIT_FIELDS", "gap_rows", "fit_decay", "plot", "write_csv",
-           "make_figure"]
+__all__ = ["GRAPHS", "SWEEPS", "VALUES", "ROW_FIELDS", "FIT_FIELDS", "DEFAULT_PREFIX", "SUFFIXES", "gap_rows",
+           "fit_decay", "plot", "write_csv", "make_figure", "figure_provenance"]

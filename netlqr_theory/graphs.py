@@ -9,8 +9,8 @@ and the expanded graph ``G(r)`` (Appendix A of the paper: ``i ~ j`` in ``G(r)``
 iff ``1 <= dist(i, j) <= r``).
 
 The paper's graph families are built by :func:`line`, :func:`cycle`,
-:func:`tree` and :func:`grid`; any networkx graph is accepted by
-:meth:`NetworkGraph.from_networkx`.
+:func:`tree` and :func:`grid`; any undirected networkx graph is accepted by
+:meth:`NetworkGraph.from_networkx` (a directed one is refused, naming ``to_undirected()``).
 
 Examples
 --------
@@ -91,7 +91,24 @@ class NetworkGraph:
     # ------------------------------------------------------------------ basics
     @classmethod
     def from_networkx(cls, G: Any, *, family: str | None = None, params: dict | None = None) -> "NetworkGraph":
-        """Build from any networkx graph; nodes are numbered in ``list(G.nodes)`` order."""
+        """Build from an undirected networkx graph; nodes are numbered in ``list(G.nodes)`` order.
+
+        Parallel edges of a multigraph are one edge and self loops are dropped (a node is always in
+        its own neighbourhood, ``dist(i, i) = 0``).
+
+        Raises
+        ------
+        InputError
+            For a directed graph (``DiGraph``, ``MultiDiGraph``): the paper's communication graph is
+            undirected, and a direction has no meaning here.  Convert it yourself, saying what the
+            direction meant: ``G.to_undirected()`` keeps an edge when either direction is present,
+            ``G.to_undirected(reciprocal=True)`` only when both are.
+        """
+        directed = getattr(G, "is_directed", None)
+        if callable(directed) and directed():
+            raise InputError(f"a directed graph ({type(G).__name__}) is not accepted: the paper's graph is "
+                             "undirected; pass G.to_undirected() (an edge if either direction exists) or "
+                             "G.to_undirected(reciprocal=True) (only if both do)", culprit="graph")
         nodes = list(G.nodes)
         index = {v: k for k, v in enumerate(nodes)}
         edges = [(index[u], index[v]) for u, v in G.edges if u != v]

@@ -600,7 +600,8 @@ def run_sweep(configs: Sequence[RunConfig], *, database: str | os.PathLike, jobs
     scheduler : str or distributed.Client, optional
         Dask scheduler address (``"tcp://host:8786"``) or a connected client.
     progress : bool
-        tqdm progress bars on stderr.
+        Progress on stderr: tqdm bars when stderr is a terminal, else (a file or a pipe) a plain
+        line per :data:`PLAIN_PROGRESS_INTERVAL` seconds, without carriage returns or escape codes.
     on_row : callable, optional
         Called with each new row after it is committed.
 
@@ -655,17 +656,64 @@ def run_sweep(configs: Sequence[RunConfig], *, database: str | os.PathLike, jobs
     return SweepResult(str(database), len(set(order)), ran, skipped, rows, time.perf_counter() - t0)
 
 
+#: Seconds between two progress lines when standard error is not a terminal.
+PLAIN_PROGRESS_INTERVAL = 30.0
+
+
+def _stderr_is_terminal() -> bool:
+    import sys
+
+    try:
+        return bool(sys.stderr.isatty())
+    except (AttributeError, ValueError):
+        return False
+
+
+class _PlainProgress:
+    """Progress for a standard error that is not a terminal (a file, a pipe): whole lines, no
+    carriage returns or escape codes; the first finished run, then at most one line every
+    :data:`PLAIN_PROGRESS_INTERVAL` seconds, and the last."""
+
+    def __init__(self, total: int, initial: int) -> None:
+        import sys
+
+        self.total, self.n, self.post = total, initial, ""
+        self.t0 = self.last = time.perf_counter()
+        self.printed_first = False
+        sys.stderr.write(f"sweep: {total} runs, {initial} already recorded\n")
+        sys.stderr.flush()
+
+    def set_postfix_str(self, text: str, refresh: bool = False) -> None:
+        self.post = text
+
+    def update(self, k: int = 1) -> None:
+        import sys
+
+        self.n += k
+        now = time.perf_counter()
+        if not self.printed_first or now - self.last >= PLAIN_PROGRESS_INTERVAL or self.n >= self.total:
+            self.printed_first, self.last = True, now
+            sys.stderr.write(f"sweep: {self.n}/{self.total} runs ({now - self.t0:.0f} s) {self.post}\n")
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        pass
+
+
 def _bar(total: int, initial: int, enabled: bool):
+    """The sweep's progress: a tqdm bar on a terminal, plain occasional lines otherwise."""
     if not enabled:
         return None
+    if not _stderr_is_terminal():
+        return _PlainProgress(total, initial)
     from tqdm import tqdm
 
     return tqdm(total=total, initial=initial, desc="sweep", unit="run", dynamic_ncols=True)
 
 
 def _execute_with_bar(payload: dict, enabled: bool) -> dict:
-    """:func:`execute` with an inner per-step progress bar (in-process runs only)."""
-    if not enabled:
+    """:func:`execute` with an inner per-step progress bar (in-process runs on a terminal only)."""
+    if not enabled or not _stderr_is_terminal():
         return execute(payload)
     from tqdm import tqdm
 
@@ -768,8 +816,34 @@ def _plain(v: Any) -> Any:
     return v
 
 
-def export(database: str | os.PathLike, fmt: str = "csv", *, rows: Iterable[dict] | None = None) -> str:
-    """The database's rows as CSV or JSON text (``{"database": ..., "rows": [...]}``).
+def export_provenance(rows: Sequence[dict], *, command: str | None = None) -> dict:
+    """:func:`netlqr_theory.provenance.provenance` of an export of ``rows``.
+
+    ``systems`` lists each system string with the canonical-content SHA-256 its runs were keyed on
+    (``system_sha256``; ``None`` for rows of key format 1).  ``spec_sha256`` is that hash when the
+    rows have one system, else the SHA-256 of the ``systems`` list's canonical JSON (``None``
+    without rows).  A spec file's *current* bytes are not hashed: the file may have changed since.
+    """
+    from .provenance import provenance
+
+    systems = sorted({(r.get("system"), r.get("system_sha256")) for r in rows}, key=lambda x: (str(x[0]), str(x[1])))
+    listed = [{"system": a, "system_sha256": b} for a, b in systems]
+    rec = provenance(command=command)
+    if len(listed) == 1:
+        rec["spec_sha256"] = listed[0]["system_sha256"]
+    elif listed:
+        rec["spec_sha256"] = hashlib.sha256(json.dumps(listed, sort_keys=True, separators=(",", ":"))
+                                            .encode()).hexdigest()
+    rec["systems"] = listed
+    return rec
+
+
+def export(database: str | os.PathLike, fmt: str = "csv", *, rows: Iterable[dict] | None = None,
+           command: str | None = None) -> str:
+    """The database's rows as CSV or JSON text, with their provenance (:func:`export_provenance`).
+
+    JSON: ``{"database": ..., "provenance": {...}, "rows": [...]}``.  CSV: a first line
+    ``# provenance: {json}`` (``comment="#"`` in pandas), then the header and the rows.
 
     Raises
     ------
@@ -779,10 +853,12 @@ def export(database: str | os.PathLike, fmt: str = "csv", *, rows: Iterable[dict
     if fmt not in ("csv", "json"):
         raise InputError(f"export format must be csv or json, got {fmt!r}", culprit="--export")
     rows = list(rows) if rows is not None else read_rows(database)
+    prov = export_provenance(rows, command=command)
     if fmt == "json":
-        return json.dumps({"database": str(database), "rows": [{k: _plain(v) for k, v in r.items()} for r in rows]},
-                          indent=2)
+        return json.dumps({"database": str(database), "provenance": prov,
+                           "rows": [{k: _plain(v) for k, v in r.items()} for r in rows]}, indent=2)
     out = io.StringIO()
+    out.write("# provenance: " + json.dumps(prov, sort_keys=True) + "\n")
     w = csv.DictWriter(out, fieldnames=list(EXPORT_COLUMNS), lineterminator="\n")
     w.writeheader()
     for r in rows:
@@ -792,4 +868,4 @@ def export(database: str | os.PathLike, fmt: str = "csv", *, rows: Iterable[dict
 
 __all__ = ["RunConfig", "KEY_FORMAT", "SweepConfig", "expand", "load_config", "load_run_system",
            "run_system_sha256", "execute", "run_sweep", "SweepResult",
-           "read_rows", "load_traces", "export", "COLUMNS", "EXPORT_COLUMNS"]
+           "read_rows", "load_traces", "export", "export_provenance", "COLUMNS", "EXPORT_COLUMNS"]

@@ -129,11 +129,21 @@ def test_export_csv_and_json(tmp_path):
     db = tmp_path / "e.sqlite"
     cfg = {"systems": ["example:line:5"], "kappa": [1, "inf"], "r": ["inf"], "eta": [0.001], "T": 10}
     sweep.run_sweep(sweep.expand(cfg), database=db, progress=False)
-    rows = list(csv.DictReader(io.StringIO(sweep.export(db, "csv"))))
+    text = sweep.export(db, "csv")
+    first, _, body = text.partition("\n")
+    prov = json.loads(first.removeprefix("# provenance: "))
+    rows = list(csv.DictReader(io.StringIO(body)))
     assert len(rows) == 2 and set(rows[0]) == set(sweep.EXPORT_COLUMNS)
     assert {r["kappa"] for r in rows} == {"1.0", "4.0"}
     data = json.loads(sweep.export(db, "json"))
     assert len(data["rows"]) == 2 and {r["r"] for r in data["rows"]} == {4.0}
+    # provenance: the canonical content hash of the one system both runs used
+    from netlqr_theory.examples import paper_system
+    from netlqr_theory.provenance import system_sha256
+
+    h = system_sha256(paper_system("line", n=5))
+    assert prov["spec_sha256"] == data["provenance"]["spec_sha256"] == h == rows[0]["system_sha256"]
+    assert set(prov) >= {"command", "version", "spec_sha256", "created"}
     with pytest.raises(InputError, match="format"):
         sweep.export(db, "xml")
 
@@ -274,6 +284,7 @@ def test_figure_cli_writes_plots_and_json(tmp_path, capsys):
     for ext in (".png", ".pdf", ".csv", "_fits.csv"):
         assert Path(f"{prefix}{ext}").stat().st_size > 0
     with open(f"{prefix}.csv") as fh:
+        assert fh.readline().startswith("# provenance: {")
         assert len(list(csv.DictReader(fh))) == 4
     assert main(["figure", "gap", "--graphs", "moebius", "--no-plot", "--no-progress"]) == 2
     assert "moebius" in capsys.readouterr().err

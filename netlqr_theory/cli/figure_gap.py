@@ -1,4 +1,9 @@
-"""``netlqr figure gap [--sweep kappa|r] [--graphs ...] [--T ...] [--eta ...] [--format json|csv|text]``."""
+"""``netlqr figure gap [--sweep kappa|r] [--graphs ...] [--T ...] [--eta ...] [--out PREFIX] [--force] [--format json|csv|text]``.
+
+``--graphs`` takes the paper's graphs, ``example:KIND[:N]`` strings and spec files (JSON or NPZ).
+The files go to ``--out PREFIX`` (default ``netlqr_gap`` in the working directory); an existing
+file that git tracks (the committed docs/figures/gap_figure.*) is refused unless ``--force``.
+"""
 from __future__ import annotations
 
 import argparse
@@ -8,7 +13,9 @@ from ._common import parse_int_list, print_json
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sweep", choices=("kappa", "r", "both"), default="both", help="which panel (default both)")
-    p.add_argument("--graphs", default="line,cycle,tree,grid", help="comma-separated paper graphs")
+    p.add_argument("--graphs", default="line,cycle,tree,grid",
+                   help="comma-separated: paper graphs (line, cycle, tree, grid), example:KIND[:N] or spec files "
+                        "(JSON/NPZ, a connected graph each); default line,cycle,tree,grid")
     p.add_argument("--T", type=int, default=4000, help="steps (default 4000)")
     p.add_argument("--eta", type=float, default=0.001, help="step size (default 0.001)")
     p.add_argument("--values", default="2,3,5,10,20", help="kappa and r values (default 2,3,5,10,20)")
@@ -20,8 +27,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--jobs", type=int, default=None, help="worker processes (default: the number of cores)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster")
     p.add_argument("--database", metavar="DB", help="keep the runs in DB (resumable)")
-    p.add_argument("--out", default="docs/figures/gap_figure", metavar="PREFIX",
-                   help="writes PREFIX.png, PREFIX.pdf, PREFIX.csv, PREFIX_fits.csv (default docs/figures/gap_figure)")
+    p.add_argument("--out", default="netlqr_gap", metavar="PREFIX",
+                   help="writes PREFIX.png, PREFIX.pdf, PREFIX.csv, PREFIX_fits.csv, each with its provenance "
+                        "(default netlqr_gap in the working directory)")
+    p.add_argument("--force", action="store_true",
+                   help="overwrite output files that git tracks (for example docs/figures/gap_figure.*)")
     p.add_argument("--no-plot", action="store_true", help="compute and print only")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--format", choices=("text", "json", "csv"), default="text")
@@ -29,7 +39,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import os
-    import shlex
     import sys
     import time
 
@@ -37,11 +46,12 @@ def run(args: argparse.Namespace) -> int:
     from netlqr_theory.gap_figure import ROW_FIELDS, make_figure
 
     from netlqr_theory.examples import COMMAND_MIN_SIZE, KINDS, check_size
+    from netlqr_theory.gap_figure import GRAPHS, SUFFIXES
 
     graphs = [g.strip() for g in args.graphs.split(",") if g.strip()]
     if not graphs:
-        raise InputError(f"--graphs {args.graphs!r} names no graph: choose from {', '.join(KINDS)}",
-                         culprit="--graphs")
+        raise InputError(f"--graphs {args.graphs!r} names no graph: choose from {', '.join(KINDS)}, "
+                         f"example:KIND[:N] or spec files", culprit="--graphs")
     sizes = {}
     for item in args.size:
         g, _, n = item.partition("=")
@@ -52,6 +62,9 @@ def run(args: argparse.Namespace) -> int:
         if g not in graphs:
             raise InputError(f"--size {item!r}: {g or '(empty)'} is not among --graphs {','.join(graphs)}",
                              culprit="--size")
+        if g not in GRAPHS:
+            raise InputError(f"--size {item!r}: sizes apply to the paper's graphs ({', '.join(GRAPHS)}), not to "
+                             f"{g}", culprit="--size")
         check_size(g, int(n), f"--size {g}", COMMAND_MIN_SIZE)
         sizes[g] = int(n)
     sweeps = ["kappa", "r"] if args.sweep == "both" else [args.sweep]
@@ -61,23 +74,27 @@ def run(args: argparse.Namespace) -> int:
         if not 0 <= args.noise_rho < 1:
             raise InputError(f"--noise-rho must be in [0, 1), got {args.noise_rho}", culprit="--noise-rho")
     if not args.no_plot:
-        from netlqr_theory._output import check_figure_prefix
+        from netlqr_theory._output import check_figure_prefix, check_overwrite
 
         check_figure_prefix(args.out, "--out")            # before the runs, not after them
+        check_overwrite([f"{args.out}{s}" for s in SUFFIXES], force=args.force)
     if args.jobs is not None and args.jobs < 1:
         raise InputError(f"--jobs must be at least 1, got {args.jobs}", culprit="--jobs")
     options = {} if args.noise_rho is None else {"noise_rho": args.noise_rho}
     jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
-    command = "netlqr " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else None
+    from netlqr_theory.provenance import current_command
+
+    command = current_command()
     t0 = time.perf_counter()
-    out = make_figure(None if args.no_plot else args.out, command=command, graphs=graphs, sweeps=sweeps,
+    out = make_figure(None if args.no_plot else args.out, command=command, force=args.force, graphs=graphs,
+                      sweeps=sweeps,
                       values=parse_int_list(args.values, "--values"), T=args.T, eta=args.eta,
                       estimator=args.estimator, sizes=sizes or None, options=options, jobs=jobs,
                       database=args.database, scheduler=args.scheduler, progress=not args.no_progress)
     wall = time.perf_counter() - t0
     if args.format == "json":
         print_json({"rows": out["rows"], "fits": out["fits"], "files": out["files"], "wall_time": wall,
-                    "command": command})
+                    "command": command, "provenance": out["provenance"]})
     elif args.format == "csv":
         import csv
 

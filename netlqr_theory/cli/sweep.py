@@ -62,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     jobs = args.jobs if args.jobs is not None else max(1, min(os.cpu_count() or 1, len(configs)))
     res = sweep.run_sweep(configs, database=db, jobs=jobs, scheduler=args.scheduler, progress=not args.no_progress)
     summary = {"database": res.database, "total": res.total, "ran": res.ran, "resumed": res.skipped,
-               "wall_time": round(res.wall_time, 3),
+               "wall_time": round(res.wall_time, 3), "provenance": sweep.export_provenance(res.rows),
                "runs": [{k: r[k] for k in ("graph", "estimator", "kappa", "r", "eta", "T", "seed", "status",
                                            "rel_gap", "final_cost")} for r in res.rows]}
     if args.format == "json":
