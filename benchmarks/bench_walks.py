@@ -116,7 +116,7 @@ def main() -> None:
     print("* numpy obj: extrapolated from 2 products of 441x441 Python-int matrices; "
           "networkx: one call at t = 40, times 40")
 
-    from netlqr_theory.walk_bounds import table_rows
+    from netlqr_theory.walks import table_rows
 
     t0 = time.perf_counter()
     table_rows()
@@ -125,29 +125,30 @@ def main() -> None:
 
 
 def scale() -> None:
-    from netlqr_theory import _threads, walk_bounds
+    from netlqr_theory import _threads, walks
     from netlqr_theory.graphs import grid
-    from netlqr_theory.walks import _product_plan
+    from netlqr_theory.walks import check as walk_check
+    from netlqr_theory.walks.counts import product_plan
 
     _threads.apply_default()
     print(f"{'graph':>12} {'r':>3} {'plan':>10} {'profile':>8} {'checks':>7} {'tightest':>9} {'total':>7}  verdict")
     for side in (30, 50):
         g = grid(side, side)
         for r in (1, 2 * side - 2):
-            walk_bounds._distance_profile.cache_clear()
-            walk_bounds._VIOLATION_CACHE.clear()
-            C, D, rho = walk_bounds.paper_constants_exact(g)
+            walk_check._distance_profile.cache_clear()
+            walk_check._VIOLATION_CACHE.clear()
+            C, D, rho = walks.paper_constants_exact(g)
             t0 = time.perf_counter()
-            prof = walk_bounds.walk_profile(g, r, tmax=20, kappamax=20)
+            prof = walks.walk_profile(g, r, tmax=20, kappamax=20)
             t1 = time.perf_counter()
-            res = walk_bounds.check_bound(g, r, C, D, rho, tmax=20, kappamax=20)
-            walk_bounds.check_bound(g, r, C, D, rho, tmax=20, kappamax=20, tmin=1)
+            res = walks.check_bound(g, r, C, D, rho, tmax=20, kappamax=20)
+            walks.check_bound(g, r, C, D, rho, tmax=20, kappamax=20, tmin=1)
             t2 = time.perf_counter()
-            tc = walk_bounds.tightest_constants(g, r, tmax=20, kappamax=20)
-            walk_bounds.check_bound(g, r, *min(tc.front, key=lambda c: (c[1], c[2])), tmax=20, kappamax=20)
+            tc = walks.tightest_constants(g, r, tmax=20, kappamax=20)
+            walks.check_bound(g, r, *min(tc.front, key=lambda c: (c[1], c[2])), tmax=20, kappamax=20)
             t3 = time.perf_counter()
             src = "all sources" if prof.sources is None else f"{len(prof.sources)} of {g.n} sources"
-            print(f"{g.describe():>12} {r:>3} {_product_plan(g, r).kind:>10} {t1 - t0:>7.2f}s {t2 - t1:>6.2f}s "
+            print(f"{g.describe():>12} {r:>3} {product_plan(g, r).kind:>10} {t1 - t0:>7.2f}s {t2 - t1:>6.2f}s "
                   f"{t3 - t2:>8.2f}s {t3 - t0:>6.2f}s  {res.verdict} ({len(res.violations)} cells, {src})")
 
 

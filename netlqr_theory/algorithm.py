@@ -196,7 +196,7 @@ class SurrogateNoise:
     ``E ||E||_F^2 = (s rho^(kappa+1) ||P_{M^r} grad C(K)||_F)^2`` -- the relative
     error ``rho^(kappa+1)`` of ``lem:gradient_approximation``.  ``rho`` defaults
     to the walk table's ``rho`` of the graph family
-    (:func:`netlqr_theory.walk_bounds.paper_constants`).
+    (:func:`netlqr_theory.walks.paper_constants`).
 
     ``law = "truncation"``: agent ``i``'s error has expected Frobenius norm
     ``s ||h^(a)_i - [P_{M^r} grad C(K)]_i||_F``, the actual truncation error of
@@ -231,7 +231,7 @@ def family_rho(system: NetworkedSystem) -> float | None:
     if system.graph.family not in ("line", "cycle", "tree", "grid"):
         return None
     try:
-        from .walk_bounds import paper_constants
+        from .walks import paper_constants
     except ImportError:  # pragma: no cover - the walks module is part of the package
         return None
     try:

@@ -9,7 +9,7 @@ What is checked (each as printed, readings kept apart; see
   certified witness ``(t, j, i, i', both norms)`` that no ``rho < 1`` works.
 * ``lem:conditionsForLQR2`` (:func:`lemma2_check`): the walk-count condition
   in ``G(r)`` with the constants of ``tab:theoretical_bound`` and with the
-  tightest constants found (:mod:`netlqr_theory.walk_bounds`), and the
+  tightest constants found (:mod:`netlqr_theory.walks`), and the
   interaction condition ``overline[A - BK] * D <= 1``.
 * The property itself, measured directly (:func:`measure_ed`).  ``Q_K^i`` is
   quadratic, ``Q_K^i(z) = z^T H^i z + const`` with ``z = (x, u)``, so for
@@ -445,7 +445,7 @@ class Lemma2Check:
     walks, interaction : ConditionCheck
         With the constants of ``tab:theoretical_bound`` (default reading of the row).
     walks_tightest, interaction_tightest : ConditionCheck
-        With the tightest constants found on this graph (``walk_bounds.tightest_constants``):
+        With the tightest constants found on this graph (``walks.tightest_constants``):
         the point of the Pareto front with the smallest ``D``, then the smallest ``rho``.
     readings : dict
         Other readings: ``"t>=1"`` (walk lengths from 1; the lemma does not say whether ``t = 0``,
@@ -534,9 +534,9 @@ def _interaction(ov: tuple[float, float, float], D: Any, source: str) -> Conditi
 
 def _walk_check(graph: Any, r: int, C: Any, D: Any, rho: Any, t_max: int, kappa_max: int, pairs: str,
                 source: str, tmin: int = 0) -> ConditionCheck:
-    from . import walk_bounds
+    from . import walks
 
-    res = walk_bounds.check_bound(graph, r, C, D, rho, tmax=t_max, kappamax=kappa_max, pairs=pairs, tmin=tmin)
+    res = walks.check_bound(graph, r, C, D, rho, tmax=t_max, kappamax=kappa_max, pairs=pairs, tmin=tmin)
     value = None if res.tightness is None else (0.0 if res.tightness == math.inf else 1.0 / res.tightness)
     if res.tightness is None:
         value = 0.0
@@ -556,11 +556,11 @@ def _walk_check(graph: Any, r: int, C: Any, D: Any, rho: Any, t_max: int, kappa_
 
 
 def _tightest(graph: Any, r: int, t_max: int, kappa_max: int) -> tuple[Any, str | None]:
-    from . import walk_bounds
+    from . import walks
 
-    fn = getattr(walk_bounds, "tightest_constants", None)
+    fn = getattr(walks, "tightest_constants", None)
     if fn is None:
-        return None, "walk_bounds.tightest_constants is not available"
+        return None, "walks.tightest_constants is not available"
     try:
         return fn(graph, r, tmax=t_max, kappamax=kappa_max), None
     except Exception as exc:          # the search may refuse a graph; report why
@@ -606,11 +606,11 @@ def lemma2_check(system: Any, K: Any, *, r: int | None = None, t_max: int = 20, 
     Walk counts ``|W^t_{i->j}(r)|`` in ``G(r)`` against ``C D^t rho^kappa`` for
     ``t = 0..t_max``, ``kappa = 0..kappa_max`` (default ``min(20, d_max)``),
     exact integer counts and certified bounds
-    (:func:`netlqr_theory.walk_bounds.check_bound`); the interaction
+    (:func:`netlqr_theory.walks.check_bound`); the interaction
     ``overline[A - BK] * D <= 1`` with ``overline`` the largest block spectral
     norm, bracketed rigorously.  Both with the table's constants for
     ``graph.family`` and with the tightest constants found
-    (``walk_bounds.tightest_constants``: the walk condition then holds by
+    (``walks.tightest_constants``: the walk condition then holds by
     construction, and the interaction uses the smallest ``D`` on the front with ``rho < 1``).
 
     ``r`` defaults to ``max(1, control_range(K))``: ``K in M^r`` is what the
@@ -629,7 +629,7 @@ def lemma2_check(system: Any, K: Any, *, r: int | None = None, t_max: int = 20, 
     >>> c.walks.verdict, c.interaction.verdict, c.interaction.value > 1
     ('holds', 'violated', True)
     """
-    from . import walk_bounds
+    from . import walks as wb
 
     K = _K(system, K)
     g = system.graph
@@ -645,7 +645,7 @@ def lemma2_check(system: Any, K: Any, *, r: int | None = None, t_max: int = 20, 
     readings: dict = {}
     rho_tab = None
     try:
-        row = walk_bounds.paper_row(g.family) if g.family in walk_bounds.FAMILIES else None
+        row = wb.paper_row(g.family) if g.family in wb.FAMILIES else None
     except InputError:
         row = None
     if row is None:
@@ -653,8 +653,8 @@ def lemma2_check(system: Any, K: Any, *, r: int | None = None, t_max: int = 20, 
                                f"tab:theoretical_bound has no row for the graph {g.describe()}")
         inter = _interaction(ov, None, "tab:theoretical_bound")
     else:
-        C, D, rho = walk_bounds.paper_constants(g)
-        Ca, Da, rhoa = walk_bounds.paper_constants_arb(g)
+        C, D, rho = wb.paper_constants(g)
+        Ca, Da, rhoa = wb.paper_constants_arb(g)
         rho_tab = rho
         src = f"tab:theoretical_bound ({g.family}, reading {row.default_reading!r})"
         walks = _walk_check(g, r_used, C, D, rho, t_max, kmax, pairs, src)
@@ -664,11 +664,11 @@ def lemma2_check(system: Any, K: Any, *, r: int | None = None, t_max: int = 20, 
         for name in row.readings:
             if name == row.default_reading:
                 continue
-            C2, D2, rho2 = walk_bounds.paper_constants(g, name)
+            C2, D2, rho2 = wb.paper_constants(g, name)
             w2 = _walk_check(g, r_used, C2, D2, rho2, t_max, kmax, pairs,
                              f"tab:theoretical_bound ({g.family}, reading {name!r})")
             readings[name] = {"walks": w2.to_dict(),
-                              "interaction": _interaction(ov, walk_bounds.paper_constants_arb(g, name)[1],
+                              "interaction": _interaction(ov, wb.paper_constants_arb(g, name)[1],
                                                           name).to_dict()}
     tight, why = _tightest(g, r_used, t_max, kmax)
     if tight is not None and getattr(tight, "sources", None) is not None:

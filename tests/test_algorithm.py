@@ -170,7 +170,7 @@ def test_surrogate_truncation_law_matches_estimator_a_error_in_mean():
 
 
 def test_family_rho_is_the_walk_table_value():
-    from netlqr_theory.walk_bounds import paper_constants
+    from netlqr_theory.walks import paper_constants
 
     system = paper_system("tree", n=3)
     assert family_rho(system) == pytest.approx(paper_constants(system.graph)[2])

@@ -209,7 +209,7 @@ def test_false_condition_T_half_as_long():
 
 
 def test_false_table_row_with_a_smaller_constant():
-    from netlqr_theory import walk_bounds as wb
+    from netlqr_theory import walks as wb
     import sympy as sp
 
     def wrong(c):

@@ -15,10 +15,10 @@ from hypothesis import given, strategies as st
 from netlqr_theory import strategies as nst
 from netlqr_theory.errors import InputError
 from netlqr_theory.graphs import cycle, grid, line, tree
-from netlqr_theory.walk_bounds import (PAIR_READINGS, analytic_bound, check_bound, figure_data, format_table,
-                                       kappa_sym, n_sym, f_sym, paper_constants, paper_constants_arb,
-                                       paper_row, smallest_D, t_sym, table_rows, tightest_constants,
-                                       walk_profile)
+from netlqr_theory.walks import (PAIR_READINGS, analytic_bound, check_bound, figure_data, format_table,
+                                 kappa_sym, n_sym, f_sym, paper_constants, paper_constants_arb,
+                                 paper_row, smallest_D, t_sym, table_rows, tightest_constants,
+                                 walk_profile)
 from netlqr_theory.walks import walk_count, walk_count_matrix
 
 E = math.e
@@ -232,7 +232,7 @@ def test_tightest_front_is_certified_minimal_and_pareto():
 
 
 def test_printed_rows_implied_for_all_t_where_the_analytic_bound_is_smaller():
-    from netlqr_theory.walk_bounds import implied_for_all_t, paper_constants_exact
+    from netlqr_theory.walks import implied_for_all_t, paper_constants_exact
 
     for g in (line(7), grid(4, 9), tree(2, 3), tree(5, 2)):
         assert implied_for_all_t(g, 1, *paper_constants_exact(g)) is True

@@ -7,10 +7,10 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from netlqr_theory import walk_bounds
 from netlqr_theory.graphs import as_graph, cycle, grid, line, tree
-from netlqr_theory.walk_bounds import check_bound, walk_profile
-from netlqr_theory.walks import _product_plan, iter_walk_counts
+from netlqr_theory.walks import check as walk_check
+from netlqr_theory.walks import check_bound, iter_walk_counts, tightest, walk_profile
+from netlqr_theory.walks.counts import limbs_needed, product_plan, work_per_source
 
 
 def adjacency(g, r):
@@ -65,7 +65,7 @@ CASES = [  # (graph, r, expected plan)
 
 @pytest.mark.parametrize("g,r,kind", CASES)
 def test_counts_match_exact_powers(g, r, kind):
-    assert _product_plan(g, r).kind == kind
+    assert product_plan(g, r).kind == kind
     tmax = 18
     mats = exact_powers(g, r, tmax)
     limbs = 1
@@ -84,11 +84,10 @@ def test_counts_match_exact_powers(g, r, kind):
 @pytest.mark.parametrize("block", [None, 3])
 def test_profile_and_violating_pairs_match_reference(g, r, kind, block, monkeypatch):
     if block is not None:        # tiny source blocks: every block boundary is crossed
-        from netlqr_theory.walks import _limbs_needed
-        monkeypatch.setattr(walk_bounds, "_BLOCK_ELEMENTS", block * g.n * _limbs_needed(g, r, 14))
-        walk_bounds._distance_profile.cache_clear()
-        walk_bounds._VIOLATION_CACHE.clear()
-        assert len(walk_bounds._source_blocks(g, r, 14)) > 1
+        monkeypatch.setattr(walk_check, "_BLOCK_ELEMENTS", block * g.n * limbs_needed(g, r, 14))
+        walk_check._distance_profile.cache_clear()
+        walk_check._VIOLATION_CACHE.clear()
+        assert len(walk_check._source_blocks(g, r, 14)) > 1
     tmax, kmax = 14, 4
     counts, wit, mats = reference_profile(g, r, tmax, kmax)
     prof = walk_profile(g, r, tmax=tmax, kappamax=kmax)
@@ -113,8 +112,8 @@ def test_profile_and_violating_pairs_match_reference(g, r, kind, block, monkeypa
             every = n_ref == sum(1 for i in range(g.n) for j in range(g.n) if near(g.dist[i, j]))
             shortcut, passes = shortcut + every, passes + (not every)
     assert shortcut and passes        # both routes: every pair (from the minima) and the counting pass
-    walk_bounds._distance_profile.cache_clear()
-    walk_bounds._VIOLATION_CACHE.clear()
+    walk_check._distance_profile.cache_clear()
+    walk_check._VIOLATION_CACHE.clear()
 
 
 def test_count_above_decides_at_limb_boundaries():
@@ -124,11 +123,11 @@ def test_count_above_decides_at_limb_boundaries():
     X = np.array([[[(v >> (bits * k)) & 31] for v in values] for k in range(L)], dtype=np.int64)  # (L, n, 1)
     idx = np.arange(len(values))
     for thr in [0, 30, 31, 32, 33, 1023, 1024, 1025, 7170, 7171, 2**15 - 1, 2**15, 2**40]:
-        assert walk_bounds._count_above(X, idx, bits, thr) == sum(v > thr for v in values)
-    value, k, low = walk_bounds._lex_extremes(X, idx, bits)
+        assert walk_check._count_above(X, idx, bits, thr) == sum(v > thr for v in values)
+    value, k, low = walk_check._lex_extremes(X, idx, bits)
     assert (value, k, low) == (max(values), values.index(max(values)), min(values))
     sub = idx[[1, 3, 4, 6]]
-    assert walk_bounds._lex_extremes(X, sub, bits) == (1025, 3, 31)
+    assert walk_check._lex_extremes(X, sub, bits) == (1025, 3, 31)
 
 
 def test_complete_graph_closed_form_and_spectral_radius():
@@ -139,7 +138,7 @@ def test_complete_graph_closed_form_and_spectral_radius():
         off = ((n - 1) ** w.t - (-1) ** w.t) // n
         col = w.column(1)
         assert col[24] == off + (-1) ** w.t and all(col[i] == off for i in range(n) if i != 24)
-    assert walk_bounds._spectral_radius(g, r) == pytest.approx(n - 1, rel=1e-12)
+    assert tightest._spectral_radius(g, r) == pytest.approx(n - 1, rel=1e-12)
 
 
 # ------------------------------------------------------------------ work budget
@@ -147,11 +146,10 @@ def test_budget_restricts_sources_and_stays_honest():
     import math
 
     from netlqr_theory.errors import InputError
-    from netlqr_theory.walk_bounds import tightest_constants
-    from netlqr_theory.walks import _work_per_source
+    from netlqr_theory.walks import tightest_constants
 
     g, r, tmax, kmax = grid(6, 6), 2, 10, 5
-    per = _work_per_source(g, r, tmax)
+    per = work_per_source(g, r, tmax)
     budget = 7.5 * per                                    # room for 7 of 36 sources
     full = walk_profile(g, r, tmax=tmax, kappamax=kmax, max_work=math.inf)
     part = walk_profile(g, r, tmax=tmax, kappamax=kmax, max_work=budget)
@@ -190,7 +188,7 @@ def test_budget_restricts_sources_and_stays_honest():
 
 
 def test_default_budget_keeps_the_paper_instances_exact():
-    from netlqr_theory.walk_bounds import _profile_sources
+    from netlqr_theory.walks.check import _profile_sources
 
     g = grid(50, 50)
     assert _profile_sources(g, 1, 20, None) is None          # K0: G(1)
@@ -203,4 +201,4 @@ def test_default_budget_keeps_the_paper_instances_exact():
 def test_spectral_radius_above_600_nodes_without_forming_a_dense_graph(r):
     g = grid(25, 25)                                   # n = 625: the Lanczos route
     A = ((g.dist >= 1) & (g.dist <= r)).astype(float)
-    assert walk_bounds._spectral_radius(g, r) == pytest.approx(np.linalg.eigvalsh(A).max(), rel=1e-9)
+    assert tightest._spectral_radius(g, r) == pytest.approx(np.linalg.eigvalsh(A).max(), rel=1e-9)

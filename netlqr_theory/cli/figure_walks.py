@@ -30,7 +30,7 @@ def run(args: argparse.Namespace) -> int:
 
     from netlqr_theory.errors import InputError
     from netlqr_theory.graphs import max_family_nodes
-    from netlqr_theory.walk_bounds import check_figure_prefix, check_range, figure_data, plot_figure
+    from netlqr_theory.walks import check_figure_prefix, check_range, figure_data, plot_figure
 
     for name, v in (("--rows", args.rows), ("--cols", args.cols)):
         if v < 1:

@@ -33,7 +33,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from netlqr_theory.errors import InputError
-    from netlqr_theory.walk_bounds import check_range, format_table, paper_graphs, table_rows
+    from netlqr_theory.walks import check_range, format_table, paper_graphs, table_rows
 
     tightest = not args.no_tightest
     rs = parse_int_list(args.r, "--r", 1 if tightest else 0)     # (r = 0: the analytic bound needs r >= 1)

@@ -1,6 +1,6 @@
 """Walks (Appendix A) and the walk-count table ``tab:theoretical_bound`` (Section V-B),
 with the exact counts of :mod:`netlqr_theory.walks` and the certified comparisons of
-:mod:`netlqr_theory.walk_bounds`."""
+:mod:`netlqr_theory.walks.check`."""
 from __future__ import annotations
 
 import math
@@ -13,7 +13,7 @@ from ..instances import cases
 from ..model import Decision, Hypothesis, all_of, decide_le
 from .common import IN_MR, STABLE, make
 
-WALKS = ("netlqr_theory.walks", "netlqr_theory.walk_bounds")
+WALKS = ("netlqr_theory.walks", "netlqr_theory.walks.check")
 
 
 class GraphCase:
@@ -47,7 +47,7 @@ def _family_graphs(family: str):
 
 def _table_check(family: str, reading: str, pairs: str):
     def test(c: GraphCase) -> Decision:
-        from netlqr_theory import walk_bounds as wb
+        from netlqr_theory import walks as wb
 
         C, D, rho = wb.paper_row(family).constants(reading)
         res = wb.check_bound(c.graph, c.r, C, D, rho, tmax=c.tmax, kappamax=min(c.kappamax, int(c.graph.diameter)),
@@ -60,7 +60,7 @@ def _table_check(family: str, reading: str, pairs: str):
             d["witness"] = res.violations[0]
             d["violated_cells"] = len(res.violations)
             return Decision(False, (res.tightness - 1) if res.tightness is not None else None, d)
-        return Decision(None, None, d, reason=f"walk_bounds.check_bound: {res.verdict}")
+        return Decision(None, None, d, reason=f"walks.check_bound: {res.verdict}")
     return test
 
 

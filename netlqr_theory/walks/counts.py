@@ -44,8 +44,8 @@ from typing import Iterator, Sequence
 
 import numpy as np
 
-from .errors import InputError
-from .graphs import NetworkGraph, as_graph
+from ..errors import InputError
+from ..graphs import NetworkGraph, as_graph
 
 
 # --------------------------------------------------------------------- input
@@ -79,7 +79,7 @@ def _effective_range(graph: NetworkGraph, r: int) -> int:
 
 
 @lru_cache(maxsize=16)
-def _sparse_expanded(graph: NetworkGraph, r: int):
+def sparse_expanded(graph: NetworkGraph, r: int):
     """CSR adjacency of ``G(r)`` (int64) and its largest degree."""
     from scipy.sparse import csr_matrix
 
@@ -92,7 +92,7 @@ def _sparse_expanded(graph: NetworkGraph, r: int):
 
 
 @dataclass(frozen=True, eq=False)
-class _ProductPlan:
+class ProductPlan:
     """How one step ``X -> A_r X`` is computed exactly on base-``2**bits`` limbs.
 
     ``kind == "sparse"``: ``A_r X`` with the CSR adjacency ``S`` of ``G(r)``.
@@ -117,7 +117,7 @@ class _ProductPlan:
 
 
 @lru_cache(maxsize=16)
-def _product_plan(graph: NetworkGraph, r: int) -> _ProductPlan:
+def product_plan(graph: NetworkGraph, r: int) -> ProductPlan:
     from scipy.sparse import csr_matrix
 
     n = graph.n
@@ -135,12 +135,12 @@ def _product_plan(graph: NetworkGraph, r: int) -> _ProductPlan:
             B = csr_matrix(Bm.astype(np.int64))
         else:
             B = None
-        return _ProductPlan("complement", B, degree, 62 - (n + 1).bit_length())
-    S, degree = _sparse_expanded(graph, r)
-    return _ProductPlan("sparse", S, degree, 62 - max(degree, 1).bit_length())
+        return ProductPlan("complement", B, degree, 62 - (n + 1).bit_length())
+    S, degree = sparse_expanded(graph, r)
+    return ProductPlan("sparse", S, degree, 62 - max(degree, 1).bit_length())
 
 
-def _step(plan: _ProductPlan, X: np.ndarray) -> np.ndarray:
+def _step(plan: ProductPlan, X: np.ndarray) -> np.ndarray:
     """``A_r X`` on normalised limbs ``X`` of shape ``(L, n, m)``, normalised again."""
     L, n, m = X.shape
     if plan.kind == "sparse":
@@ -158,13 +158,13 @@ def _step(plan: _ProductPlan, X: np.ndarray) -> np.ndarray:
     return _normalise(Y, plan.bits)
 
 
-def _limb_steps(graph: NetworkGraph, r: int, tmax: int, src: Sequence[int]) -> Iterator[tuple[int, np.ndarray, int]]:
+def limb_steps(graph: NetworkGraph, r: int, tmax: int, src: Sequence[int]) -> Iterator[tuple[int, np.ndarray, int]]:
     """``(t, X, bits)`` for ``t = 0..tmax``: ``X`` the limbs of ``A_r^t[:, src]``, shape ``(L, n, len(src))``
     (limb-major: each limb is one contiguous ``n x m`` array).
 
     The arrays yielded are not copied: do not modify them.
     """
-    plan = _product_plan(graph, r)
+    plan = product_plan(graph, r)
     n, m = graph.n, len(src)
     X = np.zeros((1, n, m), dtype=np.int64)
     X[0, list(src), np.arange(m)] = 1
@@ -175,14 +175,14 @@ def _limb_steps(graph: NetworkGraph, r: int, tmax: int, src: Sequence[int]) -> I
         X = _step(plan, X)
 
 
-def _work_per_source(graph: NetworkGraph, r: int, tmax: int) -> float:
+def work_per_source(graph: NetworkGraph, r: int, tmax: int) -> float:
     """Estimated element operations for ``t = 0..tmax`` per source column (products, carries, maxima).
 
     Per step and limb: ``nnz(A_r) + 4n`` for the sparse plan, ``nnz(B) + 5n``
     for the complement plan; the number of limbs at step ``t`` is bounded by
     ``degree^t`` (an entry of ``A_r^t`` is at most that).
     """
-    plan = _product_plan(graph, r)
+    plan = product_plan(graph, r)
     n = graph.n
     if plan.kind == "sparse":
         per_limb = plan.matrix.nnz + 4 * n
@@ -194,12 +194,12 @@ def _work_per_source(graph: NetworkGraph, r: int, tmax: int) -> float:
 
 def _count_work(graph: NetworkGraph, r: int, tmax: int, m: int) -> float:
     """Estimated cost of the exact counts of ``t = 0..tmax`` from ``m`` sources: the element operations of
-    :func:`_work_per_source` plus :data:`_LIMB_OVERHEAD` per limb and step (the Python-level work, which
+    :func:`work_per_source` plus :data:`_LIMB_OVERHEAD` per limb and step (the Python-level work, which
     dominates on small graphs).  ``tmax`` must be at most :data:`MAX_WALK_LENGTH`."""
-    plan = _product_plan(graph, r)
+    plan = product_plan(graph, r)
     lg = math.log2(max(plan.degree, 1))
     limb_steps = sum(1 + int(t * lg) // plan.bits for t in range(1, tmax + 1))
-    return _work_per_source(graph, r, tmax) * m + _LIMB_OVERHEAD * limb_steps
+    return work_per_source(graph, r, tmax) * m + _LIMB_OVERHEAD * limb_steps
 
 
 def _count_work_lower(graph: NetworkGraph, r: int, tmax: int, m: int) -> float:
@@ -250,7 +250,7 @@ def check_walk_length(graph, r: int, t: int, *, name: str = "t", n_sources: int 
     return t
 
 
-def _spread_sources(graph: NetworkGraph, r: int, m: int) -> tuple[int, ...]:
+def spread_sources(graph: NetworkGraph, r: int, m: int) -> tuple[int, ...]:
     """``m`` source nodes (sorted) for a budgeted check: half with the most walks, half evenly spaced.
 
     "Most walks": the largest entries of ``A_r^30 1`` (30 normalised float
@@ -262,7 +262,7 @@ def _spread_sources(graph: NetworkGraph, r: int, m: int) -> tuple[int, ...]:
     m = max(1, min(int(m), n))
     if m >= n:
         return tuple(range(n))
-    plan = _product_plan(graph, r)
+    plan = product_plan(graph, r)
     v = np.ones(n)
     M = None if plan.matrix is None else plan.matrix.astype(float)
     for _ in range(30):
@@ -289,9 +289,9 @@ def _spread_sources(graph: NetworkGraph, r: int, m: int) -> tuple[int, ...]:
     return tuple(sorted(chosen))
 
 
-def _limbs_needed(graph: NetworkGraph, r: int, tmax: int) -> int:
+def limbs_needed(graph: NetworkGraph, r: int, tmax: int) -> int:
     """An upper bound on the number of limbs of ``A_r^t``, ``t <= tmax`` (entries are at most ``degree^t``)."""
-    plan = _product_plan(graph, r)
+    plan = product_plan(graph, r)
     bits_needed = tmax * math.log2(max(plan.degree, 1)) + 2
     return int(math.ceil(bits_needed / plan.bits)) + 1
 
@@ -452,7 +452,7 @@ def iter_walk_counts(graph, r: int, tmax: int, *, sources: Sequence[int] | None 
         src = tuple(range(graph.n))
     else:
         src = tuple(_check_node(graph, s, "source") for s in sources)
-    for t, X, bits in _limb_steps(graph, r, tmax, src):
+    for t, X, bits in limb_steps(graph, r, tmax, src):
         if t >= tmin:
             limbs = np.moveaxis(X, 0, 1)          # (n, L, m) view of the limb-major array
             limbs.setflags(write=False)
@@ -575,4 +575,5 @@ def walk_count_matrix(graph, r: int, t: int):
 
 
 __all__ = ["walk_count", "walk_counts_from", "walk_count_matrix", "iter_walk_counts", "WalkCounts",
-           "check_walk_length", "MAX_WALK_LENGTH", "MAX_COUNT_WORK"]
+           "check_walk_length", "MAX_WALK_LENGTH", "MAX_COUNT_WORK", "ProductPlan", "product_plan", "sparse_expanded",
+           "limb_steps", "limbs_needed", "work_per_source", "spread_sources"]

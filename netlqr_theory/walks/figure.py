@@ -1,0 +1,174 @@
+"""The figure ``fig:number of walks in 4-regular graph``: its data and its files.
+
+:func:`figure_data` computes the largest exact counts on the 21x21 grid (by
+default) with the Grid row's bound and the analytic bound; :func:`plot_figure`
+writes ``prefix.png``, ``prefix.pdf`` and ``prefix.csv``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .._output import check_figure_prefix
+from ..errors import InputError
+from .analytic import analytic_bound
+from .certified import CertifiedBound
+from .check import check_range, max_distance, walk_profile
+from .counts import iter_walk_counts as _iter
+from .paper import paper_constants_exact
+
+
+# ----------------------------------------------------------------- the figure
+def figure_data(rows: int = 21, cols: int = 21, *, t_fixed: int = 20, kappa_fixed: int = 20, tmax: int = 40,
+                r: int = 1, source: int | None = None) -> dict:
+    """The data of ``fig:number of walks in 4-regular graph`` (21x21 grid by default).
+
+    Left panel: ``t = t_fixed``, ``kappa = 0..kappa_fixed``; right panel:
+    ``kappa = kappa_fixed``, ``t = 0..tmax``.  For each point: the largest
+    exact count over all ordered pairs at distance ``kappa`` (with its pair),
+    the largest count from the centre node ``source`` (default the middle of
+    the grid) to a node at distance ``kappa``, the Grid row's bound as
+    printed ``e/2 (5e^2/2)^t e^{-kappa}`` and the analytic bound
+    ``(2(e + 1/e))^t e^{-kappa}`` (derived here).  Counts of the wrong parity
+    are 0 (the grid is bipartite).
+
+    Returns
+    -------
+    dict
+        ``{"graph", "source", "left": [point, ...], "right": [...]}`` where a
+        point is a dict ``panel, t, kappa, max_count, max_i, max_j,
+        centre_count, centre_j, bound_printed, bound_analytic``.
+
+    Examples
+    --------
+    Walks of length 4 from the centre of a 5x5 grid never feel the border, so
+    they are counted as on the lattice, ``W(a, b) = W_Z(a+b) W_Z(a-b)`` with
+    ``W_Z(s) = binomial(4, (4+s)/2)``; the maxima at ``kappa = 0, 2, 4`` are at
+    the displacements (0, 0), (1, 1) and (2, 2):
+
+    >>> from math import comb
+    >>> d = figure_data(5, 5, t_fixed=4, kappa_fixed=4, tmax=6)
+    >>> [p["centre_count"] for p in d["left"]] == [comb(4, 2)**2, 0, comb(4, 3) * comb(4, 2), 0, comb(4, 2)]
+    True
+    >>> all(p["max_count"] <= p["bound_printed"] for p in d["left"] + d["right"])
+    True
+    """
+    from ..graphs import grid
+
+    for name, v in (("t_fixed", t_fixed), ("kappa_fixed", kappa_fixed), ("tmax", tmax)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+            raise InputError(f"{name} must be a non-negative integer, got {v!r}", culprit=name)
+    if isinstance(r, bool) or not isinstance(r, (int, np.integer)) or r < 1:
+        raise InputError(f"r must be an integer >= 1 (the analytic bound needs it), got {r!r}", culprit="r")
+    t_fixed, kappa_fixed, tmax = int(t_fixed), int(kappa_fixed), int(tmax)
+    kmax = kappa_fixed
+    T = max(tmax, t_fixed)
+    check_range(T, kmax, tname="max(t_fixed, tmax)", kname="kappa_fixed")
+    g = grid(rows, cols)
+    if source is None:
+        source = (rows // 2) * cols + cols // 2
+    if isinstance(source, bool) or not isinstance(source, (int, np.integer)) or not 0 <= source < g.n:
+        raise InputError(f"source {source!r} is not a node of the {rows}x{cols} grid (nodes are 0..{g.n - 1})",
+                         culprit="source")
+    src = int(source)
+    maxd = max_distance(g)
+    r_req = int(r)
+    r = min(r_req, max(maxd, 1))          # no pair is farther apart than maxd: G(r) = G(maxd) beyond it
+    notes = []
+    if r != r_req:
+        notes.append(f"r = {r_req} acts as r = {r}: no two nodes are farther apart than {maxd}, so G(r) = G({r})")
+    if kmax > maxd:
+        notes.append(f"no pair is at distance kappa > {maxd}: those points have no count")
+    prof = walk_profile(g, r, tmax=T, kappamax=kmax)
+    C, D, rho = paper_constants_exact(g)
+    printed = CertifiedBound(C, D, rho, g)
+    an = analytic_bound(g, r, rho)
+    analytic = CertifiedBound(an.C, an.D, an.rho, g)
+    dist_src = g.dist[src]
+
+    def point(panel: str, t: int, kappa: int, centre: list[int]) -> dict:
+        at = prof.witness[t][kappa]
+        targets = [j for j in range(g.n) if dist_src[j] == kappa]
+        cj = max(targets, key=lambda j: centre[j]) if targets else None
+        return {"panel": panel, "t": t, "kappa": kappa, "max_count": prof.counts[t][kappa],
+                "max_i": None if at is None else at[0], "max_j": None if at is None else at[1],
+                "centre_count": None if cj is None else centre[cj], "centre_j": cj,
+                "bound_printed": printed.as_float(t, kappa), "bound_analytic": analytic.as_float(t, kappa)}
+
+    centre_by_t = {w.t: w.column(0) for w in _iter(g, r, T, sources=[src])}
+    left = [point("left", t_fixed, k, centre_by_t[t_fixed]) for k in range(kmax + 1)]
+    right = [point("right", t, kappa_fixed, centre_by_t[t]) for t in range(T + 1)]
+    return {"graph": g.describe(), "r": int(r), "r_requested": r_req, "source": src, "t_fixed": t_fixed,
+            "kappa_fixed": kappa_fixed, "left": left, "right": right, "notes": notes}
+
+
+FIGURE_COLUMNS = ("panel", "t", "kappa", "max_count", "max_i", "max_j", "centre_count", "centre_j",
+                  "bound_printed", "bound_analytic")
+
+
+def plot_figure(data: dict, prefix: str, *, name: str = "prefix") -> list[str]:
+    """Write ``prefix.png``, ``prefix.pdf`` and ``prefix.csv`` for :func:`figure_data`; return the paths.
+
+    Log y-axis; zero counts (wrong parity) are not drawn.  The directory of
+    ``prefix`` must exist (:func:`check_figure_prefix`); a file that cannot
+    be written raises :class:`InputError` naming ``name``.
+    """
+    import csv
+
+    check_figure_prefix(prefix, name)
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    src = data["source"]
+    from matplotlib.ticker import MaxNLocator
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.0))
+    for ax, key, xkey, xlabel, title in (
+            (axes[0], "left", "kappa", r"distance $\kappa$ between $i$ and $j$", f"t = {data['t_fixed']}"),
+            (axes[1], "right", "t", r"walk length $t$", rf"$\kappa$ = {data['kappa_fixed']}")):
+        pts = data[key]
+
+        def series(field_):
+            xs = [p[xkey] for p in pts if p[field_]]
+            ys = [float(p[field_]) for p in pts if p[field_]]
+            return xs, ys
+
+        ax.semilogy(*series("bound_printed"), "-", color="C3", lw=2,
+                    label=r"bound as printed $\frac{e}{2}(\frac{5e^2}{2})^t e^{-\kappa}$")
+        ax.semilogy(*series("bound_analytic"), "--", color="C2", lw=1.8,
+                    label=r"analytic bound $(2(e+e^{-1}))^t e^{-\kappa}$ (derived here)")
+        ax.semilogy(*series("max_count"), "o", color="C0", ms=5,
+                    label=r"true $\max|W^t_{i\to j}(1)|$ over pairs at distance $\kappa$")
+        ax.semilogy(*series("centre_count"), "x", color="k", ms=6,
+                    label=rf"true count from the centre node {src}")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(r"number of walks $|W^t_{i\to j}(1)|$")
+        ax.set_title(f"{data['graph']}, r = {data['r']}: {title}")
+        ax.grid(True, which="major", alpha=0.3)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=9, frameon=False,
+               bbox_to_anchor=(0.5, 0.035))
+    fig.text(0.5, 0.005, "zero counts (odd distance at even t and vice versa: the grid is bipartite) are not drawn",
+             ha="center", va="bottom", fontsize=8, color="0.35")
+    fig.tight_layout(rect=(0, 0.16, 1, 1))
+    paths = [prefix + ".png", prefix + ".pdf", prefix + ".csv"]
+    try:
+        # the format is explicit: matplotlib would otherwise read ".pdf" alone as a name without extension
+        fig.savefig(paths[0], dpi=150, format="png")
+        fig.savefig(paths[1], format="pdf")
+        with open(paths[2], "w", newline="") as fh:
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(FIGURE_COLUMNS)
+            for p in data["left"] + data["right"]:
+                w.writerow(["" if p[c] is None else (f"{p[c]:.17g}" if isinstance(p[c], float) else p[c])
+                            for c in FIGURE_COLUMNS])
+    except OSError as exc:
+        raise InputError(f"{name}: cannot write {exc.filename or prefix}: {exc.strerror or exc}",
+                         culprit=name) from None
+    finally:
+        plt.close(fig)
+    return paths
+
+__all__ = ["figure_data", "plot_figure", "FIGURE_COLUMNS", "check_figure_prefix"]

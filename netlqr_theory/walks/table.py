@@ -1,0 +1,343 @@
+"""The table ``tab:theoretical_bound`` checked on instances (:func:`table_rows`) and its rendering.
+
+:func:`paper_graphs` builds the paper's instances, :func:`table_rows` checks
+each row of the table on them (with the tightest constants found and the
+analytic bound) as plain JSON data, :func:`format_table` renders the rows as
+markdown, LaTeX, CSV or JSON.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+import sympy as sp
+
+from ..errors import InputError
+from ..graphs import NetworkGraph, as_graph
+from .analytic import analytic_bound, implied_for_all_t
+from .check import PAIR_READINGS, check_bound, check_pairs, check_t_range, max_distance
+from .paper import FAMILIES, FAMILY_ALIASES, family_of, paper_constants_exact, paper_row
+from .tightest import smallest_D, tightest_constants
+
+
+# ------------------------------------------------------------------ the table
+def paper_graphs(families: Sequence[str] | None = None, sizes: Sequence[int] | None = None) -> list[NetworkGraph]:
+    """Instances of the table's families.
+
+    Without ``sizes``: the sizes of the paper's experiments (line 99, cycle 99,
+    binary tree 127 = ``tree(2, 6)``, grid 11x11 and 21x21).  With ``sizes``
+    (numbers of nodes, each used for every family): ``line(n)``, ``cycle(n)``,
+    the full binary tree with ``n = 2**(depth+1) - 1`` nodes and the square
+    grid with ``n = side**2``.
+
+    Raises
+    ------
+    InputError
+        For an unknown family or a size the family cannot have.
+
+    Examples
+    --------
+    >>> [g.describe() for g in paper_graphs()]
+    ['line:99', 'cycle:99', 'tree:2:6', 'grid:11x11', 'grid:21x21']
+    >>> [g.describe() for g in paper_graphs(["line", "grid"], [49])]
+    ['line:49', 'grid:7x7']
+    """
+    from ..graphs import cycle, grid, line, tree
+
+    fams = list(FAMILIES) if families is None else [FAMILY_ALIASES.get(str(f).lower(), f) for f in families]
+    for f in fams:
+        if f not in FAMILIES:
+            raise InputError(f"unknown family {f!r}; choose from {list(FAMILIES)}", culprit="family")
+    if sizes is None:
+        default = {"line": [line(99)], "cycle": [cycle(99)], "tree": [tree(2, 6)],
+                   "grid": [grid(11, 11), grid(21, 21)]}
+        return [g for f in fams for g in default[f]]
+    out = []
+    for f in fams:
+        for n in sizes:
+            if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+                raise InputError(f"sizes must be positive integers, got {n!r}", culprit="n")
+            n = int(n)
+            if f == "line":
+                out.append(line(n))
+            elif f == "cycle":
+                out.append(cycle(n))
+            elif f == "tree":
+                depth = (n + 1).bit_length() - 2
+                if 2 ** (depth + 1) - 1 != n:
+                    raise InputError(f"a full binary tree has 2**(depth+1) - 1 nodes, not {n}; "
+                                     "use --graph tree:F:DEPTH for other trees", culprit="n")
+                out.append(tree(2, depth))
+            else:
+                side = math.isqrt(n)
+                if side * side != n:
+                    raise InputError(f"a square grid has side**2 nodes, not {n}; use --graph grid:RxC",
+                                     culprit="n")
+                out.append(grid(side, side))
+    return out
+
+
+def _fmt_fraction(q: Any) -> float | None:
+    return None if q is None else float(q)
+
+
+def table_rows(graphs: Iterable | None = None, *, r: int | Sequence[int] = 1, tmax: int = 20,
+               kappamax: int = 20, pairs: str = "dist==kappa", tightest: bool = True) -> list[dict]:
+    """The rows of ``tab:theoretical_bound`` checked on instances, with the tightest constants found.
+
+    One row per graph, ``r`` and reading of the family's row (the Cycle row
+    has two).  Plain JSON data: the verdict in ``"holds"`` (a verdict word)
+    for the pair reading ``pairs``, every violated ``(t, kappa)`` with its worst
+    pair in ``"violations"``, the tightness (least bound/count), the verdict
+    for ``t >= 1`` only and for the other pair reading, and under
+    ``"tightest"`` the least ``D`` with the printed ``C`` and ``rho``, with
+    ``C = 1``, and the analytic ``D`` valid for all ``t`` (derived here).
+
+    Parameters
+    ----------
+    graphs : iterable of NetworkGraph or spec strings, optional
+        Default :func:`paper_graphs`.
+    r : int or sequence of int
+    tmax, kappamax : int
+    pairs : str
+    tightest : bool
+        Also compute the tightest constants (the "as printed vs tightest" table).
+
+    Returns
+    -------
+    list of dict
+
+    Examples
+    --------
+    >>> rows = table_rows(["cycle:21"], tmax=8, kappamax=8, tightest=False)
+    >>> [(row["reading"], row["holds"]) for row in rows]
+    [('bound', 'violated'), ('columns', 'violated')]
+    >>> v = rows[0]["violations"][0]
+    >>> v["count"] > v["bound"]
+    True
+    """
+    gs = paper_graphs() if graphs is None else [as_graph(g) for g in graphs]
+    if not gs:
+        raise InputError("no graph selected: give at least one graph", culprit="graphs")
+    rs = [r] if isinstance(r, (int, np.integer)) and not isinstance(r, bool) else list(r)
+    if not rs:
+        raise InputError("no range selected: give at least one r", culprit="r")
+    for rr in rs:
+        low = 1 if tightest else 0
+        if isinstance(rr, bool) or not isinstance(rr, (int, np.integer)) or rr < low:
+            raise InputError(f"r must be an integer >= {low}, got {rr!r}"
+                             + ("" if not tightest else " (the analytic bound of the tightest constants needs "
+                                "r >= 1; skip the tightest constants for r = 0)"), culprit="r")
+    pairs = check_pairs(pairs)
+    _, tmax, kappamax = check_t_range(0, tmax, kappamax)
+    other = [p for p in PAIR_READINGS if p != pairs][0]
+    rows = []
+    for g in gs:
+        row_def = paper_row(family_of(g))
+        maxd = max_distance(g)
+        for r_req in rs:
+            r_req = int(r_req)
+            # no two nodes are farther apart than maxd: G(r) = G(maxd) for r >= maxd (G(1) for one node)
+            rr = min(r_req, max(maxd, 1)) if r_req >= 1 else 0
+            notes = []
+            if rr != r_req:
+                notes.append(f"r = {r_req} acts as r = {rr}: no two nodes are farther apart than {maxd}, "
+                             f"so G(r) = G({rr}); everything in this row is computed with r = {rr}")
+            edgeless = g.n == 1 or rr == 0
+            if g.n == 1:
+                notes.append("a single node: the only walk is the one of length 0 from the node to itself "
+                             "(count 1 at t = 0, kappa = 0); there is no walk of length t >= 1")
+            elif rr == 0:
+                notes.append("G(0) has no edges: the only walks are those of length 0")
+            if kappamax > maxd:
+                notes.append(f"kappa > {maxd} (the largest distance) has no pair at distance kappa; under "
+                             "dist<=kappa those kappa repeat the pairs of kappa = "
+                             f"{maxd} against a smaller bound")
+            for reading in row_def.readings:
+                C, D, rho = paper_constants_exact(g, reading)
+                res = check_bound(g, rr, C, D, rho, tmax=tmax, kappamax=kappamax, pairs=pairs)
+                res1 = check_bound(g, rr, C, D, rho, tmax=tmax, kappamax=kappamax, pairs=pairs,
+                                   tmin=min(1, tmax))
+                oth = check_bound(g, rr, C, D, rho, tmax=tmax, kappamax=kappamax, pairs=other)
+                sym = row_def.constants(reading)
+                row = {
+                    "family": g.family, "graph": g.describe(), "n": g.n, "r": r_req, "r_effective": rr,
+                    "reading": reading,
+                    "C": float(C), "D": float(D), "rho": float(rho),
+                    "C_expr": sp.latex(sym[0]), "D_expr": sp.latex(sym[1]), "rho_expr": sp.latex(sym[2]),
+                    "bound_printed": row_def.printed["Bound"], "row_consistent": row_def.consistent,
+                    "pairs": pairs, "tmax": int(tmax), "kappamax": int(kappamax), "max_distance": maxd,
+                    "holds": res.verdict,
+                    "violations": res.violations, "n_violations": len(res.violations),
+                    "tightness": res.tightness, "tightness_at": res.tightness_at, "n_checked": res.n_checked,
+                    "holds_t_ge_1": res1.verdict, "n_violations_t_ge_1": len(res1.violations),
+                    "other_pairs": {"pairs": other, "holds": oth.verdict, "n_violations": len(oth.violations),
+                                    "first_violation": oth.violations[0] if oth.violations else None},
+                    "notes": list(notes),
+                }
+                if tightest:
+                    an = analytic_bound(g, rr, rho)
+                    d_same = smallest_D(g, rr, C, rho, tmax=tmax, kappamax=kappamax, pairs=pairs)
+                    d_one = smallest_D(g, rr, 1, rho, tmax=tmax, kappamax=kappamax, pairs=pairs)
+                    implied = implied_for_all_t(g, rr, C, D, rho)
+                    scope = ("every t, every size" if rr == r_req else
+                             f"every t on this instance (G({r_req}) = G({rr}) here)")
+                    row["holds_all_t"] = ("violated" if res.verdict == "violated" else
+                                          "holds" if implied else "inconclusive")
+                    row["holds_all_t_reason"] = (
+                        "violated on the instance" if res.verdict == "violated" else
+                        f"C >= C_an and D >= D_an of the analytic bound (derived here): {scope}"
+                        if implied else "not implied by the analytic bound; checked for t <= tmax only")
+                    any_d = "any D > 0 works: G(r) has no edges, so there is no walk of length t >= 1"
+                    c_fails = "no D works: C < 1 fails at t = 0 (one walk of length 0 from a node to itself)"
+                    row["tightest"] = {
+                        "D_same_C_rho": _fmt_fraction(d_same),
+                        "D_same_C_rho_note": None if d_same is not None else
+                        (any_d if edgeless and float(C) >= 1 else c_fails),
+                        "D_C1": _fmt_fraction(d_one),
+                        "D_C1_note": None if d_one is not None else any_d,
+                        "analytic": {"C": float(an.C), "D": float(an.D), "rho": float(rho),
+                                     "C_expr": sp.latex(sp.nsimplify(an.C)), "D_expr": sp.latex(an.D),
+                                     "method": an.method, "r": rr,
+                                     "valid": "all t >= 0, every size of the family" if rr == r_req else
+                                     f"all t >= 0, every size of the family at range {rr}, and this "
+                                     f"instance at range {r_req} (G({r_req}) = G({rr}) here)"},
+                        "ratio_printed_over_tightest": None if d_same is None else float(D) / float(d_same),
+                    }
+                rows.append(row)
+        if tightest:
+            done: dict = {}
+            for row in rows:
+                if row["graph"] != g.describe() or "tightest" not in row or "front" in row["tightest"]:
+                    continue
+                rr = row["r_effective"]
+                if rr not in done:
+                    done[rr] = tightest_constants(g, rr, tmax=tmax, kappamax=kappamax, pairs=pairs)
+                tc = done[rr]
+                row["tightest"]["front"] = [[float(c), float(d), float(q)] for c, d, q in tc.front]
+                row["tightest"]["best"] = None if tc.best is None else [float(x) for x in tc.best]
+                if tc.best is None:
+                    row["tightest"]["best_note"] = ("C = 1 and any D > 0: G(r) has no edges, so no walk of "
+                                                    "length t >= 1 exists" if tc.spectral_radius == 0 else
+                                                    "no point of the front could be certified")
+                row["tightest"]["spectral_radius"] = tc.spectral_radius
+                row["tightest"]["certified"] = tc.certified
+    return rows
+
+
+def _g4(x: Any) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, str):
+        return x
+    return f"{x:.4g}"
+
+
+def _witness(v: dict | None) -> str:
+    if not v:
+        return "-"
+    return f"t={v['t']}, kappa={v['kappa']}, {v['i']}->{v['j']}: {v['count']} > {v['bound']:.3g}"
+
+
+def _check_table(rows: list[dict]) -> tuple[list[str], list[list[str]]]:
+    head = ["graph", "n", "r", "reading", "C", "D", "rho", "verdict", "violated (t,kappa)", "worst violation",
+            "tightness", "verdict t>=1", "verdict dist<=kappa"]
+    body = []
+    for row in rows:
+        body.append([row["graph"], str(row["n"]), str(row["r"]), row["reading"], _g4(row["C"]), _g4(row["D"]),
+                     _g4(row["rho"]), row["holds"], str(row["n_violations"]),
+                     _witness(max(row["violations"], key=lambda v: v["count"] / v["bound"], default=None)),
+                     _g4(row["tightness"]), row["holds_t_ge_1"],
+                     row["other_pairs"]["holds"] if row["other_pairs"]["pairs"] == "dist<=kappa" else row["holds"]])
+    return head, body
+
+
+def _compare_table(rows: list[dict]) -> tuple[list[str], list[list[str]]]:
+    head = ["graph", "reading", "rho", "C printed", "D printed", "D* (same C, rho)", "D* (C=1)",
+            "analytic C", "analytic D (all t)", "printed D / D*", "all t"]
+    body = []
+    for row in rows:
+        tt = row.get("tightest")
+        if not tt:
+            continue
+        body.append([row["graph"], row["reading"], _g4(row["rho"]), _g4(row["C"]), _g4(row["D"]),
+                     _g4(tt["D_same_C_rho"]) if tt["D_same_C_rho"] is not None else
+                     ("any D > 0" if str(tt.get("D_same_C_rho_note", "")).startswith("any") else "none (C<1)"),
+                     _g4(tt["D_C1"]) if tt["D_C1"] is not None else "any D > 0", _g4(tt["analytic"]["C"]), _g4(tt["analytic"]["D"]),
+                     _g4(tt["ratio_printed_over_tightest"]), row.get("holds_all_t", "-")])
+    return head, body
+
+
+def format_table(rows: list[dict], fmt: str = "markdown", *, command: str | None = None) -> str:
+    """Render :func:`table_rows` as ``"markdown"``, ``"latex"``, ``"csv"`` or ``"json"``.
+
+    Text formats hold two tables: the check of each row as printed, and "as
+    printed vs tightest found" (when the rows carry ``"tightest"``).
+
+    Examples
+    --------
+    >>> rows = table_rows(["line:9"], tmax=4, kappamax=4, tightest=False)
+    >>> print(format_table(rows, "csv").splitlines()[0][:20])
+    graph,n,r,reading,C,
+    """
+    import csv
+    import io
+    import json
+
+    fmt = str(fmt).lower()
+    if fmt == "json":
+        from .. import __version__
+
+        return json.dumps({"rows": rows, "command": command, "version": __version__}, indent=2)
+    tables = [_check_table(rows)]
+    if any("tightest" in row for row in rows):
+        tables.append(_compare_table(rows))
+    notes, seen = [], set()
+    for row in rows:
+        for note in row.get("notes", ()):
+            key = (row["graph"], row["r"], note)
+            if key not in seen:
+                seen.add(key)
+                notes.append([row["graph"], str(row["r"]), note])
+    if notes and fmt == "csv":
+        tables.append((["graph", "r", "note"], notes))
+    if fmt == "csv":
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        for k, (head, body) in enumerate(tables):
+            if k:
+                buf.write("\n")
+            w.writerow(head)
+            w.writerows(body)
+        return buf.getvalue()
+    if fmt == "markdown":
+        out = []
+        for head, body in tables:
+            out.append("| " + " | ".join(head) + " |")
+            out.append("|" + "|".join("---" for _ in head) + "|")
+            out += ["| " + " | ".join(c.replace("|", "\\|") for c in line) + " |" for line in body]
+            out.append("")
+        if notes:
+            out += ["Notes:", ""] + [f"- {g}, r = {r_}: {note}" for g, r_, note in notes] + [""]
+        return "\n".join(out)
+    if fmt == "latex":
+        def esc(c: str) -> str:
+            c = c.replace("_", r"\_").replace("->", "\x00").replace(">=", "\x01").replace("<=", "\x02")
+            c = c.replace(">", "$>$").replace("<", "$<$").replace("kappa", r"$\kappa$").replace("rho", r"$\rho$")
+            return c.replace("\x00", r"$\to$").replace("\x01", r"$\ge$").replace("\x02", r"$\le$")
+        out = []
+        for head, body in tables:
+            out.append(r"\begin{tabular}{" + "l" * len(head) + "}")
+            out.append(r"\hline")
+            out.append(" & ".join(esc(h) for h in head) + r" \\")
+            out.append(r"\hline")
+            out += [" & ".join(esc(c) for c in line) + r" \\" for line in body]
+            out.append(r"\hline")
+            out.append(r"\end{tabular}")
+            out.append("")
+        out += [f"% note: {g}, r = {r_}: {note}" for g, r_, note in notes]
+        return "\n".join(out)
+    raise InputError(f"format must be latex, markdown, csv or json, got {fmt!r}", culprit="format")
+
+__all__ = ["paper_graphs", "table_rows", "format_table"]
