@@ -30,6 +30,9 @@ _LAZY = {
     "paper_system": "netlqr_theory.examples",
     "load_system": "netlqr_theory.spec",
     "save_system": "netlqr_theory.spec",
+    "verify": "netlqr_theory.report",
+    "Report": "netlqr_theory.report",
+    "stabilizing_controller": "netlqr_theory.stabilize",
 }
 
 __all__ = sorted(_LAZY) + ["__version__"]
