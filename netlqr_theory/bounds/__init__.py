@@ -15,6 +15,10 @@ communication range ``kappa``:
   (``L_i`` of the Gaussian policy is infinite at ``sigma0 = 0``);
 * :mod:`.empirical` -- the true restricted Hessian norm, the largest stable and
   descent steps, actual one-step descent and the actual final gap;
+* :class:`BoundsSettings` / :func:`check_settings` -- the user's ``kappa, r, eta, T, epsilon``
+  and ED source, validated once for every entry point (:mod:`.settings`);
+* :func:`resolve_ed` -- the ED constants from ``table`` / ``walks`` / ``fitted`` / ``given``
+  for any graph (:mod:`.ed_sources`);
 * :func:`report_section` -- the ``bounds`` section of ``netlqr verify``;
 * :func:`bounds_table` -- the paper-ready table of ``netlqr table bounds``.
 
@@ -41,6 +45,8 @@ from .empirical import (EmpiricalSmoothness, FinalGap, HessianNorm, OneStep, emp
                         restricted_hessian_norm)
 from .primitives import PRIMITIVES, Primitives, at_range, primitives
 from .section import report_section, simulation_comparison
+from .settings import ED_SOURCES, BoundsSettings, check_settings
+from .ed_sources import ResolvedED, resolve_ed, resolve_source, walk_potential_bound, walk_rate
 from .table import TABLE_COLUMNS, bounds_table, render_table
 
 __all__ = [
@@ -52,4 +58,6 @@ __all__ = [
     "restricted_hessian_norm",
     "PRIMITIVES", "Primitives", "at_range", "primitives",
     "report_section", "simulation_comparison", "TABLE_COLUMNS", "bounds_table", "render_table",
+    "BoundsSettings", "check_settings", "ED_SOURCES", "ResolvedED", "resolve_ed", "resolve_source",
+    "walk_potential_bound", "walk_rate",
 ]

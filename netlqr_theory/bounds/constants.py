@@ -59,6 +59,7 @@ from ..errors import InputError
 from ..system import NetworkedSystem
 from ._arith import BALL, FLOAT, ball_from_float, interval_of_ball
 from .ed import EDConstants, ed_constants
+from .exact_errors import gradient_error, gradient_sed_constant
 from .primitives import UNCERTIFIED, Primitives, check_range, controller, primitives
 
 #: The six terms of ``condition:stepsizecondition``, in the paper's order.
@@ -488,46 +489,6 @@ def _step_status(terms: dict[str, Number]) -> tuple[Number, str | None, str]:
         enc = (min(e[0] for e in encs), min(e[1] for e in encs))
     note = None if enc is not None else f"{UNCERTIFIED}: some term is not enclosed"
     return Number(vals[k], enc, terms[k].reading, note), k, "ok"
-
-
-def gradient_error(system: NetworkedSystem, K: Any, kappa: float, r: float,
-                   gradient: np.ndarray | None = None) -> float | None:
-    """``||h(K) - P_{M^r} grad C(K)||_F`` (the exact ``||K'' - K'||_F / eta``), or ``None`` without
-    :mod:`netlqr_theory.localized`.
-
-    >>> from netlqr_theory.examples import paper_system
-    >>> sys = paper_system("line", n=5)
-    >>> gradient_error(sys, sys.K0, 4, 4) < 1e-9 < gradient_error(sys, sys.K0, 0, 4)   # kappa = diameter: exact
-    True
-    """
-    try:
-        from ..localized import localized_gradient
-    except ImportError:
-        return None
-    K = controller(system, K)
-    G = lqr.gradient(system, K) if gradient is None else gradient
-    h = localized_gradient(system, K, kappa, r)
-    return float(np.linalg.norm(h - system.project(G, r)))
-
-
-def gradient_sed_constant(system: NetworkedSystem, G: np.ndarray, rho: float) -> float:
-    """``C_grad = max_ij ||[G]_ij||_F rho^(-dist(i, j))`` over pairs in one component (the SED
-    constant of ``appen:defin:spatially exponential decaying (SED)`` for a given rate).
-
-    >>> import numpy as np
-    >>> from netlqr_theory.examples import paper_system
-    >>> sys = paper_system("line", n=3)
-    >>> G = np.array([[1.0, 0.5, 0.0], [0.5, 1.0, 0.5], [0.25, 0.5, 1.0]])
-    >>> gradient_sed_constant(sys, G, 0.5)      # every block is <= 1 * 0.5^dist, with equality
-    1.0
-    """
-    from ..blocks import block_norms
-
-    N = block_norms(G, system.partition.u, system.partition.x, ord="fro")
-    dist = system.graph.dist
-    fin = np.isfinite(dist)
-    with np.errstate(over="ignore"):
-        return float(np.max(np.where(fin, N * rho ** (-np.where(fin, dist, 0.0)), 0.0)))
 
 
 def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa: float,

@@ -180,6 +180,9 @@ class EDConstants:
     sigma0 : float
     source_C, source_rho, source_L : str
         Where each came from ("given", "tab:theoretical_bound", "fitted at K", ...).
+    source : str
+        The source of the pair (``"table"``, ``"walks"``, ``"fitted"``, ``"given"``; see
+        :mod:`netlqr_theory.bounds.ed_sources`), ``""`` when mixed or not named.
     """
 
     C: float | None
@@ -189,6 +192,7 @@ class EDConstants:
     source_C: str
     source_rho: str
     source_L: str
+    source: str = ""
 
     @property
     def sum_L(self) -> float:
@@ -289,7 +293,8 @@ def ed_constants(system: NetworkedSystem, K: Any = None, *, r: float, C: float |
         C_v, src_C = None, "not fitted: L_i is infinite (sigma0 = 0)"
     else:
         C_v, src_C = fit_C(system, K, r=r, rho=rho_v, L=Lv, kappas=fit_kappas)
-    return EDConstants(C_v, rho_v, tuple(float(x) for x in Lv), s0, src_C, src_rho, src_L)
+    pair = "given" if (C is not None and rho is not None) else ("table" if rho is None and rho_v is not None else "")
+    return EDConstants(C_v, rho_v, tuple(float(x) for x in Lv), s0, src_C, src_rho, src_L, pair)
 
 
 def fit_C(system: NetworkedSystem, K: Any, *, r: float, rho: float, L: np.ndarray,

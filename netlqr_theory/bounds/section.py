@@ -1,25 +1,35 @@
-"""The ``bounds`` section of ``netlqr verify`` and the paper's simulation parameters.
+"""The ``bounds`` section of ``netlqr verify``: the theorem at the user's ``kappa``, ``r``, ``eta``, ``T``.
 
-:func:`report_section` evaluates the theorem's constants at ``K0`` for one
-``(r, kappa)`` (default ``r = kappa = 2``, the smallest values of the paper's
-lists; override with ``ctx.options["bounds"] = {"r": ..., "kappa": ...}``),
-their empirical counterparts, and the paper's ``eta = 0.001`` and ``T = 4000``
-against what the theorem requires (:func:`simulation_comparison`).
+:func:`report_section` reads its parameters from ``ctx.settings``
+(:class:`~netlqr_theory.bounds.settings.BoundsSettings` attributes; defaults the
+paper's ``kappa = r = 2``, ``eta = 0.001``, ``T = 4000``), resolves the ED
+constants (:mod:`netlqr_theory.bounds.ed_sources`: table / walks / fitted /
+given, for any graph), evaluates the theorem's constants at ``K0``, their
+empirical counterparts, ``eta`` and ``T`` against what the theorem requires
+(:func:`simulation_comparison`), and the hypotheses along the algorithm
+section's run (``ctx.run``, :mod:`netlqr_theory.bounds.trajectory`).  Each
+statement gets a verdict (holds / violated / vacuous / inconclusive) and a
+summary line (``ctx.summarize``).
 
-JSON keys (under ``report["bounds"]``): ``step_size.value``,
-``step_size.terms.<name>``, ``step_size.binding``, ``step_size.readings``,
+JSON keys (under ``report["bounds"]``): ``settings`` (integers exact), ``graph``
+(``diameter``; ``null`` and ``largest_distance`` on a disconnected graph),
+``ed`` (``source``, ``C``, ``rho``, ``why``, ``conditional``, ...),
+``step_size.status`` (the verdict), ``step_size.verdict`` (with ``reason``),
+``step_size.value``, ``step_size.terms.<name>``, ``step_size.binding``, ``step_size.readings``,
 ``smoothness`` (``L_bar`` readings and ``empirical``), ``kappa_lower_limit``,
-``T_min``, ``performance_gap``, ``simulation``, ``supplementary``,
-``empirical``, ``findings``.  Every number ``x`` has ``x_enclosure`` (certified
+``T_min``, ``performance_gap`` (each with ``verdict``), ``trajectory``,
+``simulation``, ``supplementary``, ``empirical``, ``findings``.  Every number ``x`` has ``x_enclosure`` (certified
 ``[lo, hi]`` or ``null``) and, when ``null`` or not finite, ``x_note``.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from ..errors import InputError
 from ..examples import PAPER_PARAMETERS
 from ..system import NetworkedSystem
 from .constants import (L_BAR_READINGS, TERM_PURPOSE, TERMS, Number, StepSize, TheoremConstants,
@@ -95,7 +105,7 @@ def _step_json(s: StepSize) -> dict:
 
 
 def _ed_json(ed: EDConstants) -> dict:
-    out: dict[str, Any] = {}
+    out: dict[str, Any] = {"source": getattr(ed, "source", "") or None}
     put(out, "C", ed.C, None if ed.C is not None else ed.source_C)
     put(out, "rho", ed.rho, None if ed.rho is not None else ed.source_rho)
     put(out, "sum_L", ed.sum_L, "E||grad log pi|| of the Gaussian policy; " + (
@@ -145,19 +155,18 @@ def simulation_comparison(system: NetworkedSystem, prims: Primitives, ed: EDCons
     T = PAPER_PARAMETERS["T"] if T is None else int(T)
     kv = list(PAPER_PARAMETERS["kappa_values"] if kappa_values is None else kappa_values)
     rv = list(PAPER_PARAMETERS["r_values"] if r_values is None else r_values)
-    diam = system.graph.diameter
-    dmax = float(diam) if math.isfinite(diam) else float(system.n)
+    dmax = float(largest_distance(system))
     pmax = at_range(prims, system, dmax)
     out: dict[str, Any] = {"eta": eta, "T": T, "kappa_values": kv, "r_values": rv,
-                           "diameter": _f(dmax),
                            "protocol": "kappa runs with r = diameter; r runs with kappa = diameter (Section V-A)"}
+    out.update(_graph_json(system))
     by_kappa, by_r = [], []
     first = None
     for kap in kv:
         tc = theorem_constants(system, prims.K, r=dmax, kappa=min(float(kap), dmax), ed=ed, eta=eta,
                                epsilon=epsilon, optimal=prims.optimal, prims=pmax, oracle=False)
         first = first or tc
-        row = _sim_row(tc, eta, kappa=kap, r=_f(dmax))
+        row = _sim_row(tc, eta, kappa=kap, r=int(dmax))
         kl = tc.kappa_lower_limit["as_printed"]
         put(row, "kappa_lower_limit", kl)
         row["kappa_ok"] = None if math.isnan(kl.value) else bool(kap > kl.value)
@@ -166,7 +175,7 @@ def simulation_comparison(system: NetworkedSystem, prims: Primitives, ed: EDCons
         p_r = pmax if min(float(rr), dmax) == dmax else at_range(prims, system, min(float(rr), dmax))
         tc = theorem_constants(system, prims.K, r=min(float(rr), dmax), kappa=dmax, ed=ed, eta=eta,
                                epsilon=epsilon, optimal=prims.optimal, prims=p_r, oracle=False)
-        by_r.append(_sim_row(tc, eta, r=rr, kappa=_f(dmax)))
+        by_r.append(_sim_row(tc, eta, r=rr, kappa=int(dmax)))
     out["by_kappa"] = by_kappa
     out["by_r"] = by_r
     tc = first or theorem_constants(system, prims.K, r=dmax, kappa=dmax, ed=ed, eta=eta, epsilon=epsilon,
@@ -196,11 +205,132 @@ def simulation_comparison(system: NetworkedSystem, prims: Primitives, ed: EDCons
     out["epsilon"] = tc.epsilon
     out["T_sufficient"] = None if not math.isfinite(tc.T_min.value) else bool(T >= tc.T_min.value)
     eps_T = tc.epsilon_at(T)
-    put(out, "transient_at_T", eps_T, "(1 - eta mu^2 sigma_1(R)/||Xi*||)^T (C(K0) - C*): the epsilon that the "
-                                      "paper's T guarantees")
+    put(out, "transient_at_T", eps_T, "(1 - eta mu^2 sigma_1(R)/||Xi*||)^T (C(K0) - C*): the epsilon that "
+                                      "T guarantees")
     put(out, "relative_transient_at_T", eps_T.value / prims.optimal.cost,
         "transient_at_T / C(K*), comparable with the paper's relative gap")
     return out
+
+
+# ------------------------------------------------------------------- verdicts
+VERDICTS = ("holds", "violated", "vacuous", "inconclusive")
+
+
+def largest_distance(system: NetworkedSystem) -> int:
+    """The largest finite hop distance (the diameter on a connected graph; on a disconnected one the
+    largest diameter of a component, beyond which ``kappa`` and ``r`` change nothing)."""
+    d = system.graph.dist
+    fin = d[np.isfinite(d)]
+    return int(fin.max()) if fin.size else 0
+
+
+def _graph_json(system: NetworkedSystem) -> dict:
+    dmax = largest_distance(system)
+    if system.graph.is_connected:
+        return {"diameter": dmax}
+    return {"diameter": None, "largest_distance": dmax,
+            "note": (f"disconnected graph: the diameter is infinite (null); kappa and r at or beyond the largest "
+                     f"distance within a component ({dmax}) act as 'no limit' (the exact gradient, no truncation)")}
+
+
+def q_positive(system: NetworkedSystem, prims: Primitives) -> tuple[bool, str]:
+    """Whether ``sigma_1(Q) > 0`` and the evidence (the system's own flag when it has one, else the
+    certified or floating-point smallest eigenvalue)."""
+    for name in ("Q_positive_definite", "q_positive_definite"):
+        flag = getattr(system, name, None)
+        if isinstance(flag, (bool, np.bool_)):
+            return bool(flag), f"system.{name} = {bool(flag)}"
+    for name in ("sigma1_Q", "q_min"):
+        v = getattr(system, name, None)
+        if isinstance(v, (int, float, np.floating)) and not isinstance(v, bool):
+            return bool(v > 0), f"system.{name} = {float(v):.6g}"
+    ball = prims.balls.get("q_min")
+    if ball is not None:
+        from ._arith import interval_of_ball
+        enc = interval_of_ball(ball)
+        if enc is not None and enc[0] > 0:
+            return True, f"sigma_1(Q) in [{enc[0]:.6g}, {enc[1]:.6g}] (certified)"
+    q = prims["q_min"]
+    tol = 8 * np.finfo(float).eps * max(abs(prims["q_max"]), 1.0) * max(system.d_x, 1)
+    return bool(q > tol), f"sigma_1(Q) = {q:.6g} (floating point)"
+
+
+NEEDS_Q = ("xi_perturbation", "convergence", "K2_stabilizing", "descent")
+
+
+def _verdict(v: str, reason: str, **extra: Any) -> dict:
+    assert v in VERDICTS
+    out = {"verdict": v, "reason": reason}
+    out.update(extra)
+    return out
+
+
+def step_verdict(s: StepSize, eta: float, *, conditional: bool, cond_note: str | None,
+                 q_ok: tuple[bool, str], ed: EDConstants, name: str) -> dict:
+    """``condition:stepsizecondition`` at ``K0`` for the step size ``eta`` (one reading)."""
+    if not q_ok[0]:
+        return _verdict("vacuous", f"sigma_1(Q) = 0 ({q_ok[1]}): the terms {', '.join(NEEDS_Q)} divide by or "
+                                   "multiply sigma_1(Q), so no step size satisfies the condition")
+    if s.status == "vacuous":
+        why = s.value.note or "a term is <= 0"
+        if s.binding in ("K2_stabilizing", "descent") and not math.isfinite(ed.sum_L):
+            why = f"{s.binding}: {ed.status()}"
+        return _verdict("vacuous", why)
+    if s.status == "undefined":
+        return _verdict("inconclusive", s.value.note or "a term is not a real number")
+    ok = s.admits(eta)
+    bound = s.value.value
+    if ok is None:
+        return _verdict("inconclusive", f"eta = {eta:g} against the bound {bound:.4g} ({s.binding}): not decided "
+                                        "(the enclosure contains eta)")
+    if not ok:
+        return _verdict("violated", f"eta = {eta:g} >= {bound:.4g}, the {s.binding} term ({name})",
+                        margin=bound - eta)
+    if conditional and s.binding is not None:
+        return _verdict("inconclusive", f"eta = {eta:g} < {bound:.4g} ({s.binding}) only with the fitted ED C; "
+                                        f"not proven ({cond_note})", margin=bound - eta)
+    cert = "certified" if s.value.enclosure is not None else "floating point, uncertified"
+    return _verdict("holds", f"eta = {eta:g} < {bound:.4g} ({s.binding}; {cert})", margin=bound - eta)
+
+
+def kappa_verdict(kl: Number, kappa: int, *, conditional: bool, q_ok: tuple[bool, str], ed: EDConstants) -> dict:
+    """``condition:kappa low limit`` for the user's ``kappa``."""
+    if not q_ok[0]:
+        return _verdict("vacuous", f"sigma_1(Q) = 0 ({q_ok[1]}): the limit divides by sigma_1(Q) (+inf)")
+    v = kl.value
+    if not math.isfinite(ed.sum_L):
+        return _verdict("vacuous", f"the limit is +inf: {ed.status()}")
+    if math.isnan(v):
+        return _verdict("inconclusive", kl.note or "the limit is not a real number")
+    if math.isinf(v):
+        return _verdict("vacuous", f"the limit is +inf ({kl.note or 'not finite'})")
+    gt = None if kl.enclosure is None else (True if kl.enclosure[1] < kappa else
+                                            (False if kl.enclosure[0] >= kappa else None))
+    if gt is None:
+        gt = kappa > v
+    if not gt:
+        return _verdict("violated", f"kappa = {kappa} <= limit {v:.4g}", margin=kappa - v)
+    if conditional:
+        return _verdict("inconclusive", f"kappa = {kappa} > limit {v:.4g} only with the fitted ED C (not proven)",
+                        margin=kappa - v)
+    return _verdict("holds", f"kappa = {kappa} > limit {v:.4g}", margin=kappa - v)
+
+
+def T_verdict(Tm: Number, T: int) -> dict:
+    """``condition:T condition`` for the user's ``T``."""
+    v = Tm.value
+    if math.isnan(v):
+        return _verdict("inconclusive", Tm.note or "T_min is not a real number")
+    if v <= 0:
+        return _verdict("holds", f"T_min = {v:.4g} <= 0 (C(K0) - C* <= epsilon): any T", margin=T - v)
+    if math.isinf(v):
+        return _verdict("vacuous", f"T_min = +inf ({Tm.note or 'not finite'})")
+    if Tm.enclosure is not None and Tm.enclosure[0] <= T < Tm.enclosure[1]:
+        return _verdict("inconclusive", f"T = {T} lies in the enclosure of T_min [{Tm.enclosure[0]:.6g}, "
+                                        f"{Tm.enclosure[1]:.6g}]")
+    if T >= v:
+        return _verdict("holds", f"T = {T} >= T_min = {v:.6g}", margin=T - v)
+    return _verdict("violated", f"T = {T} < T_min = {v:.6g}", margin=T - v)
 
 
 # ------------------------------------------------------------------- the section
@@ -212,25 +342,37 @@ def report_section(ctx: Any) -> dict:
     >>> out = report_section(VerifyContext(paper_system("grid", n=3), certify=False))
     >>> out["step_size"]["status"], out["step_size"]["binding"]      # sigma0 = 0: L_i is infinite
     ('vacuous', 'K2_stabilizing')
-    >>> out["smoothness"]["comparison"]["natural"]["dominates"]
-    True
+    >>> out["ed"]["source"]
+    'table'
     """
+    from .ed_sources import resolve_ed, resolve_source
+    from .settings import settings_of
+
     system: NetworkedSystem = ctx.system
+    st, paper = settings_of(ctx)
     opts: dict[str, Any] = {}
-    raw = (ctx.options or {}).get("bounds")
+    raw = (getattr(ctx, "options", None) or {}).get("bounds")
     if isinstance(raw, Mapping):
         opts.update(raw)
-    r = float(opts.get("r", 2))
-    kappa = float(opts.get("kappa", 2))
-    eta = float(opts.get("eta", PAPER_PARAMETERS["eta"]))
+    r_i, kappa_i, eta, T = st.r, st.kappa, st.eta, st.T
+    r, kappa = float(r_i), float(kappa_i)
     say: Callable[[str], None] = ctx.progress
+    summarize = getattr(ctx, "summarize", None) if hasattr(ctx, "summarize") else None
+
+    def summary(label: str, statement: str, v: dict) -> None:
+        if summarize is not None:
+            summarize(label, statement, v["verdict"], v["reason"])
+
     if ctx.initial is None:
+        v = _verdict("vacuous", "K0 does not stabilize: the theorem needs a stabilizing K(0)")
+        summary("theorem:main theorem", "the theorem's hypotheses at K(0)", v)
         return {"verdict": "vacuous", "note": "K0 does not stabilize: the theorem needs a stabilizing K(0); "
-                                              "C(K0) = +inf and every constant is undefined"}
+                                              "C(K0) = +inf and every constant is undefined",
+                "step_size": {"status": "vacuous", "reason": v["reason"]}}
     budget = budget_for(system.d)
     budget.update({k: v for k, v in opts.items() if k in budget})
-    diam = system.graph.diameter
-    dmax = int(diam) if math.isfinite(diam) else system.n
+    dmax = largest_distance(system)
+    words = {"eta": "the paper's eta" if paper else "eta", "T": "the paper's T" if paper else "T"}
     say("bounds: primitives (costs, eigenvalues, norms)")
     cert = _certified_K0(ctx) if ctx.certify else None
     bracket = None
@@ -241,33 +383,72 @@ def report_section(ctx: Any) -> dict:
             bracket = None
     prims = primitives(system, system.K0, r=r, optimal=ctx.optimal, evaluation=ctx.initial,
                        certify=bool(ctx.certify), certified=cert, bracket=bracket)
-    fit_k = sorted({k for k in PAPER_PARAMETERS["kappa_values"] if k < max(dmax, 1)} | {min(int(kappa), max(dmax - 1, 0))})
+    q_ok = q_positive(system, prims)
+    fit_k = sorted({k for k in PAPER_PARAMETERS["kappa_values"] if k < max(dmax, 1)}
+                   | {min(kappa_i, max(dmax - 1, 0))})
     say("bounds: ED constants")
-    ed = ed_constants(system, system.K0, r=r, evaluation=ctx.initial, fit_kappas=fit_k)
+    requested = st.ed_constants
+    fallback = None
+    try:
+        resolve_source(system, requested)
+    except InputError as exc:
+        fallback = f"{exc}; the walk-count constants were used instead"
+        st = replace(st, ed_constants="walks")
+    res = resolve_ed(system, system.K0, r=r, settings=st, evaluation=ctx.initial, fit_kappas=fit_k)
+    ed = res.ed
     say("bounds: theorem constants")
-    tc = theorem_constants(system, system.K0, r=r, kappa=kappa, ed=ed, eta=eta, optimal=ctx.optimal,
-                           prims=prims, oracle=bool(budget["oracle"]))
+    tc = theorem_constants(system, system.K0, r=r, kappa=kappa, ed=ed, eta=eta, epsilon=st.epsilon,
+                           optimal=ctx.optimal, prims=prims, oracle=bool(budget["oracle"]))
+    ed_out = _ed_json(ed)
+    ed_out.update(res.to_dict())
+    ed_out["requested"] = requested
+    if fallback:
+        ed_out["fallback"] = fallback
     out: dict[str, Any] = {
-        "settings": {"K": "K0", "r": r, "kappa": kappa, "eta": eta, "epsilon": tc.epsilon,
-                     "epsilon_note": "epsilon = 1e-3 C(K*) (a relative gap of 1e-3) unless given",
+        "settings": {"K": "K0", "r": r_i, "kappa": kappa_i, "eta": eta, "T": T, "epsilon": tc.epsilon,
+                     "epsilon_note": ("epsilon given" if st.epsilon is not None else
+                                      "epsilon = 1e-3 C(K*) (a relative gap of 1e-3), the default"),
+                     "paper_settings": paper, "ed_constants": requested,
                      "primary_reading": "as_printed",
                      "readings": {"as_printed": "formulas as printed; deferred quantities derived here",
                                   "derived": "every formula re-derived (docs/theory/)",
                                   "derived_oracle": "derived, exact localized-gradient error for the ED bound"},
                      "certified_primitives": sorted(k for k, b in prims.balls.items() if b is not None),
                      "budget": budget},
-        "ed": _ed_json(ed),
+        "graph": _graph_json(system),
+        "ed": ed_out,
+        "sigma1_Q_positive": {"value": q_ok[0], "evidence": q_ok[1]},
     }
+    cond, cond_note = res.conditional, res.conditional_note
     # ---- step size
     s = tc.step_size["as_printed"]
-    st = _step_json(s)
-    st["purpose"] = dict(TERM_PURPOSE)
-    st["readings"] = {name: _step_json(v) for name, v in tc.step_size.items() if name != "as_printed"}
+    st_json = _step_json(s)
+    sv = step_verdict(s, eta, conditional=cond, cond_note=cond_note, q_ok=q_ok, ed=ed, name="as printed")
+    st_json["condition_status"] = s.status
+    st_json["status"] = sv["verdict"]
+    st_json["verdict"] = sv
+    st_json["eta"] = eta
+    st_json["purpose"] = dict(TERM_PURPOSE)
+    st_json["readings"] = {}
+    for name, v in tc.step_size.items():
+        if name == "as_printed":
+            continue
+        js = _step_json(v)
+        vv = step_verdict(v, eta, conditional=cond and name != "derived_oracle", cond_note=cond_note, q_ok=q_ok,
+                          ed=ed, name=name)
+        js["condition_status"], js["status"], js["verdict"] = v.status, vv["verdict"], vv
+        st_json["readings"][name] = js
     dv: dict[str, Any] = {}
     for k, v in tc.descent_variants.items():
         put(dv, k, v)
-    st["descent_variants"] = dv
-    out["step_size"] = st
+    st_json["descent_variants"] = dv
+    ed_terms = {}
+    for name in ("K2_stabilizing", "descent"):
+        put(ed_terms, name, tc.step_size["derived"].terms[name])
+    st_json["ed_terms_note"] = ("the K2_stabilizing term scales as rho^-(kappa+1) (it divides by the ED bound "
+                                "sqrt(d) C sum L_i rho^(kappa+1)); see docs/theory/step_size.md")
+    out["step_size"] = st_json
+    summary("condition:stepsizecondition", f"step size eta = {eta:g} at K(0)", sv)
     # ---- smoothness
     sm: dict[str, Any] = {}
     put(sm, "L_bar", tc.L_bar["as_printed"])
@@ -310,15 +491,21 @@ def report_section(ctx: Any) -> dict:
         kl["readings"][k] = {}
         put(kl["readings"][k], "value", v)
     klv = tc.kappa_lower_limit["as_printed"].value
-    kl["kappa"] = kappa
+    kv = kappa_verdict(tc.kappa_lower_limit["as_printed"], kappa_i, conditional=cond, q_ok=q_ok, ed=ed)
+    kl["kappa"] = kappa_i
     kl["kappa_satisfies"] = None if math.isnan(klv) else bool(kappa > klv)
+    kl["verdict"] = kv
     if budget["oracle_search"]:
         say("bounds: oracle kappa")
-        km = oracle_kappa_min(system, tc, kappas=[k for k in PAPER_PARAMETERS["kappa_values"] if k <= dmax] + [dmax])
-        kl["oracle_smallest_paper_kappa"] = km
-        kl["oracle_note"] = ("smallest kappa of the paper's list (and the diameter) with varpi_0 > 0 when the exact "
-                             "gradient error replaces the ED bound (derived reading); null: none")
+        kk = sorted({k for k in PAPER_PARAMETERS["kappa_values"] if k <= dmax} | {min(kappa_i, dmax), dmax})
+        km = oracle_kappa_min(system, tc, kappas=kk)
+        kl["oracle_smallest_kappa"] = km
+        kl["oracle_kappas"] = kk
+        kl["oracle_note"] = ("smallest kappa of oracle_kappas (the paper's list, kappa and the largest distance) with "
+                             "varpi_0 > 0 when the exact gradient error replaces the ED bound (derived reading); "
+                             "null: none")
     out["kappa_lower_limit"] = kl
+    summary("condition:kappa low limit", f"kappa = {kappa_i} above the lower limit at K(0)", kv)
     # ---- T
     tm: dict[str, Any] = {}
     put(tm, "value", tc.T_min)
@@ -326,7 +513,11 @@ def report_section(ctx: Any) -> dict:
                                    "(||Xi_K*|| at the computed K*)")
     tm["epsilon"] = tc.epsilon
     tm["eta"] = eta
+    tm["T"] = T
+    tv = T_verdict(tc.T_min, T)
+    tm["verdict"] = tv
     out["T_min"] = tm
+    summary("condition:T condition", f"T = {T} steps reach epsilon = {tc.epsilon:.3g}", tv)
     # ---- performance
     pg: dict[str, Any] = {}
     main = tc.performance.get("derived")
@@ -340,16 +531,26 @@ def report_section(ctx: Any) -> dict:
         put(pg["readings"][k], "relative_bound", v["relative_bound"])
         put(pg["readings"][k], "M1F1_rho", tc.M1F1[k])
         put(pg["readings"][k], "M2F2_rho", tc.M2F2[k])
-    pg["kappa"], pg["r"], pg["eta"] = kappa, r, eta
+    pg["kappa"], pg["r"], pg["eta"], pg["T"] = kappa_i, r_i, eta, T
     pg["eta_satisfies_step_size"] = {k: v.admits(eta) for k, v in tc.step_size.items()}
     pg["kappa_exceeds_lower_limit"] = kl["kappa_satisfies"]
     pg["applies"] = (None if pg["eta_satisfies_step_size"]["as_printed"] is None or kl["kappa_satisfies"] is None
                      else bool(pg["eta_satisfies_step_size"]["as_printed"] and kl["kappa_satisfies"]))
     pg["applies_note"] = "the theorem's hypotheses at (eta, r, kappa): step-size condition (as printed) and kappa limit"
-    pg["actual"] = None
-    pg["actual_note"] = ("not run in verify (T = 4000 iterations); see `netlqr table bounds --final-gap` and "
-                         "docs/bounds.md")
+    run = getattr(ctx, "run", None)
+    actual = _run_gap(run, ctx.optimal.cost)
+    pg["actual"] = actual["gap"] if actual else None
+    pg["actual_note"] = (actual["note"] if actual else
+                         f"no Algorithm 1 run in this report (T = {T} steps are not run by the bounds section); see "
+                         "`netlqr verify --iterates T` or `netlqr table bounds --final-gap`")
+    pv = _performance_verdict(sv, kv, tv, main["bound"], actual, T)
+    pg["verdict"] = pv
     out["performance_gap"] = pg
+    summary("result:performance of C(K(T))", "gap bound C(K(T)) - C(K*)", pv)
+    # ---- ED / Lemma 2
+    for label, statement, v in _ed_verdicts(system, ed, res, tc, fit_k, r):
+        out["ed"].setdefault("verdicts", []).append({"label": label, "statement": statement, **v})
+        summary(label, statement, v)
     # ---- supplementary quantities
     sup: dict[str, Any] = {}
     put(sup, "E", tc.E)
@@ -376,6 +577,90 @@ def report_section(ctx: Any) -> dict:
                                                                     "floating point, uncertified"))
     out["supplementary"] = sup
     # ---- empirical steps
+    out["empirical"] = _empirical_steps(ctx, system, tc, emp, budget, r, eta, say)
+    # ---- along the run
+    out["trajectory"] = _trajectory(ctx, system, kappa_i, r_i, eta, ed, st.epsilon, say, summary)
+    # ---- simulation parameters
+    say("bounds: eta and T against the theorem" + (" (the paper's values)" if paper else ""))
+    sim_k = None if paper else [kappa_i]
+    sim_r = None if paper else [r_i]
+    out["simulation"] = simulation_comparison(system, prims, ed, eta=eta, T=T, epsilon=tc.epsilon,
+                                              kappa_values=sim_k, r_values=sim_r)
+    if not paper:
+        out["simulation"]["protocol"] = ("the user's kappa (with r = the largest distance) and r (with kappa = the "
+                                         "largest distance), as in Section V-A")
+    out["findings"] = list(tc.findings) + _extra_findings(tc, out, words)
+    if not q_ok[0]:
+        out["findings"].insert(0, f"sigma_1(Q) = 0 ({q_ok[1]}): every statement that needs sigma_1(Q) > 0 (the "
+                                  "step-size terms, L-bar natural, the kappa limit) is vacuous")
+    return out
+
+
+def _run_gap(run: Any, C_star: float) -> dict | None:
+    if run is None:
+        return None
+    fc = getattr(run, "final_cost", None)
+    if fc is None or not math.isfinite(fc):
+        return None
+    it = int(getattr(run, "iterations", 0))
+    return {"gap": float(fc - C_star), "iterations": it,
+            "note": (f"C(K({it})) - C(K*) of the algorithm section's run (kappa = {_f(run.kappa)}, r = {_f(run.r)}, "
+                     f"eta = {run.eta:g}, {getattr(run, 'estimator', '?')} estimator); floating point")}
+
+
+def _performance_verdict(sv: dict, kv: dict, tv: dict, bound: Number, actual: dict | None, T: int) -> dict:
+    hyp = {"step size": sv["verdict"], "kappa limit": kv["verdict"]}
+    bad = [k for k, v in hyp.items() if v in ("violated", "vacuous")]
+    if bad:
+        return _verdict("vacuous", "the theorem's hypotheses fail: " + ", ".join(f"{k} {hyp[k]}" for k in bad))
+    if not math.isfinite(bound.value):
+        return _verdict("vacuous", f"the bound is not finite ({bound.note or 'inf'})")
+    unproven = [k for k, v in hyp.items() if v != "holds"]
+    if unproven:
+        return _verdict("inconclusive", "hypotheses not proven (" + ", ".join(unproven) + f"); bound {bound.value:.4g}")
+    if actual is None or actual["iterations"] != T:
+        return _verdict("inconclusive", f"bound {bound.value:.4g}; no run of T = {T} steps to compare")
+    if actual["gap"] <= bound.value:
+        return _verdict("holds", f"actual gap {actual['gap']:.4g} <= bound {bound.value:.4g}")
+    return _verdict("violated", f"actual gap {actual['gap']:.4g} > bound {bound.value:.4g}")
+
+
+def _ed_verdicts(system: NetworkedSystem, ed: EDConstants, res: Any, tc: TheoremConstants, fit_k: list,
+                 r: float) -> list[tuple[str, str, dict]]:
+    out = []
+    if res.source == "walks":
+        w = res.details.get("walk_constants", {})
+        li = w.get("lemma2_interaction", {})
+        verdict = "holds" if li.get("verdict") == "holds" else "violated"
+        out.append(("lem:conditionsForLQR2", "Lemma 2's hypotheses at K(0), walks D(rho)",
+                    _verdict(verdict, f"walk bound proved (C = 1, D = {w.get('D'):.4g}, rho = {w.get('rho'):.4g}); "
+                                      f"overline[A - BK0] D = {li.get('product_upper'):.4g} "
+                                      + ("<= 1" if verdict == "holds" else "> 1"))))
+    if res.source == "given" and ed.finite:
+        from ..decay import gradient_error_profile
+
+        prof = gradient_error_profile(system, system.K0, kappas=tuple(fit_k), r=r)
+        errs = np.asarray(prof.errors, float)
+        L = np.asarray(ed.L, float)
+        worst, where = 0.0, None
+        for c, k in enumerate(prof.kappas):
+            ratio = errs[:, c] / (ed.C * L * ed.rho ** (k + 1))
+            i = int(np.argmax(ratio))
+            if ratio[i] > worst:
+                worst, where = float(ratio[i]), (i, int(k))
+        v = ("holds", "<=") if worst <= 1 else ("violated", ">")
+        out.append(("lem:gradient_approximation", "ED bound at K(0) with the given C, rho",
+                    _verdict(v[0], f"max err_i / (C L_i rho^(kappa+1)) = {worst:.4g} {v[1]} 1"
+                                   + (f" (agent {where[0]}, kappa = {where[1]})" if where else "")
+                                   + f" over kappa in {list(prof.kappas)}; floating point", ratio=worst)))
+    elif not math.isfinite(ed.sum_L):
+        out.append(("lem:gradient_approximation", "ED bound with finite L_i",
+                    _verdict("vacuous", ed.status())))
+    return out
+
+
+def _empirical_steps(ctx: Any, system: NetworkedSystem, tc: TheoremConstants, emp: Any, budget: dict, r: float,
+                     eta: float, say: Callable[[str], None]) -> dict:
     say("bounds: largest stable and descent steps")
     g = system.project(ctx.initial.gradient, r)
     gn = float(np.linalg.norm(g))
@@ -410,7 +695,7 @@ def report_section(ctx: Any) -> dict:
             for Lname, L in (("natural", tc.L_bar["natural"].value), ("as_printed", tc.L_bar["as_printed"].value),
                              ("empirical", emp.value)):
                 bound = -(et - L * et * et / 2.0) * g2
-                row[f"bound_L_{Lname}"] = _f(bound)
+                row[f"bound_L_{Lname}"] = _f(bound) if math.isfinite(bound) else None
                 row[f"holds_L_{Lname}"] = bool(o.actual <= bound + tol)
             steps.append(row)
         em["one_step"] = steps
@@ -418,25 +703,54 @@ def report_section(ctx: Any) -> dict:
                                "(corollary:diff between C(K') and C(K)); floating point, uncertified")
     else:
         em["note"] = "P_{M^r} grad C(K0) = 0: K0 is stationary on M^r"
-    out["empirical"] = em
-    # ---- simulation parameters
-    say("bounds: the paper's simulation parameters")
-    out["simulation"] = simulation_comparison(system, prims, ed, eta=PAPER_PARAMETERS["eta"],
-                                              T=PAPER_PARAMETERS["T"], epsilon=tc.epsilon)
-    out["findings"] = list(tc.findings) + _extra_findings(tc, out)
-    return out
+    return em
 
 
-def _extra_findings(tc: TheoremConstants, out: dict) -> list[str]:
+NO_RUN_NOTE = "no Algorithm 1 run (netlqr verify --iterates T)"
+
+
+def _trajectory(ctx: Any, system: NetworkedSystem, kappa: int, r: int, eta: float, ed: EDConstants,
+                epsilon: float | None, say: Callable[[str], None], summary: Callable) -> dict:
+    run = getattr(ctx, "run", None)
+    if run is None:
+        return {"iterates_checked": 0, "first_failure": None, "kappa_lower_limit": None, "note": NO_RUN_NOTE}
+    try:
+        from .trajectory import check_trajectory
+    except ImportError:
+        return {"iterates_checked": 0, "first_failure": None, "kappa_lower_limit": None,
+                "note": "the trajectory check (netlqr_theory.bounds.trajectory) is not available in this version"}
+    iterates = list(getattr(run, "snapshots", ()) or ())
+    say(f"bounds: the hypotheses along the run ({len(iterates)} iterates)")
+    tr = check_trajectory(system, iterates, kappa=kappa, r=r, eta=eta, ed=ed, epsilon=epsilon,
+                          optimal=ctx.optimal, certify=bool(ctx.certify), progress=say).to_dict()
+    ff = tr.get("first_failure")
+    n_it = tr.get("iterates_checked", 0)
+    if ff:
+        v = _verdict("violated", f"first failure at iterate {ff.get('t', ff) if isinstance(ff, dict) else ff}: "
+                                 f"{ff.get('reason', '') if isinstance(ff, dict) else ''}".rstrip(": "))
+    elif n_it:
+        klim = tr.get("kappa_lower_limit") or {}
+        v = _verdict("inconclusive" if ed.source != "given" else "holds",
+                     f"{n_it} iterates checked, none fails; kappa limit max {klim.get('max')}"
+                     + ("" if ed.source == "given" else " (fitted ED C: not proven)"))
+    else:
+        v = _verdict("inconclusive", "no iterate checked")
+    tr["verdict"] = v
+    summary("theorem:main theorem", "step size and kappa limit along the run", v)
+    return tr
+
+
+def _extra_findings(tc: TheoremConstants, out: dict, words: Mapping[str, str] | None = None) -> list[str]:
+    w = {"eta": "eta", "T": "T"} if words is None else words
     f = []
     sim = out.get("simulation", {})
     kf = sim.get("kappa_free_bound", {}).get("derived")
     if kf is not None and sim.get("eta") is not None and kf < sim["eta"]:
-        f.append(f"the paper's eta = {sim['eta']} exceeds the ED-free part of the step-size condition at "
-                 f"r = diameter ({kf:.3g}) by a factor {sim['eta'] / kf:.3g}: the theorem does not cover the "
-                 f"paper's runs")
+        f.append(f"{w['eta']} = {sim['eta']:g} exceeds the ED-free part of the step-size condition at "
+                 f"r = the largest distance ({kf:.3g}) by a factor {sim['eta'] / kf:.3g}: the theorem does not cover "
+                 + ("the paper's runs" if w["eta"] != "eta" else "a run with this eta"))
     if sim.get("T_sufficient") is False:
-        f.append(f"the paper's T = {sim['T']} is below T_min = {sim.get('T_min'):.6g} for epsilon = "
+        f.append(f"{w['T']} = {sim['T']} is below T_min = {sim.get('T_min'):.6g} for epsilon = "
                  f"{sim.get('epsilon'):.3g}; it guarantees only a transient of {sim.get('relative_transient_at_T'):.3g} "
                  f"C(K*)")
     sm = out.get("smoothness", {}).get("comparison", {})
@@ -446,4 +760,5 @@ def _extra_findings(tc: TheoremConstants, out: dict) -> list[str]:
     return f
 
 
-__all__ = ["report_section", "simulation_comparison", "budget_for", "put", "BUDGETS"]
+__all__ = ["report_section", "simulation_comparison", "budget_for", "put", "BUDGETS", "largest_distance",
+           "step_verdict", "kappa_verdict", "T_verdict", "q_positive", "VERDICTS"]

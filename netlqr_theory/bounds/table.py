@@ -18,7 +18,6 @@ from ..errors import InputError
 from ..examples import PAPER_PARAMETERS
 from ..system import NetworkedSystem
 from .constants import oracle_kappa_min, theorem_constants
-from .ed import ed_constants
 from .empirical import empirical_smoothness, final_gap, largest_descent_step
 from .primitives import primitives
 
@@ -39,11 +38,14 @@ TABLE_COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("step_kappa_free", "ED-free bound", "min(xi_perturbation, convergence, 1/L-bar, 1), derived"),
     ("step_oracle", "eta-bound (oracle)", "derived, exact gradient error for the ED bound"),
     ("largest_descent_step", "largest descent step", "first eta with C(K0 - eta P grad) >= C(K0)"),
-    ("eta_paper", "eta (paper)", "the paper's step size"),
+    ("eta_paper", "eta", "the step size compared (default the paper's 0.001)"),
     ("kappa_lower_limit", "kappa lower limit", "condition:kappa low limit, as printed"),
+    ("ed_source", "ED source", "where C and rho come from: table, walks, fitted or given (docs/theory/exponential_decay.md)"),
+    ("ed_C", "ED C", "the ED constant C (fitted at K0 unless given)"),
+    ("ed_rho", "ED rho", "the ED rate rho"),
     ("kappa_oracle", "kappa (oracle)", "smallest paper kappa with varpi_0 > 0 for the exact gradient error"),
-    ("T_min", "T_min", "condition:T condition at the paper's eta, epsilon = 1e-3 C(K*)"),
-    ("T_paper", "T (paper)", "the paper's number of steps"),
+    ("T_min", "T_min", "condition:T condition at eta, epsilon (default 1e-3 C(K*))"),
+    ("T_paper", "T", "the number of steps compared (default the paper's 4000)"),
     ("transient_rel", "transient at T / C*", "(1 - eta mu^2 sigma_1(R)/||Xi*||)^T (C(K0) - C*) / C(K*)"),
     ("gap_bound_rel", "gap bound / C*", "result:performance of C(K(T)) / C(K*) (ED bound)"),
     ("gap_bound_oracle_rel", "gap bound (oracle) / C*", "same with the exact gradient errors"),
@@ -51,9 +53,11 @@ TABLE_COLUMNS: tuple[tuple[str, str, str], ...] = (
 )
 
 
-def bounds_table(systems: Iterable[NetworkedSystem], *, r: float = 2, kappa: float = 2,
+def bounds_table(systems: Iterable[NetworkedSystem], *, r: int = 2, kappa: int = 2,
                  eta: float | None = None, T: int | None = None, final_gap_T: int | None = None,
                  final_gap_r: float | None = None, certify: bool = True, empirical: bool = True,
+                 epsilon: float | None = None, ed_constants: str = "auto", ed_C: float | None = None,
+                 ed_rho: float | None = None,
                  progress: Callable[[str], None] | None = None) -> list[dict]:
     """One row of :data:`TABLE_COLUMNS` per system (plain JSON data; ``None`` = not finite/not computed,
     with the reason in ``notes``).
@@ -61,10 +65,13 @@ def bounds_table(systems: Iterable[NetworkedSystem], *, r: float = 2, kappa: flo
     Parameters
     ----------
     systems : iterable of NetworkedSystem
-    r, kappa : float
+    r, kappa : int
         Ranges at which the constants are evaluated (default 2, the paper's smallest).
     eta, T : optional
         Step size and number of steps compared (default the paper's 0.001 and 4000).
+    epsilon, ed_constants, ed_C, ed_rho : optional
+        As in :class:`~netlqr_theory.bounds.settings.BoundsSettings` (validated by it); the ED source is
+        resolved per system (``auto``: given, else the table for a paper family, else walks).
     final_gap_T : int, optional
         Run exact projected gradient descent for this many steps (``None``: skip) at
         ``final_gap_r`` (default the diameter) to fill ``gap_actual_rel``.
@@ -78,8 +85,16 @@ def bounds_table(systems: Iterable[NetworkedSystem], *, r: float = 2, kappa: flo
     >>> rows[0]["binding_as_printed"], rows[0]["step_as_printed"] <= 0
     ('K2_stabilizing', True)
     """
-    eta = PAPER_PARAMETERS["eta"] if eta is None else float(eta)
-    T = PAPER_PARAMETERS["T"] if T is None else int(T)
+    from .ed_sources import resolve_ed, resolve_source
+    from .settings import BoundsSettings
+
+    st = BoundsSettings(kappa=kappa, r=r, eta=PAPER_PARAMETERS["eta"] if eta is None else eta,
+                        T=PAPER_PARAMETERS["T"] if T is None else T, epsilon=epsilon, ed_constants=ed_constants,
+                        ed_C=ed_C, ed_rho=ed_rho)
+    systems = list(systems)
+    for system in systems:                       # refuse an inapplicable source before any work
+        resolve_source(system, st.ed_constants)
+    eta, T, r, kappa = st.eta, st.T, st.r, st.kappa
     say = progress or (lambda m: None)
     rows = []
     for system in systems:
@@ -88,11 +103,15 @@ def bounds_table(systems: Iterable[NetworkedSystem], *, r: float = 2, kappa: flo
         opt = lqr.optimal_controller(system)
         ev0 = lqr.evaluate(system, system.K0)
         p = primitives(system, system.K0, r=r, optimal=opt, evaluation=ev0, certify=certify)
-        diam = system.graph.diameter
-        dmax = int(diam) if math.isfinite(diam) else system.n
-        fit_k = sorted({k for k in PAPER_PARAMETERS["kappa_values"] if k < max(dmax, 1)})
-        ed = ed_constants(system, system.K0, r=r, evaluation=ev0, fit_kappas=fit_k or None)
-        tc = theorem_constants(system, system.K0, r=r, kappa=kappa, ed=ed, eta=eta, optimal=opt, prims=p)
+        from .section import largest_distance
+
+        dmax = largest_distance(system)
+        fit_k = sorted({k for k in PAPER_PARAMETERS["kappa_values"] if k < max(dmax, 1)}
+                       | {min(kappa, max(dmax - 1, 0))})
+        res = resolve_ed(system, system.K0, r=r, settings=st, evaluation=ev0, fit_kappas=fit_k or None)
+        ed = res.ed
+        tc = theorem_constants(system, system.K0, r=r, kappa=kappa, ed=ed, eta=eta, epsilon=st.epsilon, optimal=opt,
+                               prims=p)
         notes: dict[str, str] = {}
 
         def val(key, num):
@@ -120,6 +139,11 @@ def bounds_table(systems: Iterable[NetworkedSystem], *, r: float = 2, kappa: flo
         row["step_oracle"] = val("step_oracle", so.value) if so is not None else None
         row["eta_paper"] = eta
         row["kappa_lower_limit"] = val("kappa_lower_limit", tc.kappa_lower_limit["as_printed"])
+        row["ed_source"] = res.source
+        row["ed_C"] = val("ed_C", ed.C if ed.C is not None else math.nan)
+        row["ed_rho"] = val("ed_rho", ed.rho if ed.rho is not None else math.nan)
+        if res.conditional:
+            notes["ed_source"] = res.conditional_note or "conditional"
         row["kappa_oracle"] = oracle_kappa_min(system, tc, kappas=[k for k in PAPER_PARAMETERS["kappa_values"]
                                                                    if k <= dmax] + [dmax])
         row["T_min"] = val("T_min", tc.T_min)

@@ -18,11 +18,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--example", default=None, metavar="LIST",
                    help="comma-separated paper systems: line,cycle,tree,grid (default: all four when no SPEC)")
     p.add_argument("--sigma0", type=float, default=None, help="policy noise of the paper systems (default 0)")
-    p.add_argument("--r", type=float, default=2, help="control range r (default 2)")
-    p.add_argument("--kappa", type=float, default=2, help="communication range kappa (default 2)")
+    p.add_argument("--r", default=None, metavar="R", help="control range r, a non-negative integer (default 2, "
+                                                         "the paper's smallest)")
+    p.add_argument("--kappa", default=None, metavar="K", help="communication range kappa, a non-negative integer "
+                                                             "(default 2, the paper's smallest)")
+    p.add_argument("--eta", default=None, metavar="ETA", help="step size compared (default the paper's 0.001)")
+    p.add_argument("--T", default=None, metavar="T", help="number of steps compared (default the paper's 4000)")
+    p.add_argument("--epsilon", default=None, metavar="E",
+                   help="target of condition:T condition (default 1e-3 C(K*))")
+    p.add_argument("--ed-constants", default="auto", metavar="SOURCE",
+                   help="source of the ED constants C, rho: auto (default: given, else table for a paper "
+                        "family, else walks), table, walks, fitted or given")
+    p.add_argument("--ed-C", default=None, metavar="C", help="the ED constant C (implies --ed-constants given)")
+    p.add_argument("--ed-rho", default=None, metavar="RHO",
+                   help="the ED rate rho in (0, 1) (implies --ed-constants given)")
     p.add_argument("--final-gap", type=int, default=None, metavar="T", nargs="?", const=4000,
-                   help="also run T steps (default 4000) of exact projected gradient descent with the paper's "
-                        "eta at r = diameter and report the actual final gap")
+                   help="also run T steps (default 4000) of exact projected gradient descent with eta at "
+                        "r = the largest distance and report the actual final gap")
     p.add_argument("--no-certify", action="store_true", help="skip certification")
     p.add_argument("--no-empirical", action="store_true", help="skip the empirical smoothness and descent step")
     p.add_argument("--format", choices=("latex", "markdown", "csv", "json"), default="markdown")
@@ -35,6 +47,11 @@ def run(args: argparse.Namespace) -> int:
     from netlqr_theory.examples import KINDS, paper_system
     from netlqr_theory.report import stderr_progress
 
+    from netlqr_theory.bounds.settings import BoundsSettings
+
+    given = {k: getattr(args, k) for k in ("kappa", "r", "eta", "T", "epsilon", "ed_C", "ed_rho")
+             if getattr(args, k) is not None}
+    settings = BoundsSettings(ed_constants=args.ed_constants, **given)
     if args.final_gap is not None and not 1 <= args.final_gap <= MAX_FINAL_GAP_T:
         raise InputError(f"--final-gap must be a number of steps from 1 to {MAX_FINAL_GAP_T}, got {args.final_gap}",
                          culprit="--final-gap")
@@ -56,7 +73,9 @@ def run(args: argparse.Namespace) -> int:
             if k not in KINDS:
                 raise InputError(f"unknown example {k!r}: choose from {', '.join(KINDS)}", culprit="--example")
             systems.append(paper_system(k, sigma0=args.sigma0 or 0.0))
-    rows = bounds_table(systems, r=args.r, kappa=args.kappa, final_gap_T=args.final_gap,
+    rows = bounds_table(systems, r=settings.r, kappa=settings.kappa, eta=settings.eta, T=settings.T,
+                        epsilon=settings.epsilon, ed_constants=settings.ed_constants, ed_C=settings.ed_C,
+                        ed_rho=settings.ed_rho, final_gap_T=args.final_gap,
                         certify=not args.no_certify, empirical=not args.no_empirical,
                         progress=None if args.quiet else stderr_progress)
     sys.stdout.write(render_table(rows, args.format))

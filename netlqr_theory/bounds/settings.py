@@ -1,0 +1,211 @@
+"""The parameters of ``theorem:main theorem`` that a user chooses, checked in one place.
+
+:class:`BoundsSettings` holds ``kappa``, ``r``, ``eta``, ``T``, ``epsilon`` and
+the choice of the Exponential Decay constants (``ed_constants``, ``ed_C``,
+``ed_rho``).  Its constructor validates every value and raises
+:class:`~netlqr_theory.errors.InputError` naming the option (``--kappa``, ...)
+with one line of text; ``netlqr verify``, ``netlqr table bounds`` and the
+Python API all build one, so a bad value gets the same message everywhere.
+
+Defaults are the paper's simulation values (Section V-A): ``kappa = r = 2``
+(the smallest entries of its lists), ``eta = 0.001``, ``T = 4000``;
+``epsilon = None`` means ``1e-3 C(K*)`` (a relative gap of 1e-3).
+
+``ed_constants`` (the source of ``C`` and ``rho``; see
+:mod:`netlqr_theory.bounds.ed_sources` and docs/theory/exponential_decay.md, section 8):
+
+``"auto"`` (default)
+    ``"given"`` when ``ed_C`` and ``ed_rho`` are given, else ``"table"`` when the
+    graph is a family of ``tab:theoretical_bound``, else ``"walks"``.
+``"table"``, ``"walks"``, ``"fitted"``, ``"given"``
+    That source (``"given"`` needs both ``ed_C`` and ``ed_rho``; giving either
+    without naming a source implies ``"given"``).
+
+Examples
+--------
+>>> s = BoundsSettings(kappa=3, eta=0.01)
+>>> s.kappa, s.r, s.T, s.ed_constants
+(3, 2, 4000, 'auto')
+>>> BoundsSettings(ed_C=2.0, ed_rho=0.5).ed_constants
+'given'
+>>> BoundsSettings(kappa=-1)
+Traceback (most recent call last):
+...
+netlqr_theory.errors.InputError: --kappa must be a non-negative integer, got -1
+"""
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from ..errors import InputError
+
+#: The ED sources, strongest first after ``given`` (see the module docstring).
+ED_SOURCES = ("auto", "table", "walks", "fitted", "given")
+
+#: The paper's values (Section V-A) of the settings that have one.
+PAPER_SETTINGS = {"kappa": 2, "r": 2, "eta": 0.001, "T": 4000}
+
+#: Largest accepted ``kappa``, ``r`` and ``T`` (the graphs hold at most 10,000 agents; a range beyond
+#: the diameter acts as the diameter).
+MAX_RANGE = 10**9
+MAX_T = 10**9
+
+
+def _integer(value: Any, name: str, *, minimum: int, maximum: int) -> int:
+    what = "a non-negative integer" if minimum == 0 else "a positive integer"
+    if isinstance(value, bool) or value is None:
+        raise InputError(f"{name} must be {what}, got {value!r}", culprit=name)
+    if isinstance(value, numbers.Integral):
+        v = int(value)
+    elif isinstance(value, numbers.Real) and math.isfinite(float(value)) and float(value).is_integer():
+        v = int(float(value))
+    elif isinstance(value, str) and value.strip().isascii() and value.strip().lstrip("+-").isdigit() \
+            and len(value.strip()) <= 12:
+        v = int(value.strip())
+    else:
+        raise InputError(f"{name} must be {what}, got {value!r}", culprit=name)
+    if v < minimum:
+        raise InputError(f"{name} must be {what}, got {v}", culprit=name)
+    if v > maximum:
+        raise InputError(f"{name} must be at most {maximum}, got {v}", culprit=name)
+    return v
+
+
+def _positive(value: Any, name: str, *, below_one: bool = False) -> float:
+    if isinstance(value, bool) or value is None:
+        raise InputError(f"{name} must be a positive finite number, got {value!r}", culprit=name)
+    try:
+        v = float(value) if isinstance(value, (numbers.Real, str)) else math.nan
+    except (TypeError, ValueError, OverflowError):
+        v = math.nan
+    if below_one:
+        if not 0.0 < v < 1.0:
+            raise InputError(f"{name} must lie strictly between 0 and 1, got {value!r}", culprit=name)
+    elif not (math.isfinite(v) and v > 0.0):
+        raise InputError(f"{name} must be a positive finite number, got {value!r}", culprit=name)
+    return v
+
+
+@dataclass(frozen=True)
+class BoundsSettings:
+    """The user's parameters of the theorem, validated on construction (see the module docstring).
+
+    Attributes
+    ----------
+    kappa, r : int
+        Communication and control range (non-negative integers).
+    eta : float
+        Step size (positive, finite).
+    T : int
+        Number of iterations (positive integer).
+    epsilon : float or None
+        Target of ``condition:T condition``; ``None``: ``1e-3 C(K*)``.
+    ed_constants : str
+        One of :data:`ED_SOURCES`; ``"auto"`` is resolved per system by
+        :func:`netlqr_theory.bounds.ed_sources.resolve_source`.
+    ed_C, ed_rho : float or None
+        The given ED constants (``C > 0``, ``0 < rho < 1``).
+
+    Raises
+    ------
+    InputError
+        With the option's command-line name as ``culprit`` (``--kappa``, ``--ed-rho``, ...).
+    """
+
+    kappa: int = PAPER_SETTINGS["kappa"]
+    r: int = PAPER_SETTINGS["r"]
+    eta: float = PAPER_SETTINGS["eta"]
+    T: int = PAPER_SETTINGS["T"]
+    epsilon: float | None = None
+    ed_constants: str = "auto"
+    ed_C: float | None = None
+    ed_rho: float | None = None
+
+    def __post_init__(self) -> None:
+        put = object.__setattr__
+        put(self, "kappa", _integer(self.kappa, "--kappa", minimum=0, maximum=MAX_RANGE))
+        put(self, "r", _integer(self.r, "--r", minimum=0, maximum=MAX_RANGE))
+        put(self, "eta", _positive(self.eta, "--eta"))
+        put(self, "T", _integer(self.T, "--T", minimum=1, maximum=MAX_T))
+        if self.epsilon is not None:
+            put(self, "epsilon", _positive(self.epsilon, "--epsilon"))
+        src = self.ed_constants if self.ed_constants is not None else "auto"
+        if not isinstance(src, str) or src not in ED_SOURCES:
+            raise InputError(f"--ed-constants must be one of {', '.join(ED_SOURCES)}, got {src!r}",
+                             culprit="--ed-constants")
+        if self.ed_C is not None:
+            put(self, "ed_C", _positive(self.ed_C, "--ed-C"))
+        if self.ed_rho is not None:
+            put(self, "ed_rho", _positive(self.ed_rho, "--ed-rho", below_one=True))
+        given = (self.ed_C is not None, self.ed_rho is not None)
+        if any(given) and src == "auto":
+            src = "given"
+        if any(given) and src != "given":
+            raise InputError(f"--ed-C/--ed-rho give the ED constants; they contradict --ed-constants {src}",
+                             culprit="--ed-constants")
+        if src == "given" and not all(given):
+            missing = "--ed-C" if not given[0] else "--ed-rho"
+            raise InputError(f"--ed-constants given needs both --ed-C and --ed-rho ({missing} is missing)",
+                             culprit=missing)
+        put(self, "ed_constants", src)
+
+    @property
+    def at_paper_values(self) -> bool:
+        """Whether ``kappa``, ``r``, ``eta`` and ``T`` are all the paper's values."""
+        return all(getattr(self, k) == v for k, v in PAPER_SETTINGS.items())
+
+    def to_dict(self) -> dict:
+        """Plain JSON data (integers stay integers)."""
+        return asdict(self)
+
+
+def check_settings(**kwargs: Any) -> BoundsSettings:
+    """Validate the bounds parameters (keyword arguments of :class:`BoundsSettings`) and return them.
+
+    >>> check_settings(T="100").T
+    100
+    """
+    unknown = set(kwargs) - set(BoundsSettings.__dataclass_fields__)
+    if unknown:
+        raise InputError(f"unknown bounds setting(s): {', '.join(sorted(unknown))}", culprit=sorted(unknown)[0])
+    return BoundsSettings(**kwargs)
+
+
+def settings_of(ctx: Any) -> tuple[BoundsSettings, bool]:
+    """The settings of a verify context and whether they are the paper's (``paper_settings``).
+
+    Reads ``ctx.settings`` (the report's typed settings, with the attributes of
+    :class:`BoundsSettings` and ``paper_settings``); without it, the defaults
+    (the paper's values) with ``ctx.options["bounds"]`` overrides, and
+    ``paper_settings`` true when the values are the paper's and the system is a paper system.
+    """
+    st = getattr(ctx, "settings", None)
+    if st is not None and hasattr(st, "kappa"):
+        if isinstance(st, BoundsSettings):
+            bs = st
+        else:
+            bs = BoundsSettings(**{k: getattr(st, k) for k in BoundsSettings.__dataclass_fields__
+                                   if getattr(st, k, None) is not None or k in ("epsilon", "ed_C", "ed_rho")})
+        paper = getattr(st, "paper_settings", None)
+        if paper is None:
+            paper = getattr(ctx, "paper_settings", None)
+        if paper is None:
+            paper = bs.at_paper_values and _is_paper_system(ctx)
+        return bs, bool(paper)
+    raw = (getattr(ctx, "options", None) or {}).get("bounds")
+    kw = {}
+    if isinstance(raw, dict):
+        kw = {k: raw[k] for k in BoundsSettings.__dataclass_fields__ if k in raw}
+    bs = BoundsSettings(**kw)
+    return bs, bs.at_paper_values and _is_paper_system(ctx)
+
+
+def _is_paper_system(ctx: Any) -> bool:
+    meta = getattr(getattr(ctx, "system", None), "meta", None)
+    return bool(meta.get("paper")) if isinstance(meta, dict) else False
+
+
+__all__ = ["BoundsSettings", "check_settings", "settings_of", "ED_SOURCES", "PAPER_SETTINGS"]
