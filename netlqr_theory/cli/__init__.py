@@ -22,9 +22,12 @@ COMMANDS: list[tuple[tuple[str, ...], str, str]] = [
     (("table", "bounds"), "table_bounds", "the theorem's constants for one or more systems"),
     (("figure", "walks"), "figure_walks", "true walk counts against the bound on the 21x21 grid"),
     (("figure", "gap"), "figure_gap", "relative performance gap against kappa and r (Algorithm 1)"),
+    (("figure", "decay"), "figure_decay", "measured eps_i(kappa), its fit, the lemmas' rates and the localized "
+                                          "gradient error against kappa"),
     (("controllers",), "controllers", "structured controllers in M^r and the bracket on their optimal cost"),
     (("sweep",), "sweep", "run a grid of Algorithm 1 runs, resumable, optionally on Dask"),
     (("proofs",), "proofs", "machine-check every statement of the paper"),
+    (("reproduce",), "reproduce", "regenerate the paper's tables, figures and verdict sheet into a directory"),
 ]
 
 GROUP_HELP = {
