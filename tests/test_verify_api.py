@@ -18,8 +18,8 @@ def _system():
 
 
 @pytest.mark.parametrize("kw, culprit", [
-    ({"kappa": -1}, "kappa"), ({"kappa": 2.5}, "kappa"), ({"kappa": True}, "kappa"), ({"r": "2"}, "r"),
-    ({"eta": 0.0}, "eta"), ({"eta": float("nan")}, "eta"), ({"T": 0}, "T"), ({"epsilon": -1.0}, "epsilon"),
+    ({"kappa": -1}, "--kappa"), ({"kappa": 2.5}, "--kappa"), ({"kappa": True}, "--kappa"), ({"r": "two"}, "--r"),
+    ({"eta": 0.0}, "--eta"), ({"eta": float("nan")}, "--eta"), ({"T": 0}, "--T"), ({"epsilon": -1.0}, "--epsilon"),
     ({"ed_constants": "guess"}, "--ed-constants"), ({"ed_constants": "given", "ed_C": 1.0}, "--ed-rho"),
     ({"ed_C": 1.0, "ed_rho": 1.0}, "--ed-rho"), ({"ed_C": 1.0, "ed_rho": 0.5, "ed_constants": "walks"},
                                                  "--ed-constants"),
@@ -124,7 +124,7 @@ def _cli(*args, **kw):
                           timeout=600, **kw)
 
 
-@pytest.mark.parametrize("args, culprit", [(["--kappa", "-1"], "kappa"), (["--eta", "0"], "eta"),
+@pytest.mark.parametrize("args, culprit", [(["--kappa", "-1"], "--kappa"), (["--eta", "0"], "eta"),
                                            (["--ed-rho", "2", "--ed-C", "1"], "ed"),
                                            (["--ed-constants", "given"], "--ed-")])
 def test_cli_refuses_bad_settings_in_one_line(args, culprit):

@@ -97,8 +97,10 @@ def run_verification(system: NetworkedSystem, settings: VerifySettings, *, certi
         t0 = time.perf_counter()
         enclose_report(ctx, data)
         timings["enclose_report"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
     label_uncertified(data, certify=bool(certify))
     summarize_core(ctx, data)
+    timings["summary"] = time.perf_counter() - t0
     settings_json = settings.to_dict(system)
     ed = (data.get("bounds") or {}).get("ed") if isinstance(data.get("bounds"), dict) else None
     if isinstance(ed, dict) and ed.get("source"):          # the source chosen for "auto", with its constants

@@ -20,20 +20,16 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..bounds.settings import ED_SOURCES, BoundsSettings
 from ..errors import UnstableControllerError
 from ..examples import PAPER_PARAMETERS
 from ..system import NetworkedSystem
-from ..validate import check_choice, check_int, check_real
+from ..validate import check_int, check_real
 
 #: The verdict words of every check.
 VERDICTS = ("holds", "violated", "vacuous", "inconclusive")
-#: Sources of the exponential-decay constants (``--ed-constants``).
-ED_SOURCES = ("auto", "table", "walks", "fitted", "given")
 #: Largest number of Algorithm 1 steps the report's algorithm section runs (``netlqr verify --iterates``).
 MAX_ITERATES = 100_000
-#: Largest kappa, r and T accepted (far beyond any graph this library builds).
-MAX_RANGE = 10**6
-MAX_T = 10**9
 
 #: The message for a K0 that does not stabilize: where to get one that does.
 STABILIZE_HINT = ("find a stabilizing controller in M^r with `netlqr controllers SPEC --save K0.json` "
@@ -85,26 +81,10 @@ class VerifySettings:
 
     def __post_init__(self) -> None:
         put = object.__setattr__
-        put(self, "kappa", check_int(self.kappa, "kappa", minimum=0, maximum=MAX_RANGE))
-        put(self, "r", check_int(self.r, "r", minimum=0, maximum=MAX_RANGE))
-        put(self, "eta", check_real(self.eta, "eta", positive=True))
-        put(self, "T", check_int(self.T, "T", minimum=1, maximum=MAX_T))
-        if self.epsilon is not None:
-            put(self, "epsilon", check_real(self.epsilon, "epsilon", positive=True))
-        if self.ed_C is not None:
-            put(self, "ed_C", check_real(self.ed_C, "ed_C", positive=True, culprit="--ed-C"))
-        if self.ed_rho is not None:
-            put(self, "ed_rho", check_real(self.ed_rho, "ed_rho", minimum=0.0, maximum=1.0, open_interval=True,
-                                           culprit="--ed-rho"))
-        source = check_choice(self.ed_constants, "ed_constants", ED_SOURCES, culprit="--ed-constants")
-        given = (self.ed_C is not None, self.ed_rho is not None)
-        if any(given) and source == "auto":
-            source = "given"
-        if any(given) and source != "given":
-            raise _input(f"--ed-C/--ed-rho give the constants, but --ed-constants is {source!r}", "--ed-constants")
-        if source == "given" and not all(given):
-            raise _input("--ed-constants given needs both --ed-C and --ed-rho", "--ed-C" if not given[0] else "--ed-rho")
-        put(self, "ed_constants", source)
+        theorem = BoundsSettings(kappa=self.kappa, r=self.r, eta=self.eta, T=self.T, epsilon=self.epsilon,
+                                 ed_constants=self.ed_constants, ed_C=self.ed_C, ed_rho=self.ed_rho)
+        for k in ("kappa", "r", "eta", "T", "epsilon", "ed_constants", "ed_C", "ed_rho"):
+            put(self, k, getattr(theorem, k))         # the theorem's parameters: one validator (BoundsSettings)
         if self.iterates is not None:
             put(self, "iterates", check_int(self.iterates, "iterates", minimum=0, maximum=MAX_ITERATES,
                                             culprit="--iterates"))
