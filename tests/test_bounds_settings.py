@@ -1,0 +1,288 @@
+"""The bounds section at the user's parameters: settings, ED sources for any graph, verdicts."""
+from __future__ import annotations
+
+import json
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from netlqr_theory.bounds import (BoundsSettings, check_settings, ed_constants, report_section, resolve_ed,
+                                  theorem_constants, walk_potential_bound, walk_rate)
+from netlqr_theory.bounds.ed_sources import resolve_source
+from netlqr_theory.bounds.section import T_verdict, kappa_verdict, step_verdict
+from netlqr_theory.cli import main
+from netlqr_theory.errors import InputError
+from netlqr_theory.examples import paper_system
+from netlqr_theory.graphs import NetworkGraph
+from netlqr_theory.system import NetworkedSystem
+
+
+def random_graph(n: int, p: float, seed: int, *, connected: bool = True) -> NetworkGraph:
+    rng = np.random.default_rng(seed)
+    while True:
+        E = [(i, j) for i in range(n) for j in range(i + 1, n) if rng.random() < p]
+        g = NetworkGraph(n, E)
+        if g.is_connected or not connected:
+            return g
+
+
+def random_system(n=10, seed=3, sigma0=0.1, *, connected=True, K0=0.5):
+    g = random_graph(n, 0.3, seed)
+    if not connected:                            # two components: a random graph and a path
+        h = random_graph(n - 4, 0.4, seed)
+        g = NetworkGraph(n, list(h.edges) + [(n - 4, n - 3), (n - 3, n - 2), (n - 2, n - 1)])
+    A = 0.9 * np.eye(n) + 0.05 * g.adjacency
+    return NetworkedSystem(g, A, np.eye(n), np.eye(n), np.eye(n), Psi=0.5 * np.eye(n), sigma0=sigma0,
+                           name="random", K0=K0 * np.eye(n))
+
+
+def exact_counts(graph: NetworkGraph, r: int, tmax: int) -> list:
+    """``[A_r^t]`` for ``t = 0..tmax`` as Python-integer matrices (exact walk counts in G(r))."""
+    d = graph.dist
+    Ar = ((d >= 1) & (d <= r)).astype(object) * 1
+    M = np.eye(graph.n, dtype=int).astype(object)
+    out = [M]
+    for _ in range(tmax):
+        M = M.dot(Ar)
+        out.append(M)
+    return out
+
+
+# ------------------------------------------------------------------ settings
+@pytest.mark.parametrize("kw, culprit", [
+    ({"kappa": -1}, "--kappa"), ({"kappa": 1.5}, "--kappa"), ({"r": "x"}, "--r"), ({"eta": 0}, "--eta"),
+    ({"eta": math.inf}, "--eta"), ({"eta": math.nan}, "--eta"), ({"T": 0}, "--T"), ({"T": 2.5}, "--T"),
+    ({"epsilon": -1e-3}, "--epsilon"), ({"ed_C": 0}, "--ed-C"), ({"ed_rho": 1.0}, "--ed-rho"),
+    ({"ed_rho": 0.0}, "--ed-rho"), ({"ed_constants": "given", "ed_C": 1.0}, "--ed-rho"),
+    ({"ed_constants": "walks", "ed_rho": 0.5}, "--ed-constants"), ({"ed_constants": "best"}, "--ed-constants"),
+    ({"kappa": True}, "--kappa"),
+])
+def test_settings_refused_with_the_option_named(kw, culprit):
+    with pytest.raises(InputError) as exc:
+        check_settings(**kw)
+    assert exc.value.culprit == culprit and "\n" not in str(exc.value)
+
+
+def test_settings_exact_types_and_implied_given():
+    s = BoundsSettings(kappa=3.0, r="4", T=10, eta=0.01)
+    assert (s.kappa, s.r, s.T) == (3, 4, 10) and all(type(v) is int for v in (s.kappa, s.r, s.T))
+    assert BoundsSettings(ed_C=1.5, ed_rho=0.25).ed_constants == "given"
+    assert BoundsSettings().at_paper_values and not BoundsSettings(eta=0.002).at_paper_values
+    assert json.loads(json.dumps(s.to_dict()))["kappa"] == 3
+
+
+# --------------------------------------------------------- the walks source
+@pytest.mark.parametrize("seed, r", [(0, 1), (1, 2), (2, 1), (5, 3)])
+def test_walk_constants_bound_every_exact_walk_count(seed, r):
+    g = random_graph(11, 0.25, seed, connected=(seed != 2))
+    assert g.family not in ("line", "cycle", "tree", "grid")
+    wp = walk_potential_bound(g, r)
+    counts = exact_counts(g, r, 9)
+    dist = g.dist
+    for rho in (Fraction(1, 10), Fraction(3679, 10000), Fraction(9, 10)):
+        D = wp.D_exact(rho)
+        for t, M in enumerate(counts):
+            for i in range(g.n):
+                for j in range(g.n):
+                    if M[i, j]:
+                        assert math.isfinite(dist[i, j])
+                        assert M[i, j] <= D ** t * rho ** int(dist[i, j]), (rho, t, i, j)
+        # D is attained in the limit: the bound is not loose by more than the potential argument allows
+        assert D >= Fraction(max(int(x) for x in counts[1].sum(axis=1))) * rho ** r
+    # the constants the section reports (rounded up to decimals) also bound every count
+    s = NetworkedSystem(g, 0.9 * np.eye(g.n) + 0.05 * g.adjacency, np.eye(g.n), np.eye(g.n), np.eye(g.n),
+                        Psi=np.eye(g.n), K0=0.5 * np.eye(g.n))
+    w = walk_rate(s, s.K0, r)
+    rho, D = Fraction(str(w.rho)), Fraction(str(w.D))
+    assert D >= wp.D_exact(rho) and w.C_walk == 1
+    for t, M in enumerate(counts):
+        fin = np.isfinite(dist)
+        for i, j in zip(*np.nonzero(fin)):
+            assert M[i, j] <= D ** t * rho ** int(dist[i, j])
+
+
+def test_walk_rate_meets_lemma2_interaction_when_it_can():
+    s = random_system(K0=0.88)             # overline[A - BK0] = 0.05 (the off-diagonal), small
+    w = walk_rate(s, s.K0, 1)
+    assert w.lemma2_interaction == "holds" and w.product <= 1.0
+    # a slightly smaller rho (4 digits) breaks it: the reported rho is the smallest (up to the rounding)
+    wp = walk_potential_bound(s.graph, 1)
+    smaller = Fraction(str(w.rho)) * Fraction(99, 100)
+    assert w.overline_upper * float(wp.D_exact(smaller)) > 1.0
+    s2 = random_system(K0=0.5)             # overline = 0.4: no rho works
+    w2 = walk_rate(s2, s2.K0, 2)
+    assert w2.lemma2_interaction == "violated" and "vacuous" in w2.note
+
+
+def test_auto_source_rule_and_table_refusal():
+    assert resolve_source(paper_system("grid", n=3), "auto")[0] == "table"
+    assert resolve_source(random_system(), "auto")[0] == "walks"
+    with pytest.raises(InputError):
+        resolve_source(random_system(), "table")
+
+
+# ------------------------------------------------ what each option changes
+@pytest.fixture(scope="module")
+def sys_noise():
+    return random_system(sigma0=0.2)
+
+
+def test_given_constants_are_used_exactly_and_kappa_scales_the_ed_terms(sys_noise):
+    s = sys_noise
+    st = BoundsSettings(ed_C=2.0, ed_rho=0.6, kappa=1)
+    res = resolve_ed(s, s.K0, r=2, settings=st)
+    assert (res.source, res.ed.C, res.ed.rho, res.conditional) == ("given", 2.0, 0.6, False)
+    t1 = theorem_constants(s, r=2, kappa=1, ed=res.ed, certify=False, oracle=False)
+    t4 = theorem_constants(s, r=2, kappa=4, ed=res.ed, certify=False, oracle=False)
+    for name in ("as_printed", "derived"):
+        a = t1.step_size[name].terms["K2_stabilizing"].value
+        b = t4.step_size[name].terms["K2_stabilizing"].value
+        # delta = sqrt(d) C sum L rho^(kappa+1): three more hops lower it by rho^3, and the term is 1/delta
+        assert a / b == pytest.approx(0.6 ** 3, rel=1e-12)
+        for k in ("xi_perturbation", "convergence", "K1_stabilizing"):
+            assert t1.step_size[name].terms[k].value == t4.step_size[name].terms[k].value
+    d1 = res.ed.error_bound(s.d, 1)
+    assert res.ed.error_bound(s.d, 4) == pytest.approx(d1 * 0.6 ** 3, rel=1e-12)
+    assert d1 == pytest.approx(math.sqrt(s.d) * 2.0 * res.ed.sum_L * 0.6 ** 2, rel=1e-12)
+
+
+def test_sources_differ_as_documented(sys_noise):
+    s = sys_noise
+    out = {src: resolve_ed(s, s.K0, r=2, settings=BoundsSettings(ed_constants=src), fit_kappas=[0, 1, 2])
+           for src in ("walks", "fitted")}
+    w, f = out["walks"], out["fitted"]
+    assert w.source == "walks" and w.ed.rho == w.details["walk_constants"]["rho"] and w.conditional
+    assert f.source == "fitted" and f.conditional and 0 < f.ed.rho < 1
+    # C is the smallest constant with err <= C L rho^(kappa+1) at K0 for the rho of the source
+    from netlqr_theory.decay import gradient_error_profile
+
+    prof = gradient_error_profile(s, s.K0, kappas=(0, 1, 2), r=2)
+    L = np.asarray(w.ed.L)
+    for res in (w, f):
+        ratio = max(float(np.max(prof.errors[:, c] / (L * res.ed.rho ** (k + 1)))) for c, k in enumerate(prof.kappas))
+        assert res.ed.C == pytest.approx(ratio, rel=1e-9)
+
+
+def test_verdict_functions_decide_by_the_numbers():
+    from netlqr_theory.bounds.constants import Number, StepSize
+
+    terms = {k: Number(v, None, "x") for k, v in
+             {"xi_perturbation": 0.01, "convergence": 0.02, "K2_stabilizing": 0.005, "K1_stabilizing": 0.1,
+              "descent": 0.3, "one": 1.0}.items()}
+    s = StepSize("derived", terms, Number(0.005, None, "x"), "K2_stabilizing", "ok")
+    ed = ed_constants(paper_system("line", n=3, sigma0=0.3), r=1, C=1.0, rho=0.5)
+    q = (True, "test")
+    assert step_verdict(s, 0.001, conditional=False, cond_note=None, q_ok=q, ed=ed, name="d")["verdict"] == "holds"
+    assert step_verdict(s, 0.001, conditional=True, cond_note="c", q_ok=q, ed=ed, name="d")["verdict"] == "inconclusive"
+    assert step_verdict(s, 0.006, conditional=True, cond_note="c", q_ok=q, ed=ed, name="d")["verdict"] == "violated"
+    assert step_verdict(s, 0.001, conditional=False, cond_note=None, q_ok=(False, "Q singular"), ed=ed,
+                        name="d")["verdict"] == "vacuous"
+    kl = Number(3.2, None, "x")
+    assert kappa_verdict(kl, 3, conditional=False, q_ok=q, ed=ed)["verdict"] == "violated"
+    assert kappa_verdict(kl, 4, conditional=False, q_ok=q, ed=ed)["verdict"] == "holds"
+    assert kappa_verdict(kl, 4, conditional=True, q_ok=q, ed=ed)["verdict"] == "inconclusive"
+    assert T_verdict(Number(1000.5, None, "x"), 1000)["verdict"] == "violated"
+    assert T_verdict(Number(1000.5, None, "x"), 1001)["verdict"] == "holds"
+    assert T_verdict(Number(1000.5, (999.0, 1002.0), "x"), 1001)["verdict"] == "inconclusive"
+
+
+class _Ctx:
+    """A minimal verify context: settings, summary lines, no run."""
+
+    def __init__(self, system, **settings):
+        from netlqr_theory import lqr
+
+        self.system = system
+        self.settings = BoundsSettings(**settings)
+        self.certify = False
+        self.progress = lambda m: None
+        self.run = None
+        self.lines = []
+        self.optimal = lqr.optimal_controller(system)
+        self.initial = lqr.evaluate(system, system.K0)
+        self.options = {"bounds": {"samples": 0, "path_points": 1, "steps": False, "oracle_search": False}}
+
+    def summarize(self, label, statement, verdict, reason):
+        self.lines.append((label, statement, verdict, reason))
+
+
+@pytest.fixture(scope="module")
+def sections(sys_noise):
+    out = {}
+    for key, kw in {"base": {}, "eta": {"eta": 0.0005, "T": 123, "epsilon": 0.05},
+                    "given": {"ed_C": 0.01, "ed_rho": 0.5, "kappa": 3}}.items():
+        ctx = _Ctx(sys_noise, **kw)
+        out[key] = (ctx, report_section(ctx))
+    return out
+
+
+def test_section_uses_the_settings(sections):
+    (c0, b), (c1, e), (c2, g) = sections["base"], sections["eta"], sections["given"]
+    assert json.loads(json.dumps(b, allow_nan=False)) == b
+    assert b["settings"]["kappa"] == 2 and type(b["settings"]["kappa"]) is int and b["settings"]["paper_settings"] is False
+    assert b["ed"]["source"] == "walks" and b["ed"]["requested"] == "auto" and "walk-count" in b["ed"]["why"]
+    assert g["ed"]["source"] == "given" and (g["ed"]["C"], g["ed"]["rho"]) == (0.01, 0.5)
+    assert g["settings"]["kappa"] == 3 and g["kappa_lower_limit"]["kappa"] == 3
+    # eta: T_min * eta is a constant; epsilon enters as log((C0 - C*) / epsilon)
+    assert e["T_min"]["eta"] == 0.0005 and e["T_min"]["T"] == 123 and e["settings"]["epsilon"] == 0.05
+    fb, fe = b["T_min"]["factor"], e["T_min"]["factor"]
+    assert fe * 0.0005 == pytest.approx(fb * 0.001, rel=1e-12)
+    C0, Cs = c0.initial.cost, c0.optimal.cost
+    assert e["T_min"]["value"] == pytest.approx(fe * math.log((C0 - Cs) / 0.05), rel=1e-12)
+    assert e["T_min"]["verdict"]["verdict"] == ("holds" if 123 >= e["T_min"]["value"] else "violated")
+    assert e["simulation"]["eta"] == 0.0005 and e["simulation"]["T"] == 123
+    assert not any("the paper's" in f for f in b["findings"] + e["findings"])
+    for out in (b, e, g):
+        for key in ("step_size", "kappa_lower_limit", "T_min", "performance_gap"):
+            v = out[key]["status"] if key == "step_size" else out[key]["verdict"]["verdict"]
+            assert v in ("holds", "violated", "vacuous", "inconclusive")
+    assert b["trajectory"] == {"iterates_checked": 0, "first_failure": None, "kappa_lower_limit": None,
+                               "note": "no Algorithm 1 run (netlqr verify --iterates T)"}
+
+
+def test_summary_lines(sections):
+    ctx, out = sections["given"]
+    labels = [l[0] for l in ctx.lines]
+    for lab in ("condition:stepsizecondition", "condition:kappa low limit", "condition:T condition",
+                "result:performance of C(K(T))", "lem:gradient_approximation"):
+        assert lab in labels
+    for label, statement, verdict, reason in ctx.lines:
+        assert verdict in ("holds", "violated", "vacuous", "inconclusive")
+        assert len(statement) <= 60 and reason and "\n" not in reason
+    ed_line = [l for l in ctx.lines if l[0] == "lem:gradient_approximation"][0]
+    ratio = [v for v in out["ed"]["verdicts"] if v["label"] == "lem:gradient_approximation"][0]["ratio"]
+    assert ed_line[2] == ("holds" if ratio <= 1 else "violated")
+    assert "condition:stepsizecondition" in [l[0] for l in sections["base"][0].lines]
+
+
+def test_disconnected_graph_says_so():
+    s = random_system(n=10, seed=11, connected=False)
+    assert not s.graph.is_connected
+    ctx = _Ctx(s, ed_constants="fitted")
+    out = report_section(ctx)
+    assert out["graph"]["diameter"] is None and "disconnected" in out["graph"]["note"]
+    dmax = int(np.max(s.graph.dist[np.isfinite(s.graph.dist)]))
+    assert out["graph"]["largest_distance"] == dmax and out["simulation"]["diameter"] is None
+    assert out["simulation"]["by_kappa"][0]["r"] == dmax
+
+
+def test_cli_table_bounds_options(tmp_path, capsys):
+    from netlqr_theory.spec import system_to_dict
+
+    p = tmp_path / "s.json"
+    p.write_text(json.dumps(system_to_dict(random_system(sigma0=0.2))))
+    rows = {}
+    for key, extra in {"a": [], "b": ["--kappa", "4", "--eta", "0.0002", "--T", "77", "--ed-C", "0.5",
+                                      "--ed-rho", "0.4"]}.items():
+        assert main(["table", "bounds", str(p), "--no-empirical", "--no-certify", "--quiet", "--format", "json"]
+                    + extra) == 0
+        rows[key] = json.loads(capsys.readouterr().out)[0]
+    a, b = rows["a"], rows["b"]
+    assert a["ed_source"] == "walks" and b["ed_source"] == "given"
+    assert (b["ed_C"], b["ed_rho"], b["eta_paper"], b["T_paper"]) == (0.5, 0.4, 0.0002, 77)
+    assert b["T_min"] == pytest.approx(a["T_min"] * 0.001 / 0.0002, rel=1e-9)
+    assert main(["table", "bounds", str(p), "--ed-constants", "table", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "tab:theoretical_bound" in err
