@@ -105,18 +105,31 @@ class LocalizedEvaluation:
     residual_P, residual_Xi : float
         Relative residuals of the two Lyapunov equations.
     method : str
-        ``"eigh"`` (symmetric closed loop), ``"eig"`` (real spectrum), ``"eig-complex"``, or
+        ``"eigh"`` (symmetric closed loop), ``"eig"`` (real spectrum), ``"eig-complex"``,
         ``"reference"`` (one Lyapunov solve per agent; used when the closed loop is too close to
-        defective for its eigenvectors).
+        defective for its eigenvectors), or ``"exact:<lqr method>"`` (``full_range``: for
+        example ``"exact:doubling"``, ``"exact:eigh"``).
     eigenvector_condition : float
-        ``||V||_F ||V^{-1}||_F / d`` of the eigenvector matrix used (1 for ``"eigh"``;
-        ``nan`` for ``"reference"``).
+        ``||V||_F ||V^{-1}||_F / d`` of the eigenvector matrix used (1 for ``"eigh"`` and
+        ``"exact:eigh"``; ``nan`` for ``"reference"`` and the other exact methods, which use none).
+    full_range : bool
+        ``True`` when ``kappa`` reaches every agent each agent can interact with (``kappa`` at
+        least the diameter of a connected graph; on a disconnected graph, at least the largest
+        distance within a component, for a ``K`` without blocks between components).  Then
+        ``sum_{j in N_i^kappa} [grad C_j]_i = n [grad C]_i`` for every ``i`` (an identity, not an
+        approximation), so ``localized`` is ``P_{M^r} grad C(K)`` computed by
+        :func:`netlqr_theory.lqr.evaluate` (no eigenbasis of the closed loop) and ``errors`` are
+        exactly 0.
+
+    ``spectral_radius`` is computed on first access when the evaluation did not produce it
+    (``"exact:doubling"``: one ``eigvals`` of ``A - B K``), so callers that need only ``h`` do
+    not pay for it.
     """
 
     K: np.ndarray
     kappa: float
     r: float
-    spectral_radius: float
+    _rho: Any
     cost: float
     P: np.ndarray
     Xi: np.ndarray
@@ -128,6 +141,20 @@ class LocalizedEvaluation:
     residual_Xi: float
     method: str
     eigenvector_condition: float
+    full_range: bool = False
+
+    @property
+    def spectral_radius(self) -> float:
+        """``rho(A - B K)`` (floating point)."""
+        rho = self._rho
+        if not isinstance(rho, float):           # an lqr.Evaluation whose rho is computed on demand
+            rho = float(rho.spectral_radius)
+            object.__setattr__(self, "_rho", rho)
+        return rho
+
+    def __repr__(self) -> str:
+        return (f"LocalizedEvaluation(kappa={self.kappa:g}, r={self.r:g}, cost={self.cost:.6g}, "
+                f"method={self.method!r}, full_range={self.full_range}, max error={float(self.errors.max()):.3g})")
 
 
 class _RealEigenbasis:
@@ -411,9 +438,17 @@ class LocalizedGradient:
         self._mask_r = system.mask(self.r)
         near = system.graph.within(self.kappa)
         self._near = near
+        # kappa reaches every agent each agent can interact with: all pairs (connected graph), or
+        # every pair within a component (disconnected graph; then only for K without blocks
+        # between components, checked per call: such blocks would couple the components)
         self.full_range = bool(near.all())
+        self._cross = None
+        if not self.full_range and bool(np.all(near | ~np.isfinite(system.graph.dist))):
+            part = system.partition
+            comp = ~np.isfinite(system.graph.dist)
+            self._cross = comp[np.ix_(part.u_owner, part.x_owner)]       # (d_u, d_x) entries between components
         self._st = lqr._structure(system)
-        self._plan = None if self.full_range else _prefix_plan(system, near, self._st)
+        self._plan = None if (self.full_range or self._cross is not None) else _prefix_plan(system, near, self._st)
         self._tls = threading.local()
 
     # ------------------------------------------------------------------ calls
@@ -431,12 +466,14 @@ class LocalizedGradient:
         """
         system = self.system
         K = as_matrix(K, "K", (system.d_u, system.d_x))
+        if self.full_range or (self._cross is not None and not np.any(K[self._cross])):
+            return self._exact(K)
+        if self._cross is not None:
+            return self._reference(K, lqr.spectral_radius(system.A - self._st.B.left(K)))
         st = self._st
         F = system.A - st.B.left(K)
         basis = None
         if st._nearly_symmetric(F):
-            if self.full_range:
-                return self._exact(K)
             # the prepared solver lqr uses: the checked eigenbasis of a symmetric A when it still
             # diagonalizes F, else eigh of the symmetric part, within the same perturbation bound
             solver = st.solver(F)
@@ -460,12 +497,20 @@ class LocalizedGradient:
 
     # ------------------------------------------------------------- full range
     def _exact(self, K: np.ndarray) -> LocalizedEvaluation:
-        """``kappa`` at least the diameter: ``h = P_{M^r} grad C(K)``, from :func:`lqr.evaluate`."""
+        """``kappa`` reaches every interacting agent: ``h = P_{M^r} grad C(K)`` from :func:`lqr.evaluate`.
+
+        No eigenbasis of the closed loop is built: ``lqr`` solves both Lyapunov equations with its
+        prepared solver (``eigh`` for a numerically symmetric closed loop, doubling otherwise) and
+        ``rho`` is left to :attr:`LocalizedEvaluation.spectral_radius` (free on the eigh path, one
+        ``eigvals`` on first access otherwise).  The per-agent errors are exactly 0: the sum of
+        the local gradients over all agents is ``n grad C`` (``lqr.local_evaluation``).
+        """
         ev = lqr.evaluate(self.system, K)               # raises UnstableControllerError
         G = np.array(ev.gradient)
         cond = 1.0 if ev.method == "eigh" else float("nan")
-        return self._finish(K, float(ev.spectral_radius), np.array(ev.P), np.array(ev.Xi), G, G,
-                            ev.residual_P, ev.residual_Xi, ev.method, cond)
+        rho = float(ev.spectral_radius) if ev.method == "eigh" else ev
+        return self._finish(K, rho, np.array(ev.P), np.array(ev.Xi), G, G,
+                            ev.residual_P, ev.residual_Xi, "exact:" + ev.method, cond, full_range=True)
 
     # ------------------------------------------------------------ spectral path
     def _spectral(self, K: np.ndarray, F: np.ndarray, eb: "_RealEigenbasis") -> LocalizedEvaluation | None:
@@ -572,7 +617,7 @@ class LocalizedGradient:
                 Z += S @ Ob
         return Z
 
-    def _finish(self, K, rho, P, Xi, grad, h, res_P, res_Xi, method, cond) -> LocalizedEvaluation:
+    def _finish(self, K, rho, P, Xi, grad, h, res_P, res_Xi, method, cond, full_range=False) -> LocalizedEvaluation:
         system = self.system
         noise = system.sigma0 ** 2 * self._st.trR
         cost = float(np.sum(P * system.Psi)) + noise
@@ -581,8 +626,9 @@ class LocalizedGradient:
         errs = _row_block_norms(system, h - pg)
         for X in (P, Xi, grad, pg, h, errs):
             X.setflags(write=False)
-        return LocalizedEvaluation(K, self.kappa, self.r, rho, cost, P, Xi, grad, pg, h, errs,
-                                   res_P, res_Xi, method, cond)
+        return LocalizedEvaluation(K, self.kappa, self.r, rho if not isinstance(rho, (int, np.floating)) else
+                                   float(rho), cost, P, Xi, grad, pg, h, errs, res_P, res_Xi, method, cond,
+                                   full_range)
 
     # ----------------------------------------------------------- reference path
     def _reference(self, K: np.ndarray, rho: float) -> LocalizedEvaluation:

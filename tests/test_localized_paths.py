@@ -135,7 +135,7 @@ def test_full_range_with_a_symmetric_closed_loop_is_lqr_evaluate():
     op = LocalizedGradient(system, diam, 2)
     ev = op.evaluate(K)
     ex = lqr.evaluate(system, K)
-    assert ev.method == "eigh"
+    assert ev.method == "exact:eigh" and ev.full_range
     assert np.array_equal(ev.gradient, ex.gradient)
     assert np.array_equal(ev.localized, system.project(ex.gradient, 2))
     assert np.array_equal(ev.localized, ev.projected_gradient) and ev.errors.max() == 0.0
@@ -146,7 +146,9 @@ def test_full_range_with_a_non_symmetric_closed_loop_is_exact():
     system = _rotation_system()
     K = 0.05 * system.project(np.ones((6, 6)), 1)
     ev = LocalizedGradient(system, system.graph.diameter, np.inf).evaluate(K)
-    assert ev.method == "eig-complex" and ev.errors.max() == 0.0
+    assert ev.method == "exact:doubling" and ev.full_range and ev.errors.max() == 0.0
+    assert "_rho" in ev.__dict__ and not isinstance(ev._rho, float)      # rho not computed yet
+    assert ev.spectral_radius == pytest.approx(lqr.spectral_radius(system.A - K), rel=1e-14)
     assert _rel(ev.localized, lqr.reference_gradient(system, K)) < 1e-12
 
 
@@ -197,3 +199,92 @@ def test_blocks_of_sources_give_the_same_rows(monkeypatch):
     assert len(one._plan.blocks) == 1 and len(many._plan.blocks) > 3
     a, b = one.evaluate(K).localized, many.evaluate(K).localized
     assert np.abs(a - b).max() <= 1e-13 * np.abs(a).max()
+
+
+def _random_networked(seed, graph, dx=(1, 3), du=(1, 2)):
+    """A random system on ``graph``: A in M^1, B and R in M^0, dense Q in M^2, mixed block sizes."""
+    from netlqr_theory.blocks import mask
+
+    rng = np.random.default_rng(seed)
+    n = graph.n
+    sd = tuple(int(v) for v in rng.integers(dx[0], dx[1] + 1, n))
+    ud = tuple(int(v) for v in rng.integers(du[0], du[1] + 1, n))
+    A = rng.standard_normal((sum(sd), sum(sd))) * mask(graph, 1, sd, sd)
+    A *= 0.8 / np.abs(np.linalg.eigvals(A)).max()
+    B = rng.standard_normal((sum(sd), sum(ud))) * mask(graph, 0, sd, ud)
+    Cq = rng.standard_normal((sum(sd), sum(sd))) * mask(graph, 1, sd, sd)
+    Q = Cq @ Cq.T + np.eye(sum(sd))                     # in M^2
+    R = np.eye(sum(ud))
+    return NetworkedSystem(graph, A, B, Q, R, Psi=np.eye(sum(sd)), state_dims=sd, input_dims=ud)
+
+
+def _forced_localized(op):
+    """The same evaluator with the truncated machinery forced (eigenbasis, prefix sums over N_i^kappa)."""
+    from netlqr_theory.localized import _prefix_plan
+
+    forced = LocalizedGradient(op.system, 0, op.r)
+    forced.kappa, forced._near = op.kappa, op._near
+    forced._plan = _prefix_plan(op.system, op._near, forced._st)
+    return forced
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_full_range_shortcut_equals_the_localized_path_on_random_systems(seed):
+    from netlqr_theory.graphs import NetworkGraph
+
+    rng = np.random.default_rng(100 + seed)
+    n = 7
+    edges = [(i, i + 1) for i in range(n - 1)] + [tuple(int(v) for v in rng.choice(n, 2, replace=False))
+                                                  for _ in range(3)]
+    system = _random_networked(seed, NetworkGraph(n, tuple(edges)))
+    diam = system.graph.diameter
+    r = max(diam - 1, 1)
+    K = 0.05 * system.project(rng.standard_normal((system.d_u, system.d_x)), r)
+    op = LocalizedGradient(system, diam, r)
+    short = op.evaluate(K)
+    assert short.full_range and short.method.startswith("exact:") and np.all(short.errors == 0.0)
+    full = _forced_localized(op).evaluate(K)
+    assert not full.full_range and not full.method.startswith("exact:")
+    ref = op._reference(K, short.spectral_radius)                  # one Lyapunov solve per agent
+    scale = np.linalg.norm(ref.localized)
+    for other in (full, ref):
+        assert np.linalg.norm(short.localized - other.localized) <= 1e-11 * scale
+        assert abs(short.cost - other.cost) <= 1e-12 * abs(other.cost)
+    assert short.spectral_radius == pytest.approx(full.spectral_radius, rel=1e-12)
+    assert np.abs(full.errors).max() <= 1e-11 * scale            # the identity, up to rounding
+
+
+def test_full_range_shortcut_on_a_disconnected_graph():
+    from netlqr_theory.graphs import NetworkGraph
+
+    g = NetworkGraph(6, ((0, 1), (1, 2), (3, 4), (4, 5)))      # two lines of 3: largest distance 2
+    system = _random_networked(5, g)
+    rng = np.random.default_rng(9)
+    K = 0.05 * system.project(rng.standard_normal((system.d_u, system.d_x)), 2)
+    op = LocalizedGradient(system, 2, 2)
+    ev = op.evaluate(K)
+    assert ev.full_range and np.all(ev.errors == 0.0)
+    ref = op._reference(K, ev.spectral_radius)
+    assert np.linalg.norm(ev.localized - ref.localized) <= 1e-11 * np.linalg.norm(ref.localized)
+    # a K coupling the two components breaks the identity: the per-agent path is used instead
+    K2 = K.copy()
+    K2[0, -1] = 0.05
+    ev2 = LocalizedGradient(system, 2, np.inf).evaluate(K2)
+    assert not ev2.full_range and ev2.method == "reference"
+    loc = lqr.local_evaluation(system, K2)
+    near = system.graph.within(2)
+    part = system.partition
+    for i in range(system.n):
+        h_i = sum(loc.gradients[j][part.u_slice(i)] for j in np.flatnonzero(near[i])) / system.n
+        assert np.allclose(ev2.localized[part.u_slice(i)], h_i, rtol=1e-9, atol=1e-12)
+
+
+def test_run_records_the_full_range_shortcut():
+    from netlqr_theory.algorithm import run_algorithm
+
+    system = _rotation_system()
+    run = run_algorithm(system, kappa=system.graph.diameter, r=2, eta=0.01, T=5,
+                        K0=0.05 * system.project(np.ones((6, 6)), 1))
+    assert set(run.methods) == {"exact:doubling"} and run.methods["exact:doubling"] == 6
+    assert np.all(run.estimator_error == 0.0)
+    assert np.all(np.diff(run.cost) < 0) and np.all(run.spectral_radius < 1)

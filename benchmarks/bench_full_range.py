@@ -1,0 +1,113 @@
+"""Algorithm 1 at kappa >= diameter: one step against one ``lqr.gradient`` plus projection.
+
+    NETLQR_NUM_THREADS=1 OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_full_range.py
+
+When ``kappa`` reaches the diameter the localized estimator is the exact projected
+gradient (an identity), and :class:`netlqr_theory.localized.LocalizedGradient`
+short-circuits to :func:`netlqr_theory.lqr.evaluate` (method ``"exact:<lqr method>"``).
+Candidates, timed at the same iterate, interleaved, minimum CPU time over repeats:
+
+* ``grad+proj``: ``system.project(lqr.gradient(system, K), r)``, the target's baseline;
+* ``estimator``: ``LocalizedGradient(system, diameter, r).evaluate(K)`` (``h``, the cost,
+  ``P``, ``Xi``, the exact and projected gradients, the per-agent errors; ``rho`` not read);
+* ``step``: the same plus its ``spectral_radius`` (what one recorded step of
+  :func:`netlqr_theory.algorithm.run_algorithm` needs: ``rho(A - B K(t))`` is recorded);
+* ``old step``: what the evaluator did before the shortcut for a non-symmetric closed loop
+  (the real eigenbasis of ``A - B K`` and the spectral products, ``_RealEigenbasis.of`` +
+  ``_spectral``; ``rho`` from the same decomposition);
+* ``eigvals``: ``numpy.linalg.eigvals(A - B K)`` alone (the price of ``rho`` off the eigh path).
+
+Iterates: the r-sweep of the figure (line, n = 99, kappa = diameter = 98, r = 2 and 10) at
+t = 30 and 300 steps of ``eta = 0.001`` from ``K = 0``; the 11x11 grid (kappa = r = 20) at a
+random ``K`` (``0.03 N(0, 1)``, complex spectrum) and after 50 localized steps.
+The load average is printed: other processes slow every candidate; compare ratios of one run.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+
+def _cpu(f) -> float:
+    t = time.process_time()
+    f()
+    return time.process_time() - t
+
+
+def _load() -> str:
+    try:
+        return " ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:  # pragma: no cover
+        return "unknown"
+
+
+def cases():
+    from netlqr_theory.examples import paper_system
+    from netlqr_theory.localized import LocalizedGradient
+
+    out = []
+    line = paper_system("line")
+    diam = line.graph.diameter
+    for r in (2, 10):
+        op = LocalizedGradient(line, diam, r)
+        K = np.zeros((line.d_u, line.d_x))
+        for t in range(301):
+            if t in (30, 300):
+                out.append((f"line r={r} t={t}", line, r, K.copy()))
+            K = K - 0.001 * op.evaluate(K).localized
+    grid = paper_system("grid", n=11)
+    out.append(("grid random", grid, np.inf, 0.03 * np.random.default_rng(0).standard_normal((121, 121))))
+    warm = LocalizedGradient(grid, 2, np.inf)
+    K = np.zeros((121, 121))
+    for _ in range(50):
+        K = K - 0.001 * warm(K)
+    out.append(("grid iterate-50", grid, np.inf, K))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=25)
+    args = ap.parse_args()
+
+    from netlqr_theory import lqr
+    from netlqr_theory.localized import LocalizedGradient, _RealEigenbasis
+
+    print(f"threads: NETLQR_NUM_THREADS={os.environ.get('NETLQR_NUM_THREADS', '(unset: 1)')} "
+          f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', '(unset)')} "
+          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}; load average {_load()}")
+    print(f"{'case':<18} {'rho':>6} {'method':<15} {'grad+proj':>9} {'estimator':>9} {'step':>7} {'old step':>8} "
+          f"{'eigvals':>7} | {'est/g':>6} {'step/g':>6} {'old/g':>6} {'step/old':>8}")
+    for label, system, r, K in cases():
+        op = LocalizedGradient(system, system.graph.diameter, r)
+        F = system.A - system.B @ K
+
+        def old():
+            eb = _RealEigenbasis.of(F)
+            return op._spectral(K, F, eb).spectral_radius
+
+        cands = {"grad+proj": lambda: system.project(lqr.gradient(system, K), r),
+                 "estimator": lambda: op.evaluate(K),
+                 "step": lambda: op.evaluate(K).spectral_radius,
+                 "old step": old,
+                 "eigvals": lambda: np.linalg.eigvals(F)}
+        for f in cands.values():
+            f()
+        res = {k: [] for k in cands}
+        for _ in range(args.repeats):
+            for k, f in cands.items():
+                res[k].append(_cpu(f))
+        b = {k: 1e3 * min(v) for k, v in res.items()}
+        ev = op.evaluate(K)
+        g = b["grad+proj"]
+        print(f"{label:<18} {ev.spectral_radius:6.3f} {ev.method:<15} {g:9.2f} {b['estimator']:9.2f} {b['step']:7.2f} "
+              f"{b['old step']:8.2f} {b['eigvals']:7.2f} | {b['estimator'] / g:6.2f} {b['step'] / g:6.2f} "
+              f"{b['old step'] / g:6.2f} {b['step'] / b['old step']:8.2f}")
+    print(f"(CPU ms, minimum of {args.repeats} interleaved repeats; load average at the end {_load()})")
+
+
+if __name__ == "__main__":
+    main()
