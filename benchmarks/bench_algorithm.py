@@ -81,10 +81,11 @@ def main() -> None:
 
     import scipy.linalg as sla
 
-    from netlqr_theory import lqr
+    from netlqr_theory import limit_threads, lqr
     from netlqr_theory.examples import paper_system
     from netlqr_theory.localized import LocalizedGradient
 
+    limit_threads()          # NETLQR_NUM_THREADS (default 1), as the command line does
     try:
         from threadpoolctl import threadpool_info
         blas = ", ".join(f"{i['internal_api']}={i['num_threads']}" for i in threadpool_info())

@@ -163,6 +163,9 @@ def main() -> None:
     ap.add_argument("--no-table", action="store_true")
     ap.add_argument("--baseline-child", type=int, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    from netlqr_theory import limit_threads
+
+    limit_threads()          # NETLQR_NUM_THREADS (default 1), as the command line does
     if args.baseline_child is not None:
         baseline_child(args.baseline_child)
         return

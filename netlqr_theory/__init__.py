@@ -2,7 +2,9 @@
 policy gradient for networked LQR (Yan & Shen, arXiv:2403.03055).
 
 The top-level names are imported lazily so that ``import netlqr_theory`` (and
-``netlqr --help``) stays fast.
+``netlqr --help``) stays fast.  Importing the library leaves the process's BLAS
+thread pools alone; ``nt.limit_threads()`` limits them (the ``netlqr`` command
+line does, to ``NETLQR_NUM_THREADS``, default 1; see :mod:`netlqr_theory._threads`).
 
 >>> import netlqr_theory as nt
 >>> sys = nt.paper_system("line", n=9)
@@ -33,6 +35,7 @@ _LAZY = {
     "verify": "netlqr_theory.report",
     "Report": "netlqr_theory.report",
     "stabilizing_controller": "netlqr_theory.stabilize",
+    "limit_threads": "netlqr_theory._threads",
 }
 
 __all__ = sorted(_LAZY) + ["__version__"]
@@ -42,9 +45,6 @@ def __getattr__(name: str) -> Any:
     mod = _LAZY.get(name)
     if mod is None:
         raise AttributeError(f"module 'netlqr_theory' has no attribute {name!r}")
-    from . import _threads
-
-    _threads.apply_default()
     value = getattr(importlib.import_module(mod), name)
     globals()[name] = value
     return value

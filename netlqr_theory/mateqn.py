@@ -54,12 +54,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from . import _threads
 from .errors import InputError, SolverError
 
-# The BLAS-heavy layer applies the library's thread default (NETLQR_NUM_THREADS, default 1) on
-# import, so that code importing submodules directly (not through ``netlqr_theory.<name>``) gets it.
-_threads.apply_default()
+# BLAS thread pools are left alone on import (the command line limits them; a library user calls
+# netlqr_theory.limit_threads(), see netlqr_theory._threads).
 
 #: The eigh path is used when the bound on the relative error caused by using
 #: the symmetric part of ``F`` is at most this.

@@ -10,6 +10,10 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 from hypothesis import HealthCheck, settings  # noqa: E402
 
+from netlqr_theory import limit_threads  # noqa: E402
+
+limit_threads()      # the suite runs with the command line's BLAS limit (importing the library sets none)
+
 settings.register_profile("ci", max_examples=30, derandomize=True, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 settings.register_profile("thorough", max_examples=500, deadline=None,

@@ -103,8 +103,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stderr.write(f"error: netlqr {args.command} needs a sub-command: {', '.join(names)} "
                          f"(see netlqr {args.command} --help)\n")
         return 2
+    from netlqr_theory import _threads
     from netlqr_theory.errors import AssumptionError, InputError, NetlqrError
 
+    _threads.apply_default()       # the command line limits the BLAS pools (NETLQR_NUM_THREADS, default 1)
     try:
         return int(args._run(args) or 0)
     except (InputError, AssumptionError) as exc:

@@ -267,9 +267,6 @@ def tightest_constants(graph, r: int, *, tmax: int = 20, kappamax: int = 20, rho
     >>> C == 1 and D < 2.5           # below the analytic rho + 1/rho = 2.5, valid for t <= 10 only
     True
     """
-    from .. import _threads
-
-    _threads.apply_default()
     graph = as_graph(graph)
     prof = walk_profile(graph, r, tmax=tmax, kappamax=kappamax, pairs=pairs, max_work=max_work)
     if rhos is None:
