@@ -261,12 +261,12 @@ def test_bad_input(call, err, fragment):
 
 def test_optional_controllers_sdp_and_iterates():
     pytest.importorskip("cvxpy")
-    from netlqr_theory.report import VerifyContext
+    from netlqr_theory.report import VerifyContext, VerifySettings
 
     s = paper_system("cycle", n=6)
     K_iter = 0.5 * s.project(optimal_controller(s).K, 1)        # e.g. an iterate of the algorithm
-    ctx = VerifyContext(s, options={"sdp": True})
-    ctx.cache["controllers"] = {"K_iter_5": K_iter}
+    ctx = VerifyContext(s, settings=VerifySettings(sdp=True))
+    ctx.controllers["K_iter_5"] = K_iter
     out = decay.report_section(ctx)
     assert sorted(out["controllers"]) == ["K0", "K_iter_5", "K_sdp", "K_star"]
     Ks = decay.decay_controllers(s, sdp=True)["K_sdp"]
