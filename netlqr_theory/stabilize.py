@@ -365,10 +365,10 @@ def stabilizing_controller(system: NetworkedSystem, r: int, *, best: bool = Fals
     if descent and not certified:
         K, note = _anneal(system, r, zero, ANNEAL_ROUNDS, ANNEAL_STEPS, deadline)
         consider("discounted pgd", K, note)
-    if descent and best and certified:
+    m, K = min(certified, key=lambda c: c[3])[:2] if certified else (None, None)
+    if descent and best and certified and not m.endswith("pgd"):      # a descended candidate is not descended again
         from .structured import projected_gradient_descent
 
-        m, K, _, _ = min(certified, key=lambda c: c[3])
         try:
             d = projected_gradient_descent(system, K, r)
             consider(f"{m}+pgd", d.K, d.reason)
