@@ -7,6 +7,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from netlqr_theory import sed
+from netlqr_theory.sed import powers as sed_powers
 from netlqr_theory import strategies as nst
 from netlqr_theory.blocks import block_norms, in_M, overline
 from netlqr_theory.errors import InputError
@@ -340,7 +341,7 @@ def test_sparse_power_path_bounds_contain_the_exact_power():
     s = paper_system("line", n=220)
     rng = np.random.default_rng(3)
     K = np.diag(0.1 * rng.random(s.n))                      # F = A - K stays sparse
-    assert sed._sparse_enough(s.A - K)
+    assert sed_powers._sparse_enough(s.A - K)
     with flint.ctx.workprec(300):
         exact1 = flint.arb_mat(s.A.tolist()) - flint.arb_mat(K.tolist())
         P = exact1

@@ -149,11 +149,11 @@ def _interaction(ov: tuple[float, float, float], D: Any, source: str) -> Conditi
         verdict = "violated"
     else:
         verdict = "inconclusive"
-    from ..sed import _float_up
+    from ..sed.norms import float_up
 
-    v_lo = -_float_up(-dn.lower()) if dn.is_finite() else None
-    v_hi = _float_up(up.upper()) if up.is_finite() else None
-    consts = {"D": Df, "D_enclosure": [-_float_up(-Da.lower()), _float_up(Da.upper())],
+    v_lo = -float_up(-dn.lower()) if dn.is_finite() else None
+    v_hi = float_up(up.upper()) if up.is_finite() else None
+    consts = {"D": Df, "D_enclosure": [-float_up(-Da.lower()), float_up(Da.upper())],
               "overline_A_minus_BK": est, "overline_A_minus_BK_enclosure": [lo, hi], "source": source}
     return ConditionCheck(verdict, value, 1.0 - value, consts, None, None,
                           None if v_lo is None or v_hi is None else (v_lo, v_hi))
