@@ -34,9 +34,10 @@ from ..examples import PAPER_PARAMETERS
 from ..system import NetworkedSystem
 from .constants import (L_BAR_READINGS, TERM_PURPOSE, TERMS, Number, StepSize, TheoremConstants,
                         oracle_kappa_min, theorem_constants)
-from .ed import EDConstants, ed_constants
+from .ed import EDConstants
 from .empirical import empirical_smoothness, largest_descent_step, largest_stable_step, one_step_descent
 from .primitives import Primitives, at_range, primitives
+from .verdicts import VERDICTS, T_verdict, _verdict, kappa_verdict, q_positive, step_verdict
 
 #: Work done by the section, by system size ``d = max(d_x, d_u)``.
 BUDGETS = (
@@ -212,10 +213,7 @@ def simulation_comparison(system: NetworkedSystem, prims: Primitives, ed: EDCons
     return out
 
 
-# ------------------------------------------------------------------- verdicts
-VERDICTS = ("holds", "violated", "vacuous", "inconclusive")
-
-
+# ------------------------------------------------------------------- the graph
 def largest_distance(system: NetworkedSystem) -> int:
     """The largest finite hop distance (the diameter on a connected graph; on a disconnected one the
     largest diameter of a component, beyond which ``kappa`` and ``r`` change nothing)."""
@@ -231,106 +229,6 @@ def _graph_json(system: NetworkedSystem) -> dict:
     return {"diameter": None, "largest_distance": dmax,
             "note": (f"disconnected graph: the diameter is infinite (null); kappa and r at or beyond the largest "
                      f"distance within a component ({dmax}) act as 'no limit' (the exact gradient, no truncation)")}
-
-
-def q_positive(system: NetworkedSystem, prims: Primitives) -> tuple[bool, str]:
-    """Whether ``sigma_1(Q) > 0`` and the evidence (the system's own flag when it has one, else the
-    certified or floating-point smallest eigenvalue)."""
-    for name in ("Q_positive_definite", "q_positive_definite"):
-        flag = getattr(system, name, None)
-        if isinstance(flag, (bool, np.bool_)):
-            return bool(flag), f"system.{name} = {bool(flag)}"
-    for name in ("sigma1_Q", "q_min"):
-        v = getattr(system, name, None)
-        if isinstance(v, (int, float, np.floating)) and not isinstance(v, bool):
-            return bool(v > 0), f"system.{name} = {float(v):.6g}"
-    ball = prims.balls.get("q_min")
-    if ball is not None:
-        from ._arith import interval_of_ball
-        enc = interval_of_ball(ball)
-        if enc is not None and enc[0] > 0:
-            return True, f"sigma_1(Q) in [{enc[0]:.6g}, {enc[1]:.6g}] (certified)"
-    q = prims["q_min"]
-    tol = 8 * np.finfo(float).eps * max(abs(prims["q_max"]), 1.0) * max(system.d_x, 1)
-    return bool(q > tol), f"sigma_1(Q) = {q:.6g} (floating point)"
-
-
-NEEDS_Q = ("xi_perturbation", "convergence", "K2_stabilizing", "descent")
-
-
-def _verdict(v: str, reason: str, **extra: Any) -> dict:
-    assert v in VERDICTS
-    out = {"verdict": v, "reason": reason}
-    out.update(extra)
-    return out
-
-
-def step_verdict(s: StepSize, eta: float, *, conditional: bool, cond_note: str | None,
-                 q_ok: tuple[bool, str], ed: EDConstants, name: str) -> dict:
-    """``condition:stepsizecondition`` at ``K0`` for the step size ``eta`` (one reading)."""
-    if not q_ok[0]:
-        return _verdict("vacuous", f"sigma_1(Q) = 0 ({q_ok[1]}): the terms {', '.join(NEEDS_Q)} divide by or "
-                                   "multiply sigma_1(Q), so no step size satisfies the condition")
-    if s.status == "vacuous":
-        why = s.value.note or "a term is <= 0"
-        if s.binding in ("K2_stabilizing", "descent") and not math.isfinite(ed.sum_L):
-            why = f"{s.binding}: {ed.status()}"
-        return _verdict("vacuous", why)
-    if s.status == "undefined":
-        return _verdict("inconclusive", s.value.note or "a term is not a real number")
-    ok = s.admits(eta)
-    bound = s.value.value
-    if ok is None:
-        return _verdict("inconclusive", f"eta = {eta:g} against the bound {bound:.4g} ({s.binding}): not decided "
-                                        "(the enclosure contains eta)")
-    if not ok:
-        return _verdict("violated", f"eta = {eta:g} >= {bound:.4g}, the {s.binding} term ({name})",
-                        margin=bound - eta)
-    if conditional and s.binding is not None:
-        return _verdict("inconclusive", f"eta = {eta:g} < {bound:.4g} ({s.binding}) only with the fitted ED C; "
-                                        f"not proven ({cond_note})", margin=bound - eta)
-    cert = "certified" if s.value.enclosure is not None else "floating point, uncertified"
-    return _verdict("holds", f"eta = {eta:g} < {bound:.4g} ({s.binding}; {cert})", margin=bound - eta)
-
-
-def kappa_verdict(kl: Number, kappa: int, *, conditional: bool, q_ok: tuple[bool, str], ed: EDConstants) -> dict:
-    """``condition:kappa low limit`` for the user's ``kappa``."""
-    if not q_ok[0]:
-        return _verdict("vacuous", f"sigma_1(Q) = 0 ({q_ok[1]}): the limit divides by sigma_1(Q) (+inf)")
-    v = kl.value
-    if not math.isfinite(ed.sum_L):
-        return _verdict("vacuous", f"the limit is +inf: {ed.status()}")
-    if math.isnan(v):
-        return _verdict("inconclusive", kl.note or "the limit is not a real number")
-    if math.isinf(v):
-        return _verdict("vacuous", f"the limit is +inf ({kl.note or 'not finite'})")
-    gt = None if kl.enclosure is None else (True if kl.enclosure[1] < kappa else
-                                            (False if kl.enclosure[0] >= kappa else None))
-    if gt is None:
-        gt = kappa > v
-    if not gt:
-        return _verdict("violated", f"kappa = {kappa} <= limit {v:.4g}", margin=kappa - v)
-    if conditional:
-        return _verdict("inconclusive", f"kappa = {kappa} > limit {v:.4g} only with the fitted ED C (not proven)",
-                        margin=kappa - v)
-    return _verdict("holds", f"kappa = {kappa} > limit {v:.4g}", margin=kappa - v)
-
-
-def T_verdict(Tm: Number, T: int) -> dict:
-    """``condition:T condition`` for the user's ``T``."""
-    v = Tm.value
-    if math.isnan(v):
-        return _verdict("inconclusive", Tm.note or "T_min is not a real number")
-    if v <= 0:
-        return _verdict("holds", f"T_min = {v:.4g} <= 0 (C(K0) - C* <= epsilon): any T", margin=T - v)
-    if math.isinf(v):
-        return _verdict("vacuous", f"T_min = +inf ({Tm.note or 'not finite'})")
-    if Tm.enclosure is not None and Tm.enclosure[0] <= T < Tm.enclosure[1]:
-        return _verdict("inconclusive", f"T = {T} lies in the enclosure of T_min [{Tm.enclosure[0]:.6g}, "
-                                        f"{Tm.enclosure[1]:.6g}]")
-    if T >= v:
-        return _verdict("holds", f"T = {T} >= T_min = {v:.6g}", margin=T - v)
-    return _verdict("violated", f"T = {T} < T_min = {v:.6g}", margin=T - v)
 
 
 # ------------------------------------------------------------------- the section
@@ -720,24 +618,55 @@ def _trajectory(ctx: Any, system: NetworkedSystem, kappa: int, r: int, eta: floa
         return {"iterates_checked": 0, "first_failure": None, "kappa_lower_limit": None,
                 "note": "the trajectory check (netlqr_theory.bounds.trajectory) is not available in this version"}
     iterates = list(getattr(run, "snapshots", ()) or ())
+    if not iterates:
+        return {"iterates_checked": 0, "first_failure": None, "kappa_lower_limit": None,
+                "note": "the Algorithm 1 run kept no iterates (snapshots)"}
     say(f"bounds: the hypotheses along the run ({len(iterates)} iterates)")
     tr = check_trajectory(system, iterates, kappa=kappa, r=r, eta=eta, ed=ed, epsilon=epsilon,
-                          optimal=ctx.optimal, certify=bool(ctx.certify), progress=say).to_dict()
-    ff = tr.get("first_failure")
-    n_it = tr.get("iterates_checked", 0)
-    if ff:
-        v = _verdict("violated", f"first failure at iterate {ff.get('t', ff) if isinstance(ff, dict) else ff}: "
-                                 f"{ff.get('reason', '') if isinstance(ff, dict) else ''}".rstrip(": "))
-    elif n_it:
-        klim = tr.get("kappa_lower_limit") or {}
-        v = _verdict("inconclusive" if ed.source != "given" else "holds",
-                     f"{n_it} iterates checked, none fails; kappa limit max {klim.get('max')}"
-                     + ("" if ed.source == "given" else " (fitted ED C: not proven)"))
-    else:
-        v = _verdict("inconclusive", "no iterate checked")
-    tr["verdict"] = v
-    summary("theorem:main theorem", "step size and kappa limit along the run", v)
+                          optimal=ctx.optimal, certify=False, progress=say).to_dict()
+    tr["certification_note"] = ("floating point along the run (one certified evaluation per iterate is not made); "
+                                "K(0) is certified above")
+    n_it = int(tr.get("iterates_checked", 0))
+    given = getattr(ed, "source", "") == "given"
+    kl = tr.get("kappa_lower_limit") or {}
+    span = (f"limit over the run: min {_g(kl.get('min'))}, max {_g(kl.get('max'))}, last {_g(kl.get('last'))}"
+            if kl else "")
+    verdicts = {}
+    for cond, label, statement in (("step_size", "condition:stepsizecondition", f"step size eta = {eta:g} along the run"),
+                                   ("kappa_lower_limit", "condition:kappa low limit",
+                                    f"kappa = {kappa} above the limit along the run"),
+                                   ("stability", "theorem:main theorem", "every iterate K(t) stabilizing")):
+        f = (tr.get("first_failures") or {}).get(f"{cond}:{tr.get('reading', 'as_printed')}")
+        if f:
+            v = _verdict("vacuous" if f.get("vacuous") else "violated",
+                         f"first at t = {f.get('iterate')} of {n_it}: {f.get('reason')}")
+        elif n_it == 0:
+            v = _verdict("inconclusive", "no iterate checked")
+        elif cond == "stability":
+            rr = np.asarray(getattr(run, "spectral_radius", ()), float)
+            rr = rr[np.isfinite(rr)]
+            mx = float(rr.max()) if rr.size else (tr.get("stability") or {}).get("max_spectral_radius")
+            v = _verdict("holds", f"{n_it} iterates, max rho(A - BK(t)) = {_g(mx)} < 1 (floating point)")
+        elif tr.get("status") == "inconclusive":
+            v = _verdict("inconclusive", tr.get("reason") or "undecided at some iterate")
+        elif not given:
+            v = _verdict("inconclusive", f"no failure over {n_it} iterates, but only with the fitted ED C (not "
+                                         "proven)" + (f"; {span}" if cond == "kappa_lower_limit" and span else ""))
+        else:
+            v = _verdict("holds", f"no failure over {n_it} iterates"
+                                  + (f"; {span}" if cond == "kappa_lower_limit" and span else ""))
+        verdicts[cond] = v
+        summary(label, statement, v)
+    tr["verdicts"] = verdicts
+    growth = tr.get("growth")
+    if isinstance(growth, dict) and growth:
+        tr["kappa_lower_limit_growth_note"] = ("the kappa lower limit grows without bound as the projected gradient "
+                                               "vanishes (it is log(.../||P grad||^2)); see growth")
     return tr
+
+
+def _g(x: Any) -> str:
+    return "null" if x is None else (f"{x:.4g}" if isinstance(x, float) else str(x))
 
 
 def _extra_findings(tc: TheoremConstants, out: dict, words: Mapping[str, str] | None = None) -> list[str]:
