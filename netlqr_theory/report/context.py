@@ -208,23 +208,6 @@ class VerifyContext:
         """True when the system is a paper system checked at the paper's settings."""
         return self.settings.is_paper_settings(self.system)
 
-    # ------------------------------------------- view for sections not yet typed
-    @property
-    def options(self) -> dict:
-        """The settings in the form earlier sections read (``sdp``, ``bounds``: ``{r, kappa}``)."""
-        s = self.settings
-        return {"sdp": s.sdp, "sdp_route": s.sdp_route, "sdp_time_limit": s.sdp_time_limit,
-                "bounds": {"r": s.r, "kappa": s.kappa}}
-
-    @property
-    def cache(self) -> dict:
-        """The shared results in the form earlier sections read: ``controllers`` and, with ``sdp``,
-        ``sdp_result`` (solved once, :meth:`sdp_result`)."""
-        out: dict = {"controllers": self.controllers}
-        if self.settings.sdp:
-            out["sdp_result"] = self.sdp_result()
-        return out
-
     # ----------------------------------------------------------- shared results
     @cached_property
     def optimal(self):

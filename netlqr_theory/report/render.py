@@ -57,7 +57,9 @@ def _settings_line(s: dict) -> list[str]:
              f"eta = {_fmt(s.get('eta'))}{tag('eta')}, T = {s.get('T')}{tag('T')}, "
              f"epsilon = {'1e-3 C(K*)' if eps is None else _fmt(eps)}, sigma0 = {_fmt(s.get('sigma0'))}",
              f"ED constants: {ed.get('source')}" + (f" (C = {_fmt(ed.get('C'))}, rho = {_fmt(ed.get('rho'))})"
-                                                    if ed.get("C") is not None else "")]
+                                                    if ed.get("C") is not None else
+                                                    " (resolved by the bounds section, which did not run)"
+                                                    if ed.get("source") == "auto" else "")]
     if s.get("paper_settings"):
         lines.append("these are the paper's system and settings (Section V-A)")
     elif defaults & {"kappa", "r", "eta", "T"}:
