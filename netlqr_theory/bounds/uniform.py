@@ -51,7 +51,7 @@ from .. import lqr
 from ..errors import InputError, UnstableControllerError
 from ..system import NetworkedSystem
 from ._arith import BALL, FLOAT, ball_from_float, interval_of_ball
-from .constants import Number, gradient_sed_constant, theorem_constants
+from .constants import L_bar, Number, gradient_sed_constant, theorem_constants
 from .ed import EDConstants, ed_constants, expected_chi, policy_score_bounds, table_rho
 from .primitives import UNCERTIFIED, check_range, controller, norm2, primitives
 
@@ -116,8 +116,9 @@ class UniformConstants:
         Upper bound over ``S`` derived here (``None``: none known; :attr:`uniform_notes` says why).
     uniform_notes : dict name -> str
     bounds : dict name -> dict
-        For each of :data:`BUILT_BOUNDS`: ``at_K0`` and ``sample_max`` (and ``uniform_L`` when
-        the certified ``L_i`` bound exists), each a :class:`Number`.
+        For each of :data:`BUILT_BOUNDS`: ``at_K0`` (the ED constant fitted at ``K0`` exactly as at the
+        other points), ``given`` (with the ``ed`` passed in, when one is), ``sample_max`` and
+        ``uniform_L`` (``L_i`` replaced by its certified bound over S), each a :class:`Number`.
     step_size_ed_free : Number
         Lower bound over ``S`` of the four ED-free terms of ``condition:stepsizecondition``.
     notes : tuple of str
@@ -156,6 +157,9 @@ class UniformConstants:
         else:
             out["max_over_iterates"] = math.nan
             out["argmax_iterate"] = None
+        ext = [i for i, p in enumerate(self.points) if p.t is None and p.name not in ("K0", "K*", "K_sdp")]
+        if ext:
+            out["max_over_extra"] = float(np.nanmax(v[ext])) if not np.isnan(v[ext]).all() else math.nan
         out["at_K_star"] = float(v[names.index("K*")]) if "K*" in names else math.nan
         out["at_K_sdp"] = float(v[names.index("K_sdp")]) if "K_sdp" in names else math.nan
         ins = [i for i, p in enumerate(self.points) if p.in_sublevel_set]
@@ -326,11 +330,147 @@ def _rate(errs: np.ndarray, L: np.ndarray, kappas: Sequence[int]) -> float:
     return float(math.exp(np.polyfit(k[ok], np.log(m[ok]), 1)[0]))
 
 
+@dataclass(frozen=True, eq=False)
+class SublevelBounds:
+    """Certified upper bounds over ``S = {K : C(K) <= C(K0)}`` (derived here; :func:`sublevel_bounds`).
+
+    Attributes
+    ----------
+    bounds : dict name -> Number or None
+        ``norm_Xi``, ``norm_P``, ``norm_E_F``, ``norm_K``, ``norm_grad_F``, ``C_grad``, ``L_max``,
+        ``sum_L``, ``closed_loop_decay_constant``, ``closed_loop_decay_rate`` (``None``: none known here).
+    notes : dict name -> str
+        Why a bound is missing (and the kappa lower limit, whose supremum over S is infinite).
+    step_size_ed_free : Number
+        A lower bound over S of the four ED-free terms of ``condition:stepsizecondition``.
+    certified : bool
+    primitives0 : Primitives
+        The scalars at ``K0`` the bounds are built from.
+    """
+
+    bounds: dict
+    notes: dict
+    step_size_ed_free: Number
+    certified: bool
+    primitives0: Any
+
+    def __repr__(self) -> str:
+        return (f"SublevelBounds({sorted(k for k, v in self.bounds.items() if v is not None)}, "
+                f"certified={self.certified})")
+
+
+def sublevel_bounds(system: NetworkedSystem, *, r: float, rho: float | None = None,
+                    optimal: lqr.OptimalController | None = None, certify: bool = False) -> SublevelBounds:
+    """Upper bounds over ``S = {K stabilizing : C(K) <= C(K0)}`` from the scalars at ``K0`` (derived here,
+    ``docs/theory/uniform_constants.md``); cheap: one evaluation of ``K0`` (certified with ``certify``).
+
+    ``rho`` is the rate of ``C_grad`` (no ``C_grad`` bound without it); ``r`` the range of ``L_i``.
+
+    >>> from netlqr_theory.examples import paper_system
+    >>> sb = sublevel_bounds(paper_system("grid", n=3, sigma0=0.1), r=1, rho=0.5)
+    >>> sb.bounds["norm_Xi"].value > 0, sb.bounds["closed_loop_decay_rate"].value < 1
+    (True, True)
+    """
+    r = check_range(r, "r")
+    opt = optimal if optimal is not None else lqr.optimal_controller(system)
+    K0 = controller(system, None)
+    ev0 = lqr.evaluate(system, K0)
+    R = system.R
+    s0 = system.sigma0
+    p0 = primitives(system, K0, r=r, optimal=opt, evaluation=ev0, certify=bool(certify))
+    fv = {k: np.float64(v) for k, v in p0.values.items()}
+    fv["noise"] = np.float64(s0 ** 2 * float(np.trace(R)))
+    fq = _Q(fv, FLOAT)
+    bq = None
+    if certify and p0.certified:
+        from flint import arb
+
+        bv = dict(p0.balls)
+        trR = arb(0)
+        for x in np.diag(R):
+            trR += arb(float(x))
+        bv["noise"] = arb(float(s0)) ** 2 * trR
+        bq = _Q(bv, BALL)
+    unif: dict[str, Number | None] = {}
+    un: dict[str, str] = {}
+    qpos = p0.values["q_min"] > 0
+    if qpos:
+        unif["norm_Xi"] = _num(_X, fq, bq, DERIVED, "||Xi_K|| <= tr Xi_K <= (C(K) - sigma0^2 tr R)/sigma_1(Q) "
+                               "(Fazel et al. 2018, Lemma 13), C(K) <= C(K0)")
+    else:
+        unif["norm_Xi"] = None
+        un["norm_Xi"] = "none known here: sigma_1(Q) = 0"
+    unif["norm_P"] = _num(_Pb, fq, bq, DERIVED, "||P_K|| <= tr P_K <= (C(K) - sigma0^2 tr R)/mu (Fazel et al. "
+                          "2018, Lemma 13)")
+    unif["norm_E_F"] = _num(_E0, fq, bq, DERIVED, "||E_K||_F^2 <= ||R + B^T P_K B|| (C(K) - C*)/mu (Fazel et al. "
+                            "2018, Lemma 11) and B^T P_K B <= (C(K)/mu) B^T B; increasing in C(K)")
+    unif["norm_K"] = _num(_Kb, fq, bq, DERIVED, "K = (R + B^T P_K B)^{-1}(E_K + B^T P_K A), "
+                          "||(R + B^T P_K B)^{-1}|| <= 1/sigma_1(R) (the bound on ||K|| of appen:equ:bound A-BK')")
+    d_max = float(np.max(np.where(np.isfinite(system.graph.dist), system.graph.dist, 0.0)))
+    if qpos:
+        unif["norm_grad_F"] = _num(_Gb, fq, bq, DERIVED, "grad C = 2 E_K Xi_K: ||grad C||_F <= 2 ||E_K||_F ||Xi_K||")
+        if rho is not None:
+            def cg(q, dm=d_max, rh=rho):
+                return _Gb(q) * q.c(rh) ** (-q.c(dm)) if q.ops is FLOAT else _Gb(q) / (q.c(rh) ** int(dm))
+            unif["C_grad"] = _num(cg, fq, bq, DERIVED, f"every block ||[grad C]_ij||_F <= ||grad C||_F, times "
+                                  f"rho^(-D) with D = {d_max:g} the largest finite distance: weak (grows like "
+                                  "rho^-diameter); rho taken as exact")
+        else:
+            unif["C_grad"], un["C_grad"] = None, "no rate rho"
+        ch = max(expected_chi(int(k)) for k in system.partition.u)
+        m_r = int(system.graph.within(r).sum(axis=1).max())
+        # each agent k's states lie in N_i^r for |{i : k in N_i^r}| = |N_k^r| <= m_r neighbourhoods
+        if s0 > 0:
+            def Lmax(q, ch=ch, s0=s0):
+                return q.c(ch) * q.sqrt(_X(q)) / q.c(s0)
+
+            def sumL(q, ch=ch, s0=s0, n=system.n, m=m_r):
+                return q.c(ch) * q.sqrt(q.c(float(n * m)) * _X(q)) / q.c(s0)
+            unif["L_max"] = _num(Lmax, fq, bq, DERIVED, "L_i = E||w_i|| E||x_{N_i^r}|| / sigma0 <= E||w_i|| "
+                                 "sqrt(tr Xi_K) / sigma0 (Jensen); E||w|| from lgamma, taken as exact")
+            unif["sum_L"] = _num(sumL, fq, bq, DERIVED, f"sum_i sqrt(tr [Xi]_(N_i^r)) <= sqrt(n m_r tr Xi_K), m_r = "
+                                 f"max_k |N_k^r| = {m_r} (Cauchy-Schwarz)")
+        else:
+            unif["L_max"] = unif["sum_L"] = None
+            un["L_max"] = un["sum_L"] = "none: sigma0 = 0, L_i is infinite at every K"
+
+        def rate(q):
+            return q.sqrt(1 - q.mu / _X(q))
+
+        def const(q):
+            return q.sqrt(_X(q) / q.mu)
+        unif["closed_loop_decay_constant"] = _num(const, fq, bq, DERIVED, "||(A - BK)^t|| <= c q^t on S with "
+                                                  "c = sqrt(X/mu), X = (C(K0) - sigma0^2 tr R)/sigma_1(Q)")
+        unif["closed_loop_decay_rate"] = _num(rate, fq, bq, DERIVED, "q = sqrt(1 - mu/X): from "
+                                              "(A-BK) Xi (A-BK)^T = Xi - Psi <= (1 - mu/||Xi||) Xi")
+    else:
+        for k in ("norm_grad_F", "C_grad", "L_max", "sum_L"):
+            unif[k], un[k] = None, "none known here: sigma_1(Q) = 0"
+    un["kappa_lower_limit"] = ("sup over S is +inf (derived here): S intersected with M^r is compact and contains a "
+                               "minimizer of C over M^r, where P_{M^r} grad C = 0 and the limit is infinite")
+    # ---- ED-free step-size lower bound over S: 1/L-bar (natural reading) is uniform by construction
+    inv_L = _num(lambda q: 1 / L_bar(q, "r_max", "q_min"), fq, bq, DERIVED)
+    if qpos:
+        xi_b = _num(lambda q: _step_ed_free(q)[0], fq, bq, DERIVED)
+        cv_b = _num(lambda q: _step_ed_free(q)[1], fq, bq, DERIVED)
+        parts = [xi_b, cv_b, inv_L, Number(1.0, (1.0, 1.0), "as printed")]
+        m = min(parts, key=lambda x: x.value)
+        enc = (min(p.enclosure[0] for p in parts), min(p.enclosure[1] for p in parts)) \
+            if all(p.enclosure is not None for p in parts) else None
+        step_free = Number(m.value, enc, DERIVED, "min over S of xi_perturbation, convergence, 1/L-bar (natural) "
+                           "and 1, from the uniform bounds (||g|| <= ||grad C||_F, ||A - BK|| <= ||A|| + ||B|| "
+                           "||K||)" + ("" if enc else f"; {UNCERTIFIED}"))
+    else:
+        step_free = Number(math.nan, None, DERIVED, "undefined: sigma_1(Q) = 0")
+    return SublevelBounds(unif, un, step_free, bool(bq is not None), p0)
+
+
 # ---------------------------------------------------------------- main
 def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: lqr.OptimalController | None = None,
                       sdp_K: Any = None, r: float, kappa: float, eta: float | None = None,
                       ed: EDConstants | None = None, kappas: Sequence[int] | None = None,
                       sdp: bool | None = None, certify: bool = False, max_iterates: int | None = None,
+                      extra: Sequence[tuple[str, Any]] = (),
                       progress: Callable[[str], None] | None = None) -> UniformConstants:
     """The theorem's uniform constants over the sample ``{K0, iterates, K*, K_sdp}`` and over ``S``.
 
@@ -357,6 +497,9 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
     max_iterates : int, optional
         Use at most this many iterates (evenly spaced, first and last kept): each costs one localized
         gradient profile.
+    extra : sequence of (name, K)
+        Further points of the sample (for example :func:`random_sublevel_points`); the labels then
+        name them.
 
     Returns
     -------
@@ -396,6 +539,10 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
             continue
         pts.append((f"K({t})", t, Kc))
     pts.append(("K*", None, np.asarray(opt.K, float)))
+    for nm, K in extra:
+        if not isinstance(nm, str) or nm in ("K0", "K*", "K_sdp") or nm.startswith("K("):
+            raise InputError(f"extra point names must be new strings, got {nm!r}", culprit="extra")
+        pts.append((nm, None, controller(system, K)))
     if sdp_K is not None:
         pts.append(("K_sdp", None, controller(system, sdp_K)))
     elif sdp or (sdp is None and system.d <= 40):
@@ -478,75 +625,8 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
     if outS:
         notes.append(f"outside S = {{C(K) <= C(K0)}} (left out of the sample maxima): {', '.join(outS)}")
     # ---- uniform bounds over S
-    p0 = primitives(system, K0, r=r, optimal=opt, evaluation=ev0, certify=bool(certify))
-    fv = {k: np.float64(v) for k, v in p0.values.items()}
-    fv["noise"] = np.float64(s0 ** 2 * float(np.trace(R)))
-    fq = _Q(fv, FLOAT)
-    bq = None
-    if certify and p0.certified:
-        from flint import arb
-
-        bv = dict(p0.balls)
-        trR = arb(0)
-        for x in np.diag(R):
-            trR += arb(float(x))
-        bv["noise"] = arb(float(s0)) ** 2 * trR
-        bq = _Q(bv, BALL)
-    unif: dict[str, Number | None] = {}
-    un: dict[str, str] = {}
-    qpos = p0.values["q_min"] > 0
-    if qpos:
-        unif["norm_Xi"] = _num(_X, fq, bq, DERIVED, "||Xi_K|| <= tr Xi_K <= (C(K) - sigma0^2 tr R)/sigma_1(Q) "
-                               "(Fazel et al. 2018, Lemma 13), C(K) <= C(K0)")
-    else:
-        unif["norm_Xi"] = None
-        un["norm_Xi"] = "none known here: sigma_1(Q) = 0"
-    unif["norm_P"] = _num(_Pb, fq, bq, DERIVED, "||P_K|| <= tr P_K <= (C(K) - sigma0^2 tr R)/mu (Fazel et al. "
-                          "2018, Lemma 13)")
-    unif["norm_E_F"] = _num(_E0, fq, bq, DERIVED, "||E_K||_F^2 <= ||R + B^T P_K B|| (C(K) - C*)/mu (Fazel et al. "
-                            "2018, Lemma 11) and B^T P_K B <= (C(K)/mu) B^T B; increasing in C(K)")
-    unif["norm_K"] = _num(_Kb, fq, bq, DERIVED, "K = (R + B^T P_K B)^{-1}(E_K + B^T P_K A), "
-                          "||(R + B^T P_K B)^{-1}|| <= 1/sigma_1(R) (the bound on ||K|| of appen:equ:bound A-BK')")
-    d_max = float(np.max(np.where(np.isfinite(system.graph.dist), system.graph.dist, 0.0)))
-    if qpos:
-        unif["norm_grad_F"] = _num(_Gb, fq, bq, DERIVED, "grad C = 2 E_K Xi_K: ||grad C||_F <= 2 ||E_K||_F ||Xi_K||")
-        if rho is not None:
-            def cg(q, dm=d_max, rh=rho):
-                return _Gb(q) * q.c(rh) ** (-q.c(dm)) if q.ops is FLOAT else _Gb(q) / (q.c(rh) ** int(dm))
-            unif["C_grad"] = _num(cg, fq, bq, DERIVED, f"every block ||[grad C]_ij||_F <= ||grad C||_F, times "
-                                  f"rho^(-D) with D = {d_max:g} the largest finite distance: weak (grows like "
-                                  "rho^-diameter); rho taken as exact")
-        else:
-            unif["C_grad"], un["C_grad"] = None, "no rate rho"
-        ch = max(expected_chi(int(k)) for k in system.partition.u)
-        m_r = int(system.graph.within(r).sum(axis=1).max())
-        # each agent k's states lie in N_i^r for |{i : k in N_i^r}| = |N_k^r| <= m_r neighbourhoods
-        if s0 > 0:
-            def Lmax(q, ch=ch, s0=s0):
-                return q.c(ch) * q.sqrt(_X(q)) / q.c(s0)
-
-            def sumL(q, ch=ch, s0=s0, n=system.n, m=m_r):
-                return q.c(ch) * q.sqrt(q.c(float(n * m)) * _X(q)) / q.c(s0)
-            unif["L_max"] = _num(Lmax, fq, bq, DERIVED, "L_i = E||w_i|| E||x_{N_i^r}|| / sigma0 <= E||w_i|| "
-                                 "sqrt(tr Xi_K) / sigma0 (Jensen); E||w|| from lgamma, taken as exact")
-            unif["sum_L"] = _num(sumL, fq, bq, DERIVED, f"sum_i sqrt(tr [Xi]_(N_i^r)) <= sqrt(n m_r tr Xi_K), m_r = "
-                                 f"max_k |N_k^r| = {m_r} (Cauchy-Schwarz)")
-        else:
-            unif["L_max"] = unif["sum_L"] = None
-            un["L_max"] = un["sum_L"] = "none: sigma0 = 0, L_i is infinite at every K"
-
-        def rate(q):
-            return q.sqrt(1 - q.mu / _X(q))
-
-        def const(q):
-            return q.sqrt(_X(q) / q.mu)
-        unif["closed_loop_decay_constant"] = _num(const, fq, bq, DERIVED, "||(A - BK)^t|| <= c q^t on S with "
-                                                  "c = sqrt(X/mu), X = (C(K0) - sigma0^2 tr R)/sigma_1(Q)")
-        unif["closed_loop_decay_rate"] = _num(rate, fq, bq, DERIVED, "q = sqrt(1 - mu/X): from "
-                                              "(A-BK) Xi (A-BK)^T = Xi - Psi <= (1 - mu/||Xi||) Xi")
-    else:
-        for k in ("norm_grad_F", "C_grad", "L_max", "sum_L"):
-            unif[k], un[k] = None, "none known here: sigma_1(Q) = 0"
+    sb = sublevel_bounds(system, r=r, rho=rho, optimal=opt, certify=certify)
+    p0, unif, un, step_free, bq = sb.primitives0, dict(sb.bounds), dict(sb.notes), sb.step_size_ed_free, sb.certified
     unif["ed_C"] = unif["ed_rate"] = unif["ed_C_sum_L"] = None
     un["ed_C"] = ("none known: lem:gradient_approximation (b) states a positive constant C without a formula; "
                   "the sample maximum is a lower bound on the uniform constant. The ingredient a walk-count "
@@ -554,28 +634,20 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
                   "(closed_loop_decay_constant, closed_loop_decay_rate) but the ED constant is not")
     un["ed_rate"] = "none known: the rate is measured at the sample points, not bounded over S"
     un["ed_C_sum_L"] = "none known: needs a uniform ED constant C"
-    un["kappa_lower_limit"] = ("sup over S is +inf (derived here): S intersected with M^r is compact and contains a "
-                               "minimizer of C over M^r, where P_{M^r} grad C = 0 and the limit is infinite")
-    # ---- ED-free step-size lower bound over S
-    tc0 = theorem_constants(system, K0, r=r, kappa=kappa, ed=ed, eta=eta, optimal=opt, certify=bool(certify),
-                            oracle=False, prims=p0, prims0=p0)
-    inv_L = tc0.step_size["derived"].terms["K1_stabilizing"]
-    if qpos:
-        xi_b = _num(lambda q: _step_ed_free(q)[0], fq, bq, DERIVED)
-        cv_b = _num(lambda q: _step_ed_free(q)[1], fq, bq, DERIVED)
-        parts = [xi_b, cv_b, inv_L, Number(1.0, (1.0, 1.0), "as printed")]
-        m = min(parts, key=lambda x: x.value)
-        enc = (min(p.enclosure[0] for p in parts), min(p.enclosure[1] for p in parts)) \
-            if all(p.enclosure is not None for p in parts) else None
-        step_free = Number(m.value, enc, DERIVED, "min over S of xi_perturbation, convergence, 1/L-bar (natural) "
-                           "and 1, from the uniform bounds (||g|| <= ||grad C||_F, ||A - BK|| <= ||A|| + ||B|| "
-                           "||K||)" + ("" if enc else f"; {UNCERTIFIED}"))
-    else:
-        step_free = Number(math.nan, None, DERIVED, "undefined: sigma_1(Q) = 0")
-    # ---- bounds built on the constants: at K0 and with the sample maxima
+    tc_given = theorem_constants(system, K0, r=r, kappa=kappa, ed=ed, eta=eta, optimal=opt, certify=bool(certify),
+                                 oracle=False, prims=p0, prims0=p0)
+    # ---- bounds built on the constants: at K0 (the same fit as at the other points), as given, sample maxima
     bounds: dict[str, dict[str, Number]] = {}
-    ed0 = tc0.ed
-    builds: dict[str, Any] = {"at_K0": (tc0, tc0.C_grad.value)}
+    ed0 = tc_given.ed
+    if rho is not None and math.isfinite(vals["ed_C"][0]):
+        ed_fit0 = ed_constants(system, K0, r=r, C=float(vals["ed_C"][0]), rho=rho, L=Ls[0], evaluation=ev0)
+        tc0 = theorem_constants(system, K0, r=r, kappa=kappa, ed=ed_fit0, eta=eta, optimal=opt,
+                                certify=bool(certify), oracle=False, prims=p0, prims0=p0)
+        builds: dict[str, Any] = {"at_K0": (tc0, float(vals["C_grad"][0]))}
+        if ed is not None:
+            builds["given"] = (tc_given, tc_given.C_grad.value)
+    else:
+        builds = {"at_K0": (tc_given, tc_given.C_grad.value)}
     if rho is not None and inS and np.isfinite(vals["ed_C"][inS]).any():
         Lstack = np.array([Ls[i] for i in inS])
         L_s = np.nanmax(Lstack, axis=0)
@@ -597,13 +669,15 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
                      "the bounds built on it are given at K0 only")
     n_out = int((~system.graph.within(r)).sum(axis=1).max())
     src_C = ed0.source_C if ed0 is not None else "none"
-    k0_label = (f"ED constants at K0 (C: {src_C}): " + (AT_K0_LABEL if src_C.startswith("fitted") else
-                                                        "not shown to hold uniformly on S"))
+    given_label = (f"the ED constants given (C: {src_C}): " + (AT_K0_LABEL if src_C.startswith("fitted") else
+                                                               "not shown to hold uniformly on S"))
+    k0_label = (f"ED constant C fitted at K0 with rho = {rho:.6g} and the kappas of the sample: {AT_K0_LABEL}"
+                if "given" in builds else given_label)
     for key, (tc, cgrad) in builds.items():
         rd = "derived"
         M2 = _m2f2(system, tc, cgrad, n_out)
         gap = tc.epsilon + tc.T_factor.value * (tc.M1F1[rd].value + M2) if math.isfinite(M2) else math.nan
-        lab = {"at_K0": k0_label, "sample_max": SAMPLE_LABEL}.get(key, UNIFORM_L_LABEL)
+        lab = {"at_K0": k0_label, "given": given_label, "sample_max": SAMPLE_LABEL}.get(key, UNIFORM_L_LABEL)
         vals_b = {
             "K2_stabilizing": tc.step_size[rd].terms["K2_stabilizing"],
             "kappa_lower_limit": tc.kappa_lower_limit["as_printed"],
@@ -612,16 +686,57 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
             "gap_bound": Number(gap, None, "as printed (M_1 F_1, M_2 F_2 derived here)", None),
         }
         for bname, num in vals_b.items():
-            enc = num.enclosure if key == "at_K0" else None
-            note = lab if (num.note is None or key != "at_K0") else f"{lab}; {num.note}"
+            enc = num.enclosure if key in ("at_K0", "given") else None
+            note = lab if (num.note is None or enc is None) else f"{lab}; {num.note}"
             if enc is None and UNCERTIFIED not in note:
                 note += f"; {UNCERTIFIED}"
             bounds.setdefault(bname, {})[key] = Number(num.value, enc, num.reading, note)
     if ed0 is not None and not ed0.finite:
         notes.append(f"ED constants at K0: {ed0.status()}")
-    certified = bool(certify and bq is not None)
+    certified = bool(bq)
+    if extra:
+        notes.append(f"the sample also holds {len(extra)} further point(s): " + ", ".join(nm for nm, _ in extra)
+                     + f"; '{SAMPLE_LABEL}' then includes them")
     return UniformConstants(r, kappa, rho, tuple(points), vals, unif, un, bounds, step_free, certified,
                             tuple(notes))
+
+
+def random_sublevel_points(system: NetworkedSystem, *, r: float, count: int, seed: int = 0,
+                           scale: float | None = None) -> list[tuple[str, np.ndarray]]:
+    """``count`` controllers of ``M^r`` inside ``S = {C(K) <= C(K0)}``: ``K0 + s D`` with ``D`` standard normal
+    on the entries of ``M^r`` times ``scale`` (default: the largest entry of ``K*``, or 1), ``s`` halved from 1
+    until ``K0 + s D`` stabilizes with ``C <= C(K0)`` (seeded, reproducible).
+
+    >>> from netlqr_theory import lqr
+    >>> from netlqr_theory.examples import paper_system
+    >>> sys = paper_system("line", n=5, sigma0=0.1)
+    >>> pts = random_sublevel_points(sys, r=1, count=2, seed=3)
+    >>> [nm for nm, K in pts], all(lqr.cost(sys, K) <= lqr.cost(sys, sys.K0) for _, K in pts)
+    (['random 1', 'random 2'], True)
+    """
+    r = check_range(r, "r")
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 0:
+        raise InputError(f"count must be a non-negative integer, got {count!r}", culprit="count")
+    rng = np.random.default_rng(np.random.SeedSequence(int(seed)))
+    K0 = controller(system, None)
+    C0 = lqr.evaluate(system, K0).cost
+    mask = system.mask(r)
+    if scale is None:
+        kmax = float(np.abs(lqr.optimal_controller(system).K).max())
+        scale = kmax if kmax > 0 else 1.0
+    out: list[tuple[str, np.ndarray]] = []
+    tries = 0
+    while len(out) < count and tries < 50 * max(count, 1):
+        tries += 1
+        D = np.where(mask, rng.standard_normal(K0.shape), 0.0) * scale
+        s = 1.0
+        for _ in range(30):
+            K = K0 + s * D
+            if lqr.is_stabilizing(system, K) and lqr.evaluate(system, K).cost <= C0:
+                out.append((f"random {len(out) + 1}", K))
+                break
+            s *= 0.5
+    return out
 
 
 def _m2f2(system: NetworkedSystem, tc: Any, cgrad: float, n_out: int) -> float:
@@ -638,4 +753,4 @@ def _m2f2(system: NetworkedSystem, tc: Any, cgrad: float, n_out: int) -> float:
 
 
 __all__ = ["SAMPLE_LABEL", "UNIFORM_CONSTANTS", "NORMS", "BUILT_BOUNDS", "SamplePoint", "UniformConstants",
-           "uniform_constants"]
+           "uniform_constants", "SublevelBounds", "sublevel_bounds", "random_sublevel_points"]
