@@ -286,3 +286,47 @@ def test_cli_table_bounds_options(tmp_path, capsys):
     assert main(["table", "bounds", str(p), "--ed-constants", "table", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "tab:theoretical_bound" in err
+
+
+def test_hypotheses_along_the_run(sys_noise):
+    from netlqr_theory.algorithm import run_algorithm
+    from netlqr_theory.bounds.trajectory import check_trajectory
+
+    ctx = _Ctx(sys_noise, ed_C=0.01, ed_rho=0.5, T=5)
+    ctx.run = run_algorithm(sys_noise, kappa=2, r=2, eta=1e-3, T=5, step_size_check=None, keep_every=1,
+                            optimal=ctx.optimal)
+    out = report_section(ctx)
+    tr = out["trajectory"]
+    assert tr["iterates_checked"] == 6 and set(tr["kappa_lower_limit"]) >= {"min", "max", "last"}
+    ref = check_trajectory(sys_noise, ctx.run.snapshots, kappa=2, r=2, eta=1e-3,
+                           ed=resolve_ed(sys_noise, sys_noise.K0, r=2, settings=ctx.settings).ed).to_dict()
+    assert tr["first_failure"] == ref["first_failure"]
+    assert tr["kappa_lower_limit"] == ref["kappa_lower_limit"]
+    along = [l for l in ctx.lines if "along the run" in l[1] or "every iterate" in l[1]]
+    assert len(along) == 3
+    step_line = [l for l in along if l[0] == "condition:stepsizecondition"][0]
+    ff = (tr["first_failures"] or {}).get("step_size:as_printed")
+    assert step_line[2] == ("holds" if ff is None else ("vacuous" if ff["vacuous"] else "violated"))
+    # the K(0) line and the first iterate of the run agree
+    k0 = [l for l in ctx.lines if l[1].endswith("at K(0)") and l[0] == "condition:stepsizecondition"][0]
+    if ff is not None and ff["iterate"] == 0:
+        assert k0[2] in ("violated", "vacuous")
+
+
+def test_singular_Q_makes_the_statements_that_need_it_vacuous():
+    s = random_system(sigma0=0.2)
+    Q = np.diag([1.0] * 5 + [0.0] * 5)
+    try:
+        s = s.with_(Q=Q)
+    except Exception as exc:                     # pragma: no cover - positive semidefinite Q not accepted yet
+        pytest.skip(f"this version refuses a singular Q: {exc}")
+    ctx = _Ctx(s, ed_C=0.01, ed_rho=0.5)
+    out = report_section(ctx)
+    json.dumps(out, allow_nan=False)
+    assert out["sigma1_Q_positive"]["value"] is False
+    lines = {l[0]: l for l in ctx.lines}
+    for lab in ("condition:stepsizecondition", "condition:kappa low limit"):
+        assert lines[lab][2] == "vacuous" and "sigma_1(Q) = 0" in lines[lab][3]
+    assert out["step_size"]["status"] == "vacuous"
+    # T_min does not involve sigma_1(Q): it is still decided
+    assert out["T_min"]["verdict"]["verdict"] in ("holds", "violated")

@@ -674,7 +674,7 @@ def _extra_findings(tc: TheoremConstants, out: dict, words: Mapping[str, str] | 
     f = []
     sim = out.get("simulation", {})
     kf = sim.get("kappa_free_bound", {}).get("derived")
-    if kf is not None and sim.get("eta") is not None and kf < sim["eta"]:
+    if kf is not None and sim.get("eta") is not None and 0 < kf < sim["eta"]:
         f.append(f"{w['eta']} = {sim['eta']:g} exceeds the ED-free part of the step-size condition at "
                  f"r = the largest distance ({kf:.3g}) by a factor {sim['eta'] / kf:.3g}: the theorem does not cover "
                  + ("the paper's runs" if w["eta"] != "eta" else "a run with this eta"))
