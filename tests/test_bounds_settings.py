@@ -330,3 +330,14 @@ def test_singular_Q_makes_the_statements_that_need_it_vacuous():
     assert out["step_size"]["status"] == "vacuous"
     # T_min does not involve sigma_1(Q): it is still decided
     assert out["T_min"]["verdict"]["verdict"] in ("holds", "violated")
+
+
+def test_distinct_rows_both_encodings():
+    from netlqr_theory.bounds.ed_sources import _distinct_rows
+
+    rng = np.random.default_rng(0)
+    cnt = rng.integers(0, 4, size=(500, 6))
+    ref = np.unique(cnt, axis=0)
+    for w in (4 ** np.arange(6, dtype=np.int64), None):
+        got = _distinct_rows(cnt, w)
+        assert sorted(map(tuple, got)) == sorted(map(tuple, ref))

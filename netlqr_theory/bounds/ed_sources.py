@@ -122,16 +122,31 @@ def walk_potential_bound(graph: Any, r: int) -> WalkPotential:
         return WalkPotential(r, np.unique(counts, axis=0), False)
     rows = []
     chunk = max(1, int(2e6 // max(U.size, 1)))
+    base = int(np.bincount(U, minlength=n).max()) + 1            # every count is at most the degree in G(r)
+    encode = width * math.log2(base) < 62
+    weights = base ** np.arange(width, dtype=np.int64) if encode else None
     for j0 in range(0, n, chunk):
         dj = dist[:, j0:j0 + chunk]                                # (n, c)
         fin = np.isfinite(dj[U])                                    # (m, c): same component
-        e = np.where(fin, dj[V] - dj[U], 0.0).astype(np.int64) + r  # in 0..2r
+        with np.errstate(invalid="ignore"):
+            e = np.where(fin, dj[V] - dj[U], 0.0).astype(np.int64) + r  # in 0..2r
         c = dj.shape[1]
         key = (U[:, None] * c + np.arange(c)[None, :]) * width + e
         cnt = np.bincount(key[fin], minlength=n * c * width).reshape(n * c, width)
-        rows.append(np.unique(cnt, axis=0))
-    allrows = np.unique(np.concatenate(rows, axis=0), axis=0)
+        rows.append(_distinct_rows(cnt, weights))
+    allrows = _distinct_rows(np.concatenate(rows, axis=0), weights)
     return WalkPotential(r, allrows, True)
+
+
+def _distinct_rows(cnt: np.ndarray, weights: np.ndarray | None) -> np.ndarray:
+    """The distinct rows of a small non-negative integer matrix (one integer code per row when it fits)."""
+    if weights is None:                   # one byte string per row
+        c = np.ascontiguousarray(cnt, dtype=np.int32 if cnt.max(initial=0) < 2**31 else np.int64)
+        v = c.view(np.dtype((np.void, c.dtype.itemsize * c.shape[1]))).ravel()
+        _, idx = np.unique(v, return_index=True)
+        return cnt[idx]
+    _, idx = np.unique(cnt @ weights, return_index=True)
+    return cnt[idx]
 
 
 def _decimal_up(x: float, digits: int = DIGITS) -> Fraction:
