@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import AssumptionError, InputError
-from .graphs import NetworkGraph, cycle, grid, line, tree
+from .graphs import MAX_FAMILY_NODES, NetworkGraph, cycle, grid, line, tree
 from .system import NetworkedSystem, _as_sigma0
 
 KINDS = ("line", "cycle", "tree", "grid")
@@ -66,7 +66,7 @@ def scaled_adjacency(graph: NetworkGraph, factor: float = 0.9) -> tuple[np.ndarr
 
 #: Largest number of agents of a built-in example (its matrices are dense ``n x n``: 10,000 agents
 #: need 0.8 GB each).
-MAX_EXAMPLE_AGENTS = 10_000
+MAX_EXAMPLE_AGENTS = MAX_FAMILY_NODES
 #: Smallest size parameter of each example (a single agent, except the cycle).
 MIN_SIZE = {"line": 1, "cycle": 3, "tree": 0, "grid": 1}
 #: Smallest sizes the command line and sweep system strings accept (at least two agents).

@@ -214,15 +214,18 @@ def _check_range(value: float, name: str) -> None:
 
 
 # --------------------------------------------------------------- the families
+#: Largest number of nodes of a family graph (and of a built-in example, ``examples.MAX_EXAMPLE_AGENTS``):
+#: every graph holds dense ``n x n`` distance and adjacency matrices.
+MAX_FAMILY_NODES = 10_000
+
+
 def max_family_nodes() -> int:
-    """The largest number of nodes a family graph may have: ``examples.MAX_EXAMPLE_AGENTS`` (10,000).
+    """The largest number of nodes a family graph may have: :data:`MAX_FAMILY_NODES` (10,000).
 
     Every graph holds dense ``n x n`` distance and adjacency matrices, so the
-    limit is the one of the library's dense examples.
+    limit is the one of the library's dense examples (``examples.MAX_EXAMPLE_AGENTS`` is the same constant).
     """
-    from .examples import MAX_EXAMPLE_AGENTS   # (lazy: examples imports this module)
-
-    return int(MAX_EXAMPLE_AGENTS)
+    return int(MAX_FAMILY_NODES)
 
 
 def family_size(kind: str, *params: int) -> int | None:

@@ -15,12 +15,13 @@ Details, the route table and measurements: ``docs/sdp.md``.
 """
 from __future__ import annotations
 
-from .covariance import bellman_matrix, build_covariance_sdp, build_value_sdp, sdp_controller
+from .controllers import sdp_controller, structured_sdp_controller
+from .covariance import bellman_matrix, build_covariance_sdp, build_value_sdp
 from .dual import DualBound, dual_lower_bound, optimal_cost_lower_bound
 from .result import SdpResult
 from .routes import choose_route, estimate
 from .section import report_section
-from .structured import build_structured_sdp, structured_sdp_controller
+from .structured import build_structured_sdp
 
 __all__ = ["sdp_controller", "structured_sdp_controller", "dual_lower_bound", "optimal_cost_lower_bound",
            "DualBound", "SdpResult", "build_covariance_sdp", "build_value_sdp", "build_structured_sdp",

@@ -56,7 +56,7 @@ import numpy as np
 from ..errors import InputError
 
 
-def _cp():
+def load_cvxpy():
     import cvxpy as cp
 
     return cp
@@ -77,7 +77,7 @@ def cholesky_factor(R: np.ndarray, name: str = "R") -> np.ndarray:
         raise InputError(f"{name} must be positive definite for the SDP cost LMI", culprit=name) from None
 
 
-def _check_shapes(A, B, Q, R, Psi) -> tuple[int, int]:
+def check_shapes(A, B, Q, R, Psi) -> tuple[int, int]:
     A, B, Q, R, Psi = (np.asarray(X, float) for X in (A, B, Q, R, Psi))
     d = A.shape[0]
     if A.shape != (d, d) or B.shape[0] != d or Q.shape != (d, d) or Psi.shape != (d, d):
@@ -136,8 +136,8 @@ def build_covariance_sdp(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndar
     >>> m.lyapunov_lmi.shape, m.cost_lmi.shape
     ((2, 2), (2, 2))
     """
-    cp = _cp()
-    d, m = _check_shapes(A, B, Q, R, Psi)
+    cp = load_cvxpy()
+    d, m = check_shapes(A, B, Q, R, Psi)
     A, B, Q, R, Psi = (np.asarray(X, float) for X in (A, B, Q, R, Psi))
     F = cholesky_factor(R)
     Sigma = cp.Variable((d, d), symmetric=True, name="Sigma")
@@ -200,8 +200,8 @@ def build_value_sdp(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, 
     >>> bool(np.allclose(m.bellman_lmi.value, bellman_matrix(np.eye(1), [[0.5]], [[1.0]], [[1.0]], [[1.0]])))
     True
     """
-    cp = _cp()
-    d, m = _check_shapes(A, B, Q, R, Psi)
+    cp = load_cvxpy()
+    d, m = check_shapes(A, B, Q, R, Psi)
     A, B, Q, R, Psi = (np.asarray(X, float) for X in (A, B, Q, R, Psi))
     P = cp.Variable((d, d), symmetric=True, name="P")
     APB = A.T @ P @ B
@@ -212,68 +212,5 @@ def build_value_sdp(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, 
     return ValueModel(problem, P, M, c)
 
 
-def sdp_controller(system, *, route: str = "auto", time_limit: float = 60.0,
-                   memory_limit_mb: float | None = None, isolate: bool | None = None):
-    """The SDP-derived centralized optimal controller ``K_sdp = L Sigma^{-1}``, exactly re-evaluated.
-
-    Solves the covariance form or the value form (module docstring) with the
-    route chosen by :func:`netlqr_theory.sdp.routes.choose_route` (or the one
-    named), then evaluates ``C(K_sdp)`` with the exact Lyapunov solver.  In
-    exact arithmetic ``K_sdp = K*`` (the DARE controller) and
-    ``C(K_sdp) = C(K*)``.
-
-    Parameters
-    ----------
-    system : NetworkedSystem
-    route : str
-        ``"auto"`` or a name of :data:`netlqr_theory.sdp.routes.ROUTES` with a centralized form.
-    time_limit : float
-        Solver time budget (s).
-    memory_limit_mb : float, optional
-        Address-space cap of an isolated solve (default
-        :func:`~netlqr_theory.sdp.routes.default_memory_limit_mb`); solves
-        estimated above it are refused.
-    isolate : bool, optional
-        See :func:`netlqr_theory.sdp.routes.solve`.
-
-    Returns
-    -------
-    SdpResult
-        Check :attr:`~netlqr_theory.sdp.result.SdpResult.status`: a failed or
-        inaccurate solve is reported as such (``require_solved()`` raises).
-
-    Examples
-    --------
-    >>> from netlqr_theory.examples import paper_system
-    >>> from netlqr_theory.lqr import optimal_controller
-    >>> s = paper_system("cycle", n=6)
-    >>> res = sdp_controller(s)
-    >>> res.status, res.route
-    ('optimal', 'clarabel-covariance')
-    >>> bool(abs(res.cost - optimal_controller(s).cost) <= 1e-8 * res.cost)
-    True
-    """
-    from . import routes
-    from .result import finish
-
-    choice = None
-    if route == "auto":
-        choice = routes.choose_route("centralized", d_x=system.d_x, d_u=system.d_u, time_limit=time_limit,
-                                     memory_limit_mb=memory_limit_mb)
-        if choice.route is None:
-            raw = routes.RawSolution("refused", None, None, None, None, None, None, None, 0.0,
-                                     message=choice.reason)
-            return finish(system, raw, route="none", solver="none", form="covariance", choice=choice)
-        route = choice.route
-    if route not in routes.ROUTES or routes.ROUTES[route][1] == "structured":
-        names = [k for k, v in routes.ROUTES.items() if v[1] != "structured"]
-        raise InputError(f"unknown centralized route {route!r}: choose auto or one of {', '.join(names)}",
-                         culprit="route")
-    solver, form = routes.ROUTES[route]
-    data = routes.SdpData(form, system.A, system.B, system.Q, system.R, system.Psi, system.sigma0)
-    raw = routes.solve(data, route, time_limit=time_limit, memory_limit_mb=memory_limit_mb, isolate=isolate)
-    return finish(system, raw, route=route, solver=solver, form=form, choice=choice)
-
-
 __all__ = ["CovarianceModel", "ValueModel", "build_covariance_sdp", "build_value_sdp", "bellman_matrix",
-           "cholesky_factor", "sdp_controller"]
+           "cholesky_factor", "check_shapes", "load_cvxpy"]

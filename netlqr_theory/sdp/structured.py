@@ -49,7 +49,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import InputError
-from .covariance import _check_shapes, _cp, cholesky_factor
+from .covariance import check_shapes, load_cvxpy, cholesky_factor
 
 
 def _offsets(dims: Sequence[int]) -> np.ndarray:
@@ -124,8 +124,8 @@ def build_structured_sdp(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndar
     InputError
         Inconsistent shapes, or ``F L`` leaving the pattern (``R`` not block diagonal).
     """
-    cp = _cp()
-    d, m = _check_shapes(A, B, Q, R, Psi)
+    cp = load_cvxpy()
+    d, m = check_shapes(A, B, Q, R, Psi)
     A, B, Q, R, Psi = (np.asarray(X, float) for X in (A, B, Q, R, Psi))
     mask = np.asarray(mask, bool)
     if mask.shape != (m, d):
@@ -212,71 +212,4 @@ def controller_from_block_diagonal(L: np.ndarray, Sigma: np.ndarray, x_dims: Seq
     return K
 
 
-def structured_sdp_controller(system, r: int, *, route: str = "auto", time_limit: float = 60.0,
-                              memory_limit_mb: float | None = None, isolate: bool | None = None):
-    """A feasible, stabilizing controller in ``M^r`` from the structured SDP (module docstring).
-
-    Parameters
-    ----------
-    system : NetworkedSystem
-    r : int
-        Control range (``def:Mr``), ``r >= 0``.
-    route : str
-        ``"auto"``, ``"clarabel-structured"`` or ``"scs-structured"``.
-    time_limit, memory_limit_mb, isolate
-        As in :func:`netlqr_theory.sdp.covariance.sdp_controller`.
-
-    Returns
-    -------
-    SdpResult
-        ``K`` is in ``M^r`` exactly (``in_Mr``); its exact cost is at least
-        ``C(K*)`` and at most the SDP value (up to the solver's tolerance).
-
-    Examples
-    --------
-    >>> from netlqr_theory.examples import paper_system
-    >>> from netlqr_theory.lqr import optimal_controller
-    >>> s = paper_system("line", n=6)
-    >>> res = structured_sdp_controller(s, 1)
-    >>> res.status, res.in_Mr, res.stable
-    ('optimal', True, True)
-    >>> bool(res.cost >= optimal_controller(s).cost)
-    True
-    """
-    from . import routes
-    from .result import finish
-
-    if isinstance(r, bool) or int(r) != r or r < 0:
-        raise InputError(f"r must be a non-negative integer, got {r!r}", culprit="r")
-    r = int(r)
-    mask = system.mask(r)
-    fronts = routes.elimination_fronts(routes.structured_lmi_pattern(system.A, system.B, system.Psi, mask,
-                                                                      system.state_dims))
-    front_sum4 = float(np.sum(fronts ** 4))
-    choice = None
-    if route == "auto":
-        choice = routes.choose_route("structured", d_x=system.d_x, d_u=system.d_u, time_limit=time_limit,
-                                     memory_limit_mb=memory_limit_mb, front_sum4=front_sum4)
-        if choice.route is None:
-            raw = routes.RawSolution("refused", None, None, None, None, None, None, None, 0.0,
-                                     message=choice.reason)
-            return finish(system, raw, route="none", solver="none", form="structured", r=r, choice=choice)
-        route = choice.route
-    if route not in routes.ROUTES or routes.ROUTES[route][1] != "structured":
-        names = [k for k, v in routes.ROUTES.items() if v[1] == "structured"]
-        raise InputError(f"unknown structured route {route!r}: choose auto or one of {', '.join(names)}",
-                         culprit="route")
-    solver, form = routes.ROUTES[route]
-    data = routes.SdpData("structured", system.A, system.B, system.Q, system.R, system.Psi, system.sigma0,
-                          mask, tuple(system.state_dims))
-    raw = routes.solve(data, route, time_limit=time_limit, memory_limit_mb=memory_limit_mb, isolate=isolate,
-                       front_sum4=front_sum4)
-    K = None
-    if raw.Sigma is not None and raw.L is not None:
-        L = np.where(mask, raw.L, 0.0)
-        K = controller_from_block_diagonal(L, raw.Sigma, system.state_dims)
-    return finish(system, raw, route=route, solver=solver, form=form, r=r, choice=choice, K=K)
-
-
-__all__ = ["StructuredModel", "build_structured_sdp", "controller_from_block_diagonal",
-           "structured_sdp_controller"]
+__all__ = ["StructuredModel", "build_structured_sdp", "controller_from_block_diagonal"]
