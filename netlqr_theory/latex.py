@@ -5,10 +5,10 @@ names (``kappa``, ``eta``, ``rho``, ...), subscripts and superscripts, ``<=``,
 numbers in scientific notation and ``x^T`` go into math mode; the characters
 special to LaTeX are escaped.  :func:`booktabs_table` lays out a header and rows.
 
->>> math_text("eta = 0.001 > bound 1.2e-07")
-'$\\\\eta = 0.001 > \\\\mathrm{bound}\\\\ 1.2 \\\\times 10^{-7}$'
->>> math_text("K(0) in M^r, kappa >= 3")
-'$K(0)\\\\ \\\\mathrm{in}\\\\ M^{r}, \\\\kappa \\\\geq 3$'
+>>> print(math_text("eta = 0.001 exceeds the bound 1.2e-07 (as printed)"))
+$\\eta = 0.001$ exceeds the bound $1.2 \\times 10^{-7}$ (as printed)
+>>> print(math_text("K(0) in M^r, kappa >= 3"))
+$K(0)$ in $M^{r}$, $\\kappa \\geq 3$
 >>> print(booktabs_table(["a", "b"], [["x_1", "50%"]]))
 \\begin{tabular}{ll}
 \\toprule
@@ -29,7 +29,8 @@ _GREEK = ("alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", 
           "xi", "pi", "rho", "sigma", "tau", "phi", "chi", "psi", "omega", "Gamma", "Delta", "Lambda", "Xi",
           "Sigma", "Phi", "Psi", "Omega")
 _SPECIAL = {"&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_", "{": r"\{", "}": r"\}",
-            "~": r"\textasciitilde{}", "^": r"\textasciicircum{}", "\\": r"\textbackslash{}"}
+            "~": r"\textasciitilde{}", "^": r"\textasciicircum{}", "\\": r"\textbackslash{}",
+            "|": r"\textbar{}", "<": r"\textless{}", ">": r"\textgreater{}"}
 
 
 def escape(text: str) -> str:
@@ -37,65 +38,100 @@ def escape(text: str) -> str:
     return "".join(_SPECIAL.get(ch, ch) for ch in str(text))
 
 
-_TOKEN = re.compile(r"(\d+(?:\.\d+)?(?:[eE][-+]?\d+)?|[A-Za-z]+|<=|>=|!=|[^\sA-Za-z\d])|(\s+)")
+_TOKEN = re.compile(r"(\d+(?:\.\d+)?(?:[eE][-+]?\d+)?|[A-Za-z]+'s\b|[A-Za-z]+\d*|<=|>=|!=|=>|\S)|(\s+)")
+_OPS = {"<=": r"\leq", ">=": r"\geq", "!=": r"\neq", "=>": r"\Rightarrow", "~": r"\sim", "*": r"\ast"}
+_NEUTRAL = set("()[]'|.")
+_OPEN, _CLOSE = "([", ")]"
+_MATH_CHARS = set("=<>+-/^_")
 
 
-def _math_token(tok: str, words: list[str]) -> str:
+def _kind(tok: str) -> str:
+    """``"M"`` (math), ``"T"`` (text) or ``"N"`` (punctuation: takes the kind of its neighbours)."""
+    if tok in _OPS or tok in _MATH_CHARS or re.fullmatch(r"\d+(?:\.\d+)?(?:[eE][-+]?\d+)?", tok):
+        return "M"
+    if tok in _GREEK or re.fullmatch(r"[A-Za-z]\d*|[A-Z]{2,3}\d*", tok):
+        return "M"
+    if tok in _NEUTRAL:
+        return "N"
+    return "T"
+
+
+def _as_math(tok: str) -> str:
     if re.fullmatch(r"\d+(?:\.\d+)?[eE][-+]?\d+", tok):
         mant, exp = re.split(r"[eE]", tok)
         return f"{mant} \\times 10^{{{int(exp)}}}"
     if tok in _GREEK:
         return "\\" + tok
-    if tok in ("<=", ">=", "!="):
-        return {"<=": r"\leq", ">=": r"\geq", "!=": r"\neq"}[tok]
-    if tok in ("%", "&", "#", "$", "{", "}"):
-        return "\\" + tok
-    if tok == "~":
-        return r"\sim"
-    if tok == "\\":
-        return r"\backslash"
-    if re.fullmatch(r"[A-Za-z]{2,}", tok):
+    if tok in _OPS:
+        return _OPS[tok]
+    if re.fullmatch(r"[A-Z]{2,3}\d*", tok):
+        return tok
+    if re.fullmatch(r"[A-Za-z]{2,}\d*", tok):
         return f"\\mathrm{{{tok}}}"
     return tok
 
 
 def math_text(text: str) -> str:
-    """Plain text of the library (statements, reasons) as LaTeX in math mode (see the module docstring)."""
-    text = str(text)
+    """Plain text of the library (statements, reasons) as LaTeX: words stay text (escaped); symbols,
+    Greek names, numbers, comparisons and sub- and superscripts go into inline math."""
+    parts = _TOKEN.findall(str(text))
+    toks = [(tok, sp) for tok, sp in parts]
+    kinds = []
+    for tok, sp in toks:
+        kinds.append("S" if sp else _kind(tok))
+    # a subscript or superscript takes the next token into math; a word after '_' or '^' is math
+    for i, (tok, _) in enumerate(toks):
+        if tok in ("_", "^") and i + 1 < len(toks) and toks[i + 1][0]:
+            kinds[i + 1] = "M"
+
+    def neighbour(i: int, step: int) -> str:
+        j = i + step
+        while 0 <= j < len(kinds) and kinds[j] in ("S", "N"):
+            j += step
+        return kinds[j] if 0 <= j < len(kinds) else "T"
+
+    resolved: list[str] = []
+    opened: list[str] = []                       # kinds of the open brackets, innermost last
+    for i, k in enumerate(kinds):
+        tok = toks[i][0]
+        if tok and tok in _CLOSE and opened:
+            k = opened.pop()                       # a closing bracket goes with its opening one
+        elif k in ("S", "N"):
+            k = "M" if neighbour(i, -1) == "M" and neighbour(i, 1) == "M" else ("S" if k == "S" else "T")
+            if tok and tok in _OPEN and neighbour(i, 1) == "M" and (i == 0 or toks[i - 1][0]):
+                k = "M" if neighbour(i, -1) == "M" else k
+        if tok and tok in _OPEN:
+            opened.append(k)
+        resolved.append(k)
     out: list[str] = []
-    pending_space = False
-    parts = _TOKEN.findall(text)
-    words: list[str] = []
-    k = 0
-    while k < len(parts):
-        tok, space = parts[k]
-        if space:
-            pending_space = True
-            k += 1
-            continue
-        if tok in ("_", "^") and k + 1 < len(parts) and parts[k + 1][0]:
-            nxt = _math_token(parts[k + 1][0], words)
-            piece = f"{tok}{{{nxt}}}"
-            if pending_space:
-                out.append("\\ ")
-            out.append(piece)
-            pending_space = False
-            k += 2
-            continue
-        piece = _math_token(tok, words)
-        if pending_space and out:
-            prev = out[-1]
-            # a space between two words or a word and a number is kept; around operators it is not needed
-            ops = ("\\leq", "\\geq", "\\neq", "\\times", "\\sim")
-            if re.search(r"[A-Za-z\d})]$", prev) and re.match(r"^[\\A-Za-z\d(]", piece) \
-                    and not piece.startswith(ops) and not prev.endswith(ops):
-                out.append("\\ ")
-            else:
+    i = 0
+    while i < len(toks):
+        if resolved[i] == "M":
+            j = i
+            while j < len(toks) and resolved[j] in ("M", "S") and not (
+                    resolved[j] == "S" and (j + 1 >= len(toks) or resolved[j + 1] != "M")):
+                j += 1
+            pieces, k = [], i
+            while k < j:
+                tok, sp = toks[k]
+                if sp:
+                    pieces.append(" ")
+                elif tok in ("_", "^") and k + 1 < j and toks[k + 1][0]:
+                    pieces.append(f"{tok}{{{_as_math(toks[k + 1][0])}}}")
+                    k += 1
+                else:
+                    pieces.append(_as_math(tok))
+                k += 1
+            body = "".join(pieces)
+            if body.startswith(" ") and out and not out[-1].endswith(" "):
                 out.append(" ")
-        out.append(piece)
-        pending_space = False
-        k += 1
-    return "$" + "".join(out).strip() + "$" if out else ""
+            out.append("$" + body.strip() + "$")
+            i = j
+        else:
+            tok, sp = toks[i]
+            out.append(" " if sp else escape(tok))
+            i += 1
+    return "".join(out).strip()
 
 
 def booktabs_table(header: Sequence[str], rows: Iterable[Sequence[str]], *, align: str | None = None,

@@ -7,7 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .context import STABILIZE_HINT, VerifyContext, finite_or_none, open_loop_rho
+from .certification import Given
+from .context import STABILIZE_HINT, VerifyContext, open_loop_rho
 
 
 def _dims(d: tuple[int, ...]) -> list[int] | str:
@@ -29,10 +30,10 @@ def system_section(ctx: VerifyContext) -> dict:
             "family": g.family,
             "description": g.describe(),
             "n_edges": len(g.edges),
-            "diameter": finite_or_none(g.diameter),
+            "diameter": int(g.diameter) if g.is_connected else None,
             "connected": g.is_connected,
         },
-        "sigma0": s.sigma0,
+        "sigma0": Given(s.sigma0),
         "open_loop_spectral_radius": open_loop_rho(s),
         "local_costs": s.local_costs_source,
         "local_costs_psd": s.local_costs_psd,
@@ -92,7 +93,7 @@ def algorithm_section(ctx: VerifyContext) -> dict:
     s = ctx.settings
     T = default_iterates(ctx.system.n) if s.iterates is None else s.iterates
     T = min(T, s.T)
-    settings = {"T": T, "kappa": s.kappa, "r": s.r, "eta": s.eta, "estimator": "localized", "K0": "system.K0"}
+    settings = {"T": T, "kappa": s.kappa, "r": s.r, "eta": Given(s.eta), "estimator": "localized", "K0": "system.K0"}
     if T <= 0:
         return {"settings": settings, "status": "skipped",
                 "note": "no steps requested (netlqr verify --iterates T runs T steps)"}
