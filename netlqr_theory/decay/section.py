@@ -131,7 +131,9 @@ def summarize(ctx: Any, out: dict) -> None:
         ctx.summarize("lem:conditionsForLQR1", f"ratio hypothesis => ED ({names})", _combine(v1), reason)
     for key, what in (("statement", "the table's constants"), ("statement_tightest", "the tightest constants")):
         v2 = statement_verdicts(("lemma2", key))
-        if not v2:
+        no_row = all("has no row" in str(((c.get("lemma2") or {}).get("walks") or {}).get("note", ""))
+                     for c in ctrls.values())
+        if not v2 or (key == "statement" and no_row):      # no table row: that reading does not apply
             continue
         sub = "interaction" if key == "statement" else "interaction_tightest"
         vals = {n: ((c.get("lemma2") or {}).get(sub) or {}).get("value") for n, c in ctrls.items()}
