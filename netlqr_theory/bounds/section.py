@@ -152,7 +152,7 @@ def simulation_comparison(system: NetworkedSystem, prims: Primitives, ed: EDCons
     >>> out["eta_satisfies_condition"]["as_printed"]     # sigma0 = 0: vacuous
     False
     """
-    eta = PAPER_PARAMETERS["eta"] if eta is None else float(eta)
+    eta = PAPER_PARAMETERS["eta"] if eta is None else eta
     T = PAPER_PARAMETERS["T"] if T is None else int(T)
     kv = list(PAPER_PARAMETERS["kappa_values"] if kappa_values is None else kappa_values)
     rv = list(PAPER_PARAMETERS["r_values"] if r_values is None else r_values)
@@ -209,7 +209,7 @@ def simulation_comparison(system: NetworkedSystem, prims: Primitives, ed: EDCons
     put(out, "transient_at_T", eps_T, "(1 - eta mu^2 sigma_1(R)/||Xi*||)^T (C(K0) - C*): the epsilon that "
                                       "T guarantees")
     put(out, "relative_transient_at_T", eps_T.value / prims.optimal.cost,
-        "transient_at_T / C(K*), comparable with the paper's relative gap")
+        "transient_at_T / C(K*), a relative gap")
     return out
 
 
@@ -252,7 +252,8 @@ def report_section(ctx: Any) -> dict:
     raw = (getattr(ctx, "options", None) or {}).get("bounds")
     if isinstance(raw, Mapping):
         opts.update(raw)
-    r_i, kappa_i, eta, T = st.r, st.kappa, st.eta, st.T
+    r_i, kappa_i, T = st.r, st.kappa, st.T
+    eta = _given(st.eta)                   # the user's value, exact as stored (not "uncertified")
     r, kappa = float(r_i), float(kappa_i)
     say: Callable[[str], None] = ctx.progress
     summarize = getattr(ctx, "summarize", None) if hasattr(ctx, "summarize") else None
@@ -492,6 +493,15 @@ def report_section(ctx: Any) -> dict:
         out["findings"].insert(0, f"sigma_1(Q) = 0 ({q_ok[1]}): every statement that needs sigma_1(Q) > 0 (the "
                                   "step-size terms, L-bar natural, the kappa limit) is vacuous")
     return out
+
+
+def _given(x: float) -> float:
+    """A number given by the user, marked exact for the report's labels (``report.certification.Given``)."""
+    try:
+        from ..report.certification import Given
+    except ImportError:                    # pragma: no cover - an older report module
+        return float(x)
+    return Given(x)
 
 
 def _run_gap(run: Any, C_star: float) -> dict | None:
