@@ -165,3 +165,21 @@ def test_bad_input(kw, culprit):
     with pytest.raises(InputError) as exc:
         check_trajectory(s, args.pop("iterates"), **args)
     assert exc.value.culprit == culprit
+
+
+def test_infinite_ed_inputs_skip_the_solves_but_not_stability():
+    """sigma0 = 0: the conditions are vacuous at every K, so only K(0) is evaluated; an unstable later
+    iterate is still found."""
+    s = paper_system("cycle", n=6)
+    run = run_algorithm(s, kappa=2, r=2, eta=1e-3, T=4, keep_every=1, step_size_check=None)
+    ed = ed_constants(s, r=2)
+    tr = check_trajectory(s, run, kappa=2, r=2, eta=1e-3, ed=ed)
+    assert tr.iterates_checked == 5 and list(tr.evaluated) == [0]
+    assert np.allclose(tr.cost, run.cost, rtol=1e-12) and np.array_equal(tr.spectral_radius, run.spectral_radius)
+    assert tr.status == "vacuous" and any("vacuous" in n for n in tr.notes)
+    bad = s.K0 - 3.0 * np.eye(6)
+    tr2 = check_trajectory(s, list(run.snapshots[:2]) + [(7, bad)], kappa=2, r=2, eta=1e-3, ed=ed)
+    f = tr2.first_failures[("stability", "as_printed")]
+    assert f is not None and f.iterate == 7 and f.value >= 1
+    d = tr2.to_dict(per_iterate=True)
+    assert d["constants_evaluated_at"] == 1 and d["per_iterate"]["t_evaluated"] == [0]

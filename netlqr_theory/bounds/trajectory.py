@@ -154,6 +154,11 @@ class TrajectoryCheck:
     certified : bool
     ed_source : str
     notes : tuple of str
+    evaluated : ndarray of int
+        The ``t`` at which the constants were evaluated (:attr:`step_size` and
+        :attr:`kappa_lower_limit` are aligned with it): every stable iterate, except
+        that with infinite ED inputs (``sigma0 = 0``) only ``K(0)`` is, the conditions
+        being vacuous at every ``K`` (the other iterates are checked for stability).
     """
 
     iterates_checked: int
@@ -176,6 +181,7 @@ class TrajectoryCheck:
     certified: bool
     ed_source: str
     notes: tuple = field(default_factory=tuple)
+    evaluated: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
 
     def __repr__(self) -> str:
         ff = "none" if self.first_failure is None else (
@@ -202,6 +208,7 @@ class TrajectoryCheck:
         ``certified``; infinite values are ``null`` with a note.  ``per_iterate=True`` adds the arrays."""
         out: dict[str, Any] = {
             "iterates_checked": int(self.iterates_checked),
+            "constants_evaluated_at": int(self.evaluated.size),
             "first_failure": None if self.first_failure is None else self.first_failure.to_dict(),
             "failures_at_first": [f.to_dict() for f in self.failures_at_first],
             "kappa_lower_limit": _summary(self.kappa_limits(), "condition:kappa low limit as printed "
@@ -213,6 +220,11 @@ class TrajectoryCheck:
                          "iterates": [int(self.t[0]), int(self.t[-1])] if self.t.size else []},
             "ed_source": self.ed_source,
         }
+        if self.evaluated.size < self.iterates_checked:
+            extra = (f"evaluated at {self.evaluated.size} of the {self.iterates_checked} iterates: the ED inputs are "
+                     "infinite, so the limit is +inf and the step-size condition vacuous at every K")
+            kl = out["kappa_lower_limit"]
+            kl["note"] = f"{kl['note']}; {extra}" if kl.get("note") else extra
         ss: dict[str, Any] = {}
         for rd, steps in self.step_size.items():
             vals = np.array([s.value.value for s in steps], float)
@@ -243,11 +255,12 @@ class TrajectoryCheck:
                             "note": "every checked iterate before a failure is proved stabilizing by its Lyapunov "
                                     "solve (doubling: ||F^(2^k)||_F < 1, or the eigen-decomposition); "
                                     "max_spectral_radius over the iterates whose rho is recorded"}
-        cst = self.cost[np.isfinite(self.cost)]
+        idx = np.flatnonzero(np.isfinite(self.cost))
+        cst = self.cost[idx]
         inc = np.flatnonzero(np.diff(cst) > 0)
         out["cost"] = {"first": _json_num(cst[0]) if cst.size else None,
                        "last": _json_num(cst[-1]) if cst.size else None,
-                       "first_increase": int(self.t[inc[0] + 1]) if inc.size else None,
+                       "first_increase": int(self.t[idx[inc[0] + 1]]) if inc.size else None,
                        "note": "C(K(t)); the theorem's proof keeps every iterate in {C(K) <= C(K(0))}"}
         g = self.gradient_norm[np.isfinite(self.gradient_norm)]
         out["gradient_norm"] = {"first": _json_num(g[0]) if g.size else None,
@@ -267,6 +280,7 @@ class TrajectoryCheck:
                 "spectral_radius": [_json_num(x) for x in self.spectral_radius],
                 "cost": [_json_num(x) for x in self.cost],
                 "gradient_norm": [_json_num(x) for x in self.gradient_norm],
+                "t_evaluated": [int(x) for x in self.evaluated],
                 "kappa_lower_limit": [_json_num(x) for x in self.kappa_limits()],
                 **{f"step_size_{rd}": [_json_num(x) for x in self.bounds(rd)] for rd in self.step_size},
             }
@@ -529,8 +543,36 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
         if first[key] is None:
             first[key] = f
 
+    run_cost = getattr(iterates, "cost", None) if run_rho is not None else None
+    run_g = getattr(iterates, "projected_gradient_norm", None) if run_rho is not None else None
+    t_eval: list[int] = []
+    skip_note = None
     for i, (t, K) in enumerate(Ks):
         ts.append(t)
+        if i > 0 and ed_used is not None and not math.isfinite(ed_used.sum_L) and not certify:
+            # the ED inputs are infinite (sigma0 = 0): K2_stabilizing = 0 and the kappa limit = +inf at every
+            # K, whatever K is, so both conditions are vacuous here without evaluating anything but stability
+            skip_note = ("the ED inputs are infinite (" + ed_used.status() + "): at every iterate after K(0) the "
+                         "step-size condition is vacuous (K2_stabilizing = 0) and the kappa lower limit is +inf "
+                         "independently of K, so only stability is checked there (no Lyapunov solve)")
+            if run_rho is not None and t < len(run_rho):
+                rho = float(run_rho[t])
+                stable = rho < 1.0
+            else:
+                stable = lqr.is_stabilizing(system, K)
+                rho = math.nan if stable else lqr.spectral_radius(lqr.closed_loop(system, K))
+            rho_arr[i] = rho
+            if run_cost is not None and t < len(run_cost):
+                cost_arr[i] = float(run_cost[t])
+            if run_g is not None and t < len(run_g):
+                g_arr[i] = float(run_g[t])
+            if not stable:
+                for rd in TRAJECTORY_READINGS:
+                    fail(("stability", rd), Failure(t, "stability", rho, 1.0, rd,
+                                                    f"K({t}) is not stabilizing: rho(A - B K) = {rho:.6g} >= 1"))
+                notes.append(f"K({t}) is not stabilizing; the iterates after it are not checked")
+                break
+            continue
         try:
             ev = lqr.evaluate(system, K)
         except UnstableControllerError as exc:
@@ -559,6 +601,7 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
         else:
             p = _fast_primitives(system, K, ev, p0, r)
         g_arr[i] = p.values["grad_proj_F"]
+        t_eval.append(t)
         tc = theorem_constants(system, K, r=r, kappa=kappa, ed=ed_used, eta=eta, epsilon=epsilon, optimal=opt,
                                certify=bool(certify), oracle=False, prims=p, prims0=p0)
         kl = tc.kappa_lower_limit["as_printed"]
@@ -587,6 +630,9 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
 
     n_done = len(ts)
     t_arr = np.array(ts, dtype=int)
+    te_arr = np.array(t_eval, dtype=int)
+    if skip_note:
+        notes.append(skip_note)
     kl_vals = np.array([k.value for k in kls], float)
     # ---- first failure under the deciding reading
     cands = [f for c in CONDITIONS for f in [first[(c, reading)]] if f is not None]
@@ -613,10 +659,15 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
         reason = (f"eta = {eta:g} and kappa = {kappa:g} satisfy condition:stepsizecondition ({reading}) and "
                   f"condition:kappa low limit at all {n_done} iterates; conditional on the ED constants ({ed_src})"
                   + ("" if all_cert else f"; {UNCERTIFIED}"))
-    growth = _growth(t_arr, g_arr[:n_done], kl_vals, kappa, ed_used, kls, cost_arr[:n_done], system)
+    ev_idx = np.array([ts.index(x) for x in t_eval], dtype=int)
+    growth = _growth(te_arr, g_arr[ev_idx], kl_vals, kappa, ed_used, kls, cost_arr[ev_idx], system)
+    if skip_note:
+        growth["statement"] = ("the kappa lower limit is +inf at every iterate (" + ed_used.status() + "): no "
+                               "communication range satisfies condition:kappa low limit anywhere on this run")
     return TrajectoryCheck(n_done, t_arr, kappa, r, eta, reading, {rd: tuple(v) for rd, v in steps.items()},
                            tuple(kls), rho_arr[:n_done], cost_arr[:n_done], g_arr[:n_done], ff, at_first,
-                           dict(first), status, reason, growth, bool(certify and all_cert), ed_src, tuple(notes))
+                           dict(first), status, reason, growth, bool(certify and all_cert), ed_src, tuple(notes),
+                           te_arr)
 
 
 def _ed_source(ed: EDConstants | None) -> str:
