@@ -640,7 +640,7 @@ def _trajectory(ctx: Any, system: NetworkedSystem, kappa: int, r: int, eta: floa
     given = getattr(ed, "source", "") == "given"
     kl = tr.get("kappa_lower_limit") or {}
     span = (f"limit over the run: min {_g(kl.get('min'))}, max {_g(kl.get('max'))}, last {_g(kl.get('last'))}"
-            if kl else "")
+            if kl and kl.get("max") is not None else "")
     verdicts = {}
     for cond, label, statement in (("step_size", "condition:stepsizecondition", f"step size eta = {eta:g} along the run"),
                                    ("kappa_lower_limit", "condition:kappa low limit",
@@ -649,7 +649,8 @@ def _trajectory(ctx: Any, system: NetworkedSystem, kappa: int, r: int, eta: floa
         f = (tr.get("first_failures") or {}).get(f"{cond}:{tr.get('reading', 'as_printed')}")
         if f:
             v = _verdict("vacuous" if f.get("vacuous") else "violated",
-                         f"first at t = {f.get('iterate')} of {n_it}: {f.get('reason')}")
+                         f"first at t = {f.get('iterate')} of {n_it}: {f.get('reason')}"
+                         + (f"; {span}" if cond == "kappa_lower_limit" and span and not f.get("vacuous") else ""))
         elif n_it == 0:
             v = _verdict("inconclusive", "no iterate checked")
         elif cond == "stability":
@@ -669,9 +670,9 @@ def _trajectory(ctx: Any, system: NetworkedSystem, kappa: int, r: int, eta: floa
         summary(label, statement, v)
     tr["verdicts"] = verdicts
     growth = tr.get("growth")
-    if isinstance(growth, dict) and growth:
-        tr["kappa_lower_limit_growth_note"] = ("the kappa lower limit grows without bound as the projected gradient "
-                                               "vanishes (it is log(.../||P grad||^2)); see growth")
+    if isinstance(growth, dict) and growth.get("grows_without_bound"):
+        tr["kappa_lower_limit_growth_note"] = growth.get("statement") or (
+            "the kappa lower limit grows without bound as the projected gradient vanishes; see growth")
     return tr
 
 
