@@ -65,4 +65,36 @@ def check_overwrite(paths: Iterable[str | os.PathLike], *, force: bool = False, 
     return paths
 
 
-__all__ = ["check_figure_prefix", "check_overwrite", "tracked_by_git"]
+def graphs_provenance(graphs: Iterable[Any], specs: Iterable[str | None] | None = None, *,
+                      command: str | None = None) -> dict:
+    """:func:`netlqr_theory.provenance.provenance` of a result computed on ``graphs`` (walk table, figure).
+
+    ``inputs`` lists each graph with the SHA-256 of what was read: a spec file's bytes (when
+    ``specs`` names an existing file for that graph, as ``sha256sum``), else the canonical JSON of
+    the graph (``{"edges": [...], "nodes": n}``, sorted keys, no spaces).  ``spec_sha256`` is that
+    hash for one graph, else the SHA-256 of the canonical JSON of the ``inputs`` list.
+    """
+    import hashlib
+    import json
+
+    from .provenance import file_sha256, provenance
+
+    graphs = list(graphs)
+    specs = list(specs) if specs is not None else [None] * len(graphs)
+    inputs = []
+    for g, spec in zip(graphs, specs):
+        if spec is not None and os.path.isfile(spec):
+            inputs.append({"graph": g.describe(), "spec": os.path.abspath(spec), "sha256": file_sha256(spec)})
+        else:
+            text = json.dumps({"nodes": int(g.n), "edges": [list(map(int, e)) for e in g.edges]}, sort_keys=True,
+                              separators=(",", ":"))
+            inputs.append({"graph": g.describe(), "spec": spec, "sha256": hashlib.sha256(text.encode()).hexdigest()})
+    rec = provenance(command=command)
+    rec["spec_sha256"] = (inputs[0]["sha256"] if len(inputs) == 1 else
+                          hashlib.sha256(json.dumps(inputs, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+                          if inputs else None)
+    rec["inputs"] = inputs
+    return rec
+
+
+__all__ = ["check_figure_prefix", "check_overwrite", "tracked_by_git", "graphs_provenance"]

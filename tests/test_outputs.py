@@ -185,3 +185,102 @@ def test_figure_gap_cli_size_of_a_spec_is_refused(tmp_path, capsys):
     spec = _star_spec(tmp_path / "star.json")
     assert main(["figure", "gap", "--graphs", str(spec), "--size", f"{spec}=5", "--no-plot"]) == 2
     assert "paper's graphs" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ walk table and figure on any graph
+def _random_graph(n=9, p=0.35, seed=3):
+    from netlqr_theory.graphs import NetworkGraph
+
+    rng = np.random.default_rng(seed)
+    edges = [(i, i + 1) for i in range(n - 1)]                     # connected
+    edges += [(i, j) for i in range(n) for j in range(i + 2, n) if rng.random() < p]
+    return NetworkGraph(n, tuple(edges))
+
+
+@pytest.mark.parametrize("r", [1, 2])
+def test_library_constants_bound_every_exact_walk_count(r):
+    from fractions import Fraction
+
+    from netlqr_theory.walks.table import library_constants
+
+    g = _random_graph()
+    lib = library_constants(g, r)
+    C, D, rho = lib["C"], lib["D"], lib["rho"]
+    assert C == 1 and isinstance(D, Fraction) and lib["exact_rows"]
+    dist = g.dist.astype(int)
+    A = ((dist >= 1) & (dist <= r)).astype(np.int64)                # adjacency of G(r), counted independently
+    W = np.eye(g.n, dtype=np.int64)
+    for t in range(0, 9):
+        for i in range(g.n):
+            for j in range(g.n):
+                assert int(W[i, j]) <= C * D ** t * rho ** int(dist[i, j]), (t, i, j)
+        W = W @ A
+    # the grid at r = 1: two neighbours one step closer, two one step farther: D = 2 (rho + 1/rho)
+    from netlqr_theory.graphs import grid
+
+    assert library_constants(grid(5, 5), 1)["D"] == 2 * (rho + 1 / rho)
+
+
+def test_table_walks_takes_a_spec_file_outside_the_families(tmp_path, capsys):
+    from netlqr_theory.cli import main
+
+    spec = _star_spec(tmp_path / "star.json", n=7)
+    assert main(["table", "walks", "--graph", str(spec), "--tmax", "6", "--kappamax", "3", "--format", "json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    (row,) = data["rows"]
+    assert row["reading"] == "library" and row["family"] is None and row["holds"] == "holds"
+    # the star's centre: toward a leaf j one neighbour is closer (j) and five are farther: D = 1/rho + 5 rho
+    rho = row["rho"]
+    assert row["D"] == pytest.approx(1 / rho + 5 * rho, rel=1e-12) and row["C"] == 1.0
+    assert row["tightest"]["D_C1"] <= row["D"] and row["holds_all_t"] == "holds"
+    assert data["provenance"]["spec_sha256"] == file_sha256(spec)
+    assert main(["table", "walks", "--graph", str(spec), "--graph", "line:5", "--tmax", "4", "--kappamax", "2"]) == 0
+    md = capsys.readouterr().out
+    first = json.loads(md.splitlines()[0].removeprefix("<!-- provenance: ").removesuffix(" -->"))
+    assert [x["sha256"] for x in first["inputs"]][0] == file_sha256(spec) and "| library |" in md
+
+
+def test_figure_walks_on_a_spec_file_with_provenance(tmp_path, capsys):
+    from PIL import Image
+
+    from netlqr_theory.cli import main
+
+    spec = _star_spec(tmp_path / "star.json", n=7)
+    prefix = str(tmp_path / "w")
+    assert main(["figure", "walks", "--graph", str(spec), "--t", "6", "--kappa", "2", "--tmax", "8",
+                 "--out", prefix, "--format", "json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["source"] == 0 and any("not a family" in n for n in out["notes"])
+    with open(prefix + ".csv") as fh:
+        pts = list(csv.DictReader(fh))
+    assert len(pts) == 3 + 9
+    for p in pts:
+        assert p["bound_printed"] == "" and p["bound_analytic"] == ""
+        assert int(p["max_count"] or 0) <= float(p["bound_library"])
+    side = json.loads(Path(prefix + ".provenance.json").read_text())
+    assert side["provenance"]["spec_sha256"] == file_sha256(spec) == out["provenance"]["spec_sha256"]
+    assert side["files"] == {f"w.{e}": file_sha256(f"{prefix}.{e}") for e in ("png", "pdf", "csv")}
+    with Image.open(prefix + ".png") as im:
+        assert json.loads(im.text["provenance"]) == side["provenance"]
+    # a family graph keeps the printed and analytic bounds
+    assert main(["figure", "walks", "--graph", "grid:5x5", "--t", "4", "--kappa", "4", "--tmax", "6",
+                 "--out", str(tmp_path / "g")]) == 0
+    capsys.readouterr()
+    with open(tmp_path / "g.csv") as fh:
+        assert all(p["bound_printed"] and p["bound_analytic"] for p in csv.DictReader(fh))
+    assert main(["figure", "walks", "--graph", "line:5", "--rows", "3", "--out", str(tmp_path / "x")]) == 2
+    assert "not both" in capsys.readouterr().err
+
+
+def test_figure_walks_refuses_to_overwrite_a_committed_figure(tmp_path, capsys):
+    from netlqr_theory.cli import main
+
+    repo = _git_repo_with(tmp_path, ["walks.pdf"])
+    args = ["figure", "walks", "--rows", "3", "--cols", "3", "--t", "2", "--kappa", "2", "--tmax", "2",
+            "--out", str(repo / "figs" / "walks")]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "tracked by git" in err
+    assert (repo / "figs" / "walks.pdf").read_text() == "committed\n"
+    assert main(args + ["--force"]) == 0
+    assert (repo / "figs" / "walks.pdf").read_bytes()[:5] == b"%PDF-"

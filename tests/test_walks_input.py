@@ -160,7 +160,7 @@ def test_figure_files_match_names(capsys, tmp_path):
     assert files == [prefix + ".png", prefix + ".pdf", prefix + ".csv"]
     assert open(files[0], "rb").read(8) == b"\x89PNG\r\n\x1a\n"
     assert open(files[1], "rb").read(5) == b"%PDF-"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["w.csv", "w.pdf", "w.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["w.csv", "w.pdf", "w.png", "w.provenance.json"]
 
 
 # 6. empty selections and non-ASCII digits ---------------------------------------------------------------

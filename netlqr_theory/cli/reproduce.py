@@ -7,7 +7,7 @@ part           command                                                          
 =============  ====================================================================  ==========================
 table-walks    ``netlqr table walks --format markdown``                              ``table_walks.md``
 table-bounds   ``netlqr table bounds --format markdown``                             ``table_bounds.md``
-figure-walks   ``netlqr figure walks --out DIR/walks_grid21``                        ``walks_grid21.{png,pdf,csv}``
+figure-walks   ``netlqr figure walks --out DIR/walks_grid21``                        ``walks_grid21.{png,pdf,csv,provenance.json}``
 figure-gap     ``netlqr figure gap --jobs N --database DIR/gap.sqlite --out DIR/gap_figure``  ``gap_figure{.png,.pdf,.csv,_fits.csv,.txt}``
 proofs         ``python -m proofs_check --output DIR/proofs_report.md``              ``proofs_report.md``
 =============  ====================================================================  ==========================
@@ -79,7 +79,7 @@ def default_parts(out: str | os.PathLike, *, jobs: int | None = None, force: boo
         Part("table-bounds", cli + ("table", "bounds", "--format", "markdown"), ("table_bounds.md",),
              stdout="table_bounds.md", description="the theorem's constants for the four paper systems"),
         Part("figure-walks", cli + ("figure", "walks", "--out", os.path.join(d, "walks_grid21")) + f,
-             ("walks_grid21.png", "walks_grid21.pdf", "walks_grid21.csv"),
+             ("walks_grid21.png", "walks_grid21.pdf", "walks_grid21.csv", "walks_grid21.provenance.json"),
              description="true walk counts against the bound on the 21x21 grid"),
         Part("figure-gap", cli + ("figure", "gap", "--jobs", str(jobs), "--database", os.path.join(d, "gap.sqlite"),
                                   "--out", os.path.join(d, "gap_figure")) + f,

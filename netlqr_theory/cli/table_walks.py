@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from ._common import parse_int_list
 
@@ -16,8 +15,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="comma-separated numbers of nodes, at most 10000 each (default: the paper's sizes: "
                         "line 99, cycle 99, tree 127, grid 121 and 441)")
     p.add_argument("--graph", action="append", default=None, metavar="SPEC",
-                   help="an explicit graph (line:N, cycle:N, tree:F:DEPTH, grid:RxC; at most 10000 nodes); "
-                        "repeatable; replaces --family/--n")
+                   help="an explicit graph (line:N, cycle:N, tree:F:DEPTH, grid:RxC; at most 10000 nodes) or a "
+                        "system spec file (.json/.npz: its graph; outside the paper's families the row 'library' "
+                        "checks the constants the library proves for it); repeatable; replaces --family/--n")
     p.add_argument("--r", default="1", metavar="LIST",
                    help="comma-separated ranges r >= 1 (r >= 0 with --no-tightest; default 1); a range beyond "
                         "a graph's largest distance d acts as d (G(r) = G(d)), which the output says")
@@ -40,10 +40,12 @@ def run(args: argparse.Namespace) -> int:
     tmax, kappamax = check_range(args.tmax, args.kappamax, tname="--tmax", kname="--kappamax")
     if args.graph and (args.family is not None or args.n is not None):
         raise InputError("give --graph, or --family and --n, not both", culprit="--family")
+    specs = None
     if args.graph:
         from .walks_count import graph_from_spec
 
         graphs = [graph_from_spec(s) for s in args.graph]
+        specs = list(args.graph)
     else:
         fams = None
         if args.family is not None:
@@ -59,6 +61,24 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"{name}: {exc.message}" if name and name.startswith("--") else exc.message,
                              culprit=name) from None
     rows = table_rows(graphs, r=rs, tmax=tmax, kappamax=kappamax, pairs=args.pairs, tightest=tightest)
-    command = "netlqr " + " ".join(sys.argv[1:])
-    print(format_table(rows, args.format, command=command))
+    from netlqr_theory._output import graphs_provenance
+    from netlqr_theory.provenance import current_command
+
+    command = current_command()
+    prov = graphs_provenance(graphs, specs, command=command)
+    print(with_provenance(format_table(rows, args.format, command=command), args.format, prov))
     return 0
+
+
+def with_provenance(text: str, fmt: str, prov: dict) -> str:
+    """The table with its provenance: a ``provenance`` key (JSON), else a first comment line
+    (``# provenance: {...}`` in CSV, ``% provenance:`` in LaTeX, ``<!-- provenance: -->`` in markdown)."""
+    import json
+
+    if fmt == "json":
+        data = json.loads(text)
+        data["provenance"] = prov
+        return json.dumps(data, indent=2)
+    line = json.dumps(prov, sort_keys=True)
+    head = {"csv": f"# provenance: {line}", "latex": f"% provenance: {line}"}.get(fmt, f"<!-- provenance: {line} -->")
+    return head + "\n" + text

@@ -1,10 +1,16 @@
 """The figure ``fig:number of walks in 4-regular graph``: its data and its files.
 
 :func:`figure_data` computes the largest exact counts on the 21x21 grid (by
-default) with the Grid row's bound and the analytic bound; :func:`plot_figure`
-writes ``prefix.png``, ``prefix.pdf`` and ``prefix.csv``.
+default, or on any graph given as ``graph``) with the family row's bound as
+printed and the analytic bound (for the paper's families) and always the
+constants the library proves for the graph (:func:`~netlqr_theory.walks.table.library_constants`);
+:func:`plot_figure` writes ``prefix.png``, ``prefix.pdf`` and ``prefix.csv``
+(with a provenance record when given: PNG text chunk, PDF ``Subject``, and the
+sidecar ``prefix.provenance.json`` with the SHA-256 of the three files; the CSV stays plain).
 """
 from __future__ import annotations
+
+import os
 
 import numpy as np
 
@@ -19,7 +25,7 @@ from .paper import paper_constants_exact
 
 # ----------------------------------------------------------------- the figure
 def figure_data(rows: int = 21, cols: int = 21, *, t_fixed: int = 20, kappa_fixed: int = 20, tmax: int = 40,
-                r: int = 1, source: int | None = None) -> dict:
+                r: int = 1, source: int | None = None, graph=None) -> dict:
     """The data of ``fig:number of walks in 4-regular graph`` (21x21 grid by default).
 
     Left panel: ``t = t_fixed``, ``kappa = 0..kappa_fixed``; right panel:
@@ -30,6 +36,12 @@ def figure_data(rows: int = 21, cols: int = 21, *, t_fixed: int = 20, kappa_fixe
     printed ``e/2 (5e^2/2)^t e^{-kappa}`` and the analytic bound
     ``(2(e + 1/e))^t e^{-kappa}`` (derived here).  Counts of the wrong parity
     are 0 (the grid is bipartite).
+
+    With ``graph`` (a :class:`~netlqr_theory.graphs.NetworkGraph` or spec string) the figure is
+    drawn on it instead of the ``rows x cols`` grid; its default ``source`` is the first node of
+    least eccentricity (a centre).  ``bound_printed`` and ``bound_analytic`` are ``None`` for
+    a graph outside the paper's families; ``bound_library`` (``D(rho)^t rho^kappa`` with the
+    constants the library proves for every ``t`` on the graph) is always given.
 
     Returns
     -------
@@ -52,7 +64,9 @@ def figure_data(rows: int = 21, cols: int = 21, *, t_fixed: int = 20, kappa_fixe
     >>> all(p["max_count"] <= p["bound_printed"] for p in d["left"] + d["right"])
     True
     """
-    from ..graphs import grid
+    from ..graphs import as_graph, grid
+    from .paper import FAMILIES
+    from .table import library_constants
 
     for name, v in (("t_fixed", t_fixed), ("kappa_fixed", kappa_fixed), ("tmax", tmax)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
@@ -63,11 +77,17 @@ def figure_data(rows: int = 21, cols: int = 21, *, t_fixed: int = 20, kappa_fixe
     kmax = kappa_fixed
     T = max(tmax, t_fixed)
     check_range(T, kmax, tname="max(t_fixed, tmax)", kname="kappa_fixed")
-    g = grid(rows, cols)
-    if source is None:
-        source = (rows // 2) * cols + cols // 2
+    if graph is None:
+        g = grid(rows, cols)
+        if source is None:
+            source = (rows // 2) * cols + cols // 2
+    else:
+        g = as_graph(graph)
+        if source is None:
+            ecc = np.where(np.isfinite(g.dist), g.dist, np.inf).max(axis=1)
+            source = int(np.argmin(ecc))
     if isinstance(source, bool) or not isinstance(source, (int, np.integer)) or not 0 <= source < g.n:
-        raise InputError(f"source {source!r} is not a node of the {rows}x{cols} grid (nodes are 0..{g.n - 1})",
+        raise InputError(f"source {source!r} is not a node of {g.describe()} (nodes are 0..{g.n - 1})",
                          culprit="source")
     src = int(source)
     maxd = max_distance(g)
@@ -79,10 +99,17 @@ def figure_data(rows: int = 21, cols: int = 21, *, t_fixed: int = 20, kappa_fixe
     if kmax > maxd:
         notes.append(f"no pair is at distance kappa > {maxd}: those points have no count")
     prof = walk_profile(g, r, tmax=T, kappamax=kmax)
-    C, D, rho = paper_constants_exact(g)
-    printed = CertifiedBound(C, D, rho, g)
-    an = analytic_bound(g, r, rho)
-    analytic = CertifiedBound(an.C, an.D, an.rho, g)
+    printed = analytic = None
+    if g.family in FAMILIES:
+        C, D, rho = paper_constants_exact(g)
+        printed = CertifiedBound(C, D, rho, g)
+        an = analytic_bound(g, r, rho)
+        analytic = CertifiedBound(an.C, an.D, an.rho, g)
+    else:
+        notes.append(f"{g.describe()} is not a family of tab:theoretical_bound: no printed or analytic bound; "
+                     "the library's bound (proved for every t on this graph) is drawn")
+    lib = library_constants(g, r)
+    library = CertifiedBound(lib["C"], lib["D"], lib["rho"], g)
     dist_src = g.dist[src]
 
     def point(panel: str, t: int, kappa: int, centre: list[int]) -> dict:
@@ -92,27 +119,36 @@ def figure_data(rows: int = 21, cols: int = 21, *, t_fixed: int = 20, kappa_fixe
         return {"panel": panel, "t": t, "kappa": kappa, "max_count": prof.counts[t][kappa],
                 "max_i": None if at is None else at[0], "max_j": None if at is None else at[1],
                 "centre_count": None if cj is None else centre[cj], "centre_j": cj,
-                "bound_printed": printed.as_float(t, kappa), "bound_analytic": analytic.as_float(t, kappa)}
+                "bound_printed": None if printed is None else printed.as_float(t, kappa),
+                "bound_analytic": None if analytic is None else analytic.as_float(t, kappa),
+                "bound_library": library.as_float(t, kappa)}
 
     centre_by_t = {w.t: w.column(0) for w in _iter(g, r, T, sources=[src])}
     left = [point("left", t_fixed, k, centre_by_t[t_fixed]) for k in range(kmax + 1)]
     right = [point("right", t, kappa_fixed, centre_by_t[t]) for t in range(T + 1)]
-    return {"graph": g.describe(), "r": int(r), "r_requested": r_req, "source": src, "t_fixed": t_fixed,
-            "kappa_fixed": kappa_fixed, "left": left, "right": right, "notes": notes}
+    return {"graph": g.describe(), "family": g.family if g.family in FAMILIES else None, "r": int(r),
+            "r_requested": r_req, "source": src, "t_fixed": t_fixed, "kappa_fixed": kappa_fixed,
+            "library": {"C": float(lib["C"]), "D": float(lib["D"]), "rho": float(lib["rho"]), "method": lib["method"]},
+            "left": left, "right": right, "notes": notes}
 
 
 FIGURE_COLUMNS = ("panel", "t", "kappa", "max_count", "max_i", "max_j", "centre_count", "centre_j",
-                  "bound_printed", "bound_analytic")
+                  "bound_printed", "bound_analytic", "bound_library")
 
 
-def plot_figure(data: dict, prefix: str, *, name: str = "prefix") -> list[str]:
+def plot_figure(data: dict, prefix: str, *, name: str = "prefix", provenance: dict | None = None) -> list[str]:
     """Write ``prefix.png``, ``prefix.pdf`` and ``prefix.csv`` for :func:`figure_data`; return the paths.
+
+    ``provenance`` (:func:`netlqr_theory.provenance.provenance`) is written as JSON into the PNG's
+    ``provenance`` text chunk and the PDF's ``Subject``, and with the SHA-256 of each written file
+    into ``prefix.provenance.json`` (returned last).
 
     Log y-axis; zero counts (wrong parity) are not drawn.  The directory of
     ``prefix`` must exist (:func:`check_figure_prefix`); a file that cannot
     be written raises :class:`InputError` naming ``name``.
     """
     import csv
+    import json
 
     check_figure_prefix(prefix, name)
     import matplotlib
@@ -134,36 +170,56 @@ def plot_figure(data: dict, prefix: str, *, name: str = "prefix") -> list[str]:
             ys = [float(p[field_]) for p in pts if p[field_]]
             return xs, ys
 
-        ax.semilogy(*series("bound_printed"), "-", color="C3", lw=2,
-                    label=r"bound as printed $\frac{e}{2}(\frac{5e^2}{2})^t e^{-\kappa}$")
-        ax.semilogy(*series("bound_analytic"), "--", color="C2", lw=1.8,
-                    label=r"analytic bound $(2(e+e^{-1}))^t e^{-\kappa}$ (derived here)")
+        grid_r1 = data.get("family", "grid") == "grid" and data["r"] == 1
+        if any(p["bound_printed"] for p in pts):
+            ax.semilogy(*series("bound_printed"), "-", color="C3", lw=2,
+                        label=r"bound as printed $\frac{e}{2}(\frac{5e^2}{2})^t e^{-\kappa}$" if grid_r1 else
+                        f"bound as printed (tab:theoretical_bound, {data.get('family')} row)")
+        if any(p["bound_analytic"] for p in pts):
+            ax.semilogy(*series("bound_analytic"), "--", color="C2", lw=1.8,
+                        label=r"analytic bound $(2(e+e^{-1}))^t e^{-\kappa}$ (derived here)" if grid_r1 else
+                        "analytic bound of the family (derived here)")
+        lib = data.get("library")
+        if lib is not None:
+            ax.semilogy(*series("bound_library"), ":", color="C4", lw=1.8,
+                        label=rf"library bound ${lib['D']:.4g}^t\,{lib['rho']:.4g}^\kappa$ (this graph, every $t$)")
         ax.semilogy(*series("max_count"), "o", color="C0", ms=5,
-                    label=r"true $\max|W^t_{i\to j}(1)|$ over pairs at distance $\kappa$")
+                    label=rf"true $\max|W^t_{{i\to j}}({data['r']})|$ over pairs at distance $\kappa$")
         ax.semilogy(*series("centre_count"), "x", color="k", ms=6,
                     label=rf"true count from the centre node {src}")
         ax.set_xlabel(xlabel)
-        ax.set_ylabel(r"number of walks $|W^t_{i\to j}(1)|$")
+        ax.set_ylabel(rf"number of walks $|W^t_{{i\to j}}({data['r']})|$")
         ax.set_title(f"{data['graph']}, r = {data['r']}: {title}")
         ax.grid(True, which="major", alpha=0.3)
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=9, frameon=False,
                bbox_to_anchor=(0.5, 0.035))
-    fig.text(0.5, 0.005, "zero counts (odd distance at even t and vice versa: the grid is bipartite) are not drawn",
+    fig.text(0.5, 0.005, "zero counts (odd distance at even t and vice versa: the grid is bipartite) are not drawn"
+             if data.get("family", "grid") == "grid" else "zero counts are not drawn",
              ha="center", va="bottom", fontsize=8, color="0.35")
     fig.tight_layout(rect=(0, 0.16, 1, 1))
     paths = [prefix + ".png", prefix + ".pdf", prefix + ".csv"]
     try:
         # the format is explicit: matplotlib would otherwise read ".pdf" alone as a name without extension
-        fig.savefig(paths[0], dpi=150, format="png")
-        fig.savefig(paths[1], format="pdf")
+        text = None if provenance is None else json.dumps(provenance, sort_keys=True)
+        fig.savefig(paths[0], dpi=150, format="png", metadata=None if text is None else {"provenance": text})
+        fig.savefig(paths[1], format="pdf", metadata=None if text is None else {"Subject": text})
         with open(paths[2], "w", newline="") as fh:
             w = csv.writer(fh, lineterminator="\n")
             w.writerow(FIGURE_COLUMNS)
             for p in data["left"] + data["right"]:
                 w.writerow(["" if p[c] is None else (f"{p[c]:.17g}" if isinstance(p[c], float) else p[c])
                             for c in FIGURE_COLUMNS])
+        if provenance is not None:
+            from ..provenance import file_sha256
+
+            side = prefix + ".provenance.json"
+            with open(side, "w") as fh:
+                json.dump({"provenance": provenance, "files": {os.path.basename(p): file_sha256(p) for p in paths}},
+                          fh, indent=2, sort_keys=True)
+                fh.write("\n")
+            paths.append(side)
     except OSError as exc:
         raise InputError(f"{name}: cannot write {exc.filename or prefix}: {exc.strerror or exc}",
                          culprit=name) from None

@@ -21,6 +21,33 @@ from .paper import FAMILIES, FAMILY_ALIASES, family_of, paper_constants_exact, p
 from .tightest import smallest_D, tightest_constants
 
 
+# ------------------------------------------------------------------ the library's constants
+#: The ``rho`` of :func:`library_constants`: ``1/e`` rounded up to 4 digits (the reference rate of
+#: :func:`~netlqr_theory.walks.tightest_constants` outside the paper's families), rational so that ``D``
+#: is exact.
+LIBRARY_RHO = __import__("fractions").Fraction(3679, 10000)
+
+
+def library_constants(graph, r: int, rho: Any = LIBRARY_RHO) -> dict:
+    """Walk-count constants the library proves for ``G(r)`` of *any* graph, for every ``t`` (derived here).
+
+    ``|W^t_{i->j}(r)| <= D(rho)^t rho^dist(i,j)`` with ``C = 1`` and ``D(rho)`` the exact rational of
+    :func:`netlqr_theory.bounds.ed_sources.walk_potential_bound` (the weight ``rho^dist(., j)``
+    argument; docs/theory/exponential_decay.md).  Returned as exact ``Fraction`` ``C, D, rho``
+    with the method and whether the per-target rows were exact (``False``: the coarser rows of the
+    work limit, still valid).
+    """
+    from fractions import Fraction
+
+    from ..bounds.ed_sources import walk_potential_bound
+
+    rho = Fraction(rho)
+    wp = walk_potential_bound(as_graph(graph), int(r))
+    D = wp.D_exact(rho)
+    return {"C": Fraction(1), "D": D if D > 0 else Fraction(1), "rho": rho, "exact_rows": bool(wp.exact),
+            "method": "potential rho^dist(., j) on G(r) (derived here; every t, this graph)"}
+
+
 # ------------------------------------------------------------------ the table
 def paper_graphs(families: Sequence[str] | None = None, sizes: Sequence[int] | None = None) -> list[NetworkGraph]:
     """Instances of the table's families.
@@ -87,7 +114,9 @@ def table_rows(graphs: Iterable | None = None, *, r: int | Sequence[int] = 1, tm
     """The rows of ``tab:theoretical_bound`` checked on instances, with the tightest constants found.
 
     One row per graph, ``r`` and reading of the family's row (the Cycle row
-    has two).  Plain JSON data: the verdict in ``"holds"`` (a verdict word)
+    has two).  A graph outside the paper's families (no row of the table) has one row of reading
+    ``"library"``: the constants of :func:`library_constants`, proved for every ``t`` on that
+    graph, checked against its exact counts like a printed row.  Plain JSON data: the verdict in ``"holds"`` (a verdict word)
     for the pair reading ``pairs``, every violated ``(t, kappa)`` with its worst
     pair in ``"violations"``, the tightness (least bound/count), the verdict
     for ``t >= 1`` only and for the other pair reading, and under
@@ -134,7 +163,7 @@ def table_rows(graphs: Iterable | None = None, *, r: int | Sequence[int] = 1, tm
     other = [p for p in PAIR_READINGS if p != pairs][0]
     rows = []
     for g in gs:
-        row_def = paper_row(family_of(g))
+        row_def = paper_row(g.family) if g.family in FAMILIES else None
         maxd = max_distance(g)
         for r_req in rs:
             r_req = int(r_req)
@@ -154,19 +183,29 @@ def table_rows(graphs: Iterable | None = None, *, r: int | Sequence[int] = 1, tm
                 notes.append(f"kappa > {maxd} (the largest distance) has no pair at distance kappa; under "
                              "dist<=kappa those kappa repeat the pairs of kappa = "
                              f"{maxd} against a smaller bound")
-            for reading in row_def.readings:
-                C, D, rho = paper_constants_exact(g, reading)
+            if row_def is None:
+                lib = library_constants(g, max(rr, 1))
+                readings = {"library": (lib["C"], lib["D"], lib["rho"])}
+                notes.append(f"{g.describe()} is not a family of tab:theoretical_bound: no printed row; the row "
+                             f"'library' checks the constants the library proves for every t on this graph "
+                             f"({lib['method']})")
+            else:
+                readings = {reading: None for reading in row_def.readings}
+            for reading, consts in readings.items():
+                C, D, rho = consts if consts is not None else paper_constants_exact(g, reading)
                 res = check_bound(g, rr, C, D, rho, tmax=tmax, kappamax=kappamax, pairs=pairs)
                 res1 = check_bound(g, rr, C, D, rho, tmax=tmax, kappamax=kappamax, pairs=pairs,
                                    tmin=min(1, tmax))
                 oth = check_bound(g, rr, C, D, rho, tmax=tmax, kappamax=kappamax, pairs=other)
-                sym = row_def.constants(reading)
+                sym = row_def.constants(reading) if row_def is not None else (sp.Rational(C), sp.Rational(D),
+                                                                               sp.Rational(rho))
                 row = {
                     "family": g.family, "graph": g.describe(), "n": g.n, "r": r_req, "r_effective": rr,
                     "reading": reading,
                     "C": float(C), "D": float(D), "rho": float(rho),
                     "C_expr": sp.latex(sym[0]), "D_expr": sp.latex(sym[1]), "rho_expr": sp.latex(sym[2]),
-                    "bound_printed": row_def.printed["Bound"], "row_consistent": row_def.consistent,
+                    "bound_printed": row_def.printed["Bound"] if row_def is not None else None,
+                    "row_consistent": row_def.consistent if row_def is not None else None,
                     "pairs": pairs, "tmax": int(tmax), "kappamax": int(kappamax), "max_distance": maxd,
                     "holds": res.verdict,
                     "violations": res.violations, "n_violations": len(res.violations),
@@ -176,7 +215,23 @@ def table_rows(graphs: Iterable | None = None, *, r: int | Sequence[int] = 1, tm
                                     "first_violation": oth.violations[0] if oth.violations else None},
                     "notes": list(notes),
                 }
-                if tightest:
+                if tightest and row_def is None:
+                    d_one = smallest_D(g, rr, 1, rho, tmax=tmax, kappamax=kappamax, pairs=pairs)
+                    row["holds_all_t"] = "violated" if res.verdict == "violated" else "holds"
+                    row["holds_all_t_reason"] = ("violated on the instance (the proof or its implementation is "
+                                                 "wrong)" if res.verdict == "violated" else
+                                                 f"proved for every t on this graph: {lib['method']}")
+                    row["tightest"] = {
+                        "D_same_C_rho": _fmt_fraction(d_one), "D_same_C_rho_note": None if d_one is not None else
+                        "any D > 0 works: G(r) has no edges, so there is no walk of length t >= 1",
+                        "D_C1": _fmt_fraction(d_one), "D_C1_note": None if d_one is not None else
+                        "any D > 0 works: G(r) has no edges, so there is no walk of length t >= 1",
+                        "analytic": {"C": 1.0, "D": float(D), "rho": float(rho), "C_expr": "1",
+                                     "D_expr": sp.latex(sp.Rational(D)), "method": lib["method"], "r": rr,
+                                     "valid": "all t >= 0, this graph"},
+                        "ratio_printed_over_tightest": None if d_one is None else float(D) / float(d_one),
+                    }
+                elif tightest:
                     an = analytic_bound(g, rr, rho)
                     d_same = smallest_D(g, rr, C, rho, tmax=tmax, kappamax=kappamax, pairs=pairs)
                     d_one = smallest_D(g, rr, 1, rho, tmax=tmax, kappamax=kappamax, pairs=pairs)
@@ -340,4 +395,4 @@ def format_table(rows: list[dict], fmt: str = "markdown", *, command: str | None
         return "\n".join(out)
     raise InputError(f"format must be latex, markdown, csv or json, got {fmt!r}", culprit="format")
 
-__all__ = ["paper_graphs", "table_rows", "format_table"]
+__all__ = ["paper_graphs", "table_rows", "format_table", "library_constants", "LIBRARY_RHO"]
