@@ -119,3 +119,19 @@ def test_cli_unstable_K0_points_to_controllers_save(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "netlqr controllers SPEC --save K0.json" in err
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_lemma_rate_is_drawn_unless_the_hypotheses_are_violated():
+    from netlqr_theory.decay_figure import _lemma_bound
+
+    s = nt.paper_system("line", n=7)
+    m = decay.measure_ed(s, s.K0)
+    for verdict in ("holds", "inconclusive"):
+        b = _lemma_bound("lem:conditionsForLQR2: test", verdict, 0.6, m)
+        assert b.drawn and b.C == pytest.approx(m.C_at(0.6))
+        curve = b.curve(m.kappas)
+        assert all(c >= v * (1 - 1e-12) for c, v in zip(curve, m.max_epsilon))
+        assert max(v / c for v, c in zip(m.max_epsilon, curve)) == pytest.approx(1.0)
+    for verdict, rho in (("violated", 0.6), ("holds", 1.5), ("holds", None)):
+        b = _lemma_bound("x: y", verdict, rho, m)
+        assert not b.drawn and b.curve(m.kappas) is None
