@@ -247,7 +247,7 @@ def run(args: argparse.Namespace) -> int:
                          culprit="--out")
     if args.jobs is not None and args.jobs < 1:
         raise InputError(f"--jobs must be at least 1, got {args.jobs}", culprit="--jobs")
-    parts = default_parts(out, jobs=args.jobs, force=args.force)
+    parts = default_parts(out.resolve(), jobs=args.jobs, force=args.force)   # one spelling of DIR
     if args.parts is not None:
         names = [s.strip() for s in args.parts.split(",") if s.strip()]
         unknown = [n for n in names if n not in PART_NAMES]
