@@ -158,7 +158,7 @@ def simulation_comparison(system: NetworkedSystem, prims: Primitives, ed: EDCons
     rv = list(PAPER_PARAMETERS["r_values"] if r_values is None else r_values)
     dmax = float(largest_distance(system))
     pmax = at_range(prims, system, dmax)
-    out: dict[str, Any] = {"eta": eta, "T": T, "kappa_values": kv, "r_values": rv,
+    out: dict[str, Any] = {"eta": eta, "eta_enclosure": [eta, eta], "T": T, "kappa_values": kv, "r_values": rv,
                            "protocol": "kappa runs with r = diameter; r runs with kappa = diameter (Section V-A)"}
     out.update(_graph_json(system))
     by_kappa, by_r = [], []
@@ -253,7 +253,7 @@ def report_section(ctx: Any) -> dict:
     if isinstance(raw, Mapping):
         opts.update(raw)
     r_i, kappa_i, T = st.r, st.kappa, st.T
-    eta = _given(st.eta)                   # the user's value, exact as stored (not "uncertified")
+    eta = st.eta
     r, kappa = float(r_i), float(kappa_i)
     say: Callable[[str], None] = ctx.progress
     summarize = getattr(ctx, "summarize", None) if hasattr(ctx, "summarize") else None
@@ -326,7 +326,7 @@ def report_section(ctx: Any) -> dict:
     st_json["condition_status"] = s.status
     st_json["status"] = sv["verdict"]
     st_json["verdict"] = sv
-    st_json["eta"] = eta
+    _exact(st_json, "eta", eta)
     st_json["purpose"] = dict(TERM_PURPOSE)
     st_json["readings"] = {}
     for name, v in tc.step_size.items():
@@ -411,7 +411,7 @@ def report_section(ctx: Any) -> dict:
     put(tm, "factor", tc.T_factor, "||Xi_K*|| / (eta mu^2 sigma_1(R)); floating point, uncertified "
                                    "(||Xi_K*|| at the computed K*)")
     tm["epsilon"] = tc.epsilon
-    tm["eta"] = eta
+    _exact(tm, "eta", eta)
     tm["T"] = T
     tv = T_verdict(tc.T_min, T)
     tm["verdict"] = tv
@@ -430,7 +430,8 @@ def report_section(ctx: Any) -> dict:
         put(pg["readings"][k], "relative_bound", v["relative_bound"])
         put(pg["readings"][k], "M1F1_rho", tc.M1F1[k])
         put(pg["readings"][k], "M2F2_rho", tc.M2F2[k])
-    pg["kappa"], pg["r"], pg["eta"], pg["T"] = kappa_i, r_i, eta, T
+    pg["kappa"], pg["r"], pg["T"] = kappa_i, r_i, T
+    _exact(pg, "eta", eta)
     pg["eta_satisfies_step_size"] = {k: v.admits(eta) for k, v in tc.step_size.items()}
     pg["kappa_exceeds_lower_limit"] = kl["kappa_satisfies"]
     pg["applies"] = (None if pg["eta_satisfies_step_size"]["as_printed"] is None or kl["kappa_satisfies"] is None
@@ -495,13 +496,11 @@ def report_section(ctx: Any) -> dict:
     return out
 
 
-def _given(x: float) -> float:
-    """A number given by the user, marked exact for the report's labels (``report.certification.Given``)."""
-    try:
-        from ..report.certification import Given
-    except ImportError:                    # pragma: no cover - an older report module
-        return float(x)
-    return Given(x)
+def _exact(d: dict, key: str, x: float) -> None:
+    """Store a given (exact) number with the zero-width enclosure ``[x, x]``."""
+    d[key] = x
+    d[f"{key}_enclosure"] = [x, x]
+    d[f"{key}_note"] = "given, exact as stored"
 
 
 def _run_gap(run: Any, C_star: float) -> dict | None:
