@@ -183,3 +183,39 @@ def test_infinite_ed_inputs_skip_the_solves_but_not_stability():
     assert f is not None and f.iterate == 7 and f.value >= 1
     d = tr2.to_dict(per_iterate=True)
     assert d["constants_evaluated_at"] == 1 and d["per_iterate"]["t_evaluated"] == [0]
+
+
+def test_recorder_gives_the_same_check_without_solving_again(kite_run):
+    """A run made with TrajectoryRecorder: the same bounds and limits (up to rounding: the run's evaluation
+    is the localized module's), with only K(0) and the last iterate evaluated again."""
+    from netlqr_theory.bounds.trajectory import TrajectoryRecorder
+
+    s, opt, _ = kite_run
+    rec = TrajectoryRecorder(s, r=1)
+    run = run_algorithm(s, kappa=1, r=1, eta=0.02, T=12, keep_every=1, step_size_check=rec, optimal=opt)
+    assert sorted(rec.records) == list(range(12))
+    ed = ed_constants(s, r=1, C=1e-7, rho=0.4)
+    a = check_trajectory(s, run, kappa=3, r=1, eta=1e-9, ed=ed, optimal=opt, records=rec)
+    b = check_trajectory(s, run, kappa=3, r=1, eta=1e-9, ed=ed, optimal=opt)
+    for rd in ("as_printed", "derived"):
+        x, y = a.bounds(rd), b.bounds(rd)
+        assert np.allclose(x, y, rtol=1e-9, equal_nan=True)
+    assert np.allclose(a.kappa_limits(), b.kappa_limits(), rtol=1e-9)
+    assert a.status == b.status
+    c = check_trajectory(s, run, kappa=3, r=2, eta=1e-9, ed=ed, optimal=opt, records=rec)   # another r: ignored
+    assert any("records ignored" in n for n in c.notes)
+    assert np.allclose(c.bounds("derived"), check_trajectory(s, run, kappa=3, r=2, eta=1e-9, ed=ed,
+                                                             optimal=opt).bounds("derived"), rtol=1e-12)
+
+
+def test_fast_spectral_norm_matches_the_svd():
+    from netlqr_theory.bounds.trajectory import _norm2
+
+    rng = np.random.default_rng(2)
+    for shape in [(7, 7), (5, 9), (9, 4), (1, 1)]:
+        M = rng.standard_normal(shape) * 1e150           # the scaling avoids overflow of M^T M
+        assert _norm2(M) == pytest.approx(np.linalg.norm(M, 2), rel=1e-13)
+    S = rng.standard_normal((6, 6))
+    S = S @ S.T + np.eye(6)
+    assert _norm2(S, psd=True) == pytest.approx(np.linalg.norm(S, 2), rel=1e-13)
+    assert _norm2(np.zeros((3, 3))) == 0.0 and _norm2(np.diag([1.0, -4.0])) == 4.0

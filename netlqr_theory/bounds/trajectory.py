@@ -421,31 +421,99 @@ def _iterates(iterates: Any) -> list[tuple[int, Any]]:
     return out
 
 
-def _fast_primitives(system: NetworkedSystem, K: np.ndarray, ev: lqr.Evaluation, p0: Primitives,
-                     r: float) -> Primitives:
+def _fast_primitives(system: NetworkedSystem, K: np.ndarray, ev: Any, p0: Primitives, r: float,
+                     values_K: dict | None = None) -> Primitives:
     """:func:`.primitives` at ``K`` (uncertified) reusing every ``K``-independent scalar of ``p0``.
 
     The ``K``-dependent values are computed by the same expressions as in
-    :func:`.primitives` (so they are the same floating-point numbers).
+    :func:`.primitives` (equal up to a few units of rounding in the spectral norms), or taken from
+    ``values_K`` (a :class:`TrajectoryRecorder` record; ``ev`` may then be ``None``).
     """
-    A, B, R = system.A, system.B, system.R
-    mu = p0.values["mu"]
-    G = ev.gradient
-    Gp = system.project(G, r)
+    if values_K is None:
+        values_K = _k_values(system, K, ev.closed_loop, ev.P, ev.gradient, ev.cost, p0.values["mu"], r)
     values = dict(p0.values)
-    values.update({
-        "C": ev.cost,
-        "norm_AK": norm2(ev.closed_loop),
-        "grad_proj_2": norm2(Gp),
-        "grad_proj_F": float(np.linalg.norm(Gp)),
-        "grad_out_F": float(np.linalg.norm(G - Gp)),
-        "norm_RK": norm2(R + B.T @ ev.P @ B),
-        "norm_BPA": norm2(B.T @ ev.P @ A),
-        "norm_Rc": norm2(R + (ev.cost / mu) * (B.T @ B)),
-    })
+    values.update(values_K)
     balls = {k: None for k in values}
     reasons = {k: f"{UNCERTIFIED}: certification not requested" for k in values}
     return Primitives(values, balls, reasons, p0.d, p0.n, r, K, ev, p0.evaluation0, p0.optimal, False, {})
+
+
+class TrajectoryRecorder:
+    """A step-size check for :func:`~netlqr_theory.algorithm.run_algorithm` that keeps, at every iterate, the
+    ``K``-dependent scalars :func:`check_trajectory` needs, from the run's own evaluation (no Lyapunov solve).
+
+    Pass it as ``run_algorithm(..., step_size_check=recorder, keep_every=1)`` and then
+    ``check_trajectory(..., records=recorder)``: the iterates it recorded are checked without evaluating
+    them again (the last iterate, after the final step, is evaluated there).  It records
+    ``C``, ``||A - BK||``, ``||P grad||``, ``||P grad||_F``, ``||grad - P grad||_F``,
+    ``||R + B^T P_K B||``, ``||B^T P_K A||`` and ``||R + (C/mu) B^T B||`` (the same expressions as
+    :func:`.primitives`) and returns an undecided verdict.  It switches off the run's modal fast path
+    (only a plain :class:`~netlqr_theory.algorithm.MeasuredSmoothnessCheck` keeps it): use it where that
+    path does not apply (``kappa`` or ``r`` below the diameter).
+
+    Examples
+    --------
+    >>> from netlqr_theory.examples import paper_system
+    >>> from netlqr_theory.algorithm import run_algorithm
+    >>> sys = paper_system("line", n=5, sigma0=0.2)
+    >>> rec = TrajectoryRecorder(sys, r=1)
+    >>> run = run_algorithm(sys, kappa=1, r=1, eta=1e-3, T=3, keep_every=1, step_size_check=rec)
+    >>> sorted(rec.records)
+    [0, 1, 2]
+    """
+
+    def __init__(self, system: NetworkedSystem, *, r: float) -> None:
+        from .primitives import extreme_eigenvalues
+
+        self.system = system
+        self.r = check_range(r, "r")
+        self.mu = extreme_eigenvalues(system.Psi)[0]
+        self.records: dict[int, dict[str, float]] = {}
+
+    def __call__(self, t: int, K: np.ndarray, evaluation: Any, eta: float):
+        from ..algorithm import StepSizeVerdict
+
+        self.records[int(t)] = _k_values(self.system, np.asarray(K, float), lqr.closed_loop(self.system, K),
+                                         evaluation.P, evaluation.gradient, float(evaluation.cost), self.mu, self.r)
+        return StepSizeVerdict(None, float("nan"))
+
+
+def _norm2(M: np.ndarray, *, psd: bool = False) -> float:
+    """The spectral norm by the largest eigenvalue of ``M`` (``psd``) or of its Gram matrix, scaled to avoid
+    overflow: the same number as :func:`.primitives.norm2` up to a few units of rounding, at about half the
+    cost of an SVD (diagonal and large matrices go to :func:`.primitives.norm2`)."""
+    M = np.asarray(M, float)
+    if M.size == 0 or max(M.shape) > 600 or (M.shape[0] == M.shape[1] and not np.any(M - np.diag(np.diag(M)))):
+        return norm2(M)
+    m = float(np.max(np.abs(M)))
+    if m == 0.0 or not math.isfinite(m):
+        return norm2(M)
+    from scipy.linalg import eigh
+
+    X = M / m
+    if not psd:
+        X = X.T @ X if X.shape[1] <= X.shape[0] else X @ X.T
+    k = X.shape[0]
+    lam = float(eigh(X, eigvals_only=True, subset_by_index=[k - 1, k - 1], check_finite=False)[0])
+    return m * (max(lam, 0.0) if psd else math.sqrt(max(lam, 0.0)))
+
+
+def _k_values(system: NetworkedSystem, K: np.ndarray, F: np.ndarray, P: np.ndarray, G: np.ndarray, cost: float,
+              mu: float, r: float) -> dict[str, float]:
+    """The ``K``-dependent scalars of :data:`.primitives.PRIMITIVES` (the expressions of :func:`.primitives`;
+    spectral norms by :func:`_norm2`)."""
+    A, B, R = system.A, system.B, system.R
+    Gp = system.project(G, r)
+    return {
+        "C": cost,
+        "norm_AK": _norm2(F),
+        "grad_proj_2": _norm2(Gp),
+        "grad_proj_F": float(np.linalg.norm(Gp)),
+        "grad_out_F": float(np.linalg.norm(G - Gp)),
+        "norm_RK": _norm2(R + B.T @ P @ B, psd=True),          # R > 0, B^T P_K B >= 0
+        "norm_BPA": _norm2(B.T @ P @ A),
+        "norm_Rc": _norm2(R + (cost / mu) * (B.T @ B), psd=True),
+    }
 
 
 # ---------------------------------------------------------------- main
@@ -453,7 +521,7 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
                      ed: EDConstants | None, epsilon: float | None = None,
                      optimal: lqr.OptimalController | None = None, certify: bool = False,
                      progress: Callable[[str], None] | None = None,
-                     reading: str = "as_printed") -> TrajectoryCheck:
+                     reading: str = "as_printed", records: TrajectoryRecorder | None = None) -> TrajectoryCheck:
     """The step-size condition, the kappa lower limit and stability at every iterate of a run.
 
     Parameters
@@ -481,6 +549,10 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
     reading : {"as_printed", "derived"}
         The step-size reading that decides :attr:`TrajectoryCheck.first_failure`
         and :attr:`TrajectoryCheck.status` (both are evaluated and reported).
+    records : TrajectoryRecorder, optional
+        The recorder the run was made with: its iterates are not evaluated again (``K(0)``
+        and unrecorded iterates are).  Ignored with ``certify``, or (with a note) when it was
+        made for another system or another ``r``.
 
     Returns
     -------
@@ -543,6 +615,33 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
         if first[key] is None:
             first[key] = f
 
+    def decide_iterate(tc, t):
+        nonlocal all_cert
+        kl = tc.kappa_lower_limit["as_printed"]
+        kls.append(kl)
+        okk, why, vac, cert = _decide_kappa(kl, kappa)
+        if okk is False:
+            for rd in TRAJECTORY_READINGS:
+                fail(("kappa_lower_limit", rd), Failure(t, "kappa_lower_limit", kappa, kl.value, "as_printed",
+                                                        why, vac, cert))
+        elif okk is None:
+            for rd in TRAJECTORY_READINGS:
+                undecided[rd] = t if undecided[rd] is None else undecided[rd]
+        all_cert = all_cert and cert
+        for rd in TRAJECTORY_READINGS:
+            s = tc.step_size[rd]
+            steps[rd].append(s)
+            ok, why, vac, cert, bnd = _decide_step(s, eta)
+            all_cert = all_cert and cert
+            if ok is False:
+                fail(("step_size", rd), Failure(t, "step_size", eta, s.value.value if s.status != "undefined"
+                                                else bnd, rd, why, vac, cert))
+            elif ok is None and undecided[rd] is None:
+                undecided[rd] = t
+
+    if records is not None and (records.r != r or records.system is not system):
+        notes.append(f"records ignored: made for {'another system' if records.system is not system else f'r = {records.r:g}'}"
+                     f", not this check's (r = {r:g}); every iterate evaluated")
     run_cost = getattr(iterates, "cost", None) if run_rho is not None else None
     run_g = getattr(iterates, "projected_gradient_norm", None) if run_rho is not None else None
     t_eval: list[int] = []
@@ -572,6 +671,18 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
                                                     f"K({t}) is not stabilizing: rho(A - B K) = {rho:.6g} >= 1"))
                 notes.append(f"K({t}) is not stabilizing; the iterates after it are not checked")
                 break
+            continue
+        rec = None if (records is None or certify or i == 0 or records.r != r
+                       or records.system is not system) else records.records.get(t)
+        if rec is not None:
+            rho_arr[i] = float(run_rho[t]) if run_rho is not None and t < len(run_rho) else math.nan
+            cost_arr[i] = rec["C"]
+            p = _fast_primitives(system, K, None, p0, r, values_K=rec)
+            g_arr[i] = rec["grad_proj_F"]
+            t_eval.append(t)
+            tc = theorem_constants(system, K, r=r, kappa=kappa, ed=ed_used, eta=eta, epsilon=epsilon, optimal=opt,
+                                   certify=False, oracle=False, prims=p, prims0=p0)
+            decide_iterate(tc, t)
             continue
         try:
             ev = lqr.evaluate(system, K)
@@ -604,27 +715,7 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
         t_eval.append(t)
         tc = theorem_constants(system, K, r=r, kappa=kappa, ed=ed_used, eta=eta, epsilon=epsilon, optimal=opt,
                                certify=bool(certify), oracle=False, prims=p, prims0=p0)
-        kl = tc.kappa_lower_limit["as_printed"]
-        kls.append(kl)
-        okk, why, vac, cert = _decide_kappa(kl, kappa)
-        if okk is False:
-            for rd in TRAJECTORY_READINGS:
-                fail(("kappa_lower_limit", rd), Failure(t, "kappa_lower_limit", kappa, kl.value, "as_printed",
-                                                        why, vac, cert))
-        elif okk is None:
-            for rd in TRAJECTORY_READINGS:
-                undecided[rd] = t if undecided[rd] is None else undecided[rd]
-        all_cert = all_cert and cert
-        for rd in TRAJECTORY_READINGS:
-            s = tc.step_size[rd]
-            steps[rd].append(s)
-            ok, why, vac, cert, bnd = _decide_step(s, eta)
-            all_cert = all_cert and cert
-            if ok is False:
-                fail(("step_size", rd), Failure(t, "step_size", eta, s.value.value if s.status != "undefined"
-                                                else bnd, rd, why, vac, cert))
-            elif ok is None and undecided[rd] is None:
-                undecided[rd] = t
+        decide_iterate(tc, t)
         if n_it > 10 and (i + 1) % max(1, n_it // 10) == 0:
             say(f"trajectory: iterate {i + 1}/{n_it}")
 
@@ -750,4 +841,4 @@ def _growth(t: np.ndarray, g: np.ndarray, kl: np.ndarray, kappa: float, ed: EDCo
     return out
 
 
-__all__ = ["TRAJECTORY_READINGS", "CONDITIONS", "Failure", "TrajectoryCheck", "check_trajectory"]
+__all__ = ["TRAJECTORY_READINGS", "CONDITIONS", "Failure", "TrajectoryCheck", "TrajectoryRecorder", "check_trajectory"]
