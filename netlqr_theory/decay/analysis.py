@@ -12,6 +12,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import UnstableControllerError
+from ..lqr import closed_loop, evaluate, optimal_controller, spectral_radius
 from ..sed import SEDFit, closed_loop_powers, controller_sed, power_sed
 from .common import as_controller, to_json
 from .gradient import GradientErrorProfile, gradient_error_profile
@@ -112,8 +113,6 @@ def analyze_controller(system: Any, K: Any, name: str = "K", *, t_max: int = 20,
     >>> a.lemma1.verdict, a.statements["lemma1"]["verdict"], a.ed.rho < 1
     ('violated', 'vacuous', True)
     """
-    from ..lqr import closed_loop, evaluate, spectral_radius
-
     t0 = time.perf_counter()
     K = as_controller(system, K)
     try:                        # the evaluation decides stability and gives rho without a separate eigvals
@@ -170,8 +169,6 @@ def decay_controllers(system: Any, *, optimal: Any = None, extra: Mapping[str, A
     >>> sorted(decay_controllers(paper_system("line", n=5)))
     ['K0', 'K_star']
     """
-    from ..lqr import closed_loop, optimal_controller, spectral_radius
-
     out: dict[str, np.ndarray] = {}
     if spectral_radius(closed_loop(system, system.K0)) < 1:
         out["K0"] = np.asarray(system.K0, float)

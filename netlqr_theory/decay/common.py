@@ -14,6 +14,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..errors import InputError
+from ..system import as_matrix
 
 VERDICTS = ("holds", "violated", "vacuous", "inconclusive")
 LEMMA1_READINGS = ("exact", "within", "literal")
@@ -21,8 +22,6 @@ LEMMA1_READINGS = ("exact", "within", "literal")
 
 # ----------------------------------------------------------------- helpers
 def as_controller(system: Any, K: Any) -> np.ndarray:
-    from ..system import as_matrix
-
     return as_matrix(K, "K", (system.d_u, system.d_x))
 
 

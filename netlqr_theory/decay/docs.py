@@ -7,6 +7,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .. import __version__
+from ..examples import paper_system
 from ..sed import SEDFit
 
 from .analysis import ControllerDecay, analyze_controller, decay_controllers
@@ -43,8 +45,6 @@ def _witness_text(w: dict | None) -> str:
 def docs_markdown(system: Any, *, command: str, analyses: Mapping[str, ControllerDecay] | None = None,
                   **kwargs: Any) -> str:
     """The markdown table of every condition's verdict, value and witness for one system."""
-    from .. import __version__
-
     ctrls = decay_controllers(system)
     if analyses is None:
         analyses = {}
@@ -129,8 +129,6 @@ def write_docs(directory: str, kinds: Sequence[str] = ("line", "cycle", "tree", 
 
     Returns the paths written.
     """
-    from ..examples import paper_system
-
     os.makedirs(directory, exist_ok=True)
     paths = []
     for kind in kinds:

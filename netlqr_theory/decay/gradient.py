@@ -11,6 +11,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .. import localized
 from ..errors import InputError
 from ..sed import envelope_fit, sparse_operand
 from .common import as_controller, check_int, kappa_list, max_distance, to_json
@@ -89,9 +90,6 @@ def gradient_error_profile(system: Any, K: Any, *, kappas: Sequence[int] | None 
     >>> bool(np.allclose(q.errors, p.errors[[0, 4]], rtol=1e-9, atol=1e-12))
     True
     """
-    from .. import localized
-    from ..lqr import evaluate
-
     K = as_controller(system, K)
     ev = evaluation_of(system, K, evaluation)
     g = system.graph

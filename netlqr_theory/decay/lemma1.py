@@ -20,6 +20,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..blocks import block_norms
 from ..errors import InputError
 from ..sed import block_norm_bounds, closed_loop_powers
 from .common import LEMMA1_READINGS, as_controller, check_int, kappa_list, max_distance, to_json
@@ -235,8 +236,6 @@ def lemma1_check(system: Any, K: Any, *, t_max: int = 20, kappas: Sequence[int] 
         if certify:
             est, lo, hi = block_norm_bounds(M, x, x, abs_error=E)
         else:
-            from ..blocks import block_norms
-
             est = block_norms(M, x, x)
             lo = hi = est
         r_t = 0.0

@@ -14,8 +14,11 @@ from typing import Any
 
 import numpy as np
 
+from .. import walks as wb
+from ..blocks import min_range
 from ..errors import InputError
 from ..sed import block_norm_bounds, closed_loop_error
+from ..sed.norms import float_up
 from .common import as_controller, check_int, max_distance, to_json
 
 
@@ -149,8 +152,6 @@ def _interaction(ov: tuple[float, float, float], D: Any, source: str) -> Conditi
         verdict = "violated"
     else:
         verdict = "inconclusive"
-    from ..sed.norms import float_up
-
     v_lo = -float_up(-dn.lower()) if dn.is_finite() else None
     v_hi = float_up(up.upper()) if up.is_finite() else None
     consts = {"D": Df, "D_enclosure": [-float_up(-Da.lower()), float_up(Da.upper())],
@@ -161,9 +162,7 @@ def _interaction(ov: tuple[float, float, float], D: Any, source: str) -> Conditi
 
 def _walk_check(graph: Any, r: int, C: Any, D: Any, rho: Any, t_max: int, kappa_max: int, pairs: str,
                 source: str, tmin: int = 0) -> ConditionCheck:
-    from .. import walks
-
-    res = walks.check_bound(graph, r, C, D, rho, tmax=t_max, kappamax=kappa_max, pairs=pairs, tmin=tmin)
+    res = wb.check_bound(graph, r, C, D, rho, tmax=t_max, kappamax=kappa_max, pairs=pairs, tmin=tmin)
     value = None if res.tightness is None else (0.0 if res.tightness == math.inf else 1.0 / res.tightness)
     if res.tightness is None:
         value = 0.0
@@ -183,13 +182,8 @@ def _walk_check(graph: Any, r: int, C: Any, D: Any, rho: Any, t_max: int, kappa_
 
 
 def _tightest(graph: Any, r: int, t_max: int, kappa_max: int) -> tuple[Any, str | None]:
-    from .. import walks
-
-    fn = getattr(walks, "tightest_constants", None)
-    if fn is None:
-        return None, "walks.tightest_constants is not available"
     try:
-        return fn(graph, r, tmax=t_max, kappamax=kappa_max), None
+        return wb.tightest_constants(graph, r, tmax=t_max, kappamax=kappa_max), None
     except Exception as exc:          # the search may refuse a graph; report why
         return None, f"tightest_constants failed: {exc}"
 
@@ -219,8 +213,6 @@ def control_range(system: Any, K: Any) -> int:
     >>> control_range(s, s.K0), control_range(s, s.A)
     (0, 1)
     """
-    from ..blocks import min_range
-
     K = as_controller(system, K)
     r = min_range(K, system.graph, system.partition.u, system.partition.x)
     return 0 if not np.isfinite(r) else int(r)
@@ -256,8 +248,6 @@ def lemma2_check(system: Any, K: Any, *, r: int | None = None, t_max: int = 20, 
     >>> c.walks.verdict, c.interaction.verdict, c.interaction.value > 1
     ('holds', 'violated', True)
     """
-    from .. import walks as wb
-
     K = as_controller(system, K)
     g = system.graph
     dmax = max_distance(g)

@@ -20,6 +20,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..errors import InputError
+from ..lqr import closed_loop_solver, evaluate, local_q_function
 from ..sed import envelope_fit, sparse_operand
 from .common import as_controller, check_int, kappa_list, max_distance, to_json
 
@@ -60,8 +61,6 @@ def q_dependence(system: Any, K: Any, i: int, kappa: int, *, H: np.ndarray | Non
     True
     """
     if H is None:
-        from ..lqr import local_q_function
-
         H = local_q_function(system, K, i).H
     out = out_coordinates(system, int(i), int(kappa))
     if out.size == 0:
@@ -206,8 +205,6 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     >>> bool(np.allclose(l.epsilon, m.epsilon, rtol=1e-8, atol=1e-12 * m.epsilon.max()))
     True
     """
-    from ..lqr import evaluate, local_q_function
-
     if method not in ("auto", "dense", "lanczos"):
         raise InputError(f"method must be 'auto', 'dense' or 'lanczos', got {method!r}", culprit="method")
     K = as_controller(system, K)
@@ -264,8 +261,6 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
 
 def evaluation_of(system: Any, K: np.ndarray, evaluation: Any = None) -> Any:
     """``evaluation`` if it is the floating evaluation of this ``K``, else ``lqr.evaluate(system, K)``."""
-    from ..lqr import evaluate
-
     if evaluation is not None and np.array_equal(getattr(evaluation, "K", None), K):
         return evaluation
     return evaluate(system, K)
@@ -326,8 +321,6 @@ _SOLVER_CACHE: dict = {}
 def cached_closed_loop_solver(system: Any, K: np.ndarray) -> Any:
     """:func:`netlqr_theory.lqr.closed_loop_solver`, kept for the last controller (the decay checks of one
     controller share it)."""
-    from ..lqr import closed_loop_solver
-
     hit = _SOLVER_CACHE.get("entry")
     if hit is not None and hit[0] is system and np.array_equal(hit[1], K):
         return hit[2]

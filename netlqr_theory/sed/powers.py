@@ -13,6 +13,7 @@ from typing import Any, Iterator, Sequence
 import numpy as np
 
 from ..errors import InputError
+from ..lqr import evaluate
 from .norms import TINY, UNIT_ROUNDOFF, float_up, round_up
 from .profile import SEDFit, sed_fit
 
@@ -245,8 +246,6 @@ def controller_sed(system: Any, K: Any, *, evaluation: Any = None, certified: An
     >>> bool(0 < f.gamma < 1 and f.c_upper >= f.c > 0)
     True
     """
-    from ..lqr import evaluate
-
     ev = evaluation if evaluation is not None else evaluate(system, K)
     g, part = system.graph, system.partition
     x, u = part.x, part.u

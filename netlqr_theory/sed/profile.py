@@ -14,6 +14,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..blocks import block_norms
 from ..errors import InputError
 from ..graphs import NetworkGraph
 from .norms import as_block_matrix, block_norm_bounds, check_gamma, float_up
@@ -129,8 +130,6 @@ def decay_profile(X: Any, graph: NetworkGraph, rows: Sequence[int] | None = None
     if certified or abs_error is not None or radius is not None:
         est, _, hi = block_norm_bounds(M, r, c, abs_error=abs_error, radius=radius, ord=ord)
         return _profile(est, hi, graph.dist, ord, "SED")
-    from ..blocks import block_norms
-
     est = block_norms(M, r, c, ord=ord)
     return _profile(est, None, graph.dist, ord, "SED")
 
@@ -160,8 +159,6 @@ def local_decay_profile(X: Any, graph: NetworkGraph, i: int, rows: Sequence[int]
     if certified or abs_error is not None or radius is not None:
         est, _, hi = block_norm_bounds(M, r, c, abs_error=abs_error, radius=radius, ord=ord)
     else:
-        from ..blocks import block_norms
-
         est, hi = block_norms(M, r, c, ord=ord), None
     return _profile(est, hi, D, ord, f"L-SED({int(i)})")
 
