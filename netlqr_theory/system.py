@@ -234,40 +234,233 @@ def check_positive_definite(X: np.ndarray, name: str, *, semi: bool = False) -> 
                           culprit=name, eigenvalue=lam)
 
 
+def _nonzero_blocks(X: np.ndarray, rows: Sequence[int], cols: Sequence[int]) -> np.ndarray:
+    """``n_r x n_c`` boolean array: block ``[X]_ij`` has a nonzero entry (no norms computed)."""
+    rows, cols = tuple(rows), tuple(cols)
+    if min(rows, default=1) < 1 or min(cols, default=1) < 1:      # empty blocks: reduceat cannot express them
+        return block_norms(X, rows, cols) > 0
+    nz = (np.asarray(X) != 0).view(np.int8).astype(np.int32)
+    ro = np.concatenate([[0], np.cumsum(rows)[:-1]])
+    co = np.concatenate([[0], np.cumsum(cols)[:-1]])
+    return np.add.reduceat(np.add.reduceat(nz, ro, axis=0), co, axis=1) > 0
+
+
 def check_graph_structure(X: np.ndarray, name: str, graph: NetworkGraph, kappa: int,
                           rows: Sequence[int], cols: Sequence[int]) -> None:
     """Raise unless every block ``[X]_ij`` with ``dist(i, j) > kappa`` is exactly zero."""
-    norms = block_norms(X, tuple(rows), tuple(cols))
-    bad = (norms > 0) & ~graph.within(kappa)
+    bad = _nonzero_blocks(X, rows, cols) & ~graph.within(kappa)
     if bad.any():
         i, j = np.argwhere(bad)[0]
+        ro, co = np.concatenate([[0], np.cumsum(rows)]), np.concatenate([[0], np.cumsum(cols)])
+        blk = np.asarray(X, float)[ro[i]:ro[i + 1], co[j]:co[j + 1]]
+        norm = float(block_norms(blk, (blk.shape[0],), (blk.shape[1],))[0, 0])
         d = graph.dist[i, j]
         dtxt = "inf (different components)" if not np.isfinite(d) else str(int(d))
         raise InputError(
-            f"{name} is inconsistent with the graph: block ({i}, {j}) is nonzero (norm {norms[i, j]:.3g}) "
+            f"{name} is inconsistent with the graph: block ({i}, {j}) is nonzero (norm {norm:.3g}) "
             f"but dist({i}, {j}) = {dtxt} > {kappa}; the model needs {name} in M^{kappa}",
             culprit=name, block=(int(i), int(j)))
 
 
+def _is_psd(X: np.ndarray) -> bool:
+    """``lambda_min(X) >= -m eps max(||X||_2, 1)`` (``m`` the order): the diagonal when ``X`` is diagonal,
+    else a Cholesky factorization of ``X + m eps max(||X||_1, 1) I`` and, only if that fails, the eigenvalues."""
+    m = X.shape[0]
+    if m == 0:
+        return True
+    d = np.diag(X)
+    if np.count_nonzero(X) == np.count_nonzero(d):
+        return bool(d.min() >= -m * np.finfo(float).eps * max(float(np.abs(d).max()), 1.0))
+    try:
+        np.linalg.cholesky(X + m * np.finfo(float).eps * max(float(np.abs(X).sum(axis=0).max()), 1.0) * np.eye(m))
+        return True
+    except np.linalg.LinAlgError:
+        return bool(smallest_eigenvalue(X) >= -m * np.finfo(float).eps * max(np.linalg.norm(X, 2), 1.0))
+
+
+#: Eigenvalues with ``|lambda| >= 1 - UNSTABLE_MARGIN`` count as "unstable" in the stabilizability and
+#: detectability tests.
+UNSTABLE_MARGIN = 1e-12
+
+
+def _schur_split(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, int] | None:
+    """``(T, Z, s)``: the real Schur form ``A = Z T Z^T`` with the ``s`` eigenvalues of modulus
+    ``< 1 - UNSTABLE_MARGIN`` first, or ``None`` if LAPACK could not reorder (then the
+    per-eigenvalue test is used).
+
+    With ``Z = [Z1, Z2]``: every left eigenvector of ``A`` for an eigenvalue of the trailing block
+    ``T22 = T[s:, s:]`` is ``Z2 y`` with ``y^H T22 = lambda y^H`` (:func:`uncontrollable_modes`);
+    :func:`_unstable_first` reorders the same form so that the unstable block leads, whose columns
+    of ``Z`` then span the right invariant subspace (:func:`unobservable_modes`)."""
+    import scipy.linalg as sla
+
+    thr = (1.0 - UNSTABLE_MARGIN) ** 2
+    try:
+        T, Z, sdim = sla.schur(A, output="real", sort=lambda re, im: re * re + im * im < thr)
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    return T, Z, int(sdim)
+
+
+def _unstable_first(split: tuple[np.ndarray, np.ndarray, int]) -> tuple[np.ndarray, np.ndarray] | None:
+    """From :func:`_schur_split`'s form, ``(T11, Z1)`` with the unstable block first (LAPACK ``dtrsen``):
+    ``A Z1 = Z1 T11``, so every right eigenvector of an unstable eigenvalue is ``Z1 y``, ``T11 y = lambda y``."""
+    from scipy.linalg import lapack
+
+    T, Z, s = split
+    d = T.shape[0]
+    k = d - s
+    if k == 0 or s == 0:
+        return T[:k, :k] if s else T, Z[:, :k] if s else Z
+    select = np.zeros(d, dtype=np.int32)
+    select[s:] = 1
+    ts, qs, _, _, m, _, _, info = lapack.dtrsen(select, T, Z, job="N")
+    if info != 0 or m != k:
+        return None
+    return ts[:k, :k], qs[:, :k]
+
+
+def _uncontrollable_part(A: np.ndarray, B: np.ndarray, tol: float) -> np.ndarray:
+    """A square matrix whose eigenvalues are the uncontrollable modes of ``(A, B)`` (``(0, 0)`` if none).
+
+    The orthogonal controllability staircase (Van Dooren 1981; SLICOT ``AB01ND`` computes the
+    same form): the range of ``B`` (its singular values above ``tol``) is rotated to the leading
+    coordinates by a Householder basis, ``Q^T A Q = [[A11, A12], [A21, A22]]``, and the pair
+    ``(A22, A21)`` -- whose uncontrollable modes are those of ``(A, B)`` -- is treated the same
+    way until its input matrix has rank 0 (then ``A22`` is the uncontrollable part) or fills
+    the remaining state.  Each step costs ``O(k^2 r)`` (``k`` states left, ``r`` the rank found).
+    """
+    from scipy.linalg import lapack
+
+    A = np.asarray(A, float)
+    B = np.asarray(B, float)
+    while True:
+        k = A.shape[0]
+        if k == 0 or B.size == 0:
+            return A
+        U, sv, _ = np.linalg.svd(B, full_matrices=False)
+        r = int(np.count_nonzero(sv > tol))
+        if r == 0:
+            return A
+        if r >= k:
+            return np.zeros((0, 0))
+        qr, tau, _, info = lapack.dgeqrf(np.asfortranarray(U[:, :r]))
+        lw = max(1, 64 * k)
+        QtA, _, info1 = lapack.dormqr("L", "T", qr, tau, np.asfortranarray(A), lw)
+        QtAQ, _, info2 = lapack.dormqr("R", "N", qr, tau, QtA, lw)
+        if info or info1 or info2:         # pragma: no cover - LAPACK argument errors only
+            raise RuntimeError("LAPACK dgeqrf/dormqr failed in the controllability staircase")
+        B = QtAQ[r:, :r]
+        A = QtAQ[r:, r:]
+
+
+def _stability_tol(A: np.ndarray, B: np.ndarray, rtol: float) -> float:
+    """``rtol * max(||[A, B]||_2, 1)`` (the largest eigenvalue of ``A A^T + B B^T`` only)."""
+    import scipy.linalg as sla
+
+    d = A.shape[0]
+    G = A @ A.T + B @ B.T
+    return rtol * max(float(np.sqrt(max(sla.eigvalsh(G, subset_by_index=[d - 1, d - 1])[0], 0.0))), 1.0)
+
+
+def _modes_of(part: np.ndarray) -> list[complex]:
+    if part.shape[0] == 0:
+        return []
+    return [complex(v) for v in sorted(np.linalg.eigvals(part), key=lambda z: -abs(z))]
+
+
+def _unstable_uncontrollable(A: np.ndarray, B: np.ndarray, rtol: float, split=None) -> list[complex]:
+    """Eigenvalues of ``A`` with ``|lambda| >= 1 - UNSTABLE_MARGIN`` that are uncontrollable from ``B``.
+
+    The test runs on the unstable subspace only: with the ordered real Schur form of
+    :func:`_schur_split`, the left eigenvectors of those eigenvalues are ``Z2 y``, so they
+    are uncontrollable for ``(A, B)`` exactly when they are for ``(T22, Z2^T B)``, which
+    :func:`_uncontrollable_part` decides (rank tolerance ``rtol * ||[A, B]||_2``).  One Schur
+    decomposition of ``A`` and ``O(k^3)`` for ``k`` unstable modes in all, instead of one SVD of the
+    ``d x (d + m)`` matrix ``[A - lambda I, B]`` per unstable eigenvalue (which remains the fallback
+    when LAPACK cannot reorder the Schur form).
+    """
+    if A.shape[0] == 0:
+        return []
+    tol = _stability_tol(A, B, rtol)
+    split = _schur_split(A) if split is None else split
+    if split is None:
+        return _pbh_each_eigenvalue(A, B, tol)
+    T, Z, s = split
+    if s == A.shape[0]:
+        return []
+    return _modes_of(_uncontrollable_part(T[s:, s:], Z[:, s:].T @ B, tol))
+
+
+def _pbh_each_eigenvalue(A: np.ndarray, B: np.ndarray, tol: float) -> list[complex]:
+    """The PBH rank test ``s_min([A - lambda I, B]) <= tol`` at every eigenvalue with ``|lambda| >= 1 - margin``."""
+    lam = np.linalg.eigvals(A)
+    out = []
+    for l in lam[np.abs(lam) >= 1 - UNSTABLE_MARGIN]:
+        Mx = np.hstack([A - l * np.eye(A.shape[0]), B])
+        s = np.linalg.svd(Mx, compute_uv=False)
+        if s[-1] <= tol:
+            out.append(complex(l))
+    return out
+
+
 def uncontrollable_modes(A: np.ndarray, B: np.ndarray, *, rtol: float = 1e-9,
-                         part: BlockPartition | None = None) -> list[complex]:
-    """Eigenvalues of ``A`` with ``|lambda| >= 1`` that fail the PBH rank test for ``[A - lambda I, B]``.
+                         part: BlockPartition | None = None, split=None) -> list[complex]:
+    """Eigenvalues of ``A`` with ``|lambda| >= 1`` that are not controllable from ``B`` (PBH), largest first.
+
+    ``(A, B)`` is stabilizable exactly when the list is empty.  Only the unstable modes are
+    tested: an ordered real Schur form of ``A`` gives an orthonormal basis of the subspace that
+    holds their left eigenvectors, and the orthogonal controllability staircase of the reduced
+    pair finds its uncontrollable part (:func:`_unstable_uncontrollable`; rank decisions with
+    tolerance ``rtol * ||[A, B]||_2``).
 
     With a block partition and a block-diagonal ``B`` whose diagonal blocks all
     have full row rank, ``[A - lambda I, B]`` has full row rank for every
-    ``lambda`` and no eigen-decomposition is needed.
+    ``lambda`` and no decomposition is needed.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A = np.diag([1.5, 0.5, 2.0]); B = np.array([[1.0], [1.0], [0.0]])
+    >>> uncontrollable_modes(A, B)                 # 2.0 is unstable and not actuated; 0.5 is stable
+    [(2+0j)]
     """
     if part is not None and _blocks_full_row_rank(B, part, rtol):
         return []
-    lam = np.linalg.eigvals(A)
-    out = []
-    scale = max(np.linalg.norm(np.hstack([A, B]), 2), 1.0)
-    for l in lam[np.abs(lam) >= 1 - 1e-12]:
-        Mx = np.hstack([A - l * np.eye(A.shape[0]), B])
-        s = np.linalg.svd(Mx, compute_uv=False)
-        if s[-1] <= rtol * scale:
-            out.append(complex(l))
-    return out
+    return _unstable_uncontrollable(np.asarray(A, float), np.asarray(B, float), rtol, split)
+
+
+def unobservable_modes(A: np.ndarray, Q: np.ndarray, *, rtol: float = 1e-9, split=None) -> list[complex]:
+    """Eigenvalues of ``A`` with ``|lambda| >= 1`` not observable through ``Q^{1/2}`` (PBH), largest first.
+
+    ``(Q^{1/2}, A)`` is detectable exactly when the list is empty.  A mode is unobservable when
+    ``Q v = 0`` for an eigenvector ``v`` (``A v = lambda v``); by duality these are the uncontrollable
+    unstable modes of ``(A^T, Q^{1/2})`` (:func:`uncontrollable_modes`), with ``Q^{1/2}`` from the
+    symmetric eigendecomposition of ``Q`` (eigenvalues below ``d eps ||Q||`` count as 0).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A = np.diag([1.2, 0.5]); Q = np.diag([0.0, 1.0])
+    >>> unobservable_modes(A, Q)                   # the unstable state 1.2 costs nothing
+    [(1.2+0j)]
+    """
+    A = np.asarray(A, float)
+    Q = np.asarray(Q, float)
+    lam, U = np.linalg.eigh(0.5 * (Q + Q.T))
+    top = float(np.abs(lam).max()) if lam.size else 0.0
+    keep = lam > Q.shape[0] * np.finfo(float).eps * max(top, np.finfo(float).tiny)
+    C_t = U[:, keep] * np.sqrt(lam[keep])                      # Q^{1/2} restricted to its range: Q = C_t C_t^T
+    if A.shape[0] == 0:
+        return []
+    split = _schur_split(A) if split is None else split
+    lead = _unstable_first(split) if split is not None else None
+    tol = _stability_tol(A.T, C_t, rtol)
+    if lead is None:
+        return _pbh_each_eigenvalue(A.T, C_t, tol)
+    T11, Z1 = lead
+    # right eigenvectors Z1 y (T11 y = lambda y) with C Z1 y = 0: the uncontrollable modes of (T11^T, Z1^T C^T)
+    return _modes_of(_uncontrollable_part(T11.T, Z1.T @ C_t, tol))
 
 
 def _blocks_full_row_rank(B: np.ndarray, part: BlockPartition, rtol: float) -> bool:
@@ -356,8 +549,7 @@ def default_local_costs(graph: NetworkGraph, part: BlockPartition, Q: np.ndarray
             off += part.x[j]
         local_off.append(pos)
     blocks = [np.zeros((len(s), len(s))) for s in supports]
-    norms = block_norms(Q, part.x, part.x)
-    for j, k in zip(*np.nonzero(norms)):
+    for j, k in zip(*np.nonzero(_nonzero_blocks(Q, part.x, part.x))):
         owners = np.flatnonzero(near[j] & near[k])
         blk = Q[xo[j]:xo[j + 1], xo[k]:xo[k + 1]] * (n / len(owners))
         for i in owners:
@@ -403,7 +595,10 @@ class NetworkedSystem:
         The communication/interaction graph on the ``n`` agents.
     A : (d_x, d_x) array
     B : (d_x, d_u) array
-    Q : (d_x, d_x) symmetric positive definite array
+    Q : (d_x, d_x) symmetric positive semidefinite array
+        With ``(Q^{1/2}, A)`` detectable when ``Q`` is singular (every eigenvalue of ``A``
+        with ``|lambda| >= 1`` observable through ``Q``); :attr:`Q_positive_definite` says
+        whether ``Q`` is positive definite (the paper's ``sigma_1(Q) > 0``).
     R : (d_u, d_u) symmetric positive definite array
     Psi : (d_x, d_x) array, optional
         Closed-loop noise covariance; exclusive with ``Phi``.
@@ -429,8 +624,23 @@ class NetworkedSystem:
         entry of a matrix, ``sigma0`` or the derived ``Psi`` larger than
         :data:`MAX_MAGNITUDE` (``1e50``) in absolute value; ``local_costs``
         that is not a pair of lists of ``n`` matrices.
+        A singular ``Q`` with ``(Q^{1/2}, A)`` not detectable (the message names the
+        unobservable eigenvalue and its modulus; ``modes`` lists them all).
     AssumptionError
-        ``Q``, ``R`` or ``Psi`` not positive definite, ``(A, B)`` not stabilizable.
+        ``Q`` not positive semidefinite, ``R`` or ``Psi`` not positive definite, ``(A, B)`` not
+        stabilizable.
+
+    Attributes
+    ----------
+    Q_positive_definite : bool
+        ``Q`` is positive definite (``sigma_1(Q) > 0``), decided by a Cholesky factorization of
+        ``Q - tol I`` with ``tol = d_x eps ||Q||_1`` (:func:`check_positive_definite`).  ``False``
+        for a singular (positive semidefinite) ``Q``: every statement of the paper that divides by
+        ``sigma_1(Q)`` is then vacuous.
+
+    Stabilizability (``check_stabilizable``, default on) and detectability test only the modes
+    with ``|lambda| >= 1`` (:func:`uncontrollable_modes`, :func:`unobservable_modes`: one ordered
+    Schur decomposition of ``A`` and a staircase on its unstable part).
     """
 
     graph: NetworkGraph
@@ -511,7 +721,13 @@ class NetworkedSystem:
         check_graph_structure(B, "B", g, 0, part.x, part.u)
         check_graph_structure(Q, "Q", g, 2, part.x, part.x)
         check_graph_structure(R, "R", g, 0, part.u, part.u)
-        check_positive_definite(Q, "Q")
+        check_positive_definite(Q, "Q", semi=True)
+        try:
+            check_positive_definite(Q, "Q")
+            q_pd = True
+        except AssumptionError:
+            q_pd = False
+        s(self, "Q_positive_definite", q_pd)
         check_positive_definite(R, "R")
         check_positive_definite(Psi, "Psi")
 
@@ -528,8 +744,7 @@ class NetworkedSystem:
         s(self, "local_Q", Qs)
         s(self, "local_R", Rs)
         s(self, "local_costs", (Qs, Rs))
-        psd = all(smallest_eigenvalue(X) >= -n * np.finfo(float).eps * max(np.linalg.norm(X, 2), 1.0)
-                  for X in (Qs.compact(i) for i in range(n)))
+        psd = all(_is_psd(Qs.compact(i)) for i in range(n))
         s(self, "local_costs_psd", bool(psd))
 
         if self.K0 is None:
@@ -540,12 +755,26 @@ class NetworkedSystem:
             check_magnitude(K0, "K0")
         s(self, "K0", K0)
 
+        split = None
+        if self.check_stabilizable and not q_pd and not _blocks_full_row_rank(B, part, 1e-9):
+            split = _schur_split(A)                 # one Schur form serves both tests
         if self.check_stabilizable:
-            bad = uncontrollable_modes(A, B, part=part)
+            bad = uncontrollable_modes(A, B, part=part, split=split)
             if bad:
                 raise AssumptionError(
                     f"(A, B) is not stabilizable: the eigenvalue {bad[0]:.6g} of A (|lambda| >= 1) is "
                     f"not controllable", culprit="A", modes=bad)
+        if not q_pd:
+            bad = unobservable_modes(A, Q, split=split)
+            if bad:
+                lam = bad[0]
+                shown = f"{lam.real:.6g}" if lam.imag == 0 else f"{lam:.6g}"
+                raise InputError(
+                    f"(Q^(1/2), A) is not detectable: the eigenvalue {shown} of A (|lambda| = {abs(lam):.6g} "
+                    f">= 1) is unobservable through Q (Q v = 0 for its eigenvector v), so the cost does not "
+                    f"see it; a positive semidefinite Q needs every mode with |lambda| >= 1 observable"
+                    + (f" ({len(bad)} such modes)" if len(bad) > 1 else ""),
+                    culprit="Q", modes=bad, eigenvalue=lam, modulus=abs(lam))
         s(self, "meta", dict(self.meta))
 
     @staticmethod
@@ -576,16 +805,15 @@ class NetworkedSystem:
             check_magnitude(Ri, f"local_costs.R[{i}]")
             Qi = check_symmetric(Qi, f"local_costs.Q[{i}]", part)
             Ri = check_symmetric(Ri, f"local_costs.R[{i}]", part, "u")
-            qn = block_norms(Qi, part.x, part.x)
-            bad = (qn > 0) & ~(near[i][:, None] & near[i][None, :])
+            bad = _nonzero_blocks(Qi, part.x, part.x) & ~(near[i][:, None] & near[i][None, :])
             if bad.any():
                 j, k = np.argwhere(bad)[0]
                 raise InputError(f"local_costs.Q[{i}] has nonzero block ({j}, {k}) outside N_{i} x N_{i}",
                                  culprit=f"local_costs.Q[{i}]")
-            rn = block_norms(Ri, part.u, part.u)
-            rn[i, i] = 0.0
-            if (rn > 0).any():
-                j, k = np.argwhere(rn > 0)[0]
+            rn = _nonzero_blocks(Ri, part.u, part.u)
+            rn[i, i] = False
+            if rn.any():
+                j, k = np.argwhere(rn)[0]
                 raise InputError(f"local_costs.R[{i}] has nonzero block ({j}, {k}); R_i lives on block ({i}, {i})",
                                  culprit=f"local_costs.R[{i}]")
             Qs.append(Qi)
@@ -652,4 +880,5 @@ class NetworkedSystem:
 
 
 __all__ = ["NetworkedSystem", "MAX_MAGNITUDE", "as_matrix", "check_magnitude", "check_symmetric", "check_positive_definite",
-           "check_graph_structure", "default_local_costs", "uncontrollable_modes", "LocalCostMatrices"]
+           "check_graph_structure", "default_local_costs", "uncontrollable_modes", "unobservable_modes",
+           "LocalCostMatrices", "UNSTABLE_MARGIN"]

@@ -6,7 +6,8 @@ For the exact system matrices (the binary64 numbers stored in the
 * ``F = A - B K`` and ``M = Q + K^T R K`` are enclosed (:class:`~.fast.Ball`);
 * ``P~`` (floating ``P_K``) is certified by :func:`~.lyapunov.enclose_lyapunov`
   with itself as Lyapunov certificate: ``L(P~) = M - Res_P >= (lambda_min(Q) - r_P) I``
-  because ``K^T R K >= 0``.  So one floating solve proves ``rho(F) < 1``
+  because ``K^T R K >= 0`` (for a singular ``Q``, with the solution of the identity right-hand
+  side as certificate instead: one more floating solve).  So one floating solve proves ``rho(F) < 1``
   (when ``P~ > 0`` is proven), bounds ``rho(F)^2 <= 1 - c / lambda_max(P~)`` and
   bounds ``||P_K - P~||_2``; no extra Lyapunov solve;
 * ``Xi~`` likewise, with ``Psi >= lambda_min(Psi) I``;
@@ -400,8 +401,6 @@ def certified_evaluation(system: NetworkedSystem, K: Any, *, evaluation=None, ti
 
     K = as_matrix(K, "K", (system.d_u, system.d_x))
     facts = system_facts(system)
-    if not (facts.q_min.certified and facts.q_min.lo > 0):
-        return _undecided(K, "Q is not proven positive definite", math.nan)
     if facts.r_psd is not True:
         return _undecided(K, "R is not proven positive semidefinite", math.nan)
     if evaluation is not None and not np.array_equal(evaluation.K, K):
@@ -463,8 +462,11 @@ def _certify(system: NetworkedSystem, K: np.ndarray, facts: SystemFacts, P: np.n
         else:
             KRK = Kt @ RK
             M = _add_diagonal(KRK, facts.q_diag) if facts.q_diag is not None else facts.Q + KRK
-    # P_K: its own certificate, lambda_min(M) >= lambda_min(Q) since K^T R K >= 0
-    cp = enclose_lyapunov(F, M, P, transpose_left=True, c_lower=facts.q_min.lo, tight=tight, c_diag=m_diag,
+    # P_K: its own certificate, lambda_min(M) >= lambda_min(Q) since K^T R K >= 0; for a singular
+    # (positive semidefinite) Q no such bound: enclose_lyapunov then proves stability with the
+    # certificate Y of the identity right-hand side (one more floating solve)
+    q_lo = facts.q_min.lo if facts.q_min.certified and facts.q_min.lo > 0 else None
+    cp = enclose_lyapunov(F, M, P, transpose_left=True, c_lower=q_lo, tight=tight, c_diag=m_diag,
                           products=p_products)
     n = P.shape[0]
     use_arb = n <= ARB_MAX_N
@@ -472,7 +474,7 @@ def _certify(system: NetworkedSystem, K: np.ndarray, facts: SystemFacts, P: np.n
         # the norm-wise bounds were too loose (or the report wants tight numbers): entrywise bounds,
         # and the residual in ball arithmetic for moderate sizes
         cp2 = enclose_lyapunov(closed_loop_midrad(system, K), _M_midrad(system, K), P, transpose_left=True,
-                               c_lower=facts.q_min.lo, tight=tight, arb=use_arb)
+                               c_lower=q_lo, tight=tight, arb=use_arb)
         if cp.stable is None or (cp2.stable is True and cp2.enclosure.radius <= cp.enclosure.radius):
             cp = cp2
     if cp.stable is not True:
