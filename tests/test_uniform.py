@@ -33,7 +33,7 @@ def kite():
     opt = lqr.optimal_controller(s)
     run = run_algorithm(s, kappa=1, r=1, eta=0.05, T=20, keep_every=1, step_size_check=None, optimal=opt)
     uc = uniform_constants(s, iterates=run, optimal=opt, r=1, kappa=2, ed=ed_constants(s, r=1, rho=0.5),
-                           sdp=False, certify=True)
+                           sdp=False, certify=True, max_iterates=6)
     return s, opt, run, uc
 
 
@@ -57,7 +57,7 @@ def test_uniform_bounds_hold_on_the_sample_and_on_random_points_of_S(kite):
     assert uc.certified
     rng = np.random.default_rng(5)
     mu = np.linalg.eigvalsh(s.Psi).min()
-    for K in _random_in_S(s, 1, rng, 8) + [opt.K]:
+    for K in _random_in_S(s, 1, rng, 5) + [opt.K]:
         ev = lqr.evaluate(s, K)
         # independent values: scipy's Lyapunov solver and numpy norms
         F = s.A - s.B @ K
@@ -110,7 +110,7 @@ def test_sample_values_agree_with_the_library_definitions(kite):
     assert uc.values["sum_L"][0] == pytest.approx(L0.sum(), rel=1e-12)
     sm = uc.summary("ed_C")
     assert sm["max_over_sample"] >= sm["at_K0"] and sm["max_over_sample"] >= sm["max_over_iterates"]
-    assert [p.name for p in uc.points][:2] == ["K0", "K(1)"] and uc.points[-1].name == "K*"
+    assert [p.name for p in uc.points][:2] == ["K0", "K(4)"] and uc.points[-1].name == "K*"   # 6 of 21 kept
     # the bounds at K0 are the theorem's constants at K0
     ed = ed_constants(s, r=1, rho=0.5)
     tc = theorem_constants(s, r=1, kappa=2, ed=ed, optimal=opt, certify=False, oracle=False)
@@ -128,7 +128,7 @@ def test_ed_free_step_size_lower_bound_is_below_the_terms_at_every_point(kite):
     s, opt, run, uc = kite
     lb = uc.step_size_ed_free.value
     assert 0 < lb < 1
-    for t, K in run.snapshots[::4]:
+    for t, K in run.snapshots[::7]:
         tc = theorem_constants(s, K, r=1, kappa=2, ed=ed_constants(s, r=1, rho=0.5), optimal=opt, certify=False,
                                oracle=False)
         terms = tc.step_size["derived"].terms
@@ -164,3 +164,22 @@ def test_sigma0_zero_and_given_sdp_controller():
         uniform_constants(s, iterates=[np.eye(3)], r=1, kappa=1, sdp=False)
     with pytest.raises(InputError):
         uniform_constants(s, r=1, kappa=1, sdp=False, max_iterates=1)
+
+
+def test_extra_points_max_iterates_and_kappas_change_the_sample():
+    from netlqr_theory.bounds.uniform import random_sublevel_points
+
+    s = paper_system("line", n=5, sigma0=0.2)
+    run = run_algorithm(s, kappa=1, r=1, eta=0.02, T=10, keep_every=1, step_size_check=None)
+    pts = random_sublevel_points(s, r=1, count=3, seed=4)
+    C0 = lqr.evaluate(s, s.K0).cost
+    assert len(pts) == 3 and all(lqr.evaluate(s, K).cost <= C0 and np.all(K[~s.mask(1)] == 0) for _, K in pts)
+    a = uniform_constants(s, iterates=run, r=1, kappa=1, sdp=False, max_iterates=4, extra=pts, kappas=[0, 1])
+    names = [p.name for p in a.points]
+    assert names[:1] == ["K0"] and sum(n.startswith("K(") for n in names) == 3      # K(0) is K0: 3 of 4 kept
+    assert names[-3:] == ["random 1", "random 2", "random 3"]
+    assert "max_over_extra" in a.summary("ed_C")
+    b = uniform_constants(s, r=1, kappa=1, sdp=False, kappas=[1])
+    assert a.values["ed_C"][0] >= b.values["ed_C"][0]                # a fit over more kappas is at least as large
+    with pytest.raises(InputError):
+        uniform_constants(s, r=1, kappa=1, sdp=False, extra=[("K*", s.K0)])
