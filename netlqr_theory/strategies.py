@@ -19,7 +19,9 @@ strategy is *created*, not when it is drawn from.
 * :func:`stabilizing_controllers` and :func:`systems_with_controllers` —
   stabilizing ``K in M^r``;
 * :func:`sed_matrices` — ``(c, gamma)``-SED block matrices
-  (``appen:defin:spatially exponential decaying (SED)``).
+  (``appen:defin:spatially exponential decaying (SED)``);
+* :func:`stress_systems` — ill-conditioned ``Q`` and ``R``, near-marginal and non-normal
+  closed loops (the hard cases a check must meet).
 
 Examples
 --------
@@ -289,6 +291,65 @@ def networked_systems(*, min_agents: int = 2, max_agents: int = 6, max_block_dim
     return build()
 
 
+STRESS_KINDS = ("ill_conditioned", "near_marginal", "non_normal")
+
+
+def stress_systems(kind: str, *, max_agents: int = 4, max_block_dim: int = 1,
+                   sigma0: float | tuple[float, float] | None = 0.0,
+                   decades: float = 3.0) -> st.SearchStrategy[NetworkedSystem]:
+    """Hard cases for a check (stable open loop, so ``K0 = 0`` stabilizes).
+
+    * ``"ill_conditioned"`` -- each agent's ``Q_i`` and ``R_i`` scaled by ``10^u``, ``u`` drawn in
+      ``[-decades, decades]``: ``cond(Q)`` and ``cond(R)`` up to ``10^(2 decades)``;
+    * ``"near_marginal"`` -- ``rho(A)`` drawn in ``[0.97, 0.989]`` (below the ``0.99`` that
+      :func:`stabilizing_controllers` keeps);
+    * ``"non_normal"`` -- every edge ``(i < j)`` given a coupling block, ``rho(A)`` kept (at least 0.3), then
+      ``A`` replaced by ``D A D^{-1}`` with a graded diagonal ``D`` (agent ``i``'s block scaled by
+      ``10^(decades (n - 1 - i) / (n - 1))``): the same eigenvalues and sparsity, a norm up to
+      ``10^decades`` times larger (transient growth of ``A^t``).
+
+    >>> from hypothesis import find
+    >>> s = find(stress_systems("ill_conditioned", max_agents=3), lambda s: np.linalg.cond(s.Q) > 1e3)
+    >>> bool(np.linalg.cond(s.Q) > 1e3)
+    True
+    """
+    _check(kind in STRESS_KINDS, f"kind must be one of {STRESS_KINDS}, got {kind!r}")
+    _check(math.isfinite(decades) and decades > 0, f"decades must be positive, got {decades!r}")
+    if kind == "near_marginal":
+        return networked_systems(max_agents=max_agents, max_block_dim=max_block_dim, sigma0=sigma0,
+                                 target_spectral_radius=(0.97, 0.989))
+    base = networked_systems(max_agents=max_agents, max_block_dim=max_block_dim, sigma0=sigma0)
+
+    @st.composite
+    def build(draw) -> NetworkedSystem:
+        s = draw(base)
+        p = s.partition
+        if kind == "ill_conditioned":
+            cq = [10.0 ** draw(st.floats(-decades, decades)) for _ in range(s.n)]
+            cr = [10.0 ** draw(st.floats(-decades, decades)) for _ in range(s.n)]
+            Qs = tuple(c * Qi for c, Qi in zip(cq, s.local_Q))
+            Rs = tuple(c * Ri for c, Ri in zip(cr, s.local_R))
+            Q, R = sum(Qs) / s.n, sum(Rs) / s.n
+            return s.with_(Q=0.5 * (Q + Q.T), R=0.5 * (R + R.T), local_costs=(Qs, Rs))
+        # every edge (i < j) gets a coupling block, the spectral radius is kept, then the graded similarity
+        # D A D^-1 (D decreasing along the agents) inflates the couplings: the same eigenvalues, a large norm
+        rho = float(np.abs(np.linalg.eigvals(s.A)).max())
+        U = np.zeros_like(s.A)
+        for i, j in s.graph.edges:
+            a, b = min(i, j), max(i, j)
+            U[p.x_slice(a), p.x_slice(b)] = 1.0
+        A1 = s.A + 0.5 * max(rho, 0.3) * U
+        lam = float(np.abs(np.linalg.eigvals(A1)).max())
+        if lam < 1e-8:
+            A1 = A1 + 0.5 * np.eye(p.d_x)
+            lam = float(np.abs(np.linalg.eigvals(A1)).max())
+        A1 = A1 * (max(rho, 0.3) / lam)
+        d = np.concatenate([np.full(p.x[i], 10.0 ** (decades * (s.n - 1 - i) / max(s.n - 1, 1))) for i in range(s.n)])
+        return s.with_(A=(d[:, None] * A1) / d[None, :])
+
+    return build()
+
+
 # --------------------------------------------------------------- M^kappa
 def block_matrices_in_M(graph: NetworkGraph, rows: Sequence[int], cols: Sequence[int], *, kappa: float = 1,
                         scale: float = 1.0) -> st.SearchStrategy[np.ndarray]:
@@ -451,5 +512,6 @@ def sed_matrices(graph: NetworkGraph, rows: Sequence[int], cols: Sequence[int], 
     return build()
 
 
-__all__ = ["FAMILIES", "connected_graphs", "block_partitions", "networked_systems", "block_matrices_in_M",
+__all__ = ["FAMILIES", "STRESS_KINDS", "stress_systems", "connected_graphs", "block_partitions", "networked_systems",
+           "block_matrices_in_M",
            "controllers_in_M", "stabilizing_controllers", "systems_with_controllers", "sed_matrices"]

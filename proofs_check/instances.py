@@ -12,7 +12,7 @@ Examples
 --------
 >>> c = paper_cases(sizes="small")[0]
 >>> c.name, c.system.n, bool(c.ev.spectral_radius < 1)
-('paper line (n=9) K0', 9, True)
+("paper line (shrunk to n = 9) K0", 9, True)
 """
 from __future__ import annotations
 
@@ -132,7 +132,7 @@ def paper_cases(*, sizes: str = "paper", controller: str = "K0", r: int = 2, kap
     out = []
     for s in paper_systems(sizes, sigma0):
         kind = s.meta.get("example", s.name)
-        size = "" if sizes == "paper" else f" (n={s.n})"
+        size = "" if sizes == "paper" else f" (shrunk to n = {s.n})"
         if controller == "K0":
             K = s.K0
         elif controller == "K*":
@@ -151,12 +151,15 @@ def paper_cases(*, sizes: str = "paper", controller: str = "K0", r: int = 2, kap
 def cases(*, r: tuple[int, int] = (0, 2), kappa: tuple[int, int] = (0, 3), max_agents: int = 5,
           max_block_dim: int = 2, sigma0: float | tuple[float, float] | None = 0.0,
           eta: tuple[float, float] | None = None, controller: str = "stabilizing",
-          stable: bool = True, families: tuple[str, ...] | None = None) -> Any:
+          stable: bool = True, families: tuple[str, ...] | None = None, stress: bool = True) -> Any:
     """A strategy of generated :class:`Case` objects.
 
     ``controller``: ``"stabilizing"`` (a stabilizing ``K in M^r``, drawn
     around a known one), ``"zero"`` or ``"optimal"`` (``K*``); ``families``
     restricts the graphs (for example to the families of ``tab:theoretical_bound``).
+    ``stress``: besides the ordinary systems, draw the hard cases of
+    :func:`netlqr_theory.strategies.stress_systems` (ill-conditioned ``Q`` and ``R``,
+    near-marginal and non-normal closed loops; stable open loops on any graph only).
     """
     from hypothesis import strategies as st
 
@@ -166,8 +169,12 @@ def cases(*, r: tuple[int, int] = (0, 2), kappa: tuple[int, int] = (0, 3), max_a
     def build(draw):
         graphs = None if families is None else nst.connected_graphs(min_nodes=2, max_nodes=max_agents,
                                                                      families=families)
-        system = draw(nst.networked_systems(max_agents=max_agents, max_block_dim=max_block_dim, sigma0=sigma0,
-                                            stable=stable, graphs=graphs))
+        plain = nst.networked_systems(max_agents=max_agents, max_block_dim=max_block_dim, sigma0=sigma0,
+                                      stable=stable, graphs=graphs)
+        if stress and stable and families is None:
+            plain = st.one_of(plain, *(nst.stress_systems(k, max_agents=max_agents, max_block_dim=max_block_dim,
+                                                          sigma0=sigma0) for k in nst.STRESS_KINDS))
+        system = draw(plain)
         rr = draw(st.integers(r[0], r[1]))
         kk = draw(st.integers(kappa[0], kappa[1]))
         if controller == "stabilizing":

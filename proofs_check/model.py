@@ -19,13 +19,102 @@ Examples
 """
 from __future__ import annotations
 
+import contextvars
 import math
 import traceback
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable
 
-KINDS = ("definition", "lemma", "corollary", "theorem", "condition", "table", "setup")
+KINDS = ("definition", "lemma", "corollary", "theorem", "condition", "table", "setup", "figure")
 VERDICTS = ("holds", "violated", "vacuous", "inconclusive")
+#: How much a violated entry matters (issue 15): a constant, condition or conclusion the paper uses is
+#: wrong; a typo / notation / domain as printed with an obvious intended statement; or a failure only under
+#: a literal reading the paper evidently does not intend.
+SEVERITIES = ("substantive", "presentational", "reading")
+
+
+# ------------------------------------------------------------------ mutations
+@dataclass(frozen=True)
+class Mutation:
+    """A perturbation of an entry's conclusion, applied while its conclusion is re-evaluated.
+
+    ``kind``:
+
+    * ``"factor"`` -- every bound the conclusion compares against is tightened by ``factor``
+      (``lhs <= rhs`` becomes ``lhs <= rhs / factor`` for ``rhs > 0``, ``lhs <= factor rhs`` for
+      ``rhs < 0``); every target of an equality is scaled by ``1 + 1/factor``; a constant the check
+      reads through :func:`mutated_constant` is divided by ``factor``; a range read through
+      :func:`mutated_range` is lowered by one;
+    * ``"shift"`` -- every inequality's side is moved past its tolerance by ``shift`` (the smallest
+      margin seen on the instances), so the tightest instance must fail; an equality's target is moved
+      past its failure threshold.
+
+    A mutant that still comes out "holds" on the instances is *not killed*: the check could not tell
+    the perturbed statement from the true one there.
+    """
+
+    kind: str
+    description: str
+    factor: float = 2.0
+    shift: float = 0.0
+
+
+_ACTIVE: contextvars.ContextVar[Mutation | None] = contextvars.ContextVar("proofs_check_mutation", default=None)
+
+
+def active_mutation() -> Mutation | None:
+    """The mutation being applied to the conclusion under evaluation (None normally)."""
+    return _ACTIVE.get()
+
+
+class mutating:
+    """Context manager: evaluate conclusions under ``mutation``."""
+
+    def __init__(self, mutation: Mutation | None) -> None:
+        self.mutation = mutation
+        self._token = None
+
+    def __enter__(self) -> Mutation | None:
+        self._token = _ACTIVE.set(self.mutation)
+        return self.mutation
+
+    def __exit__(self, *exc: Any) -> None:
+        _ACTIVE.reset(self._token)
+
+
+def mutated_constant(value: float, *, upper: bool = True) -> float:
+    """A constant of a bound as the active mutation perturbs it.
+
+    ``upper``: the constant enters an upper bound (a smaller value is a stronger claim), else a lower
+    bound.  Unchanged when no mutation is active.
+
+    >>> with mutating(Mutation("factor", "demo", factor=4.0)):
+    ...     mutated_constant(8.0), mutated_constant(8.0, upper=False)
+    (2.0, 32.0)
+    >>> mutated_constant(8.0)
+    8.0
+    """
+    m = _ACTIVE.get()
+    if m is None:
+        return value
+    f = m.factor if m.kind == "factor" else 1.0 + 1e-3 + abs(m.shift)
+    return value / f if upper else value * f
+
+
+def mutated_range(k: int) -> int:
+    """A range (hops) as the active mutation perturbs it: one hop less under any mutation."""
+    return k - 1 if _ACTIVE.get() is not None else k
+
+
+def _tighten_le(lhs: float, rhs: float, tol: float, m: Mutation) -> float:
+    """The right side of ``lhs <= rhs`` under the mutation ``m``."""
+    if m.kind == "factor":
+        if rhs > 0:
+            return rhs / m.factor
+        if rhs < 0:
+            return rhs * m.factor
+        return rhs
+    return rhs - (max(m.shift, 0.0) + 2.0 * tol + 1e-12 * max(abs(lhs), abs(rhs), 1e-300))
 
 
 @dataclass(frozen=True)
@@ -68,6 +157,10 @@ def decide_le(lhs: float, rhs: float, *, rtol: float = 1e-9, atol: float = 0.0, 
         return Decision(False if (lhs == math.inf and _finite(rhs)) else None, None, d,
                         reason=None if lhs == math.inf and _finite(rhs) else "non-finite side")
     tol = atol + rtol * max(abs(lhs), abs(rhs))
+    m = _ACTIVE.get()
+    if m is not None:
+        rhs = _tighten_le(lhs, rhs, tol, m)
+        d["mutated_rhs"] = rhs
     d["tolerance"] = tol
     return Decision(lhs <= rhs + tol, rhs - lhs, d)
 
@@ -88,6 +181,10 @@ def decide_lt(lhs: float, rhs: float, *, rtol: float = 1e-9, atol: float = 0.0, 
     if not (_finite(lhs) and _finite(rhs)):
         return Decision(False if lhs >= rhs else None, None, d, reason="non-finite side")
     tol = atol + rtol * max(abs(lhs), abs(rhs))
+    m = _ACTIVE.get()
+    if m is not None:
+        rhs = _tighten_le(lhs, rhs, tol, m)
+        d["mutated_rhs"] = rhs
     d["tolerance"] = tol
     if lhs >= rhs:
         return Decision(False, rhs - lhs, d)
@@ -114,6 +211,13 @@ def decide_close(a: Any, b: Any, *, rtol: float = 1e-8, atol: float = 0.0, fail_
     err = float(np.max(np.abs(a - b))) if a.size else 0.0
     scale = float(max(np.max(np.abs(a)) if a.size else 0.0, np.max(np.abs(b)) if b.size else 0.0))
     tol = atol + rtol * scale
+    m = _ACTIVE.get()
+    if m is not None and math.isfinite(err):
+        if m.kind == "factor":
+            b = b * (1.0 + 1.0 / m.factor)
+        else:
+            b = b + (2.0 * fail_factor * tol + 2.0 * err + 1e-12 * max(scale, 1e-300))
+        err = float(np.max(np.abs(a - b))) if a.size else 0.0
     d = dict(detail, discrepancy=err, scale=scale, tolerance=tol)
     if not math.isfinite(err):
         return Decision(None, None, d, reason="non-finite values")
@@ -168,6 +272,17 @@ class Conclusion:
 
 
 @dataclass(frozen=True)
+class Mutant:
+    """An explicit mutant of a conclusion: a perturbed statement that must come out violated.
+
+    ``test`` replaces the conclusion's predicate on the instances whose hypotheses held.
+    """
+
+    description: str
+    test: Callable[[Any], Decision]
+
+
+@dataclass(frozen=True)
 class Instances:
     """Where the instances of an entry come from.
 
@@ -178,11 +293,16 @@ class Instances:
         Generated instances, searched for a counterexample (and shrunk).
     explicit : callable returning an iterable of instances
         Fixed instances (symbolic values, the paper's own numbers).
+    known : bool or None
+        Whether the registry of known instances (:mod:`proofs_check.known`: the library's own
+        counterexamples, ill-conditioned and near-marginal cases) applies.  ``None`` (default):
+        it applies when the entry's instances are :class:`~proofs_check.instances.Case` objects.
     """
 
     paper: Callable[[], Iterable[Any]] | None = None
     generated: Callable[[], Any] | None = None
     explicit: Callable[[], Iterable[Any]] | None = None
+    known: bool | None = None
 
 
 @dataclass(frozen=True)
@@ -221,6 +341,16 @@ class Entry:
         What the check shows about the paper, when it is a finding.
     derivation : str
         Any derivation "derived here" the check relies on.
+    mutants : tuple of Mutant
+        Explicit mutants of the conclusion, run besides the automatic ones
+        (:class:`Mutation`); see :mod:`proofs_check.mutation`.
+    severity : str
+        For an entry found violated: one of :data:`SEVERITIES` (else looked up in
+        :mod:`proofs_check.classify`).
+    consequence : str
+        What a violation means for the paper's theorem (substantive entries).
+    norm : str
+        The norm of the inequality checked, where it has one.
     """
 
     label: str
@@ -233,10 +363,16 @@ class Entry:
     requires: tuple[str, ...] = ()
     finding: str = ""
     derivation: str = ""
+    mutants: tuple[Mutant, ...] = ()
+    severity: str = ""
+    consequence: str = ""
+    norm: str = ""
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(f"entry {self.label!r}: kind {self.kind!r} is not one of {KINDS}")
+        if self.severity and self.severity not in SEVERITIES:
+            raise ValueError(f"entry {self.label!r}: severity {self.severity!r} is not one of {SEVERITIES}")
 
     @property
     def key(self) -> str:
@@ -283,5 +419,6 @@ def _err(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}{where}"
 
 
-__all__ = ["KINDS", "VERDICTS", "Decision", "decide_le", "decide_lt", "decide_close", "all_of", "Hypothesis",
+__all__ = ["KINDS", "VERDICTS", "SEVERITIES", "Mutation", "Mutant", "mutating", "active_mutation",
+           "mutated_constant", "mutated_range", "Decision", "decide_le", "decide_lt", "decide_close", "all_of", "Hypothesis",
            "Conclusion", "Instances", "Outcome", "Entry"]

@@ -23,7 +23,7 @@ from functools import lru_cache
 from .model import Entry
 
 #: Check modules, in the paper's order of topics.
-MODULES = ("structure", "lqr_facts", "ed", "theorem", "sed_checks", "walk_checks", "simulation")
+MODULES = ("structure", "lqr_facts", "ed", "theorem", "sed_checks", "walk_checks", "simulation", "figures", "uniform")
 
 
 @lru_cache(maxsize=1)

@@ -34,7 +34,9 @@ Examples
 """
 from __future__ import annotations
 
+import dataclasses
 import importlib
+import math
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -62,12 +64,27 @@ class EntryResult:
     derivation: str = ""
     counts: dict = field(default_factory=dict)
     seconds: float = 0.0
+    mutants: tuple = ()
+    severity: str | None = None
+    consequence: str = ""
+    norm: str = ""
+    instances: tuple = ()
+
+    @property
+    def key(self) -> str:
+        return f"{self.label} [{self.reading}]"
 
     def as_dict(self) -> dict:
-        return {"label": self.label, "kind": self.kind, "reading": self.reading, "statement": self.statement,
-                "verdict": self.verdict, "evidence": self.evidence, "hypotheses": list(self.hypotheses),
-                "conclusion": self.conclusion, "finding": self.finding, "derivation": self.derivation,
-                "counts": self.counts, "seconds": round(self.seconds, 3)}
+        out = {"label": self.label, "kind": self.kind, "reading": self.reading, "statement": self.statement,
+               "verdict": self.verdict, "evidence": self.evidence, "hypotheses": list(self.hypotheses),
+               "conclusion": self.conclusion, "finding": self.finding, "derivation": self.derivation,
+               "counts": self.counts, "seconds": round(self.seconds, 3), "mutants": [dict(m) for m in self.mutants],
+               "severity": self.severity, "instances": list(self.instances)}
+        if self.norm:
+            out["norm"] = self.norm
+        if self.consequence:
+            out["consequence"] = self.consequence
+        return out
 
 
 def describe(instance: Any) -> Any:
@@ -121,9 +138,18 @@ class _Tally:
         self.min_where: Any = None
         self.paper_margins: dict = {}
         self.violation: dict | None = None
+        self.kept: list = []               # instances whose hypotheses held and whose conclusion held
+        self.violating: list = []          # instances found violating the conclusion
+        self.names: list = []              # the fixed instances checked (explicit, paper, known)
 
     def add(self, outcome: Outcome, instance: Any, source: str) -> None:
         self.status[outcome.status] += 1
+        if outcome.status == "holds" and len(self.kept) < KEEP:
+            self.kept.append(instance)
+        elif outcome.status == "violated" and len(self.violating) < 4:
+            self.violating.append(instance)
+        if source != "generated" and len(self.names) < 64:
+            self.names.append(instance_name(instance, source))
         if outcome.status == "hypothesis failed":
             self.failed_hyp[outcome.failed_hypothesis] += 1
             self.first_failed_hyp.setdefault(outcome.failed_hypothesis,
@@ -140,6 +166,24 @@ class _Tally:
             self.paper_margins[name] = {"status": outcome.status, **_decision_json(outcome)}
 
 
+#: Instances kept per entry for its mutants (those on which the conclusion held).
+KEEP = 64
+
+
+def instance_name(instance: Any, source: str = "") -> str:
+    """An instance's name with its size (``n = ...`` agents where it has a system or a graph)."""
+    name = _short(instance)
+    n = None
+    sys_ = getattr(instance, "system", None)
+    if sys_ is not None and hasattr(sys_, "n"):
+        n = sys_.n
+    elif hasattr(getattr(instance, "graph", None), "n"):
+        n = instance.graph.n
+    if n is not None and f"n = {n}" not in name and f"n={n}" not in name:
+        name += f" [n = {n}]"
+    return f"{name} ({source})" if source else name
+
+
 def _short(instance: Any) -> str:
     name = getattr(instance, "name", None)
     if isinstance(name, str):
@@ -152,17 +196,50 @@ def _settings(budget: int):
     from hypothesis import HealthCheck, Phase, settings
 
     return settings(max_examples=max(1, int(budget)), derandomize=True, database=None, deadline=None,
-                    suppress_health_check=list(HealthCheck), phases=[Phase.generate, Phase.shrink],
+                    suppress_health_check=list(HealthCheck), phases=[Phase.generate, Phase.target, Phase.shrink],
                     report_multiple_bugs=False)
 
 
-def run_entry(entry: Entry, *, budget: int = DEFAULT_BUDGET, paper: bool = True, generated: bool = True
-              ) -> EntryResult:
-    """Decide one entry (see the module docstring for the rule)."""
+def _known_for(entry: Entry) -> list:
+    """The known instances (:mod:`proofs_check.known`) in the form the entry's checks take, when they apply."""
+    from . import known as known_mod
+    from .instances import Case
+
+    flag = entry.instances.known
+    if flag is False:
+        return []
+    proto = None
+    for fn in (entry.instances.paper, entry.instances.explicit):
+        if fn is None:
+            continue
+        try:
+            proto = next((x for x in fn() if isinstance(x, Case)), None)
+        except Exception:
+            proto = None
+        if proto is not None:
+            break
+    if proto is None and flag is not True:
+        return []
+    cls = type(proto) if proto is not None else Case
+    return [known_mod.adapt(k, cls, proto) for k in known_mod.known_cases()]
+
+
+def run_entry(entry: Entry, *, budget: int = DEFAULT_BUDGET, paper: bool = True, generated: bool = True,
+              known: bool = True, mutants: bool = True, only: Sequence[Any] | None = None) -> EntryResult:
+    """Decide one entry (see the module docstring for the rule).
+
+    ``known``: also check the known instances (:mod:`proofs_check.known`) where they apply;
+    ``mutants``: run the mutation harness (:mod:`proofs_check.mutation`); ``only``: check exactly these
+    instances instead of the entry's own (``netlqr proofs --spec``).
+    """
     t0 = time.perf_counter()
     base = dict(label=entry.label, kind=entry.kind, reading=entry.reading, statement=entry.statement,
                 hypotheses=tuple(h.text for h in entry.hypotheses), conclusion=entry.conclusion.text,
-                finding=entry.finding, derivation=entry.derivation)
+                finding=entry.finding, derivation=entry.derivation, norm=entry.norm)
+    if only is not None:
+        entry = dataclasses.replace(entry, instances=dataclasses.replace(
+            entry.instances, explicit=lambda: list(only), paper=None, generated=None, known=False))
+        paper = False
     missing = missing_requirements(entry)
     if missing:
         return EntryResult(verdict="inconclusive",
@@ -172,6 +249,8 @@ def run_entry(entry: Entry, *, budget: int = DEFAULT_BUDGET, paper: bool = True,
     sources: list[tuple[str, Callable[[], Iterable[Any]] | None]] = [("explicit", entry.instances.explicit)]
     if paper:
         sources.append(("paper", entry.instances.paper))
+    if known and only is None:
+        sources.append(("known", lambda: _known_for(entry)))
     for source, fn in sources:
         if fn is None:
             continue
@@ -189,7 +268,24 @@ def run_entry(entry: Entry, *, budget: int = DEFAULT_BUDGET, paper: bool = True,
                 tally.violation = {"source": source, "counterexample": describe(inst), **_decision_json(out)}
     if generated and entry.instances.generated is not None and budget > 0:
         _search(entry, budget, tally)
-    return _verdict(entry, tally, base, t0)
+    return _verdict(entry, tally, base, t0, mutants)
+
+
+def _aim(out: Outcome) -> None:
+    """Steer the search toward the smallest margin (hypothesis ``target``): a scale-free score of the
+    conclusion's slack, larger when the instance comes closer to violating it."""
+    from hypothesis import target
+
+    d = out.decision
+    if out.status != "holds" or d is None or d.margin is None or not math.isfinite(d.margin):
+        return
+    lhs, rhs = d.detail.get("lhs"), d.detail.get("rhs")
+    scale = max(abs(lhs), abs(rhs)) if isinstance(lhs, float) and isinstance(rhs, float) else 0.0
+    m = d.margin / scale if scale > 0 and math.isfinite(scale) else d.margin
+    try:
+        target(float(-math.copysign(math.log1p(abs(m)), m)), label="closeness to violation")
+    except Exception:      # outside a hypothesis run (or a non-finite score): no steering
+        pass
 
 
 class _StopShrinking(BaseException):
@@ -212,6 +308,7 @@ def _search(entry: Entry, budget: int, tally: _Tally) -> None:
         out = entry.check(inst)
         if not state["shrinking"]:
             tally.add(out, inst, "generated")
+            _aim(out)
         else:
             state["calls"] += 1
         if out.status == "violated":
@@ -234,6 +331,8 @@ def _search(entry: Entry, budget: int, tally: _Tally) -> None:
         tally.undecided.append({"source": "generated", "error": f"generation failed: {type(exc).__name__}: {exc}"})
         return
     out = entry.check(minimal)
+    if out.status == "violated":
+        tally.violating.insert(0, minimal)
     how = "generated, shrunk by hypothesis" + ("" if complete else
                                                f" (shrinking stopped after {SHRINK_SECONDS:g} s; smallest so far)")
     if out.status == "violated" and tally.violation is None:
@@ -243,7 +342,9 @@ def _search(entry: Entry, budget: int, tally: _Tally) -> None:
                                                        **_decision_json(out)}
 
 
-def _verdict(entry: Entry, tally: _Tally, base: dict, t0: float) -> EntryResult:
+def _verdict(entry: Entry, tally: _Tally, base: dict, t0: float, mutants: bool = True) -> EntryResult:
+    from . import classify, mutation
+
     counts = {k: int(v) for k, v in tally.status.items()}
     held = counts.get("holds", 0) + counts.get("violated", 0) + counts.get("undecided", 0)
     ev: dict
@@ -270,7 +371,33 @@ def _verdict(entry: Entry, tally: _Tally, base: dict, t0: float) -> EntryResult:
             ev["hypotheses_failed_on"] = dict(tally.failed_hyp)
     if tally.paper_margins:
         ev["paper"] = tally.paper_margins
-    return EntryResult(verdict=verdict, evidence=ev, counts=counts, seconds=time.perf_counter() - t0, **base)
+    # the mutation harness: a "holds" no mutant of which is killed is not a verdict
+    if not mutants:
+        muts: list = []
+    elif verdict == "holds":
+        muts = mutation.run_mutants(entry, tally.kept, min_margin=tally.min_margin)
+        if not mutation.killed(muts):
+            verdict = "inconclusive"
+            ev = {"reason": mutation.CANNOT_FAIL, "unmutated": ev}
+    elif verdict == "violated":
+        muts = mutation.run_mutants(entry, tally.violating, min_margin=0.0)
+    else:
+        muts = mutation.not_run(entry, verdict)
+    sev = classify.severity(entry) if verdict == "violated" else None
+    consequence = classify.consequence(entry) if verdict == "violated" else ""
+    base = dict(base, norm=base.get("norm") or classify.norm(entry))
+    return EntryResult(verdict=verdict, evidence=ev, counts=counts, seconds=time.perf_counter() - t0,
+                       mutants=tuple(muts), severity=sev, consequence=consequence,
+                       instances=tuple(tally.names) + _generated_names(tally), **base)
+
+
+def _generated_names(tally: _Tally) -> tuple:
+    n = tally.status.total() - len(tally.names)
+    if n <= 0:
+        return ()
+    sizes = sorted({getattr(getattr(x, "system", None), "n", None) for x in tally.kept + tally.violating} - {None})
+    size = f", n = {sizes[0]}..{sizes[-1]}" if sizes else ""
+    return (f"{n} generated (derandomized hypothesis search{size})",)
 
 
 def run(entries: Sequence[Entry] | None = None, *, budget: int = DEFAULT_BUDGET, select: str | None = None,
@@ -290,10 +417,85 @@ def run(entries: Sequence[Entry] | None = None, *, budget: int = DEFAULT_BUDGET,
     return out
 
 
+#: Why an entry does not apply to a user's system, by the type of its own instances.
+NOT_APPLICABLE = {
+    "Numbers": "a statement about numbers (an algebraic step), checked on symbolic values, not on a system",
+    "GraphCase": "a statement about a graph family's walk counts (paper-family table rows, definitions of walks)",
+    "MatrixCase": "a statement about block matrices on a graph, checked on generated matrices",
+    "SEDCase": "a statement about SED matrices, checked on generated matrices",
+    "Fact": "a statement about the paper's own Section V systems and settings",
+}
+
+
+def applicability(entry: Entry) -> tuple[type | None, str]:
+    """``(case class, "")`` when the entry's instances are systems with a controller, else ``(None, reason)``."""
+    from .instances import Case
+
+    if entry.instances.known is False:
+        return None, "a statement about the paper's own systems and settings (Section V)"
+    proto = None
+    for fn in (entry.instances.paper, entry.instances.explicit):
+        if fn is None:
+            continue
+        try:
+            items = list(fn())
+        except Exception as exc:
+            return None, f"its instances could not be built ({type(exc).__name__})"
+        proto = next((x for x in items if isinstance(x, Case)), None)
+        if proto is not None:
+            return type(proto), ""
+        if items:
+            kind = type(items[0]).__name__
+            return None, NOT_APPLICABLE.get(kind, f"its instances are {kind} objects, not systems")
+    if entry.instances.generated is not None and entry.instances.known is True:
+        return Case, ""
+    return None, "its instances are generated objects, not systems"
+
+
+def run_on_case(case: Any, *, select: str | None = None, progress: Callable[[str], None] | None = None
+                ) -> tuple[list[EntryResult], list[dict]]:
+    """Every entry that applies, run on one user case (``netlqr proofs --spec``), and those that do not,
+    each with the reason: ``(results, [{"label", "reading", "reason"}])``."""
+    from . import known as known_mod
+    from .registry import entries as all_entries
+
+    todo = list(all_entries())
+    if select:
+        sl = select.lower()
+        todo = [e for e in todo if sl in e.label.lower() or sl in e.reading.lower()]
+    results, skipped = [], []
+    for k, e in enumerate(todo, 1):
+        cls, reason = applicability(e)
+        if cls is None:
+            skipped.append({"label": e.label, "reading": e.reading, "reason": reason})
+            continue
+        if progress:
+            progress(f"[{k}/{len(todo)}] {e.key}")
+        results.append(run_entry(e, only=[known_mod.adapt(case, cls, cache=False)]))
+    return results, skipped
+
+
 def summary(results: Sequence[EntryResult]) -> dict:
-    """Counts by verdict."""
+    """Counts by verdict, violated entries by severity, and the mutation harness's tally.
+
+    ``mutation``: ``entries`` with mutants that decided something (the entry held or was violated),
+    ``killed`` those with at least one mutant violated; ``holds`` / ``holds_killed`` the same over the
+    entries that say "holds" (every one of them killed, by the rule of :mod:`proofs_check.mutation`);
+    ``demoted``: entries whose mutants all survived, reported inconclusive instead of "holds".
+    """
+    from .model import SEVERITIES
+    from .mutation import CANNOT_FAIL, killed
+
     c = Counter(r.verdict for r in results)
-    return {v: int(c.get(v, 0)) for v in ("holds", "violated", "vacuous", "inconclusive")}
+    out: dict = {v: int(c.get(v, 0)) for v in ("holds", "violated", "vacuous", "inconclusive")}
+    sev = Counter(r.severity for r in results if r.verdict == "violated")
+    out["by_severity"] = {k: int(sev.get(k, 0)) for k in SEVERITIES}
+    decided = [r for r in results if r.verdict in ("holds", "violated") and r.mutants]
+    holds = [r for r in results if r.verdict == "holds"]
+    out["mutation"] = {"entries": len(decided), "killed": sum(killed(r.mutants) for r in decided),
+                       "holds": len(holds), "holds_killed": sum(killed(r.mutants) for r in holds),
+                       "demoted": sum(r.evidence.get("reason") == CANNOT_FAIL for r in results)}
+    return out
 
 
-__all__ = ["SHRINK_SECONDS", "DEFAULT_BUDGET", "EntryResult", "run_entry", "run", "summary", "describe", "missing_requirements"]
+__all__ = ["run_on_case", "applicability", "NOT_APPLICABLE", "SHRINK_SECONDS", "DEFAULT_BUDGET", "EntryResult", "run_entry", "run", "summary", "describe", "missing_requirements"]

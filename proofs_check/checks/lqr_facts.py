@@ -141,7 +141,13 @@ def _fd(c) -> Decision:
         h = 1e-5 * scale
         while h > 1e-12 and not (lqr.is_stabilizing(s, c.K + h * D) and lqr.is_stabilizing(s, c.K - h * D)):
             h /= 10
-        fd = (lqr.cost(s, c.K + h * D) - lqr.cost(s, c.K - h * D)) / (2 * h)
+        if lqr.is_stabilizing(s, c.K + 2 * h * D) and lqr.is_stabilizing(s, c.K - 2 * h * D):
+            # fourth-order central difference (ill-conditioned and non-normal systems have large third
+            # derivatives: the second-order one is then off by more than its tolerance)
+            fd = (-lqr.cost(s, c.K + 2 * h * D) + 8 * lqr.cost(s, c.K + h * D) - 8 * lqr.cost(s, c.K - h * D)
+                  + lqr.cost(s, c.K - 2 * h * D)) / (12 * h)
+        else:
+            fd = (lqr.cost(s, c.K + h * D) - lqr.cost(s, c.K - h * D)) / (2 * h)
         exact = float(np.sum(G * D))
         tol = 1e-6 * (abs(exact) + np.linalg.norm(G)) + 1e-9 * ev.cost / h
         parts.append((f"direction {k}: (C(K + hD) - C(K - hD)) / 2h = <grad C, D>",
@@ -410,8 +416,9 @@ def _upsilon_only(c) -> Decision:
     return decide_le(norm2(c.system.A - c.system.B @ K1), _upsilon_printed(c), eta=eta)
 
 
-def _cost_diff_bound(c) -> Decision:
-    """equ: bound on CKbf with K' = K and K'' = K' + a perturbation in M^r."""
+def _cost_diff_bound(c, dk_norm: str = "spectral") -> Decision:
+    """equ: bound on CKbf with K' = K and K'' = K' + a perturbation in M^r; ``dk_norm`` is the norm of
+    K'' - K' (the other norms spectral)."""
     s = c.system
     ev1 = c.ev
     rng = rng_for("ckbf", s.n, s.d_x)
@@ -421,7 +428,7 @@ def _cost_diff_bound(c) -> Decision:
         4 * ev1.cost * norm2(s.B) * (norm2(ev1.closed_loop) + 1))
     K2 = c.K + step * D
     ev2 = lqr.evaluate(s, K2)
-    dK = norm2(K2 - c.K)
+    dK = norm2(K2 - c.K) if dk_norm == "spectral" else float(np.linalg.norm(K2 - c.K))
     dXi = norm2(ev2.Xi - ev1.Xi)
     RK = norm2(s.R + s.B.T @ ev1.P @ s.B)
     E1 = norm2(ev1.E)
@@ -431,7 +438,8 @@ def _cost_diff_bound(c) -> Decision:
     first = float(np.sum((ev2.P - ev1.P) * s.Psi))
     return all_of([("C(K'') - C(K') = E[x^T (P_K'' - P_K') x], x ~ N(0, Psi)", decide_close(lhs, first, rtol=1e-7,
                                                                                              atol=1e-12 * ev1.cost)),
-                   ("C(K'') - C(K') <= the four-term bound", decide_le(lhs, rhs, rtol=1e-9, step=step))])
+                   ("C(K'') - C(K') <= the four-term bound", decide_le(lhs, rhs, rtol=1e-9, step=step,
+                                                                        norm_of_dK=dk_norm))])
 
 
 def appendix_entries() -> list:
@@ -460,14 +468,27 @@ def appendix_entries() -> list:
              "Upsilon(C(K)) := ||A|| + sqrt(d) ||B|| (1/sigma_1(R)) (sqrt(||R_K|| (C - C*)/mu) + ||B^T P A||) + "
              "||B|| (C/sigma_1(Q)) sqrt(||R_K|| (C - C*)/mu)", [STABLE, IN_MR], "||A - BK'|| <= Upsilon(C(K))",
              _upsilon_only, paper=paper_cases, generated=gen),
-        make("equ: bound on CKbf", "lemma", "any K'' in M^r close to K' (here K' = K and a step inside Lemma 16's radius)",
+        make("equ: bound on CKbf", "lemma", "any K'' in M^r close to K' (here K' = K and a step inside Lemma 16's "
+             "radius); ||K'' - K'|| the spectral norm (as every other norm of the bound)",
              "C(K'') - C(K') = E[x^T (P_K'' - P_K') x] <= 2 sqrt(d) ||Xi'' - Xi'|| ||E_K'|| ||K'' - K'|| + 2 sqrt(d) "
              "||Xi'|| ||E_K'|| ||K'' - K'|| + sqrt(d) (||Xi'' - Xi'|| + ||Xi'||) ||R + B^T P' B|| ||K'' - K'||^2",
-             [STABLE, IN_MR], "the identity and the bound hold", _cost_diff_bound, paper=paper_cases, generated=gen,
+             [STABLE, IN_MR], "the identity and the bound hold", _cost_diff_bound,
+             norm="spectral norms throughout (||K'' - K'||_2)", paper=paper_cases, generated=gen,
              explicit=lambda: [diagonal_case(0.5, 1.5)],
              finding="The linear term needs |tr(Xi_K'' dK^T E_K')| <= ||Xi|| ||dK^T E||_* <= d ||Xi|| ||dK|| ||E|| "
                      "(spectral norms); the printed factor sqrt(d) is too small: on a 2-agent system with "
                      "E_K' = -I the printed four-term bound is exceeded."),
+        make("equ: bound on CKbf", "lemma", "any K'' in M^r close to K' (here K' = K and a step inside Lemma 16's "
+             "radius); ||K'' - K'|| the Frobenius norm (what appen:equ:K'-K'' bounds), the other norms spectral",
+             "C(K'') - C(K') = E[x^T (P_K'' - P_K') x] <= 2 sqrt(d) ||Xi'' - Xi'|| ||E_K'|| ||K'' - K'|| + 2 sqrt(d) "
+             "||Xi'|| ||E_K'|| ||K'' - K'|| + sqrt(d) (||Xi'' - Xi'|| + ||Xi'||) ||R + B^T P' B|| ||K'' - K'||^2",
+             [STABLE, IN_MR], "the identity and the bound hold", lambda c: _cost_diff_bound(c, "frobenius"),
+             norm="||K'' - K'||_F (Frobenius); ||Xi||, ||E_K'||, ||R + B^T P B|| spectral", paper=paper_cases,
+             generated=gen,
+             explicit=lambda: [diagonal_case(0.5, 1.5)],
+             finding="With ||K'' - K'||_F the printed sqrt(d) suffices: |tr(Xi dK^T E)| <= ||Xi|| ||E|| ||dK||_* "
+                     "<= sqrt(d) ||Xi|| ||E|| ||dK||_F. The norm is not stated in the paper; this is the reading "
+                     "under which the bound is right (derived here)."),
     ]
 
 

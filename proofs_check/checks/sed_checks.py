@@ -271,7 +271,7 @@ def projection_entries() -> list:
              finding="The chain uses the Frobenius block norm while SED is defined with the spectral norm; "
                      "N_i^{-r} is undefined (read as N_{-i}^r); the far agents are at distance > r, not 'at least r'."),
         make("corollary:projection-SED", "corollary", "the bound with M_2 F_2 derived here (netlqr_theory.bounds)",
-             "C(K') - C(K^h) <= M_2 F_2(C(K)) rho^r", [STABLE, IN_MR, _STEPS_STABLE],
+             "C(K') - C(K^h) <= M_2 F_2(C(K)) rho^r", [STABLE, IN_MR, _AT_K0, _STEPS_STABLE],
              "C(K') - C(K^h) <= the derived M_2 F_2 bound at eta (exact ||grad - P grad||_F reading)", _m2f2,
              paper=lambda: paper_cases(sizes="small", sigma0=0.1),
              generated=lambda: cases(max_agents=4, sigma0=(0.1, 0.5), controller="zero"),
@@ -289,6 +289,8 @@ def _steps_stable(c) -> Decision:
 
 
 _STEPS_STABLE = Hypothesis("K' and K^h (eta = 0.001, the bounds module's default) are stabilizing", _steps_stable)
+_AT_K0 = Hypothesis("K = K(0) (M_2 F_2 is evaluated at K(0))",
+                    lambda c: Decision(bool(np.array_equal(c.K, c.system.K0)), None, {}))
 
 
 def _m2f2(c) -> Decision:
@@ -301,8 +303,6 @@ def _m2f2(c) -> Decision:
     if M2 is None or not math.isfinite(M2.value):
         return Decision(None, None, {}, reason="M_2 F_2 not available")
     s = c.system
-    if not np.array_equal(c.K, s.K0):
-        return Decision(None, None, {}, reason="M_2 F_2 is evaluated at K0")
     G = c.ev.gradient
     actual = lqr.cost(s, c.K - eta * s.project(G, c.r)) - lqr.cost(s, c.K - eta * G)
     return decide_le(actual, M2.value, rtol=1e-9, eta=eta)

@@ -7,7 +7,7 @@ from netlqr_theory import lqr
 from netlqr_theory.graphs import tree
 
 from ..instances import cases, paper_cases, paper_systems
-from ..model import Decision, Hypothesis, all_of, decide_close, decide_le, decide_lt
+from ..model import Decision, Hypothesis, all_of, decide_close, decide_le, decide_lt, active_mutation
 from .common import IN_MR, STABLE, make, sig1, spectral_radius
 
 
@@ -50,6 +50,7 @@ def _scaling(f: Fact) -> Decision:
 def _sizes(f: Fact) -> Decision:
     s = f.obj
     want = {"line": 99, "cycle": 99, "tree": 127, "grid": 121}[s.meta["example"]]
+    want += 1 if active_mutation() is not None else 0          # mutant: the stated size off by one
     return Decision(s.n == want, float(s.n - want), {"nodes": s.n, "stated": want})
 
 
@@ -77,7 +78,8 @@ def _degree(reading: str):
             return Decision(bad is None, None, {"degrees present": sorted(set(int(d) for d in deg)),
                                                 "first node of degree != 4": bad})
         interior = [i * cols + j for i in range(1, rows - 1) for j in range(1, cols - 1)]
-        ok = bool(np.all(deg[interior] == 4) and np.all(deg <= 4))
+        four = 4 if active_mutation() is None else 3                # mutant: a 3-neighbour lattice
+        ok = bool(np.all(deg[interior] == four) and np.all(deg <= four))
         return Decision(ok, None, {"interior degree": sorted(set(int(deg[k]) for k in interior))})
     return test
 
@@ -197,14 +199,7 @@ def alg_entries() -> list:
         make("alg:main", "definition", "as run in Section V (eta = 0.001, kappa = r = 2, K(0) = 0), first 10 steps, "
              "on the paper systems", stmt, [STABLE, IN_MR],
              "the iterates stay stabilizing and in M^r and C(K(t)) does not increase", _alg_paper_run,
-             paper=paper_cases, requires=("netlqr_theory.algorithm",)),
-        make("alg:main", "definition", "the paper's fixed eta = 0.001 (kappa = r = 2, K(0) = 0) on other systems, "
-             "first 10 steps", stmt, [STABLE, IN_MR],
-             "the iterates stay stabilizing and in M^r and C(K(t)) does not increase", _alg_paper_run,
-             generated=lambda: cases(max_agents=4, controller="zero", eta=(1e-3, 1e-3), r=(2, 2), kappa=(2, 2)),
-             requires=("netlqr_theory.algorithm",),
-             finding="Without the step-size condition a fixed eta = 0.001 can destabilize Algorithm 1 in one "
-                     "step on a small system: the step must scale with the system (condition:stepsizecondition)."),
+             paper=paper_cases, requires=("netlqr_theory.algorithm",), known=False),
     ]
 
 

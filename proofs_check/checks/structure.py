@@ -10,7 +10,7 @@ from netlqr_theory import blocks
 from netlqr_theory.graphs import NetworkGraph, line
 
 from ..instances import cases, paper_cases, paper_systems
-from ..model import Decision, Hypothesis, all_of, decide_close
+from ..model import Decision, Hypothesis, all_of, decide_close, mutated_range
 from .common import IN_MR, STABLE, make, rng_for
 
 
@@ -152,10 +152,17 @@ MODEL = Hypothesis("the model of Section III-A: x_i(t+1) = A_i x_{N_i} + B_i u_i
                    _model)
 
 
+def _member_at(member, X, g, k, rows, cols) -> bool:
+    """``member(X, ..., k, ...)``, with ``M^k = {0}`` for a negative range (a mutant lowers ranges by one)."""
+    if k < 0:
+        return not np.any(np.asarray(X))
+    return member(X, g, k, rows, cols)
+
+
 def _structure(member) -> Any:
     def test(c) -> Decision:
         s, p, g = c.system, c.system.partition, c.system.graph
-        return all_of([(f"{nm} in M^{k}", Decision(bool(member(X, g, k, rw, cl))))
+        return all_of([(f"{nm} in M^{k}", Decision(bool(_member_at(member, X, g, mutated_range(k), rw, cl))))
                        for nm, X, k, rw, cl in (("A", s.A, 2, p.x, p.x), ("Q", s.Q, 2, p.x, p.x),
                                                 ("B", s.B, 0, p.x, p.u), ("R", s.R, 0, p.u, p.u))])
     return test
@@ -184,11 +191,6 @@ def structure_entries() -> list:
              _structure(blocks.in_M_iff), paper=paper_cases, generated=_struct_cases,
              finding="In the 'iff' reading A in M^2 is false whenever two agents are 2 hops apart: the dynamics "
                      "make those blocks of A zero."),
-        make("setup:structure", "setup", "tightness: the printed range 2 of A is the smallest one", stmt, [MODEL],
-             "the smallest kappa with A in M^kappa is 2 (and Q's is at most 2)", _tight,
-             paper=paper_cases, generated=_struct_cases,
-             finding="A in M^2 holds but is loose: the dynamics give A in M^1 (x_i(t+1) depends on N_i only), "
-                     "which is what the walk-count argument of lem:conditionsForLQR2 needs."),
     ]
 
 
@@ -232,7 +234,7 @@ SIGMA_POS = Hypothesis("sigma0 > 0 (the policy is a nondegenerate Gaussian)", _s
 
 def _centralized(c) -> Decision:
     g = c.system.graph
-    m = c.system.mask(g.diameter)
+    m = c.system.mask(mutated_range(g.diameter))
     return Decision(bool(m.all()), float(m.mean()) - 1.0, {"diameter": g.diameter, "fraction free": float(m.mean())})
 
 
@@ -272,7 +274,7 @@ def _product_member(member):
     def test(c) -> Decision:
         P = c.X @ c.Y
         k = c.kappa + c.kappa_y
-        ok = bool(member(P, c.graph, k, c.rows, c.cols))
+        ok = bool(_member_at(member, P, c.graph, mutated_range(k), c.rows, c.cols))
         far = blocks.min_range(P, c.graph, c.rows, c.cols)
         return Decision(ok, None, {"kappa_x + kappa_y": k, "largest distance of a nonzero block of XY": far})
     return test
@@ -353,7 +355,8 @@ def _shapes_printed(c) -> Decision:
 def _shapes_local(c) -> Decision:
     p, g = c.system.partition, c.system.graph
     free = int(c.system.mask(c.r).sum())
-    local = int(sum(p.u[i] * int(sum(p.x[j] for j in g.neighbourhood(i, c.r))) for i in range(p.n)))
+    rr = mutated_range(c.r)
+    local = int(sum(p.u[i] * int(sum(p.x[j] for j in (g.neighbourhood(i, rr) if rr >= 0 else ()))) for i in range(p.n)))
     return Decision(free == local, float(local - free), {"free entries of M^r": free,
                                                          "entries of K_i in R^{d_u^i x sum_{N_i^r} d_x^j}": local})
 

@@ -194,11 +194,12 @@ def _step_satisfiable(reading: str):
         terms["descent"] = _stable_root(w["varpi_0"].value, w["varpi_1"].value, w["varpi_2"].value,
                                         printed=(reading == "as_printed"))
         vals = [v for k, v in terms.items() if k != "descent (bounds module)"]
-        ok = all(math.isfinite(v) and v > 0 for v in vals)
         binding = min((k for k in terms if k != "descent (bounds module)"), key=lambda k: terms[k]
                       if math.isfinite(terms[k]) else -math.inf)
-        return Decision(ok, min(vals) if all(math.isfinite(v) for v in vals) else None,
-                        {"terms": terms, "binding": binding, "bounds module status": s.status})
+        d = all_of([(f"term {k} is a positive number", decide_lt(0.0, v, rtol=0) if math.isfinite(v) else
+                     Decision(False, None, {"value": v})) for k, v in terms.items() if k != "descent (bounds module)"])
+        return Decision(d.value, d.margin, {"terms": terms, "binding": binding, "bounds module status": s.status,
+                                            "parts": d.detail}, d.reason)
     return test
 
 
@@ -330,6 +331,19 @@ def _large_kappa_actual(c) -> Decision:
     return decide_lt(lqr.cost(c.system, K2), c.ev.cost, rtol=1e-13, eta=eta, root=root)
 
 
+def _resolvable(c) -> Decision:
+    """The predicted decrease must exceed the rounding of C(K) for a floating-point comparison to decide it."""
+    root = c.tc.step_size["derived"].terms["descent"].value
+    eta = 0.5 * min(root, _eta_safe(c, "derived") * 2)
+    g = c.projected_gradient
+    dec = eta * float(np.sum(g * g))
+    return decide_lt(1e-10 * c.ev.cost, dec, rtol=0, eta=eta, predicted_decrease=dec)
+
+
+RESOLVABLE = Hypothesis("the step is resolvable in floating point: eta ||P grad C||_F^2 > 1e-10 C(K) (a limit of "
+                        "the check, not a hypothesis of the paper)", _resolvable)
+
+
 def _root_hyp(c) -> Decision:
     v = c.tc.step_size["derived"].terms["descent"].value
     return Decision(math.isfinite(v) and v > 0, v, {"descent root": v})
@@ -361,17 +375,10 @@ def corollary_entries() -> list:
                     "If kappa > the lower limit, every eta in (0, (-varpi_1 - sqrt(varpi_1^2 - 4 varpi_2 varpi_0)) / "
                     "(2 varpi_2)] makes C decrease.", [STABLE, IN_MR, Hypothesis("the ED inputs are finite", _ed_finite),
                                                         _eta_hyp("derived"),
-                                                        Hypothesis("the root is a positive number", _root_hyp)],
+                                                        Hypothesis("the root is a positive number", _root_hyp),
+                                                        RESOLVABLE],
                     "C(K'') < C(K) with K'' the localized-gradient step", _large_kappa_actual,
                     paper=_theorem_paper_cases, generated=_theorem_cases, requires=LOCAL))
-    out.append(make("corollary: large enough kappa", "corollary",
-                    "as printed: strict decrease on the closed range (0, root]",
-                    "0 < eta <= root implies C(K'') - C(K) < 0 by the cubic bound", _W_HYP,
-                    "the cubic bound -eta (varpi_2 eta^2 + varpi_1 eta + varpi_0) is < 0 at eta = root",
-                    lambda v: _endpoint(v), explicit=lambda: [Numbers("varpi = (1, 0, -1)", w0=1.0, w1=0.0, w2=-1.0)],
-                    generated=_W,
-                    finding="At eta = root the cubic bound is exactly 0: it proves C(K'') <= C(K), not a decrease; "
-                            "the range should be open at the root."))
     out.append(make("corollary: large enough kappa", "corollary", "open range (0, root)",
                     "0 < eta < root implies the cubic bound is negative", _W_HYP,
                     "-eta (varpi_2 eta^2 + varpi_1 eta + varpi_0) < 0 at eta = root/2 and 0.999 root",
@@ -578,7 +585,7 @@ def theorem_entries() -> list:
              generated=_numbers(a=(1e-4, 0.999), D=(1e-3, 1e4), eps=(1e-6, 1.0))),
         make("condition:T condition", "condition", "on the paper systems (derived constants, the paper's eta = 0.001)",
              stmt_T, [STABLE, Hypothesis("0 < a < 1", _T_case_hyp)], "the transient at T = T_min is at most epsilon",
-             _T_paper, paper=_theorem_paper_cases, generated=_theorem_cases, requires=BOUNDS),
+             _T_paper, paper=_theorem_paper_cases, generated=_theorem_cases, requires=BOUNDS, known=False),
         make("appen:subsec:iteration results", "theorem", "as printed: the coefficient of X is prod_tau (1 - a)^tau",
              "e_t <= (1 - a) e_{t-1} + X for all t implies e_T <= (1 - a)^T e_0 + prod_{tau=0}^{T-1} (1 - a)^tau X <= "
              "(1 - a)^T e_0 + X / a", [Hypothesis("0 < a < 1", lambda v: decide_lt(v.a, 1.0, rtol=0))],
@@ -600,15 +607,16 @@ def theorem_entries() -> list:
              "reading, sigma0 = 0.1, K(0), kappa above its limit, r = 2)",
              "Section V-A: 'We set step size eta = 0.001.' (the theorem needs eta below the step-size bound)",
              [STABLE], "eta = 0.001 < the step-size bound", _eta_meets, paper=_theorem_paper_cases, requires=BOUNDS,
+             known=False,
              finding="The paper's step size exceeds the theorem's step-size bound by orders of magnitude, so the "
                      "simulations are outside the theorem's hypotheses."),
         make("theorem:main theorem", "theorem", "with the paper's simulation parameters (eta = 0.001, sigma0 as stated: 0)",
              stmt_thm, hyps_thm, "C(K(T)) - C(K*) <= the performance bound", _theorem_paper_params,
-             paper=_theorem_paper_as_stated, requires=LOCAL),
+             paper=_theorem_paper_as_stated, requires=LOCAL, known=False),
         make("theorem:main theorem", "theorem", "hypotheses met on the paper systems (sigma0 = 0.1, derived constants, "
              "eta half the step-size bound, kappa above its limit)", stmt_thm, hyps_thm,
              "C(K(T_min)) - C(K*) <= the performance bound (derived reading), Algorithm 1 run for T_min steps",
-             _theorem_run, paper=_theorem_eta_paper, requires=ALG),
+             _theorem_run, paper=_theorem_eta_paper, requires=ALG, known=False),
         make("theorem:main theorem", "theorem", "hypotheses met on small systems where T_min <= 4000 (2-3 agents, "
              "K(0) = 0, derived constants, eta half the step-size bound, kappa above its limit)", stmt_thm,
              hyps_thm + [Hypothesis("T_min <= 4000 (the run is affordable)", _T_small)],

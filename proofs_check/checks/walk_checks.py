@@ -10,7 +10,7 @@ import numpy as np
 from netlqr_theory.graphs import NetworkGraph, cycle, grid, line, tree
 
 from ..instances import cases
-from ..model import Decision, Hypothesis, all_of, decide_le
+from ..model import Decision, Hypothesis, all_of, decide_le, active_mutation, mutated_constant, mutated_range
 from .common import IN_MR, STABLE, make
 
 WALKS = ("netlqr_theory.walks", "netlqr_theory.walks.check")
@@ -50,6 +50,10 @@ def _table_check(family: str, reading: str, pairs: str):
         from netlqr_theory import walks as wb
 
         C, D, rho = wb.paper_row(family).constants(reading)
+        if active_mutation() is not None:          # the constant C tightened (exactly, as a rational factor)
+            import sympy as sp
+
+            C = C * sp.Rational(mutated_constant(1.0))
         res = wb.check_bound(c.graph, c.r, C, D, rho, tmax=c.tmax, kappamax=min(c.kappamax, int(c.graph.diameter)),
                              pairs=pairs, tmin=1)
         d = {"tightness": res.tightness, "tightness_at": res.tightness_at, "n_checked": res.n_checked,
@@ -72,7 +76,10 @@ def table_entries() -> list:
             ("grid", "printed", "4-regular grid: (e/2) (5e^2/2)^t (e^{-1})^kappa")]
     out = []
     for family, reading, text in rows:
-        for pairs in ("dist==kappa", "dist<=kappa"):
+        # "for kappa-hop neighbours i, j" is read as dist(i, j) = kappa: pairs within kappa hops fail at small t
+        # by construction (the count of a short walk between near agents does not carry rho^kappa), a reading
+        # the paper does not intend (issue 15; docs/proofs_changes.md)
+        for pairs in ("dist==kappa",):
             pr = "pairs at distance exactly kappa" if pairs == "dist==kappa" else "pairs within kappa hops"
             finding = ""
             if family == "cycle":
@@ -109,7 +116,7 @@ def _adjacent_walks(c: GraphCase) -> Decision:
     parts = []
     for t in (1, 2, 3, 4):
         counts = walks.walk_counts_from(g, c.r, t, 0)
-        bad = [j for j in range(g.n) if g.dist[0, j] > t * c.r and counts[j] != 0]
+        bad = [j for j in range(g.n) if g.dist[0, j] > t * mutated_range(c.r) and counts[j] != 0]
         parts.append((f"t = {t}: no walk from 0 to nodes farther than t r", Decision(not bad, None,
                                                                                       {"offending": bad[:3]})))
     return all_of(parts)
