@@ -295,18 +295,23 @@ def stabilizing_controller(system: NetworkedSystem, r: int, *, best: bool = Fals
     tried: list[Attempt] = []
     certified: list[tuple[str, np.ndarray, Any, float]] = []
     seen: list[np.ndarray] = []
+    seen_by: list[Attempt] = []
 
     def consider(method: str, K: Any, note: str | None = None) -> bool:
         if K is None:
             tried.append(Attempt(method, math.nan, None, math.inf, note))
             return False
         K = np.where(mask, np.asarray(K, float), 0.0)
-        if any(np.array_equal(K, S) for S in seen):
+        same = next((a for S, a in zip(seen, seen_by) if np.array_equal(K, S)), None)
+        if same is not None:                 # listed, not certified twice
+            tried.append(Attempt(method, same.rho_estimate, same.stable, same.cost,
+                                 f"the same controller as {same.method}"))
             return False
-        seen.append(K)
         est = _rho_float(system, K)
         if not (math.isfinite(est) and est < 1 + 1e-6):
             tried.append(Attempt(method, est, None if not math.isfinite(est) else False, math.inf, note))
+            seen.append(K)
+            seen_by.append(tried[-1])
             return False
         stable, rho = certify_controller(system, K)
         c = math.inf
@@ -317,6 +322,8 @@ def stabilizing_controller(system: NetworkedSystem, r: int, *, best: bool = Fals
                 pass
             certified.append((method, K, rho, c))
         tried.append(Attempt(method, est, stable, c, note))
+        seen.append(K)
+        seen_by.append(tried[-1])
         return bool(stable)
 
     def done() -> bool:

@@ -1,4 +1,4 @@
-"""``netlqr figure decay [SPEC | --example KIND] [--controller K0|K_star] [--K0 FILE] [--out PREFIX] [--format png,pdf,csv]``.
+"""``netlqr figure decay [SPEC | --example KIND] [--controller K0|K_star] [--K0 FILE] [--out PREFIX] [--format LIST]``.
 
 The measured ``eps_i(kappa)`` with its envelope fit and the rates the decay
 lemmas promise, and the localized gradient error against ``kappa``
