@@ -12,7 +12,7 @@ Examples
 --------
 >>> c = paper_cases(sizes="small")[0]
 >>> c.name, c.system.n, bool(c.ev.spectral_radius < 1)
-("paper line (shrunk to n = 9) K0", 9, True)
+('paper line (shrunk to n = 9) K0', 9, True)
 """
 from __future__ import annotations
 
