@@ -315,7 +315,12 @@ class Evaluation:
         Relative Lyapunov residuals (:func:`netlqr_theory.mateqn.left_residual`,
         :func:`~netlqr_theory.mateqn.right_residual`) with the exact ``A_K``.
     method : str
-        ``"eigh"``, ``"doubling"`` or ``"schur"``.
+        The Lyapunov solver that ran: ``"eigh"``, ``"doubling"`` or ``"schur"``
+        (:class:`~netlqr_theory.mateqn.LyapunovSolver` chooses it from the closed loop: ``"schur"``
+        for a strongly non-normal ``A_K`` whose doubling powers grow, see
+        :data:`~netlqr_theory.mateqn.NONNORMAL_GROWTH`).
+    solver_reason : str
+        Why that solver was chosen (:attr:`netlqr_theory.mateqn.LyapunovSolver.reason`).
 
     solver : LyapunovSolver
         A prepared solver of ``A_K`` for further equations of the same closed
@@ -338,6 +343,7 @@ class Evaluation:
     method: str
     _rho: float | None = field(default=None, repr=False)
     _solver: mateqn.LyapunovSolver | None = field(default=None, repr=False)
+    solver_reason: str = ""
 
     @property
     def spectral_radius(self) -> float:
@@ -423,7 +429,7 @@ def _evaluate(system: NetworkedSystem, K: Any) -> tuple[Evaluation, tuple[np.nda
         E = st.R.left(K) - st.B.tleft(P @ F)
         G = 2.0 * (E @ Xi)
     rho = s.spectral_radius if s.method == "eigh" else None     # free on the eigh path, lazy otherwise
-    return Evaluation(K, F, P, Xi, c1, c2, E, G, rP, rX, s.method, rho), products
+    return Evaluation(K, F, P, Xi, c1, c2, E, G, rP, rX, s.method, rho, solver_reason=s.reason), products
 
 
 def lyapunov_pair_for(system: NetworkedSystem, K: Any) -> mateqn.LyapunovPair:

@@ -30,9 +30,12 @@ Algorithms (details, references and measured speed: ``docs/theory/lyapunov_and_d
   once and shared by every equation of the same ``F``;
   ``P_{k+1} = P_k + (F^(2^k))^T P_k F^(2^k)``.  Stops when
   ``||F^(2^k)||_F <= DOUBLING_TOL``, which also proves ``rho(F) < 1``.
-* ``"schur"`` -- scipy's Schur-based ``solve_discrete_lyapunov`` (fallback when
-  doubling does not converge in :data:`DOUBLING_MAX_STEPS` squarings but
-  ``rho(F) < 1``, or for an unstable ``F``).
+* ``"schur"`` -- Bartels-Stewart on the complex Schur form ``F = U T U^H`` (one Schur
+  decomposition shared by both equations, then one triangular solve per column,
+  :func:`_schur_stein`; it also gives ``rho(F)``): for a strongly non-normal ``F``, whose doubling powers grow beyond
+  :data:`NONNORMAL_GROWTH` ``sqrt(m)`` (their rounding errors would dominate the doubling sums),
+  when doubling does not converge in :data:`DOUBLING_MAX_STEPS` squarings but ``rho(F) < 1``,
+  or for an unstable ``F``.  :attr:`LyapunovSolver.reason` says why a method was chosen.
 * DARE: a closed form per eigenvalue when ``A`` is symmetric and
   ``Q = q I``, ``B R^{-1} B^T = g I`` (``"scalar-eigh"``); otherwise the
   structure-preserving doubling algorithm (``"sda"``, Chu et al. 2004); scipy's
@@ -68,6 +71,10 @@ DOUBLING_TOL = 1e-9
 DOUBLING_MAX_STEPS = 40
 #: A doubling solution whose relative residual exceeds this is refined (at most twice).
 REFINE_RESIDUAL = 1e-12
+#: Largest transient growth ``max_k ||F^(2^k)||_F / sqrt(m)`` of the doubling powers for which the
+#: doubling solution is kept; beyond it (a strongly non-normal closed loop) the rounding errors of
+#: the powers dominate and the Schur-based solver is used instead (``"schur"``, reason recorded).
+NONNORMAL_GROWTH = 100.0
 
 #: Entries below this fraction of a matrix's largest entry are set to zero inside the doubling
 #: iterations (see :func:`_flush_tiny`).
@@ -183,6 +190,11 @@ class LyapunovSolver:
         Eigenvalues and orthonormal eigenvectors of ``F_0`` (eigh method).
     steps : int
         Number of squarings (doubling method).
+    growth : float
+        ``max_k ||F^(2^k)||_F / sqrt(m)`` over the doubling powers (``nan`` when none were formed).
+    reason : str
+        Why :attr:`method` was chosen (for example the growth that sent a non-normal ``F`` to
+        ``"schur"``).
 
     Notes
     -----
@@ -206,7 +218,7 @@ class LyapunovSolver:
     """
 
     __slots__ = ("F", "method", "stable", "offset_norm", "lam", "V", "_inv_denom", "_powers", "steps",
-                 "_rho", "_rho_is_exact")
+                 "_rho", "_rho_is_exact", "growth", "reason", "_schur")
 
     def __init__(self, F: np.ndarray, *, method: str = "auto", basis: np.ndarray | None = None) -> None:
         if method not in _METHODS:
@@ -219,12 +231,25 @@ class LyapunovSolver:
         self.steps = 0
         self._rho: float | None = None
         self._rho_is_exact = False
+        self.growth = float("nan")
+        self.reason = ""
+        self._schur = None
         if method in ("auto", "eigh") and self._try_eigh(method == "eigh", basis):
+            self.reason = "symmetric (or numerically symmetric) F"
             return
         if method in ("auto", "doubling") and self._try_doubling():
+            if method == "auto" and self.growth > NONNORMAL_GROWTH:
+                # stability is proved by the powers; their rounding errors (amplified by the transient
+                # growth of a strongly non-normal F) would dominate the doubling sums
+                self.method, self._powers, self.stable = "schur", [], True
+                self.reason = (f"non-normal F: doubling powers grow to {self.growth:.3g} x sqrt(m) > "
+                               f"{NONNORMAL_GROWTH:g} (stability proved by the powers)")
+                return
+            self.reason = f"{self.steps} squarings, power growth {self.growth:.3g} x sqrt(m)"
             return
         # schur: decide stability by eigenvalues, with the backward error of eigvals as margin
         self.method = "schur"
+        self.reason = "forced" if method == "schur" else "doubling did not converge"
         self.stable = bool(self.spectral_radius + _eig_margin(F) < 1.0)
 
     # ------------------------------------------------------------- methods
@@ -280,13 +305,16 @@ class LyapunovSolver:
         m = F.shape[0]
         A = F
         powers = []
+        top = 0.0
         for k in range(DOUBLING_MAX_STEPS + 1):
             nrm = _fro(A)
+            top = max(top, nrm)
             if nrm <= DOUBLING_TOL:
                 self.method = "doubling"
                 self.stable = True           # ||F^(2^k)||_2 <= ||F^(2^k)||_F < 1 implies rho(F) < 1
                 self._powers = powers
                 self.steps = k
+                self.growth = top / max(np.sqrt(m), 1.0)
                 return True
             if not np.isfinite(nrm) or nrm > 1e100 or abs(np.trace(A)) >= m:
                 break                       # diverging: |tr F^(2^k)| >= m proves rho(F) >= 1
@@ -300,7 +328,10 @@ class LyapunovSolver:
     # ------------------------------------------------------------- queries
     @property
     def spectral_radius(self) -> float:
-        """``rho(F)``: from the eigh factorization (within ``offset_norm``) or from ``eigvals`` on demand."""
+        """``rho(F)``: from the eigh factorization (within ``offset_norm``), the Schur form, or ``eigvals`` on demand."""
+        if self._schur is not None and (self._rho is None or not self._rho_is_exact):
+            self._rho = float(np.abs(np.diagonal(self._schur[0])).max()) if self.F.size else 0.0
+            self._rho_is_exact = True
         if self._rho is None or (not self._rho_is_exact and self.method != "eigh"):
             F = self.F
             self._rho = float(np.abs(np.linalg.eigvals(F)).max()) if F.size else 0.0
@@ -363,8 +394,9 @@ class LyapunovSolver:
                 X = X + self._doubling_sum(R, left)
             return X, res
         else:
-            Fs = self.F.T if left else self.F
-            X = sla.solve_discrete_lyapunov(Fs, C)
+            if self._schur is None:
+                self._schur = _complex_schur(self.F)
+            X = _schur_stein(*self._schur, C, left)
         return (_sym(X) if sym else X), res
 
     def _doubling_sum(self, C: np.ndarray, left: bool) -> np.ndarray:
@@ -383,6 +415,48 @@ class LyapunovSolver:
         rP = left_residual(self.F, P, M) if rP is None else rP
         rX = right_residual(self.F, Xi, Psi) if rX is None else rX
         return LyapunovPair(P, Xi, rP, rX, self.method)
+
+
+def _complex_schur(F: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(T, U)`` with ``F = U T U^H``, ``U`` unitary, ``T`` upper triangular (real Schur form, then
+    ``scipy.linalg.rsf2csf``)."""
+    T, Z = sla.schur(F, output="real")
+    return sla.rsf2csf(T, Z)
+
+
+def _schur_stein(T: np.ndarray, U: np.ndarray, C: np.ndarray, left: bool) -> np.ndarray:
+    """Bartels-Stewart for the Stein equation in the complex Schur form ``F = U T U^H`` (real ``F``).
+
+    Left (``X = C + F^T X F``): ``Y = U^H X U`` solves ``Y = C~ + T^H Y T``, column by column:
+    ``(I - t_jj T^H) y_j = c~_j + T^H (Y[:, :j] t_{:j, j})``, a lower triangular solve.
+    Right (``X = C + F X F^T``): ``Y = C~ + T Y T^H``, row by row from the last:
+    ``(I - t_ii conj(T)) y_i^T = c~_i^T + conj(T) (Y[i+1:, :]^T t_{i, i+1:}^T)``, an upper
+    triangular solve.  ``O(m^3)`` in all (``m`` solves of order ``m``); needs
+    ``t_ii t_jj != 1`` (unique solution), which ``rho(F) < 1`` guarantees.
+    """
+    from scipy.linalg import solve_triangular
+
+    m = T.shape[0]
+    Ct = U.conj().T @ C @ U
+    Y = np.zeros((m, m), dtype=complex)
+    TH = np.ascontiguousarray(T.conj().T)
+    L = np.empty((m, m), dtype=complex)
+    diag = np.arange(m)
+    if left:
+        for j in range(m):
+            rhs = Ct[:, j] + TH @ (Y[:, :j] @ T[:j, j])
+            np.multiply(TH, -T[j, j], out=L)
+            L[diag, diag] += 1.0
+            Y[:, j] = solve_triangular(L, rhs, lower=True, check_finite=False)
+    else:
+        Tc = np.ascontiguousarray(T.conj())
+        Yt = Y.T                                   # rows of Y as columns of a view
+        for i in range(m - 1, -1, -1):
+            rhs = Ct[i, :] + Tc @ (Yt[:, i + 1:] @ T[i, i + 1:])
+            np.multiply(Tc, -T[i, i], out=L)
+            L[diag, diag] += 1.0
+            Y[i, :] = solve_triangular(L, rhs, lower=False, check_finite=False)
+    return ((U @ Y) @ U.conj().T).real
 
 
 def extended_precision_pair(F: np.ndarray, M: np.ndarray, Psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -681,4 +755,4 @@ __all__ = ["LyapunovSolver", "LyapunovPair", "solve_lyapunov_pair", "solve_lyapu
            "left_residual",
            "right_residual", "DareSolution", "solve_dare", "dare_residual", "scalar_dare",
            "EIGH_PERTURBATION_TOL", "DOUBLING_TOL", "DOUBLING_MAX_STEPS", "REFINE_RESIDUAL", "FLUSH_RELATIVE",
-           "FLUSH_FROM_DIM"]
+           "FLUSH_FROM_DIM", "NONNORMAL_GROWTH"]
