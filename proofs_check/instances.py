@@ -25,6 +25,10 @@ from netlqr_theory import lqr
 from netlqr_theory.examples import KINDS, paper_system
 from netlqr_theory.system import NetworkedSystem
 
+#: Whether generated cases include the stress systems by default (the sheet: yes; tests of the runner's
+#: own search may switch it off for speed).
+STRESS = True
+
 #: Reduced sizes for the checks that cost more than a few Lyapunov solves
 #: (the same construction as the paper's, with fewer agents).
 SMALL_SIZES = {"line": 9, "cycle": 9, "tree": 3, "grid": 3}
@@ -151,7 +155,7 @@ def paper_cases(*, sizes: str = "paper", controller: str = "K0", r: int = 2, kap
 def cases(*, r: tuple[int, int] = (0, 2), kappa: tuple[int, int] = (0, 3), max_agents: int = 5,
           max_block_dim: int = 2, sigma0: float | tuple[float, float] | None = 0.0,
           eta: tuple[float, float] | None = None, controller: str = "stabilizing",
-          stable: bool = True, families: tuple[str, ...] | None = None, stress: bool = True) -> Any:
+          stable: bool = True, families: tuple[str, ...] | None = None, stress: bool | None = None) -> Any:
     """A strategy of generated :class:`Case` objects.
 
     ``controller``: ``"stabilizing"`` (a stabilizing ``K in M^r``, drawn
@@ -159,8 +163,11 @@ def cases(*, r: tuple[int, int] = (0, 2), kappa: tuple[int, int] = (0, 3), max_a
     restricts the graphs (for example to the families of ``tab:theoretical_bound``).
     ``stress``: besides the ordinary systems, draw the hard cases of
     :func:`netlqr_theory.strategies.stress_systems` (ill-conditioned ``Q`` and ``R``,
-    near-marginal and non-normal closed loops; stable open loops on any graph only).
+    near-marginal and non-normal closed loops; stable open loops on any graph only); default
+    :data:`STRESS` (read when the strategy is built).
     """
+    if stress is None:
+        stress = STRESS
     from hypothesis import strategies as st
 
     from netlqr_theory import strategies as nst
@@ -191,4 +198,4 @@ def cases(*, r: tuple[int, int] = (0, 2), kappa: tuple[int, int] = (0, 3), max_a
     return build()
 
 
-__all__ = ["Case", "SMALL_SIZES", "paper_systems", "paper_cases", "cases"]
+__all__ = ["Case", "STRESS", "SMALL_SIZES", "paper_systems", "paper_cases", "cases"]

@@ -424,6 +424,7 @@ NOT_APPLICABLE = {
     "MatrixCase": "a statement about block matrices on a graph, checked on generated matrices",
     "SEDCase": "a statement about SED matrices, checked on generated matrices",
     "Fact": "a statement about the paper's own Section V systems and settings",
+    "Use": "a statement about where the paper itself uses a definition",
 }
 
 
@@ -447,9 +448,26 @@ def applicability(entry: Entry) -> tuple[type | None, str]:
         if items:
             kind = type(items[0]).__name__
             return None, NOT_APPLICABLE.get(kind, f"its instances are {kind} objects, not systems")
-    if entry.instances.generated is not None and entry.instances.known is True:
-        return Case, ""
-    return None, "its instances are generated objects, not systems"
+    if entry.instances.generated is not None:
+        kind = _generated_kind(entry)
+        if kind is not None and issubclass(kind, Case):
+            return kind, ""
+        name = kind.__name__ if kind is not None else "unknown"
+        return None, NOT_APPLICABLE.get(name, f"its instances are generated {name} objects, not systems")
+    return None, "it has no instances that model a system"
+
+
+def _generated_kind(entry: Entry) -> type | None:
+    """The type of the entry's generated instances (one draw, no shrinking), or None."""
+    from hypothesis import HealthCheck, Phase, find, settings
+
+    try:
+        x = find(entry.instances.generated(), lambda _: True,
+                 settings=settings(max_examples=1, phases=[Phase.generate], database=None, deadline=None,
+                                   suppress_health_check=list(HealthCheck)))
+    except Exception:
+        return None
+    return type(x)
 
 
 def run_on_case(case: Any, *, select: str | None = None, progress: Callable[[str], None] | None = None

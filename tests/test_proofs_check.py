@@ -141,6 +141,16 @@ def test_cli_runs_a_selection(capsys):
 
 
 # ------------------------------------------------- false variants, one per kind
+@pytest.fixture(autouse=True)
+def _plain_generated_cases(monkeypatch, request):
+    """The false variants test the runner's search, not the hard cases: ordinary generated systems only
+    (the sheet and tests/test_proofs_mutation.py keep the stress systems)."""
+    if request.node.name.startswith("test_false_"):
+        from proofs_check import instances
+
+        monkeypatch.setattr(instances, "STRESS", False)
+
+
 def _variant(label: str, reading_part: str, conclusion, **instances) -> Entry:
     base = next(e for e in registry.by_label(label) if reading_part in e.reading)
     inst = dataclasses.replace(base.instances, **instances) if instances else base.instances
