@@ -258,7 +258,13 @@ def enclose_report(ctx: Any, report: dict) -> None:
         "Psi positive definite (proven)": bool(psi_pd),
         "R positive semidefinite (proven)": facts.r_psd is True,
     }
-    for k, v in assumptions_checked.items():
+    # a singular (positive semidefinite) Q is accepted: the enclosures above do not need Q > 0 (the
+    # P_K certificate then uses the identity right-hand side), so only a Q the system itself
+    # declared positive definite but that could not be proven so is an undecided assumption
+    needed = dict(assumptions_checked)
+    if not getattr(system, "Q_positive_definite", True):
+        needed.pop("Q positive definite (proven)")
+    for k, v in needed.items():
         if not v:
             undecided.append(f"assumption not proven: {k}")
     timings["total"] = time.perf_counter() - t_all
