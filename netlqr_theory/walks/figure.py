@@ -16,11 +16,14 @@ import numpy as np
 
 from .._output import check_figure_prefix
 from ..errors import InputError
+from ..graphs import as_graph, grid
+from ..provenance import file_sha256
 from .analytic import analytic_bound
 from .certified import CertifiedBound
 from .check import check_range, max_distance, walk_profile
 from .counts import iter_walk_counts as _iter
-from .paper import paper_constants_exact
+from .paper import FAMILIES, paper_constants_exact
+from .table import library_constants
 
 
 # ----------------------------------------------------------------- the figure
@@ -64,10 +67,6 @@ def figure_data(rows: int = 21, cols: int = 21, *, t_fixed: int = 20, kappa_fixe
     >>> all(p["max_count"] <= p["bound_printed"] for p in d["left"] + d["right"])
     True
     """
-    from ..graphs import as_graph, grid
-    from .paper import FAMILIES
-    from .table import library_constants
-
     for name, v in (("t_fixed", t_fixed), ("kappa_fixed", kappa_fixed), ("tmax", tmax)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
             raise InputError(f"{name} must be a non-negative integer, got {v!r}", culprit=name)
@@ -212,8 +211,6 @@ def plot_figure(data: dict, prefix: str, *, name: str = "prefix", provenance: di
                 w.writerow(["" if p[c] is None else (f"{p[c]:.17g}" if isinstance(p[c], float) else p[c])
                             for c in FIGURE_COLUMNS])
         if provenance is not None:
-            from ..provenance import file_sha256
-
             side = prefix + ".provenance.json"
             with open(side, "w") as fh:
                 json.dump({"provenance": provenance, "files": {os.path.basename(p): file_sha256(p) for p in paths}},

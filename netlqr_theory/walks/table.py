@@ -13,11 +13,12 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 import sympy as sp
 
+from .. import __version__
 from ..errors import InputError
-from ..graphs import NetworkGraph, as_graph
+from ..graphs import NetworkGraph, as_graph, cycle, grid, line, tree
 from .analytic import analytic_bound, implied_for_all_t
 from .check import PAIR_READINGS, check_bound, check_pairs, check_t_range, max_distance
-from .paper import FAMILIES, FAMILY_ALIASES, family_of, paper_constants_exact, paper_row
+from .paper import FAMILIES, FAMILY_ALIASES, paper_constants_exact, paper_row
 from .tightest import smallest_D, tightest_constants
 
 
@@ -70,8 +71,6 @@ def paper_graphs(families: Sequence[str] | None = None, sizes: Sequence[int] | N
     >>> [g.describe() for g in paper_graphs(["line", "grid"], [49])]
     ['line:49', 'grid:7x7']
     """
-    from ..graphs import cycle, grid, line, tree
-
     fams = list(FAMILIES) if families is None else [FAMILY_ALIASES.get(str(f).lower(), f) for f in families]
     for f in fams:
         if f not in FAMILIES:
@@ -342,8 +341,6 @@ def format_table(rows: list[dict], fmt: str = "markdown", *, command: str | None
 
     fmt = str(fmt).lower()
     if fmt == "json":
-        from .. import __version__
-
         return json.dumps({"rows": rows, "command": command, "version": __version__}, indent=2)
     tables = [_check_table(rows)]
     if any("tightest" in row for row in rows):
