@@ -236,6 +236,8 @@ def _l2(c, tightest: bool = False):
 
 def _lemma2_hyps(tightest: bool) -> list:
     def walks(c) -> Decision:
+        if c.system.n == 1:           # no two agents: the walk condition has no pair to bound
+            return Decision(False, None, {"note": "one agent: no pair of agents kappa hops apart"})
         l2 = _l2(c)
         ch = l2.walks_tightest if tightest else l2.walks
         return Decision({"holds": True, "violated": False}.get(ch.verdict), ch.margin,

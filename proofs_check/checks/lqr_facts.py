@@ -129,7 +129,18 @@ def _qavg(c) -> Decision:
 
 
 # ----------------------------------------------- lem:policy gradient theorem
+def _fd_estimate(s, K, D, h):
+    """Fourth-order central difference of C along D (second order where K +- 2hD is not stabilizing)."""
+    if lqr.is_stabilizing(s, K + 2 * h * D) and lqr.is_stabilizing(s, K - 2 * h * D):
+        return (-lqr.cost(s, K + 2 * h * D) + 8 * lqr.cost(s, K + h * D) - 8 * lqr.cost(s, K - h * D)
+                + lqr.cost(s, K - 2 * h * D)) / (12 * h)
+    return (lqr.cost(s, K + h * D) - lqr.cost(s, K - h * D)) / (2 * h)
+
+
 def _fd(c) -> Decision:
+    """Directional derivatives by finite differences, the step refined until two successive estimates agree
+    (ill-conditioned, near-marginal and non-normal systems have large higher derivatives: a fixed step is then
+    off by more than its tolerance, which is a failure of the difference, not of the closed form)."""
     s, ev = c.system, c.ev
     G = ev.gradient
     rng = rng_for("fd", s.n, s.d_x)
@@ -141,14 +152,14 @@ def _fd(c) -> Decision:
         h = 1e-5 * scale
         while h > 1e-12 and not (lqr.is_stabilizing(s, c.K + h * D) and lqr.is_stabilizing(s, c.K - h * D)):
             h /= 10
-        if lqr.is_stabilizing(s, c.K + 2 * h * D) and lqr.is_stabilizing(s, c.K - 2 * h * D):
-            # fourth-order central difference (ill-conditioned and non-normal systems have large third
-            # derivatives: the second-order one is then off by more than its tolerance)
-            fd = (-lqr.cost(s, c.K + 2 * h * D) + 8 * lqr.cost(s, c.K + h * D) - 8 * lqr.cost(s, c.K - h * D)
-                  + lqr.cost(s, c.K - 2 * h * D)) / (12 * h)
-        else:
-            fd = (lqr.cost(s, c.K + h * D) - lqr.cost(s, c.K - h * D)) / (2 * h)
         exact = float(np.sum(G * D))
+        fd = _fd_estimate(s, c.K, D, h)
+        for _ in range(6):             # refine while the estimate still moves by more than 1e-7 of the gradient
+            fd2 = _fd_estimate(s, c.K, D, h / 4)
+            settled = abs(fd2 - fd) <= 1e-7 * (abs(fd2) + np.linalg.norm(G)) + 1e-9 * ev.cost / h
+            h, fd = h / 4, fd2
+            if settled:
+                break
         tol = 1e-6 * (abs(exact) + np.linalg.norm(G)) + 1e-9 * ev.cost / h
         parts.append((f"direction {k}: (C(K + hD) - C(K - hD)) / 2h = <grad C, D>",
                       decide_close(fd, exact, atol=tol, rtol=0, h=h)))
