@@ -10,8 +10,11 @@ Candidates, timed at the same iterate, interleaved, minimum CPU time over repeat
 * ``grad+proj``: ``system.project(lqr.gradient(system, K), r)``, the target's baseline;
 * ``estimator``: ``LocalizedGradient(system, diameter, r).evaluate(K)`` (``h``, the cost,
   ``P``, ``Xi``, the exact and projected gradients, the per-agent errors; ``rho`` not read);
-* ``step``: the same plus its ``spectral_radius`` (what one recorded step of
-  :func:`netlqr_theory.algorithm.run_algorithm` needs: ``rho(A - B K(t))`` is recorded);
+* ``est+rho``: the same plus its ``spectral_radius`` (one ``eigvals`` after ``lqr``'s doubling);
+* ``step``: ``evaluate(K, rho=True).spectral_radius``, what one recorded step of
+  :func:`netlqr_theory.algorithm.run_algorithm` computes (``rho(A - B K(t))`` is recorded): for a
+  non-symmetric closed loop the real eigenbasis, which gives ``rho`` with ``P``, ``Xi`` and the
+  gradient (method ``"exact:eig*"``), because ``est+rho`` was measured slower;
 * ``old step``: what the evaluator did before the shortcut for a non-symmetric closed loop
   (the real eigenbasis of ``A - B K`` and the spectral products, ``_RealEigenbasis.of`` +
   ``_spectral``; ``rho`` from the same decomposition);
@@ -79,8 +82,8 @@ def main() -> None:
     print(f"threads: NETLQR_NUM_THREADS={os.environ.get('NETLQR_NUM_THREADS', '(unset: 1)')} "
           f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', '(unset)')} "
           f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}; load average {_load()}")
-    print(f"{'case':<18} {'rho':>6} {'method':<15} {'grad+proj':>9} {'estimator':>9} {'step':>7} {'old step':>8} "
-          f"{'eigvals':>7} | {'est/g':>6} {'step/g':>6} {'old/g':>6} {'step/old':>8}")
+    print(f"{'case':<18} {'rho':>6} {'method':<15} {'grad+proj':>9} {'estimator':>9} {'est+rho':>7} {'step':>7} "
+          f"{'old step':>8} {'eigvals':>7} | {'est/g':>6} {'e+r/g':>6} {'step/g':>6} {'old/g':>6} {'step/old':>8}")
     for label, system, r, K in cases():
         op = LocalizedGradient(system, system.graph.diameter, r)
         F = system.A - system.B @ K
@@ -91,7 +94,8 @@ def main() -> None:
 
         cands = {"grad+proj": lambda: system.project(lqr.gradient(system, K), r),
                  "estimator": lambda: op.evaluate(K),
-                 "step": lambda: op.evaluate(K).spectral_radius,
+                 "est+rho": lambda: op.evaluate(K).spectral_radius,
+                 "step": lambda: op.evaluate(K, rho=True).spectral_radius,
                  "old step": old,
                  "eigvals": lambda: np.linalg.eigvals(F)}
         for f in cands.values():
@@ -103,9 +107,9 @@ def main() -> None:
         b = {k: 1e3 * min(v) for k, v in res.items()}
         ev = op.evaluate(K)
         g = b["grad+proj"]
-        print(f"{label:<18} {ev.spectral_radius:6.3f} {ev.method:<15} {g:9.2f} {b['estimator']:9.2f} {b['step']:7.2f} "
-              f"{b['old step']:8.2f} {b['eigvals']:7.2f} | {b['estimator'] / g:6.2f} {b['step'] / g:6.2f} "
-              f"{b['old step'] / g:6.2f} {b['step'] / b['old step']:8.2f}")
+        print(f"{label:<18} {ev.spectral_radius:6.3f} {ev.method:<15} {g:9.2f} {b['estimator']:9.2f} {b['est+rho']:7.2f} "
+              f"{b['step']:7.2f} {b['old step']:8.2f} {b['eigvals']:7.2f} | {b['estimator'] / g:6.2f} "
+              f"{b['est+rho'] / g:6.2f} {b['step'] / g:6.2f} {b['old step'] / g:6.2f} {b['step'] / b['old step']:8.2f}")
     print(f"(CPU ms, minimum of {args.repeats} interleaved repeats; load average at the end {_load()})")
 
 

@@ -591,7 +591,9 @@ def run_algorithm(system: NetworkedSystem, *, kappa: float = math.inf, r: float 
         methods = {"modal": done + 1}
         return _finish_run(system, kappa, r, eta, T, estimator, seed, status, message, done, arrays, snaps,
                            opt, destab, methods, t0, options)
-    ev = exact_op.evaluate(K)           # raises if K0 is not stabilizing
+    # rho(A - B K(t)) is recorded at every step: ask for it (at kappa >= diameter this picks the exact
+    # route that yields rho with the gradient; the method is counted in run.methods)
+    ev = exact_op.evaluate(K, rho=True)           # raises if K0 is not stabilizing
     costs, rhos, errs, pgn, oks, bounds = _records(T)
     costs[0], rhos[0] = ev.cost, ev.spectral_radius
     methods: dict[str, int] = {ev.method: 1}
@@ -624,7 +626,7 @@ def run_algorithm(system: NetworkedSystem, *, kappa: float = math.inf, r: float 
             status, message = "non-finite", f"the estimate at t = {t} has non-finite entries; stopped after {t} steps"
             break
         try:
-            ev_new = exact_op.evaluate(K_new)
+            ev_new = exact_op.evaluate(K_new, rho=True)
         except UnstableControllerError as exc:
             status, destab, message = "destabilized", t + 1, _destabilized(t, exc.spectral_radius)
             break

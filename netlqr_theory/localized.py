@@ -456,8 +456,20 @@ class LocalizedGradient:
         """``h(K)``, shape ``(d_u, d_x)``."""
         return self.evaluate(K).localized
 
-    def evaluate(self, K: Any) -> LocalizedEvaluation:
+    def evaluate(self, K: Any, *, rho: bool = False) -> LocalizedEvaluation:
         """Evaluate ``h(K)`` and the exact quantities of ``K`` from one spectral factorization.
+
+        Parameters
+        ----------
+        K : (d_u, d_x) array
+        rho : bool
+            The caller will read ``spectral_radius`` (a recorded step of Algorithm 1).  Matters
+            only at full range (``kappa`` at least the diameter) with a closed loop that is not
+            numerically symmetric: there ``rho`` costs one ``eigvals`` after ``lqr``'s doubling,
+            and the real eigenbasis of the closed loop, which gives ``rho``, ``P``, ``Xi`` and the
+            gradient together, was measured cheaper (``benchmarks/bench_full_range.py``); it is
+            used then (method ``"exact:eig"`` / ``"exact:eig-complex"``, still ``full_range``, errors
+            exactly 0), with ``lqr.evaluate`` as the fallback for an ill-conditioned eigenbasis.
 
         Raises
         ------
@@ -467,6 +479,18 @@ class LocalizedGradient:
         system = self.system
         K = as_matrix(K, "K", (system.d_u, system.d_x))
         if self.full_range or (self._cross is not None and not np.any(K[self._cross])):
+            if rho:
+                F = system.A - self._st.B.left(K)
+                if not self._st._nearly_symmetric(F):
+                    eb = _RealEigenbasis.of(F)
+                    if not eb.spectral_radius < 1.0:
+                        raise UnstableControllerError(
+                            f"K does not stabilize: rho(A - B K) = {eb.spectral_radius:.6g} >= 1",
+                            spectral_radius=eb.spectral_radius)
+                    if eb.condition <= EIGENVECTOR_CONDITION_LIMIT:
+                        out = self._spectral(K, F, eb, exact=True)
+                        if out is not None:
+                            return out
             return self._exact(K)
         if self._cross is not None:
             return self._reference(K, lqr.spectral_radius(system.A - self._st.B.left(K)))
@@ -513,7 +537,8 @@ class LocalizedGradient:
                             ev.residual_P, ev.residual_Xi, "exact:" + ev.method, cond, full_range=True)
 
     # ------------------------------------------------------------ spectral path
-    def _spectral(self, K: np.ndarray, F: np.ndarray, eb: "_RealEigenbasis") -> LocalizedEvaluation | None:
+    def _spectral(self, K: np.ndarray, F: np.ndarray, eb: "_RealEigenbasis",
+                  exact: bool = False) -> LocalizedEvaluation | None:
         system, st = self.system, self._st
         n = system.n
         V, W = eb.V, eb.W
@@ -544,11 +569,11 @@ class LocalizedGradient:
         RKXi = st.R.left(K) @ Xi
         full_term = Zfull @ DY
         grad = 2.0 * (RKXi - st.B.tleft(full_term) / n)
-        if self.full_range:
-            h = grad
-        else:
-            loc_term = self._rows(K, eb, Wt, Zfull) @ DY
-            h = 2.0 * (RKXi - st.B.tleft(loc_term) / n)
+        if exact or self.full_range:
+            return self._finish(K, eb.spectral_radius, P, Xi, grad, grad, res_P, res_Xi, "exact:" + eb.method,
+                                eb.condition, full_range=True)
+        loc_term = self._rows(K, eb, Wt, Zfull) @ DY
+        h = 2.0 * (RKXi - st.B.tleft(loc_term) / n)
         return self._finish(K, eb.spectral_radius, P, Xi, grad, h, res_P, res_Xi, eb.method, eb.condition)
 
     def _rows(self, K: np.ndarray, eb: "_RealEigenbasis", Wt: np.ndarray, Zfull: np.ndarray) -> np.ndarray:

@@ -285,6 +285,20 @@ def test_run_records_the_full_range_shortcut():
     system = _rotation_system()
     run = run_algorithm(system, kappa=system.graph.diameter, r=2, eta=0.01, T=5,
                         K0=0.05 * system.project(np.ones((6, 6)), 1))
-    assert set(run.methods) == {"exact:doubling"} and run.methods["exact:doubling"] == 6
+    assert set(run.methods) == {"exact:eig-complex"} and run.methods["exact:eig-complex"] == 6
     assert np.all(run.estimator_error == 0.0)
     assert np.all(np.diff(run.cost) < 0) and np.all(run.spectral_radius < 1)
+
+
+def test_full_range_with_rho_takes_the_eigenbasis_and_agrees():
+    system = _rotation_system()
+    K = 0.05 * system.project(np.ones((6, 6)), 1)
+    op = LocalizedGradient(system, system.graph.diameter, 2)
+    a, b = op.evaluate(K), op.evaluate(K, rho=True)
+    assert a.method == "exact:doubling" and b.method == "exact:eig-complex"
+    assert a.full_range and b.full_range and np.all(b.errors == 0.0)
+    assert np.linalg.norm(a.localized - b.localized) <= 1e-12 * np.linalg.norm(a.localized)
+    assert a.cost == pytest.approx(b.cost, rel=1e-13)
+    assert a.spectral_radius == pytest.approx(b.spectral_radius, rel=1e-13)
+    with pytest.raises(Exception, match="does not stabilize"):
+        op.evaluate(-2.0 * np.eye(6) * system.project(np.ones((6, 6)), 0), rho=True)
