@@ -341,3 +341,14 @@ def test_distinct_rows_both_encodings():
     for w in (4 ** np.arange(6, dtype=np.int64), None):
         got = _distinct_rows(cnt, w)
         assert sorted(map(tuple, got)) == sorted(map(tuple, ref))
+
+
+def test_findings_speak_of_the_paper_only_at_the_paper_settings():
+    s = paper_system("line", n=6)
+    at_paper = report_section(_Ctx(s))
+    mine = report_section(_Ctx(s, eta=0.002))
+    assert at_paper["settings"]["paper_settings"] is True and mine["settings"]["paper_settings"] is False
+    eta_f = [f for f in at_paper["findings"] if "ED-free" in f]
+    assert eta_f and eta_f[0].startswith("the paper's eta = 0.001")
+    mine_f = [f for f in mine["findings"] if "ED-free" in f]
+    assert mine_f and mine_f[0].startswith("eta = 0.002") and not any("the paper's" in f for f in mine["findings"])

@@ -43,7 +43,8 @@ TABLE_COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("ed_source", "ED source", "where C and rho come from: table, walks, fitted or given (docs/theory/exponential_decay.md)"),
     ("ed_C", "ED C", "the ED constant C (fitted at K0 unless given)"),
     ("ed_rho", "ED rho", "the ED rate rho"),
-    ("kappa_oracle", "kappa (oracle)", "smallest paper kappa with varpi_0 > 0 for the exact gradient error"),
+    ("kappa_oracle", "kappa (oracle)", "smallest kappa of the paper's list, kappa and the largest distance with "
+                                       "varpi_0 > 0 for the exact gradient error"),
     ("T_min", "T_min", "condition:T condition at eta, epsilon (default 1e-3 C(K*))"),
     ("T_paper", "T", "the number of steps compared (default the paper's 4000)"),
     ("transient_rel", "transient at T / C*", "(1 - eta mu^2 sigma_1(R)/||Xi*||)^T (C(K0) - C*) / C(K*)"),
@@ -144,8 +145,8 @@ def bounds_table(systems: Iterable[NetworkedSystem], *, r: int = 2, kappa: int =
         row["ed_rho"] = val("ed_rho", ed.rho if ed.rho is not None else math.nan)
         if res.conditional:
             notes["ed_source"] = res.conditional_note or "conditional"
-        row["kappa_oracle"] = oracle_kappa_min(system, tc, kappas=[k for k in PAPER_PARAMETERS["kappa_values"]
-                                                                   if k <= dmax] + [dmax])
+        row["kappa_oracle"] = oracle_kappa_min(system, tc, kappas=sorted(
+            {k for k in PAPER_PARAMETERS["kappa_values"] if k <= dmax} | {min(kappa, dmax), dmax}))
         row["T_min"] = val("T_min", tc.T_min)
         row["T_paper"] = T
         row["transient_rel"] = val("transient_rel", tc.epsilon_at(T).value / opt.cost)
