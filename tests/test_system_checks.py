@@ -159,7 +159,36 @@ def test_certified_enclosures_with_singular_q(label, system):
         assert ce.cost.rel_width < 1e-8
     bracket = optimal_cost_bracket(system, opt)
     assert bracket.certified and bracket.contains(opt.cost)
+    assert "Riccati LMI proven" in bracket.method and bracket.rel_width < 1e-8     # not the weak P* >= Q
     K0 = np.zeros((system.d_u, system.d_x))
     if lqr.is_stabilizing(system, K0):
         ce0 = certified_evaluation(system, K0, tight=True)
         assert ce0.cost.certified and ce0.cost.contains(lqr.cost(system, K0))
+
+
+def test_bracket_with_a_singular_q_uses_the_shifted_certificate():
+    """Q with one nonzero entry on an unstable two-area system: (1 - delta) P~ cannot be proven, P~ - t Y can."""
+    import json
+    from pathlib import Path
+
+    from netlqr_theory.certify.bracket import optimal_cost_bracket
+    from netlqr_theory.spec import load_system
+
+    d = json.loads((Path(__file__).resolve().parents[1] / "examples" / "two_area.json").read_text())
+    Q = np.zeros((6, 6))
+    Q[0, 0] = 1.0
+    d["Q"] = Q.tolist()
+    d.pop("local_costs", None)
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "psd.json"
+        path.write_text(json.dumps(d))
+        system = load_system(str(path))
+    assert system.Q_positive_definite is False
+    opt = lqr.optimal_controller(system)
+    X = sla.solve_discrete_are(system.A, system.B, system.Q, system.R)
+    assert np.linalg.norm(opt.P - X) <= 1e-9 * np.linalg.norm(X)
+    b = optimal_cost_bracket(system, opt)
+    assert b.certified and b.contains(opt.cost) and b.rel_width < 1e-9
+    assert "P_K~ - t Y" in b.method

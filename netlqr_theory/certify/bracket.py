@@ -24,7 +24,10 @@ matrix is ``[[delta M + (1 - delta) Res, -E^T], [-E, R + (1 - delta) B^T P~ B]]`
 optimum), positive definite for small ``delta`` once ``delta lambda_min(M)``
 dominates the rounding errors; the relative loss of the bound is ``delta``.
 (Using ``P* - delta I``, as one might first try, needs ``||A_{K*}||_2 < 1``; the
-scaling ``(1 - delta) P~`` needs nothing.)  If no ``delta`` works, the weak
+scaling ``(1 - delta) P~`` needs nothing.)  When ``M`` is singular (a positive semidefinite ``Q``)
+``delta M`` need not dominate the residual; then ``P = P~ - t Y`` is tried, ``Y`` the floating
+solution of ``Y = I + F~^T Y F~``, whose top-left block is about ``Res + t I`` (derived here; the LMI
+is proven for the exact ``P`` used, so the bound holds for any ``Y``).  If nothing works, the weak
 bound ``P* >= Q`` gives ``C(K*) >= tr(Q Psi) + sigma0^2 tr R``.
 
 Examples
@@ -133,6 +136,28 @@ def riccati_lmi_lower_bound(system: NetworkedSystem, K: np.ndarray, P: np.ndarra
             # tr((1 - delta) P Psi) >= (1 - delta) lo(tr(P Psi)) when that is >= 0
             lo_tr = mul_down(s, base.lo) if base.lo >= 0 else base.lo
             return add_down(lo_tr, facts.noise.lo), delta, f"Riccati LMI proven at P = (1 - 2^-{k}) P_K~"
+    # a singular M = Q + K~^T R K~ (for example a singular Q): the scaling adds delta M, which does not
+    # dominate the residual on M's null space; shift by the solution Y of Y = I + F~^T Y F~ instead:
+    # at P = P~ - t Y the top-left block is Res + t (Y - F~^T Y F~) ~ Res + t I (derived here; the LMI
+    # is still proven for the exact P used, so the bound holds whatever Y is)
+    from .. import mateqn
+
+    Fc = np.asarray(system.A, float) - np.asarray(system.B, float) @ np.asarray(K, float)
+    try:
+        Y = mateqn.solve_lyapunov(Fc, np.eye(P.shape[0]), transpose_left=True)
+    except (ValueError, np.linalg.LinAlgError, ArithmeticError):
+        Y = None
+    if Y is not None and np.all(np.isfinite(Y)):
+        Y = 0.5 * (Y + Y.T)
+        scale = float(np.linalg.norm(P, 2)) / max(float(np.linalg.norm(Y, 2)), np.finfo(float).tiny)
+        for k in DELTA_EXPONENTS:
+            t = scale * 2.0 ** -k
+            Pt = P - t * Y                                # exactly symmetric (both are)
+            ok, _ = certify_pd(_assemble(1.0, *_lmi_blocks(system, np.asarray(K, float), Pt)))
+            if ok:
+                lo = trace_product_enclosure(MatrixEnclosure(Pt, 0.0, True), W, w_nuclear_upper=0.0).lo
+                return add_down(lo, facts.noise.lo), t, (f"Riccati LMI proven at P = P_K~ - t Y, t = {t:.3g} "
+                                                         "(Y: Lyapunov solution with identity right-hand side)")
     return None, None, "the Riccati LMI could not be proven for any delta tried"
 
 
