@@ -133,13 +133,14 @@ def _envelope(C: float, rho: float | None, kappas: Sequence[int]) -> list[float]
     return [float(C) * float(rho) ** (k + 1) for k in kappas]
 
 
-def _lemma_bound(label: str, verdict: str, rho: float | None, ed: Any) -> LemmaBound:
+def _lemma_bound(label: str, verdict: str, rho: float | None, ed: Any, t_max: int | None = None) -> LemmaBound:
+    where = "" if t_max is None else f" (powers t <= {t_max} checked)"
     if verdict == "violated":
-        return LemmaBound(label, verdict, rho, None, False, "hypotheses violated: vacuous, no bound")
+        return LemmaBound(label, verdict, rho, None, False, f"hypotheses violated{where}: vacuous, no bound")
     if rho is None or not 0 < rho < 1:
-        return LemmaBound(label, verdict, rho, None, False, "no rate below 1")
+        return LemmaBound(label, verdict, rho, None, False, f"no rate below 1{where}")
     C = ed.C_at(rho)
-    note = ("hypotheses hold on the range checked" if verdict == "holds" else f"hypotheses {verdict}") + \
+    note = (f"hypotheses hold{where}" if verdict == "holds" else f"hypotheses {verdict}{where}") + \
         "; C not stated by the lemma: the smallest C over the measurements"
     return LemmaBound(label, verdict, float(rho), float(C), True, note)
 
@@ -162,7 +163,8 @@ def decay_data(system: Any, K: Any, *, controller: str = "K", kappas: Sequence[i
     r : float, optional
         Control range of the projected gradient (default: the diameter, no truncation).
     t_max : int
-        Powers of ``A - B K`` checked by the lemmas' hypotheses.
+        Powers ``t = 1..t_max`` of ``A - B K`` (Lemma 1) and walk lengths ``0..t_max`` (Lemma 2) checked by
+        the lemmas' hypotheses (1 to 200).
 
     Raises
     ------
@@ -181,14 +183,18 @@ def decay_data(system: Any, K: Any, *, controller: str = "K", kappas: Sequence[i
             "(netlqr_theory.stabilizing_controller(system, r) in Python)", spectral_radius=rho_cl)
     ed = decay.measure_ed(system, K, kappas=kappas, agents=agents)
     ge = decay.gradient_error_profile(system, K, kappas=kappas, agents=agents, r=r)
+    if isinstance(t_max, bool) or not isinstance(t_max, (int, np.integer)) or not 1 <= t_max <= 200:
+        raise InputError(f"t_max must be an integer from 1 to 200, got {t_max!r}", culprit="--t-max")
+    t_max = int(t_max)
     l1 = decay.lemma1_check(system, K, t_max=t_max)
     l2 = decay.lemma2_check(system, K, t_max=t_max)
-    bounds = [_lemma_bound("lem:conditionsForLQR1: rate max block ratio", l1.verdict, l1.rho, ed)]
+    bounds = [_lemma_bound("lem:conditionsForLQR1: rate max block ratio", l1.verdict, l1.rho, ed, t_max)]
     if l2.rho is not None:
-        bounds.append(_lemma_bound("lem:conditionsForLQR2: rate of tab:theoretical_bound", l2.verdict, l2.rho, ed))
+        bounds.append(_lemma_bound("lem:conditionsForLQR2: rate of tab:theoretical_bound", l2.verdict, l2.rho, ed,
+                                   t_max))
     else:
         bounds.append(_lemma_bound("lem:conditionsForLQR2: rate of the tightest walk constants",
-                                   l2.verdict_tightest, l2.rho_tightest, ed))
+                                   l2.verdict_tightest, l2.rho_tightest, ed, t_max))
     return DecayFigureData(system.name or "system", controller, float(rho_cl), ed, ge,
                            _envelope(ed.C, ed.rho, ed.kappas), _envelope(ge.C, ge.rho, ge.kappas), tuple(bounds))
 

@@ -27,7 +27,7 @@ def _read_csv(path):
 
 def test_data_is_the_measurement_and_curves_are_envelopes():
     s = nt.paper_system("line", n=7)
-    d = decay_data(s, s.K0, controller="K0")
+    d = decay_data(s, s.K0, controller="K0", t_max=10)
     m = decay.measure_ed(s, s.K0)
     assert np.array_equal(d.ed.epsilon, m.epsilon) and d.ed.max_epsilon == m.max_epsilon
     floor = decay.NOISE_FLOOR * max(m.max_epsilon)
@@ -35,8 +35,8 @@ def test_data_is_the_measurement_and_curves_are_envelopes():
         assert f == pytest.approx(d.ed.C * d.ed.rho ** (k + 1), rel=1e-12)
         if v > floor:
             assert f >= v * (1 - 1e-9)                         # the fit is an envelope of the fitted points
-    l1 = decay.lemma1_check(s, s.K0)
-    assert d.lemma_bounds[0].verdict == l1.verdict
+    l1 = decay.lemma1_check(s, s.K0, t_max=10)
+    assert d.lemma_bounds[0].verdict == l1.verdict and "t <= 10" in d.lemma_bounds[0].note
     for b in d.lemma_bounds:
         if b.drawn:                                            # through the smallest C: touches, never below
             ratios = [v / c for v, c in zip(m.max_epsilon, b.curve(d.ed.kappas))]
@@ -72,7 +72,7 @@ def test_cli_writes_files_with_provenance(spec, tmp_path, capsys):
     from netlqr_theory.provenance import file_sha256
 
     out = tmp_path / "dec"
-    assert main(["figure", "decay", str(spec), "--out", str(out), "--format", "png,csv"]) == 0
+    assert main(["figure", "decay", str(spec), "--out", str(out), "--format", "png,csv", "--t-max", "8"]) == 0
     text = capsys.readouterr().out
     assert "wrote" in text and "uncertified" in text
     assert (tmp_path / "dec.png").exists() and (tmp_path / "dec.csv").exists()
@@ -87,7 +87,7 @@ def test_cli_writes_files_with_provenance(spec, tmp_path, capsys):
     assert np.allclose(got, m.max_epsilon, rtol=1e-12, atol=0)
     # --controller K_star draws another controller's decay
     assert main(["figure", "decay", str(spec), "--out", str(tmp_path / "star"), "--format", "csv",
-                 "--controller", "K_star"]) == 0
+                 "--controller", "K_star", "--t-max", "8"]) == 0
     _, rows_star = _read_csv(tmp_path / "star.csv")
     ks = nt.optimal_controller(s).K
     want = decay.measure_ed(s, ks).max_epsilon
@@ -100,6 +100,7 @@ def test_cli_writes_files_with_provenance(spec, tmp_path, capsys):
     (["--format", "svg"], "--format"),
     (["--format", "csv", "--controller", "K_star", "--K0", "x.json"], "--K0"),
     (["--out", "/nonexistent-dir/x"], "does not exist"),
+    (["--t-max", "0"], "--t-max"),
 ])
 def test_cli_refusals_are_one_line(spec, args, fragment, capsys):
     from netlqr_theory.cli import main
@@ -109,7 +110,7 @@ def test_cli_refusals_are_one_line(spec, args, fragment, capsys):
     assert err.count("\n") == 1 and fragment in err
 
 
-def test_cli_unstable_K0_points_to_controllers_save(tmp_path, capsys):
+def test_cli_unstable_K0_points_to_controllers_save(spec, tmp_path, capsys):
     from netlqr_theory.cli import main
 
     s = rgg_system(n=6, seed=4)                                # K0 = 0, open loop unstable
@@ -119,6 +120,14 @@ def test_cli_unstable_K0_points_to_controllers_save(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "netlqr controllers SPEC --save K0.json" in err
     assert not (tmp_path / "x.csv").exists()
+    # --K0 FILE takes the controller from another spec (here the stabilized one)
+    assert main(["figure", "decay", str(p), "--K0", str(spec), "--out", str(tmp_path / "x"), "--format", "csv",
+                 "--t-max", "3", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["t_max"] == 3 and all("t <= 3" in b["note"] for b in summary["lemma_bounds"])
+    _, rows = _read_csv(tmp_path / "x.csv")
+    want = decay.measure_ed(s, nt.load_system(spec).K0).max_epsilon
+    assert np.allclose([float(r["value"]) for r in rows if r["series"] == "max_epsilon"], want, rtol=1e-12)
 
 
 def test_lemma_rate_is_drawn_unless_the_hypotheses_are_violated():

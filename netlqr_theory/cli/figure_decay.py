@@ -24,6 +24,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="kappa values, comma-separated (default 0 .. largest distance)")
     p.add_argument("--r", type=int, default=None,
                    help="control range of the projected gradient in the right panel (default: the diameter)")
+    p.add_argument("--t-max", type=int, default=20, metavar="T",
+                   help="powers of A - BK and walk lengths up to T checked by the lemmas' hypotheses (default 20, "
+                        "as in verify's decay section)")
     p.add_argument("--out", default="netlqr_decay", metavar="PREFIX",
                    help="writes PREFIX.png, PREFIX.pdf and PREFIX.csv (those in --format), each with its "
                         "provenance (default netlqr_decay in the working directory)")
@@ -46,6 +49,8 @@ def run(args: argparse.Namespace) -> int:
                          culprit="--format")
     if args.r is not None and args.r < 0:
         raise InputError(f"--r must be a non-negative integer, got {args.r}", culprit="--r")
+    if not 1 <= args.t_max <= 200:
+        raise InputError(f"--t-max must be an integer from 1 to 200, got {args.t_max}", culprit="--t-max")
     if args.K0 is not None and args.controller != "K0":
         raise InputError("--K0 FILE gives the controller K0; it does not combine with --controller K_star",
                          culprit="--K0")
@@ -71,9 +76,10 @@ def run(args: argparse.Namespace) -> int:
         K = system.K0
     prov = provenance(system=system, spec_path=args.spec or None, command=current_command())
     out = make_decay_figure(system, K, args.out, formats=formats, controller=name, provenance=prov,
-                            force=args.force, kappas=kappas, r=args.r)
+                            force=args.force, kappas=kappas, r=args.r, t_max=args.t_max)
     d = out["data"]
     summary = {"system": d.system_name, "controller": d.controller, "spectral_radius": d.spectral_radius,
+               "t_max": args.t_max,
                "ed": d.ed.to_dict(), "gradient_error": d.gradient.to_dict(),
                "lemma_bounds": [{"label": b.label, "verdict": b.verdict, "rho": b.rho, "C": b.C,
                                  "drawn": b.drawn, "note": b.note} for b in d.lemma_bounds],
