@@ -352,3 +352,17 @@ def test_findings_speak_of_the_paper_only_at_the_paper_settings():
     assert eta_f and eta_f[0].startswith("the paper's eta = 0.001")
     mine_f = [f for f in mine["findings"] if "ED-free" in f]
     assert mine_f and mine_f[0].startswith("eta = 0.002") and not any("the paper's" in f for f in mine["findings"])
+
+
+@pytest.mark.parametrize("system, kw", [
+    (paper_system("line", n=1, sigma0=0.2), {}),                          # one agent, K0 = K*: T_min = -inf
+    (random_system(sigma0=0.2), {"kappa": 10**9, "r": 10**9}),           # ranges far beyond the largest distance
+    (random_system(sigma0=0.2), {"kappa": 0, "r": 0}),
+])
+def test_extreme_settings_give_plain_json_and_verdicts(system, kw):
+    ctx = _Ctx(system, **kw)
+    out = report_section(ctx)
+    assert json.loads(json.dumps(out, allow_nan=False)) == out
+    assert ctx.lines and all(l[2] in ("holds", "violated", "vacuous", "inconclusive") for l in ctx.lines)
+    if "walk_constants" in out["ed"]:
+        assert out["ed"]["walk_constants"]["r"] <= max(1, int(np.max(system.graph.dist[np.isfinite(system.graph.dist)])))

@@ -209,7 +209,7 @@ def walk_rate(system: NetworkedSystem, K: Any, r: int) -> WalkRate:
     >>> 0 < w.rho < 1 and w.lemma2_interaction in ("holds", "violated")
     True
     """
-    rr = max(1, int(r))
+    rr = max(1, min(int(r), max(_largest_distance(system), 1)))     # G(r) = G(largest distance) beyond it
     K = np.asarray(K, float)
     wp = walk_potential_bound(system.graph, rr)
     ov, ov_hi, how = _overline(system, K)
@@ -326,9 +326,11 @@ def resolve_ed(system: NetworkedSystem, K: Any, *, r: float, settings: Any, eval
         ed = ed_constants(system, K, r=r, evaluation=evaluation, fit_kappas=fit_kappas)
         details["rho_source"] = "tab:theoretical_bound (graph family)"
     elif source == "walks":
-        w = walk_rate(system, K, int(max(1, math.ceil(r))) if math.isfinite(r) else system.n)
+        rw = max(1, min(int(math.ceil(r)) if math.isfinite(r) else system.n, max(_largest_distance(system), 1)))
+        w = walk_rate(system, K, rw)
         wd = w.to_dict()
-        wd["r"] = int(max(1, math.ceil(r))) if math.isfinite(r) else None
+        wd["r"] = rw
+        wd["r_note"] = "G(max(1, r)), with r beyond the largest distance acting as the largest distance"
         details["walk_constants"] = wd
         ed = ed_constants(system, K, r=r, rho=w.rho, evaluation=evaluation, fit_kappas=fit_kappas)
         ed = replace(ed, source_rho=f"walks: {w.note}")

@@ -51,7 +51,7 @@ NEEDS_Q = ("xi_perturbation", "convergence", "K2_stabilizing", "descent")
 def _verdict(v: str, reason: str, **extra: Any) -> dict:
     assert v in VERDICTS
     out = {"verdict": v, "reason": reason}
-    out.update(extra)
+    out.update({k: x for k, x in extra.items() if not (isinstance(x, float) and not math.isfinite(x))})
     return out
 
 
@@ -98,7 +98,7 @@ def kappa_verdict(kl: Number, kappa: int, *, conditional: bool, q_ok: tuple[bool
     if not math.isfinite(ed.sum_L):
         return _verdict("vacuous", f"the limit is +inf: {ed.status()}")
     if math.isnan(v):
-        return _verdict("inconclusive", kl.note or "the limit is not a real number")
+        return _verdict("inconclusive", "the limit is not a real number" + (f" ({kl.note})" if kl.note else ""))
     if math.isinf(v):
         return _verdict("vacuous", f"the limit is +inf ({kl.note or 'not finite'})")
     gt = None if kl.enclosure is None else (True if kl.enclosure[1] < kappa else
@@ -117,7 +117,7 @@ def T_verdict(Tm: Number, T: int) -> dict:
     """``condition:T condition`` for the user's ``T``."""
     v = Tm.value
     if math.isnan(v):
-        return _verdict("inconclusive", Tm.note or "T_min is not a real number")
+        return _verdict("inconclusive", "T_min is not a real number" + (f" ({Tm.note})" if Tm.note else ""))
     if v <= 0:
         return _verdict("holds", f"T_min = {v:.4g} <= 0 (C(K0) - C* <= epsilon): any T", margin=T - v)
     if math.isinf(v):
