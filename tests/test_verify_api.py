@@ -143,3 +143,18 @@ def test_cli_provenance_hash_is_the_spec_files(tmp_path):
     d = json.loads(p.stdout)
     assert d["provenance"]["spec_sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
     assert d["provenance"]["command"].startswith("netlqr verify")
+
+
+def test_table_constants_on_a_graph_outside_the_table_are_refused_before_any_work():
+    from netlqr_theory.graphs import NetworkGraph
+
+    g = NetworkGraph(4, [(0, 1), (1, 2), (2, 3), (3, 0), (0, 2)])       # not a line, cycle, tree or grid
+    s = nt.paper_system("line", n=4)
+    from netlqr_theory.spec import system_from_dict, system_to_dict
+
+    d = system_to_dict(s)
+    d["graph"] = {"nodes": 4, "edges": [list(e) for e in g.edges]}
+    s2 = system_from_dict(d)
+    with pytest.raises(InputError) as e:
+        nt.verify(s2, ed_constants="table", certify=False)
+    assert e.value.culprit == "--ed-constants"

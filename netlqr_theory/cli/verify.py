@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
                               sdp_time_limit=args.sdp_time_limit)
     sections = [s.strip() for s in args.sections.split(",") if s.strip()] if args.sections is not None else None
     if sections is not None and not sections:
-        raise InputError("--sections is empty", culprit="--sections")
+        raise InputError("no section named in --sections", culprit="--sections")
     system = load_system_from_args(args)
     from netlqr_theory.provenance import provenance
 

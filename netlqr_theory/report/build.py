@@ -82,6 +82,10 @@ def run_verification(system: NetworkedSystem, settings: VerifySettings, *, certi
     if not isinstance(system, NetworkedSystem):
         raise InputError(f"system must be a NetworkedSystem, got {type(system).__name__}", culprit="system")
     order, added = _chosen(sections, settings.sdp)
+    if "bounds" in order:
+        from ..bounds.ed_sources import resolve_source
+
+        resolve_source(system, settings.ed_constants)   # e.g. "table" on a graph outside the table: refused now
     ctx = VerifyContext(system, settings=settings, certify=bool(certify), progress=progress or (lambda m: None))
     data: dict[str, Any] = {}
     timings: dict[str, float] = {}

@@ -86,12 +86,10 @@ class VerifySettings:
         for k in ("kappa", "r", "eta", "T", "epsilon", "ed_constants", "ed_C", "ed_rho"):
             put(self, k, getattr(theorem, k))         # the theorem's parameters: one validator (BoundsSettings)
         if self.iterates is not None:
-            put(self, "iterates", check_int(self.iterates, "iterates", minimum=0, maximum=MAX_ITERATES,
-                                            culprit="--iterates"))
+            put(self, "iterates", check_int(self.iterates, "--iterates", minimum=0, maximum=MAX_ITERATES))
         if not isinstance(self.sdp, (bool, np.bool_)):
             raise _input(f"sdp must be True or False, got {self.sdp!r}", "sdp")
-        put(self, "sdp_time_limit", check_real(self.sdp_time_limit, "sdp_time_limit", positive=True,
-                                               culprit="--sdp-time-limit"))
+        put(self, "sdp_time_limit", check_real(self.sdp_time_limit, "--sdp-time-limit", positive=True))
 
     @property
     def defaults(self) -> tuple[str, ...]:

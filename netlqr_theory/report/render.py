@@ -62,9 +62,12 @@ def _settings_line(s: dict) -> list[str]:
                                                     if ed.get("source") == "auto" else "")]
     if s.get("paper_settings"):
         lines.append("these are the paper's system and settings (Section V-A)")
-    elif defaults & {"kappa", "r", "eta", "T"}:
-        lines.append("defaults: kappa = r = 2 (the smallest of the paper's lists), eta = 0.001 and T = 4000 "
-                     "(the paper's values)")
+    else:
+        said = {"kappa": "kappa = 2 (the smallest of the paper's list)", "r": "r = 2 (the smallest of the paper's list)",
+                "eta": "eta = 0.001 (the paper's)", "T": "T = 4000 (the paper's)"}
+        left = [said[k] for k in ("kappa", "r", "eta", "T") if k in defaults]
+        if left:
+            lines.append("defaults used: " + ", ".join(left))
     if s.get("sections_note"):
         lines.append(f"sections: {s['sections_note']}")
     return lines
