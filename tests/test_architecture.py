@@ -41,17 +41,12 @@ ENTRY_POINTS = ("netlqr_theory.sdp._worker",)
 
 #: Function-local imports that go up a layer: (importer, imported module, why).
 UPWARD_LOCAL_IMPORTS = {
-    ("netlqr_theory.bounds.table", "netlqr_theory.report"): "the progress printer report.stderr_progress",
-    ("netlqr_theory.bounds.section", "netlqr_theory.report.certification"): "certification labels of the "
-                                                                            "bounds section",
 }
 
 #: Function-local import edges that close a cycle of the whole import graph: (importer, imported, why).
 CYCLE_DEBT = {
     ("netlqr_theory.algorithm", "netlqr_theory.bounds"): "algorithm -> bounds (TheoremStepSizeCheck) while "
                                                          "bounds.empirical -> algorithm (run_algorithm)",
-    ("netlqr_theory.bounds.table", "netlqr_theory.report"): "bounds.table -> report (progress printer) while "
-                                                            "report.build -> bounds (report_section)",
 }
 
 #: Modules above MAX_LINES not yet split, with their number of lines when listed: they may not grow.

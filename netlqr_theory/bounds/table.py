@@ -354,7 +354,7 @@ def write_docs(path: str, *, sigma0: float = 0.3, final_gap_T: int = 4000,
 def _main(argv: Sequence[str] | None = None) -> int:
     import argparse
 
-    from ..report import stderr_progress
+    from ..progress import stderr_progress
 
     ap = argparse.ArgumentParser(prog="python -m netlqr_theory.bounds.table")
     ap.add_argument("--docs", required=True, metavar="PATH", help="write the bounds page (docs/bounds.md)")

@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     from netlqr_theory.bounds import bounds_table, render_table
     from netlqr_theory.errors import InputError
     from netlqr_theory.examples import KINDS, paper_system
-    from netlqr_theory.report import stderr_progress
+    from netlqr_theory.progress import stderr_progress
 
     from netlqr_theory.bounds.settings import BoundsSettings
 
