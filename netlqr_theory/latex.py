@@ -151,6 +151,10 @@ def booktabs_table(header: Sequence[str], rows: Iterable[Sequence[str]], *, alig
 
 def _cell(c: str, fmt) -> str:
     c = str(c)
+    if c in ("---", "-", "\u2014", ""):                    # an empty cell
+        return "---" if c else ""
+    if re.fullmatch(r"[A-Za-z][A-Za-z0-9]*(?:_[A-Za-z0-9]+){2,}", c):   # an identifier, not a subscript
+        return escape(c)
     if re.fullmatch(r"[A-Za-z]+", c) and c not in _GREEK:          # a plain word stays text
         return c
     if re.fullmatch(r"[\d.]+%", c):

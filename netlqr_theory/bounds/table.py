@@ -16,6 +16,7 @@ import numpy as np
 from .. import lqr
 from ..errors import InputError
 from ..examples import PAPER_PARAMETERS
+from ..latex import booktabs_table
 from ..system import NetworkedSystem
 from .constants import oracle_kappa_min, theorem_constants
 from .empirical import empirical_smoothness, final_gap, largest_descent_step
@@ -194,16 +195,6 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
-def _latex(v: Any) -> str:
-    s = _fmt(v)
-    if s == "—":
-        return "---"
-    if "e" in s and s[0] in "-0123456789":
-        m, e = s.split("e")
-        return f"${m}\\times 10^{{{int(e)}}}$"
-    return s.replace("_", r"\_")
-
-
 def render_table(rows: Sequence[dict], fmt: str, *, columns: Sequence[str] | None = None) -> str:
     """Render rows of :func:`bounds_table` as ``"latex"``, ``"markdown"``, ``"csv"`` or ``"json"``.
 
@@ -229,16 +220,12 @@ def render_table(rows: Sequence[dict], fmt: str, *, columns: Sequence[str] | Non
             out.append("| " + " | ".join(_fmt(r.get(k)).replace("|", "/") for k in cols) + " |")
         return "\n".join(out) + "\n"
     if fmt == "latex":
-        # transposed: one column per system, the quantities as rows (the table is wide otherwise)
-        names = [_latex(r.get("system")) for r in rows]
-        out = [r"\begin{tabular}{l" + "r" * len(rows) + "}", r"\toprule",
-               "quantity & " + " & ".join(names) + r" \\", r"\midrule"]
-        for k in cols:
-            if k == "system":
-                continue
-            out.append(_latex(heads.get(k, k)) + " & " + " & ".join(_latex(r.get(k)) for r in rows) + r" \\")
-        out += [r"\bottomrule", r"\end{tabular}"]
-        return "\n".join(out) + "\n"
+        # transposed: one column per system, the quantities as rows (the table is wide otherwise);
+        # the library's one LaTeX style (netlqr_theory.latex: booktabs, math in math mode)
+        body = [[heads.get(k, k)] + [_fmt(r.get(k)) if r.get(k) is not None else "---" for r in rows]
+                for k in cols if k != "system"]
+        return booktabs_table(["quantity"] + [str(r.get("system")) for r in rows], body,
+                              align="l" + "r" * len(rows)) + "\n"
     raise InputError(f"unknown format {fmt!r}: choose latex, markdown, csv or json", culprit="--format")
 
 
