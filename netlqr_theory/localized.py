@@ -72,6 +72,11 @@ def _geev_lwork(d: int) -> int:
     return lw
 
 
+def _check_stable(rho: float) -> None:
+    if not rho < 1.0:
+        raise UnstableControllerError(f"K does not stabilize: rho(A - B K) = {rho:.6g} >= 1", spectral_radius=rho)
+
+
 def _check_range(value: Any, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
             or not value >= 0:
@@ -106,24 +111,17 @@ class LocalizedEvaluation:
         Relative residuals of the two Lyapunov equations.
     method : str
         ``"eigh"`` (symmetric closed loop), ``"eig"`` (real spectrum), ``"eig-complex"``,
-        ``"reference"`` (one Lyapunov solve per agent; used when the closed loop is too close to
-        defective for its eigenvectors), or ``"exact:<lqr method>"`` (``full_range``: for
-        example ``"exact:doubling"``, ``"exact:eigh"``).
+        ``"reference"`` (one Lyapunov solve per agent, for a nearly defective closed loop), or
+        ``"exact:<method>"`` at full range (``"exact:doubling"``, ``"exact:eigh"``, ``"exact:eig"``).
     eigenvector_condition : float
         ``||V||_F ||V^{-1}||_F / d`` of the eigenvector matrix used (1 for ``"eigh"`` and
         ``"exact:eigh"``; ``nan`` for ``"reference"`` and the other exact methods, which use none).
     full_range : bool
-        ``True`` when ``kappa`` reaches every agent each agent can interact with (``kappa`` at
-        least the diameter of a connected graph; on a disconnected graph, at least the largest
-        distance within a component, for a ``K`` without blocks between components).  Then
-        ``sum_{j in N_i^kappa} [grad C_j]_i = n [grad C]_i`` for every ``i`` (an identity, not an
-        approximation), so ``localized`` is ``P_{M^r} grad C(K)`` computed by
-        :func:`netlqr_theory.lqr.evaluate` (no eigenbasis of the closed loop) and ``errors`` are
-        exactly 0.
-
-    ``spectral_radius`` is computed on first access when the evaluation did not produce it
-    (``"exact:doubling"``: one ``eigvals`` of ``A - B K``), so callers that need only ``h`` do
-    not pay for it.
+        ``kappa`` reaches every agent each agent interacts with (the diameter; on a disconnected
+        graph the largest distance within a component, for ``K`` without blocks between them):
+        ``sum_{j in N_i^kappa} [grad C_j]_i = n [grad C]_i`` (an identity), so ``localized`` is
+        ``P_{M^r} grad C(K)`` without any eigenbasis (:func:`netlqr_theory.lqr.evaluate`) and
+        ``errors`` are exactly 0.  ``spectral_radius`` is then computed on first access.
     """
 
     K: np.ndarray
@@ -145,16 +143,14 @@ class LocalizedEvaluation:
 
     @property
     def spectral_radius(self) -> float:
-        """``rho(A - B K)`` (floating point)."""
-        rho = self._rho
-        if not isinstance(rho, float):           # an lqr.Evaluation whose rho is computed on demand
-            rho = float(rho.spectral_radius)
-            object.__setattr__(self, "_rho", rho)
-        return rho
+        """``rho(A - B K)`` (floating point; from an ``lqr.Evaluation`` on first access at full range)."""
+        if not isinstance(self._rho, float):
+            object.__setattr__(self, "_rho", float(self._rho.spectral_radius))
+        return self._rho
 
     def __repr__(self) -> str:
-        return (f"LocalizedEvaluation(kappa={self.kappa:g}, r={self.r:g}, cost={self.cost:.6g}, "
-                f"method={self.method!r}, full_range={self.full_range}, max error={float(self.errors.max()):.3g})")
+        return (f"LocalizedEvaluation(kappa={self.kappa:g}, r={self.r:g}, cost={self.cost:.6g}, method={self.method!r}, "
+                f"full_range={self.full_range}, max error={float(self.errors.max()):.3g})")
 
 
 class _RealEigenbasis:
@@ -385,10 +381,8 @@ class LocalizedGradient:
     costs one real eigen-decomposition of the closed loop ``F = A - B K``
     (``eigh`` when ``F`` is symmetric) and dense products, instead of one
     Lyapunov solve per agent, and returns the exact cost, ``rho``, gradient and
-    errors as well.  When ``kappa`` reaches the diameter the localized gradient
-    is the exact one and the call is :func:`netlqr_theory.lqr.evaluate` (its
-    prepared solver: ``eigh`` of the symmetric part or the warm-start basis of a
-    symmetric ``A`` for a numerically symmetric closed loop, doubling otherwise).
+    errors as well.  At full range (``kappa`` reaching the diameter) the localized
+    gradient is the exact one: :func:`netlqr_theory.lqr.evaluate`, no eigenbasis.
 
     Method (derived here; ``docs/algorithm.md``).  With ``F = V D W``,
     ``W = V^{-1}`` and ``D`` block diagonal (:class:`_RealEigenbasis`), every
@@ -438,15 +432,11 @@ class LocalizedGradient:
         self._mask_r = system.mask(self.r)
         near = system.graph.within(self.kappa)
         self._near = near
-        # kappa reaches every agent each agent can interact with: all pairs (connected graph), or
-        # every pair within a component (disconnected graph; then only for K without blocks
-        # between components, checked per call: such blocks would couple the components)
+        # full range: all pairs, or all pairs within components (then per call: K without blocks between them)
         self.full_range = bool(near.all())
-        self._cross = None
-        if not self.full_range and bool(np.all(near | ~np.isfinite(system.graph.dist))):
-            part = system.partition
-            comp = ~np.isfinite(system.graph.dist)
-            self._cross = comp[np.ix_(part.u_owner, part.x_owner)]       # (d_u, d_x) entries between components
+        apart, part = ~np.isfinite(system.graph.dist), system.partition          # pairs in different components
+        self._cross = None if self.full_range or not np.all(near | apart) else \
+            apart[np.ix_(part.u_owner, part.x_owner)]                           # (d_u, d_x) entries between them
         self._st = lqr._structure(system)
         self._plan = None if (self.full_range or self._cross is not None) else _prefix_plan(system, near, self._st)
         self._tls = threading.local()
@@ -463,13 +453,10 @@ class LocalizedGradient:
         ----------
         K : (d_u, d_x) array
         rho : bool
-            The caller will read ``spectral_radius`` (a recorded step of Algorithm 1).  Matters
-            only at full range (``kappa`` at least the diameter) with a closed loop that is not
-            numerically symmetric: there ``rho`` costs one ``eigvals`` after ``lqr``'s doubling,
-            and the real eigenbasis of the closed loop, which gives ``rho``, ``P``, ``Xi`` and the
-            gradient together, was measured cheaper (``benchmarks/bench_full_range.py``); it is
-            used then (method ``"exact:eig"`` / ``"exact:eig-complex"``, still ``full_range``, errors
-            exactly 0), with ``lqr.evaluate`` as the fallback for an ill-conditioned eigenbasis.
+            The caller will read ``spectral_radius`` (a recorded step).  At full range with a
+            non-symmetric closed loop the real eigenbasis (``rho``, ``P``, ``Xi`` and the gradient
+            together, method ``"exact:eig*"``) is then used: measured cheaper than ``lqr``'s
+            doubling plus ``eigvals`` (``benchmarks/bench_full_range.py``).
 
         Raises
         ------
@@ -483,10 +470,7 @@ class LocalizedGradient:
                 F = system.A - self._st.B.left(K)
                 if not self._st._nearly_symmetric(F):
                     eb = _RealEigenbasis.of(F)
-                    if not eb.spectral_radius < 1.0:
-                        raise UnstableControllerError(
-                            f"K does not stabilize: rho(A - B K) = {eb.spectral_radius:.6g} >= 1",
-                            spectral_radius=eb.spectral_radius)
+                    _check_stable(eb.spectral_radius)
                     if eb.condition <= EIGENVECTOR_CONDITION_LIMIT:
                         out = self._spectral(K, F, eb, exact=True)
                         if out is not None:
@@ -509,10 +493,7 @@ class LocalizedGradient:
                 basis = _RealEigenbasis.symmetric(solver.lam, solver.V)
         if basis is None:
             basis = _RealEigenbasis.of(F)
-        if not basis.spectral_radius < 1.0:
-            rho = basis.spectral_radius
-            raise UnstableControllerError(f"K does not stabilize: rho(A - B K) = {rho:.6g} >= 1",
-                                          spectral_radius=rho)
+        _check_stable(basis.spectral_radius)
         if basis.condition <= EIGENVECTOR_CONDITION_LIMIT:
             out = self._spectral(K, F, basis)
             if out is not None:
@@ -521,14 +502,8 @@ class LocalizedGradient:
 
     # ------------------------------------------------------------- full range
     def _exact(self, K: np.ndarray) -> LocalizedEvaluation:
-        """``kappa`` reaches every interacting agent: ``h = P_{M^r} grad C(K)`` from :func:`lqr.evaluate`.
-
-        No eigenbasis of the closed loop is built: ``lqr`` solves both Lyapunov equations with its
-        prepared solver (``eigh`` for a numerically symmetric closed loop, doubling otherwise) and
-        ``rho`` is left to :attr:`LocalizedEvaluation.spectral_radius` (free on the eigh path, one
-        ``eigvals`` on first access otherwise).  The per-agent errors are exactly 0: the sum of
-        the local gradients over all agents is ``n grad C`` (``lqr.local_evaluation``).
-        """
+        """Full range: ``h = P_{M^r} grad C(K)`` from :func:`lqr.evaluate` (its prepared solver, no eigenbasis;
+        ``rho`` on first access); the errors are exactly 0 (the local gradients sum to ``n grad C``)."""
         ev = lqr.evaluate(self.system, K)               # raises UnstableControllerError
         G = np.array(ev.gradient)
         cond = 1.0 if ev.method == "eigh" else float("nan")
@@ -651,9 +626,9 @@ class LocalizedGradient:
         errs = _row_block_norms(system, h - pg)
         for X in (P, Xi, grad, pg, h, errs):
             X.setflags(write=False)
-        return LocalizedEvaluation(K, self.kappa, self.r, rho if not isinstance(rho, (int, np.floating)) else
-                                   float(rho), cost, P, Xi, grad, pg, h, errs, res_P, res_Xi, method, cond,
-                                   full_range)
+        rho = float(rho) if isinstance(rho, (int, np.floating)) else rho
+        return LocalizedEvaluation(K, self.kappa, self.r, rho, cost, P, Xi, grad, pg, h, errs, res_P, res_Xi,
+                                   method, cond, full_range)
 
     # ----------------------------------------------------------- reference path
     def _reference(self, K: np.ndarray, rho: float) -> LocalizedEvaluation:

@@ -314,20 +314,14 @@ class Evaluation:
     residual_P, residual_Xi : float
         Relative Lyapunov residuals (:func:`netlqr_theory.mateqn.left_residual`,
         :func:`~netlqr_theory.mateqn.right_residual`) with the exact ``A_K``.
-    method : str
-        The Lyapunov solver that ran: ``"eigh"``, ``"doubling"`` or ``"schur"``
-        (:class:`~netlqr_theory.mateqn.LyapunovSolver` chooses it from the closed loop: ``"schur"``
-        for a strongly non-normal ``A_K`` whose doubling powers grow, see
-        :data:`~netlqr_theory.mateqn.NONNORMAL_GROWTH`).
-    solver_reason : str
-        Why that solver was chosen (:attr:`netlqr_theory.mateqn.LyapunovSolver.reason`).
+    method, solver_reason : str
+        The Lyapunov solver that ran (``"eigh"``, ``"doubling"``, ``"schur"``) and why it was chosen
+        (:attr:`netlqr_theory.mateqn.LyapunovSolver.reason`; ``"schur"`` for a non-normal ``A_K``).
 
     solver : LyapunovSolver
-        A prepared solver of ``A_K`` for further equations of the same closed
-        loop (a property: built on first access and then kept).  The
-        evaluation does not keep the factorization used by :func:`evaluate`
-        (doubling powers or eigenvectors), so storing many evaluations costs
-        only their matrices.
+        A prepared solver of ``A_K`` for further equations of the same closed loop (a property: built
+        on first access and then kept).  The evaluation does not keep the factorization used by
+        :func:`evaluate` (doubling powers or eigenvectors): storing many costs only their matrices.
     """
 
     K: np.ndarray
