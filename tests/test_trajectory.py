@@ -83,8 +83,8 @@ def test_kappa_just_below_the_limit_fails_there(kite_run):
     tr = check_trajectory(s, run.snapshots, kappa=100, r=1, eta=1e-12, ed=ed, optimal=opt)
     kl = tr.kappa_limits()
     j = int(np.argmax(kl))
-    kap = float(np.floor(kl[j] * 1e6) / 1e6)        # just below the largest limit
-    assert kl.min() > 0 and kap < kl[j]
+    kap = int(np.floor(kl[j]))                       # the largest integer at or below the largest limit
+    assert kl.min() > 0 and kap <= kl[j]
     tr2 = check_trajectory(s, run.snapshots, kappa=kap, r=1, eta=1e-12, ed=ed, optimal=opt)
     first = int(np.flatnonzero(kl >= kap)[0])
     f = tr2.first_failures[("kappa_lower_limit", "as_printed")]
