@@ -31,12 +31,13 @@ import numpy as np
 
 from ..errors import InputError
 from ..examples import PAPER_PARAMETERS
+from ..serialize import jsonable
 from ..system import NetworkedSystem
 from .constants import (L_BAR_READINGS, TERM_PURPOSE, TERMS, Number, StepSize, TheoremConstants,
                         oracle_kappa_min, theorem_constants)
 from .ed import EDConstants
 from .empirical import empirical_smoothness, largest_descent_step, largest_stable_step, one_step_descent
-from .primitives import Primitives, at_range, primitives
+from .primitives import CERTIFICATE_FAILURES, Primitives, at_range, primitives
 from .verdicts import VERDICTS, T_verdict, _verdict, kappa_verdict, q_positive, step_verdict
 
 #: Work done by the section, by system size ``d = max(d_x, d_u)``.
@@ -63,16 +64,6 @@ def budget_for(d: int) -> dict:
 
 
 # ------------------------------------------------------------------ JSON helpers
-def _f(x: Any) -> Any:
-    if x is None:
-        return None
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    return float(x)
-
-
 def put(d: dict, key: str, num: Number | float | None, note: str | None = None) -> None:
     """Store a number as ``key`` (``None`` if not finite), ``key_enclosure`` and ``key_note``."""
     if isinstance(num, Number):
@@ -278,8 +269,10 @@ def report_section(ctx: Any) -> dict:
     if ctx.certify and hasattr(ctx, "optimal_bracket"):
         try:
             bracket = ctx.optimal_bracket()
-        except Exception:            # reported by primitives' own attempt
+        except CERTIFICATE_FAILURES as exc:      # primitives tries its own enclosure; the failure is kept
             bracket = None
+            if hasattr(ctx, "record_error"):
+                ctx.record_error("bounds: certified bracket of C(K*)", exc)
     prims = primitives(system, system.K0, r=r, optimal=ctx.optimal, evaluation=ctx.initial,
                        certify=bool(ctx.certify), certified=cert, bracket=bracket)
     q_ok = q_positive(system, prims)
@@ -367,8 +360,8 @@ def report_section(ctx: Any) -> dict:
     put(e, "max_hessian_norm", emp.value, "largest restricted Hessian norm observed (a lower bound on the "
                                           "smoothness constant on S_C(K0)); floating point, uncertified")
     put(e, "hessian_norm_at_K0", emp.at_K, "floating point, uncertified")
-    e["path"] = [{k: _f(v) for k, v in row.items()} for row in emp.path]
-    e["samples"] = [{k: _f(v) for k, v in row.items()} for row in emp.samples]
+    e["path"] = [jsonable(row) for row in emp.path]
+    e["samples"] = [jsonable(row) for row in emp.samples]
     e["eta_path"] = emp.eta_path
     e["hessian_vector_products"] = emp.products
     if emp.notes:
@@ -511,7 +504,7 @@ def _run_gap(run: Any, C_star: float) -> dict | None:
         return None
     it = int(getattr(run, "iterations", 0))
     return {"gap": float(fc - C_star), "iterations": it,
-            "note": (f"C(K({it})) - C(K*) of the algorithm section's run (kappa = {_f(run.kappa)}, r = {_f(run.r)}, "
+            "note": (f"C(K({it})) - C(K*) of the algorithm section's run (kappa = {jsonable(run.kappa)}, r = {jsonable(run.r)}, "
                      f"eta = {run.eta:g}, {getattr(run, 'estimator', '?')} estimator); floating point")}
 
 
@@ -598,11 +591,11 @@ def _empirical_steps(ctx: Any, system: NetworkedSystem, tc: TheoremConstants, em
         for et in etas:
             o = one_step_descent(system, system.K0, r=r, eta=et, L=tc.L_bar["natural"].value,
                                  evaluation=ctx.initial)
-            row: dict[str, Any] = {"eta": et, "actual": _f(o.actual) if math.isfinite(o.actual) else None}
+            row: dict[str, Any] = {"eta": et, "actual": jsonable(o.actual, nonfinite="null")}
             for Lname, L in (("natural", tc.L_bar["natural"].value), ("as_printed", tc.L_bar["as_printed"].value),
                              ("empirical", emp.value)):
                 bound = -(et - L * et * et / 2.0) * g2
-                row[f"bound_L_{Lname}"] = _f(bound) if math.isfinite(bound) else None
+                row[f"bound_L_{Lname}"] = jsonable(bound, nonfinite="null")
                 row[f"holds_L_{Lname}"] = bool(o.actual <= bound + tol)
             steps.append(row)
         em["one_step"] = steps
@@ -631,8 +624,9 @@ def _trajectory(ctx: Any, system: NetworkedSystem, kappa: int, r: int, eta: floa
         return {"iterates_checked": 0, "first_failure": None, "kappa_lower_limit": None,
                 "note": "the Algorithm 1 run kept no iterates (snapshots)"}
     say(f"bounds: the hypotheses along the run ({len(iterates)} iterates)")
-    tr = check_trajectory(system, iterates, kappa=kappa, r=r, eta=eta, ed=ed, epsilon=epsilon,
-                          optimal=ctx.optimal, certify=False, progress=say).to_dict()
+    tr = check_trajectory(system, run, kappa=kappa, r=r, eta=eta, ed=ed, epsilon=epsilon,
+                          optimal=ctx.optimal, certify=False, progress=say,
+                          records=getattr(ctx, "run_records", None)).to_dict()
     tr["certification_note"] = ("floating point along the run (one certified evaluation per iterate is not made); "
                                 "K(0) is certified above")
     n_it = int(tr.get("iterates_checked", 0))

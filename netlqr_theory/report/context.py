@@ -169,6 +169,8 @@ class VerifyContext:
         ``progress(message)`` reports progress.
     run : AlgorithmRun or None
         The algorithm section's Algorithm 1 run (every iterate kept), ``None`` if none was made.
+    run_records : bounds.trajectory.TrajectoryRecorder or None
+        The run's per-iterate scalars, when the run recorded them (``None`` on the modal fast path).
     controllers : dict
         Extra controllers (name -> K) the decay section checks (the run's last iterate ``K_alg``).
     summary : list of SummaryEntry
@@ -182,6 +184,7 @@ class VerifyContext:
     certify: bool = True
     progress: Callable[[str], None] = field(default=lambda msg: None)
     run: Any = None
+    run_records: Any = None
     controllers: dict = field(default_factory=dict)
     summary: list = field(default_factory=list)
     errors: list = field(default_factory=list)

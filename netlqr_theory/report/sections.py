@@ -106,9 +106,17 @@ def algorithm_section(ctx: VerifyContext) -> dict:
         return {"settings": settings, "status": "skipped",
                 "note": f"K0 is not in M^{s.r} (it acts on states more than r = {s.r} hops away); "
                         f"{STABILIZE_HINT}"}
+    # where the run's modal fast path does not apply, a recorder keeps each iterate's K-dependent scalars
+    # from the run's own evaluations, so the bounds section checks the iterates without solving again
+    from ..algorithm import modal_structure
+    from ..bounds.trajectory import TrajectoryRecorder
+
+    recorder = None if modal_structure(ctx.system, K0, s.kappa, s.r) is not None else \
+        TrajectoryRecorder(ctx.system, r=s.r)
     run = run_algorithm(ctx.system, kappa=s.kappa, r=s.r, eta=s.eta, T=T, estimator="localized",
-                        step_size_check=None, optimal=ctx.optimal, keep_every=1)
+                        step_size_check=recorder, optimal=ctx.optimal, keep_every=1)
     ctx.run = run
+    ctx.run_records = recorder
     ctx.controllers["K_alg"] = run.K_final
     c_star = ctx.optimal.cost
     return {
