@@ -58,7 +58,8 @@ def main() -> None:
     ap.add_argument("--spec", action="append", default=[], help="also time this spec file (repeatable)")
     a = ap.parse_args()
     print(f"threads: {_threads()}; load average {os.getloadavg()[0]:.2f} at start")
-    cases = [("paper grid 11x11", ["--example", "grid"])]
+    cases = [("paper grid 11x11", ["--example", "grid"]),
+             ("paper grid 11x11, sigma0 = 0.1", ["--example", "grid", "--sigma0", "0.1"])]
     cases += [(os.path.basename(s), [os.path.abspath(s)]) for s in a.spec]
     for name, args in cases:
         rows = {"old": [], "new": []}

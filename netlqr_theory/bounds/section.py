@@ -24,6 +24,7 @@ JSON keys (under ``report["bounds"]``): ``settings`` (integers exact), ``graph``
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import replace
 from typing import Any, Callable, Mapping, Sequence
 
@@ -624,9 +625,11 @@ def _trajectory(ctx: Any, system: NetworkedSystem, kappa: int, r: int, eta: floa
         return {"iterates_checked": 0, "first_failure": None, "kappa_lower_limit": None,
                 "note": "the Algorithm 1 run kept no iterates (snapshots)"}
     say(f"bounds: the hypotheses along the run ({len(iterates)} iterates)")
+    t0 = time.perf_counter()
     tr = check_trajectory(system, run, kappa=kappa, r=r, eta=eta, ed=ed, epsilon=epsilon,
                           optimal=ctx.optimal, certify=False, progress=say,
                           records=getattr(ctx, "run_records", None)).to_dict()
+    tr["seconds"] = time.perf_counter() - t0
     tr["certification_note"] = ("floating point along the run (one certified evaluation per iterate is not made); "
                                 "K(0) is certified above")
     n_it = int(tr.get("iterates_checked", 0))
