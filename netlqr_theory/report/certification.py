@@ -16,6 +16,8 @@ from .context import STABILIZE_HINT, VerifyContext
 
 UNCERTIFIED = "floating point, uncertified"
 SKIP_SUFFIXES = ("_enclosure", "_note", "_reason", "_method")
+#: Durations of the computation, not quantities of the system.
+DURATION_SUFFIXES = ("seconds", "_time")
 
 
 class Given(float):
@@ -38,7 +40,7 @@ def label_uncertified(report: dict, *, certify: bool) -> None:
         added = False
         for key in list(d.keys()):
             v = d[key]
-            if key == "settings" or key.endswith(SKIP_SUFFIXES):
+            if key == "settings" or key.endswith(SKIP_SUFFIXES) or key.endswith(DURATION_SUFFIXES):
                 continue
             if isinstance(v, dict):
                 added |= walk(v)
