@@ -38,6 +38,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .display import summary_repr
 from .errors import InputError
 from .graphs import NetworkGraph
 
@@ -86,6 +87,8 @@ class BlockPartition:
     u : tuple of int
         ``d_u^i`` for each agent (same length as ``x``).
     """
+
+    __repr__ = summary_repr
 
     x: Sizes
     u: Sizes

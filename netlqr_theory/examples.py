@@ -27,6 +27,7 @@ import numpy as np
 from .errors import AssumptionError, InputError
 from .graphs import MAX_FAMILY_NODES, NetworkGraph, cycle, grid, line, tree
 from .system import NetworkedSystem, _as_sigma0
+from .validate import check_int
 
 KINDS = ("line", "cycle", "tree", "grid")
 
@@ -88,10 +89,8 @@ def check_size(kind: str, n, name: str = "n", minimum: dict | None = None) -> No
     """
     if kind not in KINDS:
         raise InputError(f"unknown example {kind!r}: choose one of {', '.join(KINDS)}", culprit="example")
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
-        raise InputError(f"{name} must be an integer, got {n!r}", culprit=name)
-    n = int(n)
     low = (minimum or MIN_SIZE)[kind]
+    n = check_int(n, name)
     if n < low:
         raise InputError(f"{name} must be at least {low} for the {kind}, got {n}", culprit=name)
     agents = {"tree": 2 ** (min(n, 64) + 1) - 1, "grid": n * n}.get(kind, n)

@@ -6,9 +6,15 @@ writes without loss of meaning: ``inf``, ``-inf`` and ``nan`` become the strings
 ``"inf"``, ``"-inf"`` and ``"nan"`` (JSON has no such numbers), dictionary keys
 become strings.
 
+Where a field's note already says why a number is missing (the bounds section's
+``put``, the brackets of :mod:`netlqr_theory.structured`), ``nonfinite="null"``
+writes non-finite floats as ``None`` (JSON ``null``) instead.
+
 >>> import numpy as np
 >>> jsonable({"a": np.float64(1.5), "b": np.arange(2), 3: float("inf"), "c": (np.bool_(True),)})
 {'a': 1.5, 'b': [0, 1], '3': 'inf', 'c': [True]}
+>>> jsonable([np.float64("nan"), -float("inf"), 2], nonfinite="null")
+[None, None, 2]
 """
 from __future__ import annotations
 
@@ -18,17 +24,22 @@ from typing import Any
 
 import numpy as np
 
+from .errors import InputError
+
 __all__ = ["jsonable", "dumps"]
 
 
-def jsonable(obj: Any) -> Any:
-    """``obj`` as plain JSON data (see the module docstring)."""
+def jsonable(obj: Any, *, nonfinite: str = "string") -> Any:
+    """``obj`` as plain JSON data (see the module docstring); ``nonfinite`` is ``"string"``
+    (``"inf"``, ``"-inf"``, ``"nan"``) or ``"null"`` (``None``)."""
+    if nonfinite not in ("string", "null"):
+        raise InputError(f"nonfinite must be 'string' or 'null', got {nonfinite!r}", culprit="nonfinite")
     if isinstance(obj, dict):
-        return {str(k): jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v, nonfinite=nonfinite) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [jsonable(v) for v in obj]
+        return [jsonable(v, nonfinite=nonfinite) for v in obj]
     if isinstance(obj, np.ndarray):
-        return jsonable(obj.tolist())
+        return jsonable(obj.tolist(), nonfinite=nonfinite)
     if isinstance(obj, np.bool_):
         return bool(obj)
     if isinstance(obj, np.integer):
@@ -36,10 +47,12 @@ def jsonable(obj: Any) -> Any:
     if isinstance(obj, np.floating):
         obj = float(obj)
     if isinstance(obj, float) and not math.isfinite(obj):
+        if nonfinite == "null":
+            return None
         return "inf" if obj > 0 else ("-inf" if obj < 0 else "nan")
     to_dict = getattr(obj, "to_dict", None)
     if callable(to_dict) and not isinstance(obj, type):
-        return jsonable(to_dict())
+        return jsonable(to_dict(), nonfinite=nonfinite)
     return obj
 
 

@@ -291,7 +291,7 @@ def _npy_header(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, key: str
             elif version == (2, 0):
                 shape, _, dtype = fmt.read_array_header_2_0(fh)
             else:
-                raise ValueError(f"unsupported .npy format version {version}")
+                raise InputError(f"unsupported .npy format version {version}", culprit=key)
             header_end = fh.tell()
     except _ZIP_ERRORS as exc:
         raise InputError(f"{path}: array {key!r} is not a valid .npy member ({exc})", culprit=key) from None

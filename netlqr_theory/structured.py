@@ -38,15 +38,16 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .display import summary_repr
 from .errors import InputError, UnstableControllerError
 from .lqr import evaluate, optimal_controller
+from .serialize import jsonable
 from .system import NetworkedSystem
+from .validate import check_int
 
 
 def _check_r(r: Any) -> int:
-    if isinstance(r, bool) or not isinstance(r, (int, np.integer)) or r < 0:
-        raise InputError(f"r must be a non-negative integer, got {r!r}", culprit="r")
-    return int(r)
+    return check_int(r, "r", minimum=0)
 
 
 # ------------------------------------------------------------------------ descent
@@ -73,6 +74,8 @@ class DescentResult:
     time : float
         Wall time (s).
     """
+
+    __repr__ = summary_repr
 
     K: np.ndarray
     cost: float
@@ -215,6 +218,8 @@ class Candidate:
     note : str or None
     """
 
+    __repr__ = summary_repr
+
     method: str
     K: np.ndarray | None
     cost: float
@@ -249,6 +254,8 @@ class StructuredBracket:
         Floating-point ``C(K*)`` from the DARE.
     candidates : tuple of Candidate
     """
+
+    __repr__ = summary_repr
 
     r: int
     lower: float
@@ -387,16 +394,13 @@ def structured_brackets(system: NetworkedSystem, rs: Sequence[int], **options: A
     return [structured_bracket(system, r, optimal=opt, lower_bound=lb, **options) for r in rs]
 
 
-def _json_num(x: float | None) -> float | None:
-    return None if x is None or not math.isfinite(x) else float(x)
-
-
 def brackets_report(brackets: Sequence[StructuredBracket]) -> dict:
     """Plain-JSON rows and brackets (the ``netlqr controllers --format json`` document).
 
     ``{"rows": [{"r", "method", "cost", "rel_gap", "stable", "in_Mr", "solve_time", ...}],
     "brackets": [{"r", "lower", "upper", "best_method", ...}]}``; non-finite
-    costs (unstable or missing controllers) become ``null``.
+    costs (unstable or missing controllers) become ``null``
+    (:func:`~netlqr_theory.serialize.jsonable` with ``nonfinite="null"``).
 
     >>> from netlqr_theory.examples import paper_system
     >>> rep = brackets_report(structured_brackets(paper_system("line", n=6), [1], sdp=False))
@@ -406,16 +410,16 @@ def brackets_report(brackets: Sequence[StructuredBracket]) -> dict:
     rows, out = [], []
     for b in brackets:
         for c in b.candidates:
-            rows.append({"r": b.r, "method": c.method, "cost": _json_num(c.cost), "rel_gap": _json_num(c.rel_gap),
+            rows.append({"r": b.r, "method": c.method, "cost": c.cost, "rel_gap": c.rel_gap,
                          "stable": c.stable, "in_Mr": c.in_Mr, "solve_time": float(c.solve_time),
-                         "cost_upper": _json_num(c.cost_upper), "status": c.status, "iterations": c.iterations,
+                         "cost_upper": c.cost_upper, "status": c.status, "iterations": c.iterations,
                          "note": c.note})
-        out.append({"r": b.r, "lower": _json_num(b.lower), "upper": _json_num(b.upper),
+        out.append({"r": b.r, "lower": b.lower, "upper": b.upper,
                     "best_method": b.best_method, "lower_certified": b.lower_certified,
                     "lower_source": b.lower_source, "upper_certified": b.upper_certified,
-                    "optimal_cost": _json_num(b.optimal_cost),
-                    "upper_rel_gap": _json_num((b.upper - b.optimal_cost) / b.optimal_cost)})
-    return {"rows": rows, "brackets": out}
+                    "optimal_cost": b.optimal_cost,
+                    "upper_rel_gap": (b.upper - b.optimal_cost) / b.optimal_cost})
+    return jsonable({"rows": rows, "brackets": out}, nonfinite="null")
 
 
 __all__ = ["DescentResult", "projected_gradient_descent", "Candidate", "StructuredBracket", "structured_bracket",

@@ -7,6 +7,18 @@ gets the same message everywhere.  Each raises
 value in its canonical type (``int`` for counts and ranges, ``float`` for real
 numbers).  Booleans are never numbers here (``True`` is not ``1``).
 
+Strings are numbers only where a caller asks (``accept_strings=True``, for
+values that arrive as text from the command line or a settings dictionary):
+:func:`check_int` then takes a decimal integer of at most 12 ASCII characters
+(``"7"``, ``" +3 "``), :func:`check_real` any string ``float()`` reads.
+
+The ranges ``r`` and ``kappa`` are integers everywhere a user gives them (checked
+with :func:`check_int`, ``minimum=0``).  A few internal modules also take the
+float ``math.inf`` for "no limit" (full communication range, every distance);
+that value is never accepted from a user by these validators: the public entry
+point converts at its boundary (an integer range at least the graph's largest
+distance acts as the full range).
+
 >>> check_int(3, "kappa", minimum=0)
 3
 >>> check_real("1e-3", "eta", positive=True)
@@ -15,6 +27,12 @@ Traceback (most recent call last):
 netlqr_theory.errors.InputError: eta must be a finite real number, got '1e-3'
 >>> check_real(0.5, "rho", minimum=0, maximum=1, open_interval=True)
 0.5
+>>> check_real(-1, "C", minimum=0)
+Traceback (most recent call last):
+...
+netlqr_theory.errors.InputError: C must be >= 0, got -1
+>>> check_int("12", "--T", minimum=1, accept_strings=True)
+12
 >>> check_choice("walks", "ed_constants", ("auto", "table", "walks"))
 'walks'
 """
@@ -30,10 +48,15 @@ __all__ = ["check_int", "check_real", "check_choice"]
 
 
 def check_int(value: Any, name: str, *, minimum: int | None = None, maximum: int | None = None,
-              culprit: str | None = None) -> int:
+              culprit: str | None = None, accept_strings: bool = False) -> int:
     """``value`` as an ``int`` if it is an integer (``int`` or a numpy integer, or a float with an
-    integral value) within ``[minimum, maximum]``; else :class:`InputError`."""
+    integral value; a decimal digit string if ``accept_strings``) within ``[minimum, maximum]``;
+    else :class:`InputError`."""
     culprit = culprit or name
+    if accept_strings and isinstance(value, str):
+        text = value.strip()
+        if text.isascii() and text.lstrip("+-").isdigit() and len(text) <= 12:
+            value = int(text)
     ok = isinstance(value, numbers.Integral) and not isinstance(value, bool)
     if not ok and isinstance(value, float) and math.isfinite(value) and value == int(value):
         ok, value = True, int(value)
@@ -48,10 +71,17 @@ def check_int(value: Any, name: str, *, minimum: int | None = None, maximum: int
 
 
 def check_real(value: Any, name: str, *, positive: bool = False, minimum: float | None = None,
-               maximum: float | None = None, open_interval: bool = False, culprit: str | None = None) -> float:
-    """``value`` as a finite ``float`` (``int``, ``float`` or a numpy real; never a string or a
-    boolean), ``> 0`` if ``positive``, within ``[minimum, maximum]`` (open ends if ``open_interval``)."""
+               maximum: float | None = None, open_interval: bool = False, culprit: str | None = None,
+               accept_strings: bool = False) -> float:
+    """``value`` as a finite ``float`` (``int``, ``float`` or a numpy real; a string only if
+    ``accept_strings``; never a boolean), ``> 0`` if ``positive``, within ``[minimum, maximum]``
+    (open ends if ``open_interval``)."""
     culprit = culprit or name
+    if accept_strings and isinstance(value, str):
+        try:
+            value = float(value)
+        except ValueError:
+            pass
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InputError(f"{name} must be a finite real number, got {value!r}", culprit=culprit)
     try:
@@ -65,6 +95,10 @@ def check_real(value: Any, name: str, *, positive: bool = False, minimum: float 
         raise InputError(f"{name} must be positive, got {x:g}", culprit=culprit)
     lo_bad = minimum is not None and (x <= minimum if open_interval else x < minimum)
     hi_bad = maximum is not None and (x >= maximum if open_interval else x > maximum)
+    if (lo_bad or hi_bad) and (minimum is None or maximum is None):       # one-sided: "C must be >= 0"
+        op = (">" if minimum is not None else "<") + ("" if open_interval else "=")
+        raise InputError(f"{name} must be {op} {minimum if minimum is not None else maximum:g}, got {x:g}",
+                         culprit=culprit)
     if lo_bad or hi_bad:
         lb = "(" if open_interval else "["
         rb = ")" if open_interval else "]"

@@ -54,9 +54,10 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from ..display import summary_repr
 from .. import lqr
-from ..errors import InputError
 from ..system import NetworkedSystem
+from ..validate import check_real
 from ._arith import BALL, FLOAT, ball_from_float, interval_of_ball
 from .ed import EDConstants, ed_constants
 from .exact_errors import gradient_error, gradient_sed_constant
@@ -354,6 +355,8 @@ class StepSize:
         term is ``<= 0``: no step size satisfies it) or ``"undefined"`` (a term is ``nan``).
     """
 
+    __repr__ = summary_repr
+
     reading: str
     terms: dict[str, Number]
     value: Number
@@ -408,30 +411,32 @@ class TheoremConstants:
     findings : list of str
     """
 
+    __repr__ = summary_repr
+
     r: float
     kappa: float
     eta: float
     epsilon: float
     ed: EDConstants
     primitives: Primitives
-    primitives0: Primitives
+    primitives0: Primitives = field(repr=False)
     step_size: dict[str, StepSize]
     L_bar: dict[str, Number]
-    zeta: Number
-    E: Number
-    E0: Number
-    upsilon: dict[str, Number]
-    f: dict[str, dict[str, Number]]
-    varpi: dict[str, dict[str, Number]]
-    descent_variants: dict[str, Number]
-    kappa_lower_limit: dict[str, Number]
-    oracle: dict[str, Any]
+    zeta: Number = field(repr=False)
+    E: Number = field(repr=False)
+    E0: Number = field(repr=False)
+    upsilon: dict[str, Number] = field(repr=False)
+    f: dict[str, dict[str, Number]] = field(repr=False)
+    varpi: dict[str, dict[str, Number]] = field(repr=False)
+    descent_variants: dict[str, Number] = field(repr=False)
+    kappa_lower_limit: dict[str, Number] = field(repr=False)
+    oracle: dict[str, Any] = field(repr=False)
     T_min: Number
-    T_factor: Number
-    performance: dict[str, dict[str, Number]]
-    M1F1: dict[str, Number]
-    M2F2: dict[str, Number]
-    C_grad: Number
+    T_factor: Number = field(repr=False)
+    performance: dict[str, dict[str, Number]] = field(repr=False)
+    M1F1: dict[str, Number] = field(repr=False)
+    M2F2: dict[str, Number] = field(repr=False)
+    C_grad: Number = field(repr=False)
     findings: list[str] = field(default_factory=list)
 
     def epsilon_at(self, T: int) -> Number:
@@ -543,9 +548,7 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
     """
     r = check_range(r, "r")
     kappa = check_range(kappa, "kappa")
-    eta = 0.001 if eta is None else float(eta)
-    if not eta > 0:
-        raise InputError(f"eta must be positive, got {eta!r}", culprit="eta")
+    eta = 0.001 if eta is None else check_real(eta, "eta", positive=True)
     K = controller(system, K)
     opt = optimal if optimal is not None else lqr.optimal_controller(system)
     p = prims if prims is not None else primitives(system, K, r=r, optimal=opt, evaluation=evaluation,
@@ -558,9 +561,7 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
         p0 = primitives(system, system.K0, r=r, optimal=opt, evaluation=p.evaluation0, certify=certify)
     if epsilon is None:
         epsilon = 1e-3 * opt.cost
-    epsilon = float(epsilon)
-    if not epsilon > 0:
-        raise InputError(f"epsilon must be positive, got {epsilon!r}", culprit="epsilon")
+    epsilon = check_real(epsilon, "epsilon", positive=True)
     if ed is None:
         ed = ed_constants(system, K, r=r, evaluation=p.evaluation)
     ed_note = None if ed.finite else ed.status()

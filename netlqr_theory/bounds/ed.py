@@ -43,9 +43,11 @@ from typing import Any
 
 import numpy as np
 
+from ..display import summary_repr
 from .. import lqr
 from ..errors import InputError
 from ..system import NetworkedSystem
+from ..validate import check_real
 from .primitives import check_range, controller
 
 #: Decay rates of ``tab:theoretical_bound`` by graph family.
@@ -149,9 +151,7 @@ def policy_score_bounds(system: NetworkedSystem, K: Any = None, *, r: float,
     True
     """
     r = check_range(r, "r")
-    s0 = system.sigma0 if sigma0 is None else float(sigma0)
-    if not s0 >= 0:
-        raise InputError(f"sigma0 must be >= 0, got {sigma0!r}", culprit="sigma0")
+    s0 = system.sigma0 if sigma0 is None else check_real(sigma0, "sigma0", minimum=0.0)
     if s0 == 0.0:
         return np.full(system.n, np.inf)
     if Xi is None:
@@ -184,6 +184,8 @@ class EDConstants:
         The source of the pair (``"table"``, ``"walks"``, ``"fitted"``, ``"given"``; see
         :mod:`netlqr_theory.bounds.ed_sources`), ``""`` when mixed or not named.
     """
+
+    __repr__ = summary_repr
 
     C: float | None
     rho: float | None
@@ -266,10 +268,10 @@ def ed_constants(system: NetworkedSystem, K: Any = None, *, r: float, C: float |
     r = check_range(r, "r")
     K = controller(system, K)
     s0 = system.sigma0 if sigma0 is None else float(sigma0)
-    if rho is not None and not (0 < float(rho) < 1):
-        raise InputError(f"rho must lie in (0, 1), got {rho!r}", culprit="rho")
-    if C is not None and not float(C) >= 0:
-        raise InputError(f"C must be >= 0, got {C!r}", culprit="C")
+    if rho is not None:
+        rho = check_real(rho, "rho", minimum=0.0, maximum=1.0, open_interval=True)
+    if C is not None:
+        C = check_real(C, "C", minimum=0.0)
     if rho is None:
         rho_v, src_rho = table_rho(system), "tab:theoretical_bound (graph family)"
         if rho_v is None:

@@ -38,6 +38,10 @@ from typing import Any
 
 import numpy as np
 
+from ..display import summary_repr
+from ..blocks import block_norms
+from ..errors import NetlqrError
+from ..sed import block_norm_bounds, closed_loop_error
 from ..system import NetworkedSystem
 from .ed import EDConstants, ed_constants, fit_C, table_rho
 
@@ -74,6 +78,8 @@ class WalkPotential:
         ``False`` when the work limit replaced the per-target rows by the coarser
         ``dist(v, j) - dist(u, j) >= -dist(u, v)`` bound (still valid for every pair).
     """
+
+    __repr__ = summary_repr
 
     r: int
     rows: np.ndarray
@@ -163,20 +169,18 @@ def _overline(system: NetworkedSystem, K: np.ndarray) -> tuple[float, float, str
     F = system.A - system.B @ K
     x = system.partition.x
     try:
-        from ..sed import block_norm_bounds, closed_loop_error
-
         est, _lo, hi = block_norm_bounds(F, x, x, abs_error=closed_loop_error(system.A, system.B, K, F))
         return float(est.max()), float(hi.max()), "certified upper bound (netlqr_theory.sed.block_norm_bounds)"
-    except Exception:                       # pragma: no cover - sed moved or failed: float only
-        from ..blocks import block_norms
-
+    except (NetlqrError, np.linalg.LinAlgError, ArithmeticError) as exc:     # pragma: no cover - float only
         v = float(block_norms(F, x, x).max())
-        return v, v, "floating point, uncertified"
+        return v, v, f"floating point, uncertified (the rigorous bound failed: {type(exc).__name__}: {exc})"
 
 
 @dataclass(frozen=True)
 class WalkRate:
     """The walks source's rate: ``rho``, the proved walk constants ``(1, D, rho)`` and Lemma 2's interaction."""
+
+    __repr__ = summary_repr
 
     rho: float
     C_walk: int
@@ -284,6 +288,8 @@ def resolve_source(system: NetworkedSystem, requested: str) -> tuple[str, str]:
 @dataclass(frozen=True)
 class ResolvedED:
     """The resolved ED constants and what they rest on."""
+
+    __repr__ = summary_repr
 
     ed: EDConstants
     source: str

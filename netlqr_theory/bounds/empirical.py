@@ -34,6 +34,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..display import summary_repr
 from .. import lqr, mateqn
 from ..errors import InputError, UnstableControllerError
 from ..system import NetworkedSystem
@@ -147,6 +148,8 @@ class HessianNorm:
         ``"dense"`` or ``"lanczos"``.
     converged : bool
     """
+
+    __repr__ = summary_repr
 
     value: float
     dimension: int
@@ -322,6 +325,8 @@ class OneStep:
         ``actual <= bound`` (within a relative ``1e-9`` of ``|C(K)|`` for rounding).
     """
 
+    __repr__ = summary_repr
+
     eta: float
     L: float
     actual: float
@@ -370,6 +375,8 @@ class EmpiricalSmoothness:
     products : int
         Hessian-vector products used in total.
     """
+
+    __repr__ = summary_repr
 
     value: float
     at_K: float
@@ -498,6 +505,8 @@ class FinalGap:
     monotone : bool
         Whether every recorded cost was below the previous one.
     """
+
+    __repr__ = summary_repr
 
     eta: float
     T: int

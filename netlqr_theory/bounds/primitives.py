@@ -18,10 +18,13 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 import numpy as np
+from scipy.sparse.linalg import ArpackError, svds
 
+from ..display import summary_repr
 from .. import lqr
-from ..errors import InputError
+from ..errors import NetlqrError
 from ..system import NetworkedSystem, as_matrix
+from ..validate import check_int
 from ._arith import ball_from_interval
 
 #: Names of the primitive scalars and what they are (also the glossary in docs/_notation/bounds.md).
@@ -49,6 +52,12 @@ PRIMITIVES: dict[str, str] = {
 
 UNCERTIFIED = "floating point, uncertified"
 
+#: The failures of a rigorous enclosure that leave a number uncertified (its reason recorded) instead
+#: of raising: the library's errors (NotCertifiedError, SolverError, InputError), LAPACK's, arithmetic
+#: overflow or division by zero, and ValueError (python-flint's way of refusing an operand).  Any other
+#: exception is a bug and propagates.
+CERTIFICATE_FAILURES = (NetlqrError, np.linalg.LinAlgError, ArithmeticError, ValueError)
+
 
 @dataclass(frozen=True, eq=False)
 class Primitives:
@@ -75,6 +84,8 @@ class Primitives:
     certified : bool
         Whether certification was attempted and available.
     """
+
+    __repr__ = summary_repr
 
     values: Mapping[str, float]
     balls: Mapping[str, Any]
@@ -106,12 +117,10 @@ def norm2(M: np.ndarray) -> float:
         return float(np.max(np.abs(np.diag(M))))             # diagonal (the identity B, a scalar R)
     if max(M.shape) <= _DENSE_LIMIT:
         return float(np.linalg.norm(M, 2))
-    from scipy.sparse.linalg import svds
-
     try:
         s = svds(M, k=1, return_singular_vectors=False, tol=1e-10, maxiter=5000)
         return float(s[0])
-    except Exception:  # ARPACK did not converge: fall back to the dense value
+    except ArpackError:  # ARPACK did not converge (ArpackNoConvergence is a subclass): the dense value
         return float(np.linalg.norm(M, 2))
 
 
@@ -138,12 +147,12 @@ def controller(system: NetworkedSystem, K: Any) -> np.ndarray:
     return as_matrix(K, "K", (system.d_u, system.d_x))
 
 
-def check_range(value: Any, name: str) -> float:
-    """A non-negative range (``kappa`` or ``r``; ``inf`` allowed)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-            or not value >= 0:
-        raise InputError(f"{name} must be a non-negative number (or inf), got {value!r}", culprit=name)
-    return float(value)
+def check_range(value: Any, name: str) -> int | float:
+    """A range (``kappa`` or ``r``): a non-negative ``int``, or ``math.inf`` for "no limit" (the
+    convention of :mod:`netlqr_theory.validate`)."""
+    if isinstance(value, (float, np.floating)) and value == math.inf:
+        return math.inf
+    return check_int(value, name, minimum=0)
 
 
 # ---------------------------------------------------------------- the values
@@ -305,8 +314,8 @@ def _certify(system: NetworkedSystem, K: np.ndarray, ev: lqr.Evaluation, ev0: lq
                 if not kwargs:
                     raise
                 return fn(*args)
-        except Exception as exc:  # a failed certificate is reported, never raised
-            return _Failed(str(exc))
+        except CERTIFICATE_FAILURES as exc:  # a failed certificate is reported (its reason), never raised
+            return _Failed(f"{type(exc).__name__}: {exc}")
 
     A, B, Q, R = system.A, system.B, system.Q, system.R
     for name, S, which in (("q_min", Q, "min"), ("q_max", Q, "max"), ("r_min", R, "min"),
@@ -410,8 +419,8 @@ def _norm_ball(cert: Any, name: str, M: np.ndarray, err_formation: float, err_in
 
     try:
         enc = getattr(cert, "spectral_norm")(M)
-    except Exception as exc:
-        reasons[name] = f"{UNCERTIFIED}: {exc}"
+    except CERTIFICATE_FAILURES as exc:
+        reasons[name] = f"{UNCERTIFIED}: {type(exc).__name__}: {exc}"
         return
     if not getattr(enc, "certified", False):
         reasons[name] = f"{UNCERTIFIED}: {getattr(enc, 'reason', 'spectral norm not certified')}"

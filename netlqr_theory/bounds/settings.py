@@ -31,16 +31,15 @@ Examples
 >>> BoundsSettings(kappa=-1)
 Traceback (most recent call last):
 ...
-netlqr_theory.errors.InputError: --kappa must be a non-negative integer, got -1
+netlqr_theory.errors.InputError: --kappa must be at least 0, got -1
 """
 from __future__ import annotations
 
-import math
-import numbers
 from dataclasses import asdict, dataclass
 from typing import Any
 
 from ..errors import InputError
+from ..validate import check_choice, check_int, check_real
 
 #: The ED sources, strongest first after ``given`` (see the module docstring).
 ED_SOURCES = ("auto", "table", "walks", "fitted", "given")
@@ -55,38 +54,15 @@ MAX_T = 10**9
 
 
 def _integer(value: Any, name: str, *, minimum: int, maximum: int) -> int:
-    what = "a non-negative integer" if minimum == 0 else "a positive integer"
-    if isinstance(value, bool) or value is None:
-        raise InputError(f"{name} must be {what}, got {value!r}", culprit=name)
-    if isinstance(value, numbers.Integral):
-        v = int(value)
-    elif isinstance(value, numbers.Real) and math.isfinite(float(value)) and float(value).is_integer():
-        v = int(float(value))
-    elif isinstance(value, str) and value.strip().isascii() and value.strip().lstrip("+-").isdigit() \
-            and len(value.strip()) <= 12:
-        v = int(value.strip())
-    else:
-        raise InputError(f"{name} must be {what}, got {value!r}", culprit=name)
-    if v < minimum:
-        raise InputError(f"{name} must be {what}, got {v}", culprit=name)
-    if v > maximum:
-        raise InputError(f"{name} must be at most {maximum}, got {v}", culprit=name)
-    return v
+    """A count or range given as a number or as text (``--kappa 3`` arrives as ``"3"``)."""
+    return check_int(value, name, minimum=minimum, maximum=maximum, accept_strings=True)
 
 
 def _positive(value: Any, name: str, *, below_one: bool = False) -> float:
-    if isinstance(value, bool) or value is None:
-        raise InputError(f"{name} must be a positive finite number, got {value!r}", culprit=name)
-    try:
-        v = float(value) if isinstance(value, (numbers.Real, str)) else math.nan
-    except (TypeError, ValueError, OverflowError):
-        v = math.nan
+    """A positive finite real (in ``(0, 1)`` if ``below_one``), given as a number or as text."""
     if below_one:
-        if not 0.0 < v < 1.0:
-            raise InputError(f"{name} must lie strictly between 0 and 1, got {value!r}", culprit=name)
-    elif not (math.isfinite(v) and v > 0.0):
-        raise InputError(f"{name} must be a positive finite number, got {value!r}", culprit=name)
-    return v
+        return check_real(value, name, minimum=0.0, maximum=1.0, open_interval=True, accept_strings=True)
+    return check_real(value, name, positive=True, accept_strings=True)
 
 
 @dataclass(frozen=True)
@@ -133,9 +109,7 @@ class BoundsSettings:
         if self.epsilon is not None:
             put(self, "epsilon", _positive(self.epsilon, "--epsilon"))
         src = self.ed_constants if self.ed_constants is not None else "auto"
-        if not isinstance(src, str) or src not in ED_SOURCES:
-            raise InputError(f"--ed-constants must be one of {', '.join(ED_SOURCES)}, got {src!r}",
-                             culprit="--ed-constants")
+        check_choice(src, "--ed-constants", ED_SOURCES)
         if self.ed_C is not None:
             put(self, "ed_C", _positive(self.ed_C, "--ed-C"))
         if self.ed_rho is not None:

@@ -46,6 +46,7 @@ from typing import Any
 
 import numpy as np
 
+from ..display import summary_repr
 from ..errors import UnstableControllerError
 from ..system import NetworkedSystem, as_matrix
 from .enclosure import Enclosure, add_down, add_up, div_down, div_up, mul_down, mul_up, sqrt_down, sqrt_up
@@ -119,6 +120,8 @@ class SystemFacts:
         Exact balls of the data (their ``| |`` norms cached).
     B, R : StructuredMatrix
     """
+
+    __repr__ = summary_repr
 
     q_min: Enclosure
     psi_min: Enclosure
@@ -227,6 +230,8 @@ class CertifiedEvaluation:
         (``tight=True`` only) ``max`` of the exact relative residuals ``||M + F^T P~ F - P~||_F / ||P~||_F``
         (and the same for ``Xi~``) of the floating centers.
     """
+
+    __repr__ = summary_repr
 
     stable: bool | None
     rho: Enclosure

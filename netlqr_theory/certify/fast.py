@@ -40,6 +40,9 @@ from functools import lru_cache
 import numpy as np
 import scipy.linalg.lapack as lapack
 
+from ..display import summary_repr
+from ..errors import NotCertifiedError
+
 #: Unit roundoff of binary64, round to nearest.
 U = 2.0 ** -53
 #: Smallest positive subnormal.
@@ -57,7 +60,8 @@ def gamma(k: int) -> float:
     """
     ku = k * U  # exact for k < 2^53
     if not ku < 0.5:
-        raise ValueError(f"gamma_{k} is not defined in binary64 (k u >= 1/2)")
+        raise NotCertifiedError(f"gamma_{k} is not defined in binary64 (k u >= 1/2)",
+                                reason="rounding-error constant undefined")
     return float(np.nextafter(np.nextafter(ku / np.nextafter(1.0 - ku, 0.0), np.inf), np.inf))
 
 
@@ -137,6 +141,8 @@ class MidRad:
     >>> bool(abs(exact00 - Fr(P.c[0, 0])) <= Fr(P.r[0, 0]))
     True
     """
+
+    __repr__ = summary_repr
 
     c: np.ndarray
     r: np.ndarray | float = 0.0

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..display import summary_repr
 from ..errors import InputError
 from .enclosure import Enclosure, add_down, add_up, div_up, mul_up
 from .fast import U, Ball, MidRad, as_ball, ball_product, certify_pd, inflate, sum_upper
@@ -56,6 +57,8 @@ class MatrixEnclosure:
         Why certification failed.
     method : str
     """
+
+    __repr__ = summary_repr
 
     center: np.ndarray
     radius: float
@@ -94,6 +97,8 @@ class MatrixEnclosure:
 @dataclass(frozen=True, eq=False)
 class LyapunovCertificate:
     """Internal result of :func:`enclose_lyapunov`: the enclosure plus what was proven on the way."""
+
+    __repr__ = summary_repr
 
     enclosure: MatrixEnclosure
     stable: bool | None

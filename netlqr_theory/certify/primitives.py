@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from ..display import summary_repr
 from ..errors import InputError
 from .enclosure import (Enclosure, add_down, add_up, div_down, div_up, mul_down, mul_up, round_down, round_up,
                         sqrt_down, sqrt_up)
@@ -376,6 +377,8 @@ class StabilityCertificate:
     reason : str or None
         Why the verdict is undecided.
     """
+
+    __repr__ = summary_repr
 
     stable: bool | None
     rho_upper: float | None

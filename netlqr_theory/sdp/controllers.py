@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from ..validate import check_int
 from . import routes
 from .result import finish
 from .structured import controller_from_block_diagonal
@@ -108,9 +109,7 @@ def structured_sdp_controller(system, r: int, *, route: str = "auto", time_limit
     >>> bool(res.cost >= optimal_controller(s).cost)
     True
     """
-    if isinstance(r, bool) or int(r) != r or r < 0:
-        raise InputError(f"r must be a non-negative integer, got {r!r}", culprit="r")
-    r = int(r)
+    r = check_int(r, "r", minimum=0)
     mask = system.mask(r)
     fronts = routes.elimination_fronts(routes.structured_lmi_pattern(system.A, system.B, system.Psi, mask,
                                                                       system.state_dims))

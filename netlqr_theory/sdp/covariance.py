@@ -53,6 +53,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..display import summary_repr
 from ..errors import InputError
 
 
@@ -104,6 +105,8 @@ class CovarianceModel:
         The constraints; ``lyapunov_constraint.dual_value[:d_x, :d_x]`` is the
         dual ``P`` (the value-form variable).
     """
+
+    __repr__ = summary_repr
 
     problem: object
     Sigma: object
@@ -168,6 +171,8 @@ class ValueModel:
     bellman_constraint : cvxpy.Constraint
         Its multiplier is ``[[Sigma, -L^T], [-L, K Sigma K^T]]``.
     """
+
+    __repr__ = summary_repr
 
     problem: object
     P: object

@@ -51,6 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..display import summary_repr
 from ..errors import InputError
 from ..system import NetworkedSystem
 
@@ -83,6 +84,8 @@ class DualBound:
     reason : str or None
         Why the bound is not certified.
     """
+
+    __repr__ = summary_repr
 
     lower: float
     certified: bool

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..display import summary_repr
 from ..errors import SolverError, UnstableControllerError
 from ..system import NetworkedSystem
 from .routes import RawSolution, RouteChoice
@@ -56,6 +57,8 @@ class SdpResult:
         The estimates behind an automatic route choice.
     message : str or None
     """
+
+    __repr__ = summary_repr
 
     route: str
     solver: str

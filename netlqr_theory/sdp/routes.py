@@ -55,7 +55,9 @@ from typing import Sequence
 
 import numpy as np
 
+from ..display import summary_repr
 from ..errors import InputError
+from ..validate import check_real
 
 #: Routes by problem kind, in order of preference (accuracy first).
 PREFERENCE = {
@@ -221,6 +223,8 @@ def choose_route(kind: str, *, d_x: int, d_u: int, time_limit: float = DEFAULT_T
 class SdpData:
     """Everything a worker needs to build and solve one SDP (plain arrays)."""
 
+    __repr__ = summary_repr
+
     form: str
     A: np.ndarray
     B: np.ndarray
@@ -254,6 +258,8 @@ class RawSolution:
     isolated : bool
     message : str or None
     """
+
+    __repr__ = summary_repr
 
     status: str
     solver_status: str | None
@@ -458,8 +464,7 @@ def solve(data: SdpData, route: str, *, time_limit: float = DEFAULT_TIME_LIMIT,
     """
     if route not in ROUTES:
         raise InputError(f"unknown route {route!r}: choose one of {', '.join(ROUTES)}", culprit="route")
-    if not time_limit > 0:
-        raise InputError(f"time_limit must be positive, got {time_limit}", culprit="time_limit")
+    time_limit = check_real(time_limit, "time_limit", positive=True)
     cap = default_memory_limit_mb() if memory_limit_mb is None else float(memory_limit_mb)
     d_x, d_u = data.B.shape
     est = estimate(route, d_x=d_x, d_u=d_u, front_sum4=front_sum4)

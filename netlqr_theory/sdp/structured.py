@@ -48,6 +48,7 @@ from typing import Sequence
 import numpy as np
 import scipy.sparse as sp
 
+from ..display import summary_repr
 from ..errors import InputError
 from .covariance import check_shapes, load_cvxpy, cholesky_factor
 
@@ -76,6 +77,8 @@ class StructuredModel:
         The pattern of ``L`` (and ``K``).
     x_dims : tuple of int
     """
+
+    __repr__ = summary_repr
 
     problem: object
     sigma_vars: object
