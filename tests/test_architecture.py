@@ -61,13 +61,7 @@ OVERSIZED = {
 #: Imports of another module's private name: (importer, module, name).
 PRIVATE_IMPORTS = {
     ("netlqr_theory.algorithm", "netlqr_theory.localized", "_check_range"),
-    ("netlqr_theory.bounds.section", "netlqr_theory.bounds.verdicts", "_verdict"),
     ("netlqr_theory.bounds.uniform", "netlqr_theory.bounds.trajectory", "_iterates"),
-    ("netlqr_theory.certify.evaluation", "netlqr_theory.certify.primitives", "_min_eig"),
-    ("netlqr_theory.certify.lyapunov", "netlqr_theory.certify.primitives", "_as_square"),
-    ("netlqr_theory.certify.lyapunov", "netlqr_theory.certify.primitives", "_min_eig"),
-    ("netlqr_theory.certify.lyapunov", "netlqr_theory.certify.primitives", "_spectral_norm"),
-    ("netlqr_theory.certify.report", "netlqr_theory.certify.primitives", "_rho_lower_generic"),
     ("netlqr_theory.examples", "netlqr_theory.system", "_as_sigma0"),
     ("netlqr_theory.sweep", "netlqr_theory.system", "_as_sigma0"),
     ("netlqr_theory.sdp._worker", "netlqr_theory.sdp.routes", "_worker_main"),

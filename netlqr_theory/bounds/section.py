@@ -39,7 +39,7 @@ from .constants import (L_BAR_READINGS, TERM_PURPOSE, TERMS, Number, StepSize, T
 from .ed import EDConstants
 from .empirical import empirical_smoothness, largest_descent_step, largest_stable_step, one_step_descent
 from .primitives import CERTIFICATE_FAILURES, Primitives, at_range, primitives
-from .verdicts import VERDICTS, T_verdict, _verdict, kappa_verdict, q_positive, step_verdict
+from .verdicts import VERDICTS, T_verdict, make_verdict, kappa_verdict, q_positive, step_verdict
 
 #: Work done by the section, by system size ``d = max(d_x, d_u)``.
 BUDGETS = (
@@ -255,7 +255,7 @@ def report_section(ctx: Any) -> dict:
             summarize(label, statement, v["verdict"], v["reason"])
 
     if ctx.initial is None:
-        v = _verdict("vacuous", "K0 does not stabilize: the theorem needs a stabilizing K(0)")
+        v = make_verdict("vacuous", "K0 does not stabilize: the theorem needs a stabilizing K(0)")
         summary("theorem:main theorem", "the theorem's hypotheses at K(0)", v)
         return {"verdict": "vacuous", "note": "K0 does not stabilize: the theorem needs a stabilizing K(0); "
                                               "C(K0) = +inf and every constant is undefined",
@@ -513,17 +513,17 @@ def _performance_verdict(sv: dict, kv: dict, tv: dict, bound: Number, actual: di
     hyp = {"step size": sv["verdict"], "kappa limit": kv["verdict"]}
     bad = [k for k, v in hyp.items() if v in ("violated", "vacuous")]
     if bad:
-        return _verdict("vacuous", "the theorem's hypotheses fail: " + ", ".join(f"{k} {hyp[k]}" for k in bad))
+        return make_verdict("vacuous", "the theorem's hypotheses fail: " + ", ".join(f"{k} {hyp[k]}" for k in bad))
     if not math.isfinite(bound.value):
-        return _verdict("vacuous", f"the bound is not finite ({bound.note or 'inf'})")
+        return make_verdict("vacuous", f"the bound is not finite ({bound.note or 'inf'})")
     unproven = [k for k, v in hyp.items() if v != "holds"]
     if unproven:
-        return _verdict("inconclusive", "hypotheses not proven (" + ", ".join(unproven) + f"); bound {bound.value:.4g}")
+        return make_verdict("inconclusive", "hypotheses not proven (" + ", ".join(unproven) + f"); bound {bound.value:.4g}")
     if actual is None or actual["iterations"] != T:
-        return _verdict("inconclusive", f"bound {bound.value:.4g}; no run of T = {T} steps to compare")
+        return make_verdict("inconclusive", f"bound {bound.value:.4g}; no run of T = {T} steps to compare")
     if actual["gap"] <= bound.value:
-        return _verdict("holds", f"actual gap {actual['gap']:.4g} <= bound {bound.value:.4g}")
-    return _verdict("violated", f"actual gap {actual['gap']:.4g} > bound {bound.value:.4g}")
+        return make_verdict("holds", f"actual gap {actual['gap']:.4g} <= bound {bound.value:.4g}")
+    return make_verdict("violated", f"actual gap {actual['gap']:.4g} > bound {bound.value:.4g}")
 
 
 def _ed_verdicts(system: NetworkedSystem, ed: EDConstants, res: Any, tc: TheoremConstants, fit_k: list,
@@ -534,7 +534,7 @@ def _ed_verdicts(system: NetworkedSystem, ed: EDConstants, res: Any, tc: Theorem
         li = w.get("lemma2_interaction", {})
         verdict = "holds" if li.get("verdict") == "holds" else "violated"
         out.append(("lem:conditionsForLQR2", "Lemma 2's hypotheses at K(0), walks D(rho)",
-                    _verdict(verdict, f"walk bound proved (C = 1, D = {w.get('D'):.4g}, rho = {w.get('rho'):.4g}); "
+                    make_verdict(verdict, f"walk bound proved (C = 1, D = {w.get('D'):.4g}, rho = {w.get('rho'):.4g}); "
                                       f"overline[A - BK0] D = {li.get('product_upper'):.4g} "
                                       + ("<= 1" if verdict == "holds" else "> 1"))))
     if res.source == "given" and ed.finite:
@@ -551,12 +551,12 @@ def _ed_verdicts(system: NetworkedSystem, ed: EDConstants, res: Any, tc: Theorem
                 worst, where = float(ratio[i]), (i, int(k))
         v = ("holds", "<=") if worst <= 1 else ("violated", ">")
         out.append(("lem:gradient_approximation", "ED bound at K(0) with the given C, rho",
-                    _verdict(v[0], f"max err_i / (C L_i rho^(kappa+1)) = {worst:.4g} {v[1]} 1"
+                    make_verdict(v[0], f"max err_i / (C L_i rho^(kappa+1)) = {worst:.4g} {v[1]} 1"
                                    + (f" (agent {where[0]}, kappa = {where[1]})" if where else "")
                                    + f" over kappa in {list(prof.kappas)}; floating point", ratio=worst)))
     elif not math.isfinite(ed.sum_L):
         out.append(("lem:gradient_approximation", "ED bound with finite L_i",
-                    _verdict("vacuous", ed.status())))
+                    make_verdict("vacuous", ed.status())))
     return out
 
 
@@ -644,23 +644,23 @@ def _trajectory(ctx: Any, system: NetworkedSystem, kappa: int, r: int, eta: floa
                                    ("stability", "theorem:main theorem", "every iterate K(t) stabilizing")):
         f = (tr.get("first_failures") or {}).get(f"{cond}:{tr.get('reading', 'as_printed')}")
         if f:
-            v = _verdict("vacuous" if f.get("vacuous") else "violated",
+            v = make_verdict("vacuous" if f.get("vacuous") else "violated",
                          f"first at t = {f.get('iterate')} of {n_it}: {f.get('reason')}"
                          + (f"; {span}" if cond == "kappa_lower_limit" and span and not f.get("vacuous") else ""))
         elif n_it == 0:
-            v = _verdict("inconclusive", "no iterate checked")
+            v = make_verdict("inconclusive", "no iterate checked")
         elif cond == "stability":
             rr = np.asarray(getattr(run, "spectral_radius", ()), float)
             rr = rr[np.isfinite(rr)]
             mx = float(rr.max()) if rr.size else (tr.get("stability") or {}).get("max_spectral_radius")
-            v = _verdict("holds", f"{n_it} iterates, max rho(A - BK(t)) = {_g(mx)} < 1 (floating point)")
+            v = make_verdict("holds", f"{n_it} iterates, max rho(A - BK(t)) = {_g(mx)} < 1 (floating point)")
         elif tr.get("status") == "inconclusive":
-            v = _verdict("inconclusive", tr.get("reason") or "undecided at some iterate")
+            v = make_verdict("inconclusive", tr.get("reason") or "undecided at some iterate")
         elif not given:
-            v = _verdict("inconclusive", f"no failure over {n_it} iterates, but only with the fitted ED C (not "
+            v = make_verdict("inconclusive", f"no failure over {n_it} iterates, but only with the fitted ED C (not "
                                          "proven)" + (f"; {span}" if cond == "kappa_lower_limit" and span else ""))
         else:
-            v = _verdict("holds", f"no failure over {n_it} iterates"
+            v = make_verdict("holds", f"no failure over {n_it} iterates"
                                   + (f"; {span}" if cond == "kappa_lower_limit" and span else ""))
         verdicts[cond] = v
         summary(label, statement, v)

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InputError
 from ..system import NetworkedSystem
 from .constants import Number, StepSize
 from .ed import EDConstants
@@ -48,8 +49,11 @@ def q_positive(system: NetworkedSystem, prims: Primitives) -> tuple[bool, str]:
 NEEDS_Q = ("xi_perturbation", "convergence", "K2_stabilizing", "descent")
 
 
-def _verdict(v: str, reason: str, **extra: Any) -> dict:
-    assert v in VERDICTS
+def make_verdict(v: str, reason: str, **extra: Any) -> dict:
+    """``{"verdict": v, "reason": reason, **extra}`` (``v`` one of :data:`VERDICTS`; non-finite floats of
+    ``extra`` dropped, so the record is plain JSON)."""
+    if v not in VERDICTS:
+        raise InputError(f"verdict must be one of {', '.join(VERDICTS)}, got {v!r}", culprit="verdict")
     out = {"verdict": v, "reason": reason}
     out.update({k: x for k, x in extra.items() if not (isinstance(x, float) and not math.isfinite(x))})
     return out
@@ -59,76 +63,76 @@ def step_verdict(s: StepSize, eta: float, *, conditional: bool, cond_note: str |
                  q_ok: tuple[bool, str], ed: EDConstants, name: str) -> dict:
     """``condition:stepsizecondition`` at ``K0`` for the step size ``eta`` (one reading)."""
     if not q_ok[0]:
-        return _verdict("vacuous", f"sigma_1(Q) = 0 ({q_ok[1]}): the terms {', '.join(NEEDS_Q)} divide by or "
+        return make_verdict("vacuous", f"sigma_1(Q) = 0 ({q_ok[1]}): the terms {', '.join(NEEDS_Q)} divide by or "
                                    "multiply sigma_1(Q), so no step size satisfies the condition")
     if s.status == "vacuous":
         why = s.value.note or "a term is <= 0"
         if s.binding in ("K2_stabilizing", "descent") and not math.isfinite(ed.sum_L):
             why = f"{s.binding}: {ed.status()}"
-        return _verdict("vacuous", why)
+        return make_verdict("vacuous", why)
     if s.status == "undefined":
         low = [(k, t) for k, t in s.terms.items() if math.isfinite(t.value) and t.value <= eta]
         if low:                      # eta already fails a term that is a real number: the nan term cannot help
             k, t = min(low, key=lambda kt: kt[1].value)
             if t.enclosure is None or t.enclosure[1] <= eta:
-                return _verdict("violated", f"eta = {eta:g} >= {t.value:.4g}, the {k} term ({name}; "
+                return make_verdict("violated", f"eta = {eta:g} >= {t.value:.4g}, the {k} term ({name}; "
                                             f"{s.value.note or 'another term is not a real number'})",
                                 margin=t.value - eta)
-        return _verdict("inconclusive", s.value.note or "a term is not a real number")
+        return make_verdict("inconclusive", s.value.note or "a term is not a real number")
     ok = s.admits(eta)
     bound = s.value.value
     if ok is None:
-        return _verdict("inconclusive", f"eta = {eta:g} against the bound {bound:.4g} ({s.binding}): not decided "
+        return make_verdict("inconclusive", f"eta = {eta:g} against the bound {bound:.4g} ({s.binding}): not decided "
                                         "(the enclosure contains eta)")
     if not ok:
-        return _verdict("violated", f"eta = {eta:g} >= {bound:.4g}, the {s.binding} term ({name})",
+        return make_verdict("violated", f"eta = {eta:g} >= {bound:.4g}, the {s.binding} term ({name})",
                         margin=bound - eta)
     if conditional and s.binding is not None:
-        return _verdict("inconclusive", f"eta = {eta:g} < {bound:.4g} ({s.binding}) only with the fitted ED C; "
+        return make_verdict("inconclusive", f"eta = {eta:g} < {bound:.4g} ({s.binding}) only with the fitted ED C; "
                                         f"not proven ({cond_note})", margin=bound - eta)
     cert = "certified" if s.value.enclosure is not None else "floating point, uncertified"
-    return _verdict("holds", f"eta = {eta:g} < {bound:.4g} ({s.binding}; {cert})", margin=bound - eta)
+    return make_verdict("holds", f"eta = {eta:g} < {bound:.4g} ({s.binding}; {cert})", margin=bound - eta)
 
 
 def kappa_verdict(kl: Number, kappa: int, *, conditional: bool, q_ok: tuple[bool, str], ed: EDConstants) -> dict:
     """``condition:kappa low limit`` for the user's ``kappa``."""
     if not q_ok[0]:
-        return _verdict("vacuous", f"sigma_1(Q) = 0 ({q_ok[1]}): the limit divides by sigma_1(Q) (+inf)")
+        return make_verdict("vacuous", f"sigma_1(Q) = 0 ({q_ok[1]}): the limit divides by sigma_1(Q) (+inf)")
     v = kl.value
     if not math.isfinite(ed.sum_L):
-        return _verdict("vacuous", f"the limit is +inf: {ed.status()}")
+        return make_verdict("vacuous", f"the limit is +inf: {ed.status()}")
     if math.isnan(v):
-        return _verdict("inconclusive", "the limit is not a real number" + (f" ({kl.note})" if kl.note else ""))
+        return make_verdict("inconclusive", "the limit is not a real number" + (f" ({kl.note})" if kl.note else ""))
     if math.isinf(v):
-        return _verdict("vacuous", f"the limit is +inf ({kl.note or 'not finite'})")
+        return make_verdict("vacuous", f"the limit is +inf ({kl.note or 'not finite'})")
     gt = None if kl.enclosure is None else (True if kl.enclosure[1] < kappa else
                                             (False if kl.enclosure[0] >= kappa else None))
     if gt is None:
         gt = kappa > v
     if not gt:
-        return _verdict("violated", f"kappa = {kappa} <= limit {v:.4g}", margin=kappa - v)
+        return make_verdict("violated", f"kappa = {kappa} <= limit {v:.4g}", margin=kappa - v)
     if conditional:
-        return _verdict("inconclusive", f"kappa = {kappa} > limit {v:.4g} only with the fitted ED C (not proven)",
+        return make_verdict("inconclusive", f"kappa = {kappa} > limit {v:.4g} only with the fitted ED C (not proven)",
                         margin=kappa - v)
-    return _verdict("holds", f"kappa = {kappa} > limit {v:.4g}", margin=kappa - v)
+    return make_verdict("holds", f"kappa = {kappa} > limit {v:.4g}", margin=kappa - v)
 
 
 def T_verdict(Tm: Number, T: int) -> dict:
     """``condition:T condition`` for the user's ``T``."""
     v = Tm.value
     if math.isnan(v):
-        return _verdict("inconclusive", "T_min is not a real number" + (f" ({Tm.note})" if Tm.note else ""))
+        return make_verdict("inconclusive", "T_min is not a real number" + (f" ({Tm.note})" if Tm.note else ""))
     if v <= 0:
-        return _verdict("holds", f"T_min = {v:.4g} <= 0 (C(K0) - C* <= epsilon): any T", margin=T - v)
+        return make_verdict("holds", f"T_min = {v:.4g} <= 0 (C(K0) - C* <= epsilon): any T", margin=T - v)
     if math.isinf(v):
-        return _verdict("vacuous", f"T_min = +inf ({Tm.note or 'not finite'})")
+        return make_verdict("vacuous", f"T_min = +inf ({Tm.note or 'not finite'})")
     if Tm.enclosure is not None and Tm.enclosure[0] <= T < Tm.enclosure[1]:
-        return _verdict("inconclusive", f"T = {T} lies in the enclosure of T_min [{Tm.enclosure[0]:.6g}, "
+        return make_verdict("inconclusive", f"T = {T} lies in the enclosure of T_min [{Tm.enclosure[0]:.6g}, "
                                         f"{Tm.enclosure[1]:.6g}]")
     if T >= v:
-        return _verdict("holds", f"T = {T} >= T_min = {v:.6g}", margin=T - v)
-    return _verdict("violated", f"T = {T} < T_min = {v:.6g}", margin=T - v)
+        return make_verdict("holds", f"T = {T} >= T_min = {v:.6g}", margin=T - v)
+    return make_verdict("violated", f"T = {T} < T_min = {v:.6g}", margin=T - v)
 
 
 
-__all__ = ["VERDICTS", "NEEDS_Q", "q_positive", "step_verdict", "kappa_verdict", "T_verdict"]
+__all__ = ["VERDICTS", "NEEDS_Q", "q_positive", "make_verdict", "step_verdict", "kappa_verdict", "T_verdict"]

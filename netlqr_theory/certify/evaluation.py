@@ -54,7 +54,7 @@ from .fast import (REALMIN, U, Ball, MidRad, abs_norm2_upper, as_ball, ball_prod
                    sum_upper, two_diff)
 from .arb import ARB_MAX_N
 from .lyapunov import MatrixEnclosure, enclose_lyapunov, trace_product_enclosure
-from .primitives import _min_eig, certify_stability, max_eigenvalue_upper
+from .primitives import min_eig_enclosure, certify_stability, max_eigenvalue_upper
 
 _INF = math.inf
 
@@ -171,9 +171,9 @@ def system_facts(system: NetworkedSystem) -> SystemFacts:
         return cached
     Q = MidRad.exact(system.Q).symmetric_part()
     Psi = np.asarray(system.Psi, float)
-    q_min = _min_eig(Q)
+    q_min = min_eig_enclosure(Q)
     psi_sym = bool(np.array_equal(Psi, Psi.T))
-    psi_min = _min_eig(MidRad.exact(Psi).symmetric_part())
+    psi_min = min_eig_enclosure(MidRad.exact(Psi).symmetric_part())
     R = np.asarray(system.R, float)
     r_psd_ok, _ = certify_pd(MidRad.exact(R).symmetric_part()) if np.array_equal(R, R.T) else (False, None)
     tr = _exact_sum_enclosure(np.diag(Psi).copy(), "trace")

@@ -36,7 +36,7 @@ from ..display import summary_repr
 from ..errors import InputError
 from .enclosure import Enclosure, add_down, add_up, div_up, mul_up
 from .fast import U, Ball, MidRad, as_ball, ball_product, certify_pd, inflate, sum_upper
-from .primitives import (_as_square, _min_eig, as_symmetric_midrad, lyapunov_operator, max_eigenvalue_upper,
+from .primitives import (as_square, min_eig_enclosure, as_symmetric_midrad, lyapunov_operator, max_eigenvalue_upper,
                          solve_identity_lyapunov, stability_from_certificate)
 
 _INF = math.inf
@@ -81,9 +81,9 @@ class MatrixEnclosure:
 
     def norm_enclosure(self) -> Enclosure:
         """Enclosure of ``||X||_2``."""
-        from .primitives import _spectral_norm
+        from .primitives import spectral_norm_enclosure
 
-        e = _spectral_norm(MidRad.exact(self.center))
+        e = spectral_norm_enclosure(MidRad.exact(self.center))
         if not self.certified:
             return Enclosure.undecided(e.estimate, self.reason or "not certified", method=self.method)
         return Enclosure.from_bounds(max(add_down(e.lo, -self.radius), 0.0), add_up(e.hi, self.radius),
@@ -250,7 +250,7 @@ def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower:
         Y = solve_identity_lyapunov(Fb.c, transpose_left=transpose_left)
         if Y is not None:
             LY, _ = lyapunov_operator(Fb, Y, transpose_left=transpose_left)
-            e = _min_eig(LY.symmetric_part())
+            e = min_eig_enclosure(LY.symmetric_part())
             cY = e.lo if e.certified else -_INF
             method += "+identity-certificate"
     if Y is None:
@@ -306,7 +306,7 @@ def lyapunov_enclosure(F, C, *, transpose_left: bool = False, tight: bool = Fals
     """
     from .. import mateqn
 
-    Fa = _as_square(F, "F")
+    Fa = as_square(F, "F")
     Cm = as_symmetric_midrad(C, "C")
     if Cm.c.shape != Fa.shape:
         raise InputError(f"C must have the shape of F {Fa.shape}, got {Cm.c.shape}", culprit="C")
@@ -314,7 +314,7 @@ def lyapunov_enclosure(F, C, *, transpose_left: bool = False, tight: bool = Fals
         X = mateqn.solve_lyapunov(Fa, Cm.c, transpose_left=transpose_left)
     except (ValueError, np.linalg.LinAlgError) as exc:
         return MatrixEnclosure.undecided(np.full(Fa.shape, np.nan), f"floating Lyapunov solver failed: {exc}")
-    ce = _min_eig(Cm)
+    ce = min_eig_enclosure(Cm)
     c_lower = ce.lo if ce.certified and ce.lo > 0 else None
     return enclose_lyapunov(MidRad.exact(Fa), Cm, X, transpose_left=transpose_left, c_lower=c_lower,
                             tight=tight).enclosure

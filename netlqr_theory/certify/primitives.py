@@ -58,7 +58,8 @@ _INF = math.inf
 
 
 # ------------------------------------------------------------------ input handling
-def _as_square(S, name: str) -> np.ndarray:
+def as_square(S, name: str) -> np.ndarray:
+    """``S`` as a finite square float matrix, else :class:`InputError` naming ``name``."""
     try:
         X = np.array(S, dtype=float)
     except (TypeError, ValueError):
@@ -80,7 +81,7 @@ def as_symmetric_midrad(S, name: str = "S") -> MidRad:
     """
     if isinstance(S, MidRad):
         return S.symmetric_part()
-    X = _as_square(S, name)
+    X = as_square(S, name)
     asym = float(np.max(np.abs(X - X.T))) if X.size else 0.0
     if asym > SYMMETRY_RTOL * max(float(np.linalg.norm(X)), 1e-300):
         raise InputError(f"{name} must be symmetric: max |{name} - {name}^T| = {asym:.3g}", culprit=name)
@@ -214,14 +215,14 @@ def min_eigenvalue(S) -> Enclosure:
     True
     """
     M = as_symmetric_midrad(S)
-    return _min_eig(M)
+    return min_eig_enclosure(M)
 
 
-def _min_eig(M, estimate: tuple[float, np.ndarray] | None = None) -> Enclosure:
+def min_eig_enclosure(M, estimate: tuple[float, np.ndarray] | None = None) -> Enclosure:
     """Enclosure of ``lambda_min`` over a symmetric :class:`MidRad` or :class:`Ball` (Weyl: a ball of radius
     ``r`` moves every eigenvalue by at most ``r``).  ``estimate``: ``_eig_min_estimate(M.c)`` if known."""
     if isinstance(M, Ball):
-        e = _min_eig(MidRad.exact(M.c), estimate)
+        e = min_eig_enclosure(MidRad.exact(M.c), estimate)
         if M.rad == 0.0 or not e.certified:
             return e
         return Enclosure.from_bounds(add_down(e.lo, -M.rad), add_up(e.hi, M.rad), estimate=e.estimate,
@@ -248,14 +249,14 @@ def max_eigenvalue(S) -> Enclosure:
     True
     """
     M = as_symmetric_midrad(S)
-    return -_min_eig(-M)
+    return -min_eig_enclosure(-M)
 
 
 def max_eigenvalue_upper(M, *, tight: bool = True) -> float:
     """An upper bound of ``lambda_max`` over a symmetric enclosure (``tight=False``: a norm bound, O(n^2))."""
     if not tight:
         return M.norm2_upper()
-    e = -_min_eig(-M)
+    e = -min_eig_enclosure(-M)
     return min(e.hi, M.norm2_upper()) if e.certified else M.norm2_upper()
 
 
@@ -285,7 +286,7 @@ def spectral_norm(M) -> Enclosure:
         e = symmetric_norm(MidRad.exact(X))                # no Gram product
         if e is not None:
             return e
-    return _spectral_norm(MidRad.exact(X))
+    return spectral_norm_enclosure(MidRad.exact(X))
 
 
 def symmetric_norm(M: MidRad) -> Enclosure | None:
@@ -298,7 +299,7 @@ def symmetric_norm(M: MidRad) -> Enclosure | None:
     >>> bool(e.contains(float(np.abs(np.linalg.eigvalsh([[1.0, 2.0], [2.0, -3.0]])).max())))
     True
     """
-    lo_e, hi_e = _min_eig(M), -_min_eig(-M)
+    lo_e, hi_e = min_eig_enclosure(M), -min_eig_enclosure(-M)
     if not (lo_e.certified and hi_e.certified):
         return None
     lo = max(hi_e.lo, -lo_e.hi, 0.0)
@@ -307,12 +308,13 @@ def symmetric_norm(M: MidRad) -> Enclosure | None:
     return Enclosure.from_bounds(min(lo, hi), hi, estimate=est, method="symmetric eigenvalue enclosures")
 
 
-def _spectral_norm(M: MidRad) -> Enclosure:
+def spectral_norm_enclosure(M: MidRad) -> Enclosure:
+    """Enclosure of ``||M||_2`` over the matrices of a :class:`MidRad` (from the smaller Gram matrix)."""
     X = M.c
     A = M if X.shape[0] >= X.shape[1] else M.T           # tall: Gram A^T A is the small one
     G = midrad_matmul(A.T, A).symmetric_part()
     neg_top, v = _eig_min_estimate(-G.c)                     # top eigenpair of the Gram matrix, once
-    lam = -_min_eig(MidRad(-G.c, G.r), (neg_top, v))
+    lam = -min_eig_enclosure(MidRad(-G.c, G.r), (neg_top, v))
     hi_sq = lam.hi if lam.certified else nonneg_norm2_upper(G.magnitude())
     hi = min(sqrt_up(max(hi_sq, 0.0)), nonneg_norm2_upper(M.magnitude()))
     y = midrad_matmul(A, MidRad.exact(v[:, None]))
@@ -455,7 +457,7 @@ def stability_from_certificate(Y: np.ndarray, c_lo: float, LY: MidRad | None = N
     return None, None, None, f"the Lyapunov certificate Y is neither proven definite nor indefinite ({why})"
 
 
-def _rho_lower_generic(F: MidRad) -> tuple[float, str]:
+def rho_lower_bound(F: MidRad) -> tuple[float, str]:
     """A proven lower bound of ``rho(F)``: Rayleigh for symmetric, Collatz-Wielandt for nonnegative ``F``, else 0."""
     c = F.c
     n = c.shape[0]
@@ -527,7 +529,7 @@ def certify_stability(F, *, Y: np.ndarray | None = None, tight: bool = True,
     if isinstance(F, (MidRad, Ball)):
         Fm = F
     else:
-        Fm = MidRad.exact(_as_square(F, "F"))
+        Fm = MidRad.exact(as_square(F, "F"))
     n = Fm.c.shape[0]
     if n == 0:
         return StabilityCertificate(True, 0.0, Enclosure.exact(0.0), None)
@@ -546,13 +548,13 @@ def certify_stability(F, *, Y: np.ndarray | None = None, tight: bool = True,
                                     "Lyapunov solver failed (an eigenvalue product near 1?)")
     Y = 0.5 * (np.asarray(Y, float) + np.asarray(Y, float).T)
     LY, _ = lyapunov_operator(Fm, Y)
-    c = _min_eig(LY.symmetric_part())
+    c = min_eig_enclosure(LY.symmetric_part())
     c_lo = c.lo if c.certified else -_INF
     stable, up, lo, reason = stability_from_certificate(Y, c_lo, LY, tight=tight)
     if stable is None:
         return StabilityCertificate(None, None, Enclosure.undecided(est, reason or "undecided", method=method), reason)
     if stable:
-        glo, how = _rho_lower_generic(Fm)
+        glo, how = rho_lower_bound(Fm)
         rho = Enclosure.from_bounds(min(glo, up), up, estimate=est, method=f"{method}; lower: {how}")
         return StabilityCertificate(True, up, rho, None)
     hi = Fm.norm2_upper()
@@ -580,7 +582,7 @@ def spectral_radius_enclosure(F, *, estimate: float | None = None,
     >>> bool(e.contains(0.5)) and e.rel_width < 1e-6
     True
     """
-    Fm = F if isinstance(F, (MidRad, Ball)) else MidRad.exact(_as_square(F, "F"))
+    Fm = F if isinstance(F, (MidRad, Ball)) else MidRad.exact(as_square(F, "F"))
     c = Fm.c
     n = c.shape[0]
     if n == 0:
@@ -618,7 +620,7 @@ def spectral_radius_enclosure(F, *, estimate: float | None = None,
     if hi is None:
         return Enclosure.undecided(estimate, "no scaled Lyapunov certificate found for an upper bound", method=method)
     if lo is None:
-        glo, how = _rho_lower_generic(Fm)
+        glo, how = rho_lower_bound(Fm)
         lo, method = glo, f"{method}; lower: {how}"
     return Enclosure.from_bounds(min(lo, hi), hi, estimate=estimate, method=method)
 
@@ -626,4 +628,4 @@ def spectral_radius_enclosure(F, *, estimate: float | None = None,
 __all__ = ["spectral_radius_enclosure", "symmetric_norm", "min_eigenvalue", "max_eigenvalue", "spectral_norm", "is_positive_definite", "is_psd",
            "StabilityCertificate", "certify_stability", "exact_definiteness", "as_symmetric_midrad",
            "lyapunov_operator", "stability_from_certificate", "solve_identity_lyapunov", "max_eigenvalue_upper",
-           "EXACT_MAX_N"]
+           "EXACT_MAX_N", "as_square", "min_eig_enclosure", "spectral_norm_enclosure", "rho_lower_bound"]

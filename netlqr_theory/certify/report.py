@@ -102,7 +102,7 @@ def _rho_enclosure(F: Any, estimate: float | None, *, large_n: int | None = None
     points have modulus at least ``|a| - (2 n - 1) delta``.
     """
     from .fast import MidRad, inflate, nonneg_norm2_upper
-    from .primitives import _rho_lower_generic, spectral_radius_enclosure, symmetric_norm
+    from .primitives import rho_lower_bound, spectral_radius_enclosure, symmetric_norm
     from .enclosure import add_down, add_up, mul_up
 
     Fm = F if isinstance(F, MidRad) else MidRad.exact(np.asarray(F, float))
@@ -126,7 +126,7 @@ def _rho_enclosure(F: Any, estimate: float | None, *, large_n: int | None = None
     lo = max(add_down(rho_s.lo, -mul_up(float(2 * n - 1), delta)), 0.0)
     how = "rho(sym(F)) - (2n - 1) ||skew(F)||_2 (eigenvalue continuity)"
     if not lo > 0:
-        lo, how = _rho_lower_generic(Fm)
+        lo, how = rho_lower_bound(Fm)
     est = estimate if estimate is not None and math.isfinite(estimate) else rho_s.estimate
     return Enclosure.from_bounds(min(lo, hi), hi, estimate=est,
                                  method=f"upper: ||sym(F)||_2 + ||skew(F)||_2 (nearly symmetric, n > {limit}); "
