@@ -106,6 +106,16 @@ def test_frontier_special_cases():
 
 
 # ---------------------------------------------------- rigorous block norms
+def test_block_norm_bounds_on_an_anti_diagonal_block():
+    """[[0, a], [b, 0]] has spectral norm max(|a|, |b|) exactly: the lower bound (the largest entry) is
+    attained, the upper bound lies above it (a LAPACK estimate may come out an ulp below)."""
+    X = np.zeros((4, 8))
+    X[1, 4], X[2, 3] = 5.5390625, 1.25
+    est, lo, hi = sed.block_norm_bounds(X, [1, 2, 1], [3, 2, 3])
+    assert lo[1, 1] == 5.5390625 <= hi[1, 1] and abs(est[1, 1] - 5.5390625) <= 4 * np.spacing(5.5390625)
+    assert (lo[np.arange(3) != 1] == 0).all() and (hi[np.arange(3) != 1] == 0).all()
+
+
 @given(st.data())
 def test_block_norm_bounds_enclose_every_perturbation(data):
     g = data.draw(nst.connected_graphs(max_nodes=5))
@@ -120,8 +130,8 @@ def test_block_norm_bounds_enclose_every_perturbation(data):
     true = _scaled_block_norms(X + s * E, rows, cols)
     assert (lo <= true * (1 + 1e-12)).all() and (true <= hi * (1 + 1e-12)).all()
     _, lo0, hi0 = sed.block_norm_bounds(X, rows, cols)
-    exact = _scaled_block_norms(X, rows, cols)
-    assert (lo0 <= exact).all() and (exact <= hi0).all()
+    exact = _scaled_block_norms(X, rows, cols)      # itself a float estimate (LAPACK), a few ulps off:
+    assert (lo0 <= exact * (1 + 1e-12)).all() and (exact <= hi0 * (1 + 1e-12)).all()
 
 
 def test_is_sed_three_valued():
