@@ -38,9 +38,12 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .certify import certified_evaluation
 from .display import summary_repr
 from .errors import InputError, UnstableControllerError
 from .lqr import evaluate, optimal_controller
+from .sdp import structured_sdp_controller
+from .sdp.dual import optimal_cost_lower_bound
 from .serialize import jsonable
 from .system import NetworkedSystem
 from .validate import check_int
@@ -292,8 +295,6 @@ def _candidate(system, method, K, r, c_opt, t, status="ok", iterations=None, not
                          "unstable" if status == "ok" else status, iterations, note)
     upper = None
     if certify:
-        from .certify import certified_evaluation
-
         ce = certified_evaluation(system, K)
         if ce.cost.certified and ce.stable:
             upper = ce.cost.hi
@@ -332,15 +333,11 @@ def structured_bracket(system: NetworkedSystem, r: int, *, optimal=None, lower_b
     r = _check_r(r)
     opt = optimal if optimal is not None else optimal_controller(system)
     if lower_bound is None:
-        from .sdp.dual import optimal_cost_lower_bound
-
         lower_bound = optimal_cost_lower_bound(system, optimal=opt, certify=certify)
     c_opt = opt.cost
     cands: list[Candidate] = []
     starts: list[tuple[str, np.ndarray]] = []
     if sdp:
-        from .sdp import structured_sdp_controller
-
         res = structured_sdp_controller(system, r, route=sdp_route, time_limit=sdp_time_limit)
         note = f"route {res.route}" + (f"; {res.message}" if res.message else "")
         cand = _candidate(system, "sdp", res.K, r, c_opt, res.solve_time,
@@ -388,8 +385,6 @@ def structured_brackets(system: NetworkedSystem, rs: Sequence[int], **options: A
     opt = options.pop("optimal", None) or optimal_controller(system)
     lb = options.pop("lower_bound", None)
     if lb is None:
-        from .sdp.dual import optimal_cost_lower_bound
-
         lb = optimal_cost_lower_bound(system, optimal=opt, certify=certify)
     return [structured_bracket(system, r, optimal=opt, lower_bound=lb, **options) for r in rs]
 

@@ -38,9 +38,10 @@ from typing import Any
 
 import numpy as np
 
+from ..decay import gradient_error_profile
 from ..display import summary_repr
 from ..blocks import block_norms
-from ..errors import NetlqrError
+from ..errors import InputError, NetlqrError
 from ..sed import block_norm_bounds, closed_loop_error
 from ..system import NetworkedSystem
 from .ed import EDConstants, ed_constants, fit_C, table_rho
@@ -277,8 +278,6 @@ def resolve_source(system: NetworkedSystem, requested: str) -> tuple[str, str]:
         return "walks", ("auto: the graph is not a family of tab:theoretical_bound and no --ed-C/--ed-rho were "
                          "given, so the walk-count constants of its own G(r)")
     if requested == "table" and fam_rho is None:
-        from ..errors import InputError
-
         raise InputError(f"--ed-constants table: the graph ({system.graph.describe()}) is not a family of "
                          "tab:theoretical_bound (line, cycle, f-ary tree, grid); use walks, fitted or given",
                          culprit="--ed-constants")
@@ -362,8 +361,6 @@ def _tag(ed: EDConstants, source: str) -> EDConstants:
 
 def _fitted(system: NetworkedSystem, K: np.ndarray, *, r: float, evaluation: Any, fit_kappas: Any
             ) -> tuple[EDConstants, dict]:
-    from ..decay import gradient_error_profile
-
     base = ed_constants(system, K, r=r, rho=0.5, evaluation=evaluation, fit_kappas=fit_kappas)
     dmax = _largest_distance(system)
     kap = tuple(range(0, max(dmax, 1))) if fit_kappas is None else tuple(sorted({int(k) for k in fit_kappas}))

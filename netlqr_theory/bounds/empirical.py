@@ -37,6 +37,7 @@ import numpy as np
 from ..display import summary_repr
 from .. import lqr, mateqn
 from ..errors import InputError, UnstableControllerError
+from ..sed import sparse_operand
 from ..system import NetworkedSystem
 from .primitives import check_range, controller
 
@@ -124,7 +125,6 @@ def _sparse_operand(ev: lqr.Evaluation, F: np.ndarray):
     hit = _HVP_CACHE.get("F")
     if hit is not None and hit[0] is ev:
         return hit[1]
-    from ..sed import sparse_operand
 
     Fs = sparse_operand(F)
     _HVP_CACHE["F"] = (ev, Fs)

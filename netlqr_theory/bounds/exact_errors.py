@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from .. import lqr
+from ..blocks import block_norms
 from ..system import NetworkedSystem
 from .primitives import controller
 
@@ -48,8 +49,6 @@ def gradient_sed_constant(system: NetworkedSystem, G: np.ndarray, rho: float) ->
     >>> gradient_sed_constant(sys, G, 0.5)      # every block is <= 1 * 0.5^dist, with equality
     1.0
     """
-    from ..blocks import block_norms
-
     N = block_norms(G, system.partition.u, system.partition.x, ord="fro")
     dist = system.graph.dist
     fin = np.isfinite(dist)

@@ -20,12 +20,13 @@ from typing import Any, Mapping
 import numpy as np
 from scipy.sparse.linalg import ArpackError, svds
 
+from ..certify.fast import gamma
 from ..display import summary_repr
 from .. import lqr
 from ..errors import NetlqrError
 from ..system import NetworkedSystem, as_matrix
 from ..validate import check_int
-from ._arith import ball_from_interval
+from ._arith import ball_from_interval, interval_of_ball
 
 #: Names of the primitive scalars and what they are (also the glossary in docs/_notation/bounds.md).
 PRIMITIVES: dict[str, str] = {
@@ -374,7 +375,6 @@ def _certify(system: NetworkedSystem, K: np.ndarray, ev: lqr.Evaluation, ev0: lq
         if cb is None or mub is None or not (mub > 0):
             reasons[name] = f"{UNCERTIFIED}: {cname} or mu is not enclosed"
             continue
-        from ._arith import interval_of_ball
         iv = interval_of_ball(cb / mub)
         if iv is None:
             reasons[name] = f"{UNCERTIFIED}: {cname}/mu is not finite"
@@ -398,8 +398,6 @@ def _certify(system: NetworkedSystem, K: np.ndarray, ev: lqr.Evaluation, ev0: lq
 
 def _gradient_balls(cert: Any, system: NetworkedSystem, Gm: Any, r: float, balls: dict, reasons: dict) -> None:
     """Balls of the projected-gradient norms from an enclosure ``||G - Gc||_2 <= radius``."""
-    from ..certify.fast import gamma
-
     Gc, rad = np.asarray(Gm.center, float), float(Gm.radius)
     Gp = system.project(Gc, r)
     # ||P(G) - P(Gc)||_F <= ||G - Gc||_F <= sqrt(rank) ||G - Gc||_2
@@ -415,8 +413,6 @@ def _gradient_balls(cert: Any, system: NetworkedSystem, Gm: Any, r: float, balls
 def _norm_ball(cert: Any, name: str, M: np.ndarray, err_formation: float, err_input: Any,
                balls: dict, reasons: dict) -> None:
     """Ball for ``||M_exact||`` where ``||M_exact - fl(M)|| <= err_formation + err_input``."""
-    from ._arith import interval_of_ball
-
     try:
         enc = getattr(cert, "spectral_norm")(M)
     except CERTIFICATE_FAILURES as exc:

@@ -30,6 +30,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from ..decay import gradient_error_profile
 from ..errors import InputError
 from ..examples import PAPER_PARAMETERS
 from ..serialize import jsonable
@@ -37,8 +38,10 @@ from ..system import NetworkedSystem
 from .constants import (L_BAR_READINGS, TERM_PURPOSE, TERMS, Number, StepSize, TheoremConstants,
                         oracle_kappa_min, theorem_constants)
 from .ed import EDConstants
+from .ed_sources import resolve_ed, resolve_source
 from .empirical import empirical_smoothness, largest_descent_step, largest_stable_step, one_step_descent
 from .primitives import CERTIFICATE_FAILURES, Primitives, at_range, primitives
+from .settings import settings_of
 from .verdicts import VERDICTS, T_verdict, make_verdict, kappa_verdict, q_positive, step_verdict
 
 #: Work done by the section, by system size ``d = max(d_x, d_u)``.
@@ -235,8 +238,6 @@ def report_section(ctx: Any) -> dict:
     >>> out["ed"]["source"]
     'table'
     """
-    from .ed_sources import resolve_ed, resolve_source
-    from .settings import settings_of
 
     system: NetworkedSystem = ctx.system
     st, paper = settings_of(ctx)
@@ -538,8 +539,6 @@ def _ed_verdicts(system: NetworkedSystem, ed: EDConstants, res: Any, tc: Theorem
                                       f"overline[A - BK0] D = {li.get('product_upper'):.4g} "
                                       + ("<= 1" if verdict == "holds" else "> 1"))))
     if res.source == "given" and ed.finite:
-        from ..decay import gradient_error_profile
-
         prof = gradient_error_profile(system, system.K0, kappas=tuple(fit_k), r=r)
         errs = np.asarray(prof.errors, float)
         L = np.asarray(ed.L, float)

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..system import NetworkedSystem
+from ._arith import interval_of_ball
 from .constants import Number, StepSize
 from .ed import EDConstants
 from .primitives import Primitives
@@ -37,7 +38,6 @@ def q_positive(system: NetworkedSystem, prims: Primitives) -> tuple[bool, str]:
             return bool(v > 0), f"system.{name} = {float(v):.6g}"
     ball = prims.balls.get("q_min")
     if ball is not None:
-        from ._arith import interval_of_ball
         enc = interval_of_ball(ball)
         if enc is not None and enc[0] > 0:
             return True, f"sigma_1(Q) in [{enc[0]:.6g}, {enc[1]:.6g}] (certified)"

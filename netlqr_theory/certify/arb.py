@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from .enclosure import add_up, mul_up, sqrt_up
+from .fast import MidRad
 
 #: Working precision (bits) of the residual computation.
 ARB_PREC = 128
@@ -54,8 +55,6 @@ def arb_residual_norm(F, X: np.ndarray, C, *, transpose_left: bool, prec: int = 
     matrix in it.  Uses ``||.||_2 <= ||.||_F``.
     """
     import flint
-
-    from .fast import MidRad
 
     def to_arb(Z):
         if isinstance(Z, MidRad):

@@ -46,6 +46,7 @@ import math
 
 import numpy as np
 
+from .. import lqr, mateqn
 from ..system import NetworkedSystem
 from .enclosure import Enclosure, add_down, mul_down
 from .evaluation import certified_evaluation, system_facts
@@ -140,7 +141,6 @@ def riccati_lmi_lower_bound(system: NetworkedSystem, K: np.ndarray, P: np.ndarra
     # dominate the residual on M's null space; shift by the solution Y of Y = I + F~^T Y F~ instead:
     # at P = P~ - t Y the top-left block is Res + t (Y - F~^T Y F~) ~ Res + t I (derived here; the LMI
     # is still proven for the exact P used, so the bound holds whatever Y is)
-    from .. import mateqn
 
     Fc = np.asarray(system.A, float) - np.asarray(system.B, float) @ np.asarray(K, float)
     try:
@@ -181,8 +181,6 @@ def optimal_cost_bracket(system: NetworkedSystem, optimal=None, *, certified=Non
     certified : CertifiedEvaluation, optional
         ``certified_evaluation(system, K~)`` if already computed (reused).
     """
-    from .. import lqr
-
     opt = optimal if optimal is not None else lqr.optimal_controller(system)
     ce = certified
     if ce is None or not np.array_equal(getattr(ce, "K", None), opt.K):

@@ -46,12 +46,13 @@ from typing import Any
 
 import numpy as np
 
+from .. import lqr, mateqn
 from ..display import summary_repr
 from ..errors import UnstableControllerError
 from ..system import NetworkedSystem, as_matrix
 from .enclosure import Enclosure, add_down, add_up, div_down, div_up, mul_down, mul_up, sqrt_down, sqrt_up
-from .fast import (REALMIN, U, Ball, MidRad, abs_norm2_upper, as_ball, ball_product, certify_pd, deflate, inflate,
-                   sum_upper, two_diff)
+from .fast import (Ball, MidRad, REALMIN, U, abs_norm2_upper, as_ball, ball_product, certify_pd, deflate, gamma,
+                   inflate, sum_upper, two_diff)
 from .arb import ARB_MAX_N
 from .lyapunov import MatrixEnclosure, enclose_lyapunov, trace_product_enclosure
 from .primitives import min_eig_enclosure, certify_stability, max_eigenvalue_upper
@@ -147,7 +148,6 @@ _FACTS: "weakref.WeakKeyDictionary[NetworkedSystem, SystemFacts]" = weakref.Weak
 
 def _exact_sum_enclosure(values: np.ndarray, method: str) -> Enclosure:
     s = float(np.sum(values))
-    from .fast import gamma
 
     err = mul_up(sum_upper(np.abs(values)), gamma(max(values.size, 1)))
     return Enclosure.from_midrad(s, err, method=method)
@@ -402,8 +402,6 @@ def certified_evaluation(system: NetworkedSystem, K: Any, *, evaluation=None, ti
     >>> bad.stable, bad.cost.certified
     (False, False)
     """
-    from .. import lqr, mateqn
-
     K = as_matrix(K, "K", (system.d_u, system.d_x))
     facts = system_facts(system)
     if facts.r_psd is not True:

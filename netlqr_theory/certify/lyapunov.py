@@ -32,12 +32,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import mateqn
 from ..display import summary_repr
 from ..errors import InputError
+from .arb import arb_residual_norm
 from .enclosure import Enclosure, add_down, add_up, div_up, mul_up
-from .fast import U, Ball, MidRad, as_ball, ball_product, certify_pd, inflate, sum_upper
-from .primitives import (as_square, min_eig_enclosure, as_symmetric_midrad, lyapunov_operator, max_eigenvalue_upper,
-                         solve_identity_lyapunov, stability_from_certificate)
+from .fast import Ball, MidRad, U, as_ball, ball_product, certify_pd, gamma, inflate, sum_upper
+from .primitives import (as_square, as_symmetric_midrad, lyapunov_operator, max_eigenvalue_upper, min_eig_enclosure,
+                         solve_identity_lyapunov, spectral_norm_enclosure, stability_from_certificate)
 
 _INF = math.inf
 
@@ -81,8 +83,6 @@ class MatrixEnclosure:
 
     def norm_enclosure(self) -> Enclosure:
         """Enclosure of ``||X||_2``."""
-        from .primitives import spectral_norm_enclosure
-
         e = spectral_norm_enclosure(MidRad.exact(self.center))
         if not self.certified:
             return Enclosure.undecided(e.estimate, self.reason or "not certified", method=self.method)
@@ -228,8 +228,6 @@ def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower:
         Res, prod = _ball_residual(Fb, Cb, Xb, transpose_left=transpose_left, c_diag=c_diag, given=products)
     r = Res.norm2_upper()
     if arb:
-        from .arb import arb_residual_norm
-
         r_arb = arb_residual_norm(F if isinstance(F, MidRad) else MidRad(Fb.c, np.full(Fb.c.shape, Fb.rad))
                                   if Fb.rad else MidRad.exact(Fb.c),
                                   X, C if isinstance(C, MidRad) else (MidRad.exact(np.asarray(Cb.c)) if
@@ -304,8 +302,6 @@ def lyapunov_enclosure(F, C, *, transpose_left: bool = False, tight: bool = Fals
     >>> enc.certified, "refused" in enc.reason
     (False, True)
     """
-    from .. import mateqn
-
     Fa = as_square(F, "F")
     Cm = as_symmetric_midrad(C, "C")
     if Cm.c.shape != Fa.shape:
@@ -344,8 +340,6 @@ def trace_product_enclosure(X: MatrixEnclosure, W: np.ndarray, *, w_nuclear_uppe
 
 
 def _gamma(k: int) -> float:
-    from .fast import gamma
-
     return gamma(k)
 
 

@@ -37,6 +37,7 @@ True
 """
 from __future__ import annotations
 
+import warnings
 import math
 from dataclasses import dataclass
 
@@ -47,7 +48,8 @@ from ..display import summary_repr
 from ..errors import InputError
 from .enclosure import (Enclosure, add_down, add_up, div_down, div_up, mul_down, mul_up, round_down, round_up,
                         sqrt_down, sqrt_up)
-from .fast import U, Ball, MidRad, certify_pd, deflate, inflate, midrad_matmul, nonneg_norm2_lower_vec, nonneg_norm2_upper, shifted
+from .fast import (Ball, MidRad, U, certify_pd, deflate, gamma, inflate, midrad_matmul, nonneg_norm2_lower_vec,
+                   nonneg_norm2_upper, shifted)
 
 #: Size up to which undecided definiteness questions are settled in exact rational arithmetic.
 EXACT_MAX_N = 40
@@ -162,7 +164,6 @@ def _gershgorin_lower(S: MidRad) -> float:
 def _lower_by_cholesky(S: MidRad, estimate: float, tries: int = 6) -> float | None:
     """The largest ``t`` tried for which ``X - t I`` is proven positive definite for all ``X`` in ``S``."""
     n = S.c.shape[0]
-    from .fast import gamma
 
     scale = float(np.max(np.abs(np.diag(S.c) - estimate))) + abs(estimate)
     margin = 4.0 * gamma(n + 2) * n * max(scale, 1e-300) + 2.0 * S.radius_norm2_upper()
@@ -408,8 +409,6 @@ def lyapunov_operator(F, Y: np.ndarray, *, transpose_left: bool = True):
 
 def solve_identity_lyapunov(Fc: np.ndarray, *, transpose_left: bool = True) -> np.ndarray | None:
     """Floating solution of ``Y - F^T Y F = I`` (exactly symmetric), or None if the solver fails."""
-    import warnings
-
     n = Fc.shape[0]
     try:
         G = Fc.T if transpose_left else Fc

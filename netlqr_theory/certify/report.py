@@ -25,7 +25,11 @@ from typing import Any
 
 import numpy as np
 
-from .enclosure import Enclosure
+from .bracket import optimal_cost_bracket
+from .enclosure import Enclosure, add_down, add_up, mul_up
+from .evaluation import certified_evaluation, closed_loop_midrad, system_facts
+from .fast import MidRad, inflate, nonneg_norm2_upper
+from .primitives import certify_stability, rho_lower_bound, spectral_radius_enclosure, symmetric_norm
 
 UNCERTIFIED = "floating point, uncertified"
 
@@ -101,9 +105,6 @@ def _rho_enclosure(F: Any, estimate: float | None, *, large_n: int | None = None
     including ``t = 1``; that component is a chain of at most ``n`` discs with real centers, so its
     points have modulus at least ``|a| - (2 n - 1) delta``.
     """
-    from .fast import MidRad, inflate, nonneg_norm2_upper
-    from .primitives import rho_lower_bound, spectral_radius_enclosure, symmetric_norm
-    from .enclosure import add_down, add_up, mul_up
 
     Fm = F if isinstance(F, MidRad) else MidRad.exact(np.asarray(F, float))
     c = Fm.c
@@ -154,9 +155,6 @@ def enclose_report(ctx: Any, report: dict) -> None:
     >>> bool(lo <= rep["optimal"]["cost"] <= hi), rep["initial"]["stable"]
     (True, True)
     """
-    from .bracket import optimal_cost_bracket
-    from .evaluation import certified_evaluation, closed_loop_midrad, system_facts
-    from .primitives import certify_stability
 
     system = ctx.system
     timings: dict[str, float] = {}

@@ -51,9 +51,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..certify import min_eigenvalue, optimal_cost_bracket
+from ..certify.enclosure import add_down, add_up, div_down, mul_down
+from ..certify.evaluation import system_facts
+from ..certify.fast import MidRad, certify_pd, matmul3
+from ..certify.lyapunov import MatrixEnclosure, trace_product_enclosure
 from ..display import summary_repr
 from ..errors import InputError
+from ..lqr import optimal_controller
 from ..system import NetworkedSystem
+from .covariance import bellman_matrix
 
 #: Floating pre-repair targets, tried in turn: lambda_min(M(alpha0 P)) = factor * size * eps * ||M(P)||_2.
 PRE_REPAIR_MARGINS = (1e3, 1e5, 1e7)
@@ -109,8 +116,6 @@ def bellman_enclosure(system: NetworkedSystem, P: np.ndarray):
     >>> bool(np.all(np.abs(M - E.c) <= E.r))
     True
     """
-    from ..certify.fast import MidRad, matmul3
-
     P = MidRad.exact(P)
     A, B, Q, R = (MidRad.exact(X) for X in (system.A, system.B, system.Q, system.R))
     top = matmul3(A.T, P, A) + Q - P
@@ -123,8 +128,6 @@ def bellman_enclosure(system: NetworkedSystem, P: np.ndarray):
 
 def _trace_product_lower(system: NetworkedSystem, P: np.ndarray) -> tuple[float, float]:
     """``(estimate, certified lower bound)`` of ``tr(P Psi)`` (the certification layer's trace enclosure)."""
-    from ..certify.evaluation import system_facts
-    from ..certify.lyapunov import MatrixEnclosure, trace_product_enclosure
 
     facts = system_facts(system)
     W = system.Psi if facts.psi_symmetric else system.Psi.T
@@ -134,8 +137,6 @@ def _trace_product_lower(system: NetworkedSystem, P: np.ndarray) -> tuple[float,
 
 def _noise_lower(system: NetworkedSystem) -> float:
     """A certified lower bound of ``sigma0^2 tr R``."""
-    from ..certify.evaluation import system_facts
-
     return system_facts(system).noise.lo
 
 
@@ -166,8 +167,6 @@ def dual_lower_bound(system: NetworkedSystem, P: np.ndarray, *, source: str = "g
     InputError
         ``P`` of the wrong shape or not finite.
     """
-    from ..certify import min_eigenvalue
-    from ..certify.enclosure import add_down, add_up, div_down, mul_down
 
     P = np.array(P, dtype=float)
     d = system.d_x
@@ -179,8 +178,6 @@ def dual_lower_bound(system: NetworkedSystem, P: np.ndarray, *, source: str = "g
     est_tr, tr_lo = _trace_product_lower(system, P)
     raw = est_tr + noise
     if not certify:
-        from .covariance import bellman_matrix
-
         mu = float(np.linalg.eigvalsh(bellman_matrix(P, system.A, system.B, system.Q, system.R))[0])
         c = min(float(np.linalg.eigvalsh(system.Q)[0]), float(np.linalg.eigvalsh(system.R)[0]))
         alpha = 1.0 if mu >= 0 else c / (c - mu)
@@ -189,8 +186,6 @@ def dual_lower_bound(system: NetworkedSystem, P: np.ndarray, *, source: str = "g
     # Pre-repair in floating point: shrink P towards 0 until M(P) has a margin tau above the rounding
     # level, then prove M(alpha0 P) positive definite (Rump's isspd).  The certificate is about the
     # exact binary64 matrix alpha0 P actually bounded, so the floating steps need no error analysis.
-    from ..certify.fast import certify_pd
-    from .covariance import bellman_matrix
 
     M0 = bellman_matrix(P, system.A, system.B, system.Q, system.R)
     w0 = float(np.linalg.eigvalsh(0.5 * (M0 + M0.T))[0])
@@ -254,13 +249,10 @@ def optimal_cost_lower_bound(system: NetworkedSystem, *, optimal=None, P_candida
     >>> b.source, b.certified, b.lower <= optimal_controller(s).cost
     ('dare', True, True)
     """
-    from ..lqr import optimal_controller
-
     opt = optimal if optimal is not None else optimal_controller(system)
     if certify:
         # the DARE point: the certification layer's Riccati-LMI bracket (same weak-duality argument,
         # in coordinates adapted to K*)
-        from ..certify import optimal_cost_bracket
 
         enc = optimal_cost_bracket(system, opt)
         bounds = [DualBound(enc.lo if enc.certified else -math.inf, enc.certified, float(opt.cost), float("nan"),

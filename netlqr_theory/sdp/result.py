@@ -15,6 +15,7 @@ import numpy as np
 
 from ..display import summary_repr
 from ..errors import SolverError, UnstableControllerError
+from ..lqr import closed_loop, evaluate, spectral_radius
 from ..system import NetworkedSystem
 from .routes import RawSolution, RouteChoice
 
@@ -119,8 +120,6 @@ def finish(system: NetworkedSystem, raw: RawSolution, *, route: str, solver: str
     >>> bool(np.allclose(res.K, 0.5 * s.A) and res.cost == ev.cost and res.solved)
     True
     """
-    from ..lqr import closed_loop, evaluate, spectral_radius
-
     message = raw.message
     if K is None and raw.Sigma is not None and raw.L is not None:
         S = 0.5 * (raw.Sigma + raw.Sigma.T)
