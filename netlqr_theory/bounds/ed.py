@@ -43,8 +43,9 @@ from typing import Any
 
 import numpy as np
 
-from ..display import summary_repr
 from .. import lqr
+from ..decay import gradient_error_profile
+from ..display import summary_repr
 from ..errors import InputError
 from ..system import NetworkedSystem
 from ..validate import check_real
@@ -317,10 +318,6 @@ def fit_C(system: NetworkedSystem, K: Any, *, r: float, rho: float, L: np.ndarra
     diam = system.graph.diameter
     top = int(diam) if math.isfinite(diam) else system.n
     kap = tuple(range(0, max(top, 1))) if kappas is None else tuple(sorted({int(k) for k in kappas}))
-    try:
-        from ..decay import gradient_error_profile
-    except ImportError:
-        return None, "not fitted: netlqr_theory.decay is not available"
     prof = gradient_error_profile(system, K, kappas=kap, r=r)
     errs = np.asarray(prof.errors, float)
     best = 0.0

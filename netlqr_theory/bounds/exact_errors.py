@@ -14,6 +14,7 @@ import numpy as np
 
 from .. import lqr
 from ..blocks import block_norms
+from ..localized import localized_gradient
 from ..system import NetworkedSystem
 from .primitives import controller
 
@@ -28,10 +29,6 @@ def gradient_error(system: NetworkedSystem, K: Any, kappa: float, r: float,
     >>> gradient_error(sys, sys.K0, 4, 4) < 1e-9 < gradient_error(sys, sys.K0, 0, 4)   # kappa = diameter: exact
     True
     """
-    try:
-        from ..localized import localized_gradient
-    except ImportError:
-        return None
     K = controller(system, K)
     G = lqr.gradient(system, K) if gradient is None else gradient
     h = localized_gradient(system, K, kappa, r)

@@ -20,9 +20,10 @@ from typing import Any, Mapping
 import numpy as np
 from scipy.sparse.linalg import ArpackError, svds
 
+from .. import certify as cert
+from .. import lqr
 from ..certify.fast import gamma
 from ..display import summary_repr
-from .. import lqr
 from ..errors import NetlqrError
 from ..system import NetworkedSystem, as_matrix
 from ..validate import check_int
@@ -267,11 +268,7 @@ def at_range(p: Primitives, system: NetworkedSystem, r: float) -> Primitives:
     for k in names:
         balls[k] = None
     if Gm is not None:
-        try:
-            from .. import certify as cert
-            _gradient_balls(cert, system, Gm, r, balls, reasons)
-        except ImportError:  # pragma: no cover - certify was there when p was made
-            pass
+        _gradient_balls(cert, system, Gm, r, balls, reasons)
     return Primitives(values, balls, reasons, p.d, p.n, r, p.K, p.evaluation, p.evaluation0, p.optimal,
                       p.certified, p.extras)
 
@@ -280,14 +277,7 @@ def at_range(p: Primitives, system: NetworkedSystem, r: float) -> Primitives:
 def _certify(system: NetworkedSystem, K: np.ndarray, ev: lqr.Evaluation, ev0: lqr.Evaluation,
              opt: lqr.OptimalController, r: float, values: dict, balls: dict, reasons: dict,
              extras: dict, given: Any = None, bracket: Any = None) -> bool:
-    """Fill ``balls`` from :mod:`netlqr_theory.certify`; returns whether it was available."""
-    try:
-        from .. import certify as cert
-        from ..certify.fast import gamma
-    except ImportError:
-        for k in balls:
-            reasons[k] = f"{UNCERTIFIED}: netlqr_theory.certify is not available"
-        return False
+    """Fill ``balls`` from :mod:`netlqr_theory.certify` (returns True: the package is always there)."""
     for k in balls:
         reasons[k] = f"{UNCERTIFIED}: no certified method for this quantity"
 

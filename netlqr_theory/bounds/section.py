@@ -42,6 +42,7 @@ from .ed_sources import resolve_ed, resolve_source
 from .empirical import empirical_smoothness, largest_descent_step, largest_stable_step, one_step_descent
 from .primitives import CERTIFICATE_FAILURES, Primitives, at_range, primitives
 from .settings import settings_of
+from .trajectory import check_trajectory
 from .verdicts import VERDICTS, T_verdict, make_verdict, kappa_verdict, q_positive, step_verdict
 
 #: Work done by the section, by system size ``d = max(d_x, d_u)``.
@@ -614,11 +615,6 @@ def _trajectory(ctx: Any, system: NetworkedSystem, kappa: int, r: int, eta: floa
     run = getattr(ctx, "run", None)
     if run is None:
         return {"iterates_checked": 0, "first_failure": None, "kappa_lower_limit": None, "note": NO_RUN_NOTE}
-    try:
-        from .trajectory import check_trajectory
-    except ImportError:
-        return {"iterates_checked": 0, "first_failure": None, "kappa_lower_limit": None,
-                "note": "the trajectory check (netlqr_theory.bounds.trajectory) is not available in this version"}
     iterates = list(getattr(run, "snapshots", ()) or ())
     if not iterates:
         return {"iterates_checked": 0, "first_failure": None, "kappa_lower_limit": None,
