@@ -308,9 +308,10 @@ def stress_systems(kind: str, *, max_agents: int = 4, max_block_dim: int = 1,
       ``10^(decades (n - 1 - i) / (n - 1))``): the same eigenvalues and sparsity, a norm up to
       ``10^decades`` times larger (transient growth of ``A^t``).
 
-    >>> from hypothesis import find
-    >>> s = find(stress_systems("ill_conditioned", max_agents=3), lambda s: np.linalg.cond(s.Q) > 1e3)
-    >>> bool(np.linalg.cond(s.Q) > 1e3)
+    >>> from hypothesis import Phase, find, settings
+    >>> quick = settings(max_examples=50, phases=[Phase.generate], database=None, deadline=None)
+    >>> s = find(stress_systems("non_normal", max_agents=3), lambda s: s.n >= 2, settings=quick)
+    >>> bool(np.linalg.norm(s.A, 2) > 10 * np.abs(np.linalg.eigvals(s.A)).max())
     True
     """
     _check(kind in STRESS_KINDS, f"kind must be one of {STRESS_KINDS}, got {kind!r}")
