@@ -14,10 +14,10 @@ values that arrive as text from the command line or a settings dictionary):
 
 The ranges ``r`` and ``kappa`` are integers everywhere a user gives them (checked
 with :func:`check_int`, ``minimum=0``).  A few internal modules also take the
-float ``math.inf`` for "no limit" (full communication range, every distance);
-that value is never accepted from a user by these validators: the public entry
-point converts at its boundary (an integer range at least the graph's largest
-distance acts as the full range).
+float ``math.inf`` for "no limit" (full communication range, every distance):
+:func:`check_range` is the one check of that convention (a non-negative ``int``,
+or ``math.inf``).  The command line and the spec files never give ``inf``; an
+integer range at least the graph's largest distance acts as the full range.
 
 >>> check_int(3, "kappa", minimum=0)
 3
@@ -33,6 +33,8 @@ Traceback (most recent call last):
 netlqr_theory.errors.InputError: C must be >= 0, got -1
 >>> check_int("12", "--T", minimum=1, accept_strings=True)
 12
+>>> check_range(2.0, "r"), check_range(float("inf"), "kappa")
+(2, inf)
 >>> check_choice("walks", "ed_constants", ("auto", "table", "walks"))
 'walks'
 """
@@ -44,7 +46,7 @@ from typing import Any, Sequence
 
 from .errors import InputError
 
-__all__ = ["check_int", "check_real", "check_choice"]
+__all__ = ["check_int", "check_real", "check_range", "check_choice"]
 
 
 def check_int(value: Any, name: str, *, minimum: int | None = None, maximum: int | None = None,
@@ -106,6 +108,15 @@ def check_real(value: Any, name: str, *, positive: bool = False, minimum: float 
         hi = "inf" if maximum is None else f"{maximum:g}"
         raise InputError(f"{name} must lie in {lb}{lo}, {hi}{rb}, got {x:g}", culprit=culprit)
     return x
+
+
+def check_range(value: Any, name: str, *, culprit: str | None = None, accept_strings: bool = False) -> int | float:
+    """A range (``r``, ``kappa``): a non-negative ``int`` (:func:`check_int`), or ``math.inf`` meaning
+    "no limit" (the convention of the module docstring); else :class:`InputError`."""
+    if isinstance(value, (float, numbers.Real)) and not isinstance(value, (bool, numbers.Integral)) \
+            and float(value) == math.inf:
+        return math.inf
+    return check_int(value, name, minimum=0, culprit=culprit, accept_strings=accept_strings)
 
 
 def check_choice(value: Any, name: str, choices: Sequence[str], *, culprit: str | None = None) -> str:

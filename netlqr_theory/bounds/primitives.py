@@ -21,12 +21,11 @@ import numpy as np
 from scipy.sparse.linalg import ArpackError, svds
 
 from .. import certify as cert
-from .. import lqr
+from .. import lqr, validate
 from ..certify.fast import gamma
 from ..display import summary_repr
 from ..errors import NetlqrError
 from ..system import NetworkedSystem, as_matrix
-from ..validate import check_int
 from ._arith import ball_from_interval, interval_of_ball
 
 #: Names of the primitive scalars and what they are (also the glossary in docs/_notation/bounds.md).
@@ -150,11 +149,9 @@ def controller(system: NetworkedSystem, K: Any) -> np.ndarray:
 
 
 def check_range(value: Any, name: str) -> int | float:
-    """A range (``kappa`` or ``r``): a non-negative ``int``, or ``math.inf`` for "no limit" (the
-    convention of :mod:`netlqr_theory.validate`)."""
-    if isinstance(value, (float, np.floating)) and value == math.inf:
-        return math.inf
-    return check_int(value, name, minimum=0)
+    """A range (``kappa`` or ``r``): :func:`netlqr_theory.validate.check_range` (a non-negative ``int``,
+    or ``math.inf`` for "no limit")."""
+    return validate.check_range(value, name)
 
 
 # ---------------------------------------------------------------- the values
