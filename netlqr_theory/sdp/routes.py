@@ -100,11 +100,7 @@ def default_memory_limit_mb() -> float:
     """
     env = os.environ.get("NETLQR_SDP_MEMORY_MB")
     if env:
-        try:
-            return float(env)
-        except ValueError:
-            raise InputError(f"NETLQR_SDP_MEMORY_MB must be a number, got {env!r}",
-                             culprit="NETLQR_SDP_MEMORY_MB") from None
+        return check_real(env, "NETLQR_SDP_MEMORY_MB", positive=True, accept_strings=True)
     avail = None
     try:
         with open("/proc/meminfo") as fh:
