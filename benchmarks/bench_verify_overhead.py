@@ -66,6 +66,8 @@ def main() -> None:
         rep_new: dict = {}
         for _ in range(a.repeats):
             for which, code in (("old", os.path.abspath(a.old)), ("new", NEW)):
+                if rows[which] is None:
+                    continue
                 try:
                     wall, cpu, rep = run_once(code, args)
                 except SystemExit as exc:
