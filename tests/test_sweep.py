@@ -266,7 +266,7 @@ def test_fit_recovers_a_known_rate_and_ignores_the_floor():
     (fit,) = fit_decay(rows, with_sed=False)
     assert fit["points"] == 4 and fit["rate"] == pytest.approx(0.3, rel=1e-6)
     assert fit["first_rate"] == pytest.approx(0.3, rel=1e-9) and fit["r_squared"] > 0.999999
-    from netlqr_theory.walk_bounds import paper_constants
+    from netlqr_theory.walks import paper_constants
     from netlqr_theory.graphs import grid
     assert fit["theory_rho"] == pytest.approx(paper_constants(grid(11, 11))[2])
     rows[1]["status"] = "destabilized"
