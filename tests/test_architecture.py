@@ -55,13 +55,11 @@ OVERSIZED = {
     "netlqr_theory.system": 884,
     "netlqr_theory.sweep": 871,
     "netlqr_theory.lqr": 832,
-    "netlqr_theory.bounds.trajectory": 844,     # new, still being written when listed
 }
 
 #: Imports of another module's private name: (importer, module, name).
 PRIVATE_IMPORTS = {
     ("netlqr_theory.algorithm", "netlqr_theory.localized", "_check_range"),
-    ("netlqr_theory.bounds.uniform", "netlqr_theory.bounds.trajectory", "_iterates"),
     ("netlqr_theory.examples", "netlqr_theory.system", "_as_sigma0"),
     ("netlqr_theory.sweep", "netlqr_theory.system", "_as_sigma0"),
     ("netlqr_theory.sdp._worker", "netlqr_theory.sdp.routes", "_worker_main"),

@@ -61,7 +61,9 @@ from ..errors import InputError, UnstableControllerError
 from ..system import NetworkedSystem
 from .constants import TERMS, Number, StepSize, theorem_constants
 from .ed import EDConstants, ed_constants
-from .primitives import UNCERTIFIED, Primitives, check_range, controller, norm2, primitives
+from .primitives import UNCERTIFIED, check_range, controller, primitives
+from .trajectory_records import TrajectoryRecorder, fast_primitives
+from .trajectory_records import norm2_eigh as _norm2  # noqa: F401  (its former private name here)
 
 #: The step-size readings evaluated at every iterate (``derived_oracle`` needs a localized gradient per iterate).
 TRAJECTORY_READINGS = ("as_printed", "derived")
@@ -392,7 +394,7 @@ def _decide_kappa(kl: Number, kappa: float) -> tuple[bool | None, str, bool, boo
     return False, f"kappa = {kappa:g} <= kappa lower limit {v:.6g}", False, False
 
 
-def _iterates(iterates: Any) -> list[tuple[int, Any]]:
+def as_iterates(iterates: Any) -> list[tuple[int, Any]]:
     snaps = getattr(iterates, "snapshots", None)
     if snaps is not None and not isinstance(iterates, (list, tuple, np.ndarray)):
         if not snaps:
@@ -419,101 +421,6 @@ def _iterates(iterates: Any) -> list[tuple[int, Any]]:
     if any(b <= a for a, b in zip(ts, ts[1:])):
         raise InputError("iterates: the iteration numbers t must increase", culprit="iterates")
     return out
-
-
-def _fast_primitives(system: NetworkedSystem, K: np.ndarray, ev: Any, p0: Primitives, r: float,
-                     values_K: dict | None = None) -> Primitives:
-    """:func:`.primitives` at ``K`` (uncertified) reusing every ``K``-independent scalar of ``p0``.
-
-    The ``K``-dependent values are computed by the same expressions as in
-    :func:`.primitives` (equal up to a few units of rounding in the spectral norms), or taken from
-    ``values_K`` (a :class:`TrajectoryRecorder` record; ``ev`` may then be ``None``).
-    """
-    if values_K is None:
-        values_K = _k_values(system, K, ev.closed_loop, ev.P, ev.gradient, ev.cost, p0.values["mu"], r)
-    values = dict(p0.values)
-    values.update(values_K)
-    balls = {k: None for k in values}
-    reasons = {k: f"{UNCERTIFIED}: certification not requested" for k in values}
-    return Primitives(values, balls, reasons, p0.d, p0.n, r, K, ev, p0.evaluation0, p0.optimal, False, {})
-
-
-class TrajectoryRecorder:
-    """A step-size check for :func:`~netlqr_theory.algorithm.run_algorithm` that keeps, at every iterate, the
-    ``K``-dependent scalars :func:`check_trajectory` needs, from the run's own evaluation (no Lyapunov solve).
-
-    Pass it as ``run_algorithm(..., step_size_check=recorder, keep_every=1)`` and then
-    ``check_trajectory(..., records=recorder)``: the iterates it recorded are checked without evaluating
-    them again (the last iterate, after the final step, is evaluated there).  It records
-    ``C``, ``||A - BK||``, ``||P grad||``, ``||P grad||_F``, ``||grad - P grad||_F``,
-    ``||R + B^T P_K B||``, ``||B^T P_K A||`` and ``||R + (C/mu) B^T B||`` (the same expressions as
-    :func:`.primitives`) and returns an undecided verdict.  It switches off the run's modal fast path
-    (only a plain :class:`~netlqr_theory.algorithm.MeasuredSmoothnessCheck` keeps it): use it where that
-    path does not apply (``kappa`` or ``r`` below the diameter).
-
-    Examples
-    --------
-    >>> from netlqr_theory.examples import paper_system
-    >>> from netlqr_theory.algorithm import run_algorithm
-    >>> sys = paper_system("line", n=5, sigma0=0.2)
-    >>> rec = TrajectoryRecorder(sys, r=1)
-    >>> run = run_algorithm(sys, kappa=1, r=1, eta=1e-3, T=3, keep_every=1, step_size_check=rec)
-    >>> sorted(rec.records)
-    [0, 1, 2]
-    """
-
-    def __init__(self, system: NetworkedSystem, *, r: float) -> None:
-        from .primitives import extreme_eigenvalues
-
-        self.system = system
-        self.r = check_range(r, "r")
-        self.mu = extreme_eigenvalues(system.Psi)[0]
-        self.records: dict[int, dict[str, float]] = {}
-
-    def __call__(self, t: int, K: np.ndarray, evaluation: Any, eta: float):
-        from ..algorithm import StepSizeVerdict
-
-        self.records[int(t)] = _k_values(self.system, np.asarray(K, float), lqr.closed_loop(self.system, K),
-                                         evaluation.P, evaluation.gradient, float(evaluation.cost), self.mu, self.r)
-        return StepSizeVerdict(None, float("nan"))
-
-
-def _norm2(M: np.ndarray, *, psd: bool = False) -> float:
-    """The spectral norm by the largest eigenvalue of ``M`` (``psd``) or of its Gram matrix, scaled to avoid
-    overflow: the same number as :func:`.primitives.norm2` up to a few units of rounding, at about half the
-    cost of an SVD (diagonal and large matrices go to :func:`.primitives.norm2`)."""
-    M = np.asarray(M, float)
-    if M.size == 0 or max(M.shape) > 600 or (M.shape[0] == M.shape[1] and not np.any(M - np.diag(np.diag(M)))):
-        return norm2(M)
-    m = float(np.max(np.abs(M)))
-    if m == 0.0 or not math.isfinite(m):
-        return norm2(M)
-    from scipy.linalg import eigh
-
-    X = M / m
-    if not psd:
-        X = X.T @ X if X.shape[1] <= X.shape[0] else X @ X.T
-    k = X.shape[0]
-    lam = float(eigh(X, eigvals_only=True, subset_by_index=[k - 1, k - 1], check_finite=False)[0])
-    return m * (max(lam, 0.0) if psd else math.sqrt(max(lam, 0.0)))
-
-
-def _k_values(system: NetworkedSystem, K: np.ndarray, F: np.ndarray, P: np.ndarray, G: np.ndarray, cost: float,
-              mu: float, r: float) -> dict[str, float]:
-    """The ``K``-dependent scalars of :data:`.primitives.PRIMITIVES` (the expressions of :func:`.primitives`;
-    spectral norms by :func:`_norm2`)."""
-    A, B, R = system.A, system.B, system.R
-    Gp = system.project(G, r)
-    return {
-        "C": cost,
-        "norm_AK": _norm2(F),
-        "grad_proj_2": _norm2(Gp),
-        "grad_proj_F": float(np.linalg.norm(Gp)),
-        "grad_out_F": float(np.linalg.norm(G - Gp)),
-        "norm_RK": _norm2(R + B.T @ P @ B, psd=True),          # R > 0, B^T P_K B >= 0
-        "norm_BPA": _norm2(B.T @ P @ A),
-        "norm_Rc": _norm2(R + (cost / mu) * (B.T @ B), psd=True),
-    }
 
 
 # ---------------------------------------------------------------- main
@@ -590,7 +497,7 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
         raise InputError(f"reading must be one of {', '.join(TRAJECTORY_READINGS)}, got {reading!r}",
                          culprit="reading")
     say = progress or (lambda m: None)
-    items = _iterates(iterates)
+    items = as_iterates(iterates)
     # an AlgorithmRun: reuse its records of rho(A - B K(t)) (no eigenvalue solve here)
     run_rho = getattr(iterates, "spectral_radius", None) if hasattr(iterates, "snapshots") else None
     Ks = [(t, controller(system, K)) for t, K in items]
@@ -677,7 +584,7 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
         if rec is not None:
             rho_arr[i] = float(run_rho[t]) if run_rho is not None and t < len(run_rho) else math.nan
             cost_arr[i] = rec["C"]
-            p = _fast_primitives(system, K, None, p0, r, values_K=rec)
+            p = fast_primitives(system, K, None, p0, r, values_K=rec)
             g_arr[i] = rec["grad_proj_F"]
             t_eval.append(t)
             tc = theorem_constants(system, K, r=r, kappa=kappa, ed=ed_used, eta=eta, epsilon=epsilon, optimal=opt,
@@ -710,7 +617,7 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
         elif certify:
             p = primitives(system, K, r=r, optimal=opt, evaluation=ev, evaluation0=p0.evaluation, certify=True)
         else:
-            p = _fast_primitives(system, K, ev, p0, r)
+            p = fast_primitives(system, K, ev, p0, r)
         g_arr[i] = p.values["grad_proj_F"]
         t_eval.append(t)
         tc = theorem_constants(system, K, r=r, kappa=kappa, ed=ed_used, eta=eta, epsilon=epsilon, optimal=opt,
@@ -841,4 +748,5 @@ def _growth(t: np.ndarray, g: np.ndarray, kl: np.ndarray, kappa: float, ed: EDCo
     return out
 
 
-__all__ = ["TRAJECTORY_READINGS", "CONDITIONS", "Failure", "TrajectoryCheck", "TrajectoryRecorder", "check_trajectory"]
+__all__ = ["TRAJECTORY_READINGS", "CONDITIONS", "Failure", "TrajectoryCheck", "TrajectoryRecorder", "as_iterates",
+           "check_trajectory"]

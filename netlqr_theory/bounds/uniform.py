@@ -512,7 +512,7 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
     UnstableControllerError
         If ``K0`` does not stabilize.
     """
-    from .trajectory import _iterates
+    from .trajectory import as_iterates
 
     if not isinstance(system, NetworkedSystem):
         raise InputError(f"system must be a NetworkedSystem, got {type(system).__name__}", culprit="system")
@@ -526,7 +526,7 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
     notes: list[str] = []
     K0 = controller(system, None)
     ev0 = lqr.evaluate(system, K0)
-    items = _iterates(iterates) if not (isinstance(iterates, tuple) and not iterates) else []
+    items = as_iterates(iterates) if not (isinstance(iterates, tuple) and not iterates) else []
     if items and max_iterates is not None and len(items) > max_iterates:
         idx = sorted(set(np.linspace(0, len(items) - 1, max_iterates).round().astype(int).tolist()))
         items = [items[i] for i in idx]
