@@ -135,13 +135,13 @@ def math_text(text: str) -> str:
 
 
 def booktabs_table(header: Sequence[str], rows: Iterable[Sequence[str]], *, align: str | None = None,
-                   math: bool = True) -> str:
+                   math: bool = True, header_math: bool = False) -> str:
     """A ``tabular`` with booktabs rules; cells become :func:`math_text` (``math=True``) or escaped
-    text.  Header cells are escaped text."""
+    text.  Header cells are escaped text, or already LaTeX with ``header_math=True``."""
     rows = [list(r) for r in rows]
     align = align or "l" * len(header)
     fmt = math_text if math else escape
-    lines = [f"\\begin{{tabular}}{{{align}}}", r"\toprule", " & ".join(escape(h) for h in header) + r" \\",
+    lines = [f"\\begin{{tabular}}{{{align}}}", r"\toprule", " & ".join(h if header_math else escape(h) for h in header) + r" \\",
              r"\midrule"]
     for r in rows:
         lines.append(" & ".join(_cell(c, fmt) for c in r) + r" \\")

@@ -16,6 +16,7 @@ import sympy as sp
 from .. import __version__
 from ..errors import InputError
 from ..graphs import NetworkGraph, as_graph, cycle, grid, line, tree
+from ..latex import booktabs_table, math_text
 from .analytic import analytic_bound, implied_for_all_t
 from .check import PAIR_READINGS, check_bound, check_pairs, check_t_range, max_distance
 from .paper import FAMILIES, FAMILY_ALIASES, paper_constants_exact, paper_row
@@ -373,21 +374,10 @@ def format_table(rows: list[dict], fmt: str = "markdown", *, command: str | None
         if notes:
             out += ["Notes:", ""] + [f"- {g}, r = {r_}: {note}" for g, r_, note in notes] + [""]
         return "\n".join(out)
-    if fmt == "latex":
-        def esc(c: str) -> str:
-            c = c.replace("_", r"\_").replace("->", "\x00").replace(">=", "\x01").replace("<=", "\x02")
-            c = c.replace(">", "$>$").replace("<", "$<$").replace("kappa", r"$\kappa$").replace("rho", r"$\rho$")
-            return c.replace("\x00", r"$\to$").replace("\x01", r"$\ge$").replace("\x02", r"$\le$")
+    if fmt == "latex":              # the library's one LaTeX style (booktabs, math in math mode)
         out = []
         for head, body in tables:
-            out.append(r"\begin{tabular}{" + "l" * len(head) + "}")
-            out.append(r"\hline")
-            out.append(" & ".join(esc(h) for h in head) + r" \\")
-            out.append(r"\hline")
-            out += [" & ".join(esc(c) for c in line) + r" \\" for line in body]
-            out.append(r"\hline")
-            out.append(r"\end{tabular}")
-            out.append("")
+            out += [booktabs_table([math_text(h) if h else h for h in head], body, header_math=True), ""]
         out += [f"% note: {g}, r = {r_}: {note}" for g, r_, note in notes]
         return "\n".join(out)
     raise InputError(f"format must be latex, markdown, csv or json, got {fmt!r}", culprit="format")
