@@ -29,7 +29,7 @@ MAX_LINES = 800
 #: (``__main__`` modules, the SDP worker process) belong to the top layer.
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("base", ("errors", "validate", "serialize", "display", "latex", "progress", "_threads")),
-    ("model", ("graphs", "blocks", "system", "spec", "examples", "provenance", "_output")),
+    ("model", ("graphs", "blocks", "system", "system_checks", "spec", "examples", "provenance", "_output")),
     ("linalg", ("mateqn",)),
     ("lqr", ("lqr", "certify", "localized", "strategies")),
     ("theory", ("sed", "walks", "walk_bounds", "decay", "sdp", "structured", "stabilize", "algorithm", "bounds")),
@@ -52,7 +52,6 @@ CYCLE_DEBT = {
 #: Modules above MAX_LINES not yet split, with their number of lines when listed: they may not grow.
 OVERSIZED = {
     "netlqr_theory.localized": 920,
-    "netlqr_theory.system": 884,
     "netlqr_theory.sweep": 871,
     "netlqr_theory.lqr": 832,
 }
