@@ -33,7 +33,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("linalg", ("mateqn",)),
     ("lqr", ("lqr", "certify", "localized", "strategies")),
     ("theory", ("sed", "walks", "walk_bounds", "decay", "sdp", "structured", "stabilize", "algorithm", "bounds")),
-    ("experiments", ("sweep", "gap_figure", "decay_figure")),
+    ("experiments", ("sweep", "sweep_db", "gap_figure", "decay_figure")),
     ("report", ("report",)),
     ("cli", ("cli",)),
 ]
@@ -52,7 +52,6 @@ CYCLE_DEBT = {
 #: Modules above MAX_LINES not yet split, with their number of lines when listed: they may not grow.
 OVERSIZED = {
     "netlqr_theory.localized": 920,
-    "netlqr_theory.sweep": 871,
     "netlqr_theory.lqr": 832,
 }
 
