@@ -37,7 +37,6 @@ True
 """
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -45,121 +44,11 @@ import numpy as np
 
 from . import mateqn
 from .errors import InputError, UnstableControllerError
-from .system import NetworkedSystem, as_matrix
+from .lqr_structure import as_gain, closed_loop_of, eig_cost, eig_terms, stabilizing_solver, structure, times_Xt
+from .system import NetworkedSystem
 
-
-# ------------------------------------------------------------------ structure of B, Q, R, Psi
-class _Mat:
-    """A matrix with its detected structure: ``"scalar"`` (``c I``), ``"diag"`` or ``"dense"``."""
-
-    __slots__ = ("X", "kind", "c", "d")
-
-    def __init__(self, X: np.ndarray) -> None:
-        self.X = X
-        self.c = 0.0
-        self.d = None
-        square = X.shape[0] == X.shape[1]
-        if square and np.count_nonzero(X) == np.count_nonzero(np.diag(X)):
-            d = np.diag(X).copy()
-            if np.all(d == d[0]):
-                self.kind, self.c = "scalar", float(d[0])
-            else:
-                self.kind, self.d = "diag", d
-        else:
-            self.kind = "dense"
-
-    def left(self, Y: np.ndarray) -> np.ndarray:
-        """``X @ Y``."""
-        if self.kind == "scalar":
-            return Y if self.c == 1.0 else self.c * Y
-        if self.kind == "diag":
-            return self.d[:, None] * Y
-        return self.X @ Y
-
-    def tleft(self, Y: np.ndarray) -> np.ndarray:
-        """``X^T @ Y``."""
-        if self.kind == "dense":
-            return self.X.T @ Y
-        return self.left(Y)
-
-    def congruence(self, V: np.ndarray) -> np.ndarray:
-        """``V^T X V`` for an orthogonal ``V`` (``c I`` when ``X = c I``)."""
-        if self.kind == "scalar":
-            return self.c * np.eye(V.shape[1])
-        if self.kind == "diag":
-            return V.T @ (self.d[:, None] * V)
-        return V.T @ (self.X @ V)
-
-
-class _Structure:
-    """Per-system data computed once: structure of B, Q, R, Psi and the supports of Q_i, R_i."""
-
-    __slots__ = ("B", "Q", "R", "Psi", "trR", "local", "basis", "basis_done", "A", "a_eig", "__weakref__")
-
-    def __init__(self, system: NetworkedSystem) -> None:
-        self.B, self.Q, self.R, self.Psi = (_Mat(system.B), _Mat(system.Q), _Mat(system.R), _Mat(system.Psi))
-        self.trR = float(np.trace(system.R))
-        self.local = None
-        # eigenbasis of a symmetric A: a warm start for every nearly symmetric closed loop (it is
-        # checked, never trusted).  It depends on the system only, so results depend only on (system, K).
-        self.basis = None
-        self.basis_done = False
-        self.a_eig = None
-        self.A = system.A
-
-    def a_eigh(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """``numpy.linalg.eigh(A)`` for an exactly symmetric ``A`` (computed once), else ``None``."""
-        if not self.basis_done:
-            if np.array_equal(self.A, self.A.T):
-                self.a_eig = np.linalg.eigh(self.A)
-                self.basis = self.a_eig[1]
-            self.basis_done = True
-        return self.a_eig
-
-    def solver(self, F: np.ndarray) -> mateqn.LyapunovSolver:
-        hint = None
-        if self._nearly_symmetric(F):
-            self.a_eigh()
-            hint = self.basis
-        return mateqn.LyapunovSolver(F, basis=hint)
-
-    @staticmethod
-    def _nearly_symmetric(F: np.ndarray) -> bool:
-        D = F - F.T
-        return float(np.einsum("ij,ij->", D, D)) <= 1e-20 * float(np.einsum("ij,ij->", F, F))
-
-    def local_supports(self, system: NetworkedSystem) -> list[tuple]:
-        """For each agent: (x index of Q_i's support, Q_i on it, u index of R_i's support, R_i on it, tr R_i)."""
-        if self.local is None:
-            LQ, LR = system.local_Q, system.local_R
-            if hasattr(LQ, "compact") and hasattr(LR, "compact"):     # stored by supports: no dense matrices
-                parts = [(LQ.support(i), LQ.compact(i), LR.support(i), LR.compact(i)) for i in range(len(LQ))]
-            else:
-                parts = []
-                for Qi, Ri in zip(LQ, LR):
-                    xi = np.flatnonzero(np.any(Qi != 0, axis=0) | np.any(Qi != 0, axis=1))
-                    ui = np.flatnonzero(np.any(Ri != 0, axis=0) | np.any(Ri != 0, axis=1))
-                    parts.append((xi, Qi[np.ix_(xi, xi)], ui, Ri[np.ix_(ui, ui)]))
-            self.local = [(xi, Qs, ui, Rs, float(np.trace(Rs))) for xi, Qs, ui, Rs in parts]
-        return self.local
-
-
-_STRUCTURES: "weakref.WeakKeyDictionary[NetworkedSystem, _Structure]" = weakref.WeakKeyDictionary()
-
-
-def _structure(system: NetworkedSystem) -> _Structure:
-    st = _STRUCTURES.get(system)
-    if st is None:
-        st = _STRUCTURES[system] = _Structure(system)
-    return st
-
-
-def _K(system: NetworkedSystem, K: Any) -> np.ndarray:
-    return as_matrix(K, "K", (system.d_u, system.d_x))
-
-
-def _F(system: NetworkedSystem, st: _Structure, K: np.ndarray) -> np.ndarray:
-    return system.A - st.B.left(K)
+#: The old private name, still read by netlqr_theory.localized and netlqr_theory.bounds.empirical.
+_structure = structure
 
 
 # ------------------------------------------------------------------ basic quantities
@@ -171,7 +60,7 @@ def closed_loop(system: NetworkedSystem, K: Any) -> np.ndarray:
     >>> bool((closed_loop(sys, sys.K0) == sys.A).all())
     True
     """
-    return _F(system, _structure(system), _K(system, K))
+    return closed_loop_of(system, structure(system), as_gain(system, K))
 
 
 def spectral_radius(M: np.ndarray) -> float:
@@ -201,9 +90,9 @@ def is_stabilizing(system: NetworkedSystem, K: Any) -> bool:
     >>> is_stabilizing(sys, sys.K0), is_stabilizing(sys, sys.K0 - 1.0)
     (True, False)
     """
-    K = _K(system, K)
-    st = _structure(system)
-    return st.solver(_F(system, st, K)).stable
+    K = as_gain(system, K)
+    st = structure(system)
+    return st.solver(closed_loop_of(system, st, K)).stable
 
 
 def closed_loop_solver(system: NetworkedSystem, K: Any) -> mateqn.LyapunovSolver:
@@ -227,67 +116,8 @@ def closed_loop_solver(system: NetworkedSystem, K: Any) -> mateqn.LyapunovSolver
     >>> bool(np.allclose(P1, sys.local_Q[0] + sys.A.T @ P1 @ sys.A))
     True
     """
-    K = _K(system, K)
-    return _solver(system, _structure(system), K)
-
-
-def _solver(system: NetworkedSystem, st: _Structure, K: np.ndarray) -> mateqn.LyapunovSolver:
-    solver = st.solver(_F(system, st, K))
-    if not solver.stable:
-        rho = solver.spectral_radius
-        raise UnstableControllerError(f"K does not stabilize: rho(A - B K) = {rho:.6g} >= 1",
-                                      spectral_radius=rho)
-    return solver
-
-
-# ------------------------------------------------------------------ the core computation
-class _Terms:
-    """Eigenbasis quantities of one stabilizing K on the eigh path (``~`` = in the eigenbasis)."""
-
-    __slots__ = ("KV", "RKV", "Mt", "Pt", "Psit", "Xt", "xd", "BV", "Y")
-
-
-def _eig_terms(system: NetworkedSystem, st: _Structure, K: np.ndarray, s: mateqn.LyapunovSolver,
-               *, gradient: bool) -> _Terms:
-    V, lam = s.V, s.lam
-    t = _Terms()
-    t.KV = K @ V
-    t.RKV = st.R.left(t.KV)
-    Mt = t.KV.T @ t.RKV
-    if st.Q.kind == "scalar":
-        Mt.flat[:: Mt.shape[0] + 1] += st.Q.c
-    else:
-        Mt += st.Q.congruence(V)
-    t.Mt = Mt
-    t.Pt = s.divide(Mt)
-    if st.Psi.kind == "scalar":
-        # V^T Psi V = c I, so Xi is diagonal in the eigenbasis
-        t.Psit = None
-        t.xd = st.Psi.c / (1.0 - lam * lam)
-        t.Xt = None
-    else:
-        t.Psit = st.Psi.congruence(V)
-        t.Xt = s.divide(t.Psit)
-        t.xd = None
-    if gradient:
-        t.BV = st.B.tleft(V)                       # B^T V
-        t.Y = t.RKV - (t.BV @ t.Pt) * lam           # E_K V = (R K - B^T P_K A_K) V
-    return t
-
-
-def _eig_cost(t: _Terms, st: _Structure, sigma0: float) -> tuple[float, float]:
-    noise = sigma0 ** 2 * st.trR
-    if t.xd is not None:
-        c1 = st.Psi.c * float(np.trace(t.Pt))
-        c2 = float(np.dot(np.diag(t.Mt), t.xd))
-    else:
-        c1 = float(np.sum(t.Pt * t.Psit))
-        c2 = float(np.sum(t.Mt * t.Xt))
-    return c1 + noise, c2 + noise
-
-
-def _times_Xt(Y: np.ndarray, t: _Terms) -> np.ndarray:
-    return Y * t.xd if t.xd is not None else Y @ t.Xt
+    K = as_gain(system, K)
+    return stabilizing_solver(system, structure(system), K)
 
 
 @dataclass(frozen=True, eq=False)
@@ -392,18 +222,18 @@ def _evaluate(system: NetworkedSystem, K: Any) -> tuple[Evaluation, tuple[np.nda
     evaluation does not keep.  :func:`netlqr_theory.certify.certified_evaluation` bounds their
     rounding errors instead of recomputing them.
     """
-    K = _K(system, K)
-    st = _structure(system)
-    s = _solver(system, st, K)
+    K = as_gain(system, K)
+    st = structure(system)
+    s = stabilizing_solver(system, st, K)
     F = s.F
     M = st.Q.X + K.T @ st.R.left(K)
     if s.method == "eigh":
-        t = _eig_terms(system, st, K, s, gradient=True)
-        c1, c2 = _eig_cost(t, st, system.sigma0)
+        t = eig_terms(system, st, K, s, gradient=True)
+        c1, c2 = eig_cost(t, st, system.sigma0)
         P = mateqn._sym(s.from_eigenbasis(t.Pt))
         Xi = mateqn._sym((s.V * t.xd) @ s.V.T if t.xd is not None else s.from_eigenbasis(t.Xt))
         E = t.Y @ s.V.T
-        G = 2.0 * (_times_Xt(t.Y, t) @ s.V.T)
+        G = 2.0 * (times_Xt(t.Y, t) @ s.V.T)
         # mateqn.left_residual / right_residual, with their products kept for the certification
         PF = P @ F
         FtPF = F.T @ PF
@@ -443,9 +273,9 @@ def lyapunov_pair_for(system: NetworkedSystem, K: Any) -> mateqn.LyapunovPair:
     >>> bool(np.allclose(pair.Xi, sys.Psi + sys.A @ pair.Xi @ sys.A.T))
     True
     """
-    K = _K(system, K)
-    st = _structure(system)
-    s = _solver(system, st, K)
+    K = as_gain(system, K)
+    st = structure(system)
+    s = stabilizing_solver(system, st, K)
     return s.solve_pair(st.Q.X + K.T @ st.R.left(K), system.Psi)
 
 
@@ -469,7 +299,7 @@ def reference_gradient(system: NetworkedSystem, K: Any) -> np.ndarray:
     >>> bool(np.abs(G - Gr).max() <= 1e-13 * np.abs(Gr).max())
     True
     """
-    K = _K(system, K)
+    K = as_gain(system, K)
     L = np.longdouble
     A, B, Q, R = (np.asarray(X, dtype=L) for X in (system.A, system.B, system.Q, system.R))
     KL = np.asarray(K, dtype=L)
@@ -487,14 +317,14 @@ def cost(system: NetworkedSystem, K: Any) -> float:
     >>> cost(sys, 100 * sys.K0 + 10) == float("inf")
     True
     """
-    K = _K(system, K)
-    st = _structure(system)
+    K = as_gain(system, K)
+    st = structure(system)
     try:
-        s = _solver(system, st, K)
+        s = stabilizing_solver(system, st, K)
     except UnstableControllerError:
         return float("inf")
     if s.method == "eigh":
-        return _eig_cost(_eig_terms(system, st, K, s, gradient=False), st, system.sigma0)[0]
+        return eig_cost(eig_terms(system, st, K, s, gradient=False), st, system.sigma0)[0]
     P = s.solve_left(st.Q.X + K.T @ st.R.left(K))
     return float(np.sum(P * system.Psi)) + system.sigma0 ** 2 * st.trR
 
@@ -519,12 +349,12 @@ def gradient(system: NetworkedSystem, K: Any) -> np.ndarray:
     >>> bool(np.allclose(G, 2 * ((sys.R + sys.B.T @ ev.P @ sys.B) @ sys.K0 - sys.B.T @ ev.P @ sys.A) @ ev.Xi))
     True
     """
-    K = _K(system, K)
-    st = _structure(system)
-    s = _solver(system, st, K)
+    K = as_gain(system, K)
+    st = structure(system)
+    s = stabilizing_solver(system, st, K)
     if s.method == "eigh":
-        t = _eig_terms(system, st, K, s, gradient=True)
-        return 2.0 * (_times_Xt(t.Y, t) @ s.V.T)
+        t = eig_terms(system, st, K, s, gradient=True)
+        return 2.0 * (times_Xt(t.Y, t) @ s.V.T)
     F = s.F
     P = s.solve_left(st.Q.X + K.T @ st.R.left(K))
     Xi = s.solve_right(system.Psi)
@@ -553,7 +383,7 @@ def in_sublevel_set(system: NetworkedSystem, K: Any, level: float, r: float | No
     >>> in_sublevel_set(sys, sys.K0, c0 + 1, r=0), in_sublevel_set(sys, sys.K0, c0)
     (True, False)
     """
-    K = _K(system, K)
+    K = as_gain(system, K)
     if r is not None and np.any(np.where(system.mask(r), 0.0, K) != 0):
         return False
     return cost(system, K) < level
@@ -583,15 +413,15 @@ class LocalEvaluation:
 
 
 def _local(system: NetworkedSystem, K: Any, *, with_P: bool, with_gradients: bool):
-    K = _K(system, K)
-    st = _structure(system)
-    s = _solver(system, st, K)
+    K = as_gain(system, K)
+    st = structure(system)
+    s = stabilizing_solver(system, st, K)
     sup = st.local_supports(system)
     noise = system.sigma0 ** 2
     costs, Ps, grads = [], [], []
     if s.method == "eigh":
         V, lam = s.V, s.lam
-        t = _eig_terms(system, st, K, s, gradient=True)
+        t = eig_terms(system, st, K, s, gradient=True)
         Xi = mateqn._sym((V * t.xd) @ V.T if t.xd is not None else s.from_eigenbasis(t.Xt))
         for xi, Qs, ui, Rs, trRi in sup:
             Vx = V[xi]
@@ -606,7 +436,7 @@ def _local(system: NetworkedSystem, K: Any, *, with_P: bool, with_gradients: boo
             if with_gradients:
                 Y = -(t.BV @ Pt) * lam
                 Y[ui] += RKVu                                 # (R_i K - B^T P_i A_K) V
-                grads.append(2.0 * (_times_Xt(Y, t) @ V.T))
+                grads.append(2.0 * (times_Xt(Y, t) @ V.T))
     else:
         F = s.F
         Xi = s.solve_right(system.Psi)
@@ -749,7 +579,7 @@ def local_q_function(system: NetworkedSystem, K: Any, i: int) -> QuadraticQ:
         raise InputError(f"agent {i!r} does not exist (agents are 0..{system.n - 1})", culprit="i")
     ev = evaluate(system, K)
     Kx = ev.K
-    Pi = _solver(system, _structure(system), Kx).solve_left(system.local_Q[i] + Kx.T @ system.local_R[i] @ Kx)
+    Pi = stabilizing_solver(system, structure(system), Kx).solve_left(system.local_Q[i] + Kx.T @ system.local_R[i] @ Kx)
     return _q_of(system, Pi, ev.Xi, system.local_Q[i], system.local_R[i])
 
 
@@ -801,7 +631,7 @@ def optimal_controller(system: NetworkedSystem) -> OptimalController:
     (True, True, True)
     """
     # the eigen-decomposition of a symmetric A serves the closed-form DARE and the evaluations
-    sol = mateqn.solve_dare(system.A, system.B, system.Q, system.R, eig=_structure(system).a_eigh())
+    sol = mateqn.solve_dare(system.A, system.B, system.Q, system.R, eig=structure(system).a_eigh())
     P = sol.X
     A, B, R = system.A, system.B, system.R
     K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
@@ -818,7 +648,7 @@ def open_loop_spectral_radius(system: NetworkedSystem) -> float:
     >>> round(open_loop_spectral_radius(paper_system("line", n=5)), 12) == round(spectral_radius(paper_system("line", n=5).A), 12)
     True
     """
-    eig = _structure(system).a_eigh()
+    eig = structure(system).a_eigh()
     if eig is not None:
         return float(np.abs(eig[0]).max()) if eig[0].size else 0.0
     return spectral_radius(system.A)

@@ -31,7 +31,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("base", ("errors", "validate", "serialize", "display", "latex", "progress", "_threads")),
     ("model", ("graphs", "blocks", "system", "system_checks", "spec", "examples", "provenance", "_output")),
     ("linalg", ("mateqn",)),
-    ("lqr", ("lqr", "certify", "localized", "strategies")),
+    ("lqr", ("lqr", "lqr_structure", "certify", "localized", "strategies")),
     ("theory", ("sed", "walks", "walk_bounds", "decay", "sdp", "structured", "stabilize", "algorithm", "bounds")),
     ("experiments", ("sweep", "sweep_db", "gap_figure", "decay_figure")),
     ("report", ("report",)),
@@ -52,7 +52,6 @@ CYCLE_DEBT = {
 #: Modules above MAX_LINES not yet split, with their number of lines when listed: they may not grow.
 OVERSIZED = {
     "netlqr_theory.localized": 920,
-    "netlqr_theory.lqr": 832,
 }
 
 #: Imports of another module's private name: (importer, module, name).
