@@ -47,7 +47,7 @@ from .errors import InputError, UnstableControllerError
 from .lqr_structure import as_gain, closed_loop_of, eig_cost, eig_terms, stabilizing_solver, structure, times_Xt
 from .system import NetworkedSystem
 
-#: The old private name, still read by netlqr_theory.localized and netlqr_theory.bounds.empirical.
+#: The old private name, still read by netlqr_theory.bounds.empirical.
 _structure = structure
 
 

@@ -31,7 +31,7 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("base", ("errors", "validate", "serialize", "display", "latex", "progress", "_threads")),
     ("model", ("graphs", "blocks", "system", "system_checks", "spec", "examples", "provenance", "_output")),
     ("linalg", ("mateqn",)),
-    ("lqr", ("lqr", "lqr_structure", "certify", "localized", "strategies")),
+    ("lqr", ("lqr", "lqr_structure", "certify", "localized", "localized_plan", "strategies")),
     ("theory", ("sed", "walks", "walk_bounds", "decay", "sdp", "structured", "stabilize", "algorithm", "bounds")),
     ("experiments", ("sweep", "sweep_db", "gap_figure", "decay_figure")),
     ("report", ("report",)),
@@ -51,7 +51,6 @@ CYCLE_DEBT = {
 
 #: Modules above MAX_LINES not yet split, with their number of lines when listed: they may not grow.
 OVERSIZED = {
-    "netlqr_theory.localized": 920,
 }
 
 #: Imports of another module's private name: (importer, module, name).
@@ -61,7 +60,6 @@ PRIVATE_IMPORTS = {
     ("netlqr_theory.sweep", "netlqr_theory.system", "_as_sigma0"),
     ("netlqr_theory.sdp._worker", "netlqr_theory.sdp.routes", "_worker_main"),
     ("netlqr_theory.bounds.empirical", "netlqr_theory.lqr", "_structure"),
-    ("netlqr_theory.localized", "netlqr_theory.lqr", "_structure"),
     ("netlqr_theory.certify.evaluation", "netlqr_theory.lqr", "_evaluate"),
     ("netlqr_theory.lqr", "netlqr_theory.mateqn", "_sym"),
     ("netlqr_theory.lqr", "netlqr_theory.mateqn", "_rel"),
