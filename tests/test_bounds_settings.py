@@ -1,6 +1,7 @@
 """The bounds section at the user's parameters: settings, ED sources for any graph, verdicts."""
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from fractions import Fraction
@@ -278,7 +279,9 @@ def test_cli_table_bounds_options(tmp_path, capsys):
                                       "--ed-rho", "0.4"]}.items():
         assert main(["table", "bounds", str(p), "--no-empirical", "--no-certify", "--quiet", "--format", "json"]
                     + extra) == 0
-        rows[key] = json.loads(capsys.readouterr().out)[0]
+        out = json.loads(capsys.readouterr().out)
+        assert out["provenance"]["spec_sha256"] == hashlib.sha256(p.read_bytes()).hexdigest()
+        rows[key] = out["rows"][0]
     a, b = rows["a"], rows["b"]
     assert a["ed_source"] == "walks" and b["ed_source"] == "given"
     assert (b["ed_C"], b["ed_rho"], b["eta_paper"], b["T_paper"]) == (0.5, 0.4, 0.0002, 77)

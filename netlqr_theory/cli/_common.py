@@ -109,3 +109,19 @@ def write_text(path: str, text: str, name: str) -> None:
             fh.write(text if text.endswith("\n") else text + "\n")
     except OSError as exc:
         raise InputError(f"{name} {path}: cannot write: {exc.strerror or exc}", culprit=name) from None
+
+
+def with_provenance(text: str, fmt: str, prov: dict) -> str:
+    """The table with its provenance: a ``provenance`` key (JSON), else a first comment line
+    (``# provenance: {...}`` in CSV, ``% provenance:`` in LaTeX, ``<!-- provenance: -->`` in markdown)."""
+    import json
+
+    if fmt == "json":
+        data = json.loads(text)
+        if isinstance(data, list):               # a list of rows: {"provenance": ..., "rows": [...]}
+            return json.dumps({"provenance": prov, "rows": data}, indent=2)
+        data["provenance"] = prov
+        return json.dumps(data, indent=2)
+    line = json.dumps(prov, sort_keys=True)
+    head = {"csv": f"# provenance: {line}", "latex": f"% provenance: {line}"}.get(fmt, f"<!-- provenance: {line} -->")
+    return head + "\n" + text

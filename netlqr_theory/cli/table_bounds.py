@@ -78,5 +78,14 @@ def run(args: argparse.Namespace) -> int:
                         ed_rho=settings.ed_rho, final_gap_T=args.final_gap,
                         certify=not args.no_certify, empirical=not args.no_empirical,
                         progress=None if args.quiet else stderr_progress)
-    sys.stdout.write(render_table(rows, args.format))
+    from netlqr_theory.provenance import current_command, file_sha256, provenance, system_sha256
+
+    from ._common import with_provenance
+
+    inputs = [{"system": s.name, "spec": spec, "sha256": file_sha256(spec) if spec else system_sha256(s)}
+              for s, spec in zip(systems, list(args.specs or []) + [None] * len(systems))]
+    prov = provenance(command=current_command())
+    prov["spec_sha256"] = inputs[0]["sha256"] if len(inputs) == 1 else None
+    prov["inputs"] = inputs
+    sys.stdout.write(with_provenance(render_table(rows, args.format), args.format, prov).rstrip("\n") + "\n")
     return 0

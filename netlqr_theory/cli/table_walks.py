@@ -64,21 +64,10 @@ def run(args: argparse.Namespace) -> int:
     from netlqr_theory._output import graphs_provenance
     from netlqr_theory.provenance import current_command
 
+    from ._common import with_provenance
+
     command = current_command()
     prov = graphs_provenance(graphs, specs, command=command)
     print(with_provenance(format_table(rows, args.format, command=command), args.format, prov))
     return 0
 
-
-def with_provenance(text: str, fmt: str, prov: dict) -> str:
-    """The table with its provenance: a ``provenance`` key (JSON), else a first comment line
-    (``# provenance: {...}`` in CSV, ``% provenance:`` in LaTeX, ``<!-- provenance: -->`` in markdown)."""
-    import json
-
-    if fmt == "json":
-        data = json.loads(text)
-        data["provenance"] = prov
-        return json.dumps(data, indent=2)
-    line = json.dumps(prov, sort_keys=True)
-    head = {"csv": f"# provenance: {line}", "latex": f"% provenance: {line}"}.get(fmt, f"<!-- provenance: {line} -->")
-    return head + "\n" + text
