@@ -44,6 +44,8 @@ import math
 from typing import Sequence
 
 import numpy as np
+
+from .errors import NetlqrError
 from hypothesis import strategies as st
 from hypothesis.errors import InvalidArgument
 
@@ -398,7 +400,7 @@ def _known_stabilizing(system: NetworkedSystem, r: float, bound: float) -> np.nd
         Ks = optimal_controller(system).K
         cands.append(system.project(Ks, r))
         cands.extend(system.project(Ks, r) * s for s in (0.75, 0.5, 1.25))
-    except Exception:  # an unsolvable DARE leaves the other candidates
+    except (NetlqrError, np.linalg.LinAlgError):  # an unsolvable DARE leaves the other candidates
         pass
     for K in cands:
         if rho(K) < bound:

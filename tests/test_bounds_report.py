@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
 import math
@@ -161,17 +162,24 @@ def test_cli_table_bounds_formats(spec_file, fmt, capsys):
     assert rc == 0
     out = capsys.readouterr().out
     cols = [c[0] for c in TABLE_COLUMNS]
-    if fmt == "csv":
-        rows = list(csv.reader(io.StringIO(out)))
-        assert rows[0] == cols and len(rows) == 2
-    elif fmt == "json":
+    digest = hashlib.sha256(spec_file.read_bytes()).hexdigest()
+    if fmt == "json":
         data = json.loads(out)
-        assert len(data) == 1 and data[0]["n"] == 5 and data[0]["eta_paper"] == 0.001
+        assert data["provenance"]["spec_sha256"] == digest
+        rows = data["rows"]
+        assert len(rows) == 1 and rows[0]["n"] == 5 and rows[0]["eta_paper"] == 0.001
+        return
+    head, body = out.split("\n", 1)                # the provenance comment, then the table
+    comment = {"csv": "# provenance: ", "markdown": "<!-- provenance: ", "latex": "% provenance: "}[fmt]
+    assert head.startswith(comment) and digest in head
+    if fmt == "csv":
+        rows = list(csv.reader(io.StringIO(body)))
+        assert rows[0] == cols and len(rows) == 2
     elif fmt == "markdown":
-        lines = out.strip().splitlines()
+        lines = body.strip().splitlines()
         assert len(lines) == 3 and lines[0].count("|") == len(cols) + 1
     else:
-        assert out.startswith(r"\begin{tabular}") and out.rstrip().endswith(r"\end{tabular}")
+        assert body.startswith(r"\begin{tabular}") and "\\toprule" in body and body.rstrip().endswith(r"\end{tabular}")
 
 
 def test_cli_table_bounds_bad_example(capsys):

@@ -48,7 +48,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from .. import lqr
-from ..errors import InputError, UnstableControllerError
+from ..errors import NetlqrError, InputError, UnstableControllerError
 from ..system import NetworkedSystem
 from ._arith import BALL, FLOAT, ball_from_float, interval_of_ball
 from .constants import L_bar, Number, gradient_sed_constant, theorem_constants
@@ -555,8 +555,8 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
                 pts.append(("K_sdp", None, np.asarray(res.K, float)))
             else:
                 notes.append(f"structured SDP gave no stabilizing controller (status {res.status})")
-        except Exception as exc:          # the SDP is optional: its failure is reported, not raised
-            notes.append(f"structured SDP not available: {exc}")
+        except (NetlqrError, np.linalg.LinAlgError, ImportError) as exc:   # optional: reported, not raised
+            notes.append(f"structured SDP not available: {type(exc).__name__}: {exc}")
     else:
         notes.append("K_sdp not in the sample (sdp=False, or d > 40 without sdp_K)")
     # ---- rate and kappas

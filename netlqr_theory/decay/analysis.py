@@ -11,7 +11,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import UnstableControllerError
+from ..errors import NetlqrError, UnstableControllerError
 from ..lqr import closed_loop, evaluate, optimal_controller, spectral_radius
 from ..sed import SEDFit, closed_loop_powers, controller_sed, power_sed
 from .common import as_controller, to_json
@@ -193,7 +193,7 @@ def _sdp_controller(system: Any, result: Any = None) -> np.ndarray | None:
             return None
         try:
             result = sdp_controller(system)
-        except Exception:          # a failed solve is reported by the sdp section; here it is just absent
+        except (NetlqrError, np.linalg.LinAlgError):   # reported by the sdp section; here K_sdp is just absent
             return None
     if not getattr(result, "solved", False) or getattr(result, "K", None) is None:
         return None

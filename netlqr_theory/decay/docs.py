@@ -7,6 +7,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from ..errors import NetlqrError
+
 from .. import __version__
 from ..examples import paper_system
 from ..sed import SEDFit
@@ -53,7 +55,7 @@ def docs_markdown(system: Any, *, command: str, analyses: Mapping[str, Controlle
                 from ..certify.evaluation import certified_evaluation
 
                 cert = certified_evaluation(system, K)
-            except Exception:        # uncertified fits are labelled as such in the table
+            except (NetlqrError, np.linalg.LinAlgError, ArithmeticError):   # labelled uncertified in the table
                 cert = None
             analyses[k] = analyze_controller(system, K, k, certified=cert, **kwargs)
     g = system.graph

@@ -16,7 +16,7 @@ import numpy as np
 
 from .. import walks as wb
 from ..blocks import min_range
-from ..errors import InputError
+from ..errors import NetlqrError, InputError
 from ..sed import block_norm_bounds, closed_loop_error
 from ..sed.norms import float_up
 from .common import as_controller, check_int, max_distance, to_json
@@ -184,8 +184,8 @@ def _walk_check(graph: Any, r: int, C: Any, D: Any, rho: Any, t_max: int, kappa_
 def _tightest(graph: Any, r: int, t_max: int, kappa_max: int) -> tuple[Any, str | None]:
     try:
         return wb.tightest_constants(graph, r, tmax=t_max, kappamax=kappa_max), None
-    except Exception as exc:          # the search may refuse a graph; report why
-        return None, f"tightest_constants failed: {exc}"
+    except (NetlqrError, ValueError, ArithmeticError) as exc:   # the search may refuse a graph; report why
+        return None, f"tightest_constants failed: {type(exc).__name__}: {exc}"
 
 
 def _front(result: Any) -> list[tuple[float, float, float]]:

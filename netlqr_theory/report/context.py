@@ -21,7 +21,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..bounds.settings import ED_SOURCES, BoundsSettings
-from ..errors import UnstableControllerError
+from ..errors import InputError, UnstableControllerError
 from ..examples import PAPER_PARAMETERS
 from ..system import NetworkedSystem
 from ..validate import check_int, check_real
@@ -136,7 +136,7 @@ class SummaryEntry:
 
     def __post_init__(self) -> None:
         if self.verdict not in VERDICTS:
-            raise ValueError(f"verdict must be one of {VERDICTS}, got {self.verdict!r}")
+            raise InputError(f"verdict must be one of {VERDICTS}, got {self.verdict!r}", culprit="verdict")
 
     def to_dict(self) -> dict:
         return {"label": self.label, "statement": self.statement, "verdict": self.verdict,
