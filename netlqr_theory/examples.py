@@ -26,7 +26,7 @@ import numpy as np
 
 from .errors import AssumptionError, InputError
 from .graphs import MAX_FAMILY_NODES, NetworkGraph, cycle, grid, line, tree
-from .system import NetworkedSystem, _as_sigma0
+from .system import NetworkedSystem, as_sigma0
 from .validate import check_int
 
 KINDS = ("line", "cycle", "tree", "grid")
@@ -171,7 +171,7 @@ def paper_system(kind: str, *, n: int | None = None, sigma0: float = 0.0) -> Net
 def _build(g: NetworkGraph, A: np.ndarray, sigma0: float, kind: str, meta: dict) -> NetworkedSystem:
     # Psi = 0.5 I is what the paper states; it is given directly, so sigma0 only
     # adds sigma0^2 tr R to the cost (the process noise Phi = (0.5 - sigma0^2) I is implicit).
-    sigma0 = _as_sigma0(sigma0)                 # a finite non-negative number before it is squared
+    sigma0 = as_sigma0(sigma0)                 # a finite non-negative number before it is squared
     if sigma0 > 0.5 ** 0.5:
         raise AssumptionError(
             f"sigma0 = {sigma0} contradicts the stated Psi = 0.5 I: Psi = Phi + sigma0^2 B B^T with B = I "

@@ -230,16 +230,16 @@ def _evaluate(system: NetworkedSystem, K: Any) -> tuple[Evaluation, tuple[np.nda
     if s.method == "eigh":
         t = eig_terms(system, st, K, s, gradient=True)
         c1, c2 = eig_cost(t, st, system.sigma0)
-        P = mateqn._sym(s.from_eigenbasis(t.Pt))
-        Xi = mateqn._sym((s.V * t.xd) @ s.V.T if t.xd is not None else s.from_eigenbasis(t.Xt))
+        P = mateqn.symmetrize(s.from_eigenbasis(t.Pt))
+        Xi = mateqn.symmetrize((s.V * t.xd) @ s.V.T if t.xd is not None else s.from_eigenbasis(t.Xt))
         E = t.Y @ s.V.T
         G = 2.0 * (times_Xt(t.Y, t) @ s.V.T)
         # mateqn.left_residual / right_residual, with their products kept for the certification
         PF = P @ F
         FtPF = F.T @ PF
         FXiFt = (F @ Xi) @ F.T
-        rP = mateqn._rel(M + FtPF - P, P)
-        rX = mateqn._rel(system.Psi + FXiFt - Xi, Xi)
+        rP = mateqn.relative_residual(M + FtPF - P, P)
+        rX = mateqn.relative_residual(system.Psi + FXiFt - Xi, Xi)
         products = (PF, FtPF, FXiFt, M)
     else:
         products = None
@@ -422,7 +422,7 @@ def _local(system: NetworkedSystem, K: Any, *, with_P: bool, with_gradients: boo
     if s.method == "eigh":
         V, lam = s.V, s.lam
         t = eig_terms(system, st, K, s, gradient=True)
-        Xi = mateqn._sym((V * t.xd) @ V.T if t.xd is not None else s.from_eigenbasis(t.Xt))
+        Xi = mateqn.symmetrize((V * t.xd) @ V.T if t.xd is not None else s.from_eigenbasis(t.Xt))
         for xi, Qs, ui, Rs, trRi in sup:
             Vx = V[xi]
             KVu = t.KV[ui]
@@ -432,7 +432,7 @@ def _local(system: NetworkedSystem, K: Any, *, with_P: bool, with_gradients: boo
             c = st.Psi.c * float(np.trace(Pt)) if t.xd is not None else float(np.sum(Pt * t.Psit))
             costs.append(c + noise * trRi)
             if with_P:
-                Ps.append(mateqn._sym(s.from_eigenbasis(Pt)))
+                Ps.append(mateqn.symmetrize(s.from_eigenbasis(Pt)))
             if with_gradients:
                 Y = -(t.BV @ Pt) * lam
                 Y[ui] += RKVu                                 # (R_i K - B^T P_i A_K) V

@@ -112,14 +112,19 @@ def _fro(X: np.ndarray) -> float:
     return float(np.sqrt(np.einsum("ij,ij->", X, X)))
 
 
-def _rel(R: np.ndarray, X: np.ndarray) -> float:
+def relative_residual(R: np.ndarray, X: np.ndarray) -> float:
+    """``||R||_F / ||X||_F`` (the relative residual of a solution ``X`` with residual ``R``)."""
     return _fro(R) / max(_fro(X), _TINY)
 
 
-def _sym(X: np.ndarray) -> np.ndarray:
+def symmetrize(X: np.ndarray) -> np.ndarray:
+    """``(X + X^T) / 2`` (a new array)."""
     X = X + X.T
     X *= 0.5
     return X
+
+
+_rel, _sym = relative_residual, symmetrize     # the short names used in this module
 
 
 def _square(F: object, name: str = "F") -> np.ndarray:
@@ -752,7 +757,7 @@ def solve_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, *,
 
 
 __all__ = ["LyapunovSolver", "LyapunovPair", "solve_lyapunov_pair", "solve_lyapunov", "extended_precision_pair",
-           "left_residual",
+           "left_residual", "relative_residual", "symmetrize",
            "right_residual", "DareSolution", "solve_dare", "dare_residual", "scalar_dare",
            "EIGH_PERTURBATION_TOL", "DOUBLING_TOL", "DOUBLING_MAX_STEPS", "REFINE_RESIDUAL", "FLUSH_RELATIVE",
            "FLUSH_FROM_DIM", "NONNORMAL_GROWTH"]

@@ -215,9 +215,9 @@ def _load_run_system(spec: str, options: dict | None) -> tuple:
                          f"got {spec!r}", culprit="systems")
     sigma0 = options.get("sigma0")
     if sigma0 is not None:
-        from .system import _as_sigma0
+        from .system import as_sigma0
 
-        sigma0 = _as_sigma0(sigma0)                   # before it is hashed into the cache key
+        sigma0 = as_sigma0(sigma0)                   # before it is hashed into the cache key
     example = spec.startswith("example:")
     digest = None if example else _file_digest(spec)
     cache_key = (spec, digest, sigma0)

@@ -376,7 +376,7 @@ def _as_tuple(v: Any) -> Any:
     return tuple(v)
 
 
-def _as_sigma0(sigma0: Any) -> float:
+def as_sigma0(sigma0: Any) -> float:
     """``sigma0`` as a float in ``[0, MAX_MAGNITUDE]``, or :class:`InputError`."""
     if isinstance(sigma0, (bool, np.bool_)) or not isinstance(sigma0, numbers.Real):
         raise InputError(f"sigma0 must be a finite non-negative number, got {sigma0!r}", culprit="sigma0")
@@ -503,7 +503,7 @@ class NetworkedSystem:
         Q = check_symmetric(Q, "Q", part, "x")
         R = check_symmetric(R, "R", part, "u")
 
-        sigma0 = _as_sigma0(self.sigma0)
+        sigma0 = as_sigma0(self.sigma0)
         if self.Psi is not None and self.Phi is not None:
             raise InputError("give either Psi or Phi (then Psi = Phi + sigma0^2 B B^T), not both", culprit="Psi")
         Phi = None

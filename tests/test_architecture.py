@@ -56,13 +56,7 @@ OVERSIZED = {
 #: Imports of another module's private name: (importer, module, name).
 PRIVATE_IMPORTS = {
     ("netlqr_theory.algorithm", "netlqr_theory.localized", "_check_range"),
-    ("netlqr_theory.examples", "netlqr_theory.system", "_as_sigma0"),
-    ("netlqr_theory.sweep", "netlqr_theory.system", "_as_sigma0"),
-    ("netlqr_theory.sdp._worker", "netlqr_theory.sdp.routes", "_worker_main"),
-    ("netlqr_theory.bounds.empirical", "netlqr_theory.lqr", "_structure"),
     ("netlqr_theory.certify.evaluation", "netlqr_theory.lqr", "_evaluate"),
-    ("netlqr_theory.lqr", "netlqr_theory.mateqn", "_sym"),
-    ("netlqr_theory.lqr", "netlqr_theory.mateqn", "_rel"),
 }
 
 

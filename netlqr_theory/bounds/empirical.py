@@ -35,7 +35,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..display import summary_repr
-from .. import lqr, mateqn
+from .. import lqr, lqr_structure, mateqn
 from ..errors import InputError, UnstableControllerError
 from ..sed import sparse_operand
 from ..system import NetworkedSystem
@@ -93,7 +93,7 @@ def hessian_vector_product(system: NetworkedSystem, K: Any, D: Any, *,
         raise InputError(f"D must have shape {K.shape}, got {D.shape}", culprit="D")
     ev = evaluation if evaluation is not None else lqr.evaluate(system, K)
     left, right = _solves(ev)
-    st = lqr._structure(system)
+    st = lqr_structure.structure(system)
     F, E, Xi = ev.closed_loop, ev.E, ev.Xi
     Fs = _sparse_operand(ev, F)
     M = D.T @ E
@@ -113,7 +113,7 @@ def _RK(system: NetworkedSystem, ev: lqr.Evaluation) -> np.ndarray:
     hit = _HVP_CACHE.get("RK")
     if hit is not None and hit[0] is ev:
         return hit[1]
-    st = lqr._structure(system)
+    st = lqr_structure.structure(system)
     RK = st.R.left(np.eye(system.d_u)) + st.B.tleft(st.B.tleft(ev.P).T).T if st.B.kind != "dense" else \
         system.R + system.B.T @ ev.P @ system.B
     _HVP_CACHE["RK"] = (ev, RK)

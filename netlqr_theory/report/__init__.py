@@ -24,7 +24,7 @@ from ..system import NetworkedSystem
 from .build import SECTION_NAMES, SECTIONS, build_report, run_verification
 from .certification import UNCERTIFIED, Given, label_uncertified
 from .context import (ED_SOURCES, MAX_ITERATES, STABILIZE_HINT, VERDICTS, SummaryEntry, VerifyContext,
-                      VerifySettings)
+                      VerifySettings, stabilize_hint)
 from .render import render_latex, render_markdown, render_text
 from .result import Report
 from .sections import algorithm_section, initial_section, optimal_section, system_section
@@ -93,4 +93,5 @@ def verify(system: NetworkedSystem, *, kappa: int = 2, r: int = 2, eta: float = 
 __all__ = ["verify", "Report", "SummaryEntry", "VerifySettings", "VerifyContext", "VERDICTS", "ED_SOURCES",
            "SECTIONS", "SECTION_NAMES", "build_report", "run_verification", "render_text", "render_markdown",
            "render_latex", "stderr_progress", "label_uncertified", "Given", "UNCERTIFIED", "MAX_ITERATES",
-           "STABILIZE_HINT", "system_section", "optimal_section", "initial_section", "algorithm_section"]
+           "STABILIZE_HINT", "stabilize_hint", "system_section", "optimal_section", "initial_section",
+           "algorithm_section"]

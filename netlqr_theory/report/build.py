@@ -106,6 +106,7 @@ def run_verification(system: NetworkedSystem, settings: VerifySettings, *, certi
     summarize_core(ctx, data)
     timings["summary"] = time.perf_counter() - t0
     settings_json = settings.to_dict(system)
+    settings_json["system_name"] = system.name
     ed = (data.get("bounds") or {}).get("ed") if isinstance(data.get("bounds"), dict) else None
     if isinstance(ed, dict) and ed.get("source"):          # the source chosen for "auto", with its constants
         settings_json["ed_constants"] = {"source": ed.get("source"), "C": ed.get("C"), "rho": ed.get("rho")}

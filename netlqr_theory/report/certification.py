@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from .context import STABILIZE_HINT, VerifyContext
+from .context import VerifyContext, stabilize_hint
 
 UNCERTIFIED = "floating point, uncertified"
 SKIP_SUFFIXES = ("_enclosure", "_note", "_reason", "_method")
@@ -73,10 +73,10 @@ def summarize_core(ctx: VerifyContext, data: dict) -> None:
     statement = f"K(0) stabilizes and lies in M^r (r = {s.r})"
     if stable is False:
         ctx.summarize("theorem:main theorem", statement, "violated",
-                      f"{rho_txt} >= 1 ({basis}); {STABILIZE_HINT}")
+                      f"{rho_txt} >= 1 ({basis}); {stabilize_hint(ctx.settings.r)}")
     elif not in_Mr:
         ctx.summarize("theorem:main theorem", statement, "violated",
-                      f"K0 acts on states more than r = {s.r} hops away; {STABILIZE_HINT}")
+                      f"K0 acts on states more than r = {s.r} hops away; {stabilize_hint(ctx.settings.r)}")
     elif stable is None:
         ctx.summarize("theorem:main theorem", statement, "inconclusive",
                       f"stability undecided: {ini.get('stable_reason', 'no certificate')}")

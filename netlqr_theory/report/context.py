@@ -32,8 +32,14 @@ VERDICTS = ("holds", "violated", "vacuous", "inconclusive")
 MAX_ITERATES = 100_000
 
 #: The message for a K0 that does not stabilize: where to get one that does.
-STABILIZE_HINT = ("find a stabilizing controller in M^r with `netlqr controllers SPEC --save K0.json` "
-                  "or netlqr_theory.stabilizing_controller(system, r)")
+def stabilize_hint(r: int) -> str:
+    """Where to get a controller in ``M^r`` that stabilizes (said wherever ``K0`` does not)."""
+    return (f"find a stabilizing controller in M^{r} with `netlqr controllers SPEC --r {r} --save K0.json` "
+            f"or netlqr_theory.stabilizing_controller(system, {r})")
+
+
+#: The hint at the default r = 2.
+STABILIZE_HINT = stabilize_hint(2)
 
 
 @dataclass(frozen=True)

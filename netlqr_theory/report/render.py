@@ -80,6 +80,11 @@ def _provenance_lines(p: dict) -> list[str]:
             f"created {p.get('created')}"]
 
 
+def _name(report: dict) -> str:
+    return (report.get("settings") or {}).get("system_name") or (report.get("system") or {}).get("name") \
+        or "an unnamed system"
+
+
 def _summary_rows(report: dict) -> list[dict]:
     return list(report.get("summary") or [])
 
@@ -92,7 +97,7 @@ def _counts_line(report: dict) -> str:
 def render_text(report: dict) -> str:
     """Text: the summary, then the details of every section (one line per field, notes said once)."""
     rows = _summary_rows(report)
-    name = (report.get("system") or {}).get("name") or "system"
+    name = _name(report)
     out = [f"netlqr verify: {name}"]
     out += _provenance_lines(report.get("provenance") or {})
     out += _settings_line(report.get("settings") or {})
@@ -153,7 +158,7 @@ def _walk_text(d: dict, indent: int, out: list[str], notes: _Notes) -> None:
 
 def render_markdown(report: dict) -> str:
     """Markdown: a document with the summary table, then one section per part, tables where there are tables."""
-    name = (report.get("system") or {}).get("name") or "system"
+    name = _name(report)
     out = [f"# Verification of {name}", ""]
     p = report.get("provenance") or {}
     if p:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from .certification import Given
-from .context import STABILIZE_HINT, VerifyContext, open_loop_rho
+from .context import VerifyContext, stabilize_hint, open_loop_rho
 
 
 def _dims(d: tuple[int, ...]) -> list[int] | str:
@@ -65,7 +65,7 @@ def initial_section(ctx: VerifyContext) -> dict:
     rho = ctx.initial_spectral_radius
     if ev is None:
         return {"stable": False, "stable_basis": "floating point eigenvalues", "spectral_radius": rho,
-                "cost": None, "note": f"K0 does not stabilize: C(K0) = +inf; {STABILIZE_HINT}"}
+                "cost": None, "note": f"K0 does not stabilize: C(K0) = +inf; {stabilize_hint(ctx.settings.r)}"}
     return {
         "stable": True,
         "stable_basis": "floating point eigenvalues",
@@ -98,14 +98,14 @@ def algorithm_section(ctx: VerifyContext) -> dict:
         return {"settings": settings, "status": "skipped",
                 "note": "no steps requested (netlqr verify --iterates T runs T steps)"}
     if ctx.initial is None:
-        return {"settings": settings, "status": "skipped", "note": f"K0 does not stabilize; {STABILIZE_HINT}"}
+        return {"settings": settings, "status": "skipped", "note": f"K0 does not stabilize; {stabilize_hint(ctx.settings.r)}"}
     from ..algorithm import run_algorithm
 
     K0 = ctx.system.project(ctx.system.K0, s.r)
     if not np.array_equal(K0, ctx.system.K0):
         return {"settings": settings, "status": "skipped",
                 "note": f"K0 is not in M^{s.r} (it acts on states more than r = {s.r} hops away); "
-                        f"{STABILIZE_HINT}"}
+                        f"{stabilize_hint(ctx.settings.r)}"}
     # where the run's modal fast path does not apply, a recorder keeps each iterate's K-dependent scalars
     # from the run's own evaluations, so the bounds section checks the iterates without solving again
     from ..algorithm import modal_structure

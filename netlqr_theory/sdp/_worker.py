@@ -1,7 +1,7 @@
 """Child-process entry point of isolated SDP solves (see :func:`netlqr_theory.sdp.routes.solve_isolated`)."""
 import sys
 
-from .routes import _worker_main
+from .routes import worker_main
 
 if __name__ == "__main__":
-    raise SystemExit(_worker_main(sys.argv[1:]))
+    raise SystemExit(worker_main(sys.argv[1:]))

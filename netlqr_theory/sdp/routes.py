@@ -421,7 +421,7 @@ def solve_isolated(data: SdpData, route: str, time_limit: float = DEFAULT_TIME_L
                        info.get("message"))
 
 
-def _worker_main(argv: Sequence[str]) -> int:
+def worker_main(argv: Sequence[str]) -> int:
     """Entry point of the child process: ``python -m netlqr_theory.sdp._worker IN.npz OUT.npz``."""
     inp, out = argv[0], argv[1]
     with np.load(inp, allow_pickle=False) as z:
