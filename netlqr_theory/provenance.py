@@ -29,7 +29,7 @@ from typing import Any
 
 from . import __version__
 
-__all__ = ["canonical_system_json", "system_sha256", "file_sha256", "current_command", "provenance"]
+__all__ = ["canonical_system_json", "system_sha256", "file_sha256", "utc_now", "current_command", "provenance"]
 
 
 def canonical_system_json(system: Any) -> str:
@@ -51,6 +51,11 @@ def file_sha256(path: str | os.PathLike) -> str:
         for chunk in iter(lambda: fh.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
+
+
+def utc_now() -> str:
+    """The UTC time now in ISO 8601, to the second (``2026-12-20T16:00:00Z``)."""
+    return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat().replace("+00:00", "Z")
 
 
 def current_command() -> str:
@@ -78,6 +83,6 @@ def provenance(*, system: Any = None, spec_path: str | os.PathLike | None = None
     else:
         digest = None
     if created is None:
-        created = _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat().replace("+00:00", "Z")
+        created = utc_now()
     return {"command": command if command is not None else current_command(), "version": __version__,
             "spec_sha256": digest, "created": created}

@@ -27,8 +27,6 @@ run, and the command ends with exit code 1 naming the failed parts.
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
-import hashlib
 import json
 import os
 import subprocess
@@ -37,6 +35,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Sequence
+
+from netlqr_theory.provenance import file_sha256, utc_now
 
 #: File (in DIR) that records the parts.
 STATE_FILE = "reproduce.json"
@@ -93,18 +93,6 @@ def default_parts(out: str | os.PathLike, *, jobs: int | None = None, force: boo
 PART_NAMES = tuple(p.name for p in default_parts("DIR"))
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for chunk in iter(lambda: fh.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
-def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).replace(microsecond=0).isoformat().replace("+00:00", "Z")
-
-
 def _load() -> list[float] | None:
     try:
         return [round(x, 2) for x in os.getloadavg()]
@@ -134,7 +122,7 @@ def is_finished(out: str | os.PathLike, part: Part, state: dict) -> tuple[bool, 
         path = Path(out) / name
         if not path.is_file():
             return False, f"{name} is missing"
-        if files.get(name) != _sha256(path):
+        if files.get(name) != file_sha256(path):
             return False, f"{name} changed since it was written"
     if list(rec.get("argv", [])) != list(part.argv):
         return False, "its command changed"
@@ -201,8 +189,8 @@ def reproduce(out: str | os.PathLike, parts: Sequence[Part], *, redo: bool = Fal
         missing = [f for f in part.files if not (out / f).is_file()]
         ok = rc == 0 and not missing
         rec = {"status": "finished" if ok else "failed", "returncode": rc, "seconds": round(secs, 2),
-               "finished_at": _now(), "argv": list(part.argv),
-               "files": {f: _sha256(out / f) for f in part.files if (out / f).is_file()},
+               "finished_at": utc_now(), "argv": list(part.argv),
+               "files": {f: file_sha256(out / f) for f in part.files if (out / f).is_file()},
                "load_average": _load()}
         if missing and rc == 0:
             rec["message"] = f"exit code 0 but {', '.join(missing)} not written"
