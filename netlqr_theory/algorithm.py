@@ -54,7 +54,7 @@ import numpy as np
 
 from . import lqr
 from .errors import InputError, UnstableControllerError
-from .localized import LocalizedEvaluation, LocalizedGradient, _check_range
+from .localized import LocalizedEvaluation, LocalizedGradient, check_range_float
 from .system import NetworkedSystem, as_matrix
 
 #: Names of the gradient estimators of Algorithm 1.
@@ -296,8 +296,8 @@ class MonteCarloGradient:
             raise InputError("the Monte-Carlo estimator needs a stochastic policy: sigma0 > 0 "
                              "(for example paper_system(kind, sigma0=0.5))", culprit="sigma0")
         self.system = system
-        self.kappa = _check_range(kappa, "kappa")
-        self.r = _check_range(r, "r")
+        self.kappa = check_range_float(kappa, "kappa")
+        self.r = check_range_float(r, "r")
         self.trajectories, self.samples = int(trajectories), int(samples)
         self.horizon, self.burn_in = int(horizon), int(burn_in)
         s0 = system.sigma0
@@ -526,8 +526,8 @@ def run_algorithm(system: NetworkedSystem, *, kappa: float = math.inf, r: float 
 
     if not isinstance(system, NetworkedSystem):
         raise InputError(f"system must be a NetworkedSystem, got {type(system).__name__}", culprit="system")
-    kappa = _check_range(kappa, "kappa")
-    r = _check_range(r, "r")
+    kappa = check_range_float(kappa, "kappa")
+    r = check_range_float(r, "r")
     if isinstance(eta, bool) or not isinstance(eta, (int, float, np.integer, np.floating)) \
             or not (math.isfinite(eta) and eta > 0):
         raise InputError(f"eta must be a positive finite number, got {eta!r}", culprit="eta")

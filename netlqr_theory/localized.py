@@ -41,6 +41,7 @@ import numpy as np
 
 from . import lqr, mateqn
 from .errors import InputError, UnstableControllerError
+from .validate import check_range
 from .localized_plan import prefix_plan
 from .lqr_structure import structure
 from .system import NetworkedSystem, as_matrix
@@ -79,11 +80,10 @@ def _check_stable(rho: float) -> None:
         raise UnstableControllerError(f"K does not stabilize: rho(A - B K) = {rho:.6g} >= 1", spectral_radius=rho)
 
 
-def _check_range(value: Any, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) \
-            or not value >= 0:
-        raise InputError(f"{name} must be a non-negative number (or inf), got {value!r}", culprit=name)
-    return float(value)
+def check_range_float(value: Any, name: str) -> float:
+    """A range (``kappa``, ``r``) by :func:`netlqr_theory.validate.check_range` (a non-negative integer,
+    or ``inf`` for "no limit"), as the float the estimators compute with."""
+    return float(check_range(value, name))
 
 
 @dataclass(frozen=True, eq=False)
@@ -429,8 +429,8 @@ class LocalizedGradient:
         if not isinstance(system, NetworkedSystem):
             raise InputError(f"system must be a NetworkedSystem, got {type(system).__name__}", culprit="system")
         self.system = system
-        self.kappa = _check_range(kappa, "kappa")
-        self.r = _check_range(r, "r")
+        self.kappa = check_range_float(kappa, "kappa")
+        self.r = check_range_float(r, "r")
         self._mask_r = system.mask(self.r)
         near = system.graph.within(self.kappa)
         self._near = near
@@ -691,7 +691,7 @@ def localized_evaluation(system: NetworkedSystem, K: Any, kappa: float, r: float
     """
     if not isinstance(system, NetworkedSystem):
         raise InputError(f"system must be a NetworkedSystem, got {type(system).__name__}", culprit="system")
-    return _operator(system, _check_range(kappa, "kappa"), _check_range(r, "r")).evaluate(K)
+    return _operator(system, check_range_float(kappa, "kappa"), check_range_float(r, "r")).evaluate(K)
 
 
 def localized_gradient(system: NetworkedSystem, K: Any, kappa: float, r: float) -> np.ndarray:

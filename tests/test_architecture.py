@@ -55,7 +55,6 @@ OVERSIZED = {
 
 #: Imports of another module's private name: (importer, module, name).
 PRIVATE_IMPORTS = {
-    ("netlqr_theory.algorithm", "netlqr_theory.localized", "_check_range"),
     ("netlqr_theory.certify.evaluation", "netlqr_theory.lqr", "_evaluate"),
 }
 
