@@ -34,22 +34,9 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 
 import numpy as np
-
-
-def _cpu(f) -> float:
-    t = time.process_time()
-    f()
-    return time.process_time() - t
-
-
-def _load() -> str:
-    try:
-        return " ".join(f"{x:.2f}" for x in os.getloadavg())
-    except OSError:  # pragma: no cover
-        return "unknown"
+from _common import cpu_seconds, load_average  # noqa: E402  (benchmarks/_common.py)
 
 
 def controllers(system, which):
@@ -117,14 +104,14 @@ def main() -> None:
         res = {name: [] for name in cands}
         for _ in range(args.repeats):
             for name, f in cands.items():
-                res[name].append(_cpu(f))
+                res[name].append(cpu_seconds(f))
         best = {name: min(v) for name, v in res.items()}
-        naive = min(_cpu(lambda: ops[kappas[0]]._reference(K, 0.0)) for _ in range(2))
+        naive = min(cpu_seconds(lambda: ops[kappas[0]]._reference(K, 0.0)) for _ in range(2))
         ev = ops[kappas[0]].evaluate(K)
         base, grad, sp = best["exact"], best["lqr.gradient"], best["scipy exact"]
         print(f"\ngrid {args.n}x{args.n} (n = {system.n}), K = {label}: rho(A - BK) = {ev.spectral_radius:.3f}, "
               f"localized method {ev.method}, exact method {lqr.evaluate(system, K).method}; "
-              f"load average {_load()}")
+              f"load average {load_average()}")
         print(f"{'candidate':<22} {'cpu ms':>9} {'/ exact':>8} {'/ grad':>8} {'/ scipy':>8}")
         for name, c in list(best.items()) + [(f"naive kappa={kappas[0]}", naive)]:
             print(f"{name:<22} {1e3 * c:9.2f} {c / base:8.2f} {c / grad:8.2f} {c / sp:8.2f}")

@@ -29,22 +29,9 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 
 import numpy as np
-
-
-def _cpu(f) -> float:
-    t = time.process_time()
-    f()
-    return time.process_time() - t
-
-
-def _load() -> str:
-    try:
-        return " ".join(f"{x:.2f}" for x in os.getloadavg())
-    except OSError:  # pragma: no cover
-        return "unknown"
+from _common import cpu_seconds, load_average  # noqa: E402  (benchmarks/_common.py)
 
 
 def cases():
@@ -81,7 +68,7 @@ def main() -> None:
 
     print(f"threads: NETLQR_NUM_THREADS={os.environ.get('NETLQR_NUM_THREADS', '(unset: 1)')} "
           f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', '(unset)')} "
-          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}; load average {_load()}")
+          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}; load average {load_average()}")
     print(f"{'case':<18} {'rho':>6} {'method':<15} {'grad+proj':>9} {'estimator':>9} {'est+rho':>7} {'step':>7} "
           f"{'old step':>8} {'eigvals':>7} | {'est/g':>6} {'e+r/g':>6} {'step/g':>6} {'old/g':>6} {'step/old':>8}")
     for label, system, r, K in cases():
@@ -103,14 +90,14 @@ def main() -> None:
         res = {k: [] for k in cands}
         for _ in range(args.repeats):
             for k, f in cands.items():
-                res[k].append(_cpu(f))
+                res[k].append(cpu_seconds(f))
         b = {k: 1e3 * min(v) for k, v in res.items()}
         ev = op.evaluate(K)
         g = b["grad+proj"]
         print(f"{label:<18} {ev.spectral_radius:6.3f} {ev.method:<15} {g:9.2f} {b['estimator']:9.2f} {b['est+rho']:7.2f} "
               f"{b['step']:7.2f} {b['old step']:8.2f} {b['eigvals']:7.2f} | {b['estimator'] / g:6.2f} "
               f"{b['est+rho'] / g:6.2f} {b['step'] / g:6.2f} {b['old step'] / g:6.2f} {b['step'] / b['old step']:8.2f}")
-    print(f"(CPU ms, minimum of {args.repeats} interleaved repeats; load average at the end {_load()})")
+    print(f"(CPU ms, minimum of {args.repeats} interleaved repeats; load average at the end {load_average()})")
 
 
 if __name__ == "__main__":

@@ -32,13 +32,7 @@ import time
 
 import numpy as np
 import scipy.linalg as sla
-
-
-def _load() -> str:
-    try:
-        return " ".join(f"{x:.2f}" for x in os.getloadavg())
-    except OSError:  # pragma: no cover
-        return "unknown"
+from _common import load_average  # noqa: E402  (benchmarks/_common.py)
 
 
 def closed_loop(n: int, s: float, seed: int = 0) -> np.ndarray:
@@ -75,7 +69,7 @@ def main() -> None:
 
     print(f"threads: NETLQR_NUM_THREADS={os.environ.get('NETLQR_NUM_THREADS', '(unset: 1)')} "
           f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', '(unset)')} "
-          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}; load average {_load()}")
+          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}; load average {load_average()}")
     try:
         import control
     except ImportError:  # pragma: no cover
@@ -122,7 +116,7 @@ def main() -> None:
         rho = float(np.abs(np.linalg.eigvals(F)).max())
         dep = np.linalg.norm(F @ F.T - F.T @ F) / np.linalg.norm(F) ** 2
         print(f"\nn = {n}, s = {s}: rho(F) = {rho:.7f}, ||F F^T - F^T F||_F / ||F||_F^2 = {dep:.2f} "
-              f"(reference {t_ref:.1f} s); load {_load()}")
+              f"(reference {t_ref:.1f} s); load {load_average()}")
         print(f"{'solver':<12} {'seconds':>8} {'rel. grad error':>16} {'/ schur error':>14}  note")
         for k, (sec, _, note) in rows.items():
             print(f"{k:<12} {sec:8.3f} {errs[k]:16.3e} {errs[k] / errs['scipy schur']:14.2f}  {note}")

@@ -27,13 +27,7 @@ import os
 import time
 
 import numpy as np
-
-
-def _load() -> str:
-    try:
-        return " ".join(f"{x:.2f}" for x in os.getloadavg())
-    except OSError:  # pragma: no cover
-        return "unknown"
+from _common import load_average  # noqa: E402  (benchmarks/_common.py)
 
 
 def _wall(f) -> float:
@@ -70,7 +64,7 @@ def main() -> None:
 
     print(f"threads: NETLQR_NUM_THREADS={os.environ.get('NETLQR_NUM_THREADS', '(unset: 1)')} "
           f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', '(unset)')} "
-          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}; load average {_load()}")
+          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}; load average {load_average()}")
     g, A, B, Q, Qpsd, R, Psi = data(args.agents)
     sd, ud = (5,) * args.agents, (1,) * args.agents
     unstable = int(np.count_nonzero(np.abs(np.linalg.eigvals(A)) >= 1))
@@ -102,7 +96,7 @@ def main() -> None:
         t_old = _wall(lambda: _pbh_each_eigenvalue(A, B, 1e-9 * scale))
         print(f"old stabilizability test (one SVD per unstable eigenvalue): {t_old:.3f} s "
               f"({t_old / best['optimal_controller (Q = I)']:.2f} x optimal_controller)")
-    print(f"load average at the end {_load()}")
+    print(f"load average at the end {load_average()}")
 
 
 if __name__ == "__main__":

@@ -20,11 +20,7 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 import numpy as np  # noqa: E402
-
-
-def _threads() -> str:
-    keys = ("NETLQR_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")
-    return ", ".join(f"{k}={os.environ.get(k, 'unset')}" for k in keys)
+from _common import thread_setting  # noqa: E402  (benchmarks/_common.py)
 
 
 def local_cost_bytes(side: int) -> int:
@@ -108,7 +104,7 @@ def main() -> None:
     from netlqr_theory import _threads as th
 
     th.apply_default()
-    print(f"threads: {_threads()}")
+    print(f"threads: {thread_setting()}")
     for side in (5, 11):
         t_lib, t_base, rel = hessian_baseline(side)
         print(f"restricted Hessian norm, {side}x{side} grid, r = 2: Lanczos+HVP {t_lib:.2f} s, "

@@ -25,14 +25,10 @@ import resource
 import subprocess
 import sys
 import time
+from _common import thread_setting  # noqa: E402  (benchmarks/_common.py)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 NEW = os.path.abspath(os.path.join(HERE, ".."))
-
-
-def _threads() -> str:
-    keys = ("NETLQR_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")
-    return ", ".join(f"{k}={os.environ.get(k, 'unset')}" for k in keys)
 
 
 def run_once(code: str, args: list[str]) -> tuple[float, float, dict]:
@@ -57,7 +53,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--spec", action="append", default=[], help="also time this spec file (repeatable)")
     a = ap.parse_args()
-    print(f"threads: {_threads()}; load average {os.getloadavg()[0]:.2f} at start")
+    print(f"threads: {thread_setting()}; load average {os.getloadavg()[0]:.2f} at start")
     cases = [("paper grid 11x11", ["--example", "grid"]),
              ("paper grid 11x11, sigma0 = 0.1", ["--example", "grid", "--sigma0", "0.1"])]
     cases += [(os.path.basename(s), [os.path.abspath(s)]) for s in a.spec]

@@ -54,6 +54,7 @@ import numpy as np
 
 from . import lqr
 from .errors import InputError, UnstableControllerError
+from .validate import check_real
 from .localized import LocalizedEvaluation, LocalizedGradient, check_range_float
 from .system import NetworkedSystem, as_matrix
 
@@ -528,10 +529,7 @@ def run_algorithm(system: NetworkedSystem, *, kappa: float = math.inf, r: float 
         raise InputError(f"system must be a NetworkedSystem, got {type(system).__name__}", culprit="system")
     kappa = check_range_float(kappa, "kappa")
     r = check_range_float(r, "r")
-    if isinstance(eta, bool) or not isinstance(eta, (int, float, np.integer, np.floating)) \
-            or not (math.isfinite(eta) and eta > 0):
-        raise InputError(f"eta must be a positive finite number, got {eta!r}", culprit="eta")
-    eta = float(eta)
+    eta = check_real(eta, "eta", positive=True)
     if isinstance(T, bool) or not isinstance(T, (int, np.integer)) or not 0 <= T <= MAX_STEPS:
         raise InputError(f"T must be an integer from 0 to {MAX_STEPS:.0e}, got {T!r}", culprit="T")
     T = int(T)

@@ -58,6 +58,7 @@ import numpy as np
 
 from .. import lqr
 from ..errors import InputError, UnstableControllerError
+from ..validate import check_real
 from ..system import NetworkedSystem
 from .constants import TERMS, Number, StepSize, theorem_constants
 from .ed import EDConstants, ed_constants
@@ -489,10 +490,7 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
         raise InputError(f"system must be a NetworkedSystem, got {type(system).__name__}", culprit="system")
     kappa = check_range(kappa, "kappa")
     r = check_range(r, "r")
-    if isinstance(eta, bool) or not isinstance(eta, (int, float, np.integer, np.floating)) \
-            or not (math.isfinite(eta) and eta > 0):
-        raise InputError(f"eta must be a positive finite number, got {eta!r}", culprit="eta")
-    eta = float(eta)
+    eta = check_real(eta, "eta", positive=True)
     if reading not in TRAJECTORY_READINGS:
         raise InputError(f"reading must be one of {', '.join(TRAJECTORY_READINGS)}, got {reading!r}",
                          culprit="reading")

@@ -10,8 +10,6 @@ means.
 from __future__ import annotations
 
 import math
-from typing import Any
-
 from .context import VerifyContext, stabilize_hint
 
 UNCERTIFIED = "floating point, uncertified"

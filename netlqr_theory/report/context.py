@@ -13,7 +13,6 @@ string keys.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, Callable
@@ -290,9 +289,3 @@ def open_loop_rho(system: NetworkedSystem) -> float:
     from ..lqr import open_loop_spectral_radius
 
     return open_loop_spectral_radius(system)
-
-
-def finite_or_none(x: float) -> float | None:
-    """``float(x)`` if finite, else ``None`` (JSON has no infinities)."""
-    x = float(x)
-    return x if math.isfinite(x) else None
