@@ -18,7 +18,11 @@ Candidates, timed at the same iterate, interleaved, minimum CPU time over repeat
 * ``old step``: what the evaluator did before the shortcut for a non-symmetric closed loop
   (the real eigenbasis of ``A - B K`` and the spectral products, ``_RealEigenbasis.of`` +
   ``_spectral``; ``rho`` from the same decomposition);
-* ``eigvals``: ``numpy.linalg.eigvals(A - B K)`` alone (the price of ``rho`` off the eigh path).
+* ``eigvals``: ``numpy.linalg.eigvals(A - B K)`` alone (the price of ``rho`` off the eigh path);
+* ``run step``: one step of :func:`netlqr_theory.algorithm.run_algorithm` itself from the iterate,
+  ``record_rho=False`` (``rho`` only at ``K(0)`` and the last iterate): the CPU time of ``T = 11``
+  minus that of ``T = 1``, divided by 10 (``step_size_check=None``, ``optimal`` given);
+* ``run step+rho``: the same with ``record_rho=True`` (the default: ``rho`` at every iterate).
 
 Iterates: the r-sweep of the figure (line, n = 99, kappa = diameter = 98, r = 2 and 10) at
 t = 30 and 300 steps of ``eta = 0.001`` from ``K = 0``; the 11x11 grid (kappa = r = 20) at a
@@ -64,13 +68,15 @@ def main() -> None:
     args = ap.parse_args()
 
     from netlqr_theory import lqr
+    from netlqr_theory.algorithm import run_algorithm
     from netlqr_theory.localized import LocalizedGradient, _RealEigenbasis
 
     print(f"threads: NETLQR_NUM_THREADS={os.environ.get('NETLQR_NUM_THREADS', '(unset: 1)')} "
           f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', '(unset)')} "
           f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}; load average {load_average()}")
     print(f"{'case':<18} {'rho':>6} {'method':<15} {'grad+proj':>9} {'estimator':>9} {'est+rho':>7} {'step':>7} "
-          f"{'old step':>8} {'eigvals':>7} | {'est/g':>6} {'e+r/g':>6} {'step/g':>6} {'old/g':>6} {'step/old':>8}")
+          f"{'old step':>8} {'eigvals':>7} {'run':>6} {'run+rho':>7} | {'est/g':>6} {'e+r/g':>6} {'step/g':>6} "
+          f"{'old/g':>6} {'step/old':>8} {'run/g':>6} {'run+rho/g':>9}")
     for label, system, r, K in cases():
         op = LocalizedGradient(system, system.graph.diameter, r)
         F = system.A - system.B @ K
@@ -79,12 +85,20 @@ def main() -> None:
             eb = _RealEigenbasis.of(F)
             return op._spectral(K, F, eb).spectral_radius
 
+        opt = lqr.optimal_controller(system)
+
+        def run(T, rec):
+            return run_algorithm(system, kappa=system.graph.diameter, r=r, eta=1e-4, T=T, K0=K,
+                                 step_size_check=None, optimal=opt, record_rho=rec)
+
         cands = {"grad+proj": lambda: system.project(lqr.gradient(system, K), r),
                  "estimator": lambda: op.evaluate(K),
                  "est+rho": lambda: op.evaluate(K).spectral_radius,
                  "step": lambda: op.evaluate(K, rho=True).spectral_radius,
                  "old step": old,
-                 "eigvals": lambda: np.linalg.eigvals(F)}
+                 "eigvals": lambda: np.linalg.eigvals(F),
+                 "run 1": lambda: run(1, False), "run 11": lambda: run(11, False),
+                 "run+rho 1": lambda: run(1, True), "run+rho 11": lambda: run(11, True)}
         for f in cands.values():
             f()
         res = {k: [] for k in cands}
@@ -92,11 +106,14 @@ def main() -> None:
             for k, f in cands.items():
                 res[k].append(cpu_seconds(f))
         b = {k: 1e3 * min(v) for k, v in res.items()}
+        b["run step"] = (b["run 11"] - b["run 1"]) / 10
+        b["run step+rho"] = (b["run+rho 11"] - b["run+rho 1"]) / 10
         ev = op.evaluate(K)
         g = b["grad+proj"]
         print(f"{label:<18} {ev.spectral_radius:6.3f} {ev.method:<15} {g:9.2f} {b['estimator']:9.2f} {b['est+rho']:7.2f} "
-              f"{b['step']:7.2f} {b['old step']:8.2f} {b['eigvals']:7.2f} | {b['estimator'] / g:6.2f} "
-              f"{b['est+rho'] / g:6.2f} {b['step'] / g:6.2f} {b['old step'] / g:6.2f} {b['step'] / b['old step']:8.2f}")
+              f"{b['step']:7.2f} {b['old step']:8.2f} {b['eigvals']:7.2f} {b['run step']:6.2f} {b['run step+rho']:7.2f} | "
+              f"{b['estimator'] / g:6.2f} {b['est+rho'] / g:6.2f} {b['step'] / g:6.2f} {b['old step'] / g:6.2f} "
+              f"{b['step'] / b['old step']:8.2f} {b['run step'] / g:6.2f} {b['run step+rho'] / g:9.2f}")
     print(f"(CPU ms, minimum of {args.repeats} interleaved repeats; load average at the end {load_average()})")
 
 

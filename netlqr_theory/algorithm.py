@@ -54,7 +54,7 @@ import numpy as np
 
 from . import lqr
 from .errors import InputError, UnstableControllerError
-from .validate import check_real
+from .validate import check_int, check_real
 from .localized import LocalizedEvaluation, LocalizedGradient, check_range_float
 from .system import NetworkedSystem, as_matrix
 
@@ -132,44 +132,6 @@ class MeasuredSmoothnessCheck:
         return StepSizeVerdict(bool(eta * L <= 1.0), 1.0 / L)
 
 
-class TheoremStepSizeCheck:
-    """``condition:stepsizecondition`` itself, from :func:`netlqr_theory.bounds.theorem_constants`.
-
-    Evaluated every ``every`` iterates (the constants cost far more than a step)
-    and undecided (``None``) in between.  ``bound`` is the minimum of the six
-    terms under ``reading``; ``ok`` is :meth:`netlqr_theory.bounds.StepSize.admits`.
-
-    Examples
-    --------
-    >>> from netlqr_theory.examples import paper_system
-    >>> sys = paper_system("line", n=5, sigma0=0.2)
-    >>> run = run_algorithm(sys, kappa=2, r=2, eta=1e-3, T=3,
-    ...                     step_size_check=TheoremStepSizeCheck(sys, r=2, kappa=2, every=2))
-    >>> run.step_size_ok[1]
-    np.int8(-1)
-    """
-
-    def __init__(self, system: NetworkedSystem, *, r: float, kappa: float, reading: str = "derived",
-                 every: int = 100, certify: bool = False) -> None:
-        if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
-            raise InputError(f"every must be a positive integer, got {every!r}", culprit="every")
-        self.system, self.r, self.kappa = system, float(r), float(kappa)
-        self.reading, self.every, self.certify = reading, int(every), bool(certify)
-        self._opt = None
-
-    def __call__(self, t: int, K: np.ndarray, evaluation: LocalizedEvaluation, eta: float) -> StepSizeVerdict:
-        if t % self.every:
-            return StepSizeVerdict(None, float("nan"))
-        from . import bounds
-
-        if self._opt is None:
-            self._opt = lqr.optimal_controller(self.system)
-        tc = bounds.theorem_constants(self.system, K, r=self.r, kappa=self.kappa, eta=eta, optimal=self._opt,
-                                      certify=self.certify, oracle=False)
-        step = tc.step_size[self.reading]
-        return StepSizeVerdict(step.admits(eta), float(step.value.value))
-
-
 def _records(T: int) -> tuple[np.ndarray, ...]:
     """Empty per-iteration records: cost, rho (T + 1); error, gradient norm, step verdict, bound (T)."""
     return (np.empty(T + 1), np.empty(T + 1), np.empty(T), np.empty(T), np.full(T, -1, dtype=np.int8),
@@ -178,6 +140,18 @@ def _records(T: int) -> tuple[np.ndarray, ...]:
 
 def _record(v: StepSizeVerdict) -> tuple[int, float]:
     return (-1 if v.ok is None else int(bool(v.ok))), v.bound
+
+
+def rho_stride(record_rho: bool | int) -> int:
+    """The stride of ``run_algorithm(record_rho=...)``: ``True`` -> 1 (every iterate), ``False`` -> 0
+    (``K(0)`` and the last iterate only), an integer ``m >= 1`` -> ``m``.
+
+    >>> rho_stride(True), rho_stride(False), rho_stride(10)
+    (1, 0, 10)
+    """
+    if isinstance(record_rho, (bool, np.bool_)):
+        return int(bool(record_rho))
+    return check_int(record_rho, "record_rho", minimum=1)
 
 
 def _destabilized(t: int, rho: float) -> str:
@@ -383,7 +357,9 @@ class AlgorithmRun:
     iterations : int
         Steps completed (``K(iterations)`` is the last stabilizing iterate).
     cost, spectral_radius : ndarray, shape (iterations + 1,)
-        ``C(K(t))`` and ``rho(A - B K(t))`` for ``t = 0..iterations``.
+        ``C(K(t))`` and ``rho(A - B K(t))`` for ``t = 0..iterations`` (``rho`` is ``nan`` at the
+        iterates ``record_rho`` skipped; ``options["record_rho"]`` then holds the stride, 0 for
+        only the ends).
     estimator_error, projected_gradient_norm : ndarray, shape (iterations,)
         ``||h(t) - P_{M^r} grad C(K(t))||_F`` and ``||P_{M^r} grad C(K(t))||_F``.
     step_size_ok : ndarray of int8, shape (iterations,)
@@ -448,7 +424,7 @@ class AlgorithmRun:
             "iterations": self.iterations, "initial_cost": num(self.cost[0]), "final_cost": num(self.final_cost),
             "optimal_cost": num(self.optimal_cost), "rel_gap": num(self.rel_gap),
             "final_spectral_radius": num(self.spectral_radius[-1]),
-            "max_spectral_radius": num(self.spectral_radius.max()),
+            "max_spectral_radius": num(np.nanmax(self.spectral_radius)),
             "max_estimator_error": num(self.estimator_error.max()) if self.iterations else None,
             "step_size_ok": int((ok == 1).sum()), "step_size_violated": int((ok == 0).sum()),
             "step_size_undecided": int((ok == -1).sum()),
@@ -462,7 +438,8 @@ def run_algorithm(system: NetworkedSystem, *, kappa: float = math.inf, r: float 
                   surrogate: SurrogateNoise | None = None, montecarlo: dict | None = None,
                   step_size_check: StepSizeCheck | str | None = "measured", keep_every: int = 0,
                   optimal: lqr.OptimalController | None = None,
-                  progress: Callable[[int, int], None] | None = None, fast_path: bool = True) -> AlgorithmRun:
+                  progress: Callable[[int, int], None] | None = None, fast_path: bool = True,
+                  record_rho: bool | int = True) -> AlgorithmRun:
     """Run Algorithm 1 (``alg:main``) for ``T`` steps and record every iterate's exact quantities.
 
     ``K_i(t) = K_i(t-1) - eta h_i(t-1)`` for every agent, with ``h`` from the
@@ -499,6 +476,16 @@ def run_algorithm(system: NetworkedSystem, *, kappa: float = math.inf, r: float 
     fast_path : bool
         Allow the modal recursion (:func:`modal_structure`) when it applies; it
         computes the same iterates in ``O(n)`` per step.
+    record_rho : bool or int
+        Which ``rho(A - B K(t))`` to record in ``spectral_radius``: ``True`` (default) every
+        iterate; an integer ``m >= 1`` every ``m``-th (``t % m == 0``); ``False`` only ``K(0)``.
+        The last iterate is always recorded, and so is every iterate whose evaluation got ``rho``
+        for free (a symmetric closed loop, an eigenbasis below full range, the modal path); the
+        others are ``nan``.  Stability never depends on it: every kept iterate is proved
+        stabilizing by its Lyapunov solve, and a destabilizing one ends the run with its
+        ``rho``.  At ``kappa >= diameter`` with a non-symmetric closed loop, ``rho`` is the only
+        eigenvalue problem of a step (``benchmarks/bench_full_range.py``): ``record_rho=False``
+        makes a step one ``lqr`` evaluation plus the projection.
 
     Returns
     -------
@@ -540,6 +527,7 @@ def run_algorithm(system: NetworkedSystem, *, kappa: float = math.inf, r: float 
         raise InputError(f"seed must be a non-negative integer, got {seed!r}", culprit="seed")
     if isinstance(keep_every, bool) or not isinstance(keep_every, (int, np.integer)) or keep_every < 0:
         raise InputError(f"keep_every must be a non-negative integer, got {keep_every!r}", culprit="keep_every")
+    rho_every = rho_stride(record_rho)
     K = system.K0 if K0 is None else as_matrix(K0, "K0", (system.d_u, system.d_x))
     outside = np.where(system.mask(r), 0.0, K)
     if np.any(outside != 0):
@@ -589,8 +577,10 @@ def run_algorithm(system: NetworkedSystem, *, kappa: float = math.inf, r: float 
         methods = {"modal": done + 1}
         return _finish_run(system, kappa, r, eta, T, estimator, seed, status, message, done, arrays, snaps,
                            opt, destab, methods, t0, options)
-    # rho(A - B K(t)) is recorded at every step: ask for it (at kappa >= diameter this picks the exact
-    # route that yields rho with the gradient; the method is counted in run.methods)
+    if rho_every != 1:
+        options["record_rho"] = rho_every
+    # rho(A - B K(t)) is recorded where record_rho asks: ask the evaluator for it there (at kappa >= diameter
+    # this picks the exact route that yields rho with the gradient; the method is counted in run.methods)
     ev = exact_op.evaluate(K, rho=True)           # raises if K0 is not stabilizing
     costs, rhos, errs, pgn, oks, bounds = _records(T)
     costs[0], rhos[0] = ev.cost, ev.spectral_radius
@@ -623,19 +613,24 @@ def run_algorithm(system: NetworkedSystem, *, kappa: float = math.inf, r: float 
         if not np.all(np.isfinite(K_new)):
             status, message = "non-finite", f"the estimate at t = {t} has non-finite entries; stopped after {t} steps"
             break
+        want = rho_every > 0 and (t + 1) % rho_every == 0
         try:
-            ev_new = exact_op.evaluate(K_new, rho=True)
+            ev_new = exact_op.evaluate(K_new, rho=want)
         except UnstableControllerError as exc:
             status, destab, message = "destabilized", t + 1, _destabilized(t, exc.spectral_radius)
             break
         K, ev = K_new, ev_new
         done = t + 1
-        costs[done], rhos[done] = ev.cost, ev.spectral_radius
+        costs[done] = ev.cost
+        rho_t = ev.spectral_radius if want else ev.spectral_radius_computed
+        rhos[done] = math.nan if rho_t is None else rho_t
         methods[ev.method] = methods.get(ev.method, 0) + 1
         if keep_every and done % keep_every == 0:
             snaps.append((done, K.copy()))
         if progress is not None:
             progress(done, T)
+    if math.isnan(rhos[done]):
+        rhos[done] = ev.spectral_radius                  # the last iterate is always recorded
     nerr = done if status == "completed" else min(done + 1, T)
     arrays = (costs[:done + 1], rhos[:done + 1], errs[:nerr], pgn[:nerr], oks[:nerr], bounds[:nerr], K)
     return _finish_run(system, kappa, r, eta, T, estimator, seed, status, message, done, arrays, snaps, opt,
@@ -772,7 +767,19 @@ def _modal_loop(ms: ModalStructure, eta: float, T: int, check: bool, keep_every:
     return arrays, status, message, done, destab, snaps
 
 
+def __getattr__(name: str):
+    """Deprecated alias, removed in the next release: ``TheoremStepSizeCheck`` lives in
+    :mod:`netlqr_theory.bounds` (it evaluates the theorem's constants; the algorithm does not import them)."""
+    if name == "TheoremStepSizeCheck":
+        import warnings
+
+        from .bounds.trajectory_records import TheoremStepSizeCheck
+        warnings.warn("netlqr_theory.algorithm.TheoremStepSizeCheck is deprecated and will be removed in the next "
+                      "release; import it from netlqr_theory.bounds", DeprecationWarning, stacklevel=2)
+        return TheoremStepSizeCheck
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 __all__ = ["ESTIMATORS", "STATUSES", "StepSizeVerdict", "StepSizeCheck", "MeasuredSmoothnessCheck",
-           "TheoremStepSizeCheck",
-           "SurrogateNoise", "family_rho", "MonteCarloGradient", "AlgorithmRun", "run_algorithm",
+           "SurrogateNoise", "family_rho", "MonteCarloGradient", "AlgorithmRun", "run_algorithm", "rho_stride",
            "ModalStructure", "modal_structure"]

@@ -68,6 +68,11 @@ ROW_FIELDS = ("graph", "sweep", "kappa", "r", "rel_gap", "final_cost", "optimal_
 FIT_FIELDS = ("graph", "sweep", "rate", "points", "r_squared", "first_rate", "excess_rates", "theory_rho",
               "theory_source",
               "sed_rate_K_star", "sed_rate_grad_C0", "exponent", "floor_gap")
+#: ``record_rho`` of the figure's runs (:func:`netlqr_theory.algorithm.run_algorithm`): ``rho(A - B K(t))``
+#: every 100th iterate, the last one, and wherever it is free (below full range every iterate);
+#: ``max_spectral_radius`` is the largest recorded.  At full range (the ``r`` sweep) ``rho`` is a step's
+#: only eigenvalue problem; stability is proved at every iterate either way.
+RECORD_RHO = 100
 #: Default output prefix (in the working directory; never a committed figure).
 DEFAULT_PREFIX = "netlqr_gap"
 #: Suffixes of the files :func:`make_figure` writes after ``PREFIX``.
@@ -194,7 +199,8 @@ def gap_rows(*, graphs: Sequence[str] = GRAPHS, sweeps: Sequence[str] = SWEEPS, 
     sizes : dict, optional
         Size overrides per graph (as in :func:`~netlqr_theory.examples.paper_system`).
     options : dict, optional
-        Sweep options (for example ``{"noise_rho": 0.5}`` for the surrogate).
+        Sweep options (for example ``{"noise_rho": 0.5}`` for the surrogate); ``record_rho`` defaults
+        to :data:`RECORD_RHO`.
     jobs, scheduler : parallelism (see :func:`netlqr_theory.sweep.run_sweep`).
     database : str, optional
         SQLite file to keep (and resume) the runs; a temporary one otherwise.
@@ -211,6 +217,7 @@ def gap_rows(*, graphs: Sequence[str] = GRAPHS, sweeps: Sequence[str] = SWEEPS, 
     from . import sweep as sw
 
     options = dict(options or {})
+    options.setdefault("record_rho", RECORD_RHO)
     for g in graphs:
         _check_graph(g, sizes, options)
     for s in sweeps:

@@ -124,6 +124,8 @@ class LocalizedEvaluation:
         ``sum_{j in N_i^kappa} [grad C_j]_i = n [grad C]_i`` (an identity), so ``localized`` is
         ``P_{M^r} grad C(K)`` without any eigenbasis (:func:`netlqr_theory.lqr.evaluate`) and
         ``errors`` are exactly 0.  ``spectral_radius`` is then computed on first access.
+    spectral_radius_computed : float or None
+        ``rho(A - B K)`` if already known, else ``None`` (a property that never computes it).
     """
 
     K: np.ndarray
@@ -149,6 +151,14 @@ class LocalizedEvaluation:
         if not isinstance(self._rho, float):
             object.__setattr__(self, "_rho", float(self._rho.spectral_radius))
         return self._rho
+
+    @property
+    def spectral_radius_computed(self) -> float | None:
+        """``rho(A - B K)`` if it is already known (every path but the full-range ``lqr`` shortcut, or
+        ``spectral_radius`` read before), else ``None``; never computes it."""
+        if isinstance(self._rho, float):
+            return self._rho
+        return self._rho.spectral_radius_computed
 
     def __repr__(self) -> str:
         return (f"LocalizedEvaluation(kappa={self.kappa:g}, r={self.r:g}, cost={self.cost:.6g}, method={self.method!r}, "

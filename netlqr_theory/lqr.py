@@ -38,7 +38,7 @@ True
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -131,6 +131,8 @@ class Evaluation:
     spectral_radius : float
         ``rho(A - B K)`` (a property: free on the eigh path, one ``eigvals`` on
         first access otherwise).
+    spectral_radius_computed : float or None
+        ``rho(A - B K)`` if already known, else ``None`` (a property that never computes it).
     P, Xi : ndarray
         ``P_K`` and ``Xi_K``.
     cost : float
@@ -176,6 +178,12 @@ class Evaluation:
         return self._rho
 
     @property
+    def spectral_radius_computed(self) -> float | None:
+        """``rho(A - B K)`` if it is already known (the eigh path, or ``spectral_radius`` read before),
+        else ``None``; never computes it."""
+        return self._rho
+
+    @property
     def solver(self) -> mateqn.LyapunovSolver:
         if self._solver is None:
             object.__setattr__(self, "_solver", mateqn.LyapunovSolver(self.closed_loop))
@@ -210,17 +218,34 @@ def evaluate(system: NetworkedSystem, K: Any) -> Evaluation:
     >>> bool(np.isclose(ev.cost, ev.cost_via_xi)), ev.residual_P < 1e-13, ev.spectral_radius < 1
     (True, True, True)
     """
-    return _evaluate(system, K)[0]
+    return evaluate_with_products(system, K)[0]
 
 
-def _evaluate(system: NetworkedSystem, K: Any) -> tuple[Evaluation, tuple[np.ndarray, ...] | None]:
-    """:func:`evaluate`, plus (eigh path; else None) the floating products its residuals were computed from.
+class ResidualProducts(NamedTuple):
+    """The floating products the residuals of an eigh-path :func:`evaluate` were computed from.
 
-    ``(PF, FtPF, FXiFt, M)`` with ``PF = P @ F``, ``FtPF = F.T @ PF``, ``FXiFt = (F @ Xi) @ F.T``, each a
-    plain ``numpy`` matmul of exactly ``ev.P``, ``ev.closed_loop``, ``ev.Xi``, and
-    ``M = Q + K.T @ (R K)`` (``R K`` is ``K`` itself when ``R = I``); fresh arrays that the
-    evaluation does not keep.  :func:`netlqr_theory.certify.certified_evaluation` bounds their
-    rounding errors instead of recomputing them.
+    ``PF = P @ F``, ``FtPF = F.T @ PF``, ``FXiFt = (F @ Xi) @ F.T``: each a plain ``numpy`` matmul of
+    exactly ``ev.P``, ``ev.closed_loop``, ``ev.Xi``; ``M = Q + K.T @ (R K)`` (``R K`` is ``K`` itself
+    when ``R = I``).  Fresh arrays that the evaluation does not keep:
+    :func:`netlqr_theory.certify.certified_evaluation` bounds their rounding errors instead of
+    computing them again.
+    """
+
+    PF: np.ndarray
+    FtPF: np.ndarray
+    FXiFt: np.ndarray
+    M: np.ndarray
+
+
+def evaluate_with_products(system: NetworkedSystem, K: Any) -> tuple[Evaluation, ResidualProducts | None]:
+    """:func:`evaluate`, plus the :class:`ResidualProducts` its residuals were computed from (eigh path;
+    ``None`` on the other paths, whose solvers form their residuals internally).
+
+    >>> from netlqr_theory.examples import paper_system
+    >>> sys = paper_system("grid", n=3)
+    >>> ev, prod = evaluate_with_products(sys, 0.2 * sys.A)
+    >>> ev.method, bool(np.array_equal(prod.PF, ev.P @ ev.closed_loop))
+    ('eigh', True)
     """
     K = as_gain(system, K)
     st = structure(system)
@@ -240,7 +265,7 @@ def _evaluate(system: NetworkedSystem, K: Any) -> tuple[Evaluation, tuple[np.nda
         FXiFt = (F @ Xi) @ F.T
         rP = mateqn.relative_residual(M + FtPF - P, P)
         rX = mateqn.relative_residual(system.Psi + FXiFt - Xi, Xi)
-        products = (PF, FtPF, FXiFt, M)
+        products = ResidualProducts(PF, FtPF, FXiFt, M)
     else:
         products = None
         P, rP = s.solve_with_residual(M, left=True)
@@ -656,6 +681,7 @@ def open_loop_spectral_radius(system: NetworkedSystem) -> float:
 
 __all__ = [
     "closed_loop", "spectral_radius", "open_loop_spectral_radius", "is_stabilizing", "closed_loop_solver", "Evaluation", "evaluate",
+    "ResidualProducts", "evaluate_with_products",
     "lyapunov_pair_for", "cost", "gradient", "reference_gradient", "projected_gradient", "in_sublevel_set", "LocalEvaluation",
     "local_evaluation", "local_costs", "local_gradients", "QuadraticQ", "q_function", "local_q_function",
     "OptimalController", "optimal_controller",

@@ -33,9 +33,10 @@ range beyond the diameter is the same computation as the diameter and is
 recorded as the diameter (so the two name one run).
 System strings: ``example:KIND`` or ``example:KIND:N`` (:func:`~netlqr_theory.examples.paper_system`)
 or a spec file (:func:`~netlqr_theory.spec.load_system`).  Options: ``sigma0``,
-``noise_law``, ``noise_scale``, ``noise_rho`` (estimator ``surrogate``) and
+``noise_law``, ``noise_scale``, ``noise_rho`` (estimator ``surrogate``),
 ``montecarlo`` (a dict of :class:`~netlqr_theory.algorithm.MonteCarloGradient`
-arguments).
+arguments) and ``record_rho`` (``run_algorithm(record_rho=...)``: which
+``rho(A - B K(t))`` the traces hold; ``max_spectral_radius`` is the largest recorded).
 
 Examples
 --------
@@ -81,7 +82,7 @@ MAX_CONFIG_BYTES = 16 << 20
 MAX_SEED = 2 ** 63 - 1
 #: Options a sweep configuration may set, and the estimator each belongs to (None: every run).
 OPTIONS = {"sigma0": None, "noise_law": "surrogate", "noise_scale": "surrogate", "noise_rho": "surrogate",
-           "montecarlo": "montecarlo"}
+           "montecarlo": "montecarlo", "record_rho": None}
 
 
 def _num(v: Any, name: str, *, integer: bool = False, positive: bool = False, maximum: int | None = None) -> Any:
@@ -284,7 +285,10 @@ def _finite(v: float) -> bool:
 
 def _check_options(system, options: dict, estimators: list) -> None:
     """Refuse, before any run starts, the options the runs of ``estimators`` on ``system`` would refuse."""
-    from .algorithm import MonteCarloGradient, SurrogateNoise, family_rho
+    from .algorithm import MonteCarloGradient, SurrogateNoise, family_rho, rho_stride
+
+    if "record_rho" in options:
+        rho_stride(options["record_rho"])                    # True, False or an integer >= 1
 
     for key in ("noise_scale", "noise_rho"):                 # noise_rho may be null: the family's rho
         v = options.get(key, 1.0)
@@ -473,6 +477,8 @@ def execute(config: dict, progress: Callable[[int, int], None] | None = None) ->
                                          rho=o.get("noise_rho"))
     if rc.estimator == "montecarlo" and "montecarlo" in o:
         kw["montecarlo"] = dict(o["montecarlo"])
+    if "record_rho" in o:
+        kw["record_rho"] = o["record_rho"]
     run = run_algorithm(system, kappa=rc.kappa, r=rc.r, eta=rc.eta, T=rc.T, estimator=rc.estimator,
                         seed=rc.seed, optimal=opt, progress=progress, **kw)
     s = run.summary()

@@ -240,7 +240,7 @@ def test_bad_estimator_options(make, fragment):
 
 def test_theorem_step_size_check_is_the_bounds_condition_at_the_evaluated_iterates():
     from netlqr_theory import bounds
-    from netlqr_theory.algorithm import TheoremStepSizeCheck
+    from netlqr_theory.bounds import TheoremStepSizeCheck
 
     system = paper_system("line", n=5, sigma0=0.2)
     eta = 1e-3
@@ -274,3 +274,47 @@ def test_example_sizes_and_run_lengths_are_bounded():
     system = paper_system("line", n=4)
     with pytest.raises(InputError, match="T must be an integer from 0"):
         run_algorithm(system, T=10 ** 9)
+
+
+def _nonsymmetric_line(n=6):
+    """A line whose A has unequal weights on each edge's two directions: a non-symmetric closed loop
+    (complex spectrum), so at full range rho is not free from any evaluation."""
+    g = line(n)
+    A = 0.5 * np.eye(n) + 0.4 * np.eye(n, k=1) - 0.2 * np.eye(n, k=-1)
+    I = np.eye(n)
+    return NetworkedSystem(g, A, I, I, I, Psi=I)
+
+
+@pytest.mark.parametrize("record_rho, recorded", [
+    (True, range(13)), (5, [0, 5, 10, 12]), (False, [0, 12]),
+])
+def test_record_rho_records_exactly_the_requested_iterates(record_rho, recorded):
+    """At full range on a non-symmetric closed loop rho costs an eigenvalue problem: record_rho picks
+    the iterates that pay it (and the last); the iterates are the same whatever it is."""
+    system = _nonsymmetric_line()
+    full = run_algorithm(system, kappa=math.inf, r=2, eta=0.01, T=12, keep_every=1)
+    run = run_algorithm(system, kappa=math.inf, r=2, eta=0.01, T=12, keep_every=1, record_rho=record_rho)
+    assert np.flatnonzero(np.isfinite(run.spectral_radius)).tolist() == list(recorded)
+    for t in recorded:
+        K = run.snapshots[t][1]
+        assert run.spectral_radius[t] == pytest.approx(
+            np.abs(np.linalg.eigvals(system.A - system.B @ K)).max(), rel=1e-12)
+    assert np.allclose(run.K_final, full.K_final, rtol=1e-10, atol=1e-14)
+    assert np.allclose(run.cost, full.cost, rtol=1e-12)
+    assert run.summary()["max_spectral_radius"] == pytest.approx(np.nanmax(full.spectral_radius[list(recorded)]))
+    assert run.options.get("record_rho", 1) == {True: 1, False: 0}.get(record_rho, record_rho)
+    if record_rho is False:                  # no eigenbasis: every step after K(0) is one lqr evaluation
+        assert sum(v for k, v in run.methods.items() if k.startswith("exact:eig")) <= 1
+
+
+def test_record_rho_never_hides_a_destabilizing_step():
+    system = paper_system("cycle", n=6)
+    run = run_algorithm(system, eta=5.0, T=10, record_rho=False, fast_path=False)
+    assert run.status == "destabilized" and "not stabilizing" in run.message
+    assert np.isfinite(run.spectral_radius[[0, -1]]).all() and np.all(run.spectral_radius[[0, -1]] < 1)
+
+
+@pytest.mark.parametrize("value", ["often", 0, -3, 2.5, None])
+def test_record_rho_bad_values(value):
+    with pytest.raises(InputError, match="record_rho"):
+        run_algorithm(paper_system("line", n=4), T=1, record_rho=value)

@@ -236,3 +236,29 @@ def test_certify_decides_on_enclosures_and_progress_is_reported(kite_run):
     assert all(st.value.enclosure is not None for st in ok.step_size["derived"])
     check_trajectory(s, run, kappa=3, r=1, eta=1e-12, ed=ed, optimal=opt, progress=msgs.append)
     assert msgs and all(m.startswith("trajectory: iterate") for m in msgs)
+
+
+def test_a_run_without_recorded_rho_is_checked_the_same():
+    """record_rho=False leaves rho nan between the ends: stability is not taken from it (every kept
+    iterate is stabilizing); the bounds and the verdicts equal those of the same iterates given as a
+    list, and the sigma0 = 0 shortcut (stability only) still passes every iterate."""
+    k = _kite()
+    W = k.graph.adjacency
+    A = 0.5 * np.eye(6) + 0.45 * np.triu(W) + 0.25 * np.tril(W)         # unequal directions: not symmetric
+    s = NetworkedSystem(k.graph, A, np.eye(6), np.eye(6), 2.0 * np.eye(6), Psi=np.eye(6), sigma0=0.3,
+                        K0=0.6 * np.eye(6))
+    opt = lqr.optimal_controller(s)
+    run = run_algorithm(s, kappa=100, r=1, eta=0.02, T=12, keep_every=1, step_size_check=None, optimal=opt,
+                        record_rho=False)
+    assert np.isnan(run.spectral_radius[1:-1]).all() and np.isfinite(run.spectral_radius[[0, -1]]).all()
+    ed = ed_constants(s, r=1, C=1e-7, rho=0.4)
+    a = check_trajectory(s, run, kappa=3, r=1, eta=1e-9, ed=ed, optimal=opt)
+    b = check_trajectory(s, run.snapshots, kappa=3, r=1, eta=1e-9, ed=ed, optimal=opt)
+    assert a.status == b.status and a.first_failures[("stability", "as_printed")] is None
+    assert a.iterates_checked == b.iterates_checked == 13
+    assert np.allclose(a.bounds("derived"), b.bounds("derived"), rtol=1e-12, equal_nan=True)
+    s0 = s.with_(sigma0=0.0)
+    run0 = run_algorithm(s0, kappa=100, r=1, eta=0.02, T=6, keep_every=1, step_size_check=None, record_rho=False)
+    assert np.isnan(run0.spectral_radius[1:-1]).all()
+    tr0 = check_trajectory(s0, run0, kappa=3, r=1, eta=1e-3, ed=ed_constants(s0, r=1))
+    assert tr0.iterates_checked == 7 and tr0.first_failures[("stability", "as_printed")] is None

@@ -561,7 +561,7 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
                          "independently of K, so only stability is checked there (no Lyapunov solve)")
             if run_rho is not None and t < len(run_rho):
                 rho = float(run_rho[t])
-                stable = rho < 1.0
+                stable = not rho >= 1.0         # nan: not recorded (record_rho); the run kept K(t), so stabilizing
             else:
                 stable = lqr.is_stabilizing(system, K)
                 rho = math.nan if stable else lqr.spectral_radius(lqr.closed_loop(system, K))
@@ -602,10 +602,10 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
             unstable_at = t
             notes.append(f"K({t}) is not stabilizing; the iterates after it are not checked")
             break
-        if run_rho is not None and t < len(run_rho):
+        if run_rho is not None and t < len(run_rho) and not math.isnan(run_rho[t]):
             rho_arr[i] = float(run_rho[t])
-        elif getattr(ev, "_rho", None) is not None:          # free on the eigh path
-            rho_arr[i] = float(ev._rho)
+        elif ev.spectral_radius_computed is not None:          # free on the eigh path
+            rho_arr[i] = ev.spectral_radius_computed
         cost_arr[i] = ev.cost
         if i == 0:
             p0 = primitives(system, K, r=r, optimal=opt, evaluation=ev, evaluation0=ev, certify=bool(certify))
