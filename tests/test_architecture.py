@@ -4,7 +4,9 @@
   lowest first).  Module-level imports must obey; a function-local import going up is allowed only if
   it is in :data:`UPWARD_LOCAL_IMPORTS` (named, each one a debt).
 * **No import cycle**: the graph of module-level imports is acyclic; with the function-local imports
-  added it is acyclic too once the edges of :data:`CYCLE_DEBT` are removed.
+  added it is acyclic too once the edges of :data:`CYCLE_DEBT` are removed.  An import inside a
+  module-level ``def __getattr__`` serves a deprecated alias (run only when a user reads the old name,
+  never by the library): such edges are listed in :data:`DEPRECATED_ALIASES`, and must be exactly those.
 * **Size**: no module above :data:`MAX_LINES` lines; the modules not yet split are listed in
   :data:`OVERSIZED` with their size when listed, and may not grow.
 * **Private names**: no module imports (or reads as ``module._name``) a private name of another
@@ -45,8 +47,12 @@ UPWARD_LOCAL_IMPORTS = {
 
 #: Function-local import edges that close a cycle of the whole import graph: (importer, imported, why).
 CYCLE_DEBT = {
-    ("netlqr_theory.algorithm", "netlqr_theory.bounds"): "algorithm -> bounds (TheoremStepSizeCheck) while "
-                                                         "bounds.empirical -> algorithm (run_algorithm)",
+}
+
+#: Imports inside a module-level ``__getattr__`` (deprecated aliases, removed in the next release):
+#: (importer, imported module) -> the old name.  Not edges of the import graph.
+DEPRECATED_ALIASES = {
+    ("netlqr_theory.algorithm", "netlqr_theory.bounds.trajectory_records"): "algorithm.TheoremStepSizeCheck",
 }
 
 #: Modules above MAX_LINES not yet split, with their number of lines when listed: they may not grow.
@@ -54,9 +60,7 @@ OVERSIZED = {
 }
 
 #: Imports of another module's private name: (importer, module, name).
-PRIVATE_IMPORTS = {
-    ("netlqr_theory.certify.evaluation", "netlqr_theory.lqr", "_evaluate"),
-}
+PRIVATE_IMPORTS: set[tuple[str, str, str]] = set()
 
 
 # ------------------------------------------------------------------ the source
@@ -121,9 +125,21 @@ def _owner(name: str) -> str | None:
     return name or None
 
 
-def imports(mod: str, *, module_level: bool):
-    """``(node, module imported, name or None)`` for each import of a netlqr_theory module."""
+def _alias_imports(mod: str) -> set[int]:
+    """``id`` of the import nodes inside a module-level ``def __getattr__`` (deprecated aliases)."""
+    out = set()
+    for node in tree(mod).body:
+        if isinstance(node, ast.FunctionDef) and node.name == "__getattr__":
+            out |= {id(n) for n in ast.walk(node) if isinstance(n, (ast.Import, ast.ImportFrom))}
+    return out
+
+
+def imports(mod: str, *, module_level: bool, aliases: bool = False):
+    """``(node, module imported, name or None)`` for each import of a netlqr_theory module (``aliases``:
+    only those of a module-level ``__getattr__``; otherwise those are left out)."""
     nodes = _module_level(tree(mod).body) if module_level else list(ast.walk(tree(mod)))
+    shims = _alias_imports(mod)
+    nodes = [n for n in nodes if (id(n) in shims) == aliases]
     for node in nodes:
         if isinstance(node, ast.Import):
             for a in node.names:
@@ -323,6 +339,16 @@ def test_no_import_of_another_modules_private_name():
     new = sorted(private_imports() - PRIVATE_IMPORTS)
     assert not new, "private names imported from another module (make them public where they are defined):\n" + \
         "\n".join(f"{a} uses {b}.{n}" for a, b, n in new)
+
+
+def test_deprecated_aliases_are_exactly_the_listed_ones():
+    found = set()
+    for mod in MODULES:
+        for _node, base, name in imports(mod, module_level=False, aliases=True):
+            target = _owner(f"{base}.{name}" if name else base)
+            if target and target != mod:
+                found.add((mod, target))
+    assert found == set(DEPRECATED_ALIASES)
 
 
 def test_private_modules_stay_inside_their_package():

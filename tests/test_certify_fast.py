@@ -1,7 +1,7 @@
 """Tests of the fast certified evaluation: the shortcuts it takes must enclose the exact values.
 
 The certified evaluation of a paper system reuses the floating residual products of
-``lqr._evaluate`` (eigh path), tracks exactly symmetric centers, adds diagonal data on the
+``lqr.evaluate_with_products`` (eigh path), tracks exactly symmetric centers, adds diagonal data on the
 diagonal only and bounds the rounding of ``A - B K`` on the support of a sparse ``A``.
 References: exact rationals (``fractions.Fraction``) and python-flint ``arb`` balls.
 """
@@ -139,7 +139,7 @@ def _controllers(system):
 def test_certified_evaluation_with_reused_products_contains_arb_reference(kind, n):
     system = paper_system(kind, n=n)
     for name, K in _controllers(system).items():
-        ev, products = lqr._evaluate(system, K)
+        ev, products = lqr.evaluate_with_products(system, K)
         # a generic perturbation leaves the eigh path (no products: every product is computed)
         assert (products is not None) == (ev.method == "eigh") and (ev.method == "eigh") == (name != "K*+noise")
         if products is not None:     # the products are reused only for the same closed-loop center
@@ -164,7 +164,7 @@ def test_certified_evaluation_with_reused_products_contains_arb_reference(kind, 
 def test_residual_products_of_evaluate_are_the_plain_products():
     system = paper_system("grid", n=3)
     K = lqr.optimal_controller(system).K
-    ev, (PF, FtPF, FXiFt, M) = lqr._evaluate(system, K)
+    ev, (PF, FtPF, FXiFt, M) = lqr.evaluate_with_products(system, K)
     F = ev.closed_loop
     assert np.array_equal(M, system.Q + K.T @ K)          # R = I
     assert np.array_equal(PF, ev.P @ F)
@@ -185,7 +185,7 @@ def test_reused_products_with_dense_weights_and_a_scaled_R_contain_arb_reference
     facts = cev.system_facts(system)
     assert facts.q_diag is None and facts.psi_diag is None and facts.R.kind == "diag"
     for K in (system.K0, 0.01 * np.eye(n)):
-        ev, products = lqr._evaluate(system, K)
+        ev, products = lqr.evaluate_with_products(system, K)
         assert products is not None and np.array_equal(cev.closed_loop_ball(system, K)[0].c, ev.closed_loop)
         ce = cev.certified_evaluation(system, K)
         assert ce.stable is True

@@ -67,3 +67,13 @@ def test_decay_docs_command_line(tmp_path):
                          capture_output=True, text=True, env=env, timeout=120)
     assert bad.returncode == 2 and bad.stderr.startswith("error: ") and "nosuch" in bad.stderr
     assert "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_theorem_step_size_check_moved_to_bounds_with_a_deprecated_alias():
+    from netlqr_theory import algorithm, bounds
+
+    with pytest.warns(DeprecationWarning, match="netlqr_theory.bounds"):
+        old = algorithm.TheoremStepSizeCheck
+    assert old is bounds.TheoremStepSizeCheck
+    with pytest.raises(AttributeError):
+        algorithm.NoSuchName

@@ -48,6 +48,7 @@ from .section import report_section, simulation_comparison
 from .settings import ED_SOURCES, BoundsSettings, check_settings
 from .ed_sources import ResolvedED, resolve_ed, resolve_source, walk_potential_bound, walk_rate
 from .table import TABLE_COLUMNS, bounds_table, render_table
+from .trajectory_records import TheoremStepSizeCheck, TrajectoryRecorder
 
 __all__ = [
     "TERMS", "TERM_PURPOSE", "READINGS", "L_BAR_READINGS", "Number", "StepSize", "TheoremConstants",
@@ -58,6 +59,7 @@ __all__ = [
     "restricted_hessian_norm",
     "PRIMITIVES", "Primitives", "at_range", "primitives",
     "report_section", "simulation_comparison", "TABLE_COLUMNS", "bounds_table", "render_table",
+    "TheoremStepSizeCheck", "TrajectoryRecorder",
     "BoundsSettings", "check_settings", "ED_SOURCES", "ResolvedED", "resolve_ed", "resolve_source",
     "walk_potential_bound", "walk_rate",
 ]

@@ -6,7 +6,8 @@ scalars of :data:`.primitives.PRIMITIVES` that depend on ``K``; the others are t
 :func:`norm2_eigh`, about half the cost of an SVD), :func:`fast_primitives` assembles a
 :class:`.primitives.Primitives` from them, and :class:`TrajectoryRecorder` keeps them along a run
 of :func:`~netlqr_theory.algorithm.run_algorithm` from the run's own evaluation (no Lyapunov
-solve).  Floating point, uncertified.
+solve).  Floating point, uncertified.  :class:`TheoremStepSizeCheck` is the other step-size check
+of :mod:`netlqr_theory.bounds` for a run: the condition itself, every ``every`` iterates.
 """
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ import numpy as np
 
 from .. import lqr
 from ..system import NetworkedSystem
+from ..validate import check_int
 from .primitives import UNCERTIFIED, Primitives, check_range, norm2
 
 
@@ -77,6 +79,46 @@ class TrajectoryRecorder:
         return StepSizeVerdict(None, float("nan"))
 
 
+class TheoremStepSizeCheck:
+    """A step-size check for :func:`~netlqr_theory.algorithm.run_algorithm`: ``condition:stepsizecondition``
+    itself, from :func:`netlqr_theory.bounds.theorem_constants`.
+
+    Evaluated every ``every`` iterates (the constants cost far more than a step)
+    and undecided (``None``) in between.  ``bound`` is the minimum of the six
+    terms under ``reading``; ``ok`` is :meth:`netlqr_theory.bounds.StepSize.admits`.
+
+    Examples
+    --------
+    >>> from netlqr_theory.examples import paper_system
+    >>> from netlqr_theory.algorithm import run_algorithm
+    >>> sys = paper_system("line", n=5, sigma0=0.2)
+    >>> run = run_algorithm(sys, kappa=2, r=2, eta=1e-3, T=3,
+    ...                     step_size_check=TheoremStepSizeCheck(sys, r=2, kappa=2, every=2))
+    >>> run.step_size_ok[1]
+    np.int8(-1)
+    """
+
+    def __init__(self, system: NetworkedSystem, *, r: float, kappa: float, reading: str = "derived",
+                 every: int = 100, certify: bool = False) -> None:
+        every = check_int(every, "every", minimum=1)
+        self.system, self.r, self.kappa = system, float(r), float(kappa)
+        self.reading, self.every, self.certify = reading, int(every), bool(certify)
+        self._opt = None
+
+    def __call__(self, t: int, K: np.ndarray, evaluation: Any, eta: float):
+        from ..algorithm import StepSizeVerdict
+        from .constants import theorem_constants
+
+        if t % self.every:
+            return StepSizeVerdict(None, float("nan"))
+        if self._opt is None:
+            self._opt = lqr.optimal_controller(self.system)
+        tc = theorem_constants(self.system, K, r=self.r, kappa=self.kappa, eta=eta, optimal=self._opt,
+                                      certify=self.certify, oracle=False)
+        step = tc.step_size[self.reading]
+        return StepSizeVerdict(step.admits(eta), float(step.value.value))
+
+
 def norm2_eigh(M: np.ndarray, *, psd: bool = False) -> float:
     """The spectral norm by the largest eigenvalue of ``M`` (``psd``) or of its Gram matrix, scaled to avoid
     overflow: the same number as :func:`.primitives.norm2` up to a few units of rounding, at about half the
@@ -115,4 +157,4 @@ def k_values(system: NetworkedSystem, K: np.ndarray, F: np.ndarray, P: np.ndarra
     }
 
 
-__all__ = ["TrajectoryRecorder", "fast_primitives", "k_values", "norm2_eigh"]
+__all__ = ["TheoremStepSizeCheck", "TrajectoryRecorder", "fast_primitives", "k_values", "norm2_eigh"]

@@ -22,7 +22,7 @@ For the exact system matrices (the binary64 numbers stored in the
 Cost: at most nine floating matrix products (dense ``B`` and ``R``; six with identity
 ``B``, ``R``) and one Cholesky factorization beyond the floating evaluation.  When
 :func:`certified_evaluation` runs the evaluation itself on the eigh path, it reuses the
-residual products and ``M`` the evaluation computed (:func:`netlqr_theory.lqr._evaluate`),
+residual products and ``M`` the evaluation computed (:func:`netlqr_theory.lqr.evaluate_with_products`),
 bounding their rounding errors: on the paper systems one product (``E~ Xi~``) and the
 Cholesky factorization remain; see ``benchmarks/bench_certify.py``.
 
@@ -411,7 +411,7 @@ def certified_evaluation(system: NetworkedSystem, K: Any, *, evaluation=None, ti
     products = None
     if evaluation is None:
         try:
-            evaluation, products = lqr._evaluate(system, K)
+            evaluation, products = lqr.evaluate_with_products(system, K)
         except UnstableControllerError as exc:
             rho_est = float(getattr(exc, "spectral_radius", math.nan))
             cert = certify_stability(closed_loop_midrad(system, K), estimate=rho_est)
@@ -429,14 +429,10 @@ def certified_evaluation(system: NetworkedSystem, K: Any, *, evaluation=None, ti
 
 
 def _cheap_rho_estimate(evaluation) -> float:
-    """The floating ``rho`` of an evaluation if it is free (eigh path), else NaN (never an extra ``eigvals``)."""
-    if getattr(evaluation, "method", None) == "eigh" or "spectral_radius" in getattr(evaluation, "__dict__", {}):
-        try:
-            return float(evaluation.spectral_radius)
-        except (AttributeError, TypeError, ValueError):
-            return math.nan
-    solver = getattr(evaluation, "solver", None)
-    rho = getattr(solver, "_rho", None) if solver is not None else None
+    """The floating ``rho`` of an evaluation if it is already known (``spectral_radius_computed`` of
+    :class:`netlqr_theory.lqr.Evaluation` and :class:`netlqr_theory.localized.LocalizedEvaluation`: the
+    eigh path, or read before), else NaN (never an extra ``eigvals``)."""
+    rho = getattr(evaluation, "spectral_radius_computed", None)
     return float(rho) if rho is not None else math.nan
 
 
@@ -444,7 +440,7 @@ def _certify(system: NetworkedSystem, K: np.ndarray, facts: SystemFacts, P: np.n
              rho_est: float, tight: bool, products=None, closed_loop: np.ndarray | None = None
              ) -> CertifiedEvaluation:
     """The certification proper.  ``products = (PF, FtPF, FXiFt)``: the floating residual products of the
-    evaluation (:func:`netlqr_theory.lqr._evaluate`), computed from ``P``, ``Xi`` and ``closed_loop``;
+    evaluation (:func:`netlqr_theory.lqr.evaluate_with_products`), computed from ``P``, ``Xi`` and ``closed_loop``;
     reused (their rounding errors bounded, not recomputed) when ``closed_loop`` is bit for bit the
     center of the enclosure of ``F`` used here.  ``FtPF`` and ``FXiFt`` are overwritten."""
     F, RK = closed_loop_ball(system, K)
