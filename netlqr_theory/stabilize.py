@@ -57,6 +57,7 @@ import numpy as np
 
 from .errors import InputError, NoStabilizingControllerError, UnstableControllerError
 from .system import NetworkedSystem, as_matrix
+from .validate import check_int
 
 #: Scalings of the truncated LQR gain tried after the truncation itself.
 SCALES = (0.5, 0.75, 1.25, 1.5, 0.25)
@@ -118,6 +119,8 @@ class StabilizingController:
     tried : tuple of Attempt
         Every candidate tried, in order.
     seconds : float
+    cost_note : str or None
+        Why ``cost_enclosure`` is ``None`` (including an error of the certification, never hidden).
     """
 
     K: np.ndarray
@@ -128,6 +131,7 @@ class StabilizingController:
     cost_enclosure: Any
     tried: tuple
     seconds: float = 0.0
+    cost_note: str | None = None
 
     def to_dict(self) -> dict:
         """Plain JSON (the controller as a nested list)."""
@@ -135,17 +139,11 @@ class StabilizingController:
         return {"r": self.r, "method": self.method, "rho_enclosure": [self.rho.lo, self.rho.hi],
                 "rho_method": self.rho.method, "cost": float(self.cost),
                 "cost_enclosure": None if ce is None or not ce.certified else [ce.lo, ce.hi],
-                "tried": [a.to_dict() for a in self.tried], "K": np.asarray(self.K).tolist()}
+                "cost_note": self.cost_note, "tried": [a.to_dict() for a in self.tried], "K": np.asarray(self.K).tolist()}
 
     def __repr__(self) -> str:
         return (f"StabilizingController(r={self.r}, method={self.method!r}, rho in [{self.rho.lo:.6g}, "
                 f"{self.rho.hi:.6g}], cost={self.cost:.6g}, tried={len(self.tried)})")
-
-
-def _check_r(r: Any) -> int:
-    if isinstance(r, (bool, np.bool_)) or not isinstance(r, (int, np.integer)) or r < 0:
-        raise InputError(f"r must be a non-negative integer, got {r!r}", culprit="r")
-    return int(r)
 
 
 def _rho_float(system: NetworkedSystem, K: np.ndarray) -> float:
@@ -288,7 +286,7 @@ def stabilizing_controller(system: NetworkedSystem, r: int, *, best: bool = Fals
     """
     from .lqr import evaluate, optimal_controller
 
-    r = _check_r(r)
+    r = check_int(r, "r", minimum=0)
     t0 = time.perf_counter()
     deadline = t0 + float(time_limit)
     mask = system.mask(r)
@@ -400,15 +398,18 @@ def stabilizing_controller(system: NetworkedSystem, r: int, *, best: bool = Fals
         method, K, rho, c = min(certified, key=lambda c: c[3])
     else:
         method, K, rho, c = certified[0]
-    cost_enc = None
+    cost_enc, cost_note = None, None
     try:
         from .certify import certified_evaluation
 
         ce = certified_evaluation(system, K)
         if ce.cost.certified:
             cost_enc = ce.cost
-    except Exception:                          # noqa: BLE001 - the cost is a by-product; rho is the claim
-        cost_enc = None
+        else:
+            cost_note = f"C(K) not certified: {ce.cost.reason or 'no reason given'}"
+    except Exception as exc:                   # noqa: BLE001 - the cost is a by-product; rho is the claim
+        cost_note = f"C(K) not certified: the certification failed ({type(exc).__name__}: {exc})"
     K = np.array(K)
     K.setflags(write=False)
-    return StabilizingController(K, r, rho, method, float(c), cost_enc, tuple(tried), time.perf_counter() - t0)
+    return StabilizingController(K, r, rho, method, float(c), cost_enc, tuple(tried), time.perf_counter() - t0,
+                                 cost_note)

@@ -47,12 +47,15 @@ def _evaluate(test, instances: Sequence[Any], mutation: Mutation | None) -> dict
 
     seen_true = 0
     undecided = 0
+    errors: list[str] = []
     for inst in instances:
         try:
             with np.errstate(all="ignore"), mutating(mutation):
                 d: Decision = test(inst)
-        except Exception:  # a mutant that cannot be evaluated decides nothing
+        except Exception as exc:  # a mutant that cannot be evaluated decides nothing; the error is kept
             undecided += 1
+            if len(errors) < 3:
+                errors.append(f"{type(exc).__name__}: {exc}")
             continue
         if d.value is False:
             from .runner import _short
@@ -64,7 +67,9 @@ def _evaluate(test, instances: Sequence[Any], mutation: Mutation | None) -> dict
             undecided += 1
     if seen_true and not undecided:
         return {"verdict": "holds"}
-    return {"verdict": "inconclusive"} if undecided else {"verdict": "holds"}
+    if not undecided:
+        return {"verdict": "holds"}
+    return {"verdict": "inconclusive", "errors": errors} if errors else {"verdict": "inconclusive"}
 
 
 def run_mutants(entry: Entry, instances: Iterable[Any], *, min_margin: float | None) -> list[dict]:

@@ -214,7 +214,7 @@ def _known_for(entry: Entry) -> list:
             continue
         try:
             proto = next((x for x in fn() if isinstance(x, Case)), None)
-        except Exception:
+        except Exception:   # noqa: BLE001 - recorded by run_entry, which builds the same instances
             proto = None
         if proto is not None:
             break
@@ -441,7 +441,7 @@ def applicability(entry: Entry) -> tuple[type | None, str]:
         try:
             items = list(fn())
         except Exception as exc:
-            return None, f"its instances could not be built ({type(exc).__name__})"
+            return None, f"its instances could not be built ({type(exc).__name__}: {exc})"
         proto = next((x for x in items if isinstance(x, Case)), None)
         if proto is not None:
             return type(proto), ""
@@ -449,25 +449,28 @@ def applicability(entry: Entry) -> tuple[type | None, str]:
             kind = type(items[0]).__name__
             return None, NOT_APPLICABLE.get(kind, f"its instances are {kind} objects, not systems")
     if entry.instances.generated is not None:
-        kind = _generated_kind(entry)
+        kind, error = _generated_kind(entry)
         if kind is not None and issubclass(kind, Case):
             return kind, ""
-        name = kind.__name__ if kind is not None else "unknown"
+        if kind is None:
+            return None, f"its generated instances could not be drawn ({error})"
+        name = kind.__name__
         return None, NOT_APPLICABLE.get(name, f"its instances are generated {name} objects, not systems")
     return None, "it has no instances that model a system"
 
 
-def _generated_kind(entry: Entry) -> type | None:
-    """The type of the entry's generated instances (one draw, no shrinking), or None."""
+def _generated_kind(entry: Entry) -> tuple[type | None, str]:
+    """The type of the entry's generated instances (one draw, no shrinking) and ``""``, or ``None`` and the
+    error that prevented the draw."""
     from hypothesis import HealthCheck, Phase, find, settings
 
     try:
         x = find(entry.instances.generated(), lambda _: True,
                  settings=settings(max_examples=1, phases=[Phase.generate], database=None, deadline=None,
                                    suppress_health_check=list(HealthCheck)))
-    except Exception:
-        return None
-    return type(x)
+    except Exception as exc:
+        return None, f"{type(exc).__name__}: {exc}"
+    return type(x), ""
 
 
 def run_on_case(case: Any, *, select: str | None = None, progress: Callable[[str], None] | None = None
