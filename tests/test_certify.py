@@ -503,7 +503,7 @@ def test_report_hook_near_the_unit_circle(monkeypatch, sign):
 def test_large_system_rho_enclosure_of_a_nearly_symmetric_closed_loop():
     """The norm-bound path of the report's rho enclosure (used above n = 1000), forced on small systems."""
     from netlqr_theory.certify.evaluation import closed_loop_midrad
-    from netlqr_theory.certify.report import _rho_enclosure
+    from netlqr_theory.certify.section import _rho_enclosure
     from netlqr_theory.examples import paper_system
     from netlqr_theory.lqr import optimal_controller
 

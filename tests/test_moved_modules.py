@@ -77,3 +77,14 @@ def test_theorem_step_size_check_moved_to_bounds_with_a_deprecated_alias():
     assert old is bounds.TheoremStepSizeCheck
     with pytest.raises(AttributeError):
         algorithm.NoSuchName
+
+
+def test_certify_report_alias_serves_the_section_and_warns():
+    from netlqr_theory.certify import section
+
+    sys.modules.pop("netlqr_theory.certify.report", None)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        old = importlib.import_module("netlqr_theory.certify.report")
+    assert any(issubclass(w.category, DeprecationWarning) and "certify.section" in str(w.message) for w in caught)
+    assert old.enclose_report is section.enclose_report and old.METHODS is section.METHODS

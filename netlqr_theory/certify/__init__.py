@@ -12,7 +12,7 @@ Public API: :class:`Enclosure`, :func:`min_eigenvalue`, :func:`max_eigenvalue`,
 :func:`spectral_radius_enclosure`, :func:`lyapunov_enclosure`
 (:class:`MatrixEnclosure`), :func:`certified_evaluation`
 (:class:`CertifiedEvaluation`), :func:`optimal_cost_bracket`, and the report
-hook ``netlqr_theory.certify.report:enclose_report``.
+hook ``netlqr_theory.certify.section:enclose_report``.
 
 See ``docs/theory/certification.md`` for the methods, the assumptions (IEEE
 binary64, round to nearest, no Strassen-type products on the fast path) and

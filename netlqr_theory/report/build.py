@@ -75,7 +75,7 @@ def run_verification(system: NetworkedSystem, settings: VerifySettings, *, certi
                      sections: Sequence[str] | None = None, progress: Callable[[str], None] | None = None,
                      provenance: dict | None = None):
     """Run the chosen sections and return the :class:`~netlqr_theory.report.result.Report`."""
-    from ..certify.report import enclose_report
+    from ..certify.section import enclose_report
     from .certification import label_uncertified, summarize_core
     from .result import Report
 
