@@ -26,6 +26,7 @@ True
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, Iterable, Sequence
@@ -33,6 +34,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from .errors import InputError
+from .validate import check_real
 
 
 @dataclass(frozen=True, eq=False)
@@ -209,8 +211,10 @@ class NetworkGraph:
 
 
 def _check_range(value: float, name: str) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) or value < 0:
-        raise InputError(f"{name} must be a non-negative number, got {value!r}", culprit=name)
+    """A distance threshold: a non-negative real number or ``inf`` (``nan`` is refused)."""
+    if isinstance(value, (float, np.floating)) and value == math.inf:
+        return
+    check_real(value, name, minimum=0)
 
 
 # --------------------------------------------------------------- the families

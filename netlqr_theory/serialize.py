@@ -26,7 +26,7 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["jsonable", "dumps"]
+__all__ = ["jsonable", "json_number", "dumps"]
 
 
 def jsonable(obj: Any, *, nonfinite: str = "string") -> Any:
@@ -54,6 +54,19 @@ def jsonable(obj: Any, *, nonfinite: str = "string") -> Any:
     if callable(to_dict) and not isinstance(obj, type):
         return jsonable(to_dict(), nonfinite=nonfinite)
     return obj
+
+
+def json_number(x: Any) -> float | None:
+    """A real number as JSON: ``float(x)``, or ``None`` when ``x`` is ``None`` or not finite (the
+    scalar case of ``jsonable(float(x), nonfinite="null")``, always a ``float``).
+
+    >>> json_number(np.int64(3)), json_number(float("inf")), json_number(None)
+    (3.0, None, None)
+    """
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
 
 
 def dumps(obj: Any, *, indent: int | None = 2) -> str:

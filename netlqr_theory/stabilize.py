@@ -55,7 +55,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .errors import InputError, NoStabilizingControllerError, UnstableControllerError
+from .errors import NoStabilizingControllerError, UnstableControllerError
 from .system import NetworkedSystem, as_matrix
 from .validate import check_int
 

@@ -49,10 +49,6 @@ from .system import NetworkedSystem
 from .validate import check_int
 
 
-def _check_r(r: Any) -> int:
-    return check_int(r, "r", minimum=0)
-
-
 # ------------------------------------------------------------------------ descent
 @dataclass(frozen=True, eq=False)
 class DescentResult:
@@ -136,7 +132,7 @@ def projected_gradient_descent(system: NetworkedSystem, K0: Any, r: int, *, max_
     >>> bool(np.linalg.norm(projected_gradient(s, res.K, 1)) ** 2 <= 1e-14 * res.cost)
     True
     """
-    r = _check_r(r)
+    r = check_int(r, "r", minimum=0)
     t_start = time.perf_counter()
     mask = system.mask(r)
     K = np.where(mask, np.asarray(K0, dtype=float), 0.0)
@@ -330,7 +326,7 @@ def structured_bracket(system: NetworkedSystem, r: int, *, optimal=None, lower_b
     -------
     StructuredBracket
     """
-    r = _check_r(r)
+    r = check_int(r, "r", minimum=0)
     opt = optimal if optimal is not None else optimal_controller(system)
     if lower_bound is None:
         lower_bound = optimal_cost_lower_bound(system, optimal=opt, certify=certify)
@@ -378,7 +374,7 @@ def structured_brackets(system: NetworkedSystem, rs: Sequence[int], **options: A
     >>> [b.r for b in bs], bs[0].upper >= bs[1].upper
     ([1, 3], True)
     """
-    rs = [_check_r(r) for r in rs]
+    rs = [check_int(r, "r", minimum=0) for r in rs]
     if not rs:
         raise InputError("give at least one r", culprit="r")
     certify = options.get("certify", True)

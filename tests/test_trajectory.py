@@ -209,7 +209,7 @@ def test_recorder_gives_the_same_check_without_solving_again(kite_run):
 
 
 def test_fast_spectral_norm_matches_the_svd():
-    from netlqr_theory.bounds.trajectory import _norm2
+    from netlqr_theory.bounds.trajectory_records import norm2_eigh as _norm2
 
     rng = np.random.default_rng(2)
     for shape in [(7, 7), (5, 9), (9, 4), (1, 1)]:

@@ -58,13 +58,13 @@ import numpy as np
 
 from .. import lqr
 from ..errors import InputError, UnstableControllerError
+from ..serialize import json_number, jsonable
 from ..validate import check_real
 from ..system import NetworkedSystem
 from .constants import TERMS, Number, StepSize, theorem_constants
 from .ed import EDConstants, ed_constants
 from .primitives import UNCERTIFIED, check_range, controller, primitives
 from .trajectory_records import TrajectoryRecorder, fast_primitives
-from .trajectory_records import norm2_eigh as _norm2  # noqa: F401  (its former private name here)
 
 #: The step-size readings evaluated at every iterate (``derived_oracle`` needs a localized gradient per iterate).
 TRAJECTORY_READINGS = ("as_printed", "derived")
@@ -112,7 +112,7 @@ class Failure:
 
     def to_dict(self) -> dict:
         out: dict[str, Any] = {"iterate": int(self.iterate), "condition": self.condition,
-                               "value": _json_num(self.value), "bound": _json_num(self.bound),
+                               "value": json_number(self.value), "bound": json_number(self.bound),
                                "reading": self.reading, "reason": self.reason, "vacuous": bool(self.vacuous),
                                "certified": bool(self.certified)}
         notes = [f"{k} is {_word(v)} (stored as null)" for k, v in (("value", self.value), ("bound", self.bound))
@@ -219,7 +219,7 @@ class TrajectoryCheck:
             "status": self.status,
             "reason": self.reason,
             "reading": self.reading,
-            "settings": {"kappa": _json_num(self.kappa), "r": _json_num(self.r), "eta": self.eta,
+            "settings": {"kappa": json_number(self.kappa), "r": json_number(self.r), "eta": self.eta,
                          "iterates": [int(self.t[0]), int(self.t[-1])] if self.t.size else []},
             "ed_source": self.ed_source,
         }
@@ -253,7 +253,7 @@ class TrajectoryCheck:
                                  for (c, rd), f in self.first_failures.items()}
         unstable = self.first_failures.get(("stability", self.reading))
         rr = self.spectral_radius[np.isfinite(self.spectral_radius)]
-        out["stability"] = {"max_spectral_radius": _json_num(rr.max()) if rr.size else None,
+        out["stability"] = {"max_spectral_radius": json_number(rr.max()) if rr.size else None,
                             "all_stable": unstable is None,
                             "note": "every checked iterate before a failure is proved stabilizing by its Lyapunov "
                                     "solve (doubling: ||F^(2^k)||_F < 1, or the eigen-decomposition); "
@@ -261,15 +261,15 @@ class TrajectoryCheck:
         idx = np.flatnonzero(np.isfinite(self.cost))
         cst = self.cost[idx]
         inc = np.flatnonzero(np.diff(cst) > 0)
-        out["cost"] = {"first": _json_num(cst[0]) if cst.size else None,
-                       "last": _json_num(cst[-1]) if cst.size else None,
+        out["cost"] = {"first": json_number(cst[0]) if cst.size else None,
+                       "last": json_number(cst[-1]) if cst.size else None,
                        "first_increase": int(self.t[idx[inc[0] + 1]]) if inc.size else None,
                        "note": "C(K(t)); the theorem's proof keeps every iterate in {C(K) <= C(K(0))}"}
         g = self.gradient_norm[np.isfinite(self.gradient_norm)]
-        out["gradient_norm"] = {"first": _json_num(g[0]) if g.size else None,
-                                "last": _json_num(g[-1]) if g.size else None,
+        out["gradient_norm"] = {"first": json_number(g[0]) if g.size else None,
+                                "last": json_number(g[-1]) if g.size else None,
                                 "note": "||P_{M^r} grad C(K(t))||_F"}
-        out["growth"] = _jsonable(self.growth)
+        out["growth"] = jsonable(self.growth, nonfinite="null")
         out["certified"] = bool(self.certified)
         out["certified_note"] = ("certified enclosures of every scalar at every iterate (ED inputs taken as exact)"
                                  if self.certified else UNCERTIFIED)
@@ -280,12 +280,12 @@ class TrajectoryCheck:
         if per_iterate:
             out["per_iterate"] = {
                 "t": [int(x) for x in self.t],
-                "spectral_radius": [_json_num(x) for x in self.spectral_radius],
-                "cost": [_json_num(x) for x in self.cost],
-                "gradient_norm": [_json_num(x) for x in self.gradient_norm],
+                "spectral_radius": [json_number(x) for x in self.spectral_radius],
+                "cost": [json_number(x) for x in self.cost],
+                "gradient_norm": [json_number(x) for x in self.gradient_norm],
                 "t_evaluated": [int(x) for x in self.evaluated],
-                "kappa_lower_limit": [_json_num(x) for x in self.kappa_limits()],
-                **{f"step_size_{rd}": [_json_num(x) for x in self.bounds(rd)] for rd in self.step_size},
+                "kappa_lower_limit": [json_number(x) for x in self.kappa_limits()],
+                **{f"step_size_{rd}": [json_number(x) for x in self.bounds(rd)] for rd in self.step_size},
             }
         return out
 
@@ -293,13 +293,6 @@ class TrajectoryCheck:
 # ---------------------------------------------------------------- helpers
 def _word(v: float) -> str:
     return "undefined (nan)" if math.isnan(v) else ("+inf" if v > 0 else "-inf")
-
-
-def _json_num(x: Any) -> float | None:
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 def _summary(vals: np.ndarray, what: str | None) -> dict:
@@ -312,7 +305,7 @@ def _summary(vals: np.ndarray, what: str | None) -> dict:
     n_inf, n_nan = int(np.isposinf(vals).sum()), int(np.isnan(vals).sum())
     out["min"] = float(fin.min()) if fin.size and not np.isneginf(vals).any() else None
     out["max"] = float(fin.max()) if fin.size and not n_inf else None
-    out["last"] = _json_num(vals[-1])
+    out["last"] = json_number(vals[-1])
     if n_inf:
         notes.append(f"+inf at {n_inf} iterate(s): max is null")
     if np.isneginf(vals).any():
@@ -330,20 +323,6 @@ def _summary(vals: np.ndarray, what: str | None) -> dict:
     if notes:
         out["note"] = "; ".join(notes)
     return out
-
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return _json_num(x)
-    return x
 
 
 def _decide_step(step: StepSize, eta: float) -> tuple[bool | None, str, bool, bool, float]:

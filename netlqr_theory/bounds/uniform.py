@@ -49,6 +49,7 @@ import numpy as np
 
 from .. import lqr
 from ..errors import NetlqrError, InputError, UnstableControllerError
+from ..serialize import json_number
 from ..system import NetworkedSystem
 from ._arith import BALL, FLOAT, ball_from_float, interval_of_ball
 from .constants import L_bar, Number, gradient_sed_constant, theorem_constants
@@ -180,7 +181,7 @@ class UniformConstants:
                 if k == "argmax_iterate":
                     d[k] = x
                     continue
-                d[k] = _jnum(x)
+                d[k] = json_number(x)
                 if x is not None and isinstance(x, float) and math.isinf(x):
                     notes.append(f"{k} is {'+inf' if x > 0 else '-inf'}")
             u = self.uniform.get(name)
@@ -198,8 +199,8 @@ class UniformConstants:
             bounds[name] = {k: dict(_number_json(v), label=v.note.split(";")[0]) for k, v in b.items()}
             bounds[name]["direction"] = BOUND_DIRECTION[name]
         return {
-            "settings": {"r": _jnum(self.r), "kappa": _jnum(self.kappa), "rho": _jnum(self.rho)},
-            "sample": [{"name": p.name, "t": p.t, "cost": _jnum(p.cost), "in_sublevel_set": p.in_sublevel_set,
+            "settings": {"r": json_number(self.r), "kappa": json_number(self.kappa), "rho": json_number(self.rho)},
+            "sample": [{"name": p.name, "t": p.t, "cost": json_number(p.cost), "in_sublevel_set": p.in_sublevel_set,
                         "in_Mr": p.in_Mr} for p in self.points],
             "sample_label": SAMPLE_LABEL,
             "constants": consts,
@@ -215,15 +216,8 @@ class UniformConstants:
 
 
 # ---------------------------------------------------------------- helpers
-def _jnum(x: Any) -> float | None:
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
 def _number_json(n: Number) -> dict:
-    out: dict[str, Any] = {"value": _jnum(n.value), "enclosure": list(n.enclosure) if n.enclosure else None,
+    out: dict[str, Any] = {"value": json_number(n.value), "enclosure": list(n.enclosure) if n.enclosure else None,
                            "reading": n.reading}
     notes = [] if n.note is None else [n.note]
     if not math.isfinite(n.value):

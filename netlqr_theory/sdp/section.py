@@ -9,12 +9,7 @@ from __future__ import annotations
 
 import math
 
-
-def _num(x):
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
+from ..serialize import json_number
 
 
 def report_section(ctx) -> dict:
@@ -49,14 +44,14 @@ def report_section(ctx) -> dict:
         "status": res.status,
         "solver_status": res.solver_status,
         "solved": res.solved,
-        "cost": _num(res.cost),
-        "rel_diff": _num((res.cost - opt.cost) / opt.cost) if math.isfinite(res.cost) else None,
+        "cost": json_number(res.cost),
+        "rel_diff": json_number((res.cost - opt.cost) / opt.cost) if math.isfinite(res.cost) else None,
         "stable": res.stable,
-        "spectral_radius": _num(res.spectral_radius),
-        "sdp_value": _num(res.sdp_value),
-        "solve_time": _num(res.solve_time),
-        "solver_time": _num(res.solver_time),
-        "peak_memory_mb": _num(res.peak_memory_mb),
+        "spectral_radius": json_number(res.spectral_radius),
+        "sdp_value": json_number(res.sdp_value),
+        "solve_time": json_number(res.solve_time),
+        "solver_time": json_number(res.solver_time),
+        "peak_memory_mb": json_number(res.peak_memory_mb),
         "isolated": res.isolated,
         "message": res.message,
     }
@@ -68,10 +63,10 @@ def report_section(ctx) -> dict:
         out["route_reason"] = res.choice.reason
     if res.P is not None:
         b = dual_lower_bound(ctx.system, res.P, source=f"sdp:{res.route}", certify=ctx.certify)
-        out["dual_lower_bound"] = _num(b.lower)
+        out["dual_lower_bound"] = json_number(b.lower)
         out["dual_lower_bound_certified"] = b.certified
-        out["dual_raw_value"] = _num(b.estimate)
-        out["dual_repair_factor"] = _num(b.alpha)
+        out["dual_raw_value"] = json_number(b.estimate)
+        out["dual_repair_factor"] = json_number(b.alpha)
         out["dual_lower_bound_enclosure"] = None
         out["dual_lower_bound_note"] = ("proven lower bound on C(K*) (repaired dual point, M(alpha P) >= 0 "
                                         "certified)" if b.certified else f"not certified: {b.reason}")

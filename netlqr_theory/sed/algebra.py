@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
 from ..errors import InputError
 from ..graphs import NetworkGraph
 from .norms import check_gamma
+from ..validate import check_int
 #: ``W(1)``, the omega constant: ``gamma e^gamma = 1``.  Below it ``gamma^-kappa > e^(gamma kappa)``.
 OMEGA = 0.5671432904097838
 
@@ -88,12 +88,6 @@ def _pos(v: float, name: str) -> float:
             or v <= 0:
         raise InputError(f"{name} must be a positive number, got {v!r}", culprit=name)
     return float(v)
-
-
-def _kappa(v: Any, name: str = "kappa") -> int:
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
-        raise InputError(f"{name} must be a non-negative integer, got {v!r}", culprit=name)
-    return int(v)
 
 
 def _dist_finite(graph: NetworkGraph) -> np.ndarray:
@@ -186,7 +180,7 @@ def sed_times_connected(x: float, ybar: float, gamma: float, kappa: int, graph: 
     >>> r.printed_correct, r.tight.c > r.printed.c
     (False, True)
     """
-    x, yb, g, k = _pos(x, "x"), _pos(ybar, "ybar"), check_gamma(gamma), _kappa(kappa)
+    x, yb, g, k = _pos(x, "x"), _pos(ybar, "ybar"), check_gamma(gamma), check_int(kappa, "kappa", minimum=0)
     lemma = "appen:lem:SEDplusConnandSEDtimesConn"
     notes = ["the printed factor e^(gamma kappa) grows with gamma; the derivation gives gamma^-kappa, which "
              f"exceeds e^(gamma kappa) for gamma < {OMEGA:.6f} (gamma e^gamma = 1) when kappa >= 1"]
@@ -224,7 +218,7 @@ def sed_plus_connected(x: float, ybar: float, gamma: float, kappa: int, graph: N
     >>> r.printed_correct, round(r.tight.c, 6) == round(1 + 0.3 ** -2, 6)
     (False, True)
     """
-    x, yb, g, k = _pos(x, "x"), _pos(ybar, "ybar"), check_gamma(gamma), _kappa(kappa)
+    x, yb, g, k = _pos(x, "x"), _pos(ybar, "ybar"), check_gamma(gamma), check_int(kappa, "kappa", minimum=0)
     yh = yb if yhat is None else _pos(yhat, "yhat")
     lemma = "appen:lem:SEDplusConnandSEDtimesConn"
     notes = ["'hat y' is undefined in the paper; read as ybar = max_ij ||[Y]_ij||" if yhat is None
@@ -264,7 +258,7 @@ def connected_product(xbar: float, kappa_x: int, ybar: float, kappa_y: int, grap
     >>> r.printed.support, r.printed.c, r.derived.c, r.tight.c
     (2, None, 3.0, 3.0)
     """
-    xb, kx, yb, ky = _pos(xbar, "xbar"), _kappa(kappa_x, "kappa_x"), _pos(ybar, "ybar"), _kappa(kappa_y, "kappa_y")
+    xb, kx, yb, ky = _pos(xbar, "xbar"), check_int(kappa_x, "kappa_x", minimum=0), _pos(ybar, "ybar"), check_int(kappa_y, "kappa_y", minimum=0)
     lemma = "appen:lem:ConnplusConnandConntimesConn"
     notes = ["printed statement omits a norm constant although it introduces xbar and ybar",
              "the label names a sum (ConnplusConn) but the statement has no sum; see connected_sum"]
@@ -294,7 +288,7 @@ def connected_sum(xbar: float, kappa_x: int, ybar: float, kappa_y: int, graph: N
     >>> r.derived.support, r.derived.c, r.printed.c
     (3, 3.0, None)
     """
-    xb, kx, yb, ky = _pos(xbar, "xbar"), _kappa(kappa_x, "kappa_x"), _pos(ybar, "ybar"), _kappa(kappa_y, "kappa_y")
+    xb, kx, yb, ky = _pos(xbar, "xbar"), check_int(kappa_x, "kappa_x", minimum=0), _pos(ybar, "ybar"), check_int(kappa_y, "kappa_y", minimum=0)
     lemma = "appen:lem:ConnplusConnandConntimesConn"
     pr = AlgebraConstant("as printed", None, None, None, None, "(not stated)")
     de = AlgebraConstant("derived here", xb + yb, None, max(kx, ky), True, "X + Y in M^max(kappa_x, kappa_y), xbar + ybar")

@@ -17,6 +17,7 @@ import numpy as np
 from ..blocks import block_norms
 from ..errors import InputError
 from ..graphs import NetworkGraph
+from ..serialize import json_number
 from .norms import as_block_matrix, block_norm_bounds, check_gamma, float_up
 
 
@@ -300,17 +301,13 @@ class SEDFit:
 
     def as_dict(self) -> dict:
         """Plain JSON data (``c``, ``gamma``, ``c_upper``, ``decays``, ``profile`` as lists)."""
-        d: dict[str, Any] = {"c": _json(self.c), "gamma": self.gamma, "decays": self.decays,
+        d: dict[str, Any] = {"c": json_number(self.c), "gamma": self.gamma, "decays": self.decays,
                              "max_norm_by_distance": [float(v) for v in self.profile.max_norm]}
         if self.c_upper is not None:
-            d["c_enclosure"] = [_json(self.c), _json(self.c_upper)] if self.c <= self.c_upper else None
+            d["c_enclosure"] = [json_number(self.c), json_number(self.c_upper)] if self.c <= self.c_upper else None
         if self.note:
             d["note"] = self.note
         return d
-
-
-def _json(x: float) -> float | None:
-    return float(x) if np.isfinite(x) else None
 
 
 def _fit_profile(p: DecayProfile, base_bounds: tuple[float, float]) -> SEDFit:

@@ -46,15 +46,10 @@ import numpy as np
 
 from ..errors import InputError
 from ..graphs import NetworkGraph, as_graph
+from ..validate import check_int
 
 
 # --------------------------------------------------------------------- input
-def _check_int(value: object, name: str, *, minimum: int = 0) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or int(value) < minimum:
-        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}", culprit=name)
-    return int(value)
-
-
 def _check_node(graph: NetworkGraph, i: object, name: str) -> int:
     if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= int(i) < graph.n:
         raise InputError(f"{name} = {i!r} is not a node (nodes are 0..{graph.n - 1})", culprit=name)
@@ -232,7 +227,7 @@ def check_walk_length(graph, r: int, t: int, *, name: str = "t", n_sources: int 
     netlqr_theory.errors.InputError: t = 200000 exceeds the longest walk length supported, 10000
     """
     graph = as_graph(graph)
-    _check_int(r, "r")
+    check_int(r, "r", minimum=0)
     if isinstance(t, bool) or not isinstance(t, (int, np.integer)) or int(t) < 0:
         raise InputError(f"{name} must be an integer >= 0, got {t!r}", culprit=name)
     t = int(t)
@@ -443,9 +438,9 @@ def iter_walk_counts(graph, r: int, tmax: int, *, sources: Sequence[int] | None 
     [1, 0, 1, 0, 2]
     """
     graph = as_graph(graph)
-    r = _check_int(r, "r")
-    tmax = _check_int(tmax, "t")
-    tmin = _check_int(tmin, "tmin")
+    r = check_int(r, "r", minimum=0)
+    tmax = check_int(tmax, "t", minimum=0)
+    tmin = check_int(tmin, "tmin", minimum=0)
     if tmin > tmax:
         raise InputError(f"tmin = {tmin} exceeds tmax = {tmax}", culprit="tmin")
     if sources is None:
@@ -461,7 +456,7 @@ def iter_walk_counts(graph, r: int, tmax: int, *, sources: Sequence[int] | None 
 
 def _last(graph, r: int, t: int, sources) -> WalkCounts:
     graph = as_graph(graph)
-    _check_int(r, "r")
+    check_int(r, "r", minimum=0)
     t = check_walk_length(graph, r, t, n_sources=graph.n if sources is None else len(sources))
     *_, w = iter_walk_counts(graph, r, t, sources=sources, tmin=t)
     return w
