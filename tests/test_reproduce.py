@@ -127,3 +127,25 @@ def test_real_table_parts_resume(tmp_path, capsys):
     capsys.readouterr()
     assert main(["reproduce", "--out", str(tmp_path), "--parts", "table-walks"]) == 0
     assert "skipped" in capsys.readouterr().out
+
+
+def _waiter(name: str, out: Path, wait_for: str, timeout: float) -> rp.Part:
+    """A background part that writes its file only once ``wait_for`` exists (exit 4 after ``timeout`` s)."""
+    code = ("import sys, time, pathlib; d = pathlib.Path(sys.argv[1]); t = time.time() + float(sys.argv[2])\n"
+            f"while not (d / {wait_for!r}).exists():\n"
+            "    time.sleep(0.02)\n"
+            "    if time.time() > t: sys.exit(4)\n"
+            f"(d / {name + '.txt'!r}).write_text('seen')")
+    return rp.Part(name, ("-c", code, str(out), str(timeout)), (name + ".txt",), background=True)
+
+
+def test_the_background_part_runs_beside_the_others(tmp_path):
+    """The background part (listed first) finishes only if the part after it runs meanwhile."""
+    a = _parts(tmp_path)[0]
+    res = rp.reproduce(tmp_path, [_waiter("g", tmp_path, "a.txt", 60), a])
+    assert res["ran"] == ["g", "a"] and res["failed"] == [] and res["concurrent"] == ["g"]
+    assert (tmp_path / "g.txt").read_text() == "seen"
+    other = tmp_path / "seq"
+    other.mkdir()
+    res = rp.reproduce(other, [_waiter("g", other, "a.txt", 1.0), _parts(other)[0]], concurrent=False)
+    assert res["failed"] == ["g"] and res["ran"] == ["a"] and res["concurrent"] == []

@@ -1,6 +1,6 @@
 """``netlqr reproduce --out DIR [--parts LIST] [--jobs N] [--redo] [--force]``: the paper's results in one command.
 
-Regenerates into ``DIR`` (created if missing; its parent must exist), one part after the other:
+Regenerates into ``DIR`` (created if missing; its parent must exist) these parts:
 
 =============  ====================================================================  ==========================
 part           command                                                               files in DIR
@@ -13,7 +13,9 @@ proofs         ``python -m proofs_check --output DIR/proofs_report.md``         
 =============  ====================================================================  ==========================
 
 Each part runs as its own process (the same Python), its messages and progress on
-standard error.  ``DIR/reproduce.json`` records, per part, the command, the exit code,
+standard error.  The gap figure, which has its own pool of ``--jobs`` worker processes, starts
+first and runs beside the other parts, which run one after the other (``--sequential``: every
+part in turn); on two cores that keeps the second core busy while a single-process part runs.  ``DIR/reproduce.json`` records, per part, the command, the exit code,
 the seconds it took, when it finished and the SHA-256 of every file it wrote, and the
 whole run's provenance (:func:`netlqr_theory.provenance.provenance`), thread settings
 and load average.  It is rewritten after every part, so an interrupted reproduction
@@ -31,6 +33,7 @@ import json
 import os
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -58,6 +61,11 @@ class Part:
     stdout : str, optional
         File in DIR that receives the command's standard output (written to a temporary
         name and renamed when the command succeeds).
+    description : str
+    background : bool
+        Runs beside the other parts (in :func:`reproduce` with ``concurrent=True``): a part with
+        its own pool of worker processes, whose last runs leave cores idle, while the others
+        are single processes.
     """
 
     name: str
@@ -65,6 +73,7 @@ class Part:
     files: tuple[str, ...]
     stdout: str | None = None
     description: str = ""
+    background: bool = False
 
 
 def default_parts(out: str | os.PathLike, *, jobs: int | None = None, force: bool = False) -> list[Part]:
@@ -84,7 +93,8 @@ def default_parts(out: str | os.PathLike, *, jobs: int | None = None, force: boo
         Part("figure-gap", cli + ("figure", "gap", "--jobs", str(jobs), "--database", os.path.join(d, "gap.sqlite"),
                                   "--out", os.path.join(d, "gap_figure")) + f,
              ("gap_figure.png", "gap_figure.pdf", "gap_figure.csv", "gap_figure_fits.csv", "gap_figure.txt"),
-             stdout="gap_figure.txt", description="relative performance gap against kappa and r (Algorithm 1)"),
+             stdout="gap_figure.txt", description="relative performance gap against kappa and r (Algorithm 1)",
+             background=True),
         Part("proofs", ("-m", "proofs_check", "--output", os.path.join(d, "proofs_report.md")),
              ("proofs_report.md",), description="the verdict sheet of every statement of the paper"),
     ]
@@ -152,12 +162,16 @@ def _run_part(part: Part, out: Path, env: dict) -> int:
 
 def reproduce(out: str | os.PathLike, parts: Sequence[Part], *, redo: bool = False,
               log: Callable[[str], None] | None = None, command: str | None = None,
-              runner: Callable[[Part, Path, dict], int] = _run_part) -> dict:
+              runner: Callable[[Part, Path, dict], int] = _run_part, concurrent: bool = True) -> dict:
     """Run the ``parts`` not yet finished in ``out``; returns the state written to ``out/reproduce.json``.
 
     Each part's entry: ``status`` (finished / failed / skipped-this-time entries keep
-    ``finished``), ``returncode``, ``seconds``, ``finished_at``, ``argv`` and ``files``
-    (name -> SHA-256).  ``skipped`` (list) names the parts found finished by this call.
+    ``finished``), ``returncode``, ``seconds`` (its own wall time), ``finished_at``, ``argv`` and
+    ``files`` (name -> SHA-256).  ``skipped`` (list) names the parts found finished by this call;
+    ``ran`` and ``failed`` keep the order of ``parts``.  With ``concurrent`` the ``background``
+    parts (the gap figure) start first and run beside the others, which run one after the other
+    (their messages interleave on standard error); ``seconds_this_call`` is the wall time of the
+    whole call, less than the sum of the parts' when they overlapped.
     """
     from netlqr_theory import __version__
     from netlqr_theory.provenance import provenance
@@ -173,6 +187,8 @@ def reproduce(out: str | os.PathLike, parts: Sequence[Part], *, redo: bool = Fal
     state["skipped"], state["ran"], state["failed"] = [], [], []
     env = dict(os.environ)
     t_all = time.perf_counter()
+    lock = threading.Lock()
+    todo = []
     for k, part in enumerate(parts, 1):
         head = f"[reproduce {k}/{len(parts)}] {part.name}"
         done, why = (False, "--redo") if redo else is_finished(out, part, old)
@@ -181,8 +197,12 @@ def reproduce(out: str | os.PathLike, parts: Sequence[Part], *, redo: bool = Fal
             log(f"{head}: already finished ({rec.get('seconds', 0):.1f} s, {rec.get('finished_at')}); skipped "
                 f"(--redo runs it again)")
             state["skipped"].append(part.name)
-            continue
-        log(f"{head}: {part.description or 'running'} ({why}) ...")
+        else:
+            todo.append((part, head, why))
+
+    def run_one(part: Part, head: str, why: str) -> None:
+        with lock:
+            log(f"{head}: {part.description or 'running'} ({why}) ...")
         t0 = time.perf_counter()
         rc = runner(part, out, env)
         secs = time.perf_counter() - t0
@@ -194,11 +214,28 @@ def reproduce(out: str | os.PathLike, parts: Sequence[Part], *, redo: bool = Fal
                "load_average": _load()}
         if missing and rc == 0:
             rec["message"] = f"exit code 0 but {', '.join(missing)} not written"
-        state["parts"][part.name] = rec
-        (state["ran"] if ok else state["failed"]).append(part.name)
-        _write_state(out, state)
-        log(f"{head}: {'done' if ok else 'FAILED (exit code ' + str(rc) + ')'} in {secs:.1f} s"
-            + (f"; {rec['message']}" if "message" in rec else ""))
+        with lock:
+            state["parts"][part.name] = rec
+            (state["ran"] if ok else state["failed"]).append(part.name)
+            _write_state(out, state)
+            log(f"{head}: {'done' if ok else 'FAILED (exit code ' + str(rc) + ')'} in {secs:.1f} s"
+                + (f"; {rec['message']}" if "message" in rec else ""))
+
+    beside = [t for t in todo if concurrent and t[0].background and len(todo) > 1]
+    threads = [threading.Thread(target=run_one, args=t, name=f"reproduce-{t[0].name}") for t in beside]
+    for th in threads:
+        th.start()
+    try:
+        for t in todo:
+            if t not in beside:
+                run_one(*t)
+    finally:
+        for th in threads:
+            th.join()
+    order = {p.name: i for i, p in enumerate(parts)}
+    state["ran"].sort(key=order.get)
+    state["failed"].sort(key=order.get)
+    state["concurrent"] = [t[0].name for t in beside]
     state["seconds_this_call"] = round(time.perf_counter() - t_all, 2)
     state["seconds_all_parts"] = round(sum(state["parts"].get(p.name, {}).get("seconds", 0.0) for p in parts), 2)
     state["load_average_end"] = _load()
@@ -213,6 +250,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"comma-separated parts to run (default all: {','.join(PART_NAMES)})")
     p.add_argument("--jobs", type=int, default=None, help="worker processes of the gap figure (default: the cores)")
     p.add_argument("--redo", action="store_true", help="run the selected parts again even if finished")
+    p.add_argument("--sequential", action="store_true",
+                   help="run the parts one after the other (default: the gap figure beside the others)")
     p.add_argument("--force", action="store_true",
                    help="let the figures overwrite files that git tracks (a DIR such as docs/figures)")
     p.add_argument("--format", choices=("text", "json"), default="text", help="the summary on standard output")
@@ -251,7 +290,8 @@ def run(args: argparse.Namespace) -> int:
         sys.stderr.write(msg + "\n")
         sys.stderr.flush()
 
-    state = reproduce(out, parts, redo=args.redo, log=log, command=current_command())
+    state = reproduce(out, parts, redo=args.redo, log=log, command=current_command(),
+                      concurrent=not args.sequential)
     if args.format == "json":
         print_json(state)
     else:
