@@ -151,7 +151,11 @@ def rho_stride(record_rho: bool | int) -> int:
     """
     if isinstance(record_rho, (bool, np.bool_)):
         return int(bool(record_rho))
-    return check_int(record_rho, "record_rho", minimum=1)
+    try:
+        return check_int(record_rho, "record_rho", minimum=1)
+    except InputError:
+        raise InputError(f"record_rho must be True, False or an integer m >= 1 (every m-th iterate), got "
+                         f"{record_rho!r}", culprit="record_rho") from None
 
 
 def _destabilized(t: int, rho: float) -> str:

@@ -149,3 +149,17 @@ def test_the_background_part_runs_beside_the_others(tmp_path):
     other.mkdir()
     res = rp.reproduce(other, [_waiter("g", other, "a.txt", 1.0), _parts(other)[0]], concurrent=False)
     assert res["failed"] == ["g"] and res["ran"] == ["a"] and res["concurrent"] == []
+
+
+def test_json_summary_is_alone_on_stdout_when_a_part_prints(tmp_path, capfd, monkeypatch):
+    """A part without an output file (the walk figure prints the files it wrote) prints to standard error:
+    ``--format json`` on standard output stays one JSON document."""
+    from netlqr_theory.cli import main
+
+    out = tmp_path / "repro"
+    code = "import sys, pathlib; print('wrote', sys.argv[1]); pathlib.Path(sys.argv[1]).write_text('x')"
+    monkeypatch.setattr(rp, "default_parts", lambda d, jobs=None, force=False: [
+        rp.Part("figure-walks", ("-c", code, str(Path(d) / "w.txt")), ("w.txt",))])
+    assert main(["reproduce", "--out", str(out), "--format", "json"]) == 0
+    cap = capfd.readouterr()
+    assert json.loads(cap.out)["ran"] == ["figure-walks"] and "wrote" in cap.err

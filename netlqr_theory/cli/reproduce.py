@@ -149,7 +149,9 @@ def _run_part(part: Part, out: Path, env: dict) -> int:
     """Run one part's command; its stdout goes to ``part.stdout`` (renamed into place on success)."""
     cmd = [sys.executable, *part.argv]
     if part.stdout is None:
-        return subprocess.run(cmd, env=env, stdin=subprocess.DEVNULL, check=False).returncode
+        # its standard output goes to standard error: the command's own output (the summary, JSON with
+        # --format json) stays alone on standard output
+        return subprocess.run(cmd, env=env, stdin=subprocess.DEVNULL, stdout=2, check=False).returncode
     tmp = out / f".{part.stdout}.partial"
     with open(tmp, "wb") as fh:
         rc = subprocess.run(cmd, env=env, stdin=subprocess.DEVNULL, stdout=fh, check=False).returncode
