@@ -3,7 +3,7 @@
 * ``fig: relative performance gap with kappa and r`` -- the claim: on a log axis the relative gap
   ``(C(K(T)) - C(K*)) / C(K*)`` is a straight line in kappa (r maximal) and in r (kappa maximal), for
   kappa, r in [2, 3, 5, 10, 20], on the four paper systems at full size (T = 4000, eta = 0.001).
-  The library's runs are ``docs/figures/gap_figure.csv`` (``netlqr figure gap``, about 8 minutes; not
+  The library's runs are ``docs/figures/gap_figure.csv`` (``netlqr figure gap``, 8 to 27 minutes on 2 cores; not
   rerun here): each instance is one curve, read with the file's SHA-256.
 * ``fig:number of walks in 4-regular graph`` -- the claim: the printed bound lies above the true number of
   walks in the 21 x 21 grid (left panel t = 20, kappa varies; right panel kappa = 20, t varies).
@@ -26,6 +26,11 @@ ROOT = Path(__file__).resolve().parents[2]
 GAP_CSV = ROOT / "docs" / "figures" / "gap_figure.csv"
 WALKS_CSV = ROOT / "docs" / "figures" / "walks_grid21.csv"
 SIZES = {"line": 99, "cycle": 99, "tree": 127, "grid": 121}
+
+
+def _data_lines(path: Path) -> list[str]:
+    """The lines of a figure's CSV without its ``# provenance: {...}`` comment line."""
+    return [line for line in path.read_text().splitlines() if not line.startswith("#")]
 
 
 def _sha256(path: Path) -> str:
@@ -52,7 +57,7 @@ def gap_curves() -> list[Curve]:
     if not GAP_CSV.exists():
         raise FileNotFoundError(f"{GAP_CSV} (made by netlqr figure gap)")
     sha = _sha256(GAP_CSV)
-    rows = list(csv.DictReader(GAP_CSV.open()))
+    rows = list(csv.DictReader(_data_lines(GAP_CSV)))
     out = []
     for graph in ("line", "cycle", "tree", "grid"):
         for sweep in ("kappa", "r"):
@@ -96,7 +101,7 @@ class WalkRows:
         if not WALKS_CSV.exists():
             raise FileNotFoundError(f"{WALKS_CSV} (made by netlqr figure walks)")
         self.sha = _sha256(WALKS_CSV)
-        self.rows = list(csv.DictReader(WALKS_CSV.open()))
+        self.rows = list(csv.DictReader(_data_lines(WALKS_CSV)))
 
     def describe(self) -> dict:
         return {"name": self.name, "file": str(WALKS_CSV.relative_to(ROOT)), "sha256": self.sha,
