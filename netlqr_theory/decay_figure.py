@@ -43,7 +43,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -202,16 +201,8 @@ def decay_data(system: Any, K: Any, *, controller: str = "K", kappas: Sequence[i
 def csv_rows(data: DecayFigureData) -> list[dict]:
     """The figure's data as rows ``{series, agent, kappa, value, note}`` (agent empty for maxima and curves)."""
     ed, ge = data.ed, data.gradient
-    rows: list[dict] = []
-    for a, i in enumerate(ed.agents):
-        for c, k in enumerate(ed.kappas):
-            rows.append({"series": "epsilon", "agent": i, "kappa": k, "value": float(ed.epsilon[a, c]), "note": ""})
-    for k, v in zip(ed.kappas, ed.max_epsilon):
-        rows.append({"series": "max_epsilon", "agent": "", "kappa": k, "value": v, "note": ""})
-    fit_note = "floating point, uncertified" if ed.rho is None else \
-        f"C = {ed.C:.6g}, rho = {ed.rho:.6g}; floating point, uncertified"
-    for k, v in zip(ed.kappas, data.fit_curve):
-        rows.append({"series": "epsilon_fit", "agent": "", "kappa": k, "value": v, "note": fit_note})
+    rows = _measured_rows("epsilon", "max_epsilon", ed.agents, ed.kappas, ed.epsilon, ed.max_epsilon,
+                          data.fit_curve, ed)
     for b in data.lemma_bounds:
         curve = b.curve(ed.kappas)
         name = b.label.split(": ")[0]
@@ -223,16 +214,22 @@ def csv_rows(data: DecayFigureData) -> list[dict]:
             rows.append({"series": f"{name}_bound", "agent": "", "kappa": k, "value": v,
                          "note": f"rho = {b.rho:.6g}, C = {b.C:.6g}; {b.note}"})
     g_agents = ge.agents if ge.agents is not None else tuple(range(ge.errors.shape[0]))
-    for a, i in enumerate(g_agents):
-        for c, k in enumerate(ge.kappas):
-            rows.append({"series": "gradient_error", "agent": i, "kappa": k, "value": float(ge.errors[a, c]),
-                         "note": ""})
-    for k, v in zip(ge.kappas, ge.max_error):
-        rows.append({"series": "max_gradient_error", "agent": "", "kappa": k, "value": v, "note": ""})
-    g_note = "floating point, uncertified" if ge.rho is None else \
-        f"C = {ge.C:.6g}, rho = {ge.rho:.6g}; floating point, uncertified"
-    for k, v in zip(ge.kappas, data.gradient_fit_curve):
-        rows.append({"series": "gradient_error_fit", "agent": "", "kappa": k, "value": v, "note": g_note})
+    rows += _measured_rows("gradient_error", "max_gradient_error", g_agents, ge.kappas, ge.errors, ge.max_error,
+                           data.gradient_fit_curve, ge)
+    return rows
+
+
+def _measured_rows(series: str, max_series: str, agents, kappas, values, max_values, fit_curve, fit) -> list[dict]:
+    """CSV rows of one measured series: per agent, its maximum over the agents, and its envelope fit
+    (``fit.C``, ``fit.rho``; ``rho`` is ``None`` when nothing was fitted)."""
+    rows = [{"series": series, "agent": i, "kappa": k, "value": float(values[a, c]), "note": ""}
+            for a, i in enumerate(agents) for c, k in enumerate(kappas)]
+    rows += [{"series": max_series, "agent": "", "kappa": k, "value": v, "note": ""}
+             for k, v in zip(kappas, max_values)]
+    note = "floating point, uncertified" if fit.rho is None else \
+        f"C = {fit.C:.6g}, rho = {fit.rho:.6g}; floating point, uncertified"
+    rows += [{"series": series + "_fit", "agent": "", "kappa": k, "value": v, "note": note}
+             for k, v in zip(kappas, fit_curve)]
     return rows
 
 
