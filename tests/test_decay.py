@@ -306,3 +306,22 @@ def test_gradient_errors_of_selected_agents_equal_the_full_computation(pair, dat
     scale = max(float(full.errors.max()), 1e-300)
     assert np.allclose(part.errors, full.errors[sorted(agents)], rtol=1e-8, atol=1e-10 * scale)
     assert part.to_dict()["agents"] == sorted(agents)
+
+
+def test_lemma1_without_pairs_is_vacuous_not_holds():
+    """On a complete graph (diameter 1) no agent is kappa + 1 = 2 hops from anyone: kappa = 1 tests nothing."""
+    import networkx as nx
+    g = nx.complete_graph(3)
+    I = np.eye(3)
+    A = 0.5 * I + 0.2 * (np.ones((3, 3)) - I)
+    s = NetworkedSystem(g, A, I, I, I, Psi=I, K0=np.zeros((3, 3)))
+    c = decay.lemma1_check(s, s.K0, t_max=4, kappas=[1, 2])
+    assert c.verdict == "vacuous" and "nothing was tested" in c.note
+    # kappa = 0 (each agent against its neighbours) has pairs, so the check decides
+    assert decay.lemma1_check(s, s.K0, t_max=4, kappas=[0]).verdict in ("holds", "violated")
+    # the path of 3 has a pair at 1 and 2 hops, and the check decides kappa = 1
+    g2 = nx.path_graph(3)
+    s2 = NetworkedSystem(g2, 0.5 * I + 0.2 * nx.to_numpy_array(g2), I, I, I, Psi=I, K0=np.zeros((3, 3)))
+    assert decay.lemma1_check(s2, s2.K0, t_max=4, kappas=[1]).verdict in ("holds", "violated")
+    a = decay.analyze_controller(s, s.K0, t_max=4, certify=False, lemma1_kappas=[1])
+    assert a.statements["lemma1"]["verdict"] == "vacuous"

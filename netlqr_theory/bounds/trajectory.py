@@ -493,7 +493,6 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
     all_cert = bool(certify)
     p0 = None
     ed_used = ed
-    unstable_at = None
 
     def fail(key, f):
         if first[key] is None:
@@ -578,7 +577,6 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
             for rd in TRAJECTORY_READINGS:
                 fail(("stability", rd), Failure(t, "stability", rho, 1.0, rd,
                                                 f"K({t}) is not stabilizing: rho(A - B K) = {rho:.6g} >= 1"))
-            unstable_at = t
             notes.append(f"K({t}) is not stabilizing; the iterates after it are not checked")
             break
         if run_rho is not None and t < len(run_rho) and not math.isnan(run_rho[t]):

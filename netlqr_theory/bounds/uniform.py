@@ -562,7 +562,6 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
     if rho is None:
         rho = table_rho(system)
         rho_src = "tab:theoretical_bound (graph family)" if rho is not None else None
-    s0 = system.sigma0
     # ---- values at every point
     names = list(UNIFORM_CONSTANTS) + list(NORMS)
     vals = {k: np.full(len(pts), np.nan) for k in names}
@@ -570,7 +569,6 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
     profiles: list[np.ndarray | None] = []
     Ls: list[np.ndarray] = []
     mask = system.mask(r)
-    A, B, R = system.A, system.B, system.R
     C0 = ev0.cost
     for i, (name, t, K) in enumerate(pts):
         say(f"uniform: {name}")

@@ -42,7 +42,6 @@ True
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 

@@ -28,7 +28,6 @@ import math
 from dataclasses import dataclass
 from typing import Union
 
-import numpy as np
 
 _INF = math.inf
 

@@ -37,7 +37,7 @@ from ..display import summary_repr
 from ..errors import InputError
 from .arb import arb_residual_norm
 from .enclosure import Enclosure, add_down, add_up, div_up, mul_up
-from .fast import Ball, MidRad, U, as_ball, ball_product, certify_pd, gamma, inflate, sum_upper
+from .fast import Ball, MidRad, U, as_ball, ball_product, gamma, inflate, sum_upper
 from .primitives import (as_square, as_symmetric_midrad, lyapunov_operator, max_eigenvalue_upper, min_eig_enclosure,
                          solve_identity_lyapunov, spectral_norm_enclosure, stability_from_certificate)
 

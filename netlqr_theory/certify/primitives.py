@@ -46,7 +46,7 @@ import scipy.linalg as sla
 
 from ..display import summary_repr
 from ..errors import InputError
-from .enclosure import (Enclosure, add_down, add_up, div_down, div_up, mul_down, mul_up, round_down, round_up,
+from .enclosure import (Enclosure, add_down, add_up, div_down, div_up, round_down, round_up,
                         sqrt_down, sqrt_up)
 from .fast import (Ball, MidRad, U, certify_pd, deflate, gamma, inflate, midrad_matmul, nonneg_norm2_lower_vec,
                    nonneg_norm2_upper, shifted)

@@ -79,6 +79,9 @@ def _statement(hyp: str, hyp_rho: float | None, ed: EDMeasurement | None) -> dic
     """
     if hyp == "violated":
         return {"verdict": "vacuous", "note": "hypotheses violated: the lemma says nothing here"}
+    if hyp == "vacuous":
+        return {"verdict": "vacuous", "note": "the hypotheses constrain nothing on this graph (no pair at kappa "
+                                              "and kappa + 1 hops): the lemma promises no particular rate"}
     if hyp != "holds":
         return {"verdict": "inconclusive", "note": "hypotheses undecided"}
     if ed is None:

@@ -38,7 +38,10 @@ class Lemma1Check:
         or ``||[F^t]_ij|| = 0 < ||[F^t]_i'j||`` (no ``rho < 1`` works);
         ``"holds"``: every ratio is certified below 1 for ``t <= t_max`` and the
         ``kappas`` checked (the lemma quantifies over every ``t``: this range is
-        all that is claimed); ``"inconclusive"``: neither decided.
+        all that is claimed); ``"vacuous"``: no pair at ``kappa`` and ``kappa + 1`` hops
+        exists for the ``kappas`` checked (a graph of diameter at most 1, or every
+        ``kappa`` at least ``d_max - 1``), so the condition is satisfied by every
+        ``rho`` and nothing was tested; ``"inconclusive"``: neither decided.
     rho : float or None
         ``max ||[F^t]_i'j|| / ||[F^t]_ij||`` over the range (float; ``None`` if infinite).
         The smallest ``rho`` that works is this value (when it is below 1).
@@ -215,11 +218,11 @@ def lemma1_check(system: Any, K: Any, *, t_max: int = 20, kappas: Sequence[int] 
     dmax = max_distance(g)
     kap = kappa_list(kappas, range(max(dmax, 0)))
     x = system.partition.x
-    n = g.n
     kap = tuple(k for k in kap if k + 1 <= dmax)
     if not kap:
-        return Lemma1Check("holds", 0.0, 0.0, None, None, (), (), t_max, (), reading, certify,
-                           "no pair (i, i') at kappa, kappa + 1 hops: the hypothesis holds vacuously")
+        return Lemma1Check("vacuous", 0.0, 0.0, None, None, (), (), t_max, (), reading, certify,
+                           "no pair (i, i') at kappa, kappa + 1 hops: the ratio condition constrains nothing "
+                           "(it is satisfied by every rho, so nothing was tested)")
     seg = _DistanceSegments(D, dmax)
     cum_s = reading != "exact"          # S = {dist(i, j) <= kappa}
     cum_p = reading == "literal"        # P = {dist(i', j) <= kappa + 1}

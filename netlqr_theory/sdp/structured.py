@@ -144,7 +144,7 @@ def build_structured_sdp(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndar
                          culprit="R")
 
     # --- Sigma: free entries (p, q), p <= q, inside each diagonal block
-    sig_rows, sig_cols, sig_var, entries = [], [], [], []
+    sig_rows, sig_cols, entries = [], [], []
     for j in range(len(x_dims)):
         for p in range(xo[j], xo[j + 1]):
             for q in range(p, xo[j + 1]):

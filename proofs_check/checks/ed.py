@@ -13,7 +13,6 @@ from netlqr_theory import lqr
 from ..instances import cases, paper_cases
 from ..model import Decision, Hypothesis, all_of, decide_le
 from .common import IN_MR, STABLE, make, rng_for, z_test
-from .structure import SIGMA_POS
 
 DECAY = ("netlqr_theory.decay",)
 #: Graph families with a row in tab:theoretical_bound.
@@ -190,6 +189,8 @@ def _lemma1(reading: str):
         l1 = c.extra[key]
         if l1.verdict == "holds":
             return Decision(True, 1 - l1.rho if l1.rho is not None else None, {"rho": l1.rho})
+        if l1.verdict == "vacuous":          # no pair to compare: the condition holds for every rho
+            return Decision(True, None, {"rho": l1.rho, "note": l1.note})
         if l1.verdict == "violated":
             return Decision(False, None, {"witness": l1.witness})
         return Decision(None, None, {}, reason=l1.note or "lemma 1 check inconclusive")

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import csv
 import hashlib
-import math
 from pathlib import Path
 
 import numpy as np

@@ -345,7 +345,7 @@ def _kprime(c) -> Decision:
 
 
 def _shapes_printed(c) -> Decision:
-    p, g = c.system.partition, c.system.graph
+    p = c.system.partition
     free = int(c.system.mask(c.r).sum())
     printed = int(sum(p.u[i] * p.x[i] for i in range(p.n)))
     return Decision(free == printed, float(printed - free),

@@ -193,7 +193,6 @@ def _step_satisfiable(reading: str):
         terms["descent (bounds module)"] = terms.pop("descent")
         terms["descent"] = _stable_root(w["varpi_0"].value, w["varpi_1"].value, w["varpi_2"].value,
                                         printed=(reading == "as_printed"))
-        vals = [v for k, v in terms.items() if k != "descent (bounds module)"]
         binding = min((k for k in terms if k != "descent (bounds module)"), key=lambda k: terms[k]
                       if math.isfinite(terms[k]) else -math.inf)
         d = all_of([(f"term {k} is a positive number", decide_lt(0.0, v, rtol=0) if math.isfinite(v) else
@@ -268,8 +267,6 @@ def _theorem_paper_as_stated() -> list:
 
 
 def _theorem_cases():
-    from hypothesis import strategies as st
-
     return cases(max_agents=4, sigma0=(0.1, 0.5), r=(0, 2), kappa=(0, 3)).map(
         lambda c: _above_limit(TheoremCase(c.system, c.K, r=c.r, kappa=c.kappa, eta=c.eta)))
 
@@ -322,8 +319,6 @@ def _diff_k2_k1(reading: str):
 
 
 def _large_kappa_actual(c) -> Decision:
-    from netlqr_theory.bounds.constants import root_corollary  # noqa: F401  (the root the bounds module uses)
-
     tc = c.tc
     root = tc.step_size["derived"].terms["descent"].value
     eta = 0.5 * min(root, _eta_safe(c, "derived") * 2)
