@@ -44,14 +44,20 @@ def test_public_names_keep_their_path(package, names):
             or n == "check_figure_prefix", (n, owner)
 
 
+def _import_deprecated(name, successor):
+    """Import ``name`` afresh and assert that it warns (DeprecationWarning) naming ``successor``."""
+    sys.modules.pop(name, None)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        mod = importlib.import_module(name)
+    assert any(issubclass(w.category, DeprecationWarning) and successor in str(w.message) for w in caught)
+    return mod
+
+
 def test_walk_bounds_alias_serves_the_same_objects_and_warns():
     from netlqr_theory import walks
 
-    sys.modules.pop("netlqr_theory.walk_bounds", None)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        wb = importlib.import_module("netlqr_theory.walk_bounds")
-    assert any(issubclass(w.category, DeprecationWarning) and "netlqr_theory.walks" in str(w.message) for w in caught)
+    wb = _import_deprecated("netlqr_theory.walk_bounds", "netlqr_theory.walks")
     assert all(getattr(wb, n) is getattr(walks, n) for n in WALK_BOUNDS)
     from netlqr_theory.graphs import cycle
 
@@ -82,9 +88,5 @@ def test_theorem_step_size_check_moved_to_bounds_with_a_deprecated_alias():
 def test_certify_report_alias_serves_the_section_and_warns():
     from netlqr_theory.certify import section
 
-    sys.modules.pop("netlqr_theory.certify.report", None)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        old = importlib.import_module("netlqr_theory.certify.report")
-    assert any(issubclass(w.category, DeprecationWarning) and "certify.section" in str(w.message) for w in caught)
+    old = _import_deprecated("netlqr_theory.certify.report", "certify.section")
     assert old.enclose_report is section.enclose_report and old.METHODS is section.METHODS
