@@ -42,7 +42,6 @@ True
 """
 from __future__ import annotations
 
-
 import numpy as np
 
 from .. import lqr, mateqn

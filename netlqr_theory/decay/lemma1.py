@@ -39,8 +39,8 @@ class Lemma1Check:
         ``"holds"``: every ratio is certified below 1 for ``t <= t_max`` and the
         ``kappas`` checked (the lemma quantifies over every ``t``: this range is
         all that is claimed); ``"vacuous"``: no pair at ``kappa`` and ``kappa + 1`` hops
-        exists for the ``kappas`` checked (a graph of diameter at most 1, or every
-        ``kappa`` at least ``d_max - 1``), so the condition is satisfied by every
+        exists for the ``kappas`` checked (a graph without edges, or every ``kappa``
+        at least the largest distance ``d_max``), so the condition is satisfied by every
         ``rho`` and nothing was tested; ``"inconclusive"``: neither decided.
     rho : float or None
         ``max ||[F^t]_i'j|| / ||[F^t]_ij||`` over the range (float; ``None`` if infinite).
