@@ -12,19 +12,19 @@ figure-gap     ``netlqr figure gap --jobs N --database DIR/gap.sqlite --out DIR/
 proofs         ``python -m proofs_check --output DIR/proofs_report.md``              ``proofs_report.md``
 =============  ====================================================================  ==========================
 
-Each part runs as its own process (the same Python), its messages and progress on
-standard error.  The gap figure, which has its own pool of ``--jobs`` worker processes, starts
-first and runs beside the other parts, which run one after the other (``--sequential``: every
-part in turn); on two cores that keeps the second core busy while a single-process part runs.  ``DIR/reproduce.json`` records, per part, the command, the exit code,
-the seconds it took, when it finished and the SHA-256 of every file it wrote, and the
-whole run's provenance (:func:`netlqr_theory.provenance.provenance`), thread settings
-and load average.  It is rewritten after every part, so an interrupted reproduction
-resumes: a part recorded as finished whose files are all present and unchanged is
-skipped (with a note and its recorded time); every other part runs again, the gap
-figure resuming from its database ``DIR/gap.sqlite`` (runs already recorded are not
-redone).  ``--redo`` runs every selected part again (the gap database still spares
-the recorded runs).  A part that fails is recorded as failed, the next parts still
-run, and the command ends with exit code 1 naming the failed parts.
+Each part runs as its own process (the same Python), its messages and progress on standard
+error.  The gap figure, which has its own pool of ``--jobs`` worker processes, starts first and
+runs beside the other parts, which run one after the other (``--sequential``: every part in
+turn); on two cores that keeps the second core busy while a single-process part runs.
+``DIR/reproduce.json`` records, per part, the command, the exit code, the seconds it took, when
+it finished and the SHA-256 of every file it wrote, and the whole run's provenance
+(:func:`netlqr_theory.provenance.provenance`), thread settings and load average.  It is rewritten
+after every part, so an interrupted reproduction resumes: a part recorded as finished whose
+files are all present and unchanged is skipped (with a note and its recorded time); every other
+part runs again, the gap figure resuming from its database ``DIR/gap.sqlite`` (runs already
+recorded are not redone).  ``--redo`` runs every selected part again (the gap database still
+spares the recorded runs).  A part that fails is recorded as failed, the next parts still run,
+and the command ends with exit code 1 naming the failed parts.
 """
 from __future__ import annotations
 
