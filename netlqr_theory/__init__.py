@@ -15,9 +15,34 @@ True
 from __future__ import annotations
 
 import importlib
+import logging
 from typing import Any
 
-__version__ = "0.1.0"
+
+def _read_version() -> str:
+    """The version, from one source: the repository (setuptools-scm writes ``_version.py`` when the
+    package is built or installed; an installed distribution's metadata says the same)."""
+    try:
+        from ._version import version
+        return str(version)
+    except ImportError:
+        pass
+    try:
+        from importlib.metadata import PackageNotFoundError, version as dist_version
+        try:
+            return dist_version("netlqr-theory")
+        except PackageNotFoundError:
+            pass
+    except ImportError:  # pragma: no cover
+        pass
+    return "0.0.0+unknown"      # a source tree never built nor installed
+
+
+__version__ = _read_version()
+
+#: The library's logger (progress and fallbacks); silent unless the application configures logging.
+logger = logging.getLogger("netlqr_theory")
+logger.addHandler(logging.NullHandler())
 
 _LAZY = {
     "NetworkedSystem": "netlqr_theory.system",
@@ -36,9 +61,10 @@ _LAZY = {
     "Report": "netlqr_theory.report",
     "stabilizing_controller": "netlqr_theory.stabilize",
     "limit_threads": "netlqr_theory._threads",
+    "code_identity": "netlqr_theory.provenance",
 }
 
-__all__ = sorted(_LAZY) + ["__version__"]
+__all__ = sorted(_LAZY) + ["__version__", "logger"]
 
 
 def __getattr__(name: str) -> Any:

@@ -6,7 +6,10 @@ SHA-256 of its canonical configuration: the *content* of its system (the
 SHA-256 of the canonical spec JSON, :func:`netlqr_theory.provenance.system_sha256`,
 never the spec file's path), the library version and the run's parameters
 (:meth:`RunConfig.key_text`; :data:`KEY_FORMAT`).  An edited spec file is a new
-run; an unchanged one, or equal content under another path, is the same run.
+run; an unchanged one, or equal content under another path, is the same run.  The
+code identity (:func:`netlqr_theory.provenance.code_identity`: the version and the
+SHA-256 of the package's source files) is part of the key too: runs recorded by
+other code (any source file edited) are not reused.
 Relative spec paths in a configuration file are taken from the file's folder.
 Its result is written to an
 embedded SQLite database (:mod:`netlqr_theory.sweep_db`) (one row per run: the configuration, the library
@@ -120,12 +123,14 @@ def _canon(v: Any) -> Any:
     return v
 
 
-#: Format of the run key's text.  Format 2 (this one) hashes the system's canonical content and the
-#: library version; format 1 (before) hashed the system string, a spec file's *path*, so an edited
-#: spec file kept its key and its stale result.  Rows of format 1 never match a key of format 2, so
+#: Format of the run key's text.  Format 3 (this one) hashes the system's canonical content and the
+#: code identity (:func:`netlqr_theory.provenance.code_identity`: the version and the SHA-256 of the
+#: package's source files), so a run made by other code is never reused: after any edit of a source
+#: file every run is new.  Format 2 hashed the version alone (unchanged across edits), format 1 the
+#: system string, a spec file's *path*.  Rows of an older format never match a key of this one, so
 #: a database made before is never reused as if current: its old rows stay in the file (shown by
-#: :func:`export` with an empty ``system_sha256``) and the sweep runs again.
-KEY_FORMAT = 2
+#: :func:`export` with their ``key_format``) and the sweep runs again.
+KEY_FORMAT = 3
 
 
 @dataclass(frozen=True)
@@ -148,6 +153,10 @@ class RunConfig:
         SHA-256 of the canonical content of the system the run uses
         (:func:`netlqr_theory.provenance.system_sha256`, with ``options["sigma0"]`` applied);
         computed from ``system`` when not given.  The key hashes it, not the path.
+    code : dict, optional
+        The code identity the run is keyed on (:func:`netlqr_theory.provenance.code_identity`: the
+        version and the SHA-256 of the package's source files); this process's when not given.  A
+        worker whose code differs refuses the run (:func:`execute`).
     """
 
     system: str
@@ -159,27 +168,29 @@ class RunConfig:
     seed: int = 0
     options: dict = field(default_factory=dict)
     system_sha256: str | None = None
+    code: dict | None = None
 
     def __post_init__(self) -> None:
         if self.system_sha256 is None:
             object.__setattr__(self, "system_sha256", run_system_sha256(self.system, self.options))
+        if self.code is None:
+            from .provenance import code_identity
+
+            object.__setattr__(self, "code", code_identity())
 
     def canonical(self) -> dict:
         """The configuration as canonical JSON data (the payload a worker runs)."""
         return _canon({"system": self.system, "system_sha256": self.system_sha256, "kappa": float(self.kappa),
                        "r": float(self.r), "eta": float(self.eta), "T": int(self.T), "estimator": self.estimator,
-                       "seed": int(self.seed), "options": dict(self.options)})
+                       "seed": int(self.seed), "options": dict(self.options), "code": dict(self.code or {})})
 
     def key_text(self) -> str:
-        """The text the key hashes: the key format, the library version, the system's content hash
-        and the run's parameters (not the system string: two paths to equal content are one run,
-        and an edited file is a new one)."""
-        from . import __version__
-
+        """The text the key hashes: the key format, the code identity (version and source hash), the
+        system's content hash and the run's parameters (not the system string: two paths to equal
+        content are one run, and an edited file is a new one)."""
         data = self.canonical()
         del data["system"]
         data["key_format"] = KEY_FORMAT
-        data["version"] = __version__
         return json.dumps(data, sort_keys=True, separators=(",", ":"))
 
     @property
@@ -191,7 +202,8 @@ class RunConfig:
     def from_canonical(cls, data: dict) -> "RunConfig":
         f = lambda v: math.inf if v == "inf" else float(v)  # noqa: E731
         return cls(data["system"], f(data["kappa"]), f(data["r"]), float(data["eta"]), int(data["T"]),
-                   data["estimator"], int(data["seed"]), dict(data.get("options", {})), data.get("system_sha256"))
+                   data["estimator"], int(data["seed"]), dict(data.get("options", {})), data.get("system_sha256"),
+                   data.get("code"))
 
 
 #: Systems already built, keyed by (system string, SHA-256 of a spec file's bytes, sigma0): an
@@ -454,11 +466,18 @@ def execute(config: dict, progress: Callable[[int, int], None] | None = None) ->
     """
     import numpy as np
 
-    from . import __version__, _threads, lqr
+    from . import _threads, lqr
     from .algorithm import SurrogateNoise, run_algorithm
+    from .provenance import code_identity
 
     _threads.apply_default()
     rc = RunConfig.from_canonical(config)
+    code = code_identity()
+    if rc.code != code:
+        raise InputError(f"the code changed after the sweep was set up (this worker runs netlqr-theory "
+                         f"{code['version']}, sources {code['source_sha256'][:12]}...; the run was keyed on "
+                         f"{(rc.code or {}).get('version')}, sources {str((rc.code or {}).get('source_sha256'))[:12]}"
+                         f"...); run the sweep again with the same installation everywhere", culprit="code")
     system, digest = _load_run_system(rc.system, rc.options)
     if digest != rc.system_sha256:
         raise InputError(f"{rc.system}: the system changed after the sweep was set up (its content hash is "
@@ -490,7 +509,8 @@ def execute(config: dict, progress: Callable[[int, int], None] | None = None) ->
     row = {
         "key": rc.key, "system": rc.system, "system_sha256": digest, "key_format": KEY_FORMAT, "graph": g.describe(), "n": g.n, "kappa": rc.kappa, "r": rc.r,
         "eta": rc.eta, "T": rc.T, "estimator": rc.estimator, "seed": rc.seed,
-        "options": json.dumps(_canon(rc.options), sort_keys=True), "version": __version__,
+        "options": json.dumps(_canon(rc.options), sort_keys=True), "version": code["version"],
+        "source_sha256": code["source_sha256"],
         "status": s["status"], "message": s["message"], "iterations": s["iterations"],
         "initial_cost": s["initial_cost"], "final_cost": s["final_cost"], "optimal_cost": s["optimal_cost"],
         "rel_gap": s["rel_gap"], "final_spectral_radius": s["final_spectral_radius"],

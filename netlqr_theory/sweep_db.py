@@ -1,6 +1,7 @@
 """The database of a sweep (:mod:`netlqr_theory.sweep`): one SQLite table ``runs``, written and read back.
 
-One row per run (:data:`COLUMNS`: the configuration, the library version, the seed, the run's
+One row per run (:data:`COLUMNS`: the configuration, the code identity (``version`` and
+``source_sha256``), the seed, the run's
 summary and its per-iteration traces as an ``.npz`` blob), each inserted in its own transaction
 (:func:`write_row`, ``INSERT OR IGNORE`` on the run's key) the moment the run finishes; the
 database is opened in WAL mode with ``synchronous=FULL`` (:func:`connect`), so a finished run
@@ -33,11 +34,12 @@ COLUMNS = (
     ("max_estimator_error", "REAL"), ("step_size_ok", "INTEGER"), ("step_size_violated", "INTEGER"),
     ("step_size_undecided", "INTEGER"), ("destabilized_at", "INTEGER"), ("wall_time", "REAL"),
     ("finished_at", "TEXT"), ("host", "TEXT"), ("system_sha256", "TEXT"), ("key_format", "INTEGER"),
-    ("traces", "BLOB"),
+    ("source_sha256", "TEXT"), ("traces", "BLOB"),
 )
 #: Columns added after the first databases were written: added (empty) to an older database, whose
-#: rows are then recognisably of key format 1 (``key_format`` and ``system_sha256`` empty).
-ADDED_COLUMNS = ("system_sha256", "key_format")
+#: rows are then recognisably of an older key format (``key_format`` 2 and no ``source_sha256``;
+#: ``key_format`` and ``system_sha256`` empty for format 1).
+ADDED_COLUMNS = ("system_sha256", "key_format", "source_sha256")
 #: Columns exported by :func:`export` (everything but the blob).
 EXPORT_COLUMNS = tuple(c for c, _ in COLUMNS if c != "traces")
 

@@ -59,6 +59,26 @@ def test_a_missing_or_changed_file_reruns_only_its_part(tmp_path):
     assert rp.reproduce(tmp_path, changed)["ran"] == ["a"]
 
 
+def test_a_part_made_by_other_code_runs_again(tmp_path, monkeypatch):
+    """Each part records the code identity that ran it; after a source file is edited (another
+    source hash) a finished part with unchanged files is not taken as done."""
+    from netlqr_theory import provenance
+
+    first = rp.reproduce(tmp_path, _parts(tmp_path))
+    assert first["parts"]["a"]["code"] == provenance.code_identity() == first["code"]
+    assert first["provenance"]["code"] == first["code"]
+    assert {"numpy", "scipy", "python-flint", "cvxpy", "clarabel", "scs"} <= set(
+        first["provenance"]["environment"]["packages"])
+    edited = dict(provenance.code_identity(), source_sha256="f" * 64)
+    monkeypatch.setattr(provenance, "code_identity", lambda: dict(edited))
+    logs = []
+    res = rp.reproduce(tmp_path, _parts(tmp_path), log=logs.append)
+    assert res["ran"] == ["a", "b"] and res["skipped"] == []
+    assert any("made by other code" in m for m in logs)
+    assert res["parts"]["b"]["code"] == edited
+    assert rp.reproduce(tmp_path, _parts(tmp_path))["skipped"] == ["a", "b"]     # the same code again: done
+
+
 def test_a_failed_part_is_recorded_the_rest_runs_and_a_retry_runs_only_it(tmp_path):
     parts = _parts(tmp_path, rc_b=3)
     parts = [parts[1], parts[0]]                          # the failing one first

@@ -342,7 +342,7 @@ def test_an_edited_spec_reruns_and_an_unchanged_one_does_not(tmp_path, monkeypat
     (a,) = sweep.expand({"systems": [str(spec)], "kappa": [1], "r": [2], "T": 5})
     (b,) = sweep.expand({"systems": [str(copy)], "kappa": [1], "r": [2], "T": 5})
     assert a.key == b.key and a.system != b.system
-    assert '"key_format":2' in a.key_text() and '"version":' in a.key_text()
+    assert f'"key_format":{sweep.KEY_FORMAT}' in a.key_text() and '"source_sha256":' in a.key_text()
 
 
 def test_relative_spec_paths_resolve_from_the_configuration_folder(tmp_path, monkeypatch):
@@ -380,6 +380,7 @@ def test_a_file_changed_after_expand_is_refused_by_the_worker(tmp_path):
 def test_rows_of_the_old_key_format_are_not_reused(tmp_path):
     """A database written before key format 2 (path-keyed, no system_sha256 column) is upgraded and
     its old rows never stand in for the current runs."""
+    assert sweep.KEY_FORMAT == 3
     db = tmp_path / "old.sqlite"
     cfg = {"systems": ["example:line:4"], "kappa": [1], "r": [2], "T": 3}
     (run,) = sweep.expand(cfg)
@@ -397,4 +398,60 @@ def test_rows_of_the_old_key_format_are_not_reused(tmp_path):
     assert (res.ran, res.skipped) == (1, 0)
     rows = sweep.read_rows(db)
     assert len(rows) == 2
-    assert sorted((r["key_format"] or 0, bool(r["system_sha256"])) for r in rows) == [(0, False), (2, True)]
+    assert sorted((r["key_format"] or 0, bool(r["system_sha256"])) for r in rows) == [(0, False), (3, True)]
+
+
+# ------------------------------------------------------------------ the code identity in the key
+def test_a_run_recorded_by_other_code_is_not_reused(tmp_path, monkeypatch):
+    """Editing a source file changes the code identity, hence every run's key: the stored run is not
+    reused, it runs again, and both rows name the code that made them."""
+    from netlqr_theory import provenance
+
+    db = tmp_path / "s.sqlite"
+    cfg = {"systems": ["example:line:4"], "kappa": [1], "r": [2], "T": 3}
+    (before,) = sweep.expand(cfg)
+    assert sweep.run_sweep([before], database=db, progress=False).ran == 1
+    assert sweep.run_sweep(sweep.expand(cfg), database=db, progress=False).skipped == 1
+    edited = dict(provenance.code_identity(), source_sha256="0" * 64)
+    monkeypatch.setattr(provenance, "code_identity", lambda: dict(edited))
+    (after,) = sweep.expand(cfg)
+    assert after.code == edited and after.key != before.key
+    res = sweep.run_sweep([after], database=db, progress=False)
+    assert (res.ran, res.skipped) == (1, 0)
+    assert sorted(r["source_sha256"] for r in sweep.read_rows(db)) == sorted(
+        [before.code["source_sha256"], "0" * 64])
+    # a worker running other code than the run was keyed on refuses it
+    with pytest.raises(InputError, match="the code changed after the sweep was set up"):
+        sweep.execute(before.canonical())
+
+
+def test_editing_a_copied_source_file_changes_the_key(tmp_path):
+    """The identity is computed from the files Python imports: a copy of the packages with one source
+    file edited gives another key for the same run (a subprocess imports the copy)."""
+    import shutil
+
+    import netlqr_theory
+    import proofs_check
+
+    src = tmp_path / "src"
+    for pkg in (netlqr_theory, proofs_check):
+        shutil.copytree(Path(pkg.__file__).parent, src / pkg.__name__,
+                        ignore=shutil.ignore_patterns("__pycache__"))
+    code = ("import json; from netlqr_theory import sweep, provenance; "
+            "(c,) = sweep.expand({'systems': ['example:line:4'], 'kappa': [1], 'r': [2], 'T': 3}); "
+            "print(json.dumps([c.key, provenance.code_identity(), netlqr_theory_file()]))"
+            ).replace("netlqr_theory_file()", "__import__('netlqr_theory').__file__")
+    env = dict(os.environ, PYTHONPATH=str(src), NETLQR_NUM_THREADS="1")
+
+    def key():
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                             cwd=tmp_path, timeout=300, check=True).stdout
+        return json.loads(out)
+
+    k1, id1, where = key()
+    assert where.startswith(str(src))
+    target = src / "netlqr_theory" / "algorithm.py"
+    target.write_text(target.read_text() + "\n# edited\n")
+    k2, id2, _ = key()
+    assert id1["version"] == id2["version"] and id1["source_sha256"] != id2["source_sha256"]
+    assert k1 != k2

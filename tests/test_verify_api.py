@@ -50,7 +50,7 @@ def test_verify_returns_a_report_with_summary_settings_and_provenance():
     d = json.loads(rep.to_json())
     assert set(d["settings"]) >= {"kappa", "r", "eta", "T", "epsilon", "sigma0", "ed_constants"}
     assert d["settings"]["kappa"] == 3 and d["settings"]["eta"] == 0.002
-    assert set(d["provenance"]) == {"command", "version", "spec_sha256", "created"}
+    assert set(d["provenance"]) == {"command", "version", "code", "environment", "spec_sha256", "created"}
     assert d["provenance"]["spec_sha256"] == system_sha256(s) and d["provenance"]["command"] == "test"
     for e in d["summary"]:
         assert set(e) >= {"label", "statement", "verdict", "reason"} and e["verdict"] in VERDICTS

@@ -17,10 +17,13 @@ error.  The gap figure, which has its own pool of ``--jobs`` worker processes, s
 runs beside the other parts, which run one after the other (``--sequential``: every part in
 turn); on two cores that keeps the second core busy while a single-process part runs.
 ``DIR/reproduce.json`` records, per part, the command, the exit code, the seconds it took, when
-it finished and the SHA-256 of every file it wrote, and the whole run's provenance
-(:func:`netlqr_theory.provenance.provenance`), thread settings and load average.  It is rewritten
-after every part, so an interrupted reproduction resumes: a part recorded as finished whose
-files are all present and unchanged is skipped (with a note and its recorded time); every other
+it finished, the code identity that ran it (:func:`netlqr_theory.provenance.code_identity`: the
+version and the SHA-256 of the package's source files) and the SHA-256 of every file it wrote,
+and the whole run's provenance (:func:`netlqr_theory.provenance.provenance`, with the versions of
+the numerical stack and the BLAS), thread settings and load average.  It is rewritten after
+every part, so an interrupted reproduction resumes: a part recorded as finished by the same code
+whose files are all present and unchanged is skipped (with a note and its recorded time); a part
+made by other code (a source file edited since) runs again, and so does every other
 part runs again, the gap figure resuming from its database ``DIR/gap.sqlite`` (runs already
 recorded are not redone).  ``--redo`` runs every selected part again (the gap database still
 spares the recorded runs).  A part that fails is recorded as failed, the next parts still run,
@@ -39,12 +42,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence
 
+from netlqr_theory import provenance as _provenance
 from netlqr_theory.provenance import file_sha256, utc_now
 
 #: File (in DIR) that records the parts.
 STATE_FILE = "reproduce.json"
-#: Format of :data:`STATE_FILE`.
-STATE_FORMAT = "netlqr-reproduce/1"
+#: Format of :data:`STATE_FILE` (2: each part records the code identity that ran it).
+STATE_FORMAT = "netlqr-reproduce/2"
 
 
 @dataclass(frozen=True)
@@ -123,10 +127,13 @@ def read_state(out: str | os.PathLike) -> dict:
 
 
 def is_finished(out: str | os.PathLike, part: Part, state: dict) -> tuple[bool, str]:
-    """Whether ``part`` is recorded as finished with every file present and unchanged, and why not."""
+    """Whether ``part`` is recorded as finished by this code with every file present and unchanged,
+    and why not."""
     rec = state.get("parts", {}).get(part.name)
     if not isinstance(rec, dict) or rec.get("status") != "finished":
         return False, "not finished before" if rec is None else f"recorded as {rec.get('status')}"
+    if rec.get("code") != _provenance.code_identity():
+        return False, "made by other code (a source file changed since)"
     files = rec.get("files") or {}
     for name in part.files:
         path = Path(out) / name
@@ -175,14 +182,12 @@ def reproduce(out: str | os.PathLike, parts: Sequence[Part], *, redo: bool = Fal
     (their messages interleave on standard error); ``seconds_this_call`` is the wall time of the
     whole call, less than the sum of the parts' when they overlapped.
     """
-    from netlqr_theory import __version__
-    from netlqr_theory.provenance import provenance
-
     log = log or (lambda msg: None)
     out = Path(out)
     old = read_state(out)
-    state = {"format": STATE_FORMAT, "version": __version__, "parts": dict(old.get("parts", {}))}
-    state["provenance"] = provenance(command=command)
+    code = _provenance.code_identity()
+    state = {"format": STATE_FORMAT, "version": code["version"], "code": code, "parts": dict(old.get("parts", {}))}
+    state["provenance"] = _provenance.provenance(command=command)
     state["threads"] = {k: os.environ.get(k) for k in ("NETLQR_NUM_THREADS", "OMP_NUM_THREADS",
                                                        "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
     state["load_average_start"] = _load()
@@ -211,7 +216,7 @@ def reproduce(out: str | os.PathLike, parts: Sequence[Part], *, redo: bool = Fal
         missing = [f for f in part.files if not (out / f).is_file()]
         ok = rc == 0 and not missing
         rec = {"status": "finished" if ok else "failed", "returncode": rc, "seconds": round(secs, 2),
-               "finished_at": utc_now(), "argv": list(part.argv),
+               "finished_at": utc_now(), "argv": list(part.argv), "code": code,
                "files": {f: file_sha256(out / f) for f in part.files if (out / f).is_file()},
                "load_average": _load()}
         if missing and rc == 0:
