@@ -21,7 +21,8 @@ are neither lost nor redone, an interrupted run is simply run again.
 
 Runs execute in the calling process (``jobs=1``), in a local process pool
 (``jobs > 1``), or on a Dask distributed cluster (``scheduler="tcp://..."`` or a
-``distributed.Client``).  Results are identical in all three: a run is a pure
+``distributed.Client``; Dask is the optional extra ``pip install 'netlqr-theory[dask]'``,
+and nothing else in the library needs it).  Results are identical in all three: a run is a pure
 function of its configuration (seeded random draws, single-threaded BLAS).
 
 Configuration file (JSON)::
@@ -580,6 +581,8 @@ def run_sweep(configs: Sequence[RunConfig], *, database: str | os.PathLike, jobs
     """
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InputError(f"jobs must be a positive integer, got {jobs!r}", culprit="jobs")
+    if scheduler is not None:
+        _dask()                                   # before any work: Dask is an optional extra
     t0 = time.perf_counter()
     con = _connect(database)
     try:
@@ -713,11 +716,22 @@ def _run_pool(payloads: list[dict], jobs: int, record: Callable[[dict], None]) -
             raise
 
 
-def _run_dask(payloads: list[dict], scheduler: Any, record: Callable[[dict], None]) -> None:
+#: The one line a sweep on a Dask scheduler says when Dask is not installed.
+DASK_MISSING = ("a sweep on a Dask scheduler needs dask.distributed, which is not installed: "
+                "pip install 'netlqr-theory[dask]'")
+
+
+def _dask() -> tuple:
+    """``(distributed.Client, distributed.as_completed)``, or the one-line error naming the extra."""
     try:
         from distributed import Client, as_completed
-    except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
-        raise InputError(f"--scheduler needs dask.distributed: {exc}", culprit="scheduler") from None
+    except ImportError:
+        raise InputError(DASK_MISSING, culprit="scheduler") from None
+    return Client, as_completed
+
+
+def _run_dask(payloads: list[dict], scheduler: Any, record: Callable[[dict], None]) -> None:
+    Client, as_completed = _dask()
     own = isinstance(scheduler, str)
     if own:
         try:

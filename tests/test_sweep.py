@@ -455,3 +455,28 @@ def test_editing_a_copied_source_file_changes_the_key(tmp_path):
     k2, id2, _ = key()
     assert id1["version"] == id2["version"] and id1["source_sha256"] != id2["source_sha256"]
     assert k1 != k2
+
+
+def test_a_dask_sweep_without_dask_names_the_extra(tmp_path, monkeypatch, capsys):
+    """Dask is an extra: without it a sweep on a scheduler fails with one line naming the extra."""
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_dask(name, *args, **kwargs):
+        if name == "distributed" or name.startswith(("distributed.", "dask")):
+            raise ImportError(f"No module named {name!r}")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_dask)
+    configs = sweep.expand({"systems": ["example:line:4"], "kappa": [1], "r": [2], "T": 3})
+    with pytest.raises(InputError, match=r"netlqr-theory\[dask\]"):
+        sweep.run_sweep(configs, database=tmp_path / "s.sqlite", scheduler="tcp://127.0.0.1:1", progress=False)
+    from netlqr_theory.cli import main
+
+    cfg = tmp_path / "cfg.json"
+    cfg.write_text(json.dumps({"systems": ["example:line:4"], "kappa": [1], "r": [2], "T": 3}))
+    assert main(["sweep", str(cfg), "--database", str(tmp_path / "c.sqlite"), "--scheduler",
+                 "tcp://127.0.0.1:1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pip install 'netlqr-theory[dask]'" in err[0]
