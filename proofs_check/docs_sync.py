@@ -8,7 +8,7 @@ and every verdict statement in docs/ (decay/, bounds.md, walks.md, theory/) carr
 
     <!-- verdict: LABEL | A PART OF THE READING -> VERDICT -->
 
-naming exactly one entry.  The generated decay pages (docs/decay/*.md) are read through their rows
+naming exactly one entry.  The generated decay pages (``docs/decay/*.md``) are read through their rows
 (:data:`DECAY_ROWS`).  :func:`disagreements` lists every marker whose verdict differs from the sheet's,
 every marker naming no entry or several, and every decay row contradicting the sheet;
 ``tests/test_proofs_sync.py`` fails on any of them.

@@ -9,7 +9,7 @@ evaluates both, and stability, at every iterate of a run:
 * the step-size condition under the readings ``as_printed`` and ``derived`` of
   :func:`~netlqr_theory.bounds.theorem_constants` (the same numbers: the
   constants are computed by that function at each iterate, with the scalars of
-  :mod:`.primitives` recomputed only where they depend on ``K``);
+  :mod:`~netlqr_theory.bounds.primitives` recomputed only where they depend on ``K``);
 * the lower limit on ``kappa`` (``condition:kappa low limit`` as printed, which
   equals the limit derived from ``varpi_0 > 0``);
 * ``rho(A - B K(t)) < 1``.
@@ -32,7 +32,7 @@ Numbers are floating point, uncertified, unless ``certify=True`` (each iterate's
 scalars enclosed by :mod:`netlqr_theory.certify`; the ED inputs are then taken
 as exact).  Every verdict is conditional on the ED constants given (their
 ``source`` is recorded): a constant fitted at one controller is a lower bound on
-the uniform constant the theorem needs (:mod:`.uniform`).
+the uniform constant the theorem needs (:mod:`~netlqr_theory.bounds.uniform`).
 
 Examples
 --------

@@ -5,7 +5,7 @@ arithmetic", BIT 1999): a :class:`MidRad` ``(c, r)`` stands for every real matri
 ``X`` with ``|X - c| <= r`` entrywise, ``c`` and ``r >= 0`` binary64 arrays.
 Products, sums and transposes return a ``MidRad`` that provably contains every
 exact result, using only round-to-nearest BLAS calls and the standard
-worst-case bounds
+worst-case bounds::
 
     |fl(A B) - A B| <= gamma_k |A| |B| + k eta,      gamma_k = k u / (1 - k u),
 

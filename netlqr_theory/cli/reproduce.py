@@ -2,15 +2,13 @@
 
 Regenerates into ``DIR`` (created if missing; its parent must exist) these parts:
 
-=============  ====================================================================  ==========================
-part           command                                                               files in DIR
-=============  ====================================================================  ==========================
-table-walks    ``netlqr table walks --format markdown``                              ``table_walks.md``
-table-bounds   ``netlqr table bounds --format markdown``                             ``table_bounds.md``
-figure-walks   ``netlqr figure walks --out DIR/walks_grid21``                        ``walks_grid21.{png,pdf,csv,provenance.json}``
-figure-gap     ``netlqr figure gap --jobs N --database DIR/gap.sqlite --out DIR/gap_figure``  ``gap_figure{.png,.pdf,.csv,_fits.csv,.txt}``
-proofs         ``python -m proofs_check --output DIR/proofs_report.md``              ``proofs_report.md``
-=============  ====================================================================  ==========================
+* ``table-walks``: ``netlqr table walks --format markdown`` writes ``table_walks.md``;
+* ``table-bounds``: ``netlqr table bounds --format markdown`` writes ``table_bounds.md``;
+* ``figure-walks``: ``netlqr figure walks --out DIR/walks_grid21`` writes
+  ``walks_grid21.{png,pdf,csv,provenance.json}``;
+* ``figure-gap``: ``netlqr figure gap --jobs N --database DIR/gap.sqlite --out DIR/gap_figure``
+  writes ``gap_figure{.png,.pdf,.csv,_fits.csv,.txt}``;
+* ``proofs``: ``python -m proofs_check --output DIR/proofs_report.md`` writes ``proofs_report.md``.
 
 Each part runs as its own process (the same Python), its messages and progress on standard
 error.  The gap figure, which has its own pool of ``--jobs`` worker processes, starts first and

@@ -13,7 +13,7 @@ What is checked (each as printed, readings kept apart; see
   interaction condition ``overline[A - BK] * D <= 1``.
 * The property itself, measured directly (:func:`measure_ed`).  ``Q_K^i`` is
   quadratic, ``Q_K^i(z) = z^T H^i z + const`` with ``z = (x, u)``, so for
-  ``z, z'`` equal on the coordinates of ``N_i^kappa``
+  ``z, z'`` equal on the coordinates of ``N_i^kappa``::
 
       |Q_K^i(z) - Q_K^i(z')| <= eps_i(kappa) ||z + z'||_2 ||z - z'||_2,
       eps_i(kappa) = || H^i[:, out_i(kappa)] ||_2,

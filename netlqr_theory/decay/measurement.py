@@ -1,7 +1,7 @@
 """The Exponential Decay Property measured directly (:func:`measure_ed`).
 
 ``Q_K^i`` is quadratic, ``Q_K^i(z) = z^T H^i z + const`` with ``z = (x, u)``,
-so for ``z, z'`` equal on the coordinates of ``N_i^kappa``
+so for ``z, z'`` equal on the coordinates of ``N_i^kappa``::
 
     |Q_K^i(z) - Q_K^i(z')| <= eps_i(kappa) ||z + z'||_2 ||z - z'||_2,
     eps_i(kappa) = || H^i[:, out_i(kappa)] ||_2,
@@ -39,7 +39,7 @@ def q_dependence(system: Any, K: Any, i: int, kappa: int, *, H: np.ndarray | Non
     ``H^i`` is the matrix of the quadratic ``Q_K^i(z) = z^T H^i z + const``
     (:func:`netlqr_theory.lqr.local_q_function`), ``z = (x, u)``; ``out_i(kappa)``
     the state and input coordinates of the agents at distance ``> kappa`` from
-    ``i``.  It is the smallest constant with
+    ``i``.  It is the smallest constant with::
 
         |Q_K^i(z) - Q_K^i(z')| <= eps ||z + z'||_2 ||z - z'||_2
 

@@ -104,7 +104,7 @@ def closed_loop_powers(A: np.ndarray, B: np.ndarray, K: np.ndarray, t_max: int, 
     ``(A - B K)`` is the exact matrix of the float inputs.  With
     ``F^ = fl(A - B K)``, ``E_1 >= |F^ - (A - B K)|`` (:func:`closed_loop_error`) and
     ``M_t = fl(F^ M_{t-1})``, the standard bound ``|fl(F M) - F M| <= gamma_k |F| |M|``
-    (Higham, *Accuracy and Stability of Numerical Algorithms*, Sec. 3.5) gives
+    (Higham, *Accuracy and Stability of Numerical Algorithms*, Sec. 3.5) gives::
 
         E_t = (|F^| + E_1) E_{t-1} + E_1 |M_{t-1}| + gamma_k |F^| |M_{t-1}|,
 

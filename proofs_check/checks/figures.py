@@ -1,4 +1,4 @@
-"""The paper's two figures, read from the library's committed data (docs/figures/*.csv).
+"""The paper's two figures, read from the library's committed data (``docs/figures/*.csv``).
 
 * ``fig: relative performance gap with kappa and r`` -- the claim: on a log axis the relative gap
   ``(C(K(T)) - C(K*)) / C(K*)`` is a straight line in kappa (r maximal) and in r (kappa maximal), for
