@@ -45,9 +45,9 @@ def best_of_interleaved(fs, repeat: int) -> tuple[list[float], list[object]]:
 
 
 def main() -> None:
-    from netlqr_theory import _threads
+    from netlqr_theory import limit_threads
 
-    _threads.apply_default()
+    limit_threads()          # NETLQR_NUM_THREADS (default 1), as the command line does
     from netlqr_theory.certify.evaluation import certified_evaluation, system_facts
     from netlqr_theory.examples import paper_system
     from netlqr_theory.lqr import evaluate, optimal_controller

@@ -101,9 +101,9 @@ def main() -> None:
     ap.add_argument("--big", action="store_true", help="also run the 50x50 grid (n = 2,500)")
     ap.add_argument("--side", type=int, default=50, help="side of the big grid (default 50)")
     args = ap.parse_args()
-    from netlqr_theory import _threads as th
+    from netlqr_theory import limit_threads
 
-    th.apply_default()
+    limit_threads()          # NETLQR_NUM_THREADS (default 1), as the command line does
     print(f"threads: {thread_setting()}")
     for side in (5, 11):
         t_lib, t_base, rel = hessian_baseline(side)

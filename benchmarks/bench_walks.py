@@ -47,11 +47,11 @@ def main() -> None:
     import flint
     import networkx as nx
 
-    from netlqr_theory import _threads
+    from netlqr_theory import limit_threads
     from netlqr_theory.graphs import grid
     from netlqr_theory.walks import iter_walk_counts
 
-    _threads.apply_default()
+    limit_threads()          # NETLQR_NUM_THREADS (default 1), as the command line does
     g = grid(21, 21)
     print(f"threads: NETLQR_NUM_THREADS={os.environ.get('NETLQR_NUM_THREADS', '1 (default)')}, "
           f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}, "
@@ -124,12 +124,12 @@ def main() -> None:
 
 
 def scale() -> None:
-    from netlqr_theory import _threads, walks
+    from netlqr_theory import limit_threads, walks
     from netlqr_theory.graphs import grid
     from netlqr_theory.walks import check as walk_check
     from netlqr_theory.walks.counts import product_plan
 
-    _threads.apply_default()
+    limit_threads()          # NETLQR_NUM_THREADS (default 1), as the command line does
     print(f"{'graph':>12} {'r':>3} {'plan':>10} {'profile':>8} {'checks':>7} {'tightest':>9} {'total':>7}  verdict")
     for side in (30, 50):
         g = grid(side, side)

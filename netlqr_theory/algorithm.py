@@ -771,19 +771,6 @@ def _modal_loop(ms: ModalStructure, eta: float, T: int, check: bool, keep_every:
     return arrays, status, message, done, destab, snaps
 
 
-def __getattr__(name: str):
-    """Deprecated alias, removed in the next release: ``TheoremStepSizeCheck`` lives in
-    :mod:`netlqr_theory.bounds` (it evaluates the theorem's constants; the algorithm does not import them)."""
-    if name == "TheoremStepSizeCheck":
-        import warnings
-
-        from .bounds.trajectory_records import TheoremStepSizeCheck
-        warnings.warn("netlqr_theory.algorithm.TheoremStepSizeCheck is deprecated and will be removed in the next "
-                      "release; import it from netlqr_theory.bounds", DeprecationWarning, stacklevel=2)
-        return TheoremStepSizeCheck
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
 __all__ = ["ESTIMATORS", "STATUSES", "StepSizeVerdict", "StepSizeCheck", "MeasuredSmoothnessCheck",
            "SurrogateNoise", "family_rho", "MonteCarloGradient", "AlgorithmRun", "run_algorithm", "rho_stride",
            "ModalStructure", "modal_structure"]

@@ -102,7 +102,7 @@ def test_lemma2_conditions_on_the_paper_grid():
     c = decay.lemma2_check(s, s.K0, t_max=10)
     assert c.r == 1
     from netlqr_theory.blocks import overline
-    from netlqr_theory.walk_bounds import paper_constants
+    from netlqr_theory.walks import paper_constants
 
     D = paper_constants(s.graph)[1]
     assert c.interaction.value == pytest.approx(overline(s.A, s.partition.x, s.partition.x) * D)

@@ -1,11 +1,10 @@
 """The public names of the modules split into packages (walks, decay, sed, sdp) keep their import paths,
-the deprecated alias netlqr_theory.walk_bounds serves the same objects, and the decay docs generator
-still runs as ``python -m netlqr_theory.decay``."""
+the deprecated aliases are gone, and the decay docs generator still runs as
+``python -m netlqr_theory.decay``."""
 import importlib
 import os
 import subprocess
 import sys
-import warnings
 
 import pytest
 
@@ -44,24 +43,19 @@ def test_public_names_keep_their_path(package, names):
             or n == "check_figure_prefix", (n, owner)
 
 
-def _import_deprecated(name, successor):
-    """Import ``name`` afresh and assert that it warns (DeprecationWarning) naming ``successor``."""
-    sys.modules.pop(name, None)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        mod = importlib.import_module(name)
-    assert any(issubclass(w.category, DeprecationWarning) and successor in str(w.message) for w in caught)
-    return mod
+def test_the_deprecated_aliases_are_gone():
+    """No release was ever made, so the aliases kept "for one release" are removed: the old paths
+    fail, the names live only where they moved."""
+    from netlqr_theory import algorithm, bounds, walks
+    from netlqr_theory.certify import section
 
-
-def test_walk_bounds_alias_serves_the_same_objects_and_warns():
-    from netlqr_theory import walks
-
-    wb = _import_deprecated("netlqr_theory.walk_bounds", "netlqr_theory.walks")
-    assert all(getattr(wb, n) is getattr(walks, n) for n in WALK_BOUNDS)
-    from netlqr_theory.graphs import cycle
-
-    assert wb.walk_profile is walks.walk_profile and walks.walk_count(cycle(5), 1, 2, 0, 0) == 2
+    for old in ("netlqr_theory.walk_bounds", "netlqr_theory.certify.report"):
+        sys.modules.pop(old, None)
+        with pytest.raises(ModuleNotFoundError):
+            importlib.import_module(old)
+    assert not hasattr(algorithm, "TheoremStepSizeCheck") and "__getattr__" not in vars(algorithm)
+    assert bounds.TheoremStepSizeCheck.__module__ == "netlqr_theory.bounds.trajectory_records"
+    assert walks.check_bound.__module__ == "netlqr_theory.walks.check" and callable(section.enclose_report)
 
 
 def test_decay_docs_command_line(tmp_path):
@@ -73,20 +67,3 @@ def test_decay_docs_command_line(tmp_path):
                          capture_output=True, text=True, env=env, timeout=120)
     assert bad.returncode == 2 and bad.stderr.startswith("error: ") and "nosuch" in bad.stderr
     assert "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
-
-
-def test_theorem_step_size_check_moved_to_bounds_with_a_deprecated_alias():
-    from netlqr_theory import algorithm, bounds
-
-    with pytest.warns(DeprecationWarning, match="netlqr_theory.bounds"):
-        old = algorithm.TheoremStepSizeCheck
-    assert old is bounds.TheoremStepSizeCheck
-    with pytest.raises(AttributeError):
-        algorithm.NoSuchName
-
-
-def test_certify_report_alias_serves_the_section_and_warns():
-    from netlqr_theory.certify import section
-
-    old = _import_deprecated("netlqr_theory.certify.report", "certify.section")
-    assert old.enclose_report is section.enclose_report and old.METHODS is section.METHODS

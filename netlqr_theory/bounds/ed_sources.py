@@ -51,7 +51,7 @@ from .ed import EDConstants, ed_constants, fit_C, table_rho
 POTENTIAL_MAX_WORK = 4.0e7
 
 #: The rate reported when Lemma 2's interaction fails for every ``rho`` (the reference rate ``1/e`` that
-#: :func:`netlqr_theory.walk_bounds.tightest_constants` uses for graphs outside the paper's families).
+#: :func:`netlqr_theory.walks.tightest_constants` uses for graphs outside the paper's families).
 REFERENCE_RHO = math.exp(-1.0)
 
 #: Significant digits of the rounded-up ``rho`` and ``D`` of the walks source.

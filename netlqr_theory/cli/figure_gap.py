@@ -37,16 +37,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--format", choices=("text", "json", "csv"), default="text")
 
 
-def run(args: argparse.Namespace) -> int:
-    import os
-    import sys
-    import time
-
+def _graphs_and_sizes(args: argparse.Namespace) -> tuple[list[str], dict]:
+    """``--graphs`` as a list and ``--size GRAPH=N`` as a dict, each checked."""
     from netlqr_theory.errors import InputError
-    from netlqr_theory.gap_figure import ROW_FIELDS, make_figure
-
     from netlqr_theory.examples import COMMAND_MIN_SIZE, KINDS, check_size
-    from netlqr_theory.gap_figure import GRAPHS, SUFFIXES
+    from netlqr_theory.gap_figure import GRAPHS
 
     graphs = [g.strip() for g in args.graphs.split(",") if g.strip()]
     if not graphs:
@@ -67,7 +62,14 @@ def run(args: argparse.Namespace) -> int:
                              f"{g}", culprit="--size")
         check_size(g, int(n), f"--size {g}", COMMAND_MIN_SIZE)
         sizes[g] = int(n)
-    sweeps = ["kappa", "r"] if args.sweep == "both" else [args.sweep]
+    return graphs, sizes
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    """``--noise-rho``, ``--out`` (before the runs, not after them) and ``--jobs``."""
+    from netlqr_theory.errors import InputError
+    from netlqr_theory.gap_figure import SUFFIXES
+
     if args.noise_rho is not None:
         if args.estimator != "surrogate":
             raise InputError("--noise-rho applies to --estimator surrogate only", culprit="--noise-rho")
@@ -76,19 +78,47 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_plot:
         from netlqr_theory._output import check_figure_prefix, check_overwrite
 
-        check_figure_prefix(args.out, "--out")            # before the runs, not after them
+        check_figure_prefix(args.out, "--out")
         check_overwrite([f"{args.out}{s}" for s in SUFFIXES], force=args.force)
     if args.jobs is not None and args.jobs < 1:
         raise InputError(f"--jobs must be at least 1, got {args.jobs}", culprit="--jobs")
-    options = {} if args.noise_rho is None else {"noise_rho": args.noise_rho}
-    jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
+
+
+def _print_text(out: dict, wall: float) -> None:
+    print(f"{'graph':<6} {'sweep':<5} {'kappa':>5} {'r':>4} {'rel_gap':>11} {'final_cost':>11} status")
+    for r in out["rows"]:
+        gap = "-" if r["rel_gap"] is None else f"{r['rel_gap']:.4e}"
+        mark = "" if r["truncated"] else "  (>= diameter)"
+        print(f"{r['graph']:<6} {r['sweep']:<5} {r['kappa']:>5} {r['r']:>4} {gap:>11} "
+              f"{r['final_cost']:>11.5g} {r['status']}{mark}")
+    for f in out["fits"]:
+        rate = "-" if f["rate"] is None else f"{f['rate']:.4f}"
+        rho = "-" if f["theory_rho"] is None else f"{f['theory_rho']:.4f}"
+        sk = "-" if f["sed_rate_K_star"] is None else f"{f['sed_rate_K_star']:.4f}"
+        print(f"fit {f['graph']:<6} {f['sweep']:<5} rate {rate} per unit of {f['exponent']} "
+              f"({f['points']} points); table rho {rho}; SED rate of K* {sk}")
+    for p in out["files"]:
+        print(p)
+    print(f"wall time {wall:.1f} s")
+
+
+def run(args: argparse.Namespace) -> int:
+    import os
+    import sys
+    import time
+
+    from netlqr_theory.gap_figure import ROW_FIELDS, make_figure
     from netlqr_theory.provenance import current_command
 
+    graphs, sizes = _graphs_and_sizes(args)
+    _check_options(args)
+    sweeps = ["kappa", "r"] if args.sweep == "both" else [args.sweep]
+    options = {} if args.noise_rho is None else {"noise_rho": args.noise_rho}
+    jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
     command = current_command()
     t0 = time.perf_counter()
     out = make_figure(None if args.no_plot else args.out, command=command, force=args.force, graphs=graphs,
-                      sweeps=sweeps,
-                      values=parse_int_list(args.values, "--values"), T=args.T, eta=args.eta,
+                      sweeps=sweeps, values=parse_int_list(args.values, "--values"), T=args.T, eta=args.eta,
                       estimator=args.estimator, sizes=sizes or None, options=options, jobs=jobs,
                       database=args.database, scheduler=args.scheduler, progress=not args.no_progress)
     wall = time.perf_counter() - t0
@@ -103,19 +133,5 @@ def run(args: argparse.Namespace) -> int:
         for r in out["rows"]:
             w.writerow(r)
     else:
-        print(f"{'graph':<6} {'sweep':<5} {'kappa':>5} {'r':>4} {'rel_gap':>11} {'final_cost':>11} status")
-        for r in out["rows"]:
-            gap = "-" if r["rel_gap"] is None else f"{r['rel_gap']:.4e}"
-            mark = "" if r["truncated"] else "  (>= diameter)"
-            print(f"{r['graph']:<6} {r['sweep']:<5} {r['kappa']:>5} {r['r']:>4} {gap:>11} "
-                  f"{r['final_cost']:>11.5g} {r['status']}{mark}")
-        for f in out["fits"]:
-            rate = "-" if f["rate"] is None else f"{f['rate']:.4f}"
-            rho = "-" if f["theory_rho"] is None else f"{f['theory_rho']:.4f}"
-            sk = "-" if f["sed_rate_K_star"] is None else f"{f['sed_rate_K_star']:.4f}"
-            print(f"fit {f['graph']:<6} {f['sweep']:<5} rate {rate} per unit of {f['exponent']} "
-                  f"({f['points']} points); table rho {rho}; SED rate of K* {sk}")
-        for p in out["files"]:
-            print(p)
-        print(f"wall time {wall:.1f} s")
+        _print_text(out, wall)
     return 0

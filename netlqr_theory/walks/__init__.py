@@ -19,7 +19,6 @@ One idea per module, in the order they build on one another:
 
 Every public name is importable from the package, ``netlqr_theory.walks.<name>``
 (loaded on first use, so that the counts do not import sympy).
-``netlqr_theory.walk_bounds`` is a deprecated alias of this package.
 
 >>> from netlqr_theory.graphs import cycle, grid
 >>> from netlqr_theory.walks import check_bound, paper_constants_exact, walk_count
