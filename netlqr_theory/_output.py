@@ -97,4 +97,31 @@ def graphs_provenance(graphs: Iterable[Any], specs: Iterable[str | None] | None 
     return rec
 
 
-__all__ = ["check_figure_prefix", "check_overwrite", "tracked_by_git", "graphs_provenance"]
+def figure_axes(ax: Any, n: int, figsize: tuple[float, float]) -> tuple[Any, list, bool]:
+    """``(figure, n axes, own)`` for a plot function's ``ax`` argument (matplotlib's convention).
+
+    ``ax=None``: a new :class:`matplotlib.figure.Figure` with ``n`` panels side by side (made without
+    pyplot, so no backend is selected and no global figure is left open; it displays in a notebook
+    and saves with ``fig.savefig``), ``own`` true.  Otherwise ``ax`` is one Axes (``n == 1``) or a
+    sequence of ``n`` Axes of the caller's figure, ``own`` false: the plot draws into them and leaves
+    the figure's layout to the caller.
+
+    Raises
+    ------
+    InputError
+        If ``ax`` holds another number of Axes than the plot has panels.
+    """
+    if ax is None:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=figsize)
+        return fig, list(fig.subplots(1, n, squeeze=False)[0]), True
+    import numpy as np
+
+    axes = [a for a in np.ravel(np.asarray(ax, dtype=object))]
+    if len(axes) != n:
+        raise InputError(f"ax must hold {n} Axes (one per panel), got {len(axes)}", culprit="ax")
+    return axes[0].figure, axes, False
+
+
+__all__ = ["check_figure_prefix", "check_overwrite", "tracked_by_git", "graphs_provenance", "figure_axes"]

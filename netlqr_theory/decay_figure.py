@@ -25,9 +25,11 @@ Values at or below :data:`netlqr_theory.decay.NOISE_FLOOR` times the largest
 eccentricity of ``i``) cannot be drawn on a log scale and are left out of the
 plot; the CSV keeps them.
 
-Every file carries the provenance record (:func:`netlqr_theory.provenance.provenance`):
-the CSV a leading ``# provenance: {...}`` line, the PNG a ``provenance`` text
-chunk, the PDF its ``Subject``.
+:func:`plot` draws the figure (``ax=None``: a new figure; it returns the
+``Figure`` and writes nothing).  ``netlqr figure decay`` writes the files, each
+with the provenance record (:func:`netlqr_theory.provenance.provenance`): the
+CSV (:func:`csv_text`) a leading ``# provenance: {...}`` line, the PNG a
+``provenance`` text chunk, the PDF its ``Subject``.
 
 Examples
 --------
@@ -48,12 +50,13 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ._output import figure_axes
 from .errors import InputError, UnstableControllerError
 
-__all__ = ["LemmaBound", "DecayFigureData", "decay_data", "csv_rows", "write_csv", "plot", "make_decay_figure",
+__all__ = ["LemmaBound", "DecayFigureData", "decay_data", "csv_rows", "csv_text", "plot", "make_decay_figure",
            "FORMATS"]
 
-#: File formats :func:`make_decay_figure` writes.
+#: File formats ``netlqr figure decay`` writes.
 FORMATS = ("png", "pdf", "csv")
 
 CSV_FIELDS = ("series", "agent", "kappa", "value", "note")
@@ -233,19 +236,18 @@ def _measured_rows(series: str, max_series: str, agents, kappas, values, max_val
     return rows
 
 
-def write_csv(data: DecayFigureData, path: str, *, provenance: dict | None = None) -> str:
-    """Write :func:`csv_rows` after a ``# provenance: {json}`` line; returns the path."""
-    try:
-        with open(path, "w", newline="", encoding="utf-8") as fh:
-            if provenance is not None:
-                fh.write("# provenance: " + json.dumps(provenance, sort_keys=True) + "\n")
-            w = csv.DictWriter(fh, fieldnames=list(CSV_FIELDS), lineterminator="\n")
-            w.writeheader()
-            for row in csv_rows(data):
-                w.writerow(row)
-    except OSError as exc:
-        raise InputError(f"{path}: cannot write: {exc.strerror or exc}", culprit="--out") from None
-    return path
+def csv_text(data: DecayFigureData, *, provenance: dict | None = None) -> str:
+    """:func:`csv_rows` as CSV text, after a ``# provenance: {json}`` line when ``provenance`` is given."""
+    import io
+
+    out = io.StringIO()
+    if provenance is not None:
+        out.write("# provenance: " + json.dumps(provenance, sort_keys=True) + "\n")
+    w = csv.DictWriter(out, fieldnames=list(CSV_FIELDS), lineterminator="\n")
+    w.writeheader()
+    for row in csv_rows(data):
+        w.writerow(row)
+    return out.getvalue()
 
 
 def _positive(kappas: Sequence[int], values: Sequence[float], floor: float) -> tuple[list, list]:
@@ -253,111 +255,106 @@ def _positive(kappas: Sequence[int], values: Sequence[float], floor: float) -> t
     return [k for k, _ in pts], [v for _, v in pts]
 
 
-def plot(data: DecayFigureData, prefix: str, formats: Sequence[str] = ("png", "pdf"), *,
-         provenance: dict | None = None, command: str | None = None, graph: str | None = None) -> list[str]:
-    """Draw the figure and write ``PREFIX.png`` / ``PREFIX.pdf`` (those in ``formats``); returns the paths."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+def _ed_panel(ax: Any, data: DecayFigureData) -> None:
+    """Left panel: the measured eps_i(kappa), its fit and the lemmas' rates."""
     from .decay import NOISE_FLOOR
 
-    ed, ge = data.ed, data.gradient
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 6.5))
+    ed = data.ed
     floor = NOISE_FLOOR * max(max(ed.max_epsilon, default=0.0), 1e-300)
     for a in range(len(ed.agents)):
         ks, vs = _positive(ed.kappas, ed.epsilon[a], floor)
-        ax1.plot(ks, vs, color="0.75", lw=0.8, label=r"$\epsilon_i(\kappa)$, one line per agent" if a == 0 else None)
+        ax.plot(ks, vs, color="0.75", lw=0.8, label=r"$\epsilon_i(\kappa)$, one line per agent" if a == 0 else None)
     ks, vs = _positive(ed.kappas, ed.max_epsilon, floor)
-    ax1.plot(ks, vs, "o-", color="C0", lw=2, label=r"$\max_i \epsilon_i(\kappa)$ (measured)")
+    ax.plot(ks, vs, "o-", color="C0", lw=2, label=r"$\max_i \epsilon_i(\kappa)$ (measured)")
     if ed.rho is not None:
-        ax1.plot(ed.kappas, data.fit_curve, "--", color="C1", lw=1.5,
-                 label=rf"fit $C\rho^{{\kappa+1}}$: C={ed.C:.3g}, $\rho$={ed.rho:.3g} (uncertified)")
+        ax.plot(ed.kappas, data.fit_curve, "--", color="C1", lw=1.5,
+                label=rf"fit $C\rho^{{\kappa+1}}$: C={ed.C:.3g}, $\rho$={ed.rho:.3g} (uncertified)")
     styles = iter([("C2", ":"), ("C3", "-.")])
     for b in data.lemma_bounds:
         color, ls = next(styles)
         name = b.label.split(": ")[0]
         if b.drawn:
-            ax1.plot(ed.kappas, b.curve(ed.kappas), ls, color=color, lw=1.5,
-                     label=rf"{name}: hypotheses {b.verdict}, rate $\rho$={b.rho:.3g}, smallest C={b.C:.3g}")
+            ax.plot(ed.kappas, b.curve(ed.kappas), ls, color=color, lw=1.5,
+                    label=rf"{name}: hypotheses {b.verdict}, rate $\rho$={b.rho:.3g}, smallest C={b.C:.3g}")
         else:
             rho = "" if b.rho is None else rf" (rate $\rho$={b.rho:.3g})"
             why = "vacuous" if b.verdict == "violated" else "no rate < 1"
-            ax1.plot([], [], ls, color=color, label=f"{name}: hypotheses {b.verdict}{rho}; {why}, not drawn")
-    ax1.set_yscale("log")
-    ax1.set_xlabel(r"$\kappa$ (hops)")
-    ax1.set_ylabel(r"$\epsilon_i(\kappa) = \|H^i[:, \mathrm{out}_i(\kappa)]\|_2$")
-    ax1.set_title(r"dependence of $Q_K^i$ on coordinates outside $N_i^\kappa$", fontsize=10)
-    ax1.set_xticks(list(ed.kappas))
-    ax1.grid(True, which="both", alpha=0.3)
-    ax1.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13))
+            ax.plot([], [], ls, color=color, label=f"{name}: hypotheses {b.verdict}{rho}; {why}, not drawn")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\kappa$ (hops)")
+    ax.set_ylabel(r"$\epsilon_i(\kappa) = \|H^i[:, \mathrm{out}_i(\kappa)]\|_2$")
+    ax.set_title(r"dependence of $Q_K^i$ on coordinates outside $N_i^\kappa$", fontsize=10)
+    ax.set_xticks(list(ed.kappas))
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13))
 
+
+def _gradient_panel(ax: Any, data: DecayFigureData) -> None:
+    """Right panel: the localized gradient error against kappa, with its fit."""
+    from .decay import NOISE_FLOOR
+
+    ge = data.gradient
     gfloor = NOISE_FLOOR * max(max(ge.max_error, default=0.0), 1e-300)
     for a in range(ge.errors.shape[0]):
         ks, vs = _positive(ge.kappas, ge.errors[a], gfloor)
-        ax2.plot(ks, vs, color="0.75", lw=0.8, label="one line per agent" if a == 0 else None)
+        ax.plot(ks, vs, color="0.75", lw=0.8, label="one line per agent" if a == 0 else None)
     ks, vs = _positive(ge.kappas, ge.max_error, gfloor)
-    ax2.plot(ks, vs, "s-", color="C0", lw=2, label=r"$\max_i \|h_i(K) - [P_{M^r}\nabla C(K)]_i\|_F$")
+    ax.plot(ks, vs, "s-", color="C0", lw=2, label=r"$\max_i \|h_i(K) - [P_{M^r}\nabla C(K)]_i\|_F$")
     if ge.rho is not None:
-        ax2.plot(ge.kappas, data.gradient_fit_curve, "--", color="C1", lw=1.5,
-                 label=rf"fit $C\rho^{{\kappa+1}}$: C={ge.C:.3g}, $\rho$={ge.rho:.3g} (uncertified)")
-    ax2.set_yscale("log")
-    ax2.set_xlabel(r"$\kappa$ (hops)")
-    ax2.set_ylabel("localized gradient error (Frobenius)")
+        ax.plot(ge.kappas, data.gradient_fit_curve, "--", color="C1", lw=1.5,
+                label=rf"fit $C\rho^{{\kappa+1}}$: C={ge.C:.3g}, $\rho$={ge.rho:.3g} (uncertified)")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\kappa$ (hops)")
+    ax.set_ylabel("localized gradient error (Frobenius)")
     r_txt = "diameter" if ge.r >= max(ge.kappas, default=0) else f"{ge.r:g}"
-    ax2.set_title(f"localized gradient error (lem:gradient_approximation (b)), r = {r_txt}", fontsize=10)
-    ax2.set_xticks(list(ge.kappas))
-    ax2.grid(True, which="both", alpha=0.3)
-    ax2.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13))
-    g = f", {graph}" if graph else ""
-    fig.suptitle(f"Exponential decay: {data.system_name}{g}, controller {data.controller} "
-                 rf"($\rho(A - BK)$ = {data.spectral_radius:.4g}); values below {NOISE_FLOOR:g} x max not drawn",
-                 fontsize=11)
-    if command:
-        fig.text(0.01, 0.005, command, fontsize=6, color="0.4", family="monospace")
-    fig.tight_layout(rect=(0, 0.03, 1, 0.95))
-    text = json.dumps(provenance, sort_keys=True) if provenance is not None else None
-    paths = []
-    for ext in ("png", "pdf"):
-        if ext not in formats:
-            continue
-        p = f"{prefix}.{ext}"
-        meta = None if text is None else ({"provenance": text} if ext == "png" else {"Subject": text})
-        try:
-            fig.savefig(p, dpi=150, metadata=meta)
-        except OSError as exc:
-            plt.close(fig)
-            raise InputError(f"{p}: cannot write: {exc.strerror or exc}", culprit="--out") from None
-        paths.append(p)
-    plt.close(fig)
-    return paths
+    ax.set_title(f"localized gradient error (lem:gradient_approximation (b)), r = {r_txt}", fontsize=10)
+    ax.set_xticks(list(ge.kappas))
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13))
 
 
-def make_decay_figure(system: Any, K: Any, prefix: str, *, formats: Sequence[str] = FORMATS,
-                      controller: str = "K", provenance: dict | None = None, force: bool = False,
-                      **kwargs: Any) -> dict:
-    """Measure (:func:`decay_data`) and write ``PREFIX.{png,pdf,csv}`` (those in ``formats``).
+def plot(data: DecayFigureData, *, ax: Any = None, command: str | None = None, graph: str | None = None) -> Any:
+    """Draw the figure (two panels) and return the :class:`matplotlib.figure.Figure`.
 
-    Refuses a prefix without a file name or in a missing directory, and an
-    existing file that git tracks unless ``force``
-    (:func:`netlqr_theory._output.check_overwrite`), before any work.
+    ``ax``: two Axes to draw into (matplotlib's convention), or ``None`` for a new figure (made
+    without pyplot: no backend is selected).  ``command`` and ``graph`` label a new figure.  Nothing
+    is written: ``netlqr figure decay`` saves the figure, its CSV (:func:`csv_text`) and provenance.
 
-    Returns ``{"data": DecayFigureData, "files": [...], "provenance": {...}}``.
+    >>> from netlqr_theory.examples import paper_system
+    >>> s = paper_system("line", n=5)
+    >>> fig = plot(decay_data(s, s.K0))
+    >>> [a.get_yscale() for a in fig.axes]
+    ['log', 'log']
     """
-    from ._output import check_figure_prefix, check_overwrite
+    from .decay import NOISE_FLOOR
+
+    fig, (ax1, ax2), own = figure_axes(ax, 2, (12, 6.5))
+    _ed_panel(ax1, data)
+    _gradient_panel(ax2, data)
+    if own:
+        g = f", {graph}" if graph else ""
+        fig.suptitle(f"Exponential decay: {data.system_name}{g}, controller {data.controller} "
+                     rf"($\rho(A - BK)$ = {data.spectral_radius:.4g}); values below {NOISE_FLOOR:g} x max not drawn",
+                     fontsize=11)
+        if command:
+            fig.text(0.01, 0.005, command, fontsize=6, color="0.4", family="monospace")
+        fig.tight_layout(rect=(0, 0.03, 1, 0.95))
+    return fig
+
+
+def make_decay_figure(system: Any, K: Any, *, controller: str = "K", provenance: dict | None = None,
+                      **kwargs: Any) -> dict:
+    """Measure (:func:`decay_data`, which takes the keyword arguments) and draw (:func:`plot`).
+
+    Nothing is written: ``netlqr figure decay`` writes ``PREFIX.{png,pdf,csv}`` with the provenance.
+
+    Returns ``{"data": DecayFigureData, "figure": Figure, "provenance": {...}}``.
+    """
     from .provenance import provenance as make_provenance
 
-    formats = tuple(formats)
-    bad = [f for f in formats if f not in FORMATS]
-    if bad or not formats:
-        raise InputError(f"formats must be among {', '.join(FORMATS)}, got {list(formats)}", culprit="--format")
-    check_figure_prefix(prefix, "--out")
-    check_overwrite([f"{prefix}.{f}" for f in formats], force=force)
     prov = provenance if provenance is not None else make_provenance(system=system)
     data = decay_data(system, K, controller=controller, **kwargs)
-    files = plot(data, prefix, formats, provenance=prov, command=prov.get("command"),
-                 graph=system.graph.describe())
-    if "csv" in formats:
-        files.append(write_csv(data, f"{prefix}.csv", provenance=prov))
-    return {"data": data, "files": files, "provenance": prov}
+    fig = plot(data, command=prov.get("command"), graph=system.graph.describe())
+    return {"data": data, "figure": fig, "provenance": prov}
+
+

@@ -30,12 +30,13 @@ graph, which must be connected).  Graphs outside the paper's families have
 no row of ``tab:theoretical_bound``: their fit reports no table ``rho``.
 
 Runs go through :mod:`netlqr_theory.sweep` (parallel, optionally resumable
-with a database).  Every written file carries :func:`figure_provenance`: the
-CSV files a leading ``# provenance: {...}`` line, the PNG a ``provenance``
-text chunk and the PDF its ``Subject`` (both the same JSON).  The default
-prefix is ``netlqr_gap`` in the working directory; an existing file tracked
-by git (the committed ``docs/figures/gap_figure.*``) is not overwritten
-without ``force`` (:func:`netlqr_theory._output.check_overwrite`).
+with a database).  :func:`plot` draws the panels (``ax=None``: a new figure;
+it returns the ``Figure`` and writes nothing).  ``netlqr figure gap`` writes
+the files, each carrying :func:`figure_provenance`: the CSV files a leading
+``# provenance: {...}`` line, the PNG a ``provenance`` text chunk and the PDF
+its ``Subject`` (both the same JSON).  Its default prefix is ``netlqr_gap`` in
+the working directory; an existing file tracked by git (the committed
+``docs/figures/gap_figure.*``) is not overwritten without ``--force``.
 
 Examples
 --------
@@ -55,7 +56,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ._output import check_figure_prefix, check_overwrite
+from ._output import figure_axes
 from .errors import InputError
 
 GRAPHS = ("line", "cycle", "tree", "grid")
@@ -75,7 +76,7 @@ FIT_FIELDS = ("graph", "sweep", "rate", "points", "r_squared", "first_rate", "ex
 RECORD_RHO = 100
 #: Default output prefix (in the working directory; never a committed figure).
 DEFAULT_PREFIX = "netlqr_gap"
-#: Suffixes of the files :func:`make_figure` writes after ``PREFIX``.
+#: Suffixes of the files ``netlqr figure gap`` writes after ``PREFIX``.
 SUFFIXES = (".png", ".pdf", ".csv", "_fits.csv")
 #: Points within this factor of the untruncated run's gap are at the finite-T floor and not fitted.
 FLOOR_FACTOR = 10.0
@@ -373,131 +374,122 @@ def fit_decay(rows: Sequence[dict], *, sizes: dict | None = None, options: dict 
     return out
 
 
-def write_csv(rows: Sequence[dict], path: str, fields: Sequence[str] = ROW_FIELDS, *,
-              provenance: dict | None = None) -> str:
-    """Write rows (the figure's data) as CSV, after a ``# provenance: {json}`` line when
-    ``provenance`` is given (skip it with ``comment="#"`` in pandas); returns the path."""
+def csv_text(rows: Sequence[dict], fields: Sequence[str] = ROW_FIELDS, *, provenance: dict | None = None) -> str:
+    """Rows (the figure's data) as CSV text, after a ``# provenance: {json}`` line when ``provenance``
+    is given (skip it with ``comment="#"`` in pandas)."""
+    import io
     import json
 
-    with open(path, "w", newline="") as fh:
-        if provenance is not None:
-            fh.write("# provenance: " + json.dumps(provenance, sort_keys=True) + "\n")
-        w = csv.DictWriter(fh, fieldnames=list(fields), lineterminator="\n", extrasaction="ignore")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in fields})
-    return path
+    out = io.StringIO()
+    if provenance is not None:
+        out.write("# provenance: " + json.dumps(provenance, sort_keys=True) + "\n")
+    w = csv.DictWriter(out, fieldnames=list(fields), lineterminator="\n", extrasaction="ignore")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in fields})
+    return out.getvalue()
 
 
-def plot(rows: Sequence[dict], fits: Sequence[dict], prefix: str, *, command: str | None = None,
-         provenance: dict | None = None, force: bool = False) -> list[str]:
-    """Semilog plots (PNG and PDF) of both panels; returns the written paths.
+_COLORS = {"line": "tab:blue", "cycle": "tab:orange", "tree": "tab:green", "grid": "tab:red"}
+_MARKERS = {"line": "o", "cycle": "s", "tree": "^", "grid": "D"}
+_MORE_COLORS = ("tab:purple", "tab:brown", "tab:pink", "tab:gray", "tab:olive", "tab:cyan")
 
-    ``provenance`` goes into the PNG's ``provenance`` text chunk and the PDF's ``Subject``.
 
-    Raises
-    ------
-    InputError
-        If ``prefix`` names no file or its directory does not exist (:func:`check_figure_prefix`),
-        or a file it would overwrite is tracked by git and ``force`` is false.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    check_figure_prefix(prefix, "--out")
-    check_overwrite([f"{prefix}.png", f"{prefix}.pdf"], force=force)
-    sweeps = [s for s in SWEEPS if any(r["sweep"] == s for r in rows)]
-    fig, axes = plt.subplots(1, len(sweeps), figsize=(5.6 * len(sweeps), 4.4), squeeze=False)
-    colors = {"line": "tab:blue", "cycle": "tab:orange", "tree": "tab:green", "grid": "tab:red"}
-    markers = {"line": "o", "cycle": "s", "tree": "^", "grid": "D"}
-    names = list(dict.fromkeys(r["graph"] for r in rows))
-    others = [g for g in names if g not in colors]
-    cycle = ["tab:purple", "tab:brown", "tab:pink", "tab:gray", "tab:olive", "tab:cyan"]
-    for k, g in enumerate(others):
-        colors[g] = cycle[k % len(cycle)]
+def _styles(names: Sequence[str]) -> tuple[dict, dict]:
+    """A colour and a marker per graph: the paper's four first, then a cycle for the others."""
+    colors, markers = dict(_COLORS), dict(_MARKERS)
+    for k, g in enumerate(g for g in names if g not in _COLORS):
+        colors[g] = _MORE_COLORS[k % len(_MORE_COLORS)]
         markers[g] = "PXv<>ph"[k % 7]
-    fitmap = {(f["graph"], f["sweep"]): f for f in fits}
-    for ax, s in zip(axes[0], sweeps):
-        for g in names:
-            pts = [r for r in rows if r["graph"] == g and r["sweep"] == s and r["rel_gap"] is not None
-                   and r["rel_gap"] > 0]
-            if not pts:
+    return colors, markers
+
+
+def _panel(ax: Any, rows: Sequence[dict], fitmap: dict, s: str, names: Sequence[str], styles: tuple) -> None:
+    """One sweep's panel: the gap of each graph against ``kappa`` or ``r``."""
+    colors, markers = styles
+    for g in names:
+        pts = [r for r in rows if r["graph"] == g and r["sweep"] == s and r["rel_gap"] is not None
+               and r["rel_gap"] > 0]
+        if not pts:
+            continue
+        xs = [r[s] for r in pts]
+        ys = [r["rel_gap"] for r in pts]
+        f = fitmap.get((g, s))
+        lab = g
+        if f and f["rate"] is not None:
+            th = f", table rho {f['theory_rho']:.2f}" if f.get("theory_rho") else ""
+            lab = f"{g}: fitted rate {f['rate']:.3g} ({f['points']} points{th})"
+        ax.semilogy(xs, ys, "-", color=colors[g], lw=1.2, label=lab)
+        fl = pts[0].get("floor_gap")
+        if fl is not None and fl > 0:
+            ax.axhline(fl, color=colors[g], lw=0.8, ls=":", alpha=0.8)
+        for r, x, y in zip(pts, xs, ys):
+            if r["status"] != "completed":       # stopped early: the gap of the last stabilizing iterate
+                ax.semilogy([x], [y], "x", color=colors[g], ms=9, mew=2)
                 continue
-            xs = [r[s] for r in pts]
-            ys = [r["rel_gap"] for r in pts]
-            f = fitmap.get((g, s))
-            lab = g
-            if f and f["rate"] is not None:
-                th = f", table rho {f['theory_rho']:.2f}" if f.get("theory_rho") else ""
-                lab = f"{g}: fitted rate {f['rate']:.3g} ({f['points']} points{th})"
-            ax.semilogy(xs, ys, "-", color=colors[g], lw=1.2, label=lab)
-            fl = pts[0].get("floor_gap")
-            if fl is not None and fl > 0:
-                ax.axhline(fl, color=colors[g], lw=0.8, ls=":", alpha=0.8)
-            for r, x, y in zip(pts, xs, ys):
-                if r["status"] != "completed":       # stopped early: the gap of the last stabilizing iterate
-                    ax.semilogy([x], [y], "x", color=colors[g], ms=9, mew=2)
-                    continue
-                ax.semilogy([x], [y], markers[g], color=colors[g], ms=6,
-                            mfc=colors[g] if r["truncated"] else "white")
-        ax.set_xlabel(r"communication range $\kappa$ ($r$ maximal)" if s == "kappa"
-                      else r"control range $r$ ($\kappa$ maximal)")
-        ax.set_ylabel(r"$(C(K(T)) - C(K^*)) / C(K^*)$")
-        ax.set_xticks(sorted({r[s] for r in rows if r["sweep"] == s}))
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7.5, loc="best")
-        est = {r["estimator"] for r in rows if r["sweep"] == s}
-        T = {r["T"] for r in rows}
-        eta = {r["eta"] for r in rows}
-        ax.set_title(f"{'kappa' if s == 'kappa' else 'r'} sweep, estimator {', '.join(sorted(est))}, "
-                     f"T={', '.join(map(str, sorted(T)))}, eta={', '.join(f'{e:g}' for e in sorted(eta))}",
-                     fontsize=8.5)
-    fig.suptitle("Relative performance gap of Algorithm 1 (hollow: range at or beyond the diameter; "
-                 "x: destabilized; dotted: the untruncated run's gap at T)", fontsize=9)
-    if command:
-        fig.text(0.01, 0.005, command, fontsize=6, color="0.4", family="monospace")
-    fig.tight_layout(rect=(0, 0.03, 1, 0.95))
-    paths = []
-    import json
-
-    text = json.dumps(provenance, sort_keys=True) if provenance is not None else None
-    for ext in ("png", "pdf"):
-        p = f"{prefix}.{ext}"
-        meta = None if text is None else ({"provenance": text} if ext == "png" else {"Subject": text})
-        fig.savefig(p, dpi=150, metadata=meta)
-        paths.append(p)
-    plt.close(fig)
-    return paths
+            ax.semilogy([x], [y], markers[g], color=colors[g], ms=6, mfc=colors[g] if r["truncated"] else "white")
+    ax.set_xlabel(r"communication range $\kappa$ ($r$ maximal)" if s == "kappa"
+                  else r"control range $r$ ($\kappa$ maximal)")
+    ax.set_ylabel(r"$(C(K(T)) - C(K^*)) / C(K^*)$")
+    ax.set_xticks(sorted({r[s] for r in rows if r["sweep"] == s}))
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7.5, loc="best")
+    est = {r["estimator"] for r in rows if r["sweep"] == s}
+    T = {r["T"] for r in rows}
+    eta = {r["eta"] for r in rows}
+    ax.set_title(f"{'kappa' if s == 'kappa' else 'r'} sweep, estimator {', '.join(sorted(est))}, "
+                 f"T={', '.join(map(str, sorted(T)))}, eta={', '.join(f'{e:g}' for e in sorted(eta))}",
+                 fontsize=8.5)
 
 
-def make_figure(prefix: str | None = DEFAULT_PREFIX, *, command: str | None = None, with_sed: bool = True,
-                force: bool = False, **kwargs: Any) -> dict:
-    """Rows, fits and (when ``prefix`` is given) ``PREFIX.png``, ``PREFIX.pdf``, ``PREFIX.csv`` and
-    ``PREFIX_fits.csv``, each with the figure's provenance.  Keyword arguments go to :func:`gap_rows`.
+def plot(rows: Sequence[dict], fits: Sequence[dict] = (), *, ax: Any = None, command: str | None = None) -> Any:
+    """Semilog panels of the relative gap, one per sweep present in ``rows``; returns the
+    :class:`matplotlib.figure.Figure`.
 
-    ``prefix`` defaults to ``netlqr_gap`` in the working directory.  A file that git tracks is
-    not overwritten unless ``force`` (checked before any run).
+    ``ax``: the Axes to draw into, one per sweep (matplotlib's convention), or ``None`` for a new
+    figure (made without pyplot: no backend is selected).  ``command`` is printed at the foot of a
+    new figure.  Nothing is written: ``netlqr figure gap`` saves the figure with its provenance.
+
+    >>> rows = gap_rows(graphs=["line"], sweeps=["r"], values=[2, 3], T=10, sizes={"line": 9}, progress=False)
+    >>> fig = plot(rows)
+    >>> [a.get_yscale() for a in fig.axes]
+    ['log']
+    """
+    sweeps = [s for s in SWEEPS if any(r["sweep"] == s for r in rows)]
+    fig, axes, own = figure_axes(ax, len(sweeps), (5.6 * len(sweeps), 4.4))
+    names = list(dict.fromkeys(r["graph"] for r in rows))
+    fitmap = {(f["graph"], f["sweep"]): f for f in fits}
+    styles = _styles(names)
+    for a, s in zip(axes, sweeps):
+        _panel(a, rows, fitmap, s, names, styles)
+    if own:
+        fig.suptitle("Relative performance gap of Algorithm 1 (hollow: range at or beyond the diameter; "
+                     "x: destabilized; dotted: the untruncated run's gap at T)", fontsize=9)
+        if command:
+            fig.text(0.01, 0.005, command, fontsize=6, color="0.4", family="monospace")
+        fig.tight_layout(rect=(0, 0.03, 1, 0.95))
+    return fig
+
+
+def make_figure(*, command: str | None = None, with_sed: bool = True, plot_figure: bool = True,
+                **kwargs: Any) -> dict:
+    """The figure's rows (:func:`gap_rows`, which takes the keyword arguments), their fits
+    (:func:`fit_decay`), the provenance (:func:`figure_provenance`) and the drawn figure.
+
+    Nothing is written: ``netlqr figure gap`` writes ``PREFIX.png``, ``PREFIX.pdf``, ``PREFIX.csv``
+    and ``PREFIX_fits.csv`` (:func:`csv_text`), each with the provenance.
 
     Returns
     -------
-    dict with ``rows``, ``fits``, ``files`` and ``provenance``.
+    dict with ``rows``, ``fits``, ``provenance`` and ``figure`` (``None`` without ``plot_figure``).
     """
-    if prefix:
-        check_figure_prefix(prefix, "--out")
-        check_overwrite([f"{prefix}{s}" for s in SUFFIXES], force=force)
     rows = gap_rows(**kwargs)
     fits = fit_decay(rows, sizes=kwargs.get("sizes"), options=kwargs.get("options"), with_sed=with_sed)
     prov = figure_provenance(kwargs.get("graphs", GRAPHS), kwargs.get("sizes"), kwargs.get("options"),
                              command=command)
-    files: list[str] = []
-    if prefix:
-        files = plot(rows, fits, prefix, command=prov["command"], provenance=prov, force=force)
-        files.append(write_csv(rows, f"{prefix}.csv", provenance=prov))
-        files.append(write_csv(fits, f"{prefix}_fits.csv", FIT_FIELDS, provenance=prov))
-    return {"rows": rows, "fits": fits, "files": files, "provenance": prov}
+    fig = plot(rows, fits, command=prov["command"]) if plot_figure and rows else None
+    return {"rows": rows, "fits": fits, "provenance": prov, "figure": fig}
 
 
 __all__ = ["GRAPHS", "SWEEPS", "VALUES", "ROW_FIELDS", "FIT_FIELDS", "DEFAULT_PREFIX", "SUFFIXES", "gap_rows",
-           "fit_decay", "plot", "write_csv", "make_figure", "figure_provenance"]
+           "fit_decay", "plot", "csv_text", "make_figure", "figure_provenance"]

@@ -121,13 +121,16 @@ def test_gap_figure_on_a_spec_file_records_the_file_hash(tmp_path):
     from PIL import Image
 
     from netlqr_theory.algorithm import run_algorithm
+    from netlqr_theory.cli.figure_gap import write_gap_figure
     from netlqr_theory.gap_figure import make_figure
     from netlqr_theory.spec import load_system
 
     spec = _star_spec(tmp_path / "star.json")
     prefix = str(tmp_path / "fig")
-    out = make_figure(prefix, graphs=[str(spec)], values=[1, 2], T=30, eta=0.01, jobs=1, progress=False,
+    out = make_figure(graphs=[str(spec)], values=[1, 2], T=30, eta=0.01, jobs=1, progress=False,
                       with_sed=False, command="netlqr figure gap --graphs star.json")
+    assert sorted(a.get_yscale() for a in out["figure"].axes) == ["log", "log"]
+    assert write_gap_figure(out, prefix) == [prefix + s for s in (".png", ".pdf", ".csv", "_fits.csv")]
     rows = out["rows"]
     assert {r["graph"] for r in rows} == {str(spec)} and {r["diameter"] for r in rows} == {2}
     ref = run_algorithm(load_system(spec), kappa=2, r=1, eta=0.01, T=30)       # kappa = diameter, r = 1

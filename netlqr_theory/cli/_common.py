@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import Any
+from typing import Any, Callable, Sequence
 
 
 def add_system_arguments(p: argparse.ArgumentParser) -> None:
@@ -124,3 +124,41 @@ def with_provenance(text: str, fmt: str, prov: dict) -> str:
     line = json.dumps(prov, sort_keys=True)
     head = {"csv": f"# provenance: {line}", "latex": f"% provenance: {line}"}.get(fmt, f"<!-- provenance: {line} -->")
     return head + "\n" + text
+
+
+def write_figure(fig: Any, prefix: str, *, formats: Sequence[str] = ("png", "pdf"), provenance: dict | None = None,
+                 name: str = "--out", csv: str | None = None, sidecar: bool = False) -> list[str]:
+    """Write a figure the library drew: ``PREFIX.png`` and ``PREFIX.pdf`` (those in ``formats``) with
+    ``provenance`` as JSON in the PNG's ``provenance`` text chunk and the PDF's ``Subject``, then
+    ``PREFIX.csv`` (the text ``csv``, when given) and, with ``sidecar``, ``PREFIX.provenance.json``
+    (the provenance and the SHA-256 of each file written before it).  Returns the paths written.
+
+    A file that cannot be written is an :class:`~netlqr_theory.errors.InputError` naming ``name``.
+    """
+    import os
+
+    from netlqr_theory.errors import InputError
+    from netlqr_theory.provenance import file_sha256
+
+    text = None if provenance is None else json.dumps(provenance, sort_keys=True)
+    paths = []
+    try:
+        for ext in ("png", "pdf"):
+            if ext in formats:
+                meta = None if text is None else ({"provenance": text} if ext == "png" else {"Subject": text})
+                # the format is explicit: matplotlib would read a prefix ending in ".pdf" as a name
+                fig.savefig(f"{prefix}.{ext}", dpi=150, format=ext, metadata=meta)
+                paths.append(f"{prefix}.{ext}")
+    except OSError as exc:
+        raise InputError(f"{name}: cannot write {exc.filename or prefix}: {exc.strerror or exc}",
+                         culprit=name) from None
+    if csv is not None:
+        write_text(f"{prefix}.csv", csv, name)
+        paths.append(f"{prefix}.csv")
+    if sidecar and provenance is not None:
+        side = f"{prefix}.provenance.json"
+        write_text(side, json.dumps({"provenance": provenance, "files": {os.path.basename(p): file_sha256(p)
+                                                                         for p in paths}}, indent=2, sort_keys=True),
+                   name)
+        paths.append(side)
+    return paths

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import add_system_arguments, load_system_from_args, parse_int_list, print_json
+from ._common import add_system_arguments, load_system_from_args, parse_int_list, print_json, write_figure
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -38,7 +38,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from netlqr_theory._output import check_figure_prefix, check_overwrite
-    from netlqr_theory.decay_figure import FORMATS, make_decay_figure
+    from netlqr_theory.decay_figure import FORMATS, csv_text, make_decay_figure
     from netlqr_theory.errors import InputError
     from netlqr_theory.provenance import current_command, provenance
 
@@ -75,8 +75,10 @@ def run(args: argparse.Namespace) -> int:
     else:
         K = system.K0
     prov = provenance(system=system, spec_path=args.spec or None, command=current_command())
-    out = make_decay_figure(system, K, args.out, formats=formats, controller=name, provenance=prov,
-                            force=args.force, kappas=kappas, r=args.r, t_max=args.t_max)
+    out = make_decay_figure(system, K, controller=name, provenance=prov, kappas=kappas, r=args.r,
+                            t_max=args.t_max)
+    out["files"] = write_figure(out["figure"], args.out, formats=formats, provenance=prov,
+                                csv=csv_text(out["data"], provenance=prov) if "csv" in formats else None)
     d = out["data"]
     summary = {"system": d.system_name, "controller": d.controller, "spectral_radius": d.spectral_radius,
                "t_max": args.t_max,

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import parse_int_list, print_json
+from ._common import parse_int_list, print_json, write_figure, write_text
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -102,6 +102,20 @@ def _print_text(out: dict, wall: float) -> None:
     print(f"wall time {wall:.1f} s")
 
 
+def write_gap_figure(out: dict, prefix: str) -> list[str]:
+    """Write what :func:`netlqr_theory.gap_figure.make_figure` returned: ``PREFIX.png``, ``PREFIX.pdf``,
+    ``PREFIX.csv`` and ``PREFIX_fits.csv``, each with the figure's provenance; returns the paths."""
+    from netlqr_theory.gap_figure import FIT_FIELDS, csv_text
+
+    prov = out["provenance"]
+    files = write_figure(out["figure"], prefix, provenance=prov) if out["figure"] is not None else []
+    for suffix, rows, fields in ((".csv", out["rows"], None), ("_fits.csv", out["fits"], FIT_FIELDS)):
+        text = csv_text(rows, provenance=prov) if fields is None else csv_text(rows, fields, provenance=prov)
+        write_text(prefix + suffix, text, "--out")
+        files.append(prefix + suffix)
+    return files
+
+
 def run(args: argparse.Namespace) -> int:
     import os
     import sys
@@ -117,10 +131,11 @@ def run(args: argparse.Namespace) -> int:
     jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
     command = current_command()
     t0 = time.perf_counter()
-    out = make_figure(None if args.no_plot else args.out, command=command, force=args.force, graphs=graphs,
+    out = make_figure(command=command, plot_figure=not args.no_plot, graphs=graphs,
                       sweeps=sweeps, values=parse_int_list(args.values, "--values"), T=args.T, eta=args.eta,
                       estimator=args.estimator, sizes=sizes or None, options=options, jobs=jobs,
                       database=args.database, scheduler=args.scheduler, progress=not args.no_progress)
+    out["files"] = [] if args.no_plot else write_gap_figure(out, args.out)
     wall = time.perf_counter() - t0
     if args.format == "json":
         print_json({"rows": out["rows"], "fits": out["fits"], "files": out["files"], "wall_time": wall,

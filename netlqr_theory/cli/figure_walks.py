@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import print_json
+from ._common import print_json, write_figure
 
 _LIMITS = "max(T, T2) <= 200, K <= 1000 and (max(T, T2) + 1)(K + 1) <= 10000"
 
@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
 
     from netlqr_theory.errors import InputError
     from netlqr_theory.graphs import max_family_nodes
-    from netlqr_theory.walks import check_figure_prefix, check_range, figure_data, plot_figure
+    from netlqr_theory.walks import check_figure_prefix, check_range, figure_csv, figure_data, plot_figure
 
     from netlqr_theory._output import check_overwrite, graphs_provenance
     from netlqr_theory.provenance import current_command
@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
 
         graph = grid(args.rows, args.cols)
     prov = graphs_provenance([graph], [args.graph], command=current_command())
-    paths = plot_figure(data, args.out, name="--out", provenance=prov)
+    paths = write_figure(plot_figure(data), args.out, provenance=prov, csv=figure_csv(data), sidecar=True)
     if args.format == "json":
         print_json({"files": paths[:3], "provenance_file": paths[3], "graph": data["graph"],
                     "source": data["source"], "r": data["r"], "library": data["library"], "notes": data["notes"],

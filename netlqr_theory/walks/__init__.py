@@ -45,7 +45,7 @@ _MODULES = {
     "analytic": ("analytic_bound", "AnalyticBound", "implied_for_all_t", "MAX_ANALYTIC_RANGE"),
     "tightest": ("smallest_D", "tightest_constants", "TightestConstants"),
     "table": ("paper_graphs", "table_rows", "format_table"),
-    "figure": ("figure_data", "plot_figure", "check_figure_prefix", "FIGURE_COLUMNS"),
+    "figure": ("figure_data", "plot_figure", "figure_csv", "check_figure_prefix", "FIGURE_COLUMNS"),
 }
 _LAZY = {name: mod for mod, names in _MODULES.items() for name in names}
 

@@ -4,20 +4,22 @@
 default, or on any graph given as ``graph``) with the family row's bound as
 printed and the analytic bound (for the paper's families) and always the
 constants the library proves for the graph (:func:`~netlqr_theory.walks.table.library_constants`);
-:func:`plot_figure` writes ``prefix.png``, ``prefix.pdf`` and ``prefix.csv``
-(with a provenance record when given: PNG text chunk, PDF ``Subject``, and the
-sidecar ``prefix.provenance.json`` with the SHA-256 of the three files; the CSV stays plain).
+:func:`plot_figure` draws it (``ax=None``: a new figure; it returns the
+``Figure`` and writes nothing) and :func:`figure_csv` gives the CSV behind it;
+``netlqr figure walks`` writes ``prefix.png``, ``prefix.pdf`` and ``prefix.csv``
+with the provenance record (PNG text chunk, PDF ``Subject``, and the sidecar
+``prefix.provenance.json`` with the SHA-256 of the three files; the CSV stays plain).
 """
 from __future__ import annotations
 
-import os
+from typing import Any
 
 import numpy as np
 
 from .._output import check_figure_prefix
+from .._output import figure_axes as _figure_axes
 from ..errors import InputError
 from ..graphs import as_graph, grid
-from ..provenance import file_sha256
 from .analytic import analytic_bound
 from .certified import CertifiedBound
 from .check import check_range, max_distance, walk_profile
@@ -135,93 +137,82 @@ FIGURE_COLUMNS = ("panel", "t", "kappa", "max_count", "max_i", "max_j", "centre_
                   "bound_printed", "bound_analytic", "bound_library")
 
 
-def plot_figure(data: dict, prefix: str, *, name: str = "prefix", provenance: dict | None = None) -> list[str]:
-    """Write ``prefix.png``, ``prefix.pdf`` and ``prefix.csv`` for :func:`figure_data`; return the paths.
-
-    ``provenance`` (:func:`netlqr_theory.provenance.provenance`) is written as JSON into the PNG's
-    ``provenance`` text chunk and the PDF's ``Subject``, and with the SHA-256 of each written file
-    into ``prefix.provenance.json`` (returned last).
-
-    Log y-axis; zero counts (wrong parity) are not drawn.  The directory of
-    ``prefix`` must exist (:func:`check_figure_prefix`); a file that cannot
-    be written raises :class:`InputError` naming ``name``.
-    """
+def figure_csv(data: dict) -> str:
+    """The CSV text behind the figure (columns :data:`FIGURE_COLUMNS`, one row per point of both panels)."""
     import csv
-    import json
+    import io
 
-    check_figure_prefix(prefix, name)
-    import matplotlib
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(FIGURE_COLUMNS)
+    for p in data["left"] + data["right"]:
+        w.writerow(["" if p[c] is None else (f"{p[c]:.17g}" if isinstance(p[c], float) else p[c])
+                    for c in FIGURE_COLUMNS])
+    return out.getvalue()
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
 
-    src = data["source"]
+def _panel(ax: Any, data: dict, key: str, xkey: str, xlabel: str, title: str) -> None:
+    """One panel: the bounds and the true counts against ``xkey``."""
     from matplotlib.ticker import MaxNLocator
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 5.0))
-    for ax, key, xkey, xlabel, title in (
-            (axes[0], "left", "kappa", r"distance $\kappa$ between $i$ and $j$", f"t = {data['t_fixed']}"),
-            (axes[1], "right", "t", r"walk length $t$", rf"$\kappa$ = {data['kappa_fixed']}")):
-        pts = data[key]
+    pts = data[key]
 
-        def series(field_):
-            xs = [p[xkey] for p in pts if p[field_]]
-            ys = [float(p[field_]) for p in pts if p[field_]]
-            return xs, ys
+    def series(field_):
+        xs = [p[xkey] for p in pts if p[field_]]
+        ys = [float(p[field_]) for p in pts if p[field_]]
+        return xs, ys
 
-        grid_r1 = data.get("family", "grid") == "grid" and data["r"] == 1
-        if any(p["bound_printed"] for p in pts):
-            ax.semilogy(*series("bound_printed"), "-", color="C3", lw=2,
-                        label=r"bound as printed $\frac{e}{2}(\frac{5e^2}{2})^t e^{-\kappa}$" if grid_r1 else
-                        f"bound as printed (tab:theoretical_bound, {data.get('family')} row)")
-        if any(p["bound_analytic"] for p in pts):
-            ax.semilogy(*series("bound_analytic"), "--", color="C2", lw=1.8,
-                        label=r"analytic bound $(2(e+e^{-1}))^t e^{-\kappa}$ (derived here)" if grid_r1 else
-                        "analytic bound of the family (derived here)")
-        lib = data.get("library")
-        if lib is not None:
-            ax.semilogy(*series("bound_library"), ":", color="C4", lw=1.8,
-                        label=rf"library bound ${lib['D']:.4g}^t\,{lib['rho']:.4g}^\kappa$ (this graph, every $t$)")
-        ax.semilogy(*series("max_count"), "o", color="C0", ms=5,
-                    label=rf"true $\max|W^t_{{i\to j}}({data['r']})|$ over pairs at distance $\kappa$")
-        ax.semilogy(*series("centre_count"), "x", color="k", ms=6,
-                    label=rf"true count from the centre node {src}")
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel(rf"number of walks $|W^t_{{i\to j}}({data['r']})|$")
-        ax.set_title(f"{data['graph']}, r = {data['r']}: {title}")
-        ax.grid(True, which="major", alpha=0.3)
-        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    grid_r1 = data.get("family", "grid") == "grid" and data["r"] == 1
+    if any(p["bound_printed"] for p in pts):
+        ax.semilogy(*series("bound_printed"), "-", color="C3", lw=2,
+                    label=r"bound as printed $\frac{e}{2}(\frac{5e^2}{2})^t e^{-\kappa}$" if grid_r1 else
+                    f"bound as printed (tab:theoretical_bound, {data.get('family')} row)")
+    if any(p["bound_analytic"] for p in pts):
+        ax.semilogy(*series("bound_analytic"), "--", color="C2", lw=1.8,
+                    label=r"analytic bound $(2(e+e^{-1}))^t e^{-\kappa}$ (derived here)" if grid_r1 else
+                    "analytic bound of the family (derived here)")
+    lib = data.get("library")
+    if lib is not None:
+        ax.semilogy(*series("bound_library"), ":", color="C4", lw=1.8,
+                    label=rf"library bound ${lib['D']:.4g}^t\,{lib['rho']:.4g}^\kappa$ (this graph, every $t$)")
+    ax.semilogy(*series("max_count"), "o", color="C0", ms=5,
+                label=rf"true $\max|W^t_{{i\to j}}({data['r']})|$ over pairs at distance $\kappa$")
+    ax.semilogy(*series("centre_count"), "x", color="k", ms=6,
+                label=rf"true count from the centre node {data['source']}")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(rf"number of walks $|W^t_{{i\to j}}({data['r']})|$")
+    ax.set_title(f"{data['graph']}, r = {data['r']}: {title}")
+    ax.grid(True, which="major", alpha=0.3)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
+def plot_figure(data: dict, *, ax: Any = None) -> Any:
+    """Draw :func:`figure_data` (two panels: counts against ``kappa`` at fixed ``t``, against ``t`` at
+    fixed ``kappa``) and return the :class:`matplotlib.figure.Figure`.
+
+    ``ax``: two Axes to draw into (matplotlib's convention), or ``None`` for a new figure (made
+    without pyplot: no backend is selected).  Log y-axis; zero counts (wrong parity) are not drawn.
+    Nothing is written: ``netlqr figure walks`` saves the figure, its CSV (:func:`figure_csv`) and its
+    provenance.
+
+    >>> fig = plot_figure(figure_data(5, 5, t_fixed=4, kappa_fixed=2, tmax=6))
+    >>> [a.get_yscale() for a in fig.axes[:2]]
+    ['log', 'log']
+    """
+    fig, axes, own = _figure_axes(ax, 2, (11, 5.0))
+    _panel(axes[0], data, "left", "kappa", r"distance $\kappa$ between $i$ and $j$", f"t = {data['t_fixed']}")
+    _panel(axes[1], data, "right", "t", r"walk length $t$", rf"$\kappa$ = {data['kappa_fixed']}")
+    note = ("zero counts (odd distance at even t and vice versa: the grid is bipartite) are not drawn"
+            if data.get("family", "grid") == "grid" else "zero counts are not drawn")
+    if not own:
+        axes[0].legend(fontsize=7)
+        return fig
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=9, frameon=False,
                bbox_to_anchor=(0.5, 0.035))
-    fig.text(0.5, 0.005, "zero counts (odd distance at even t and vice versa: the grid is bipartite) are not drawn"
-             if data.get("family", "grid") == "grid" else "zero counts are not drawn",
-             ha="center", va="bottom", fontsize=8, color="0.35")
+    fig.text(0.5, 0.005, note, ha="center", va="bottom", fontsize=8, color="0.35")
     fig.tight_layout(rect=(0, 0.16, 1, 1))
-    paths = [prefix + ".png", prefix + ".pdf", prefix + ".csv"]
-    try:
-        # the format is explicit: matplotlib would otherwise read ".pdf" alone as a name without extension
-        text = None if provenance is None else json.dumps(provenance, sort_keys=True)
-        fig.savefig(paths[0], dpi=150, format="png", metadata=None if text is None else {"provenance": text})
-        fig.savefig(paths[1], format="pdf", metadata=None if text is None else {"Subject": text})
-        with open(paths[2], "w", newline="") as fh:
-            w = csv.writer(fh, lineterminator="\n")
-            w.writerow(FIGURE_COLUMNS)
-            for p in data["left"] + data["right"]:
-                w.writerow(["" if p[c] is None else (f"{p[c]:.17g}" if isinstance(p[c], float) else p[c])
-                            for c in FIGURE_COLUMNS])
-        if provenance is not None:
-            side = prefix + ".provenance.json"
-            with open(side, "w") as fh:
-                json.dump({"provenance": provenance, "files": {os.path.basename(p): file_sha256(p) for p in paths}},
-                          fh, indent=2, sort_keys=True)
-                fh.write("\n")
-            paths.append(side)
-    except OSError as exc:
-        raise InputError(f"{name}: cannot write {exc.filename or prefix}: {exc.strerror or exc}",
-                         culprit=name) from None
-    finally:
-        plt.close(fig)
-    return paths
+    return fig
 
-__all__ = ["figure_data", "plot_figure", "FIGURE_COLUMNS", "check_figure_prefix"]
+
+__all__ = ["figure_data", "plot_figure", "figure_csv", "FIGURE_COLUMNS", "check_figure_prefix"]
