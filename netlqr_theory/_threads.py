@@ -18,12 +18,14 @@ pools alone).  A library user opts in with :func:`limit_threads`:
 """
 from __future__ import annotations
 
+import logging
 import os
 from typing import Any
 
 from .errors import InputError
 
 _applied = False
+logger = logging.getLogger(__name__)
 
 
 def default_threads() -> int:
@@ -80,6 +82,7 @@ def limit_threads(n: int | None = None) -> ThreadLimit:
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:  # pragma: no cover - threadpoolctl is a dependency
+        logger.warning("threadpoolctl is not installed: the BLAS thread pools are not limited")
         return ThreadLimit(None)
     import numpy  # noqa: F401  (load the BLAS libraries first)
     import scipy.linalg  # noqa: F401

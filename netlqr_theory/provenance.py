@@ -35,6 +35,7 @@ import functools
 import hashlib
 import importlib.util
 import json
+import logging
 import os
 import platform
 import shlex
@@ -46,6 +47,8 @@ from . import __version__
 
 __all__ = ["canonical_system_json", "system_sha256", "file_sha256", "utc_now", "current_command", "provenance",
            "SOURCE_PACKAGES", "source_files", "source_sha256", "code_identity", "environment", "STACK"]
+
+logger = logging.getLogger(__name__)
 
 #: The packages of the distribution whose source files name the code (:func:`source_sha256`).
 SOURCE_PACKAGES = ("netlqr_theory", "proofs_check")
@@ -64,6 +67,7 @@ def source_files(packages: tuple[str, ...] = SOURCE_PACKAGES) -> dict[str, Path]
     for name in packages:
         spec = importlib.util.find_spec(name)
         if spec is None or not spec.submodule_search_locations:
+            logger.info("code identity: the package %s is not installed; its files are not hashed", name)
             continue
         for root in spec.submodule_search_locations:
             base = Path(root)
@@ -113,6 +117,7 @@ def _blas() -> list[dict]:
     try:
         from threadpoolctl import threadpool_info
     except ImportError:  # pragma: no cover - threadpoolctl is a dependency
+        logger.warning("threadpoolctl is not installed: the provenance records no BLAS library")
         return []
     import numpy  # noqa: F401  (load the BLAS libraries first)
     import scipy.linalg  # noqa: F401

@@ -23,6 +23,14 @@ strategy is *created*, not when it is drawn from.
 * :func:`stress_systems` — ill-conditioned ``Q`` and ``R``, near-marginal and non-normal
   closed loops (the hard cases a check must meet).
 
+Importing this module registers the public types with hypothesis
+(``st.register_type_strategy``, :func:`register_type_strategies`), so that
+``st.from_type`` and ``st.builds`` draw them with their defaults:
+:class:`~netlqr_theory.graphs.NetworkGraph` (:func:`connected_graphs`),
+:class:`~netlqr_theory.blocks.BlockPartition` (:func:`block_partitions` of a
+drawn size) and :class:`~netlqr_theory.system.NetworkedSystem`
+(:func:`networked_systems`).
+
 Examples
 --------
 Test a claim of your own: the cost of any stabilizing controller in ``M^1``
@@ -515,6 +523,22 @@ def sed_matrices(graph: NetworkGraph, rows: Sequence[int], cols: Sequence[int], 
     return build()
 
 
-__all__ = ["FAMILIES", "STRESS_KINDS", "stress_systems", "connected_graphs", "block_partitions", "networked_systems",
+def register_type_strategies() -> None:
+    """Register the strategies of the public types with hypothesis (done on import; idempotent).
+
+    >>> from hypothesis import find, strategies as st
+    >>> from netlqr_theory.system import NetworkedSystem
+    >>> find(st.from_type(NetworkedSystem), lambda s: s.n >= 3).n
+    3
+    """
+    st.register_type_strategy(NetworkGraph, connected_graphs())
+    st.register_type_strategy(BlockPartition, st.integers(1, 6).flatmap(block_partitions))
+    st.register_type_strategy(NetworkedSystem, networked_systems())
+
+
+register_type_strategies()
+
+
+__all__ = ["FAMILIES", "register_type_strategies", "STRESS_KINDS", "stress_systems", "connected_graphs", "block_partitions", "networked_systems",
            "block_matrices_in_M",
            "controllers_in_M", "stabilizing_controllers", "systems_with_controllers", "sed_matrices"]

@@ -59,6 +59,7 @@ import hashlib
 import io
 import itertools
 import json
+import logging
 import math
 import os
 import socket
@@ -75,6 +76,7 @@ from .sweep_db import finished_keys as _finished_keys
 from .sweep_db import write_row as _write
 
 _SPECIAL = {"max": "max", "diameter": "max", "inf": "inf", "infinity": "inf"}
+logger = logging.getLogger(__name__)
 
 
 # -------------------------------------------------------------- configuration
@@ -264,6 +266,7 @@ def _load_run_system(spec: str, options: dict | None) -> tuple:
         if sigma0 is not None:
             system = system.with_(sigma0=float(sigma0))
         if digest is None or _file_digest(spec) != digest:
+            logger.warning("sweep: %s changed while it was read; its system is not cached", spec)
             digest = None                             # changed while read: do not cache
     from .provenance import system_sha256
 
@@ -565,8 +568,9 @@ def run_sweep(configs: Sequence[RunConfig], *, database: str | os.PathLike, jobs
     scheduler : str or distributed.Client, optional
         Dask scheduler address (``"tcp://host:8786"``) or a connected client.
     progress : bool
-        Progress on stderr: tqdm bars when stderr is a terminal, else (a file or a pipe) a plain
-        line per :data:`PLAIN_PROGRESS_INTERVAL` seconds, without carriage returns or escape codes.
+        Progress on stderr (:func:`netlqr_theory.progress.progress_bar`): tqdm bars when stderr is a
+        terminal, else (a file or a pipe) a plain line per
+        :data:`netlqr_theory.progress.PLAIN_INTERVAL` seconds, without carriage returns or escape codes.
     on_row : callable, optional
         Called with each new row after it is committed.
 
@@ -590,6 +594,7 @@ def run_sweep(configs: Sequence[RunConfig], *, database: str | os.PathLike, jobs
         order = [c.key for c in configs]
         pending = [c for c in dict(zip(order, configs)).values() if c.key not in done]
         skipped = len(set(order)) - len(pending)
+        logger.info("sweep: %d runs, %d already recorded in %s", len(set(order)), skipped, database)
         bar = _bar(len(set(order)), skipped, progress)
         ran = 0
 
@@ -597,6 +602,7 @@ def run_sweep(configs: Sequence[RunConfig], *, database: str | os.PathLike, jobs
             nonlocal ran
             if _write(con, row):
                 ran += 1
+                logger.debug("sweep: recorded run %s (%s, status %s)", row["key"][:12], row["system"], row["status"])
                 if on_row is not None:
                     on_row({k: v for k, v in row.items() if k != "traces"})
             if bar is not None:
@@ -623,70 +629,25 @@ def run_sweep(configs: Sequence[RunConfig], *, database: str | os.PathLike, jobs
     return SweepResult(str(database), len(set(order)), ran, skipped, rows, time.perf_counter() - t0)
 
 
-#: Seconds between two progress lines when standard error is not a terminal.
-PLAIN_PROGRESS_INTERVAL = 30.0
-
-
-def _stderr_is_terminal() -> bool:
-    import sys
-
-    try:
-        return bool(sys.stderr.isatty())
-    except (AttributeError, ValueError):
-        return False
-
-
-class _PlainProgress:
-    """Progress for a standard error that is not a terminal (a file, a pipe): whole lines, no
-    carriage returns or escape codes; the first finished run, then at most one line every
-    :data:`PLAIN_PROGRESS_INTERVAL` seconds, and the last."""
-
-    def __init__(self, total: int, initial: int) -> None:
-        import sys
-
-        self.total, self.n, self.post = total, initial, ""
-        self.t0 = self.last = time.perf_counter()
-        self.printed_first = False
-        sys.stderr.write(f"sweep: {total} runs, {initial} already recorded\n")
-        sys.stderr.flush()
-
-    def set_postfix_str(self, text: str, refresh: bool = False) -> None:
-        self.post = text
-
-    def update(self, k: int = 1) -> None:
-        import sys
-
-        self.n += k
-        now = time.perf_counter()
-        if not self.printed_first or now - self.last >= PLAIN_PROGRESS_INTERVAL or self.n >= self.total:
-            self.printed_first, self.last = True, now
-            sys.stderr.write(f"sweep: {self.n}/{self.total} runs ({now - self.t0:.0f} s) {self.post}\n")
-            sys.stderr.flush()
-
-    def close(self) -> None:
-        pass
-
-
 def _bar(total: int, initial: int, enabled: bool):
-    """The sweep's progress: a tqdm bar on a terminal, plain occasional lines otherwise."""
+    """The sweep's progress (:func:`netlqr_theory.progress.progress_bar`)."""
     if not enabled:
         return None
-    if not _stderr_is_terminal():
-        return _PlainProgress(total, initial)
-    from tqdm import tqdm
+    from .progress import progress_bar
 
-    return tqdm(total=total, initial=initial, desc="sweep", unit="run", dynamic_ncols=True)
+    return progress_bar(total, initial=initial, desc="sweep", unit="run",
+                        header=f"sweep: {total} runs, {initial} already recorded")
 
 
 def _execute_with_bar(payload: dict, enabled: bool) -> dict:
     """:func:`execute` with an inner per-step progress bar (in-process runs on a terminal only)."""
-    if not enabled or not _stderr_is_terminal():
+    if not enabled:
         return execute(payload)
-    from tqdm import tqdm
+    from .progress import progress_bar
 
     T = int(payload["T"])
-    inner = tqdm(total=T, desc=f"  {payload['system']} kappa={payload['kappa']} r={payload['r']}", unit="step",
-                 leave=False, dynamic_ncols=True, mininterval=0.5)
+    inner = progress_bar(T, desc=f"  {payload['system']} kappa={payload['kappa']} r={payload['r']}", unit="step",
+                         leave=False)
     last = [0]
 
     def cb(t: int, total: int) -> None:
@@ -704,7 +665,10 @@ def _run_pool(payloads: list[dict], jobs: int, record: Callable[[dict], None]) -
     import concurrent.futures as cf
     import multiprocessing as mp
 
-    ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
+    method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+    if method == "spawn":
+        logger.info("sweep: no forkserver start method here; the %d worker processes are spawned", jobs)
+    ctx = mp.get_context(method)
     with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
         futs = [pool.submit(execute, p) for p in payloads]
         try:

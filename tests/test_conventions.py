@@ -80,3 +80,76 @@ print(json.dumps([matplotlib.get_backend(), "matplotlib.pyplot" in sys.modules])
                          timeout=300, check=True).stdout
     assert json.loads(out) == ["svg", False]
     assert os.listdir(tmp_path) == []
+
+
+def test_the_library_logger_is_silent_unless_configured_and_reports_the_sweep(tmp_path, caplog):
+    import logging
+
+    import netlqr_theory
+    from netlqr_theory import sweep
+
+    log = logging.getLogger("netlqr_theory")
+    assert netlqr_theory.logger is log and any(isinstance(h, logging.NullHandler) for h in log.handlers)
+    assert not any(isinstance(h, logging.StreamHandler) and not isinstance(h, logging.NullHandler)
+                   for h in log.handlers)
+    configs = sweep.expand({"systems": ["example:line:4"], "kappa": [1, 2], "r": [1], "T": 2})
+    with caplog.at_level(logging.DEBUG, logger="netlqr_theory"):
+        sweep.run_sweep(configs, database=tmp_path / "s.sqlite", progress=False)
+        sweep.run_sweep(configs, database=tmp_path / "s.sqlite", progress=False)
+    infos = [r.getMessage() for r in caplog.records if r.name == "netlqr_theory.sweep" and r.levelno == logging.INFO]
+    assert infos[0].startswith("sweep: 2 runs, 0 already recorded") and infos[1].startswith("sweep: 2 runs, 2 already")
+    assert sum("recorded run" in r.getMessage() for r in caplog.records) == 2
+
+
+def test_one_progress_wrapper_writes_plain_lines_off_a_terminal(capsys, monkeypatch):
+    from netlqr_theory import progress
+
+    monkeypatch.setattr(progress, "stderr_is_terminal", lambda: False)
+    with progress.progress_bar(4, desc="work", unit="item", header="work: 4 items") as bar:
+        for _ in range(4):
+            bar.update(1)
+    progress.stderr_progress("a message")
+    err = capsys.readouterr().err
+    lines = err.splitlines()
+    assert "\r" not in err and "\x1b" not in err
+    assert lines[0] == "work: 4 items" and lines[1].startswith("work: 1/4 items") and lines[2].startswith("work: 4/4")
+    assert lines[3].startswith("[netlqr") and lines[3].endswith("] a message") and len(lines) == 4
+    quiet = progress.progress_bar(2, desc="x", enabled=False)
+    quiet.update(2)
+    assert quiet.n == 2 and capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize("exc, code, line", [
+    ("InputError('bad --kappa', culprit='--kappa')", 2, "error: bad --kappa"),
+    ("AssumptionError('not stabilizable')", 2, "error: not stabilizable"),
+    ("NetlqrError('solver broke')", 1, "error: internal failure: solver broke"),
+    ("OSError(28, 'No space left on device', 'out.csv')", 1, "error: No space left on device: out.csv"),
+    ("KeyboardInterrupt()", 130, "error: interrupted"),
+])
+def test_one_error_policy_for_every_command_line(exc, code, line, capsys):
+    from netlqr_theory import errors
+    from netlqr_theory.cli._common import run_main
+
+    def body():
+        raise eval(exc, vars(errors))      # the table's own expressions, not user input
+
+    assert run_main(body, limit_threads=False) == code
+    assert capsys.readouterr().err == line + "\n"
+    assert run_main(lambda: None, limit_threads=False) == 0 and run_main(lambda: 3, limit_threads=False) == 3
+
+
+def test_the_public_types_are_registered_with_hypothesis():
+    from hypothesis import find
+    from hypothesis import strategies as st
+
+    from netlqr_theory import strategies  # noqa: F401  (registers on import)
+    from netlqr_theory.blocks import BlockPartition
+    from netlqr_theory.graphs import NetworkGraph
+    from netlqr_theory.system import NetworkedSystem
+
+    g = find(st.from_type(NetworkGraph), lambda g: g.n >= 4)
+    assert g.n == 4 and np.isfinite(float(g.diameter))          # connected by construction
+    p = find(st.from_type(BlockPartition), lambda p: len(p.x) >= 2 and p.d_x > len(p.x))
+    assert p.d_x == sum(p.x) and len(p.x) == 2
+    s = find(st.from_type(NetworkedSystem), lambda s: s.n >= 3)
+    assert s.n == 3 and np.allclose(s.Q, s.Q.T)

@@ -77,9 +77,9 @@ def test_figure_gap_refuses_to_overwrite_a_committed_figure(tmp_path, capsys, mo
 def _sweep_stderr(capsys, monkeypatch, tty: bool) -> str:
     import sys
 
-    from netlqr_theory import sweep
+    from netlqr_theory import progress, sweep
 
-    monkeypatch.setattr(sweep, "_stderr_is_terminal", lambda: tty)
+    monkeypatch.setattr(progress, "stderr_is_terminal", lambda: tty)
     cfg = {"systems": ["example:line:4"], "kappa": [1, 2], "r": [1], "T": 3}
     import tempfile
 

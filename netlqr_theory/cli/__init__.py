@@ -5,7 +5,8 @@ Each sub-command lives in its own module of this package and exposes
 libraries only inside ``run`` so that ``netlqr --help`` answers quickly.
 
 Exit codes: 0 success, 2 invalid input (one line ``error: ...`` on stderr
-naming the culprit), 1 internal failure.
+naming the culprit), 1 internal failure: the one error policy of every entry
+point, :func:`netlqr_theory.cli._common.run_main`.
 """
 from __future__ import annotations
 
@@ -13,6 +14,8 @@ import argparse
 import importlib
 import sys
 from typing import Sequence
+
+from ._common import Parser, run_main
 
 #: (command words, module, one-line help).  Two words make a nested command.
 COMMANDS: list[tuple[tuple[str, ...], str, str]] = [
@@ -37,14 +40,6 @@ GROUP_HELP = {
 }
 
 
-class _Parser(argparse.ArgumentParser):
-    """Argument errors: one line on stderr, exit code 2."""
-
-    def error(self, message: str) -> None:  # type: ignore[override]
-        sys.stderr.write(f"error: {message}\n")
-        raise SystemExit(2)
-
-
 def _available() -> list[tuple[tuple[str, ...], str, str]]:
     out = []
     for words, mod, help_ in COMMANDS:
@@ -61,10 +56,10 @@ def _available() -> list[tuple[tuple[str, ...], str, str]]:
 def build_parser() -> argparse.ArgumentParser:
     from netlqr_theory import __version__
 
-    parser = _Parser(prog="netlqr", description="Certified checks of the theory of distributed policy "
+    parser = Parser(prog="netlqr", description="Certified checks of the theory of distributed policy "
                      "gradient for networked LQR (Yan & Shen, arXiv:2403.03055).")
     parser.add_argument("--version", action="version", version=f"netlqr-theory {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     groups: dict[str, argparse._SubParsersAction] = {}
     for words, mod, help_ in _available():
         module = importlib.import_module(f"{__name__}.{mod}")
@@ -74,7 +69,7 @@ def build_parser() -> argparse.ArgumentParser:
             if words[0] not in groups:
                 gp = sub.add_parser(words[0], help=GROUP_HELP.get(words[0], ""))
                 groups[words[0]] = gp.add_subparsers(dest="subcommand", metavar="SUBCOMMAND",
-                                                      parser_class=_Parser)
+                                                      parser_class=Parser)
             p = groups[words[0]].add_parser(words[1], help=help_, description=help_)
         module.add_arguments(p)
         p.set_defaults(_run=module.run)
@@ -103,26 +98,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stderr.write(f"error: netlqr {args.command} needs a sub-command: {', '.join(names)} "
                          f"(see netlqr {args.command} --help)\n")
         return 2
-    from netlqr_theory import _threads
-    from netlqr_theory.errors import AssumptionError, InputError, NetlqrError
-
-    _threads.apply_default()       # the command line limits the BLAS pools (NETLQR_NUM_THREADS, default 1)
-    try:
-        return int(args._run(args) or 0)
-    except (InputError, AssumptionError) as exc:
-        sys.stderr.write(f"error: {exc}\n")
-        return 2
-    except NetlqrError as exc:
-        sys.stderr.write(f"error: internal failure: {exc}\n")
-        return 1
-    except KeyboardInterrupt:
-        sys.stderr.write("error: interrupted\n")
-        return 130
-    except BrokenPipeError:
-        return 0
-    except OSError as exc:                      # for example a full disk or an unwritable standard output
-        sys.stderr.write(f"error: {exc.strerror or exc}{f': {exc.filename}' if exc.filename else ''}\n")
-        return 1
+    return run_main(lambda: args._run(args))
 
 
 if __name__ == "__main__":  # pragma: no cover

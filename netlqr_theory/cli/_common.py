@@ -1,10 +1,71 @@
-"""Helpers shared by the sub-commands (argument conventions, output)."""
+"""Helpers shared by the sub-commands (argument conventions, output) and the one error policy of every
+command line (:func:`run_main`, :class:`Parser`)."""
 from __future__ import annotations
 
 import argparse
 import json
 import sys
 from typing import Any, Callable, Sequence
+
+
+class Parser(argparse.ArgumentParser):
+    """An ``argparse`` parser whose argument errors are one line ``error: ...`` on stderr, exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"error: {message}\n")
+        raise SystemExit(2)
+
+
+def run_main(fn: Callable[[], int | None], *, limit_threads: bool = True) -> int:
+    """Run a command's body under the one error policy of every command line; return its exit code.
+
+    ``fn()`` returns the exit code (``None`` is 0).  With ``limit_threads`` the BLAS pools are
+    limited first (``NETLQR_NUM_THREADS``, default 1).  What may go wrong becomes one line on stderr
+    and an exit code, never a traceback:
+
+    * invalid input or a violated assumption (:class:`~netlqr_theory.errors.InputError`,
+      :class:`~netlqr_theory.errors.AssumptionError`): ``error: MESSAGE``, exit code 2;
+    * any other library failure (:class:`~netlqr_theory.errors.NetlqrError`):
+      ``error: internal failure: MESSAGE``, exit code 1;
+    * an operating-system error (a full disk, an unwritable output): ``error: STRERROR: FILE``, 1;
+    * Ctrl-C: ``error: interrupted``, 130; a closed pipe on standard output (``| head``): 0.
+
+    Every entry point calls it: ``netlqr`` (:func:`netlqr_theory.cli.main`) and the ``__main__``
+    modules, as ``raise SystemExit(run_main(lambda: run(args)))``.
+    """
+    from netlqr_theory import _threads
+    from netlqr_theory.errors import AssumptionError, InputError, NetlqrError
+
+    if limit_threads:
+        _threads.apply_default()
+    try:
+        return int(fn() or 0)
+    except (InputError, AssumptionError) as exc:
+        sys.stderr.write(f"error: {exc}\n")
+        return 2
+    except NetlqrError as exc:
+        sys.stderr.write(f"error: internal failure: {exc}\n")
+        return 1
+    except KeyboardInterrupt:
+        sys.stderr.write("error: interrupted\n")
+        return 130
+    except BrokenPipeError:
+        _silence_stdout()
+        return 0
+    except OSError as exc:
+        sys.stderr.write(f"error: {exc.strerror or exc}{f': {exc.filename}' if exc.filename else ''}\n")
+        return 1
+
+
+def _silence_stdout() -> None:
+    """After a closed pipe, point stdout at /dev/null so that the interpreter's final flush is quiet."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 def add_system_arguments(p: argparse.ArgumentParser) -> None:
