@@ -63,6 +63,7 @@ import logging
 import math
 import os
 import socket
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -209,9 +210,69 @@ class RunConfig:
                    data.get("code"))
 
 
-#: Systems already built, keyed by (system string, SHA-256 of a spec file's bytes, sigma0): an
-#: edited file has a new hash, so a changed file is read again (never a stale cached system).
-_SYSTEM_CACHE: dict = {}
+class SystemStore:
+    """The systems a sweep's runs name, and their LQR optima, each built once (thread-safe, bounded).
+
+    A system is kept under its system string, the SHA-256 of a spec file's *bytes* and ``sigma0``,
+    so an edited file is read again (never a stale system); an optimum under the system's canonical
+    content hash (:func:`netlqr_theory.provenance.system_sha256`), never an object's identity.  At
+    most ``maxsize`` of each are kept (the least recently used go first).  Two threads asking for
+    the same entry build it once: the second waits for the first.  Every process has one
+    (:func:`default_store`), used by :func:`execute` and :func:`load_run_system`.
+    """
+
+    def __init__(self, maxsize: int = 32) -> None:
+        from collections import OrderedDict
+
+        self.maxsize = int(maxsize)
+        self._lock = threading.Lock()
+        self._entries: OrderedDict = OrderedDict()
+        self._building: dict = {}
+
+    def get(self, key: Any, build: Callable[[], Any], *, keep: Callable[[Any], bool] = lambda v: True) -> Any:
+        """The entry ``key``, built by ``build()`` if absent (kept when ``keep(value)``)."""
+        with self._lock:
+            if key in self._entries:
+                self._entries.move_to_end(key)
+                return self._entries[key]
+            lock = self._building.setdefault(key, threading.Lock())
+        with lock:
+            with self._lock:
+                if key in self._entries:
+                    return self._entries[key]
+            value = build()
+            with self._lock:
+                if keep(value):
+                    self._entries[key] = value
+                    while len(self._entries) > self.maxsize:
+                        self._entries.popitem(last=False)
+                self._building.pop(key, None)
+            return value
+
+    def system(self, spec: str, options: dict | None) -> tuple:
+        """``(system, system_sha256)`` of a sweep's system string (see :func:`load_run_system`)."""
+        return _load_run_system(spec, options, self)
+
+    def optimum(self, system: Any, digest: str) -> Any:
+        """:func:`netlqr_theory.lqr.optimal_controller` of ``system`` (whose content hash is ``digest``)."""
+        from . import lqr
+
+        return self.get(("optimum", digest), lambda: lqr.optimal_controller(system))
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+
+_DEFAULT_STORE: list[SystemStore] = []
+_DEFAULT_LOCK = threading.Lock()
+
+
+def default_store() -> SystemStore:
+    """This process's :class:`SystemStore` (made on first use)."""
+    with _DEFAULT_LOCK:
+        if not _DEFAULT_STORE:
+            _DEFAULT_STORE.append(SystemStore())
+        return _DEFAULT_STORE[0]
 
 
 def _file_digest(spec: str) -> str | None:
@@ -223,25 +284,10 @@ def _file_digest(spec: str) -> str | None:
         return None
 
 
-def _load_run_system(spec: str, options: dict | None) -> tuple:
-    """``(system, system_sha256)`` of a sweep's system string (cached on the file's content)."""
-    options = options or {}
-    if not isinstance(spec, str) or not spec:
-        raise InputError(f"system must be a non-empty string (example:KIND, example:KIND:N or a spec file), "
-                         f"got {spec!r}", culprit="systems")
-    sigma0 = options.get("sigma0")
-    if sigma0 is not None:
-        from .system import as_sigma0
-
-        sigma0 = as_sigma0(sigma0)                   # before it is hashed into the cache key
-    example = spec.startswith("example:")
-    digest = None if example else _file_digest(spec)
-    cache_key = (spec, digest, sigma0)
-    if digest is not None or example:
-        hit = _SYSTEM_CACHE.get(cache_key)
-        if hit is not None:
-            return hit
-    if example:
+def _build_run_system(spec: str, sigma0: float | None, digest: str | None = None) -> tuple:
+    """``(system, system_sha256, cacheable)`` of a sweep's system string, read now (a spec file is
+    cacheable when its bytes still hash to ``digest`` after it was read)."""
+    if spec.startswith("example:"):
         from .examples import COMMAND_MIN_SIZE, check_size, paper_system
 
         parts = spec.split(":")
@@ -259,30 +305,46 @@ def _load_run_system(spec: str, options: dict | None) -> tuple:
             system = paper_system(parts[1], n=n, sigma0=float(sigma0 or 0.0))
         except InputError as exc:
             raise InputError(f"system {spec!r}: {exc}", culprit="systems") from None
+        cacheable = True
     else:
         from .spec import load_system
 
         system = load_system(spec)
         if sigma0 is not None:
             system = system.with_(sigma0=float(sigma0))
-        if digest is None or _file_digest(spec) != digest:
+        cacheable = digest is not None and _file_digest(spec) == digest
+        if not cacheable:
             logger.warning("sweep: %s changed while it was read; its system is not cached", spec)
-            digest = None                             # changed while read: do not cache
     from .provenance import system_sha256
 
-    out = (system, system_sha256(system))
-    if len(_SYSTEM_CACHE) > 32:
-        _SYSTEM_CACHE.clear()
-    if digest is not None or example:
-        _SYSTEM_CACHE[cache_key] = out
-    return out
+    return system, system_sha256(system), cacheable
+
+
+def _load_run_system(spec: str, options: dict | None, store: SystemStore | None = None) -> tuple:
+    """``(system, system_sha256)`` of a sweep's system string (kept in ``store`` on the file's content)."""
+    options = options or {}
+    if not isinstance(spec, str) or not spec:
+        raise InputError(f"system must be a non-empty string (example:KIND, example:KIND:N or a spec file), "
+                         f"got {spec!r}", culprit="systems")
+    sigma0 = options.get("sigma0")
+    if sigma0 is not None:
+        from .system import as_sigma0
+
+        sigma0 = as_sigma0(sigma0)                   # before it is part of the key
+    digest = None if spec.startswith("example:") else _file_digest(spec)
+    if digest is None and not spec.startswith("example:"):
+        return _build_run_system(spec, sigma0)[:2]   # missing or unreadable: load_system says why
+    store = store if store is not None else default_store()
+    built = store.get(("system", spec, digest, sigma0), lambda: _build_run_system(spec, sigma0, digest),
+                      keep=lambda v: v[2])
+    return built[:2]
 
 
 def load_run_system(spec: str, options: dict | None = None):
     """The system named by a sweep's system string, with ``options["sigma0"]`` applied.
 
-    Cached per process on the system string, the SHA-256 of a spec file's bytes and ``sigma0``,
-    so a spec file edited between two calls is read again.
+    Kept in the process's :class:`SystemStore` under the system string, the SHA-256 of a spec
+    file's bytes and ``sigma0``, so a spec file edited between two calls is read again.
     """
     return _load_run_system(spec, options)[0]
 
@@ -458,19 +520,18 @@ def load_config(path: str | os.PathLike) -> dict:
 
 
 # ------------------------------------------------------------------ execution
-_OPT_CACHE: dict = {}
-
-
-def execute(config: dict, progress: Callable[[int, int], None] | None = None) -> dict:
+def execute(config: dict, progress: Callable[[int, int], None] | None = None, *,
+            store: SystemStore | None = None) -> dict:
     """Run one configuration (canonical dict) and return its database row (a plain dict).
 
     A pure function of ``config``: the same input gives the same row on any worker
     (apart from ``wall_time``, ``finished_at`` and ``host``).  ``progress(t, T)``
-    is passed to :func:`~netlqr_theory.algorithm.run_algorithm`.
+    is passed to :func:`~netlqr_theory.algorithm.run_algorithm`.  The system and its optimum come
+    from ``store`` (default: the process's :func:`default_store`), built once per content.
     """
     import numpy as np
 
-    from . import _threads, lqr
+    from . import _threads
     from .algorithm import SurrogateNoise, run_algorithm
     from .provenance import code_identity
 
@@ -482,17 +543,13 @@ def execute(config: dict, progress: Callable[[int, int], None] | None = None) ->
                          f"{code['version']}, sources {code['source_sha256'][:12]}...; the run was keyed on "
                          f"{(rc.code or {}).get('version')}, sources {str((rc.code or {}).get('source_sha256'))[:12]}"
                          f"...); run the sweep again with the same installation everywhere", culprit="code")
-    system, digest = _load_run_system(rc.system, rc.options)
+    store = store if store is not None else default_store()
+    system, digest = store.system(rc.system, rc.options)
     if digest != rc.system_sha256:
         raise InputError(f"{rc.system}: the system changed after the sweep was set up (its content hash is "
                          f"{digest[:12]}..., the run was keyed on {str(rc.system_sha256)[:12]}...); run the sweep "
                          f"again", culprit=rc.system)
-    ck = (digest, rc.options.get("sigma0"))
-    opt = _OPT_CACHE.get(ck)
-    if opt is None:
-        if len(_OPT_CACHE) > 32:
-            _OPT_CACHE.clear()
-        opt = _OPT_CACHE[ck] = lqr.optimal_controller(system)
+    opt = store.optimum(system, digest)
     o = rc.options
     kw: dict = {}
     if rc.estimator == "surrogate":
@@ -714,6 +771,6 @@ def _run_dask(payloads: list[dict], scheduler: Any, record: Callable[[dict], Non
             client.close()
 
 
-__all__ = ["RunConfig", "KEY_FORMAT", "SweepConfig", "expand", "load_config", "load_run_system",
+__all__ = ["RunConfig", "KEY_FORMAT", "SweepConfig", "SystemStore", "default_store", "expand", "load_config", "load_run_system",
            "run_system_sha256", "execute", "run_sweep", "SweepResult",
            "read_rows", "load_traces", "export", "export_provenance", "COLUMNS", "EXPORT_COLUMNS"]

@@ -480,3 +480,48 @@ def test_a_dask_sweep_without_dask_names_the_extra(tmp_path, monkeypatch, capsys
                  "tcp://127.0.0.1:1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "pip install 'netlqr-theory[dask]'" in err[0]
+
+
+# ------------------------------------------------------------------ the store of systems and optima
+def test_the_store_builds_each_entry_once_across_threads_and_stays_bounded():
+    import threading
+
+    store = sweep.SystemStore(maxsize=2)
+    calls = []
+    gate = threading.Event()
+
+    def build():
+        calls.append(1)
+        gate.wait(5)
+        return object()
+
+    out = []
+    threads = [threading.Thread(target=lambda: out.append(store.get("k", build))) for _ in range(4)]
+    for t in threads:
+        t.start()
+    gate.set()
+    for t in threads:
+        t.join()
+    assert len(calls) == 1 and len(out) == 4 and all(o is out[0] for o in out)
+    store.get("a", object)
+    store.get("b", object)
+    assert len(store) == 2 and store.get("k", lambda: "rebuilt") == "rebuilt"      # the oldest went first
+    kept = store.get("x", lambda: 1, keep=lambda v: False)
+    assert kept == 1 and store.get("x", lambda: 2) == 2                               # not kept
+
+
+def test_the_optimum_is_kept_by_content_not_by_object():
+    from netlqr_theory.examples import paper_system
+    from netlqr_theory.lqr import optimal_controller
+    from netlqr_theory.provenance import system_sha256
+
+    store = sweep.SystemStore()
+    a, b = paper_system("line", n=4), paper_system("line", n=4)
+    assert a is not b
+    opt = store.optimum(a, system_sha256(a))
+    assert store.optimum(b, system_sha256(b)) is opt                 # equal content: one optimum
+    assert np.allclose(opt.K, optimal_controller(b).K)
+    c = a.with_(sigma0=0.5)
+    assert store.optimum(c, system_sha256(c)) is not opt
+    system, digest = store.system("example:line:4", {})
+    assert digest == system_sha256(a) and store.system("example:line:4", {})[0] is system
