@@ -6,7 +6,10 @@ SHA-256 of its canonical configuration: the *content* of its system (the
 SHA-256 of the canonical spec JSON, :func:`netlqr_theory.provenance.system_sha256`,
 never the spec file's path), the library version and the run's parameters
 (:meth:`RunConfig.key_text`; :data:`KEY_FORMAT`).  An edited spec file is a new
-run; an unchanged one, or equal content under another path, is the same run.
+run; an unchanged one, or equal content under another path, is the same run.  The
+code identity (:func:`netlqr_theory.provenance.code_identity`: the version and the
+SHA-256 of the package's source files) is part of the key too: runs recorded by
+other code (any source file edited) are not reused.
 Relative spec paths in a configuration file are taken from the file's folder.
 Its result is written to an
 embedded SQLite database (:mod:`netlqr_theory.sweep_db`) (one row per run: the configuration, the library
@@ -18,7 +21,8 @@ are neither lost nor redone, an interrupted run is simply run again.
 
 Runs execute in the calling process (``jobs=1``), in a local process pool
 (``jobs > 1``), or on a Dask distributed cluster (``scheduler="tcp://..."`` or a
-``distributed.Client``).  Results are identical in all three: a run is a pure
+``distributed.Client``; Dask is the optional extra ``pip install 'netlqr-theory[dask]'``,
+and nothing else in the library needs it).  Results are identical in all three: a run is a pure
 function of its configuration (seeded random draws, single-threaded BLAS).
 
 Configuration file (JSON)::
@@ -55,9 +59,11 @@ import hashlib
 import io
 import itertools
 import json
+import logging
 import math
 import os
 import socket
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -71,6 +77,7 @@ from .sweep_db import finished_keys as _finished_keys
 from .sweep_db import write_row as _write
 
 _SPECIAL = {"max": "max", "diameter": "max", "inf": "inf", "infinity": "inf"}
+logger = logging.getLogger(__name__)
 
 
 # -------------------------------------------------------------- configuration
@@ -120,12 +127,14 @@ def _canon(v: Any) -> Any:
     return v
 
 
-#: Format of the run key's text.  Format 2 (this one) hashes the system's canonical content and the
-#: library version; format 1 (before) hashed the system string, a spec file's *path*, so an edited
-#: spec file kept its key and its stale result.  Rows of format 1 never match a key of format 2, so
+#: Format of the run key's text.  Format 3 (this one) hashes the system's canonical content and the
+#: code identity (:func:`netlqr_theory.provenance.code_identity`: the version and the SHA-256 of the
+#: package's source files), so a run made by other code is never reused: after any edit of a source
+#: file every run is new.  Format 2 hashed the version alone (unchanged across edits), format 1 the
+#: system string, a spec file's *path*.  Rows of an older format never match a key of this one, so
 #: a database made before is never reused as if current: its old rows stay in the file (shown by
-#: :func:`export` with an empty ``system_sha256``) and the sweep runs again.
-KEY_FORMAT = 2
+#: :func:`export` with their ``key_format``) and the sweep runs again.
+KEY_FORMAT = 3
 
 
 @dataclass(frozen=True)
@@ -148,6 +157,10 @@ class RunConfig:
         SHA-256 of the canonical content of the system the run uses
         (:func:`netlqr_theory.provenance.system_sha256`, with ``options["sigma0"]`` applied);
         computed from ``system`` when not given.  The key hashes it, not the path.
+    code : dict, optional
+        The code identity the run is keyed on (:func:`netlqr_theory.provenance.code_identity`: the
+        version and the SHA-256 of the package's source files); this process's when not given.  A
+        worker whose code differs refuses the run (:func:`execute`).
     """
 
     system: str
@@ -159,27 +172,29 @@ class RunConfig:
     seed: int = 0
     options: dict = field(default_factory=dict)
     system_sha256: str | None = None
+    code: dict | None = None
 
     def __post_init__(self) -> None:
         if self.system_sha256 is None:
             object.__setattr__(self, "system_sha256", run_system_sha256(self.system, self.options))
+        if self.code is None:
+            from .provenance import code_identity
+
+            object.__setattr__(self, "code", code_identity())
 
     def canonical(self) -> dict:
         """The configuration as canonical JSON data (the payload a worker runs)."""
         return _canon({"system": self.system, "system_sha256": self.system_sha256, "kappa": float(self.kappa),
                        "r": float(self.r), "eta": float(self.eta), "T": int(self.T), "estimator": self.estimator,
-                       "seed": int(self.seed), "options": dict(self.options)})
+                       "seed": int(self.seed), "options": dict(self.options), "code": dict(self.code or {})})
 
     def key_text(self) -> str:
-        """The text the key hashes: the key format, the library version, the system's content hash
-        and the run's parameters (not the system string: two paths to equal content are one run,
-        and an edited file is a new one)."""
-        from . import __version__
-
+        """The text the key hashes: the key format, the code identity (version and source hash), the
+        system's content hash and the run's parameters (not the system string: two paths to equal
+        content are one run, and an edited file is a new one)."""
         data = self.canonical()
         del data["system"]
         data["key_format"] = KEY_FORMAT
-        data["version"] = __version__
         return json.dumps(data, sort_keys=True, separators=(",", ":"))
 
     @property
@@ -191,12 +206,73 @@ class RunConfig:
     def from_canonical(cls, data: dict) -> "RunConfig":
         f = lambda v: math.inf if v == "inf" else float(v)  # noqa: E731
         return cls(data["system"], f(data["kappa"]), f(data["r"]), float(data["eta"]), int(data["T"]),
-                   data["estimator"], int(data["seed"]), dict(data.get("options", {})), data.get("system_sha256"))
+                   data["estimator"], int(data["seed"]), dict(data.get("options", {})), data.get("system_sha256"),
+                   data.get("code"))
 
 
-#: Systems already built, keyed by (system string, SHA-256 of a spec file's bytes, sigma0): an
-#: edited file has a new hash, so a changed file is read again (never a stale cached system).
-_SYSTEM_CACHE: dict = {}
+class SystemStore:
+    """The systems a sweep's runs name, and their LQR optima, each built once (thread-safe, bounded).
+
+    A system is kept under its system string, the SHA-256 of a spec file's *bytes* and ``sigma0``,
+    so an edited file is read again (never a stale system); an optimum under the system's canonical
+    content hash (:func:`netlqr_theory.provenance.system_sha256`), never an object's identity.  At
+    most ``maxsize`` of each are kept (the least recently used go first).  Two threads asking for
+    the same entry build it once: the second waits for the first.  Every process has one
+    (:func:`default_store`), used by :func:`execute` and :func:`load_run_system`.
+    """
+
+    def __init__(self, maxsize: int = 32) -> None:
+        from collections import OrderedDict
+
+        self.maxsize = int(maxsize)
+        self._lock = threading.Lock()
+        self._entries: OrderedDict = OrderedDict()
+        self._building: dict = {}
+
+    def get(self, key: Any, build: Callable[[], Any], *, keep: Callable[[Any], bool] = lambda v: True) -> Any:
+        """The entry ``key``, built by ``build()`` if absent (kept when ``keep(value)``)."""
+        with self._lock:
+            if key in self._entries:
+                self._entries.move_to_end(key)
+                return self._entries[key]
+            lock = self._building.setdefault(key, threading.Lock())
+        with lock:
+            with self._lock:
+                if key in self._entries:
+                    return self._entries[key]
+            value = build()
+            with self._lock:
+                if keep(value):
+                    self._entries[key] = value
+                    while len(self._entries) > self.maxsize:
+                        self._entries.popitem(last=False)
+                self._building.pop(key, None)
+            return value
+
+    def system(self, spec: str, options: dict | None) -> tuple:
+        """``(system, system_sha256)`` of a sweep's system string (see :func:`load_run_system`)."""
+        return _load_run_system(spec, options, self)
+
+    def optimum(self, system: Any, digest: str) -> Any:
+        """:func:`netlqr_theory.lqr.optimal_controller` of ``system`` (whose content hash is ``digest``)."""
+        from . import lqr
+
+        return self.get(("optimum", digest), lambda: lqr.optimal_controller(system))
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+
+_DEFAULT_STORE: list[SystemStore] = []
+_DEFAULT_LOCK = threading.Lock()
+
+
+def default_store() -> SystemStore:
+    """This process's :class:`SystemStore` (made on first use)."""
+    with _DEFAULT_LOCK:
+        if not _DEFAULT_STORE:
+            _DEFAULT_STORE.append(SystemStore())
+        return _DEFAULT_STORE[0]
 
 
 def _file_digest(spec: str) -> str | None:
@@ -208,25 +284,10 @@ def _file_digest(spec: str) -> str | None:
         return None
 
 
-def _load_run_system(spec: str, options: dict | None) -> tuple:
-    """``(system, system_sha256)`` of a sweep's system string (cached on the file's content)."""
-    options = options or {}
-    if not isinstance(spec, str) or not spec:
-        raise InputError(f"system must be a non-empty string (example:KIND, example:KIND:N or a spec file), "
-                         f"got {spec!r}", culprit="systems")
-    sigma0 = options.get("sigma0")
-    if sigma0 is not None:
-        from .system import as_sigma0
-
-        sigma0 = as_sigma0(sigma0)                   # before it is hashed into the cache key
-    example = spec.startswith("example:")
-    digest = None if example else _file_digest(spec)
-    cache_key = (spec, digest, sigma0)
-    if digest is not None or example:
-        hit = _SYSTEM_CACHE.get(cache_key)
-        if hit is not None:
-            return hit
-    if example:
+def _build_run_system(spec: str, sigma0: float | None, digest: str | None = None) -> tuple:
+    """``(system, system_sha256, cacheable)`` of a sweep's system string, read now (a spec file is
+    cacheable when its bytes still hash to ``digest`` after it was read)."""
+    if spec.startswith("example:"):
         from .examples import COMMAND_MIN_SIZE, check_size, paper_system
 
         parts = spec.split(":")
@@ -244,29 +305,46 @@ def _load_run_system(spec: str, options: dict | None) -> tuple:
             system = paper_system(parts[1], n=n, sigma0=float(sigma0 or 0.0))
         except InputError as exc:
             raise InputError(f"system {spec!r}: {exc}", culprit="systems") from None
+        cacheable = True
     else:
         from .spec import load_system
 
         system = load_system(spec)
         if sigma0 is not None:
             system = system.with_(sigma0=float(sigma0))
-        if digest is None or _file_digest(spec) != digest:
-            digest = None                             # changed while read: do not cache
+        cacheable = digest is not None and _file_digest(spec) == digest
+        if not cacheable:
+            logger.warning("sweep: %s changed while it was read; its system is not cached", spec)
     from .provenance import system_sha256
 
-    out = (system, system_sha256(system))
-    if len(_SYSTEM_CACHE) > 32:
-        _SYSTEM_CACHE.clear()
-    if digest is not None or example:
-        _SYSTEM_CACHE[cache_key] = out
-    return out
+    return system, system_sha256(system), cacheable
+
+
+def _load_run_system(spec: str, options: dict | None, store: SystemStore | None = None) -> tuple:
+    """``(system, system_sha256)`` of a sweep's system string (kept in ``store`` on the file's content)."""
+    options = options or {}
+    if not isinstance(spec, str) or not spec:
+        raise InputError(f"system must be a non-empty string (example:KIND, example:KIND:N or a spec file), "
+                         f"got {spec!r}", culprit="systems")
+    sigma0 = options.get("sigma0")
+    if sigma0 is not None:
+        from .system import as_sigma0
+
+        sigma0 = as_sigma0(sigma0)                   # before it is part of the key
+    digest = None if spec.startswith("example:") else _file_digest(spec)
+    if digest is None and not spec.startswith("example:"):
+        return _build_run_system(spec, sigma0)[:2]   # missing or unreadable: load_system says why
+    store = store if store is not None else default_store()
+    built = store.get(("system", spec, digest, sigma0), lambda: _build_run_system(spec, sigma0, digest),
+                      keep=lambda v: v[2])
+    return built[:2]
 
 
 def load_run_system(spec: str, options: dict | None = None):
     """The system named by a sweep's system string, with ``options["sigma0"]`` applied.
 
-    Cached per process on the system string, the SHA-256 of a spec file's bytes and ``sigma0``,
-    so a spec file edited between two calls is read again.
+    Kept in the process's :class:`SystemStore` under the system string, the SHA-256 of a spec
+    file's bytes and ``sigma0``, so a spec file edited between two calls is read again.
     """
     return _load_run_system(spec, options)[0]
 
@@ -442,34 +520,36 @@ def load_config(path: str | os.PathLike) -> dict:
 
 
 # ------------------------------------------------------------------ execution
-_OPT_CACHE: dict = {}
-
-
-def execute(config: dict, progress: Callable[[int, int], None] | None = None) -> dict:
+def execute(config: dict, progress: Callable[[int, int], None] | None = None, *,
+            store: SystemStore | None = None) -> dict:
     """Run one configuration (canonical dict) and return its database row (a plain dict).
 
     A pure function of ``config``: the same input gives the same row on any worker
     (apart from ``wall_time``, ``finished_at`` and ``host``).  ``progress(t, T)``
-    is passed to :func:`~netlqr_theory.algorithm.run_algorithm`.
+    is passed to :func:`~netlqr_theory.algorithm.run_algorithm`.  The system and its optimum come
+    from ``store`` (default: the process's :func:`default_store`), built once per content.
     """
     import numpy as np
 
-    from . import __version__, _threads, lqr
+    from . import _threads
     from .algorithm import SurrogateNoise, run_algorithm
+    from .provenance import code_identity
 
     _threads.apply_default()
     rc = RunConfig.from_canonical(config)
-    system, digest = _load_run_system(rc.system, rc.options)
+    code = code_identity()
+    if rc.code != code:
+        raise InputError(f"the code changed after the sweep was set up (this worker runs netlqr-theory "
+                         f"{code['version']}, sources {code['source_sha256'][:12]}...; the run was keyed on "
+                         f"{(rc.code or {}).get('version')}, sources {str((rc.code or {}).get('source_sha256'))[:12]}"
+                         f"...); run the sweep again with the same installation everywhere", culprit="code")
+    store = store if store is not None else default_store()
+    system, digest = store.system(rc.system, rc.options)
     if digest != rc.system_sha256:
         raise InputError(f"{rc.system}: the system changed after the sweep was set up (its content hash is "
                          f"{digest[:12]}..., the run was keyed on {str(rc.system_sha256)[:12]}...); run the sweep "
                          f"again", culprit=rc.system)
-    ck = (digest, rc.options.get("sigma0"))
-    opt = _OPT_CACHE.get(ck)
-    if opt is None:
-        if len(_OPT_CACHE) > 32:
-            _OPT_CACHE.clear()
-        opt = _OPT_CACHE[ck] = lqr.optimal_controller(system)
+    opt = store.optimum(system, digest)
     o = rc.options
     kw: dict = {}
     if rc.estimator == "surrogate":
@@ -490,7 +570,8 @@ def execute(config: dict, progress: Callable[[int, int], None] | None = None) ->
     row = {
         "key": rc.key, "system": rc.system, "system_sha256": digest, "key_format": KEY_FORMAT, "graph": g.describe(), "n": g.n, "kappa": rc.kappa, "r": rc.r,
         "eta": rc.eta, "T": rc.T, "estimator": rc.estimator, "seed": rc.seed,
-        "options": json.dumps(_canon(rc.options), sort_keys=True), "version": __version__,
+        "options": json.dumps(_canon(rc.options), sort_keys=True), "version": code["version"],
+        "source_sha256": code["source_sha256"],
         "status": s["status"], "message": s["message"], "iterations": s["iterations"],
         "initial_cost": s["initial_cost"], "final_cost": s["final_cost"], "optimal_cost": s["optimal_cost"],
         "rel_gap": s["rel_gap"], "final_spectral_radius": s["final_spectral_radius"],
@@ -544,8 +625,9 @@ def run_sweep(configs: Sequence[RunConfig], *, database: str | os.PathLike, jobs
     scheduler : str or distributed.Client, optional
         Dask scheduler address (``"tcp://host:8786"``) or a connected client.
     progress : bool
-        Progress on stderr: tqdm bars when stderr is a terminal, else (a file or a pipe) a plain
-        line per :data:`PLAIN_PROGRESS_INTERVAL` seconds, without carriage returns or escape codes.
+        Progress on stderr (:func:`netlqr_theory.progress.progress_bar`): tqdm bars when stderr is a
+        terminal, else (a file or a pipe) a plain line per
+        :data:`netlqr_theory.progress.PLAIN_INTERVAL` seconds, without carriage returns or escape codes.
     on_row : callable, optional
         Called with each new row after it is committed.
 
@@ -560,6 +642,8 @@ def run_sweep(configs: Sequence[RunConfig], *, database: str | os.PathLike, jobs
     """
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InputError(f"jobs must be a positive integer, got {jobs!r}", culprit="jobs")
+    if scheduler is not None:
+        _dask()                                   # before any work: Dask is an optional extra
     t0 = time.perf_counter()
     con = _connect(database)
     try:
@@ -567,6 +651,7 @@ def run_sweep(configs: Sequence[RunConfig], *, database: str | os.PathLike, jobs
         order = [c.key for c in configs]
         pending = [c for c in dict(zip(order, configs)).values() if c.key not in done]
         skipped = len(set(order)) - len(pending)
+        logger.info("sweep: %d runs, %d already recorded in %s", len(set(order)), skipped, database)
         bar = _bar(len(set(order)), skipped, progress)
         ran = 0
 
@@ -574,6 +659,7 @@ def run_sweep(configs: Sequence[RunConfig], *, database: str | os.PathLike, jobs
             nonlocal ran
             if _write(con, row):
                 ran += 1
+                logger.debug("sweep: recorded run %s (%s, status %s)", row["key"][:12], row["system"], row["status"])
                 if on_row is not None:
                     on_row({k: v for k, v in row.items() if k != "traces"})
             if bar is not None:
@@ -600,70 +686,25 @@ def run_sweep(configs: Sequence[RunConfig], *, database: str | os.PathLike, jobs
     return SweepResult(str(database), len(set(order)), ran, skipped, rows, time.perf_counter() - t0)
 
 
-#: Seconds between two progress lines when standard error is not a terminal.
-PLAIN_PROGRESS_INTERVAL = 30.0
-
-
-def _stderr_is_terminal() -> bool:
-    import sys
-
-    try:
-        return bool(sys.stderr.isatty())
-    except (AttributeError, ValueError):
-        return False
-
-
-class _PlainProgress:
-    """Progress for a standard error that is not a terminal (a file, a pipe): whole lines, no
-    carriage returns or escape codes; the first finished run, then at most one line every
-    :data:`PLAIN_PROGRESS_INTERVAL` seconds, and the last."""
-
-    def __init__(self, total: int, initial: int) -> None:
-        import sys
-
-        self.total, self.n, self.post = total, initial, ""
-        self.t0 = self.last = time.perf_counter()
-        self.printed_first = False
-        sys.stderr.write(f"sweep: {total} runs, {initial} already recorded\n")
-        sys.stderr.flush()
-
-    def set_postfix_str(self, text: str, refresh: bool = False) -> None:
-        self.post = text
-
-    def update(self, k: int = 1) -> None:
-        import sys
-
-        self.n += k
-        now = time.perf_counter()
-        if not self.printed_first or now - self.last >= PLAIN_PROGRESS_INTERVAL or self.n >= self.total:
-            self.printed_first, self.last = True, now
-            sys.stderr.write(f"sweep: {self.n}/{self.total} runs ({now - self.t0:.0f} s) {self.post}\n")
-            sys.stderr.flush()
-
-    def close(self) -> None:
-        pass
-
-
 def _bar(total: int, initial: int, enabled: bool):
-    """The sweep's progress: a tqdm bar on a terminal, plain occasional lines otherwise."""
+    """The sweep's progress (:func:`netlqr_theory.progress.progress_bar`)."""
     if not enabled:
         return None
-    if not _stderr_is_terminal():
-        return _PlainProgress(total, initial)
-    from tqdm import tqdm
+    from .progress import progress_bar
 
-    return tqdm(total=total, initial=initial, desc="sweep", unit="run", dynamic_ncols=True)
+    return progress_bar(total, initial=initial, desc="sweep", unit="run",
+                        header=f"sweep: {total} runs, {initial} already recorded")
 
 
 def _execute_with_bar(payload: dict, enabled: bool) -> dict:
     """:func:`execute` with an inner per-step progress bar (in-process runs on a terminal only)."""
-    if not enabled or not _stderr_is_terminal():
+    if not enabled:
         return execute(payload)
-    from tqdm import tqdm
+    from .progress import progress_bar
 
     T = int(payload["T"])
-    inner = tqdm(total=T, desc=f"  {payload['system']} kappa={payload['kappa']} r={payload['r']}", unit="step",
-                 leave=False, dynamic_ncols=True, mininterval=0.5)
+    inner = progress_bar(T, desc=f"  {payload['system']} kappa={payload['kappa']} r={payload['r']}", unit="step",
+                         leave=False)
     last = [0]
 
     def cb(t: int, total: int) -> None:
@@ -681,7 +722,10 @@ def _run_pool(payloads: list[dict], jobs: int, record: Callable[[dict], None]) -
     import concurrent.futures as cf
     import multiprocessing as mp
 
-    ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
+    method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+    if method == "spawn":
+        logger.info("sweep: no forkserver start method here; the %d worker processes are spawned", jobs)
+    ctx = mp.get_context(method)
     with cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
         futs = [pool.submit(execute, p) for p in payloads]
         try:
@@ -693,11 +737,22 @@ def _run_pool(payloads: list[dict], jobs: int, record: Callable[[dict], None]) -
             raise
 
 
-def _run_dask(payloads: list[dict], scheduler: Any, record: Callable[[dict], None]) -> None:
+#: The one line a sweep on a Dask scheduler says when Dask is not installed.
+DASK_MISSING = ("a sweep on a Dask scheduler needs dask.distributed, which is not installed: "
+                "pip install 'netlqr-theory[dask]'")
+
+
+def _dask() -> tuple:
+    """``(distributed.Client, distributed.as_completed)``, or the one-line error naming the extra."""
     try:
         from distributed import Client, as_completed
-    except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
-        raise InputError(f"--scheduler needs dask.distributed: {exc}", culprit="scheduler") from None
+    except ImportError:
+        raise InputError(DASK_MISSING, culprit="scheduler") from None
+    return Client, as_completed
+
+
+def _run_dask(payloads: list[dict], scheduler: Any, record: Callable[[dict], None]) -> None:
+    Client, as_completed = _dask()
     own = isinstance(scheduler, str)
     if own:
         try:
@@ -716,6 +771,6 @@ def _run_dask(payloads: list[dict], scheduler: Any, record: Callable[[dict], Non
             client.close()
 
 
-__all__ = ["RunConfig", "KEY_FORMAT", "SweepConfig", "expand", "load_config", "load_run_system",
+__all__ = ["RunConfig", "KEY_FORMAT", "SweepConfig", "SystemStore", "default_store", "expand", "load_config", "load_run_system",
            "run_system_sha256", "execute", "run_sweep", "SweepResult",
            "read_rows", "load_traces", "export", "export_provenance", "COLUMNS", "EXPORT_COLUMNS"]

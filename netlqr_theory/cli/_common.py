@@ -1,10 +1,71 @@
-"""Helpers shared by the sub-commands (argument conventions, output)."""
+"""Helpers shared by the sub-commands (argument conventions, output) and the one error policy of every
+command line (:func:`run_main`, :class:`Parser`)."""
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-from typing import Any
+from typing import Any, Callable, Sequence
+
+
+class Parser(argparse.ArgumentParser):
+    """An ``argparse`` parser whose argument errors are one line ``error: ...`` on stderr, exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"error: {message}\n")
+        raise SystemExit(2)
+
+
+def run_main(fn: Callable[[], int | None], *, limit_threads: bool = True) -> int:
+    """Run a command's body under the one error policy of every command line; return its exit code.
+
+    ``fn()`` returns the exit code (``None`` is 0).  With ``limit_threads`` the BLAS pools are
+    limited first (``NETLQR_NUM_THREADS``, default 1).  What may go wrong becomes one line on stderr
+    and an exit code, never a traceback:
+
+    * invalid input or a violated assumption (:class:`~netlqr_theory.errors.InputError`,
+      :class:`~netlqr_theory.errors.AssumptionError`): ``error: MESSAGE``, exit code 2;
+    * any other library failure (:class:`~netlqr_theory.errors.NetlqrError`):
+      ``error: internal failure: MESSAGE``, exit code 1;
+    * an operating-system error (a full disk, an unwritable output): ``error: STRERROR: FILE``, 1;
+    * Ctrl-C: ``error: interrupted``, 130; a closed pipe on standard output (``| head``): 0.
+
+    Every entry point calls it: ``netlqr`` (:func:`netlqr_theory.cli.main`) and the ``__main__``
+    modules, as ``raise SystemExit(run_main(lambda: run(args)))``.
+    """
+    from netlqr_theory import _threads
+    from netlqr_theory.errors import AssumptionError, InputError, NetlqrError
+
+    if limit_threads:
+        _threads.apply_default()
+    try:
+        return int(fn() or 0)
+    except (InputError, AssumptionError) as exc:
+        sys.stderr.write(f"error: {exc}\n")
+        return 2
+    except NetlqrError as exc:
+        sys.stderr.write(f"error: internal failure: {exc}\n")
+        return 1
+    except KeyboardInterrupt:
+        sys.stderr.write("error: interrupted\n")
+        return 130
+    except BrokenPipeError:
+        _silence_stdout()
+        return 0
+    except OSError as exc:
+        sys.stderr.write(f"error: {exc.strerror or exc}{f': {exc.filename}' if exc.filename else ''}\n")
+        return 1
+
+
+def _silence_stdout() -> None:
+    """After a closed pipe, point stdout at /dev/null so that the interpreter's final flush is quiet."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 def add_system_arguments(p: argparse.ArgumentParser) -> None:
@@ -124,3 +185,41 @@ def with_provenance(text: str, fmt: str, prov: dict) -> str:
     line = json.dumps(prov, sort_keys=True)
     head = {"csv": f"# provenance: {line}", "latex": f"% provenance: {line}"}.get(fmt, f"<!-- provenance: {line} -->")
     return head + "\n" + text
+
+
+def write_figure(fig: Any, prefix: str, *, formats: Sequence[str] = ("png", "pdf"), provenance: dict | None = None,
+                 name: str = "--out", csv: str | None = None, sidecar: bool = False) -> list[str]:
+    """Write a figure the library drew: ``PREFIX.png`` and ``PREFIX.pdf`` (those in ``formats``) with
+    ``provenance`` as JSON in the PNG's ``provenance`` text chunk and the PDF's ``Subject``, then
+    ``PREFIX.csv`` (the text ``csv``, when given) and, with ``sidecar``, ``PREFIX.provenance.json``
+    (the provenance and the SHA-256 of each file written before it).  Returns the paths written.
+
+    A file that cannot be written is an :class:`~netlqr_theory.errors.InputError` naming ``name``.
+    """
+    import os
+
+    from netlqr_theory.errors import InputError
+    from netlqr_theory.provenance import file_sha256
+
+    text = None if provenance is None else json.dumps(provenance, sort_keys=True)
+    paths = []
+    try:
+        for ext in ("png", "pdf"):
+            if ext in formats:
+                meta = None if text is None else ({"provenance": text} if ext == "png" else {"Subject": text})
+                # the format is explicit: matplotlib would read a prefix ending in ".pdf" as a name
+                fig.savefig(f"{prefix}.{ext}", dpi=150, format=ext, metadata=meta)
+                paths.append(f"{prefix}.{ext}")
+    except OSError as exc:
+        raise InputError(f"{name}: cannot write {exc.filename or prefix}: {exc.strerror or exc}",
+                         culprit=name) from None
+    if csv is not None:
+        write_text(f"{prefix}.csv", csv, name)
+        paths.append(f"{prefix}.csv")
+    if sidecar and provenance is not None:
+        side = f"{prefix}.provenance.json"
+        write_text(side, json.dumps({"provenance": provenance, "files": {os.path.basename(p): file_sha256(p)
+                                                                         for p in paths}}, indent=2, sort_keys=True),
+                   name)
+        paths.append(side)
+    return paths

@@ -19,7 +19,6 @@ One idea per module, in the order they build on one another:
 
 Every public name is importable from the package, ``netlqr_theory.walks.<name>``
 (loaded on first use, so that the counts do not import sympy).
-``netlqr_theory.walk_bounds`` is a deprecated alias of this package.
 
 >>> from netlqr_theory.graphs import cycle, grid
 >>> from netlqr_theory.walks import check_bound, paper_constants_exact, walk_count
@@ -46,7 +45,7 @@ _MODULES = {
     "analytic": ("analytic_bound", "AnalyticBound", "implied_for_all_t", "MAX_ANALYTIC_RANGE"),
     "tightest": ("smallest_D", "tightest_constants", "TightestConstants"),
     "table": ("paper_graphs", "table_rows", "format_table"),
-    "figure": ("figure_data", "plot_figure", "check_figure_prefix", "FIGURE_COLUMNS"),
+    "figure": ("figure_data", "plot_figure", "figure_csv", "check_figure_prefix", "FIGURE_COLUMNS"),
 }
 _LAZY = {name: mod for mod, names in _MODULES.items() for name in names}
 
