@@ -9,6 +9,8 @@ special to LaTeX are escaped.  :func:`booktabs_table` lays out a header and rows
 $\\eta = 0.001$ exceeds the bound $1.2 \\times 10^{-7}$ (as printed)
 >>> print(math_text("K(0) in M^r, kappa >= 3"))
 $K(0)$ in $M^{r}$, $\\kappa \\geq 3$
+>>> print(math_text("system.Q_positive_definite = False; Lemma 2's hypotheses"))
+system.Q\\_positive\\_definite $=$ False; Lemma 2's hypotheses
 >>> print(booktabs_table(["a", "b"], [["x_1", "50%"]]))
 \\begin{tabular}{ll}
 \\toprule
@@ -38,7 +40,11 @@ def escape(text: str) -> str:
     return "".join(_SPECIAL.get(ch, ch) for ch in str(text))
 
 
-_TOKEN = re.compile(r"(\d+(?:\.\d+)?(?:[eE][-+]?\d+)?|[A-Za-z]+'s\b|[A-Za-z]+\d*|<=|>=|!=|=>|\S)|(\s+)")
+#: A name with two or more underscores (``Q_positive_definite``, ``K2_stabilizing_term``) is an
+#: identifier, printed as text: as math it would be a double subscript.
+_IDENT = r"[A-Za-z][A-Za-z0-9]*(?:_[A-Za-z0-9]+){2,}"
+_TOKEN = re.compile(r"(" + _IDENT + r"|\d+'s\b|\d+(?:\.\d+)?(?:[eE][-+]?\d+)?|[A-Za-z]+'s\b|[A-Za-z]+\d*|<=|>=|!=|=>|\S)"
+                    r"|(\s+)")
 _OPS = {"<=": r"\leq", ">=": r"\geq", "!=": r"\neq", "=>": r"\Rightarrow", "~": r"\sim", "*": r"\ast"}
 _NEUTRAL = set("()[]'|.")
 _OPEN, _CLOSE = "([", ")]"
@@ -47,6 +53,8 @@ _MATH_CHARS = set("=<>+-/^_")
 
 def _kind(tok: str) -> str:
     """``"M"`` (math), ``"T"`` (text) or ``"N"`` (punctuation: takes the kind of its neighbours)."""
+    if re.fullmatch(_IDENT, tok) or re.fullmatch(r"\d+'s", tok):
+        return "T"
     if tok in _OPS or tok in _MATH_CHARS or re.fullmatch(r"\d+(?:\.\d+)?(?:[eE][-+]?\d+)?", tok):
         return "M"
     if tok in _GREEK or re.fullmatch(r"[A-Za-z]\d*|[A-Z]{2,3}\d*", tok):
@@ -116,6 +124,16 @@ def math_text(text: str) -> str:
                 tok, sp = toks[k]
                 if sp:
                     pieces.append(" ")
+                elif tok in ("_", "^") and k + 1 < j and toks[k + 1][0] == "(":
+                    depth, m = 0, k + 1            # rho^(kappa+1): the group, without its parentheses
+                    while m < j:
+                        depth += {"(": 1, ")": -1}.get(toks[m][0], 0)
+                        if depth == 0:
+                            break
+                        m += 1
+                    inner = "".join(" " if sp else _as_math(t) for t, sp in toks[k + 2:m])
+                    pieces.append(f"{tok}{{{inner}}}")
+                    k = m
                 elif tok in ("_", "^") and k + 1 < j and toks[k + 1][0]:
                     pieces.append(f"{tok}{{{_as_math(toks[k + 1][0])}}}")
                     k += 1

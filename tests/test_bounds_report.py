@@ -12,14 +12,14 @@ import pytest
 
 from netlqr_theory import lqr
 from netlqr_theory.bounds import (TERMS, EDConstants, at_range, ed_constants, final_gap, largest_descent_step,
-                                  largest_stable_step, primitives, render_table, report_section,
+                                  largest_stable_step, primitives, render_table,
                                   simulation_comparison, theorem_constants)
 from netlqr_theory.bounds.table import TABLE_COLUMNS
 from netlqr_theory.cli import main
 from netlqr_theory.errors import InputError, UnstableControllerError
 from netlqr_theory.examples import paper_system
 from netlqr_theory.graphs import line
-from netlqr_theory.report import VerifyContext
+from netlqr_theory.report import VerifyContext, run_section
 from netlqr_theory.system import NetworkedSystem
 
 
@@ -35,7 +35,7 @@ def _walk_numbers(d, path=""):
 def grid_section():
     s = paper_system("grid", n=3, sigma0=0.2)
     ctx = VerifyContext(s, certify=False)
-    return s, report_section(ctx)
+    return s, run_section("bounds", ctx)
 
 
 def test_section_keys_and_json(grid_section):
@@ -79,7 +79,7 @@ def test_section_vacuous_when_K0_unstable():
     s = paper_system("line", n=4)
     s = s.with_(K0=-2.0 * np.eye(4))
     ctx = VerifyContext(s, certify=False)
-    out = report_section(ctx)
+    out = run_section("bounds", ctx)
     assert out["verdict"] == "vacuous"
 
 

@@ -9,7 +9,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from netlqr_theory.bounds import (BoundsSettings, check_settings, ed_constants, report_section, resolve_ed,
+from netlqr_theory.bounds import (BoundsSettings, check_settings, ed_constants, resolve_ed,
                                   theorem_constants, walk_potential_bound, walk_rate)
 from netlqr_theory.bounds.ed_sources import resolve_source
 from netlqr_theory.bounds.section import T_verdict, kappa_verdict, step_verdict
@@ -17,6 +17,8 @@ from netlqr_theory.cli import main
 from netlqr_theory.errors import InputError
 from netlqr_theory.examples import paper_system
 from netlqr_theory.graphs import NetworkGraph
+from netlqr_theory.report import VerifyContext, VerifySettings, run_section
+from netlqr_theory.report.lines import assumptions_of, claims_of
 from netlqr_theory.system import NetworkedSystem
 
 
@@ -39,6 +41,17 @@ def random_system(n=10, seed=3, sigma0=0.1, *, connected=True, K0=0.5):
                            name="random", K0=K0 * np.eye(n))
 
 
+def exact_counts_with_loops(g, r: int, tmax: int) -> list:
+    """Exact counts of the walks of G(r) with a self-loop at every agent ((A_r + I)^t, Python ints)."""
+    Ar = ((g.dist <= r) & (g.dist >= 0)).astype(object)
+    M = np.eye(g.n, dtype=object)
+    out = [M]
+    for _ in range(tmax):
+        M = M.dot(Ar)
+        out.append(M)
+    return out
+
+
 def exact_counts(graph: NetworkGraph, r: int, tmax: int) -> list:
     """``[A_r^t]`` for ``t = 0..tmax`` as Python-integer matrices (exact walk counts in G(r))."""
     d = graph.dist
@@ -53,17 +66,31 @@ def exact_counts(graph: NetworkGraph, r: int, tmax: int) -> list:
 
 # ------------------------------------------------------------------ settings
 @pytest.mark.parametrize("kw, culprit", [
-    ({"kappa": -1}, "--kappa"), ({"kappa": 1.5}, "--kappa"), ({"r": "x"}, "--r"), ({"eta": 0}, "--eta"),
-    ({"eta": math.inf}, "--eta"), ({"eta": math.nan}, "--eta"), ({"T": 0}, "--T"), ({"T": 2.5}, "--T"),
-    ({"epsilon": -1e-3}, "--epsilon"), ({"ed_C": 0}, "--ed-C"), ({"ed_rho": 1.0}, "--ed-rho"),
-    ({"ed_rho": 0.0}, "--ed-rho"), ({"ed_constants": "given", "ed_C": 1.0}, "--ed-rho"),
-    ({"ed_constants": "walks", "ed_rho": 0.5}, "--ed-constants"), ({"ed_constants": "best"}, "--ed-constants"),
-    ({"kappa": True}, "--kappa"),
+    ({"kappa": -1}, "kappa"), ({"kappa": 1.5}, "kappa"), ({"r": "x"}, "r"), ({"eta": 0}, "eta"),
+    ({"eta": math.inf}, "eta"), ({"eta": math.nan}, "eta"), ({"T": 0}, "T"), ({"T": 2.5}, "T"),
+    ({"epsilon": -1e-3}, "epsilon"), ({"ed_C": 0}, "ed_C"), ({"ed_rho": 1.0}, "ed_rho"),
+    ({"ed_rho": 0.0}, "ed_rho"), ({"ed_constants": "given", "ed_C": 1.0}, "ed_rho"),
+    ({"ed_constants": "walks", "ed_rho": 0.5}, "ed_constants"), ({"ed_constants": "best"}, "ed_constants"),
+    ({"kappa": True}, "kappa"),
 ])
-def test_settings_refused_with_the_option_named(kw, culprit):
+def test_settings_refused_with_the_parameter_named(kw, culprit):
     with pytest.raises(InputError) as exc:
         check_settings(**kw)
     assert exc.value.culprit == culprit and "\n" not in str(exc.value)
+    assert "--" not in str(exc.value)                # the Python API names the parameter, not a flag
+
+
+@pytest.mark.parametrize("text, value", [("1e9", 10**9), ("200000000000000", 2 * 10**14), ("2.0e14", 2 * 10**14),
+                                         ("4000", 4000), (123456789012345678, 123456789012345678)])
+def test_T_accepts_any_positive_integer_as_written(text, value):
+    assert BoundsSettings(T=text).T == value
+
+
+@pytest.mark.parametrize("text", ["2.5", "1e-3", "x", "inf", "0", "-4"])
+def test_T_refuses_what_is_not_a_positive_integer(text):
+    with pytest.raises(InputError) as exc:
+        BoundsSettings(T=text)
+    assert exc.value.culprit == "T"
 
 
 def test_settings_exact_types_and_implied_given():
@@ -93,12 +120,13 @@ def test_walk_constants_bound_every_exact_walk_count(seed, r):
         # D is attained in the limit: the bound is not loose by more than the potential argument allows
         assert D >= Fraction(max(int(x) for x in counts[1].sum(axis=1))) * rho ** r
     # the constants the section reports (rounded up to decimals) also bound every count
-    s = NetworkedSystem(g, 0.9 * np.eye(g.n) + 0.05 * g.adjacency, np.eye(g.n), np.eye(g.n), np.eye(g.n),
-                        Psi=np.eye(g.n), K0=0.5 * np.eye(g.n))
+    s = NetworkedSystem(g, 0.9 * np.eye(g.n) + 0.02 * g.adjacency, np.eye(g.n), np.eye(g.n), np.eye(g.n),
+                        Psi=np.eye(g.n), K0=0.89 * np.eye(g.n))
     w = walk_rate(s, s.K0, r)
+    assert w.lemma2_interaction == "holds", w.note
     rho, D = Fraction(str(w.rho)), Fraction(str(w.D))
-    assert D >= wp.D_exact(rho) and w.C_walk == 1
-    for t, M in enumerate(counts):
+    assert D >= 1 + wp.D_exact(rho) and w.C_walk == 1      # the self-loop walks counted
+    for t, M in enumerate(exact_counts_with_loops(g, r, 9)):
         fin = np.isfinite(dist)
         for i, j in zip(*np.nonzero(fin)):
             assert M[i, j] <= D ** t * rho ** int(dist[i, j])
@@ -111,10 +139,10 @@ def test_walk_rate_meets_lemma2_interaction_when_it_can():
     # a slightly smaller rho (4 digits) breaks it: the reported rho is the smallest (up to the rounding)
     wp = walk_potential_bound(s.graph, 1)
     smaller = Fraction(str(w.rho)) * Fraction(99, 100)
-    assert w.overline_upper * float(wp.D_exact(smaller)) > 1.0
+    assert w.overline_upper * float(1 + wp.D_exact(smaller)) > 1.0
     s2 = random_system(K0=0.5)             # overline = 0.4: no rho works
     w2 = walk_rate(s2, s2.K0, 2)
-    assert w2.lemma2_interaction == "violated" and "vacuous" in w2.note
+    assert w2.lemma2_interaction == "violated" and w2.rho is None and "none is offered" in w2.note
 
 
 def test_auto_source_rule_and_table_refusal():
@@ -134,7 +162,8 @@ def test_given_constants_are_used_exactly_and_kappa_scales_the_ed_terms(sys_nois
     s = sys_noise
     st = BoundsSettings(ed_C=2.0, ed_rho=0.6, kappa=1)
     res = resolve_ed(s, s.K0, r=2, settings=st)
-    assert (res.source, res.ed.C, res.ed.rho, res.conditional) == ("given", 2.0, 0.6, False)
+    assert (res.source, res.ed.C, res.ed.rho, res.conditional) == ("given", 2.0, 0.6, True)
+    assert res.details["kinds"] == {"C": "given", "rho": "given"}
     t1 = theorem_constants(s, r=2, kappa=1, ed=res.ed, certify=False, oracle=False)
     t4 = theorem_constants(s, r=2, kappa=4, ed=res.ed, certify=False, oracle=False)
     for name in ("as_printed", "derived"):
@@ -156,12 +185,20 @@ def test_sources_differ_as_documented(sys_noise):
     w, f = out["walks"], out["fitted"]
     assert w.source == "walks" and w.ed.rho == w.details["walk_constants"]["rho"] and w.conditional
     assert f.source == "fitted" and f.conditional and 0 < f.ed.rho < 1
-    # C is the smallest constant with err <= C L rho^(kappa+1) at K0 for the rho of the source
-    from netlqr_theory.decay import gradient_error_profile
+    assert f.details["kinds"] == {"C": "fitted", "rho": "fitted"} and f.ed.source_C.startswith("fitted")
+    # fitted: the controller's one ED fit, the same numbers as decay.fitted_decay (and figure decay)
+    from netlqr_theory.decay import fitted_decay, gradient_error_profile
 
+    m = fitted_decay(s, s.K0)
+    assert (f.ed.C, f.ed.rho) == (m.C, m.rho) and m.agents == tuple(range(s.n))
+    if w.ed.rho is None:                 # Lemma 2's interaction fails here: the walks source offers no rate
+        assert w.ed.C is None and w.details["kinds"] == {"C": None, "rho": None}
+        return
+    assert w.details["kinds"] == {"C": "fitted", "rho": "proved"} and "fitted" in w.ed.source_C
+    # C is the smallest constant with err <= C L rho^(kappa+1) at K0 for the rho of the source
     prof = gradient_error_profile(s, s.K0, kappas=(0, 1, 2), r=2)
     L = np.asarray(w.ed.L)
-    for res in (w, f):
+    for res in (w,):
         ratio = max(float(np.max(prof.errors[:, c] / (L * res.ed.rho ** (k + 1)))) for c, k in enumerate(prof.kappas))
         assert res.ed.C == pytest.approx(ratio, rel=1e-9)
 
@@ -176,37 +213,39 @@ def test_verdict_functions_decide_by_the_numbers():
     ed = ed_constants(paper_system("line", n=3, sigma0=0.3), r=1, C=1.0, rho=0.5)
     q = (True, "test")
     assert step_verdict(s, 0.001, conditional=False, cond_note=None, q_ok=q, ed=ed, name="d")["verdict"] == "holds"
-    assert step_verdict(s, 0.001, conditional=True, cond_note="c", q_ok=q, ed=ed, name="d")["verdict"] == "inconclusive"
+    # with fitted constants the verdict is what the numbers say; the report attaches the assumption
+    assert step_verdict(s, 0.001, conditional=True, cond_note="c", q_ok=q, ed=ed, name="d")["verdict"] == "holds"
     assert step_verdict(s, 0.006, conditional=True, cond_note="c", q_ok=q, ed=ed, name="d")["verdict"] == "violated"
     assert step_verdict(s, 0.001, conditional=False, cond_note=None, q_ok=(False, "Q singular"), ed=ed,
                         name="d")["verdict"] == "vacuous"
     kl = Number(3.2, None, "x")
     assert kappa_verdict(kl, 3, conditional=False, q_ok=q, ed=ed)["verdict"] == "violated"
     assert kappa_verdict(kl, 4, conditional=False, q_ok=q, ed=ed)["verdict"] == "holds"
-    assert kappa_verdict(kl, 4, conditional=True, q_ok=q, ed=ed)["verdict"] == "inconclusive"
+    assert kappa_verdict(kl, 4, conditional=True, q_ok=q, ed=ed)["verdict"] == "holds"
     assert T_verdict(Number(1000.5, None, "x"), 1000)["verdict"] == "violated"
     assert T_verdict(Number(1000.5, None, "x"), 1001)["verdict"] == "holds"
     assert T_verdict(Number(1000.5, (999.0, 1002.0), "x"), 1001)["verdict"] == "inconclusive"
 
 
-class _Ctx:
-    """A minimal verify context: settings, summary lines, no run."""
+class _Ctx(VerifyContext):
+    """A verify context with the bounds section's empirical work cut down, no run, no certification;
+    ``lines`` are the summary lines the report derives from what the section returned."""
 
     def __init__(self, system, **settings):
-        from netlqr_theory import lqr
+        super().__init__(system, settings=VerifySettings(**settings), certify=False,
+                         budget={"samples": 0, "path_points": 1, "steps": False, "oracle_search": False})
+        self.out = None
 
-        self.system = system
-        self.settings = BoundsSettings(**settings)
-        self.certify = False
-        self.progress = lambda m: None
-        self.run = None
-        self.lines = []
-        self.optimal = lqr.optimal_controller(system)
-        self.initial = lqr.evaluate(system, system.K0)
-        self.options = {"bounds": {"samples": 0, "path_points": 1, "steps": False, "oracle_search": False}}
+    @property
+    def lines(self):
+        claims = claims_of({"bounds": self.out}, self.settings.to_dict(), in_Mr=True, certify=False,
+                           assumptions=assumptions_of({"bounds": self.out}))
+        return [(c.label, c.statement, c.verdict, c.reason) for c in claims]
 
-    def summarize(self, label, statement, verdict, reason):
-        self.lines.append((label, statement, verdict, reason))
+
+def report_section(ctx):
+    ctx.out = run_section("bounds", ctx)
+    return ctx.out
 
 
 @pytest.fixture(scope="module")
@@ -251,7 +290,7 @@ def test_summary_lines(sections):
         assert lab in labels
     for label, statement, verdict, reason in ctx.lines:
         assert verdict in ("holds", "violated", "vacuous", "inconclusive")
-        assert len(statement) <= 60 and reason and "\n" not in reason
+        assert len(statement) <= 80 and reason and "\n" not in reason
     ed_line = [l for l in ctx.lines if l[0] == "lem:gradient_approximation"][0]
     ratio = [v for v in out["ed"]["verdicts"] if v["label"] == "lem:gradient_approximation"][0]["ratio"]
     assert ed_line[2] == ("holds" if ratio <= 1 else "violated")

@@ -227,11 +227,11 @@ def test_gradient_error_decreases_on_the_paper_line():
 
 # ---------------------------------------------------------- report section
 def test_report_section_keys_and_json():
-    from netlqr_theory.report import VerifyContext
+    from netlqr_theory.report import VerifyContext, run_section
 
     s = paper_system("cycle", n=7)
     ctx = VerifyContext(s, certify=True)
-    out = decay.report_section(ctx)
+    out = run_section("decay", ctx)
     json.dumps(out, allow_nan=False)
     for name in ("K0", "K_star"):
         c = out["controllers"][name]
@@ -261,13 +261,13 @@ def test_bad_input(call, err, fragment):
 
 def test_optional_controllers_sdp_and_iterates():
     pytest.importorskip("cvxpy")
-    from netlqr_theory.report import VerifyContext, VerifySettings
+    from netlqr_theory.report import VerifyContext, VerifySettings, run_section
 
     s = paper_system("cycle", n=6)
     K_iter = 0.5 * s.project(optimal_controller(s).K, 1)        # e.g. an iterate of the algorithm
     ctx = VerifyContext(s, settings=VerifySettings(sdp=True))
     ctx.controllers["K_iter_5"] = K_iter
-    out = decay.report_section(ctx)
+    out = run_section("decay", ctx)
     assert sorted(out["controllers"]) == ["K0", "K_iter_5", "K_sdp", "K_star"]
     Ks = decay.decay_controllers(s, sdp=True)["K_sdp"]
     assert np.abs(Ks - optimal_controller(s).K).max() < 1e-3       # the SDP recovers K* (inexactly)

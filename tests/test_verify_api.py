@@ -18,17 +18,17 @@ def _system():
 
 
 @pytest.mark.parametrize("kw, culprit", [
-    ({"kappa": -1}, "--kappa"), ({"kappa": 2.5}, "--kappa"), ({"kappa": True}, "--kappa"), ({"r": "two"}, "--r"),
-    ({"eta": 0.0}, "--eta"), ({"eta": float("nan")}, "--eta"), ({"T": 0}, "--T"), ({"epsilon": -1.0}, "--epsilon"),
-    ({"ed_constants": "guess"}, "--ed-constants"), ({"ed_constants": "given", "ed_C": 1.0}, "--ed-rho"),
-    ({"ed_C": 1.0, "ed_rho": 1.0}, "--ed-rho"), ({"ed_C": 1.0, "ed_rho": 0.5, "ed_constants": "walks"},
-                                                 "--ed-constants"),
-    ({"iterates": -3}, "--iterates"), ({"sdp_time_limit": 0.0}, "--sdp-time-limit"),
+    ({"kappa": -1}, "kappa"), ({"kappa": 2.5}, "kappa"), ({"kappa": True}, "kappa"), ({"r": "two"}, "r"),
+    ({"eta": 0.0}, "eta"), ({"eta": float("nan")}, "eta"), ({"T": 0}, "T"), ({"epsilon": -1.0}, "epsilon"),
+    ({"ed_constants": "guess"}, "ed_constants"), ({"ed_constants": "given", "ed_C": 1.0}, "ed_rho"),
+    ({"ed_C": 1.0, "ed_rho": 1.0}, "ed_rho"), ({"ed_C": 1.0, "ed_rho": 0.5, "ed_constants": "walks"},
+                                                 "ed_constants"),
+    ({"iterates": -3}, "iterates"), ({"sdp_time_limit": 0.0}, "sdp_time_limit"),
 ])
 def test_bad_settings_are_refused_naming_the_culprit(kw, culprit):
     with pytest.raises(InputError) as e:
         VerifySettings(**kw)
-    assert e.value.culprit == culprit
+    assert e.value.culprit == culprit and "--" not in str(e.value)    # the parameter, not a flag
 
 
 def test_settings_are_exact_and_defaults_named():
@@ -81,15 +81,19 @@ def test_sections_pull_in_what_they_need_and_say_so():
     assert rep.settings["sections_added"] == ["initial"] and "algorithm needs initial" in rep.settings["sections_note"]
 
 
-def test_renderings_open_with_the_summary():
+def test_renderings_open_with_the_headline():
     rep = nt.verify(_system(), sections=["initial"], certify=False)
     text = rep.to_text()
-    assert text.index("SUMMARY") < text.index("DETAILS")
+    assert text.splitlines()[1].lstrip().startswith(rep.conclusion["verdict"].upper())
+    assert text.index("SUMMARY") < text.index("details:") and "DETAILS" not in text
+    full = rep.to_text(details=True)
+    assert full.index("SUMMARY") < full.index("DETAILS") and full.startswith(text.split("\n  details:")[0][:200])
     md = rep.to_markdown()
-    assert "## Summary" in md and "| verdict | label | statement | reason |" in md and "| `field` |" not in md
+    assert md.index(f"**{rep.conclusion['verdict'].capitalize()}**") < md.index("## Summary")
+    assert "| verdict | label | statement | reason | rests on | certified |" in md and "| `field` |" not in md
     tex = rep.to_latex()
     assert "\\toprule" in tex and "\\midrule" in tex and "\\bottomrule" in tex and "\\texttt{theorem:main theorem}" in tex
-    assert tex.count("$") % 2 == 0
+    assert tex.count("$") % 2 == 0 and "\\begin{document}" in tex and tex.rstrip().endswith("\\end{document}")
 
 
 def test_uncertified_labels_follow_the_value_types():

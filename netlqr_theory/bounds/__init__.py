@@ -19,7 +19,7 @@ communication range ``kappa``:
   and ED source, validated once for every entry point (:mod:`.settings`);
 * :func:`resolve_ed` -- the ED constants from ``table`` / ``walks`` / ``fitted`` / ``given``
   for any graph (:mod:`.ed_sources`);
-* :func:`report_section` -- the ``bounds`` section of ``netlqr verify``;
+* :func:`bounds_section` -- the ``bounds`` section of ``netlqr verify`` (plain inputs);
 * :func:`bounds_table` -- the paper-ready table of ``netlqr table bounds``.
 
 Derivations: ``docs/theory/step_size.md``, ``smoothness.md``,
@@ -44,7 +44,7 @@ from .empirical import (EmpiricalSmoothness, FinalGap, HessianNorm, OneStep, emp
                         hessian_vector_product, largest_descent_step, largest_stable_step, one_step_descent,
                         restricted_hessian_norm)
 from .primitives import PRIMITIVES, Primitives, at_range, primitives
-from .section import report_section, simulation_comparison
+from .section import bounds_section, simulation_comparison
 from .settings import ED_SOURCES, BoundsSettings, check_settings
 from .ed_sources import ResolvedED, resolve_ed, resolve_source, walk_potential_bound, walk_rate
 from .table import TABLE_COLUMNS, bounds_table, render_table
@@ -58,7 +58,7 @@ __all__ = [
     "hessian_vector_product", "largest_descent_step", "largest_stable_step", "one_step_descent",
     "restricted_hessian_norm",
     "PRIMITIVES", "Primitives", "at_range", "primitives",
-    "report_section", "simulation_comparison", "TABLE_COLUMNS", "bounds_table", "render_table",
+    "bounds_section", "simulation_comparison", "TABLE_COLUMNS", "bounds_table", "render_table",
     "TheoremStepSizeCheck", "TrajectoryRecorder",
     "BoundsSettings", "check_settings", "ED_SOURCES", "ResolvedED", "resolve_ed", "resolve_source",
     "walk_potential_bound", "walk_rate",

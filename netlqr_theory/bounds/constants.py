@@ -55,6 +55,7 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from ..display import summary_repr
+from ..examples import PAPER_PARAMETERS
 from .. import lqr
 from ..system import NetworkedSystem
 from ..validate import check_real
@@ -548,7 +549,7 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
     """
     r = check_range(r, "r")
     kappa = check_range(kappa, "kappa")
-    eta = 0.001 if eta is None else check_real(eta, "eta", positive=True)
+    eta = PAPER_PARAMETERS["eta"] if eta is None else check_real(eta, "eta", positive=True)
     K = controller(system, K)
     opt = optimal if optimal is not None else lqr.optimal_controller(system)
     p = prims if prims is not None else primitives(system, K, r=r, optimal=opt, evaluation=evaluation,

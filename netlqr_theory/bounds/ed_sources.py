@@ -9,22 +9,27 @@ at every iterate.  Four sources (docs/theory/exponential_decay.md, section 8, de
     line, cycle, f-ary tree and grid.
 ``walks``
     ``rho`` from walk-count constants that this module proves for the graph's
-    own ``G(r)`` (:func:`walk_potential_bound`: ``|W^t_{i->j}(r)| <= D(rho)^t
-    rho^dist(i,j)`` for every ``t``, any graph), the smallest ``rho`` for which
-    ``lem:conditionsForLQR2``'s interaction hypothesis ``overline[A - BK] D(rho) <= 1``
-    holds at ``K0`` (when it holds for none: the reference rate ``1/e``, stated as not backed by the lemma).
+    own ``G(r)`` with a self-loop at every agent (:func:`walk_potential_bound`:
+    ``|W^t_{i->j}(r)| <= D(rho)^t rho^dist(i,j)`` for every ``t``, any graph; the
+    diagonal blocks of ``A - BK`` make walks that stay at an agent), the smallest
+    ``rho`` for which ``lem:conditionsForLQR2``'s interaction hypothesis
+    ``overline[A - BK] D(rho) <= 1`` holds at ``K0``; where it holds for no ``rho``,
+    no rate is offered.
 ``fitted``
-    ``rho`` of the envelope of the measured localized-gradient errors at ``K0``.
+    ``C`` and ``rho`` of the controller's one ED fit
+    (:func:`netlqr_theory.decay.fitted_decay`: every agent, or a stated sample on a
+    large system), the fit the decay section and ``netlqr figure decay`` show.
 ``given``
     The user's ``C`` and ``rho``.
 
-In the first three the constant ``C`` is fitted at ``K0`` (:func:`~netlqr_theory.bounds.ed.fit_C`):
-the paper's route to ``C`` goes through ``C_{Q_K^i}`` of its unavailable
-supplementary, so the walk counts give the *rate* and not the constant.  A fitted
-``C`` is a lower bound of the uniform constant the theorem needs, so every
-statement built on it is *conditional*: a violation stays a violation (a larger
-``C`` only lowers the ED terms and raises the kappa limit), while "holds" is not
-proven (reported ``inconclusive``).
+No proof gives ``C``: the paper's route to it goes through ``C_{Q_K^i}`` of its
+unavailable supplementary.  With ``table`` and ``walks`` the constant ``C`` is
+fitted at ``K0`` (:func:`~netlqr_theory.bounds.ed.fit_C`) and called fitted.  A
+fitted ``C`` is a lower bound of the uniform constant the theorem needs, so
+every statement built on it holds only *assuming* it (the report words it
+"holds, assuming ..."); given constants are assumptions too, and the report
+checks them against the errors measured at ``K0``.  ``ResolvedED.details["kinds"]``
+says which kind each constant is (``given``, ``fitted``, ``table``, ``proved``).
 
 ``auto`` picks ``given`` when given, else ``table`` for a family of the table
 (this reproduces the paper), else ``walks``.
@@ -38,7 +43,6 @@ from typing import Any
 
 import numpy as np
 
-from ..decay import gradient_error_profile
 from ..display import summary_repr
 from ..blocks import block_norms
 from ..errors import InputError, NetlqrError
@@ -50,12 +54,10 @@ from .ed import EDConstants, ed_constants, fit_C, table_rho
 #: coarser bound ``max_u sum_{v ~ u} rho^-dist(u, v)`` (valid as well) is used and stated.
 POTENTIAL_MAX_WORK = 4.0e7
 
-#: The rate reported when Lemma 2's interaction fails for every ``rho`` (the reference rate ``1/e`` that
-#: :func:`netlqr_theory.walk_bounds.tightest_constants` uses for graphs outside the paper's families).
-REFERENCE_RHO = math.exp(-1.0)
-
-#: Significant digits of the rounded-up ``rho`` and ``D`` of the walks source.
+#: Significant digits of the rounded-up ``rho`` of the walks source, and of the reported ``D``
+#: (rounded up; the interaction condition itself is decided with the exact ``D``).
 DIGITS = 4
+D_DIGITS = 8
 
 
 # --------------------------------------------------------------- walk potential
@@ -179,11 +181,12 @@ def _overline(system: NetworkedSystem, K: np.ndarray) -> tuple[float, float, str
 
 @dataclass(frozen=True)
 class WalkRate:
-    """The walks source's rate: ``rho``, the proved walk constants ``(1, D, rho)`` and Lemma 2's interaction."""
+    """The walks source's rate: ``rho`` (``None``: not offered), the proved walk-count bound
+    ``|W^t_ij(r)| <= D^t rho^dist(i,j)`` with the self-loop walks counted, and Lemma 2's interaction."""
 
     __repr__ = summary_repr
 
-    rho: float
+    rho: float | None
     C_walk: int
     D: float
     lemma2_interaction: str          # holds / violated
@@ -194,8 +197,9 @@ class WalkRate:
     note: str
 
     def to_dict(self) -> dict:
-        return {"C": self.C_walk, "D": self.D, "rho": self.rho, "r": None,
-                "bound": "|W^t_{i->j}(r)| <= C D^t rho^dist(i,j) for every t >= 0 (proved, derived here)",
+        return {"C": self.C_walk, "D": self.D, "rho": self.rho, "r": None, "self_loops": True,
+                "bound": "|W^t_{i->j}(r)| <= C D^t rho^dist(i,j) for every t >= 0, walks that stay at an agent "
+                         "(the diagonal blocks of A - BK) counted (proved, derived here)",
                 "exact_per_target": self.exact_potential,
                 "lemma2_interaction": {"verdict": self.lemma2_interaction, "overline_A_minus_BK": self.overline,
                                        "overline_upper": self.overline_upper, "product_upper": self.product,
@@ -205,24 +209,30 @@ class WalkRate:
 
 def walk_rate(system: NetworkedSystem, K: Any, r: int) -> WalkRate:
     """The smallest ``rho`` (4 digits, rounded up) with ``overline[A - BK] D(rho) <= 1`` (Lemma 2's
-    interaction, with the proved ``D(rho)`` of :func:`walk_potential_bound` on ``G(max(1, r))``); when
-    no ``rho`` in ``(0, 1)`` satisfies it, the reference rate ``1/e`` (:data:`REFERENCE_RHO`, rounded up;
-    Lemma 2 vacuous, stated).
+    interaction) where ``D(rho)`` bounds the walks of ``G(max(1, r))`` *with a self-loop at every agent*:
+    ``[(A - BK)^t]_ij`` sums products of blocks along sequences that may stay at an agent (the diagonal
+    blocks), so those walks are counted: ``D(rho) = 1 + D_G(r)(rho)`` (:func:`walk_potential_bound`).
+    When no ``rho`` in ``(0, 1)`` satisfies the condition, no rate is offered (``rho = None``).
 
     >>> from netlqr_theory.examples import paper_system
-    >>> w = walk_rate(paper_system("line", n=8), paper_system("line", n=8).K0, 1)
-    >>> 0 < w.rho < 1 and w.lemma2_interaction in ("holds", "violated")
-    True
+    >>> from netlqr_theory.graphs import line
+    >>> import numpy as np
+    >>> s = paper_system("line", n=40).with_(A=0.3 * (np.eye(40) + line(40).adjacency), K0=np.zeros((40, 40)))
+    >>> w = walk_rate(s, s.K0, 1)         # 0.3 (1 + 1/rho + rho) <= 1: rho = 0.5657...
+    >>> w.rho, w.lemma2_interaction
+    (0.5658, 'holds')
     """
     rr = max(1, min(int(r), max(_largest_distance(system), 1)))     # G(r) = G(largest distance) beyond it
     K = np.asarray(K, float)
     wp = walk_potential_bound(system.graph, rr)
     ov, ov_hi, how = _overline(system, K)
     if wp.rows.size == 0:
-        return WalkRate(0.5, 1, 0.0, "holds", ov, ov_hi, 0.0, True,
-                        "G(r) has no edge: no walk of length t >= 1, any rho works (0.5 reported)")
+        ok = ov_hi <= 1.0
+        return WalkRate(0.5 if ok else None, 1, 1.0, "holds" if ok else "violated", ov, ov_hi, ov_hi, True,
+                        "G(r) has no edge: the only walks stay at an agent; "
+                        + ("any rho works (0.5 reported)" if ok else "overline[A - BK0] > 1: no rate offered"))
     lo, hi = math.log(1e-6), math.log(0.9999)
-    f = lambda s: wp.D(math.exp(s))                     # convex in s = log rho
+    f = lambda s: 1.0 + wp.D(math.exp(s))              # convex in s = log rho; + 1: the self-loops
     a, b = lo, hi
     for _ in range(200):                                # golden-section search of the minimum
         m1, m2 = a + (b - a) * 0.382, a + (b - a) * 0.618
@@ -231,35 +241,33 @@ def walk_rate(system: NetworkedSystem, K: Any, r: int) -> WalkRate:
         else:
             a = m1
     s_star = 0.5 * (a + b)
-    if ov_hi * f(s_star) <= 1.0:
-        a, b = lo, s_star                              # smallest s with ov_hi D(e^s) <= 1
-        if ov_hi * f(a) <= 1.0:
-            b = a
-        for _ in range(200):
-            mid = 0.5 * (a + b)
-            if ov_hi * f(mid) <= 1.0:
-                b = mid
-            else:
-                a = mid
-        rho_f, verdict = math.exp(b), "holds"
-    else:
-        rho_f, verdict = REFERENCE_RHO, "violated"
-    rho_q = _decimal_up(rho_f)
+    if ov_hi * f(s_star) > 1.0:
+        note = (f"overline[A - BK0] = {ov:.6g} ({how}); overline[A - BK0] D(rho) > 1 for every rho in (0, 1) "
+                f"(at least {ov_hi * f(s_star):.4g}, at rho = {math.exp(s_star):.4g}, self-loop walks counted): "
+                "lem:conditionsForLQR2 gives no rate at K0, so none is offered")
+        return WalkRate(None, 1, float(f(s_star)), "violated", ov, ov_hi, ov_hi * f(s_star), wp.exact, note)
+    a, b = lo, s_star                                  # smallest s with ov_hi D(e^s) <= 1
+    if ov_hi * f(a) <= 1.0:
+        b = a
+    for _ in range(200):
+        mid = 0.5 * (a + b)
+        if ov_hi * f(mid) <= 1.0:
+            b = mid
+        else:
+            a = mid
+    rho_q = _decimal_up(math.exp(b))
     if rho_q >= 1:
         rho_q = Fraction(9999, 10000)
-    D_q = _decimal_up(float(wp.D_exact(rho_q)) * (1 + 1e-12))
-    if D_q < wp.D_exact(rho_q):                        # pragma: no cover - rounding guard
-        D_q = _decimal_up(float(wp.D_exact(rho_q)) * (1 + 1e-9))
-    prod = ov_hi * float(D_q)
-    if verdict == "holds" and prod > 1.0:              # rounding up pushed it over: still report honestly
-        verdict = "violated"
-    note = (f"overline[A - BK0] = {ov:.6g} ({how}); "
-            + ("the smallest rho with overline[A - BK0] D(rho) <= 1: the strongest rate lem:conditionsForLQR2 gives"
-               if verdict == "holds" else
-               f"overline[A - BK0] D(rho) > 1 for every rho in (0, 1) (at least {ov_hi * f(s_star):.4g}, at "
-               f"rho = {math.exp(s_star):.4g}): lem:conditionsForLQR2 is vacuous at K0; the reference rate 1/e "
-               f"(rounded up) is reported with its proved D, not backed by the lemma"))
-    return WalkRate(float(rho_q), 1, float(D_q), verdict, ov, ov_hi, prod, wp.exact, note)
+    D_exact = 1 + wp.D_exact(rho_q)
+    D_q = _decimal_up(float(D_exact) * (1 + 1e-12), D_DIGITS)
+    if D_q < D_exact:                                  # pragma: no cover - rounding guard
+        D_q = _decimal_up(float(D_exact) * (1 + 1e-9), D_DIGITS)
+    prod = float(Fraction(ov_hi) * D_exact)            # exact D times the rigorous upper bound of overline
+    verdict = "holds" if Fraction(ov_hi) * D_exact <= 1 else "violated"
+    note = (f"overline[A - BK0] = {ov:.6g} ({how}); the smallest rho with overline[A - BK0] D(rho) <= 1, "
+            "self-loop walks counted: the strongest rate lem:conditionsForLQR2 gives at K0")
+    return WalkRate(float(rho_q) if verdict == "holds" else None, 1, float(D_q), verdict, ov, ov_hi, prod,
+                    wp.exact, note)
 
 
 # ------------------------------------------------------------------ resolution
@@ -306,30 +314,37 @@ class ResolvedED:
 
 
 def resolve_ed(system: NetworkedSystem, K: Any, *, r: float, settings: Any, evaluation: Any = None,
-               fit_kappas: Any = None) -> ResolvedED:
+               fit_kappas: Any = None, ed_fit: Any = None) -> ResolvedED:
     """The ED constants of the chosen source (``settings``: a :class:`~.settings.BoundsSettings`).
+
+    ``details["kinds"]`` says where ``C`` and ``rho`` come from: ``given``, ``fitted`` (a measurement
+    at ``K``), ``table`` (the paper's row), ``proved`` (Lemma 2's interaction verified at ``K``), or
+    ``None`` (not available).  ``ed_fit``: the controller's one ED fit
+    (:func:`netlqr_theory.decay.fitted_decay`), used by the ``fitted`` source (computed when not given).
 
     >>> from netlqr_theory.examples import paper_system
     >>> from netlqr_theory.bounds.settings import BoundsSettings
     >>> s = paper_system("line", n=6, sigma0=0.2)
     >>> res = resolve_ed(s, s.K0, r=1, settings=BoundsSettings(ed_C=3.0, ed_rho=0.4))
-    >>> res.source, res.ed.C, res.ed.rho, res.conditional
-    ('given', 3.0, 0.4, False)
+    >>> res.source, res.ed.C, res.ed.rho, res.details["kinds"]
+    ('given', 3.0, 0.4, {'C': 'given', 'rho': 'given'})
     """
     source, why = resolve_source(system, settings.ed_constants)
     K = np.asarray(system.K0 if K is None else K, float)
     details: dict[str, Any] = {}
     cond_note = ("C is fitted at K0, a lower bound of the uniform constant that lem:gradient_approximation (b) "
-                 "needs (C_{Q_K^i} is in the unavailable supplementary): a violation built on it stands, "
-                 "'holds' is not proven")
+                 "needs (C_{Q_K^i} is in the unavailable supplementary, so no proof gives C): every statement "
+                 "built on it holds only assuming it")
     if source == "given":
         ed = ed_constants(system, K, r=r, C=settings.ed_C, rho=settings.ed_rho, evaluation=evaluation)
-        return ResolvedED(_tag(ed, "given"), source, why, False,
-                          "holds with the given C and rho (the user's assumption that the ED bound holds uniformly)",
-                          details)
+        details["kinds"] = {"C": "given", "rho": "given"}
+        return ResolvedED(_tag(ed, "given"), source, why, True,
+                          "the given C and rho are the user's assumption that the ED bound holds uniformly", details)
     if source == "table":
         ed = ed_constants(system, K, r=r, evaluation=evaluation, fit_kappas=fit_kappas)
-        details["rho_source"] = "tab:theoretical_bound (graph family)"
+        ed = replace(ed, source_rho="table: tab:theoretical_bound (graph family)",
+                     source_C=_fitted_C_text(ed.source_C, "the table's rho"))
+        details["kinds"] = {"C": "fitted" if ed.C is not None else None, "rho": "table"}
     elif source == "walks":
         rw = max(1, min(int(math.ceil(r)) if math.isfinite(r) else system.n, max(_largest_distance(system), 1)))
         w = walk_rate(system, K, rw)
@@ -337,19 +352,30 @@ def resolve_ed(system: NetworkedSystem, K: Any, *, r: float, settings: Any, eval
         wd["r"] = rw
         wd["r_note"] = "G(max(1, r)), with r beyond the largest distance acting as the largest distance"
         details["walk_constants"] = wd
-        ed = ed_constants(system, K, r=r, rho=w.rho, evaluation=evaluation, fit_kappas=fit_kappas)
-        ed = replace(ed, source_rho=f"walks: {w.note}")
-        if ed.C is not None and ed.source_C == "given":
-            ed = replace(ed, source_C="fitted at K0 at the walks rho")
-        if w.lemma2_interaction != "holds":
-            cond_note += "; and Lemma 2's interaction hypothesis fails at K0, so the rate itself is not backed"
+        if w.rho is None:
+            base = ed_constants(system, K, r=r, rho=0.5, C=0.0, evaluation=evaluation)
+            ed = replace(base, rho=None, C=None, source_rho=f"walks: not offered: {w.note}",
+                         source_C="not available: the walks source offers no rate")
+            details["kinds"] = {"C": None, "rho": None}
+        else:
+            ed = ed_constants(system, K, r=r, rho=w.rho, evaluation=evaluation, fit_kappas=fit_kappas)
+            ed = replace(ed, source_rho=f"walks: {w.note}", source_C=_fitted_C_text(ed.source_C, "the walks rho"))
+            details["kinds"] = {"C": "fitted" if ed.C is not None else None, "rho": "proved"}
     else:  # fitted
-        ed, extra = _fitted(system, K, r=r, evaluation=evaluation, fit_kappas=fit_kappas)
+        ed, extra = _fitted(system, K, r=r, evaluation=evaluation, ed_fit=ed_fit)
         details.update(extra)
-        cond_note = ("C and rho are the envelope of the errors measured at K0: lower bounds of the uniform "
-                     "constants lem:gradient_approximation (b) needs; a violation built on them stands, 'holds' "
-                     "is not proven")
+        details["kinds"] = {"C": "fitted" if ed.C is not None else None,
+                            "rho": "fitted" if ed.rho is not None else None}
+        cond_note = ("C and rho are the envelope of the decay measured at K0 (one fit per controller, shared "
+                     "with the decay section and netlqr figure decay): lower bounds of the uniform constants "
+                     "lem:gradient_approximation (b) needs; every statement built on them holds only assuming them")
     return ResolvedED(_tag(ed, source), source, why, True, cond_note, details)
+
+
+def _fitted_C_text(src: str, at: str) -> str:
+    if src.startswith("fitted"):
+        return f"fitted at K0 at {at} (no proof gives C: C_{{Q_K^i}} is in the unavailable supplementary); {src}"
+    return src
 
 
 def _tag(ed: EDConstants, source: str) -> EDConstants:
@@ -359,55 +385,28 @@ def _tag(ed: EDConstants, source: str) -> EDConstants:
         return ed
 
 
-def _fitted(system: NetworkedSystem, K: np.ndarray, *, r: float, evaluation: Any, fit_kappas: Any
+def _fitted(system: NetworkedSystem, K: np.ndarray, *, r: float, evaluation: Any, ed_fit: Any = None
             ) -> tuple[EDConstants, dict]:
-    base = ed_constants(system, K, r=r, rho=0.5, evaluation=evaluation, fit_kappas=fit_kappas)
-    dmax = _largest_distance(system)
-    kap = tuple(range(0, max(dmax, 1))) if fit_kappas is None else tuple(sorted({int(k) for k in fit_kappas}))
-    prof = gradient_error_profile(system, K, kappas=kap, r=r)
-    L = np.asarray(base.L, float)
-    errs = np.asarray(prof.errors, float)
-    scale = L if np.all(np.isfinite(L)) and np.all(L > 0) else np.ones_like(L)
-    e = [float(np.max(errs[:, c] / scale)) for c in range(errs.shape[1])]
-    pts = [(k, v) for k, v in zip(prof.kappas, e) if v > 0]
-    rho = _envelope_rho(pts)
-    info = {"fitted_profile": {"kappas": list(prof.kappas), "max_error_over_L": e, "r": r}}
-    if rho is None:
-        ed = replace(base, rho=None, C=None, source_rho="not fitted: fewer than two kappa with a positive error",
+    """``(C, rho)`` of the controller's one ED fit (:func:`netlqr_theory.decay.fitted_decay`)."""
+    from ..decay import fitted_decay
+
+    m = ed_fit if ed_fit is not None else fitted_decay(system, K, evaluation=evaluation)
+    base = ed_constants(system, K, r=r, rho=0.5, C=0.0, evaluation=evaluation)
+    agents = "all agents" if len(m.agents) == system.n else f"agents {list(m.agents)} (a sample)"
+    info = {"fitted_profile": {"kappas": list(m.kappas), "max_epsilon": list(m.max_epsilon), "agents": list(m.agents),
+                               "normalization": m.normalization}}
+    if m.rho is None or not 0 < m.rho < 1:
+        ed = replace(base, rho=None, C=None, source_rho=f"fitted: no decay to fit ({m.note or 'rho not in (0, 1)'})",
                      source_C="not fitted: no rho")
         return ed, info
-    if not np.all(np.isfinite(L)):
-        ed = replace(base, rho=rho, C=None, source_rho="fitted: envelope of the measured gradient errors at K0",
+    if not np.all(np.isfinite(np.asarray(base.L, float))):
+        ed = replace(base, rho=float(m.rho), C=None, source_rho=f"fitted: ED envelope at K0 over {agents}",
                      source_C="not fitted: L_i is infinite (sigma0 = 0)")
         return ed, info
-    C, src = fit_C(system, K, r=r, rho=rho, L=L, kappas=kap)
-    ed = replace(base, rho=rho, C=C, source_rho="fitted: envelope of max_i err_i(kappa)/L_i at K0 (mean-log fit)",
-                 source_C=src)
+    ed = replace(base, rho=float(m.rho), C=float(m.C),
+                 source_rho=f"fitted: ED envelope max_i eps_i(kappa) <= C rho^(kappa+1) at K0 over {agents}",
+                 source_C=f"fitted: the same envelope at K0 over {agents}")
     return ed, info
-
-
-def _envelope_rho(pts: list[tuple[int, float]]) -> float | None:
-    """The rho in (0, 1) of the tightest envelope ``C rho^(k+1) >= e_k`` in the mean-log sense
-    (the objective is convex piecewise linear in ``log rho``; its minimum is at a pairwise slope)."""
-    if len(pts) < 2:
-        return None
-    ks = np.array([p[0] for p in pts], float)
-    le = np.log(np.array([p[1] for p in pts], float))
-    cands = set()
-    for a in range(len(pts)):
-        for b in range(a + 1, len(pts)):
-            s = (le[b] - le[a]) / (ks[b] - ks[a])
-            if s < 0:
-                cands.add(float(s))
-    if not cands:
-        return None
-
-    def obj(s: float) -> float:
-        c = np.max(le - s * (ks + 1))
-        return float(np.mean(c + s * (ks + 1) - le))
-
-    s = min(cands, key=obj)
-    return float(min(math.exp(s), 1 - 1e-12))
 
 
 def _largest_distance(system: NetworkedSystem) -> int:

@@ -1,15 +1,17 @@
 """The ``bounds`` section of ``netlqr verify``: the theorem at the user's ``kappa``, ``r``, ``eta``, ``T``.
 
-:func:`report_section` reads its parameters from ``ctx.settings``
-(:class:`~netlqr_theory.bounds.settings.BoundsSettings` attributes; defaults the
-paper's ``kappa = r = 2``, ``eta = 0.001``, ``T = 4000``), resolves the ED
+:func:`bounds_section` takes plain inputs (a system, its
+:class:`~netlqr_theory.bounds.settings.BoundsSettings`, the optimum, the
+evaluation of ``K0``, an optional Algorithm 1 run) and knows nothing of the
+report that shows it.  It resolves the ED
 constants (:mod:`netlqr_theory.bounds.ed_sources`: table / walks / fitted /
 given, for any graph), evaluates the theorem's constants at ``K0``, their
 empirical counterparts, ``eta`` and ``T`` against what the theorem requires
 (:func:`simulation_comparison`), and the hypotheses along the algorithm
-section's run (``ctx.run``, :mod:`netlqr_theory.bounds.trajectory`).  Each
-statement gets a verdict (holds / violated / vacuous / inconclusive) and a
-summary line (``ctx.summarize``).
+run (:mod:`netlqr_theory.bounds.trajectory`).  Each statement gets a verdict
+(holds / violated / vacuous / inconclusive) stored beside its quantity; the
+report derives its summary lines, with what each rests on, from them
+(:mod:`netlqr_theory.report.lines`).
 
 JSON keys (under ``report["bounds"]``): ``settings`` (integers exact), ``graph``
 (``diameter``; ``null`` and ``largest_distance`` on a disconnected graph),
@@ -40,8 +42,8 @@ from .constants import (L_BAR_READINGS, TERM_PURPOSE, TERMS, Number, StepSize, T
 from .ed import EDConstants
 from .ed_sources import resolve_ed, resolve_source
 from .empirical import empirical_smoothness, largest_descent_step, largest_stable_step, one_step_descent
-from .primitives import CERTIFICATE_FAILURES, Primitives, at_range, primitives
-from .settings import settings_of
+from .primitives import Primitives, at_range, primitives
+from .settings import BoundsSettings
 from .trajectory import check_trajectory
 from .verdicts import VERDICTS, T_verdict, make_verdict, kappa_verdict, q_positive, step_verdict
 
@@ -108,13 +110,9 @@ def _ed_json(ed: EDConstants) -> dict:
     put(out, "sum_L", ed.sum_L, "E||grad log pi|| of the Gaussian policy; " + (
         "infinite at sigma0 = 0" if not math.isfinite(ed.sum_L) else "floating point (quadrature)"))
     out.update({"source_C": ed.source_C, "source_rho": ed.source_rho, "source_L": ed.source_L,
+                "C_source": ed.source_C, "rho_source": ed.source_rho,
                 "status": ed.status(), "sigma0": ed.sigma0})
     return out
-
-
-def _certified_K0(ctx: Any) -> Any:
-    """The certified evaluation of ``K0``, shared with other sections (:meth:`VerifyContext.certified_evaluation`)."""
-    return ctx.certified_evaluation("K0", ctx.system.K0)
 
 
 # ------------------------------------------------------------ simulation check
@@ -228,56 +226,52 @@ def _graph_json(system: NetworkedSystem) -> dict:
 
 
 # ------------------------------------------------------------------- the section
-def report_section(ctx: Any) -> dict:
-    """The ``bounds`` section of ``netlqr verify`` (keys in the module docstring).
+def bounds_section(system: NetworkedSystem, settings: BoundsSettings, *, optimal: Any, initial: Any,
+                   paper: bool = False, certify: bool = True, certified: Any = None, bracket: Any = None,
+                   run: Any = None, run_records: Any = None, ed_fit: Any = None,
+                   progress: Callable[[str], None] | None = None,
+                   budget: Mapping[str, Any] | None = None) -> dict:
+    """The theorem at the user's ``kappa``, ``r``, ``eta``, ``T`` (keys in the module docstring).
+
+    Plain inputs: the system, the validated settings, the DARE optimum, the evaluation of ``K0``
+    (``None`` when it does not stabilize), and optionally the certified evaluation of ``K0`` and the
+    certified bracket on ``C(K*)`` (``certify=True`` computes what is not given), the Algorithm 1 run and
+    its per-iterate records, the one ED fit of ``K0`` (:func:`netlqr_theory.decay.fitted_decay`, used by
+    the ``fitted`` source; computed when needed and not given), a progress callable, and overrides of the empirical work (:data:`BUDGETS`).  Each verdict is stored beside its
+    quantity (``step_size.verdict``, ``kappa_lower_limit.verdict``, ``T_min.verdict``,
+    ``performance_gap.verdict``, ``ed.verdicts``, ``trajectory.verdicts``); the report turns them
+    into summary lines.
 
     >>> from netlqr_theory.examples import paper_system
-    >>> from netlqr_theory.report import VerifyContext
-    >>> out = report_section(VerifyContext(paper_system("grid", n=3), certify=False))
+    >>> from netlqr_theory.lqr import evaluate, optimal_controller
+    >>> s = paper_system("grid", n=3)
+    >>> out = bounds_section(s, BoundsSettings(), optimal=optimal_controller(s), initial=evaluate(s, s.K0),
+    ...                      certify=False)
     >>> out["step_size"]["status"], out["step_size"]["binding"]      # sigma0 = 0: L_i is infinite
     ('vacuous', 'K2_stabilizing')
-    >>> out["ed"]["source"]
-    'table'
+    >>> out["ed"]["source"], out["ed"]["rho_source"].split(":")[0]
+    ('table', 'table')
     """
-
-    system: NetworkedSystem = ctx.system
-    st, paper = settings_of(ctx)
-    opts: dict[str, Any] = {}
-    raw = (getattr(ctx, "options", None) or {}).get("bounds")
-    if isinstance(raw, Mapping):
-        opts.update(raw)
+    st = settings
+    opts: dict[str, Any] = dict(budget or {})
     r_i, kappa_i, T = st.r, st.kappa, st.T
     eta = st.eta
     r, kappa = float(r_i), float(kappa_i)
-    say: Callable[[str], None] = ctx.progress
-    summarize = getattr(ctx, "summarize", None) if hasattr(ctx, "summarize") else None
+    say: Callable[[str], None] = progress or (lambda m: None)
 
-    def summary(label: str, statement: str, v: dict) -> None:
-        if summarize is not None:
-            summarize(label, statement, v["verdict"], v["reason"])
-
-    if ctx.initial is None:
+    if initial is None:
         v = make_verdict("vacuous", "K0 does not stabilize: the theorem needs a stabilizing K(0)")
-        summary("theorem:main theorem", "the theorem's hypotheses at K(0)", v)
         return {"verdict": "vacuous", "note": "K0 does not stabilize: the theorem needs a stabilizing K(0); "
                                               "C(K0) = +inf and every constant is undefined",
-                "step_size": {"status": "vacuous", "reason": v["reason"]}}
+                "step_size": {"status": "vacuous", "reason": v["reason"], "verdict": v}}
     budget = budget_for(system.d)
     budget.update({k: v for k, v in opts.items() if k in budget})
     dmax = largest_distance(system)
     words = {"eta": "the paper's eta" if paper else "eta", "T": "the paper's T" if paper else "T"}
     say("bounds: primitives (costs, eigenvalues, norms)")
-    cert = _certified_K0(ctx) if ctx.certify else None
-    bracket = None
-    if ctx.certify and hasattr(ctx, "optimal_bracket"):
-        try:
-            bracket = ctx.optimal_bracket()
-        except CERTIFICATE_FAILURES as exc:      # primitives tries its own enclosure; the failure is kept
-            bracket = None
-            if hasattr(ctx, "record_error"):
-                ctx.record_error("bounds: certified bracket of C(K*)", exc)
-    prims = primitives(system, system.K0, r=r, optimal=ctx.optimal, evaluation=ctx.initial,
-                       certify=bool(ctx.certify), certified=cert, bracket=bracket)
+    cert = certified if certify else None
+    prims = primitives(system, system.K0, r=r, optimal=optimal, evaluation=initial,
+                       certify=bool(certify), certified=cert, bracket=bracket if certify else None)
     q_ok = q_positive(system, prims)
     fit_k = sorted({k for k in PAPER_PARAMETERS["kappa_values"] if k < max(dmax, 1)}
                    | {min(kappa_i, max(dmax - 1, 0))})
@@ -289,11 +283,11 @@ def report_section(ctx: Any) -> dict:
     except InputError as exc:
         fallback = f"{exc}; the walk-count constants were used instead"
         st = replace(st, ed_constants="walks")
-    res = resolve_ed(system, system.K0, r=r, settings=st, evaluation=ctx.initial, fit_kappas=fit_k)
+    res = resolve_ed(system, system.K0, r=r, settings=st, evaluation=initial, fit_kappas=fit_k, ed_fit=ed_fit)
     ed = res.ed
     say("bounds: theorem constants")
     tc = theorem_constants(system, system.K0, r=r, kappa=kappa, ed=ed, eta=eta, epsilon=st.epsilon,
-                           optimal=ctx.optimal, prims=prims, oracle=bool(budget["oracle"]))
+                           optimal=optimal, prims=prims, oracle=bool(budget["oracle"]))
     ed_out = _ed_json(ed)
     ed_out.update(res.to_dict())
     ed_out["requested"] = requested
@@ -343,7 +337,6 @@ def report_section(ctx: Any) -> dict:
     st_json["ed_terms_note"] = ("the K2_stabilizing term scales as rho^-(kappa+1) (it divides by the ED bound "
                                 "sqrt(d) C sum L_i rho^(kappa+1)); see docs/theory/step_size.md")
     out["step_size"] = st_json
-    summary("condition:stepsizecondition", f"step size eta = {eta:g} at K(0)", sv)
     # ---- smoothness
     sm: dict[str, Any] = {}
     put(sm, "L_bar", tc.L_bar["as_printed"])
@@ -400,7 +393,6 @@ def report_section(ctx: Any) -> dict:
                              "varpi_0 > 0 when the exact gradient error replaces the ED bound (derived reading); "
                              "null: none")
     out["kappa_lower_limit"] = kl
-    summary("condition:kappa low limit", f"kappa = {kappa_i} above the lower limit at K(0)", kv)
     # ---- T
     tm: dict[str, Any] = {}
     put(tm, "value", tc.T_min)
@@ -412,7 +404,6 @@ def report_section(ctx: Any) -> dict:
     tv = T_verdict(tc.T_min, T)
     tm["verdict"] = tv
     out["T_min"] = tm
-    summary("condition:T condition", f"T = {T} steps reach epsilon = {tc.epsilon:.3g}", tv)
     # ---- performance
     pg: dict[str, Any] = {}
     main = tc.performance.get("derived")
@@ -433,8 +424,7 @@ def report_section(ctx: Any) -> dict:
     pg["applies"] = (None if pg["eta_satisfies_step_size"]["as_printed"] is None or kl["kappa_satisfies"] is None
                      else bool(pg["eta_satisfies_step_size"]["as_printed"] and kl["kappa_satisfies"]))
     pg["applies_note"] = "the theorem's hypotheses at (eta, r, kappa): step-size condition (as printed) and kappa limit"
-    run = getattr(ctx, "run", None)
-    actual = _run_gap(run, ctx.optimal.cost)
+    actual = _run_gap(run, optimal.cost)
     pg["actual"] = actual["gap"] if actual else None
     pg["actual_note"] = (actual["note"] if actual else
                          f"no Algorithm 1 run in this report (T = {T} steps are not run by the bounds section); see "
@@ -442,11 +432,9 @@ def report_section(ctx: Any) -> dict:
     pv = _performance_verdict(sv, kv, tv, main["bound"], actual, T)
     pg["verdict"] = pv
     out["performance_gap"] = pg
-    summary("result:performance of C(K(T))", "gap bound C(K(T)) - C(K*)", pv)
     # ---- ED / Lemma 2
     for label, statement, v in _ed_verdicts(system, ed, res, tc, fit_k, r):
         out["ed"].setdefault("verdicts", []).append({"label": label, "statement": statement, **v})
-        summary(label, statement, v)
     # ---- supplementary quantities
     sup: dict[str, Any] = {}
     put(sup, "E", tc.E)
@@ -473,9 +461,9 @@ def report_section(ctx: Any) -> dict:
                                                                     "floating point, uncertified"))
     out["supplementary"] = sup
     # ---- empirical steps
-    out["empirical"] = _empirical_steps(ctx, system, tc, emp, budget, r, eta, say)
+    out["empirical"] = _empirical_steps(initial, system, tc, emp, budget, r, eta, say)
     # ---- along the run
-    out["trajectory"] = _trajectory(ctx, system, kappa_i, r_i, eta, ed, st.epsilon, say, summary)
+    out["trajectory"] = _trajectory(run, run_records, optimal, system, kappa_i, r_i, eta, ed, st.epsilon, say)
     # ---- simulation parameters
     say("bounds: eta and T against the theorem" + (" (the paper's values)" if paper else ""))
     sim_k = None if paper else [kappa_i]
@@ -530,15 +518,21 @@ def _performance_verdict(sv: dict, kv: dict, tv: dict, bound: Number, actual: di
 
 def _ed_verdicts(system: NetworkedSystem, ed: EDConstants, res: Any, tc: TheoremConstants, fit_k: list,
                  r: float) -> list[tuple[str, str, dict]]:
+    """The checks of the ED constants themselves: the walks rate's interaction condition (Lemma 2), the
+    given constants against the errors measured at ``K0``, finite ``L_i``.  Each verdict carries its
+    ``key`` and the assumptions a violation refutes (``contradicts``)."""
     out = []
     if res.source == "walks":
         w = res.details.get("walk_constants", {})
         li = w.get("lemma2_interaction", {})
-        verdict = "holds" if li.get("verdict") == "holds" else "violated"
-        out.append(("lem:conditionsForLQR2", "Lemma 2's hypotheses at K(0), walks D(rho)",
-                    make_verdict(verdict, f"walk bound proved (C = 1, D = {w.get('D'):.4g}, rho = {w.get('rho'):.4g}); "
-                                      f"overline[A - BK0] D = {li.get('product_upper'):.4g} "
-                                      + ("<= 1" if verdict == "holds" else "> 1"))))
+        holds = li.get("verdict") == "holds"
+        rate = (f"rho = {w.get('rho'):.4g} with |W^t_ij(r)| <= D^t rho^dist(i,j), D = {w.get('D'):.4g} "
+                f"(self-loops counted)") if holds else "no rho in (0, 1)"
+        out.append(("lem:conditionsForLQR2", "hypothesis: Lemma 2's interaction overline[A - BK] D(rho) <= 1 at K(0)",
+                    make_verdict("holds" if holds else "violated",
+                                 f"{rate}: overline[A - BK0] (D + 1) = {li.get('product_upper'):.4g} "
+                                 + ("<= 1" if holds else "> 1 for every rho; the walks source offers no rate"),
+                                 key="ed.walks", contradicts=["ed.rho"], certified=holds)))
     if res.source == "given" and ed.finite:
         prof = gradient_error_profile(system, system.K0, kappas=tuple(fit_k), r=r)
         errs = np.asarray(prof.errors, float)
@@ -550,20 +544,21 @@ def _ed_verdicts(system: NetworkedSystem, ed: EDConstants, res: Any, tc: Theorem
             if ratio[i] > worst:
                 worst, where = float(ratio[i]), (i, int(k))
         v = ("holds", "<=") if worst <= 1 else ("violated", ">")
-        out.append(("lem:gradient_approximation", "ED bound at K(0) with the given C, rho",
-                    make_verdict(v[0], f"max err_i / (C L_i rho^(kappa+1)) = {worst:.4g} {v[1]} 1"
-                                   + (f" (agent {where[0]}, kappa = {where[1]})" if where else "")
-                                   + f" over kappa in {list(prof.kappas)}; floating point", ratio=worst)))
+        at = f"at K(0), agent {where[0]}, kappa = {where[1]}: " if where else "at K(0): "
+        out.append(("lem:gradient_approximation", "the given C, rho bound the localized-gradient errors at K(0)",
+                    make_verdict(v[0], f"{at}err_i / (C L_i rho^(kappa+1)) = {worst:.4g} {v[1]} 1 over kappa in "
+                                       f"{list(prof.kappas)} (floating point)", ratio=worst, key="ed.given",
+                                 contradicts=["ed.C", "ed.rho"])))
     elif not math.isfinite(ed.sum_L):
-        out.append(("lem:gradient_approximation", "ED bound with finite L_i",
-                    make_verdict("vacuous", ed.status())))
+        out.append(("lem:gradient_approximation", "hypothesis: finite L_i (the ED bound C L_i rho^(kappa+1))",
+                    make_verdict("vacuous", ed.status().removeprefix("vacuous: "), key="ed.finite")))
     return out
 
 
-def _empirical_steps(ctx: Any, system: NetworkedSystem, tc: TheoremConstants, emp: Any, budget: dict, r: float,
+def _empirical_steps(initial: Any, system: NetworkedSystem, tc: TheoremConstants, emp: Any, budget: dict, r: float,
                      eta: float, say: Callable[[str], None]) -> dict:
     say("bounds: largest stable and descent steps")
-    g = system.project(ctx.initial.gradient, r)
+    g = system.project(initial.gradient, r)
     gn = float(np.linalg.norm(g))
     em: dict[str, Any] = {}
     desc = math.nan
@@ -572,7 +567,7 @@ def _empirical_steps(ctx: Any, system: NetworkedSystem, tc: TheoremConstants, em
         stab = largest_stable_step(system, system.K0, g, hint=hint, rel_tol=budget["rel_tol"],
                                    max_iter=int(budget["max_iter"]))
         desc = largest_descent_step(system, system.K0, g, hint=hint, rel_tol=budget["rel_tol"],
-                                    max_iter=int(budget["max_iter"]), cost0=ctx.initial.cost)
+                                    max_iter=int(budget["max_iter"]), cost0=initial.cost)
         put(em, "largest_stable_step", stab, "first eta with rho(A - B(K0 - eta P grad)) >= 1 (bisection); "
                                              "floating point, uncertified")
         put(em, "largest_descent_step", desc, "first eta with C(K0 - eta P grad) >= C(K0) (bisection); "
@@ -588,10 +583,10 @@ def _empirical_steps(ctx: Any, system: NetworkedSystem, tc: TheoremConstants, em
                                if budget["steps"] else set())
                       | ({0.5 * desc} if math.isfinite(desc) and desc > 0 else set()))
         g2 = gn * gn
-        tol = 1e-9 * max(1.0, abs(ctx.initial.cost))
+        tol = 1e-9 * max(1.0, abs(initial.cost))
         for et in etas:
             o = one_step_descent(system, system.K0, r=r, eta=et, L=tc.L_bar["natural"].value,
-                                 evaluation=ctx.initial)
+                                 evaluation=initial)
             row: dict[str, Any] = {"eta": et, "actual": jsonable(o.actual, nonfinite="null")}
             for Lname, L in (("natural", tc.L_bar["natural"].value), ("as_printed", tc.L_bar["as_printed"].value),
                              ("empirical", emp.value)):
@@ -610,9 +605,8 @@ def _empirical_steps(ctx: Any, system: NetworkedSystem, tc: TheoremConstants, em
 NO_RUN_NOTE = "no Algorithm 1 run (netlqr verify --iterates T)"
 
 
-def _trajectory(ctx: Any, system: NetworkedSystem, kappa: int, r: int, eta: float, ed: EDConstants,
-                epsilon: float | None, say: Callable[[str], None], summary: Callable) -> dict:
-    run = getattr(ctx, "run", None)
+def _trajectory(run: Any, records: Any, optimal: Any, system: NetworkedSystem, kappa: int, r: int, eta: float,
+                ed: EDConstants, epsilon: float | None, say: Callable[[str], None]) -> dict:
     if run is None:
         return {"iterates_checked": 0, "first_failure": None, "kappa_lower_limit": None, "note": NO_RUN_NOTE}
     iterates = list(getattr(run, "snapshots", ()) or ())
@@ -622,21 +616,21 @@ def _trajectory(ctx: Any, system: NetworkedSystem, kappa: int, r: int, eta: floa
     say(f"bounds: the hypotheses along the run ({len(iterates)} iterates)")
     t0 = time.perf_counter()
     tr = check_trajectory(system, run, kappa=kappa, r=r, eta=eta, ed=ed, epsilon=epsilon,
-                          optimal=ctx.optimal, certify=False, progress=say,
-                          records=getattr(ctx, "run_records", None)).to_dict()
+                          optimal=optimal, certify=False, progress=say, records=records).to_dict()
     tr["seconds"] = time.perf_counter() - t0
     tr["certification_note"] = ("floating point along the run (one certified evaluation per iterate is not made); "
                                 "K(0) is certified above")
     n_it = int(tr.get("iterates_checked", 0))
-    given = getattr(ed, "source", "") == "given"
     kl = tr.get("kappa_lower_limit") or {}
     span = (f"limit over the run: min {_g(kl.get('min'))}, max {_g(kl.get('max'))}, last {_g(kl.get('last'))}"
             if kl and kl.get("max") is not None else "")
     verdicts = {}
-    for cond, label, statement in (("step_size", "condition:stepsizecondition", f"step size eta = {eta:g} along the run"),
+    for cond, label, statement in (("step_size", "condition:stepsizecondition",
+                                    f"hypothesis at every iterate: eta = {eta:g} meets the step-size condition"),
                                    ("kappa_lower_limit", "condition:kappa low limit",
-                                    f"kappa = {kappa} above the limit along the run"),
-                                   ("stability", "theorem:main theorem", "every iterate K(t) stabilizing")):
+                                    f"hypothesis at every iterate: kappa = {kappa} above its lower limit"),
+                                   ("stability", "theorem:main theorem",
+                                    "observed: every iterate K(t) of the run stabilizing")):
         f = (tr.get("first_failures") or {}).get(f"{cond}:{tr.get('reading', 'as_printed')}")
         if f:
             v = make_verdict("vacuous" if f.get("vacuous") else "violated",
@@ -651,14 +645,10 @@ def _trajectory(ctx: Any, system: NetworkedSystem, kappa: int, r: int, eta: floa
             v = make_verdict("holds", f"{n_it} iterates, max rho(A - BK(t)) = {_g(mx)} < 1 (floating point)")
         elif tr.get("status") == "inconclusive":
             v = make_verdict("inconclusive", tr.get("reason") or "undecided at some iterate")
-        elif not given:
-            v = make_verdict("inconclusive", f"no failure over {n_it} iterates, but only with the fitted ED C (not "
-                                         "proven)" + (f"; {span}" if cond == "kappa_lower_limit" and span else ""))
         else:
             v = make_verdict("holds", f"no failure over {n_it} iterates"
                                   + (f"; {span}" if cond == "kappa_lower_limit" and span else ""))
-        verdicts[cond] = v
-        summary(label, statement, v)
+        verdicts[cond] = {**v, "label": label, "statement": statement}
     tr["verdicts"] = verdicts
     growth = tr.get("growth")
     if isinstance(growth, dict) and growth.get("grows_without_bound"):
@@ -691,5 +681,5 @@ def _extra_findings(tc: TheoremConstants, out: dict, words: Mapping[str, str] | 
     return f
 
 
-__all__ = ["report_section", "simulation_comparison", "budget_for", "put", "BUDGETS", "largest_distance",
+__all__ = ["bounds_section", "simulation_comparison", "budget_for", "put", "BUDGETS", "largest_distance",
            "step_verdict", "kappa_verdict", "T_verdict", "q_positive", "VERDICTS"]

@@ -3,9 +3,10 @@
 :class:`BoundsSettings` holds ``kappa``, ``r``, ``eta``, ``T``, ``epsilon`` and
 the choice of the Exponential Decay constants (``ed_constants``, ``ed_C``,
 ``ed_rho``).  Its constructor validates every value and raises
-:class:`~netlqr_theory.errors.InputError` naming the option (``--kappa``, ...)
-with one line of text; ``netlqr verify``, ``netlqr table bounds`` and the
-Python API all build one, so a bad value gets the same message everywhere.
+:class:`~netlqr_theory.errors.InputError` naming the parameter (``kappa``,
+``ed_rho``, ...) with one line of text; the command line reads its flags with the
+same validators under the flag's name (``--kappa``), so a bad value gets the same
+message everywhere, naming what the user wrote.
 
 Defaults are the paper's simulation values (Section V-A): ``kappa = r = 2``
 (the smallest entries of its lists), ``eta = 0.001``, ``T = 4000``;
@@ -31,31 +32,61 @@ Examples
 >>> BoundsSettings(kappa=-1)
 Traceback (most recent call last):
 ...
-netlqr_theory.errors.InputError: --kappa must be at least 0, got -1
+netlqr_theory.errors.InputError: kappa must be at least 0, got -1
 """
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from decimal import Decimal, InvalidOperation
 from typing import Any
 
 from ..errors import InputError
+from ..examples import PAPER_PARAMETERS
 from ..validate import check_choice, check_int, check_real
 
 #: The ED sources, strongest first after ``given`` (see the module docstring).
 ED_SOURCES = ("auto", "table", "walks", "fitted", "given")
 
-#: The paper's values (Section V-A) of the settings that have one.
-PAPER_SETTINGS = {"kappa": 2, "r": 2, "eta": 0.001, "T": 4000}
+#: The paper's values (Section V-A) of the settings that have one, read from
+#: :data:`netlqr_theory.examples.PAPER_PARAMETERS` (the one place they are written): ``kappa`` and ``r``
+#: the smallest entries of its lists.
+PAPER_SETTINGS = {"kappa": min(PAPER_PARAMETERS["kappa_values"]), "r": min(PAPER_PARAMETERS["r_values"]),
+                  "eta": PAPER_PARAMETERS["eta"], "T": PAPER_PARAMETERS["T"]}
 
-#: Largest accepted ``kappa``, ``r`` and ``T`` (the graphs hold at most 10,000 agents; a range beyond
-#: the diameter acts as the diameter).
+#: Largest accepted ``kappa`` and ``r`` (a range beyond the diameter acts as the diameter).  ``T`` has
+#: no upper limit: any positive integer a user writes (``1e9``, ``200000000000000``) is accepted.
 MAX_RANGE = 10**9
-MAX_T = 10**9
+MAX_T = None
 
 
-def _integer(value: Any, name: str, *, minimum: int, maximum: int) -> int:
-    """A count or range given as a number or as text (``--kappa 3`` arrives as ``"3"``)."""
-    return check_int(value, name, minimum=minimum, maximum=maximum, accept_strings=True)
+def parse_count(value: Any, name: str, *, minimum: int, maximum: int | None = None) -> int:
+    """A count or range given as a number or as text: ``3``, ``"3"``, ``"1e9"``, ``"2.0e14"``,
+    ``"200000000000000"``: any decimal or scientific notation whose value is an integer, exactly
+    (read with :class:`decimal.Decimal`, never through a float).  ``name`` is the culprit named by
+    the error (the parameter's name in Python, the flag on the command line).
+
+    >>> parse_count("1e9", "T", minimum=1), parse_count("200000000000000", "T", minimum=1)
+    (1000000000, 200000000000000)
+    >>> parse_count("2.5", "T", minimum=1)
+    Traceback (most recent call last):
+    ...
+    netlqr_theory.errors.InputError: T must be an integer, got '2.5'
+    """
+    if isinstance(value, str):
+        text = value.strip().replace("_", "")
+        try:
+            d = Decimal(text)
+        except InvalidOperation:
+            raise InputError(f"{name} must be an integer, got {value!r}", culprit=name) from None
+        if not d.is_finite() or d != d.to_integral_value():
+            raise InputError(f"{name} must be an integer, got {value!r}", culprit=name)
+        value = int(d)
+    return check_int(value, name, minimum=minimum, maximum=maximum)
+
+
+def _integer(value: Any, name: str, *, minimum: int, maximum: int | None) -> int:
+    """A count or range (:func:`parse_count`)."""
+    return parse_count(value, name, minimum=minimum, maximum=maximum)
 
 
 def _positive(value: Any, name: str, *, below_one: bool = False) -> float:
@@ -88,7 +119,7 @@ class BoundsSettings:
     Raises
     ------
     InputError
-        With the option's command-line name as ``culprit`` (``--kappa``, ``--ed-rho``, ...).
+        With the parameter's name as ``culprit`` (``kappa``, ``ed_rho``, ...).
     """
 
     kappa: int = PAPER_SETTINGS["kappa"]
@@ -102,27 +133,27 @@ class BoundsSettings:
 
     def __post_init__(self) -> None:
         put = object.__setattr__
-        put(self, "kappa", _integer(self.kappa, "--kappa", minimum=0, maximum=MAX_RANGE))
-        put(self, "r", _integer(self.r, "--r", minimum=0, maximum=MAX_RANGE))
-        put(self, "eta", _positive(self.eta, "--eta"))
-        put(self, "T", _integer(self.T, "--T", minimum=1, maximum=MAX_T))
+        put(self, "kappa", _integer(self.kappa, "kappa", minimum=0, maximum=MAX_RANGE))
+        put(self, "r", _integer(self.r, "r", minimum=0, maximum=MAX_RANGE))
+        put(self, "eta", _positive(self.eta, "eta"))
+        put(self, "T", _integer(self.T, "T", minimum=1, maximum=MAX_T))
         if self.epsilon is not None:
-            put(self, "epsilon", _positive(self.epsilon, "--epsilon"))
+            put(self, "epsilon", _positive(self.epsilon, "epsilon"))
         src = self.ed_constants if self.ed_constants is not None else "auto"
-        check_choice(src, "--ed-constants", ED_SOURCES)
+        check_choice(src, "ed_constants", ED_SOURCES)
         if self.ed_C is not None:
-            put(self, "ed_C", _positive(self.ed_C, "--ed-C"))
+            put(self, "ed_C", _positive(self.ed_C, "ed_C"))
         if self.ed_rho is not None:
-            put(self, "ed_rho", _positive(self.ed_rho, "--ed-rho", below_one=True))
+            put(self, "ed_rho", _positive(self.ed_rho, "ed_rho", below_one=True))
         given = (self.ed_C is not None, self.ed_rho is not None)
         if any(given) and src == "auto":
             src = "given"
         if any(given) and src != "given":
-            raise InputError(f"--ed-C/--ed-rho give the ED constants; they contradict --ed-constants {src}",
-                             culprit="--ed-constants")
+            raise InputError(f"ed_C/ed_rho give the ED constants; they contradict ed_constants = {src!r}",
+                             culprit="ed_constants")
         if src == "given" and not all(given):
-            missing = "--ed-C" if not given[0] else "--ed-rho"
-            raise InputError(f"--ed-constants given needs both --ed-C and --ed-rho ({missing} is missing)",
+            missing = "ed_C" if not given[0] else "ed_rho"
+            raise InputError(f"ed_constants = 'given' needs both ed_C and ed_rho ({missing} is missing)",
                              culprit=missing)
         put(self, "ed_constants", src)
 
@@ -182,4 +213,4 @@ def _is_paper_system(ctx: Any) -> bool:
     return bool(meta.get("paper")) if isinstance(meta, dict) else False
 
 
-__all__ = ["BoundsSettings", "check_settings", "settings_of", "ED_SOURCES", "PAPER_SETTINGS"]
+__all__ = ["BoundsSettings", "check_settings", "settings_of", "parse_count", "ED_SOURCES", "PAPER_SETTINGS"]

@@ -2,9 +2,10 @@
 
 Each function turns a constant of :mod:`netlqr_theory.bounds.constants` and the
 user's parameter into a verdict with a one-line reason naming the binding
-quantity.  ``conditional=True`` (ED constants fitted, not proven uniform; see
-:mod:`netlqr_theory.bounds.ed_sources`): a violation stands, "holds" becomes
-"inconclusive".  ``sigma_1(Q) = 0`` makes every statement that needs it vacuous.
+quantity, and says whether its evidence is certified.  A verdict computed with
+fitted or given ED constants is reported as it is; what it takes on trust is
+attached by the report (:mod:`netlqr_theory.report.lines`), which words it
+"holds, assuming ...".  ``sigma_1(Q) = 0`` makes every statement that needs it vacuous.
 """
 from __future__ import annotations
 
@@ -47,6 +48,8 @@ def q_positive(system: NetworkedSystem, prims: Primitives) -> tuple[bool, str]:
 
 
 NEEDS_Q = ("xi_perturbation", "convergence", "K2_stabilizing", "descent")
+#: The step-size terms that use the ED constants (through the localized-gradient error bound).
+ED_TERMS = ("K2_stabilizing", "descent")
 
 
 def make_verdict(v: str, reason: str, **extra: Any) -> dict:
@@ -87,11 +90,9 @@ def step_verdict(s: StepSize, eta: float, *, conditional: bool, cond_note: str |
     if not ok:
         return make_verdict("violated", f"eta = {eta:g} >= {bound:.4g}, the {s.binding} term ({name})",
                         margin=bound - eta)
-    if conditional and s.binding is not None:
-        return make_verdict("inconclusive", f"eta = {eta:g} < {bound:.4g} ({s.binding}) only with the fitted ED C; "
-                                        f"not proven ({cond_note})", margin=bound - eta)
     cert = "certified" if s.value.enclosure is not None else "floating point, uncertified"
-    return make_verdict("holds", f"eta = {eta:g} < {bound:.4g} ({s.binding}; {cert})", margin=bound - eta)
+    return make_verdict("holds", f"eta = {eta:g} < {bound:.4g} ({s.binding}; {cert})", margin=bound - eta,
+                        certified=s.value.enclosure is not None, uses_ed=bool(conditional or s.binding in ED_TERMS))
 
 
 def kappa_verdict(kl: Number, kappa: int, *, conditional: bool, q_ok: tuple[bool, str], ed: EDConstants) -> dict:
@@ -111,10 +112,8 @@ def kappa_verdict(kl: Number, kappa: int, *, conditional: bool, q_ok: tuple[bool
         gt = kappa > v
     if not gt:
         return make_verdict("violated", f"kappa = {kappa} <= limit {v:.4g}", margin=kappa - v)
-    if conditional:
-        return make_verdict("inconclusive", f"kappa = {kappa} > limit {v:.4g} only with the fitted ED C (not proven)",
-                        margin=kappa - v)
-    return make_verdict("holds", f"kappa = {kappa} > limit {v:.4g}", margin=kappa - v)
+    return make_verdict("holds", f"kappa = {kappa} > limit {v:.4g}", margin=kappa - v,
+                        certified=kl.enclosure is not None)
 
 
 def T_verdict(Tm: Number, T: int) -> dict:
@@ -123,14 +122,16 @@ def T_verdict(Tm: Number, T: int) -> dict:
     if math.isnan(v):
         return make_verdict("inconclusive", "T_min is not a real number" + (f" ({Tm.note})" if Tm.note else ""))
     if v <= 0:
-        return make_verdict("holds", f"T_min = {v:.4g} <= 0 (C(K0) - C* <= epsilon): any T", margin=T - v)
+        return make_verdict("holds", f"T_min = {v:.4g} <= 0: the condition asks for no step (C(K0) - C* <= epsilon); "
+                                     "whether the run reaches epsilon is the result's line", margin=T - v,
+                            certified=Tm.enclosure is not None)
     if math.isinf(v):
         return make_verdict("vacuous", f"T_min = +inf ({Tm.note or 'not finite'})")
     if Tm.enclosure is not None and Tm.enclosure[0] <= T < Tm.enclosure[1]:
         return make_verdict("inconclusive", f"T = {T} lies in the enclosure of T_min [{Tm.enclosure[0]:.6g}, "
                                         f"{Tm.enclosure[1]:.6g}]")
     if T >= v:
-        return make_verdict("holds", f"T = {T} >= T_min = {v:.6g}", margin=T - v)
+        return make_verdict("holds", f"T = {T} >= T_min = {v:.6g}", margin=T - v, certified=Tm.enclosure is not None)
     return make_verdict("violated", f"T = {T} < T_min = {v:.6g}", margin=T - v)
 
 

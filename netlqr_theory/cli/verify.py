@@ -1,5 +1,9 @@
 """``netlqr verify [SPEC] [--example KIND] [--kappa K] [--r R] [--eta ETA] [--T T] [--epsilon E]
-[--ed-constants SOURCE] [--ed-C C --ed-rho RHO] [--format text|json|markdown|latex]``."""
+[--ed-constants SOURCE] [--ed-C C --ed-rho RHO] [--format text|json|markdown|latex] [--details]``.
+
+The text output is the headline (is the main theorem's guarantee established here, and why), the
+settings, the summary (wrapped at the terminal's width; 100 columns when piped) and one line
+pointing to ``--details``.  Bad values exit with code 2 and one line naming the flag."""
 from __future__ import annotations
 
 import argparse
@@ -8,11 +12,19 @@ import math
 from ._common import add_system_arguments, load_system_from_args, print_json
 
 
-def _int_arg(text: str) -> int:
-    t = text.strip()
-    if not t or not all("0" <= ch <= "9" for ch in t.lstrip("-")) or len(t) > 12:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}")
-    return int(t)
+def _count(flag: str, minimum: int):
+    """An argparse type: any integer the user writes (``4000``, ``1e9``, ``200000000000000``), checked by
+    the library's validator under the flag's name."""
+    def parse(text: str) -> int:
+        from netlqr_theory.bounds.settings import parse_count
+        from netlqr_theory.errors import InputError
+
+        try:
+            return parse_count(text, flag, minimum=minimum)
+        except InputError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    parse.__name__ = "integer"
+    return parse
 
 
 def _real_arg(text: str) -> float:
@@ -27,12 +39,16 @@ def _real_arg(text: str) -> float:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_system_arguments(p)
-    g = p.add_argument_group("the theorem's parameters (defaults: kappa = r = 2, the smallest of the paper's "
-                             "lists; eta = 0.001 and T = 4000, the paper's values)")
-    g.add_argument("--kappa", type=_int_arg, default=2, metavar="K", help="communication range kappa (default 2)")
-    g.add_argument("--r", type=_int_arg, default=2, metavar="R", help="control range r (default 2)")
-    g.add_argument("--eta", type=_real_arg, default=0.001, metavar="ETA", help="step size (default 0.001)")
-    g.add_argument("--T", type=_int_arg, default=4000, metavar="T", help="number of steps (default 4000)")
+    from netlqr_theory.bounds.settings import PAPER_SETTINGS as P
+
+    g = p.add_argument_group(f"the theorem's parameters (defaults: kappa = r = {P['kappa']}, the smallest of the "
+                             f"paper's lists; eta = {P['eta']:g} and T = {P['T']}, the paper's values)")
+    g.add_argument("--kappa", type=_count("--kappa", 0), default=P["kappa"], metavar="K",
+                   help=f"communication range kappa (default {P['kappa']})")
+    g.add_argument("--r", type=_count("--r", 0), default=P["r"], metavar="R", help=f"control range r (default {P['r']})")
+    g.add_argument("--eta", type=_real_arg, default=P["eta"], metavar="ETA", help=f"step size (default {P['eta']:g})")
+    g.add_argument("--T", type=_count("--T", 1), default=P["T"], metavar="T",
+                   help=f"number of steps: any positive integer, 1e9 and 200000000000000 too (default {P['T']})")
     g.add_argument("--epsilon", type=_real_arg, default=None, metavar="E",
                    help="target accuracy of the main result (default 1e-3 C(K*))")
     g.add_argument("--ed-constants", choices=("auto", "table", "walks", "fitted", "given"), default="auto",
@@ -42,7 +58,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--ed-C", type=_real_arg, default=None, metavar="C", help="given ED constant C (> 0)")
     g.add_argument("--ed-rho", type=_real_arg, default=None, metavar="RHO", help="given ED rate rho in (0, 1)")
     p.add_argument("--format", choices=("text", "json", "markdown", "latex"), default="text",
-                   help="text (summary first), json, markdown (a document) or latex (the summary table)")
+                   help="text (the headline and the summary), json, markdown (a document) or latex (a document "
+                        "that compiles)")
+    p.add_argument("--details", action="store_true",
+                   help="text: every section after the summary (default: headline, summary, one pointer line)")
     p.add_argument("--no-certify", action="store_true", help="skip certification (numbers labelled uncertified)")
     p.add_argument("--sdp", action="store_true", help="add the section 'sdp' (SDP-derived optimal controller)")
     p.add_argument("--sdp-route", metavar="ROUTE", default="auto",
@@ -50,7 +69,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "scs-value (see docs/sdp.md)")
     p.add_argument("--sdp-time-limit", metavar="SECONDS", type=_real_arg, default=60.0,
                    help="time limit of the SDP solve (default 60)")
-    p.add_argument("--iterates", metavar="T", type=_int_arg, default=None,
+    p.add_argument("--iterates", metavar="T", type=_count("--iterates", 0), default=None,
                    help="steps of Algorithm 1 (at kappa, r, eta) whose iterates the bounds and decay sections "
                         "check (default 100 for up to 200 agents, else 0)")
     p.add_argument("--sections", metavar="LIST", default=None,
@@ -69,10 +88,13 @@ def run(args: argparse.Namespace) -> int:
                          culprit="--sdp-route")
     from netlqr_theory.report import VerifySettings, run_verification, stderr_progress
 
-    settings = VerifySettings(kappa=args.kappa, r=args.r, eta=args.eta, T=args.T, epsilon=args.epsilon,
-                              ed_constants=args.ed_constants, ed_C=args.ed_C, ed_rho=args.ed_rho,
-                              iterates=args.iterates, sdp=args.sdp, sdp_route=args.sdp_route,
-                              sdp_time_limit=args.sdp_time_limit)
+    try:
+        settings = VerifySettings(kappa=args.kappa, r=args.r, eta=args.eta, T=args.T, epsilon=args.epsilon,
+                                  ed_constants=args.ed_constants, ed_C=args.ed_C, ed_rho=args.ed_rho,
+                                  iterates=args.iterates, sdp=args.sdp, sdp_route=args.sdp_route,
+                                  sdp_time_limit=args.sdp_time_limit)
+    except InputError as exc:                  # the library names parameters; the command line names flags
+        raise InputError(as_flags(str(exc)), culprit=FLAGS.get(exc.culprit, exc.culprit)) from None
     sections = [s.strip() for s in args.sections.split(",") if s.strip()] if args.sections is not None else None
     if sections is not None and not sections:
         raise InputError("no section named in --sections", culprit="--sections")
@@ -89,5 +111,37 @@ def run(args: argparse.Namespace) -> int:
     elif args.format == "latex":
         print(report.to_latex(), end="")
     else:
-        print(report.to_text(), end="")
+        print(report.to_text(details=args.details, width=text_width()), end="")
     return 0
+
+
+#: The parameters of :class:`~netlqr_theory.report.VerifySettings` and their flags.
+FLAGS = {"kappa": "--kappa", "r": "--r", "eta": "--eta", "T": "--T", "epsilon": "--epsilon",
+         "ed_constants": "--ed-constants", "ed_C": "--ed-C", "ed_rho": "--ed-rho", "iterates": "--iterates",
+         "sdp_time_limit": "--sdp-time-limit", "sdp": "--sdp"}
+
+
+def as_flags(message: str) -> str:
+    """A library message with the parameter names written as the flags a command-line user typed.
+
+    >>> as_flags("ed_constants = 'given' needs both ed_C and ed_rho (ed_C is missing)")
+    "--ed-constants 'given' needs both --ed-C and --ed-rho (--ed-C is missing)"
+    """
+    import re
+
+    out = re.sub(r"\b(ed_constants|ed_C|ed_rho|sdp_time_limit|iterates|epsilon|kappa|eta)\b(?! =)",
+                 lambda m: FLAGS[m.group(1)], message)
+    return re.sub(r"\b(ed_constants|ed_C|ed_rho|sdp_time_limit|iterates|epsilon|kappa|eta) = ",
+                  lambda m: FLAGS[m.group(1)] + " ", out)
+
+
+def text_width() -> int:
+    """The terminal's width when the output is a terminal (at most 200), else 100 columns."""
+    import shutil
+    import sys
+
+    from netlqr_theory.report.render import MAX_WIDTH
+
+    if sys.stdout.isatty():
+        return max(60, min(200, shutil.get_terminal_size((MAX_WIDTH, 24)).columns))
+    return MAX_WIDTH

@@ -57,8 +57,9 @@ from .gradient import TRUNCATION, GradientErrorProfile, gradient_error_profile
 from .lemma1 import Lemma1Check, lemma1_check
 from .lemma2 import ConditionCheck, Lemma2Check, control_range, lemma2_check
 from .measurement import (ED_BATCH, ED_DENSE_MAX, ED_LANCZOS_TOL, NOISE_FLOOR, NORMALIZATION, EDMeasurement,
-                          measure_ed, out_coordinates, q_dependence, representative_agents)
-from .section import LARGE_SYSTEM, SECTION_DEFAULTS, report_section
+                          LARGE_SYSTEM, fit_agents, fitted_decay, measure_ed, out_coordinates, q_dependence,
+                          representative_agents)
+from .section import SECTION_DEFAULTS, decay_section, report_section
 
 #: The old private name of :func:`out_coordinates`, kept for one release.
 _out_coordinates = out_coordinates
@@ -69,5 +70,5 @@ __all__ = [
     "gradient_error_profile", "ControllerDecay", "analyze_controller", "decay_controllers",
     "representative_agents", "report_section", "write_docs", "docs_markdown", "control_range", "out_coordinates",
     "NOISE_FLOOR", "NORMALIZATION", "TRUNCATION", "ED_DENSE_MAX", "ED_LANCZOS_TOL", "ED_BATCH", "SECTION_DEFAULTS",
-    "LARGE_SYSTEM",
+    "LARGE_SYSTEM", "decay_section", "fitted_decay", "fit_agents",
 ]

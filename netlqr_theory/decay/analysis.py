@@ -98,7 +98,7 @@ def analyze_controller(system: Any, K: Any, name: str = "K", *, t_max: int = 20,
                        ed_agents: Sequence[int] | None = None, gradient_kappas: Sequence[int] | None = None,
                        powers: Sequence[int] = (1, 2, 5, 10), certify: bool = True, certified: Any = None,
                        walk_t_max: int = 20, lemma1_reading: str = "exact", gradient_agents: Sequence[int] | None = None,
-                       progress: Any = None) -> ControllerDecay:
+                       progress: Any = None, ed: EDMeasurement | None = None) -> ControllerDecay:
     """All decay checks of one controller.
 
     Lemma 1 and Lemma 2 need no stability; the ED measurement, the gradient
@@ -106,7 +106,8 @@ def analyze_controller(system: Any, K: Any, name: str = "K", *, t_max: int = 20,
     ``K`` (``None`` otherwise).  ``statements`` records the implication of each
     lemma on this instance (:func:`_statement`).  ``gradient_agents`` restricts
     the gradient errors to those agents (default: all); ``progress(message)``
-    is called before each check.
+    is called before each check; ``ed`` is an ED measurement of ``K`` already made
+    (:func:`~netlqr_theory.decay.measurement.fitted_decay`), used instead of measuring again.
 
     Examples
     --------
@@ -141,12 +142,12 @@ def analyze_controller(system: Any, K: Any, name: str = "K", *, t_max: int = 20,
                       powers=_powers())
     say(f"{name}: Lemma 2 (walk counts)")
     l2 = lemma2_check(system, K, t_max=walk_t_max)
-    ed = ge = None
+    given_ed, ed, ge = ed, None, None
     sed: dict = {}
     if stable:
         say(f"{name}: exponential decay of Q_K^i")
-        ed = measure_ed(system, K, kappas=ed_kappas, agents=ed_agents,
-                        progress=lambda m: say(f"{name}: {m}"), evaluation=ev)
+        ed = given_ed if given_ed is not None else measure_ed(system, K, kappas=ed_kappas, agents=ed_agents,
+                                                              progress=lambda m: say(f"{name}: {m}"), evaluation=ev)
         say(f"{name}: localized gradient errors")
         ge = gradient_error_profile(system, K, kappas=gradient_kappas, agents=gradient_agents, evaluation=ev)
         say(f"{name}: SED fits")

@@ -259,6 +259,41 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     return EDMeasurement(tuple(kap), ags, eps, mx, float(C), rho, rho_step, NORMALIZATION, note)
 
 
+#: Above this many coordinates (``d_x + d_u``) the one ED fit of a controller (:func:`fitted_decay`)
+#: measures representative agents only (:func:`representative_agents`) and says which.
+LARGE_SYSTEM = 1000
+#: How many representative agents a large system's fit samples.
+SAMPLED_AGENTS = 6
+
+
+def fit_agents(system: Any) -> tuple[int, ...] | None:
+    """The agents of a controller's ED fit: ``None`` (every agent) up to :data:`LARGE_SYSTEM`
+    coordinates, else :data:`SAMPLED_AGENTS` representative agents.
+
+    >>> from netlqr_theory.examples import paper_system
+    >>> fit_agents(paper_system("grid")) is None
+    True
+    """
+    if system.d_x + system.d_u <= LARGE_SYSTEM:
+        return None
+    return representative_agents(system.graph, SAMPLED_AGENTS)
+
+
+def fitted_decay(system: Any, K: Any, *, evaluation: Any = None, progress: Any = None) -> EDMeasurement:
+    """The one fit of the exponential decay of a controller: :func:`measure_ed` over :func:`fit_agents`
+    at the default ``kappas``.  ``netlqr verify`` (its decay section and ``--ed-constants fitted``) and
+    ``netlqr figure decay`` all use it, so one controller gets one ``(C, rho)``; ``agents`` of the result
+    says which agents were measured (all, or the sample of a large system).
+
+    >>> from netlqr_theory.examples import paper_system
+    >>> s = paper_system("line", n=6)
+    >>> m = fitted_decay(s, s.K0)
+    >>> m.agents == tuple(range(6)) and m.rho == measure_ed(s, s.K0).rho
+    True
+    """
+    return measure_ed(system, K, agents=fit_agents(system), evaluation=evaluation, progress=progress)
+
+
 def evaluation_of(system: Any, K: np.ndarray, evaluation: Any = None) -> Any:
     """``evaluation`` if it is the floating evaluation of this ``K``, else ``lqr.evaluate(system, K)``."""
     if evaluation is not None and np.array_equal(getattr(evaluation, "K", None), K):
@@ -423,6 +458,6 @@ def _top_singular_values(system: Any, op: _LocalQOperator, i: int, kappas: Seque
     result[live] = np.sqrt(np.maximum(theta[live], 0.0))
     return result.tolist()
 
-__all__ = ["EDMeasurement", "measure_ed", "q_dependence", "out_coordinates", "representative_agents",
+__all__ = ["EDMeasurement", "measure_ed", "fitted_decay", "fit_agents", "LARGE_SYSTEM", "q_dependence", "out_coordinates", "representative_agents",
            "evaluation_of", "local_cost_parts", "eigh_solver", "cached_closed_loop_solver", "NOISE_FLOOR",
            "NORMALIZATION", "ED_DENSE_MAX", "ED_LANCZOS_TOL", "ED_BATCH"]

@@ -18,10 +18,11 @@ from __future__ import annotations
 import os
 from typing import Callable, Sequence
 
+from ..bounds.settings import PAPER_SETTINGS
 from ..progress import stderr_progress
 from ..provenance import provenance as _provenance
 from ..system import NetworkedSystem
-from .build import SECTION_NAMES, SECTIONS, build_report, run_verification
+from .build import SECTION_NAMES, SECTIONS, build_report, run_section, run_verification
 from .certification import UNCERTIFIED, Given, label_uncertified
 from .context import (ED_SOURCES, MAX_ITERATES, STABILIZE_HINT, VERDICTS, SummaryEntry, VerifyContext,
                       VerifySettings, stabilize_hint)
@@ -30,7 +31,8 @@ from .result import Report
 from .sections import algorithm_section, initial_section, optimal_section, system_section
 
 
-def verify(system: NetworkedSystem, *, kappa: int = 2, r: int = 2, eta: float = 0.001, T: int = 4000,
+def verify(system: NetworkedSystem, *, kappa: int = PAPER_SETTINGS["kappa"], r: int = PAPER_SETTINGS["r"],
+           eta: float = PAPER_SETTINGS["eta"], T: int = PAPER_SETTINGS["T"],
            epsilon: float | None = None, ed_constants: str = "auto", ed_C: float | None = None,
            ed_rho: float | None = None, sections: Sequence[str] | None = None, certify: bool = True,
            iterates: int | None = None, sdp: bool = False, sdp_route: str = "auto", sdp_time_limit: float = 60.0,
@@ -91,7 +93,7 @@ def verify(system: NetworkedSystem, *, kappa: int = 2, r: int = 2, eta: float = 
 
 
 __all__ = ["verify", "Report", "SummaryEntry", "VerifySettings", "VerifyContext", "VERDICTS", "ED_SOURCES",
-           "SECTIONS", "SECTION_NAMES", "build_report", "run_verification", "render_text", "render_markdown",
+           "SECTIONS", "SECTION_NAMES", "build_report", "run_verification", "run_section", "render_text", "render_markdown",
            "render_latex", "stderr_progress", "label_uncertified", "Given", "UNCERTIFIED", "MAX_ITERATES",
            "STABILIZE_HINT", "stabilize_hint", "system_section", "optimal_section", "initial_section",
            "algorithm_section"]

@@ -14,7 +14,9 @@ from typing import Any, Callable, Sequence
 
 from ..errors import InputError
 from ..system import NetworkedSystem
+from .claims import conclusion, propagate
 from .context import SummaryEntry, VerifyContext, VerifySettings
+from .lines import CHAIN, assumptions_of, claims_of
 from .sections import algorithm_section, initial_section, optimal_section, system_section
 
 
@@ -25,15 +27,46 @@ def _sdp_section(ctx: VerifyContext) -> dict:
 
 
 def _decay_section(ctx: VerifyContext) -> dict:
-    from ..decay import report_section
+    """The decay section on the context's shared results (the SDP solved once, certified evaluations and
+    ED fits made once per controller)."""
+    from ..decay import decay_section
+    from ..errors import NetlqrError
 
-    return report_section(ctx)
+    sdp_arg: Any = False
+    sdp_note = None
+    if ctx.settings.sdp:
+        try:
+            sdp_arg = ctx.sdp_result()
+        except (NetlqrError, ImportError) as exc:
+            sdp_note = f"K_sdp omitted: the SDP solve failed ({ctx.record_error('SDP solve', exc)})"
+    return decay_section(ctx.system, optimal=ctx.optimal, extra=ctx.controllers, sdp=sdp_arg, sdp_note=sdp_note,
+                         certify=ctx.certify, certified_evaluation=ctx.certified_evaluation, ed_fit=ctx.ed_fit,
+                         progress=ctx.progress)
 
 
 def _bounds_section(ctx: VerifyContext) -> dict:
-    from ..bounds import report_section
+    """The bounds section on the context's shared results."""
+    from ..bounds.primitives import CERTIFICATE_FAILURES
+    from ..bounds.section import bounds_section
+    from ..bounds.settings import BoundsSettings
 
-    return report_section(ctx)
+    st = ctx.settings
+    settings = BoundsSettings(kappa=st.kappa, r=st.r, eta=st.eta, T=st.T, epsilon=st.epsilon,
+                              ed_constants=st.ed_constants, ed_C=st.ed_C, ed_rho=st.ed_rho)
+    cert = bracket = None
+    if ctx.certify and ctx.initial is not None:
+        cert = ctx.certified_evaluation("K0", ctx.system.K0)
+        try:
+            bracket = ctx.optimal_bracket()
+        except CERTIFICATE_FAILURES as exc:      # primitives tries its own enclosure; the failure is kept
+            ctx.record_error("bounds: certified bracket of C(K*)", exc)
+    ed_fit = None
+    if ctx.initial is not None and ctx.settings.ed_constants == "fitted":
+        ed_fit = ctx.ed_fit("K0", ctx.system.K0)
+    return bounds_section(ctx.system, settings, optimal=ctx.optimal, initial=ctx.initial,
+                          paper=ctx.paper_settings, certify=ctx.certify, certified=cert, bracket=bracket,
+                          run=ctx.run, run_records=ctx.run_records, ed_fit=ed_fit, progress=ctx.progress,
+                          budget=ctx.budget)
 
 
 #: (name, function, on by default, sections it needs)
@@ -47,6 +80,15 @@ SECTIONS: list[tuple[str, Callable[[VerifyContext], dict], bool, tuple[str, ...]
     ("bounds", _bounds_section, True, ("algorithm",)),
 ]
 SECTION_NAMES = tuple(name for name, *_ in SECTIONS)
+
+
+def run_section(name: str, ctx: VerifyContext) -> dict:
+    """One section on a context (the sections it needs are not run: set ``ctx.run`` etc. first)."""
+    funcs = {n: fn for n, fn, _, _ in SECTIONS}
+    if name not in funcs:
+        raise InputError(f"unknown section {name!r} -- choose from {', '.join(SECTION_NAMES)}", culprit="name")
+    ctx.section = name
+    return funcs[name](ctx)
 
 
 def _chosen(sections: Sequence[str] | None, sdp: bool) -> tuple[list[str], list[str]]:
@@ -76,7 +118,7 @@ def run_verification(system: NetworkedSystem, settings: VerifySettings, *, certi
                      provenance: dict | None = None):
     """Run the chosen sections and return the :class:`~netlqr_theory.report.result.Report`."""
     from ..certify.section import enclose_report
-    from .certification import label_uncertified, summarize_core
+    from .certification import label_uncertified
     from .result import Report
 
     if not isinstance(system, NetworkedSystem):
@@ -103,25 +145,62 @@ def run_verification(system: NetworkedSystem, settings: VerifySettings, *, certi
         timings["enclose_report"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     label_uncertified(data, certify=bool(certify))
-    summarize_core(ctx, data)
+    settings_json = _settings_json(system, settings, data, order, added, ctx)
+    assumptions = assumptions_of(data)
+    in_Mr = bool((system.project(system.K0, settings.r) == system.K0).all())
+    claims = propagate(claims_of(data, settings_json, in_Mr=in_Mr, certify=bool(certify), assumptions=assumptions),
+                       assumptions)
+    concl = conclusion(claims, CHAIN, _statement(system, settings, data), assumptions)
     timings["summary"] = time.perf_counter() - t0
-    settings_json = settings.to_dict(system)
-    settings_json["system_name"] = system.name
-    ed = (data.get("bounds") or {}).get("ed") if isinstance(data.get("bounds"), dict) else None
-    if isinstance(ed, dict) and ed.get("source"):          # the source chosen for "auto", with its constants
-        settings_json["ed_constants"] = {"source": ed.get("source"), "C": ed.get("C"), "rho": ed.get("rho")}
-    settings_json["sections"] = order
-    settings_json["sections_added"] = added
-    if added:
-        settings_json["sections_note"] = (f"{', '.join(added)} also ran: "
-                                          + "; ".join(f"{n} needs {', '.join(d)}" for n, _, _, d in SECTIONS
-                                                      if n in order and d and set(d) & set(added)))
     order_summary = {n: i for i, n in enumerate(SECTION_NAMES)}
-    summary = sorted(ctx.summary, key=lambda e: order_summary.get(e.section, len(order_summary)))
+    summary = sorted((SummaryEntry.from_claim(c) for c in claims),
+                     key=lambda e: order_summary.get(e.section, len(order_summary)))
     return Report(summary=tuple(summary), settings=settings_json, provenance=provenance or {},
                   sections={n: data[n] for n in [*order, "certification"] if n in data}, certified=bool(certify),
                   errors=tuple(e.to_dict() for e in ctx.errors), timings=timings,
-                  sdp_solves=ctx._sdp_solves)
+                  sdp_solves=ctx._sdp_solves, conclusion=concl.to_dict(),
+                  assumptions={k: a.to_dict() for k, a in assumptions.items()})
+
+
+def _settings_json(system: NetworkedSystem, settings: VerifySettings, data: dict, order: list[str],
+                   added: list[str], ctx: VerifyContext) -> dict:
+    """The JSON ``settings``: the user's values, ``epsilon`` as the number used, the ED source chosen."""
+    out = settings.to_dict(system)
+    out["system_name"] = system.name
+    b = data.get("bounds") if isinstance(data.get("bounds"), dict) else {}
+    eps = (b.get("settings") or {}).get("epsilon")
+    if settings.epsilon is not None:
+        out["epsilon"], out["epsilon_rule"] = settings.epsilon, "given"
+    elif isinstance(eps, (int, float)):
+        out["epsilon"], out["epsilon_rule"] = float(eps), "1e-3 C(K*) (the default)"
+    elif "optimal" in ctx.__dict__:
+        out["epsilon"], out["epsilon_rule"] = 1e-3 * float(ctx.optimal.cost), "1e-3 C(K*) (the default)"
+    else:
+        out["epsilon_rule"] = "1e-3 C(K*) (the default; C(K*) not computed by the chosen sections)"
+    ed = b.get("ed")
+    if isinstance(ed, dict) and ed.get("source"):          # the source chosen for "auto", with its constants
+        out["ed_constants"] = {"source": ed.get("source"), "C": ed.get("C"), "rho": ed.get("rho"),
+                               "C_source": ed.get("C_source"), "rho_source": ed.get("rho_source"),
+                               "kinds": ed.get("kinds")}
+    out["sections"] = order
+    out["sections_added"] = added
+    if added:
+        out["sections_note"] = (f"{', '.join(added)} also ran: "
+                                + "; ".join(f"{n} needs {', '.join(d)}" for n, _, _, d in SECTIONS
+                                            if n in order and d and set(d) & set(added)))
+    return out
+
+
+def _statement(system: NetworkedSystem, settings: VerifySettings, data: dict) -> str:
+    """What the headline speaks of: the main theorem's guarantee at the user's settings."""
+    s = settings
+    out = (f"theorem:main theorem for {system.name or 'the system'} at kappa = {s.kappa}, r = {s.r}, "
+           f"eta = {s.eta:g}, T = {s.T}: C(K(T)) - C(K*) <= the bound of result:performance of C(K(T))")
+    pg = (data.get("bounds") or {}).get("performance_gap") if isinstance(data.get("bounds"), dict) else None
+    bound = pg.get("bound") if isinstance(pg, dict) else None
+    if isinstance(bound, (int, float)):
+        out += f" (= {bound:.4g})"
+    return out
 
 
 def build_report(system: NetworkedSystem, *, certify: bool = True, sections: list[str] | None = None,
@@ -152,4 +231,4 @@ def build_report(system: NetworkedSystem, *, certify: bool = True, sections: lis
     return run_verification(system, settings, certify=certify, sections=sections, progress=progress).to_dict()
 
 
-__all__ = ["SECTIONS", "SECTION_NAMES", "run_verification", "build_report", "SummaryEntry"]
+__all__ = ["SECTIONS", "SECTION_NAMES", "run_verification", "run_section", "build_report", "SummaryEntry"]

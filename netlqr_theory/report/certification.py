@@ -1,4 +1,4 @@
-"""Labels of the numbers a report does not certify, and the summary lines of the core sections.
+"""Labels of the numbers a report does not certify.
 
 A number is a measurement unless its type says otherwise: integers are exact
 (counts, sizes, ranges), :class:`Given` marks a real number the user gave (a
@@ -9,8 +9,6 @@ means.
 """
 from __future__ import annotations
 
-import math
-from .context import VerifyContext, stabilize_hint
 
 UNCERTIFIED = "floating point, uncertified"
 SKIP_SUFFIXES = ("_enclosure", "_note", "_reason", "_method")
@@ -56,30 +54,4 @@ def label_uncertified(report: dict, *, certify: bool) -> None:
             value.setdefault("enclosure_note", f"x_enclosure null: {UNCERTIFIED} ({reason})")
 
 
-def summarize_core(ctx: VerifyContext, data: dict) -> None:
-    """Summary lines of the report's own sections: the theorem's hypothesis on ``K(0)``."""
-    ini = data.get("initial")
-    if not isinstance(ini, dict):
-        return
-    s = ctx.settings
-    ctx.section = "initial"
-    stable = ini.get("stable")
-    rho = ini.get("spectral_radius")
-    rho_txt = f"rho(A - B K0) = {rho:.6g}" if isinstance(rho, float) and math.isfinite(rho) else "rho(A - B K0)"
-    basis = "certified" if ctx.certify else "floating point, uncertified"
-    in_Mr = bool((ctx.system.project(ctx.system.K0, s.r) == ctx.system.K0).all())
-    statement = f"K(0) stabilizes and lies in M^r (r = {s.r})"
-    if stable is False:
-        ctx.summarize("theorem:main theorem", statement, "violated",
-                      f"{rho_txt} >= 1 ({basis}); {stabilize_hint(ctx.settings.r)}")
-    elif not in_Mr:
-        ctx.summarize("theorem:main theorem", statement, "violated",
-                      f"K0 acts on states more than r = {s.r} hops away; {stabilize_hint(ctx.settings.r)}")
-    elif stable is None:
-        ctx.summarize("theorem:main theorem", statement, "inconclusive",
-                      f"stability undecided: {ini.get('stable_reason', 'no certificate')}")
-    else:
-        ctx.summarize("theorem:main theorem", statement, "holds", f"{rho_txt} < 1 ({basis})")
-
-
-__all__ = ["Given", "UNCERTIFIED", "label_uncertified", "summarize_core"]
+__all__ = ["Given", "UNCERTIFIED", "label_uncertified"]

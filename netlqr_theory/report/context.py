@@ -19,9 +19,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..bounds.settings import ED_SOURCES, BoundsSettings
+from ..bounds.settings import ED_SOURCES, PAPER_SETTINGS, BoundsSettings
 from ..errors import InputError, UnstableControllerError
-from ..examples import PAPER_PARAMETERS
 from ..system import NetworkedSystem
 from ..validate import check_int, check_real
 
@@ -71,10 +70,10 @@ class VerifySettings:
     'given'
     """
 
-    kappa: int = 2
-    r: int = 2
-    eta: float = PAPER_PARAMETERS["eta"]
-    T: int = PAPER_PARAMETERS["T"]
+    kappa: int = PAPER_SETTINGS["kappa"]
+    r: int = PAPER_SETTINGS["r"]
+    eta: float = PAPER_SETTINGS["eta"]
+    T: int = PAPER_SETTINGS["T"]
     epsilon: float | None = None
     ed_constants: str = "auto"
     ed_C: float | None = None
@@ -91,10 +90,10 @@ class VerifySettings:
         for k in ("kappa", "r", "eta", "T", "epsilon", "ed_constants", "ed_C", "ed_rho"):
             put(self, k, getattr(theorem, k))         # the theorem's parameters: one validator (BoundsSettings)
         if self.iterates is not None:
-            put(self, "iterates", check_int(self.iterates, "--iterates", minimum=0, maximum=MAX_ITERATES))
+            put(self, "iterates", check_int(self.iterates, "iterates", minimum=0, maximum=MAX_ITERATES))
         if not isinstance(self.sdp, (bool, np.bool_)):
             raise _input(f"sdp must be True or False, got {self.sdp!r}", "sdp")
-        put(self, "sdp_time_limit", check_real(self.sdp_time_limit, "--sdp-time-limit", positive=True))
+        put(self, "sdp_time_limit", check_real(self.sdp_time_limit, "sdp_time_limit", positive=True))
 
     @property
     def defaults(self) -> tuple[str, ...]:
@@ -131,21 +130,42 @@ def _input(message: str, culprit: str):
 
 @dataclass(frozen=True)
 class SummaryEntry:
-    """One line of a report's summary: a statement checked, its verdict and why."""
+    """One line of a report's summary: a statement checked, its verdict and why, and what it rests on.
+
+    ``key`` names the line (unique in a report; :mod:`netlqr_theory.report.lines` lists them),
+    ``depends_on`` the keys of the lines it uses, ``assumes`` the keys of the inputs it takes on trust
+    (``report.assumptions``), ``certified`` is true only if it and everything it depends on is certified,
+    and ``verdict_text`` is the verdict as said ("holds, assuming ...").
+    """
 
     label: str
     statement: str
     verdict: str
     reason: str
     section: str = ""
+    key: str = ""
+    depends_on: tuple = ()
+    assumes: tuple = ()
+    certified: bool = False
+    verdict_text: str = ""
 
     def __post_init__(self) -> None:
         if self.verdict not in VERDICTS:
             raise InputError(f"verdict must be one of {VERDICTS}, got {self.verdict!r}", culprit="verdict")
+        if not self.verdict_text:
+            object.__setattr__(self, "verdict_text", self.verdict)
+
+    @classmethod
+    def from_claim(cls, c: Any) -> "SummaryEntry":
+        """The line of a propagated :class:`~netlqr_theory.report.claims.Claim`."""
+        return cls(c.label, c.statement, c.verdict, c.reason, c.section, c.key, tuple(c.depends_on),
+                   tuple(c.assumes), bool(c.certified), c.verdict_text)
 
     def to_dict(self) -> dict:
         return {"label": self.label, "statement": self.statement, "verdict": self.verdict,
-                "reason": self.reason, "section": self.section}
+                "reason": self.reason, "section": self.section, "key": self.key,
+                "depends_on": list(self.depends_on), "assumes": list(self.assumes), "certified": self.certified,
+                "verdict_text": self.verdict_text}
 
 
 @dataclass(frozen=True)
@@ -178,10 +198,10 @@ class VerifyContext:
         The run's per-iterate scalars, when the run recorded them (``None`` on the modal fast path).
     controllers : dict
         Extra controllers (name -> K) the decay section checks (the run's last iterate ``K_alg``).
-    summary : list of SummaryEntry
-        Filled by the sections through :meth:`summarize`.
     errors : list of RecordedError
         Exceptions turned into labels or verdicts (:meth:`record_error`).
+    budget : dict or None
+        Overrides of the bounds section's empirical work (:data:`netlqr_theory.bounds.section.BUDGETS`).
     """
 
     system: NetworkedSystem
@@ -191,18 +211,15 @@ class VerifyContext:
     run: Any = None
     run_records: Any = None
     controllers: dict = field(default_factory=dict)
-    summary: list = field(default_factory=list)
     errors: list = field(default_factory=list)
     section: str = ""
+    budget: dict | None = None
     _certified: dict = field(default_factory=dict, repr=False)
+    _ed_fits: dict = field(default_factory=dict, repr=False)
     _sdp: Any = field(default=None, repr=False)
     _sdp_solves: int = field(default=0, repr=False)
 
     # --------------------------------------------------------------- reporting
-    def summarize(self, label: str, statement: str, verdict: str, reason: str) -> None:
-        """Add one summary line (``verdict`` in holds / violated / vacuous / inconclusive)."""
-        self.summary.append(SummaryEntry(label, statement, verdict, reason, self.section))
-
     def record_error(self, what: str, exc: BaseException) -> str:
         """Keep ``exc`` (met while computing ``what``) for the report; returns a one-line description."""
         text = f"{type(exc).__name__}: {exc}"
@@ -258,6 +275,20 @@ class VerifyContext:
                 self.record_error(f"certified evaluation of {name}", exc)
                 self._certified[name] = None
         return self._certified[name]
+
+    def ed_fit(self, name: str, K: np.ndarray):
+        """The one ED fit of a controller (:func:`netlqr_theory.decay.fitted_decay`), made once per
+        controller name and shared by the decay section and the bounds section's ``fitted`` source."""
+        if name not in self._ed_fits:
+            from ..decay import fitted_decay
+
+            ev = None
+            if "initial" in self.__dict__ and self.initial is not None and np.array_equal(K, self.system.K0):
+                ev = self.initial
+            elif "optimal" in self.__dict__ and np.array_equal(K, self.optimal.K):
+                ev = self.optimal.evaluation
+            self._ed_fits[name] = fitted_decay(self.system, K, evaluation=ev)
+        return self._ed_fits[name]
 
     @cached_property
     def _optimal_bracket(self):

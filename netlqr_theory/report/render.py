@@ -1,21 +1,35 @@
-"""Renderings of a report: text (the verdict first), markdown (a document), LaTeX (the summary table).
+"""Renderings of a report: text (the headline and the summary; the details on request), markdown and
+LaTeX (documents that open with the same headline).
 
-All three open with the summary: one line per statement checked, with its
-label, a short statement, the verdict and a one-line reason naming the binding
-quantity.  The details follow, section by section; a note that several numbers
-share is printed once, numbered, and referred to as ``[n]``.  Integers and the
-user's settings are printed as exact values.
+Every format opens with the headline: whether the main theorem's guarantee is
+established for this system at these settings, and the one chain of reasons
+that decides it (``report["conclusion"]``).  The summary follows: one entry per
+statement with its verdict (worded "holds, assuming ..." where it rests on an
+assumption), its label, the statement and the reason.  The text form stops
+there, with one line saying how to see the rest; ``details=True`` (``netlqr
+verify --details``) adds every section.  Text lines are wrapped at ``width``
+columns (the terminal's width, at most 100 when the output is not a terminal).
+Markdown and LaTeX carry the details; the LaTeX form is a complete document
+(booktabs, longtable) that compiles, with every ``$`` balanced.
 """
 from __future__ import annotations
 
 import math
+import textwrap
 from typing import Any
 
-from ..latex import booktabs_table, escape, math_text
+from ..bounds.settings import PAPER_SETTINGS
+from ..latex import escape, math_text
 from .context import VERDICTS
 
 _HIDDEN = ("_enclosure", "_note")
-_META = ("netlqr_version", "summary", "counts", "settings", "provenance", "certified", "errors", "timings")
+_META = ("netlqr_version", "summary", "counts", "settings", "provenance", "certified", "errors", "timings",
+         "conclusion", "assumptions")
+#: Widest text line when the output is not a terminal.
+MAX_WIDTH = 100
+#: The line that says how to see the rest of a text report.
+DETAILS_POINTER = ("details: netlqr verify ... --details (every section), or --format markdown | json | latex "
+                   "(a document)")
 
 
 def _fmt(v: Any) -> str:
@@ -55,16 +69,17 @@ def _settings_line(s: dict) -> list[str]:
 
     lines = [f"settings: kappa = {s.get('kappa')}{tag('kappa')}, r = {s.get('r')}{tag('r')}, "
              f"eta = {_fmt(s.get('eta'))}{tag('eta')}, T = {s.get('T')}{tag('T')}, "
-             f"epsilon = {'1e-3 C(K*)' if eps is None else _fmt(eps)}, sigma0 = {_fmt(s.get('sigma0'))}",
-             f"ED constants: {ed.get('source')}" + (f" (C = {_fmt(ed.get('C'))}, rho = {_fmt(ed.get('rho'))})"
-                                                    if ed.get("C") is not None else
-                                                    " (resolved by the bounds section, which did not run)"
-                                                    if ed.get("source") == "auto" else "")]
+             f"epsilon = {'1e-3 C(K*)' if eps is None else _fmt_short(eps)}"
+             f"{' (1e-3 C(K*))' if 'default' in str(s.get('epsilon_rule', '')) else ''}, "
+             f"sigma0 = {_fmt(s.get('sigma0'))}",
+             _ed_line(ed)]
     if s.get("paper_settings"):
         lines.append("these are the paper's system and settings (Section V-A)")
     else:
-        said = {"kappa": "kappa = 2 (the smallest of the paper's list)", "r": "r = 2 (the smallest of the paper's list)",
-                "eta": "eta = 0.001 (the paper's)", "T": "T = 4000 (the paper's)"}
+        p = PAPER_SETTINGS
+        said = {"kappa": f"kappa = {p['kappa']} (the smallest of the paper's list)",
+                "r": f"r = {p['r']} (the smallest of the paper's list)",
+                "eta": f"eta = {p['eta']:g} (the paper's)", "T": f"T = {p['T']} (the paper's)"}
         left = [said[k] for k in ("kappa", "r", "eta", "T") if k in defaults]
         if left:
             lines.append("defaults used: " + ", ".join(left))
@@ -74,10 +89,14 @@ def _settings_line(s: dict) -> list[str]:
 
 
 def _provenance_lines(p: dict) -> list[str]:
-    if not p:
-        return []
-    return [f"command: {p.get('command')}", f"netlqr-theory {p.get('version')}; spec sha256 {p.get('spec_sha256')}; "
-            f"created {p.get('created')}"]
+    """Every key of the provenance record, one ``key: value`` each (nested records flattened)."""
+    out = []
+    for k, v in p.items():
+        if isinstance(v, dict):
+            out += [f"{k}.{a}: {_fmt(b)}" for a, b in v.items()]
+        else:
+            out.append(f"{k}: {_fmt(v)}")
+    return out
 
 
 def _name(report: dict) -> str:
@@ -94,25 +113,81 @@ def _counts_line(report: dict) -> str:
     return ", ".join(f"{c.get(v, 0)} {v}" for v in VERDICTS)
 
 
-def render_text(report: dict) -> str:
-    """Text: the summary, then the details of every section (one line per field, notes said once)."""
+def _ed_line(ed: dict) -> str:
+    """Where the ED constants came from, each with its kind (given, fitted, table, proved)."""
+    src = ed.get("source")
+    if ed.get("C") is None and ed.get("rho") is None and not ed.get("rho_source"):
+        return f"ED constants: {src}" + (" (resolved by the bounds section, which did not run)" if src == "auto" else "")
+    kinds = ed.get("kinds") or {}
+    word = {"given": "given", "fitted": "fitted at K(0), assumed", "table": "tab:theoretical_bound, assumed",
+            "proved": "Lemma 2 at K(0), proved", None: "not available"}
+
+    def one(name: str) -> str:
+        v = ed.get(name)
+        k = kinds.get(name)
+        return f"{name} = {_fmt_short(v)} ({word.get(k, k)})" if v is not None else f"{name} not available"
+
+    return f"ED constants ({src}): {one('rho')}, {one('C')}"
+
+
+def _fmt_short(v: Any) -> str:
+    return f"{v:.4g}" if isinstance(v, float) and math.isfinite(v) else _fmt(v)
+
+
+def headline(report: dict) -> list[str]:
+    """The first lines of every format: the conclusion, its reason and its chain (plain text)."""
+    c = report.get("conclusion") or {}
+    if not c:
+        return ["(no conclusion: the report has no headline)"]
+    out = [f"{str(c.get('verdict', 'undecided')).upper()}: {c.get('statement', '')}",
+           f"because {c.get('reason', '')}"]
+    if c.get("chain"):
+        out.append("chain: " + " -> ".join(c["chain"]))
+    return out
+
+
+def _wrap(text: str, width: int, indent: str, first: str = "") -> list[str]:
+    return textwrap.wrap(text, width=max(width, 40), initial_indent=first or indent, subsequent_indent=indent,
+                         break_long_words=True, break_on_hyphens=False) or [first or indent]
+
+
+def summary_lines(report: dict, width: int = MAX_WIDTH) -> list[str]:
+    """The summary, one entry per statement, wrapped at ``width``: the verdict as said, the label and
+    the statement, then the reason (every entry that does not hold has one)."""
     rows = _summary_rows(report)
+    out = [f"SUMMARY ({_counts_line(report)})"]
+    if not rows:
+        return out + ["  (no statement checked by the chosen sections)"]
+    for r in rows:
+        said = r.get("verdict_text") or r["verdict"]
+        head = f"{r['verdict']:<12} {r['label']}: {r['statement']}"
+        out += _wrap(head, width, " " * 15, "  ")
+        reason = r.get("reason") or ("(no reason given)" if r["verdict"] != "holds" else "")
+        if said != r["verdict"]:
+            reason = f"[{said}] {reason}"
+        if reason:
+            out += _wrap(reason, width, " " * 15)
+    return out
+
+
+def render_text(report: dict, *, details: bool = False, width: int = MAX_WIDTH) -> str:
+    """Text: the headline, the settings, the summary and a pointer to the details (``details=False``),
+    or all that followed by every section (``details=True``); lines wrapped at ``width``."""
     name = _name(report)
     out = [f"netlqr verify: {name}"]
-    out += _provenance_lines(report.get("provenance") or {})
-    out += _settings_line(report.get("settings") or {})
-    out += ["", f"SUMMARY ({_counts_line(report)})"]
-    if rows:
-        wl = max(len(r["label"]) for r in rows)
-        ws = max(len(r["statement"]) for r in rows)
-        for r in rows:
-            out.append(f"  {r['verdict']:<12} {r['label']:<{wl}}  {r['statement']:<{ws}}  {r['reason']}")
-    else:
-        out.append("  (no statement checked by the chosen sections)")
+    out += [ln for line in headline(report) for ln in _wrap(line, width, "  ", "")]
+    out += [ln for line in _settings_line(report.get("settings") or {}) for ln in _wrap(line, width, "  ", "")]
+    out += [""] + summary_lines(report, width)
     errors = report.get("errors") or []
     if errors:
-        out += ["", "ERRORS met and recorded (each turned a number into 'uncertified' or a verdict into "
-                    "'inconclusive'):"]
+        out += [""] + _wrap(f"{len(errors)} error(s) met and recorded (each turned a number into 'uncertified' or a "
+                            "verdict into 'inconclusive'; see the details)", width, "  ", "")
+    if not details:
+        out += ["", *_wrap(DETAILS_POINTER, width, "  ", "")]
+        return "\n".join(out) + "\n"
+    out += ["", "PROVENANCE"] + [f"  {x}" for x in _provenance_lines(report.get("provenance") or {})]
+    if errors:
+        out += ["", "ERRORS met and recorded:"]
         out += [f"  [{e['section']}] {e['what']}: {e['error']}" for e in errors]
     notes = _Notes()
     out += ["", "DETAILS"]
@@ -157,18 +232,28 @@ def _walk_text(d: dict, indent: int, out: list[str], notes: _Notes) -> None:
 
 
 def render_markdown(report: dict) -> str:
-    """Markdown: a document with the summary table, then one section per part, tables where there are tables."""
+    """Markdown: a document that opens with the headline and the summary table, then one section per
+    part (tables where there are tables) and the provenance."""
     name = _name(report)
     out = [f"# Verification of {name}", ""]
-    p = report.get("provenance") or {}
-    if p:
-        out += [f"Made by `{p.get('command')}` (netlqr-theory {p.get('version')}) on {p.get('created')}; "
-                f"system SHA-256 `{p.get('spec_sha256')}`.", ""]
-    out += [f"- {line}" for line in _settings_line(report.get("settings") or {})] + [""]
-    out += ["## Summary", "", f"{_counts_line(report)}.", "", "| verdict | label | statement | reason |",
-            "|---|---|---|---|"]
+    c = report.get("conclusion") or {}
+    if c:
+        out += [f"**{_md(str(c.get('verdict', '')).capitalize())}**: {_md(c.get('statement', ''))}", "",
+                f"Because {_md(c.get('reason', ''))}", ""]
+        if c.get("chain"):
+            out += ["Chain: " + " → ".join(f"`{k}`" for k in c["chain"]), ""]
+    out += [f"- {_md(line)}" for line in _settings_line(report.get("settings") or {})] + [""]
+    out += ["## Summary", "", f"{_counts_line(report)}.", "",
+            "| verdict | label | statement | reason | rests on | certified |", "|---|---|---|---|---|---|"]
     for r in _summary_rows(report):
-        out.append(f"| **{r['verdict']}** | `{r['label']}` | {_md(r['statement'])} | {_md(r['reason'])} |")
+        rests = ", ".join([*(f"`{d}`" for d in r.get("depends_on") or []),
+                           *(f"assumes `{a}`" for a in r.get("assumes") or [])])
+        out.append(f"| **{_md(r.get('verdict_text') or r['verdict'])}** | `{r['label']}` | {_md(r['statement'])} | "
+                   f"{_md(r['reason'])} | {rests} | {'yes' if r.get('certified') else 'no'} |")
+    assumptions = report.get("assumptions") or {}
+    if assumptions:
+        out += ["", "Assumptions taken on trust:", ""] + [f"- `{k}` ({a.get('kind')}): {_md(a.get('text'))}"
+                                                           for k, a in assumptions.items()]
     errors = report.get("errors") or []
     if errors:
         out += ["", "## Errors met", ""] + [f"- {e['section']}: {e['what']}: `{_md(e['error'])}`" for e in errors]
@@ -180,6 +265,10 @@ def render_markdown(report: dict) -> str:
         _walk_md(value, 3, out, notes)
     if notes.items:
         out += ["", "## Notes", ""] + [f"{i}. {_md(t)}" for t, i in notes.items.items()]
+    p = report.get("provenance") or {}
+    if p:
+        out += ["", "## Provenance", "", "| key | value |", "|---|---|"]
+        out += [f"| `{_md(k)}` | {_md(v)} |" for line in _provenance_lines(p) for k, _, v in [line.partition(": ")]]
     return "\n".join(out) + "\n"
 
 
@@ -223,18 +312,44 @@ def _walk_md(d: dict, level: int, out: list[str], notes: _Notes) -> None:
             out += [f"**{k}**", ""] + [f"- {_md(x)}" for x in v] + [""]
 
 
-def render_latex(report: dict) -> str:
-    """LaTeX: the summary table (booktabs; math in math mode), with the provenance as a comment."""
+LATEX_PREAMBLE = (r"\documentclass[10pt]{article}", r"\usepackage[margin=2cm,landscape]{geometry}",
+                  r"\usepackage{booktabs}", r"\usepackage{longtable}", r"\usepackage{array}",
+                  r"\usepackage[T1]{fontenc}", r"\usepackage{lmodern}")
+
+
+def render_latex(report: dict, *, standalone: bool = True) -> str:
+    """LaTeX: a document with the headline, the settings, the summary (a booktabs longtable; math in
+    math mode) and the assumptions; the provenance as comments.  ``standalone=False`` gives the body
+    only (to ``\\input`` into a paper)."""
     p = report.get("provenance") or {}
-    lines = [f"% {escape(p.get('command', ''))}; netlqr-theory {p.get('version')}; "
-             f"spec sha256 {p.get('spec_sha256')}; created {p.get('created')}"] if p else []
-    rows = [[r["verdict"], f"\\texttt{{{escape(r['label'])}}}", math_text(r["statement"]), math_text(r["reason"])]
-            for r in _summary_rows(report)]
-    body = booktabs_table(["verdict", "label", "statement", "reason"], [], align="llp{0.3\\linewidth}p{0.4\\linewidth}")
-    head, tail = body.split("\\midrule\n")
-    mid = "\n".join(" & ".join(r) + r" \\" for r in rows)
-    lines.append(head + "\\midrule\n" + (mid + "\n" if mid else "") + tail)
-    return "\n".join(lines) + "\n"
+    lines = [f"% {escape(x)}" for x in _provenance_lines(p)]
+    body: list[str] = []
+    c = report.get("conclusion") or {}
+    body.append(r"\section*{Verification of " + escape(_name(report)) + "}")
+    if c:
+        body += [r"\paragraph{" + escape(str(c.get("verdict", "")).capitalize()) + ".} " + math_text(c.get("statement", "")),
+                 "", "Because " + math_text(c.get("reason", "")), ""]
+        if c.get("chain"):
+            body += ["Chain: " + r" $\rightarrow$ ".join(r"\texttt{" + escape(k) + "}" for k in c["chain"]) + ".", ""]
+    body += [r"\begin{itemize}"] + [r"\item " + math_text(x) for x in _settings_line(report.get("settings") or {})]
+    body += [r"\end{itemize}", "", escape(_counts_line(report)) + ".", ""]
+    body += [r"\begin{longtable}{>{\raggedright}p{0.12\linewidth}>{\raggedright}p{0.16\linewidth}"
+             r">{\raggedright}p{0.25\linewidth}>{\raggedright\arraybackslash}p{0.38\linewidth}}",
+             r"\toprule", r"verdict & label & statement & reason \\", r"\midrule", r"\endhead"]
+    for r in _summary_rows(report):
+        body.append(" & ".join([escape(r.get("verdict_text") or r["verdict"]), r"\texttt{" + escape(r["label"]) + "}",
+                                math_text(r["statement"]), math_text(r["reason"])]) + r" \\")
+    body += [r"\bottomrule", r"\end{longtable}"]
+    assumptions = report.get("assumptions") or {}
+    if assumptions:
+        body += ["", r"\paragraph{Assumptions taken on trust.}", r"\begin{itemize}"]
+        body += [r"\item \texttt{" + escape(k) + "} (" + escape(a.get("kind", "")) + "): " + math_text(a.get("text", ""))
+                 for k, a in assumptions.items()]
+        body += [r"\end{itemize}"]
+    if not standalone:
+        return "\n".join(lines + body) + "\n"
+    return "\n".join([*lines, *LATEX_PREAMBLE, r"\begin{document}", *body, r"\end{document}"]) + "\n"
 
 
-__all__ = ["render_text", "render_markdown", "render_latex"]
+__all__ = ["render_text", "render_markdown", "render_latex", "headline", "summary_lines", "MAX_WIDTH",
+           "DETAILS_POINTER"]
