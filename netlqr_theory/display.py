@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["short", "summary_repr"]
+__all__ = ["short", "summary_repr", "certified_digits", "format_number", "format_certified"]
 
 #: Sequences up to this length print whole.
 MAX_ITEMS = 6
@@ -71,3 +71,133 @@ def summary_repr(self: Any) -> str:
     else:
         items = [(k, v) for k, v in vars(self).items() if not k.startswith("_")]
     return f"{type(self).__name__}(" + ", ".join(f"{k}={short(v, 1) if not isinstance(v, (np.ndarray, list, tuple, dict)) else short(v)}" for k, v in items) + ")"
+
+
+# ------------------------------------------------------------------ numbers with their enclosures
+#: Most significant digits a printed number carries.
+MAX_DIGITS = 6
+#: Significant digits of a number printed without an enclosure (floating point, uncertified).
+FLOAT_DIGITS = 3
+
+
+def _sig(x: float, digits: int) -> str:
+    """``x`` to ``digits`` significant digits, in ``%g`` style with a short exponent (``1.2e-7``)."""
+    t = f"{x:.{digits}g}"
+    if "e" in t:
+        m, e = t.split("e")
+        t = f"{m}e{int(e)}"
+    return t
+
+
+def certified_digits(lo: float, hi: float, *, max_digits: int = MAX_DIGITS) -> str | None:
+    """The decimal with the most significant digits (at most ``max_digits``) whose every digit the
+    enclosure ``[lo, hi]`` certifies: the printed ``p`` with unit ``u`` in its last digit satisfies
+    ``p - u/2 <= lo`` and ``hi <= p + u/2`` (every number of the enclosure rounds to ``p``); ``None``
+    when not even one digit is certified.  The test is exact decimal arithmetic on the endpoints as
+    they print (their shortest round-trip decimals, ``repr``), so ``[62.55, 62.65]`` certifies ``62.6``.
+
+    >>> certified_digits(62.55, 62.65), certified_digits(62.5, 62.7), certified_digits(0.5, 2.5)
+    ('62.6', '63', None)
+    >>> certified_digits(133.02, 133.021), certified_digits(-1.2345e-7, -1.2344e-7)
+    ('133.02', '-1.234e-7')
+    """
+    from decimal import Decimal
+
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
+        return None
+    L, H = Decimal(repr(float(lo))), Decimal(repr(float(hi)))
+    mid = (L + H) / 2
+    if mid == 0:
+        return "0" if L == H else None
+    best = None
+    for d in range(1, max_digits + 1):
+        p = Decimal(_sig(float(mid), d))
+        exp = p.adjusted() if p != 0 else Decimal(mid).adjusted()
+        u = Decimal(10) ** (exp - d + 1)
+        if p - u / 2 <= L and H <= p + u / 2:
+            best = p
+            digits = d
+        elif best is not None:
+            break
+    if best is None:
+        return None
+    if L == H:                                    # an exact number: its shortest form up to max_digits
+        return _sig(lo, max_digits)
+    return _sig(float(best), digits)
+
+
+def format_number(v: Any) -> str:
+    """One printed form of a plain value: ``None`` -> ``"—"``, booleans ``yes``/``no``, integers exact,
+    floats to :data:`FLOAT_DIGITS` significant digits (``inf``, ``-inf``, ``nan`` spelled out).
+
+    >>> [format_number(x) for x in (None, True, 12, 0.000123456, float("inf"))]
+    ['—', 'yes', '12', '0.000123', 'inf']
+    """
+    if v is None:
+        return "\u2014"
+    if isinstance(v, (bool, np.bool_)):
+        return "yes" if v else "no"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        x = float(v)
+        if not math.isfinite(x):
+            return "nan" if math.isnan(x) else ("inf" if x > 0 else "-inf")
+        return "0" if x == 0 else _sig(x, FLOAT_DIGITS)
+    return str(v)
+
+
+def format_certified(value: Any, enclosure: Any = None, *, exact: bool = False,
+                     max_digits: int = MAX_DIGITS) -> tuple[str, bool]:
+    """``(text, certified)``: a number printed with the digits its enclosure certifies.
+
+    With an enclosure ``[lo, hi]``, the digits :func:`certified_digits` gives (``certified``
+    true); when not even one digit is certified, the enclosure itself ``[lo, hi]`` (3 digits each,
+    rounded outward).  ``exact=True`` marks a given or integer value (printed whole, certified).
+    Without an enclosure: :func:`format_number` and ``certified`` false (the caller marks it).
+
+    >>> format_certified(62.6, (62.55, 62.65)), format_certified(0.1234, None)
+    (('62.6', True), ('0.123', False))
+    >>> format_certified(1.0, (0.5, 2.5))
+    ('[0.5, 2.5]', True)
+    """
+    if isinstance(value, (bool, np.bool_)) or value is None or isinstance(value, str):
+        return format_number(value), bool(exact)
+    if isinstance(value, (int, np.integer)):
+        return str(int(value)), True
+    if exact:
+        return _sig(float(value), 12), True
+    if enclosure is not None:
+        lo, hi = (float(enclosure[0]), float(enclosure[1]))
+        t = certified_digits(lo, hi, max_digits=max_digits)
+        if t is not None:
+            return t, True
+        if math.isfinite(lo) and math.isfinite(hi):
+            lo_t = _sig(float(np.nextafter(lo, -np.inf)) if lo != 0 else 0.0, FLOAT_DIGITS)
+            hi_t = _sig(float(np.nextafter(hi, np.inf)) if hi != 0 else 0.0, FLOAT_DIGITS)
+            return f"[{_down(lo, lo_t)}, {_up(hi, hi_t)}]", True
+    return format_number(value), False
+
+
+def _down(x: float, t: str) -> str:
+    """``t`` lowered in its last digit when it rounded above ``x`` (the printed bound stays below)."""
+    from decimal import Decimal
+
+    if Decimal(t) <= Decimal(x):
+        return t
+    return _sig(float(Decimal(t) - _ulp_of(t)), FLOAT_DIGITS)
+
+
+def _up(x: float, t: str) -> str:
+    from decimal import Decimal
+
+    if Decimal(t) >= Decimal(x):
+        return t
+    return _sig(float(Decimal(t) + _ulp_of(t)), FLOAT_DIGITS)
+
+
+def _ulp_of(t: str):
+    from decimal import Decimal
+
+    d = Decimal(t)
+    return Decimal(1).scaleb(d.as_tuple().exponent)

@@ -40,9 +40,10 @@ def escape(text: str) -> str:
     return "".join(_SPECIAL.get(ch, ch) for ch in str(text))
 
 
-#: A name with two or more underscores (``Q_positive_definite``, ``K2_stabilizing_term``) is an
-#: identifier, printed as text: as math it would be a double subscript.
-_IDENT = r"[A-Za-z][A-Za-z0-9]*(?:_[A-Za-z0-9]+){2,}"
+#: A name with two or more underscores (``Q_positive_definite``) or a subscript word of four letters or
+#: more (``K2_stabilizing``, ``xi_perturbation``) is an identifier, printed as text (as math the first
+#: would be a double subscript); so is a plural in parentheses (``term(s)``).
+_IDENT = r"[A-Za-z][A-Za-z0-9]*(?:_[A-Za-z0-9]+){2,}|[A-Za-z][A-Za-z0-9]*_[A-Za-z]{4,}\d*|[A-Za-z]+\(s\)"
 _TOKEN = re.compile(r"(" + _IDENT + r"|\d+'s\b|\d+(?:\.\d+)?(?:[eE][-+]?\d+)?|[A-Za-z]+'s\b|[A-Za-z]+\d*|<=|>=|!=|=>|\S)"
                     r"|(\s+)")
 _OPS = {"<=": r"\leq", ">=": r"\geq", "!=": r"\neq", "=>": r"\Rightarrow", "~": r"\sim", "*": r"\ast"}

@@ -12,9 +12,10 @@ import pytest
 
 from netlqr_theory import lqr
 from netlqr_theory.bounds import (TERMS, EDConstants, at_range, ed_constants, final_gap, largest_descent_step,
-                                  largest_stable_step, primitives, render_table,
+                                  largest_stable_step, primitives,
                                   simulation_comparison, theorem_constants)
-from netlqr_theory.bounds.table import TABLE_COLUMNS
+from netlqr_theory.bounds.table import DEFAULT_COLUMNS, TABLE_COLUMNS
+from netlqr_theory.report.tables import render_table
 from netlqr_theory.cli import main
 from netlqr_theory.errors import InputError, UnstableControllerError
 from netlqr_theory.examples import paper_system
@@ -161,7 +162,7 @@ def test_cli_table_bounds_formats(spec_file, fmt, capsys):
                "--r", "1", "--kappa", "1"])
     assert rc == 0
     out = capsys.readouterr().out
-    cols = [c[0] for c in TABLE_COLUMNS]
+    cols = list(DEFAULT_COLUMNS)
     digest = hashlib.sha256(spec_file.read_bytes()).hexdigest()
     if fmt == "json":
         data = json.loads(out)
@@ -177,9 +178,11 @@ def test_cli_table_bounds_formats(spec_file, fmt, capsys):
         assert rows[0] == cols and len(rows) == 2
     elif fmt == "markdown":
         lines = body.strip().splitlines()
-        assert len(lines) == 3 and lines[0].count("|") == len(cols) + 1
+        assert lines[0].count("|") == len(cols) + 1 and len(cols) <= 9
+        assert all(ln.startswith("[") or ln.startswith("*") for ln in lines[3:] if ln)   # the footnotes
     else:
-        assert body.startswith(r"\begin{tabular}") and "\\toprule" in body and body.rstrip().endswith(r"\end{tabular}")
+        assert body.startswith(r"\begin{table}") and "\\toprule" in body and "\\caption{" in body
+        assert body.rstrip().endswith(r"\end{table}") and body.count("$") % 2 == 0
 
 
 def test_cli_table_bounds_bad_example(capsys):
@@ -230,3 +233,111 @@ def test_certified_enclosures_contain_the_float_values():
     for t in ("xi_perturbation", "convergence"):
         num = tc.step_size["as_printed"].terms[t]
         assert num.enclosure is not None and num.enclosure[0] <= num.value <= num.enclosure[1]
+
+
+# ---------------------------------------------------------- a table a paper can paste
+def _printed_unit(text: str):
+    """The unit in the last printed digit of a decimal such as 62.6, 1.2e-7, 133."""
+    from decimal import Decimal
+
+    d = Decimal(text)
+    return d, Decimal(1).scaleb(d.as_tuple().exponent)
+
+
+@pytest.fixture(scope="module")
+def certified_rows():
+    from netlqr_theory.bounds import bounds_table
+
+    return bounds_table([paper_system("line", n=6, sigma0=0.3), paper_system("cycle", n=5)], empirical=False)
+
+
+def test_every_printed_digit_is_certified_by_its_enclosure(certified_rows):
+    """Each number printed without the uncertified mark lies, with its whole enclosure, within half a unit of
+    its last printed digit; the marked ones have no enclosure."""
+    from decimal import Decimal
+
+    cols = [c[0] for c in TABLE_COLUMNS]
+    md = render_table(certified_rows, "markdown", all_columns=True)
+    body = [ln for ln in md.splitlines() if ln.startswith("| paper")]
+    checked = 0
+    for row, line in zip(certified_rows, body):
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        for key, text in zip(cols, cells):
+            num = text.split(" [")[0]
+            enc = (row.get("enclosures") or {}).get(key)
+            if num.endswith("*"):
+                assert enc is None, (key, text)
+                continue
+            try:
+                p, u = _printed_unit(num)
+            except Exception:
+                continue                           # a word: vacuous, a dash, a verdict, a name
+            if key in ("n", "T_paper") or enc is None:
+                continue
+            lo, hi = Decimal(repr(enc[0])), Decimal(repr(enc[1]))
+            assert p - u / 2 <= lo and hi <= p + u / 2, (key, text, enc)
+            checked += 1
+    assert checked >= 4
+
+
+def test_table_defaults_columns_all_and_vacuous_footnotes(certified_rows):
+    md = render_table(certified_rows, "markdown")
+    head = md.splitlines()[0]
+    assert head.count("|") - 1 == len(DEFAULT_COLUMNS) <= 9
+    full = render_table(certified_rows, "markdown", all_columns=True)
+    assert full.splitlines()[0].count("|") - 1 == len(TABLE_COLUMNS)
+    picked = render_table(certified_rows, "markdown", columns=["system", "C0", "C_star"])
+    assert picked.splitlines()[0] == "| system | C(K0) | C(K*) |"
+    # a step-size bound <= 0 prints as vacuous with its reason in a numbered footnote
+    for row, line in zip(certified_rows, [ln for ln in full.splitlines() if ln.startswith("| paper")]):
+        if row["step_as_printed"] is not None and row["step_as_printed"] <= 0:
+            assert "vacuous [" in line
+            n = line.split("vacuous [")[1].split("]")[0]
+            assert any(ln.startswith(f"[{n}] ") for ln in full.splitlines())
+    with pytest.raises(InputError, match="unknown column"):
+        render_table(certified_rows, "markdown", columns=["nope"])
+
+
+def test_table_C0_and_C_star_differ_in_print_when_their_enclosures_do(certified_rows):
+    r = certified_rows[0]
+    picked = render_table([r], "markdown", columns=["C0", "C_star"]).splitlines()[2]
+    a, b = [c.strip() for c in picked.strip("|").split("|")]
+    lo0, hi0 = r["enclosures"]["C0"]
+    lo1, hi1 = r["enclosures"]["C_star"]
+    if hi1 < lo0:                                   # the enclosures are disjoint: the printed values differ
+        assert a != b
+
+
+def test_table_latex_compiles(certified_rows, tmp_path):
+    import shutil
+    import subprocess
+
+    tex = render_table(certified_rows, "latex", all_columns=True, caption="Constants, kappa = 2")
+    assert tex.count("$") % 2 == 0 and "\\caption{" in tex and "\\toprule" in tex
+    if shutil.which("pdflatex") is None:
+        pytest.skip("no pdflatex on this machine")
+    (tmp_path / "t.tex").write_text("\\documentclass{article}\\usepackage{booktabs}"
+                                    "\\usepackage[landscape,margin=1cm]{geometry}\\begin{document}\\tiny\n"
+                                    + tex + "\\end{document}\n")
+    p = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "t.tex"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stdout[-2000:]
+
+
+def test_cli_table_bounds_unstable_K0_says_how_to_fix(tmp_path, capsys):
+    from netlqr_theory.spec import save_system
+
+    p = tmp_path / "unstable.json"
+    save_system(paper_system("line", n=4).with_(K0=-2.0 * np.eye(4)), p)
+    assert main(["table", "bounds", str(p), "--quiet", "--no-empirical"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "netlqr controllers" in err and "stabilizing_controller" in err
+
+
+def test_cli_table_bounds_size_and_columns(capsys):
+    assert main(["table", "bounds", "--example", "line", "--size", "5", "--quiet", "--no-empirical", "--no-certify",
+                 "--columns", "system,n,T_min", "--format", "csv"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[1] == "system,n,T_min" and out[2].startswith("paper-line,5,")
+    assert main(["table", "bounds", "--example", "line", "--size", "5", "--quiet", "--columns", "bogus"]) == 2
+    assert "--columns" in capsys.readouterr().err

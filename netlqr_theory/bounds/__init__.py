@@ -47,7 +47,7 @@ from .primitives import PRIMITIVES, Primitives, at_range, primitives
 from .section import bounds_section, simulation_comparison
 from .settings import ED_SOURCES, BoundsSettings, check_settings
 from .ed_sources import ResolvedED, resolve_ed, resolve_source, walk_potential_bound, walk_rate
-from .table import TABLE_COLUMNS, bounds_table, render_table
+from .table import DEFAULT_COLUMNS, TABLE_COLUMNS, bounds_table
 from .trajectory_records import TheoremStepSizeCheck, TrajectoryRecorder
 
 __all__ = [
@@ -58,7 +58,7 @@ __all__ = [
     "hessian_vector_product", "largest_descent_step", "largest_stable_step", "one_step_descent",
     "restricted_hessian_norm",
     "PRIMITIVES", "Primitives", "at_range", "primitives",
-    "bounds_section", "simulation_comparison", "TABLE_COLUMNS", "bounds_table", "render_table",
+    "bounds_section", "simulation_comparison", "TABLE_COLUMNS", "DEFAULT_COLUMNS", "bounds_table",
     "TheoremStepSizeCheck", "TrajectoryRecorder",
     "BoundsSettings", "check_settings", "ED_SOURCES", "ResolvedED", "resolve_ed", "resolve_source",
     "walk_potential_bound", "walk_rate",

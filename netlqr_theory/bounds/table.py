@@ -1,26 +1,30 @@
-"""The paper-ready table of the theorem's constants (``netlqr table bounds``).
+"""The rows of the table of the theorem's constants (``netlqr table bounds``).
 
 One row per system: the bound, then its empirical counterpart beside it.
-Columns are listed in :data:`TABLE_COLUMNS` as ``(key, header, description)``.
+Columns are listed in :data:`TABLE_COLUMNS` as ``(key, header, description)``;
+:data:`DEFAULT_COLUMNS` are the few an author carries into a paper.  Each row
+holds the values, their enclosures (``row["enclosures"][key]``: certified
+``[lo, hi]`` or ``None``), the notes (why a value is not a finite number), and
+the verdicts of the theorem's hypotheses at ``K0`` (``row["verdicts"]``) with
+what they assume (``row["assumes"]``).  Rendering lives in
+:mod:`netlqr_theory.report.tables`.
 """
 from __future__ import annotations
 
-import csv
-import io
-import json
 import math
 from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
 from .. import lqr
-from ..errors import InputError
+from ..errors import InputError, UnstableControllerError
 from ..examples import PAPER_PARAMETERS
-from ..latex import booktabs_table
 from ..system import NetworkedSystem
 from .constants import oracle_kappa_min, theorem_constants
 from .empirical import empirical_smoothness, final_gap, largest_descent_step
+from ._arith import interval_of_ball
 from .primitives import primitives
+from .verdicts import T_verdict, kappa_verdict, q_positive, stabilize_hint, step_verdict
 
 #: (key, header, description)
 TABLE_COLUMNS: tuple[tuple[str, str, str], ...] = (
@@ -52,10 +56,19 @@ TABLE_COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("gap_bound_rel", "gap bound / C*", "result:performance of C(K(T)) / C(K*) (ED bound)"),
     ("gap_bound_oracle_rel", "gap bound (oracle) / C*", "same with the exact gradient errors"),
     ("gap_actual_rel", "actual gap / C*", "(C(K(T)) - C*) / C* of exact projected gradient descent, paper's eta, T"),
+    ("verdict", "verdict", "whether the main theorem's guarantee is established at K0 (step size, kappa limit, T)"),
 )
 
+#: The columns printed by default: what an author carries into a paper.
+DEFAULT_COLUMNS = ("system", "n", "C_star", "L_bar_as_printed", "step_as_printed", "kappa_lower_limit", "T_min",
+                   "verdict")
+#: Columns whose value is an upper bound on a step size: zero or negative means no step satisfies it.
+BOUND_COLUMNS = ("step_as_printed", "step_derived", "step_kappa_free", "step_oracle")
+#: Columns that hold exact values (counts, the user's settings).
+EXACT_COLUMNS = ("n", "sigma0", "eta_paper", "T_paper")
 
-def bounds_table(systems: Iterable[NetworkedSystem], *, r: int = 2, kappa: int = 2,
+
+def bounds_table(systems: Iterable[NetworkedSystem], *, r: int | None = None, kappa: int | None = None,
                  eta: float | None = None, T: int | None = None, final_gap_T: int | None = None,
                  final_gap_r: float | None = None, certify: bool = True, empirical: bool = True,
                  epsilon: float | None = None, ed_constants: str = "auto", ed_C: float | None = None,
@@ -67,8 +80,8 @@ def bounds_table(systems: Iterable[NetworkedSystem], *, r: int = 2, kappa: int =
     Parameters
     ----------
     systems : iterable of NetworkedSystem
-    r, kappa : int
-        Ranges at which the constants are evaluated (default 2, the paper's smallest).
+    r, kappa : int, optional
+        Ranges at which the constants are evaluated (default 2, the smallest of the paper's lists).
     eta, T : optional
         Step size and number of steps compared (default the paper's 0.001 and 4000).
     epsilon, ed_constants, ed_C, ed_rho : optional
@@ -86,12 +99,17 @@ def bounds_table(systems: Iterable[NetworkedSystem], *, r: int = 2, kappa: int =
     >>> rows = bounds_table([paper_system("line", n=5)], r=1, kappa=1, certify=False)
     >>> rows[0]["binding_as_printed"], rows[0]["step_as_printed"] <= 0
     ('K2_stabilizing', True)
+    >>> rows[0]["verdicts"]["step"]["verdict"], rows[0]["enclosures"]["C_star"] is None
+    ('vacuous', True)
     """
     from .ed_sources import resolve_ed, resolve_source
     from .settings import BoundsSettings
 
-    st = BoundsSettings(kappa=kappa, r=r, eta=PAPER_PARAMETERS["eta"] if eta is None else eta,
-                        T=PAPER_PARAMETERS["T"] if T is None else T, epsilon=epsilon, ed_constants=ed_constants,
+    from .settings import PAPER_SETTINGS
+
+    st = BoundsSettings(kappa=PAPER_SETTINGS["kappa"] if kappa is None else kappa,
+                        r=PAPER_SETTINGS["r"] if r is None else r, eta=PAPER_SETTINGS["eta"] if eta is None else eta,
+                        T=PAPER_SETTINGS["T"] if T is None else T, epsilon=epsilon, ed_constants=ed_constants,
                         ed_C=ed_C, ed_rho=ed_rho)
     systems = list(systems)
     for system in systems:                       # refuse an inapplicable source before any work
@@ -103,7 +121,11 @@ def bounds_table(systems: Iterable[NetworkedSystem], *, r: int = 2, kappa: int =
         name = system.name or system.graph.describe()
         say(f"table bounds: {name}")
         opt = lqr.optimal_controller(system)
-        ev0 = lqr.evaluate(system, system.K0)
+        try:
+            ev0 = lqr.evaluate(system, system.K0)
+        except UnstableControllerError as exc:
+            raise UnstableControllerError(f"{name}: K0 does not stabilize ({exc}); the table evaluates the "
+                                          f"theorem at K0: {stabilize_hint(r)}") from None
         p = primitives(system, system.K0, r=r, optimal=opt, evaluation=ev0, certify=certify)
         from .section import largest_distance
 
@@ -115,17 +137,24 @@ def bounds_table(systems: Iterable[NetworkedSystem], *, r: int = 2, kappa: int =
         tc = theorem_constants(system, system.K0, r=r, kappa=kappa, ed=ed, eta=eta, epsilon=st.epsilon, optimal=opt,
                                prims=p)
         notes: dict[str, str] = {}
+        encl: dict[str, list[float] | None] = {}
 
-        def val(key, num):
+        def val(key, num, enclosure=None):
             v = num.value if hasattr(num, "value") else num
+            enc = getattr(num, "enclosure", None) if enclosure is None else enclosure
+            encl[key] = [float(enc[0]), float(enc[1])] if enc is not None else None
             if v is None or not math.isfinite(v):
                 notes[key] = (getattr(num, "note", None) or "") + (" [+inf]" if v is not None and v > 0 and
                                                                   math.isinf(v) else "")
                 return None
             return float(v)
 
+        def ball(key):
+            b = p.balls.get(key)
+            return interval_of_ball(b) if b is not None else None
+
         row: dict[str, Any] = {"system": name, "n": system.n, "sigma0": system.sigma0,
-                               "C0": val("C0", p["C0"]), "C_star": val("C_star", opt.cost),
+                               "C0": val("C0", p["C0"], ball("C0")), "C_star": val("C_star", opt.cost, ball("C_star")),
                                "L_bar_as_printed": val("L_bar_as_printed", tc.L_bar["as_printed"]),
                                "L_bar_natural": val("L_bar_natural", tc.L_bar["natural"])}
         for reading in ("as_printed", "derived"):
@@ -172,188 +201,22 @@ def bounds_table(systems: Iterable[NetworkedSystem], *, r: int = 2, kappa: int =
             fg = final_gap(system, r=rr, eta=eta, T=int(final_gap_T), optimal=opt)
             row["gap_actual_rel"] = fg.relative_gap
             notes["gap_actual_rel"] = f"exact gradient (kappa >= diameter), r = {rr:g}, T = {final_gap_T}"
+        q_ok = q_positive(system, p)
+        sv = step_verdict(tc.step_size["as_printed"], eta, conditional=res.conditional, cond_note=res.conditional_note,
+                          q_ok=q_ok, ed=ed, name="as printed")
+        kv = kappa_verdict(tc.kappa_lower_limit["as_printed"], kappa, conditional=res.conditional, q_ok=q_ok, ed=ed)
+        tv = T_verdict(tc.T_min, T)
+        row["verdicts"] = {"step": sv, "kappa": kv, "T": tv}
+        kinds = res.details.get("kinds") or {}
+        row["assumes"] = [f"ED {k} {v}" for k, v in kinds.items() if v not in (None, "proved")]
+        if ed.C is not None and res.source == "given":
+            encl["ed_C"] = [ed.C, ed.C]
+        if ed.rho is not None and res.source == "given":
+            encl["ed_rho"] = [ed.rho, ed.rho]
+        row["enclosures"] = encl
         row["notes"] = {k: v.strip() for k, v in notes.items() if v}
         rows.append(row)
     return rows
 
 
-def _fmt(v: Any) -> str:
-    if v is None:
-        return "—"
-    if isinstance(v, bool):
-        return str(v)
-    if isinstance(v, (int, np.integer)):
-        return str(int(v))
-    if isinstance(v, float):
-        if v == 0:
-            return "0"
-        s = f"{v:.3g}"
-        if "e" in s:
-            m, e = s.split("e")
-            s = f"{m}e{int(e)}"
-        return s
-    return str(v)
-
-
-def render_table(rows: Sequence[dict], fmt: str, *, columns: Sequence[str] | None = None) -> str:
-    """Render rows of :func:`bounds_table` as ``"latex"``, ``"markdown"``, ``"csv"`` or ``"json"``.
-
-    >>> print(render_table([{"system": "s", "n": 3}], "csv", columns=["system", "n"]).strip())
-    system,n
-    s,3
-    """
-    cols = list(columns) if columns is not None else [c[0] for c in TABLE_COLUMNS]
-    heads = {k: h for k, h, _ in TABLE_COLUMNS}
-    if fmt == "json":
-        return json.dumps([{k: r.get(k) for k in cols + ["notes"] if k in r} for r in rows], indent=2) + "\n"
-    if fmt == "csv":
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(cols)
-        for r in rows:
-            w.writerow(["" if r.get(k) is None else r.get(k) for k in cols])
-        return buf.getvalue()
-    if fmt == "markdown":
-        out = ["| " + " | ".join(heads.get(k, k) for k in cols) + " |",
-               "|" + "|".join("---" for _ in cols) + "|"]
-        for r in rows:
-            out.append("| " + " | ".join(_fmt(r.get(k)).replace("|", "/") for k in cols) + " |")
-        return "\n".join(out) + "\n"
-    if fmt == "latex":
-        # transposed: one column per system, the quantities as rows (the table is wide otherwise);
-        # the library's one LaTeX style (netlqr_theory.latex: booktabs, math in math mode)
-        body = [[heads.get(k, k)] + [_fmt(r.get(k)) if r.get(k) is not None else "---" for r in rows]
-                for k in cols if k != "system"]
-        return booktabs_table(["quantity"] + [str(r.get("system")) for r in rows], body,
-                              align="l" + "r" * len(rows)) + "\n"
-    raise InputError(f"unknown format {fmt!r}: choose latex, markdown, csv or json", culprit="--format")
-
-
-DOCS_COMMAND = "python -m netlqr_theory.bounds.table --docs docs/bounds.md"
-
-#: The paragraph of docs/bounds.md on the verify section at the user's parameters.
-BOUNDS_AT_USER_PARAMETERS = (
-    "The `bounds` section of `netlqr verify` evaluates the same constants at the user's `kappa`, `r`,"
-    ' `eta`, `T` and `epsilon` for any graph and gives each statement a verdict (holds / violated / '
-    'vacuous / inconclusive) with a summary line: the step size and the kappa limit at `K(0)` and '
-    "along the Algorithm 1 run (`bounds.trajectory`), `T_min`, the gap bound, and Lemma 2's "
-    'hypotheses when the ED rate comes from the walk counts. With ED constants other than '
-    '`--ed-C/--ed-rho`, `C` is fitted at `K0` (a lower bound of the uniform constant), so a violation'
-    " stands and 'holds' is reported inconclusive. A singular `Q` makes every statement that needs "
-    '`sigma_1(Q) > 0` vacuous.')
-
-
-def docs_markdown(rows_paper: Sequence[dict], rows_noisy: Sequence[dict], *, sigma0: float, seconds: float) -> str:
-    """The page ``docs/bounds.md``: both tables, the command that made them, the version and the notes.
-
-    >>> page = docs_markdown([{"system": "s", "n": 3}], [{"system": "s", "n": 3}], sigma0=0.3, seconds=1.0)
-    >>> page.startswith("# The theorem's constants") and DOCS_COMMAND in page
-    True
-    """
-    from .. import __version__
-
-    bound_cols = ["system", "n", "C0", "C_star", "L_bar_as_printed", "L_bar_natural", "L_empirical",
-                  "step_as_printed", "binding_as_printed", "step_derived", "binding_derived", "step_kappa_free",
-                  "step_oracle", "largest_descent_step", "eta_paper"]
-    kappa_cols = ["system", "kappa_lower_limit", "kappa_oracle", "T_min", "T_paper", "transient_rel",
-                  "gap_bound_rel", "gap_bound_oracle_rel", "gap_actual_rel"]
-    out = ["# The theorem's constants on the four paper systems", "",
-           f"Generated by `{DOCS_COMMAND}` (netlqr-theory {__version__}, {seconds:.0f} s). "
-           "The same rows: `netlqr table bounds [--sigma0 S] [--final-gap] --format markdown|latex|csv|json`; "
-           "any system and parameters: `netlqr table bounds SPEC... [--kappa K] [--r R] [--eta ETA] [--T T] "
-           "[--epsilon E] [--ed-constants auto|table|walks|fitted|given] [--ed-C C --ed-rho RHO]` (the same "
-           "options as `netlqr verify`, validated by `netlqr_theory.bounds.BoundsSettings`; the ED source of each "
-           "row is in its `ED source` column, see `docs/theory/exponential_decay.md` section 8).", "",
-           "Evaluated at `K0 = 0`, `r = kappa = 2` (the smallest values of the paper's lists), `eta = 0.001`, "
-           "`T = 4000`, `epsilon = 1e-3 C(K*)`. Each bound stands beside its empirical counterpart: `L-bar` beside "
-           "the largest restricted Hessian norm observed in the sub-level set (a lower bound on the true "
-           "smoothness), the step-size bound beside the largest step that actually decreases the cost, the "
-           "performance bound beside the actual gap after `T` steps of exact projected gradient descent "
-           "(`kappa`, `r` = diameter). `—` marks a value that is not a finite number (vacuous or undefined; "
-           "the JSON output gives the reason). Empirical numbers are floating point, uncertified; the bounds "
-           "are certified where `netlqr_theory.certify` encloses their inputs (see `netlqr verify`).", "",
-           "Columns: " + "; ".join(f"**{h}**: {d}" for k, h, d in TABLE_COLUMNS if k in set(bound_cols + kappa_cols)),
-           "", "## The paper's set-up (sigma0 = 0)", "",
-           "`L_i` is infinite at `sigma0 = 0`, so every ED-dependent quantity (third term, descent term, kappa "
-           "limit, performance bound) is vacuous; the `oracle` columns replace the ED bound by the exact "
-           "localized-gradient error.", "",
-           render_table(rows_paper, "markdown", columns=bound_cols),
-           render_table(rows_paper, "markdown", columns=kappa_cols),
-           f"## With policy noise sigma0 = {sigma0}", "",
-           "`L_i` finite; `C` fitted at `K0` with the `rho` of `tab:theoretical_bound` (see "
-           "`docs/theory/supplementary_constants.md`). The actual gap is not rerun (same dynamics).", "",
-           render_table(rows_noisy, "markdown", columns=bound_cols),
-           render_table(rows_noisy, "markdown", columns=kappa_cols),
-           "## Reading the table", "", *_reading(rows_paper), "",
-           "## Your system, your parameters", "", BOUNDS_AT_USER_PARAMETERS, "",
-           "Derivations and findings: `docs/theory/step_size.md`, `smoothness.md`, `kappa_lower_limit.md`, "
-           "`T_and_performance.md`, `supplementary_constants.md`.", ""]
-    return "\n".join(out)
-
-
-def _span(vals: list[float]) -> str:
-    vals = [v for v in vals if v is not None and math.isfinite(v)]
-    if not vals:
-        return "—"
-    lo, hi = min(vals), max(vals)
-    return _fmt(lo) if _fmt(lo) == _fmt(hi) else f"{_fmt(lo)} to {_fmt(hi)}"
-
-
-def _reading(rows: Sequence[dict]) -> list[str]:
-    """Sentences computed from the rows (ranges over the systems)."""
-    def ratio(a, b):
-        return [r[a] / r[b] for r in rows if r.get(a) and r.get(b)]
-
-    out = [f"* The paper's `eta` is {_span(ratio('eta_paper', 'step_kappa_free'))} times the ED-free part of the "
-           f"step-size condition, and the largest step that actually decreases the cost is "
-           f"{_span(ratio('largest_descent_step', 'eta_paper'))} times the paper's `eta`: the runs of the paper "
-           "are outside the theorem, and the condition is far from what happens.",
-           f"* `L-bar` (natural reading) is {_span(ratio('L_bar_natural', 'L_empirical'))} times the largest "
-           "Hessian norm observed.",
-           f"* `T = 4000` guarantees a transient of {_span([r.get('transient_rel') for r in rows])} `C(K*)`; "
-           f"`T_min` for a relative gap of 1e-3 is {_span([r.get('T_min') for r in rows])}. The actual relative "
-           f"gap after 4000 exact steps is {_span([r.get('gap_actual_rel') for r in rows])}.",
-           f"* With the exact gradient errors, `varpi_0 > 0` first holds at kappa = "
-           f"{_span([float(r['kappa_oracle']) for r in rows if r.get('kappa_oracle') is not None])} of the paper's list; "
-           f"the oracle performance bound is {_span([r.get('gap_bound_oracle_rel') for r in rows])} `C(K*)`."]
-    return out
-
-
-def write_docs(path: str, *, sigma0: float = 0.3, final_gap_T: int = 4000,
-               progress: Callable[[str], None] | None = None) -> str:
-    """Regenerate ``docs/bounds.md`` (both tables; about 10 s to a few minutes); returns the markdown.
-
-    The page is written by :func:`docs_markdown` (see its example).
-    """
-    import time
-
-    from ..examples import KINDS, paper_system
-
-    t0 = time.perf_counter()
-    rows0 = bounds_table([paper_system(k) for k in KINDS], final_gap_T=final_gap_T, progress=progress)
-    rows1 = bounds_table([paper_system(k, sigma0=sigma0) for k in KINDS], progress=progress)
-    text = docs_markdown(rows0, rows1, sigma0=sigma0, seconds=time.perf_counter() - t0)
-    with open(path, "w", encoding="utf-8") as fh:
-        fh.write(text)
-    return text
-
-
-def _main(argv: Sequence[str] | None = None) -> int:
-    import argparse
-
-    from ..progress import stderr_progress
-
-    ap = argparse.ArgumentParser(prog="python -m netlqr_theory.bounds.table")
-    ap.add_argument("--docs", required=True, metavar="PATH", help="write the bounds page (docs/bounds.md)")
-    ap.add_argument("--sigma0", type=float, default=0.3)
-    ap.add_argument("--final-gap", type=int, default=4000, metavar="T")
-    args = ap.parse_args(argv)
-    write_docs(args.docs, sigma0=args.sigma0, final_gap_T=args.final_gap, progress=stderr_progress)
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(_main())
-
-
-__all__ = ["TABLE_COLUMNS", "bounds_table", "render_table", "docs_markdown", "write_docs", "DOCS_COMMAND"]
+__all__ = ["TABLE_COLUMNS", "DEFAULT_COLUMNS", "BOUND_COLUMNS", "EXACT_COLUMNS", "bounds_table"]

@@ -26,6 +26,12 @@ from .primitives import Primitives
 VERDICTS = ("holds", "violated", "vacuous", "inconclusive")
 
 
+def stabilize_hint(r: int) -> str:
+    """Where to get a controller in ``M^r`` that stabilizes (said wherever ``K0`` does not)."""
+    return (f"find a stabilizing controller in M^{r} with `netlqr controllers SPEC --r {r} --save K0.json` "
+            f"or netlqr_theory.stabilizing_controller(system, {r})")
+
+
 def q_positive(system: NetworkedSystem, prims: Primitives) -> tuple[bool, str]:
     """Whether ``sigma_1(Q) > 0`` and the evidence (the system's own flag when it has one, else the
     certified or floating-point smallest eigenvalue)."""
@@ -136,4 +142,4 @@ def T_verdict(Tm: Number, T: int) -> dict:
 
 
 
-__all__ = ["VERDICTS", "NEEDS_Q", "q_positive", "make_verdict", "step_verdict", "kappa_verdict", "T_verdict"]
+__all__ = ["VERDICTS", "NEEDS_Q", "ED_TERMS", "stabilize_hint", "q_positive", "make_verdict", "step_verdict", "kappa_verdict", "T_verdict"]

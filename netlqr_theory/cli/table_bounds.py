@@ -1,8 +1,11 @@
-"""``netlqr table bounds [SPECS...] [--example LIST] [--format latex|markdown|csv|json]``.
+"""``netlqr table bounds [SPECS...] [--example LIST] [--size N] [--columns LIST | --all]
+[--format latex|markdown|csv|json]``.
 
 The theorem's constants (step-size bound, L-bar, kappa lower limit, T, the
 performance bound) beside their empirical counterparts, one row per system;
-the four paper systems by default.
+the four paper systems by default.  By default the few columns an author
+carries (``netlqr_theory.bounds.DEFAULT_COLUMNS``), every number with the digits
+its enclosure certifies (:mod:`netlqr_theory.report.tables`).
 """
 from __future__ import annotations
 
@@ -17,7 +20,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("specs", nargs="*", metavar="SPEC", help="system spec files (.json or .npz)")
     p.add_argument("--example", default=None, metavar="LIST",
                    help="comma-separated paper systems: line,cycle,tree,grid (default: all four when no SPEC)")
+    p.add_argument("--size", type=int, default=None, metavar="N",
+                   help="size of the --example systems: nodes of the line or cycle, depth of the tree, side of the "
+                        "grid (default: the paper's)")
     p.add_argument("--sigma0", type=float, default=None, help="policy noise of the paper systems (default 0)")
+    p.add_argument("--columns", default=None, metavar="LIST",
+                   help="comma-separated columns to print (default: system, n, C(K*), L-bar, the step-size bound, "
+                        "the kappa limit, T_min, the verdict); see --list-columns")
+    p.add_argument("--all", action="store_true", help="print every column")
+    p.add_argument("--list-columns", action="store_true", help="list the columns and exit")
+    p.add_argument("--caption", default=None, help="the LaTeX caption")
     p.add_argument("--r", default=None, metavar="R", help="control range r, a non-negative integer (default 2, "
                                                          "the paper's smallest)")
     p.add_argument("--kappa", default=None, metavar="K", help="communication range kappa, a non-negative integer "
@@ -42,19 +54,37 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from netlqr_theory.bounds import bounds_table, render_table
+    from netlqr_theory.bounds import TABLE_COLUMNS, bounds_table
     from netlqr_theory.errors import InputError
     from netlqr_theory.examples import KINDS, paper_system
     from netlqr_theory.progress import stderr_progress
+    from netlqr_theory.report.tables import choose_columns, render_table
 
     from netlqr_theory.bounds.settings import BoundsSettings
 
+    from .verify import FLAGS, as_flags
+
+    if args.list_columns:
+        for key, head, what in TABLE_COLUMNS:
+            print(f"{key:<22} {head:<24} {what}")
+        return 0
+    if args.all and args.columns is not None:
+        raise InputError("--columns and --all: give one", culprit="--columns")
+    try:
+        cols = choose_columns(args.columns.split(",") if args.columns is not None else None, all_columns=args.all)
+    except InputError as exc:
+        raise InputError(f"--columns: {exc}", culprit="--columns") from None
     given = {k: getattr(args, k) for k in ("kappa", "r", "eta", "T", "epsilon", "ed_C", "ed_rho")
              if getattr(args, k) is not None}
-    settings = BoundsSettings(ed_constants=args.ed_constants, **given)
+    try:
+        settings = BoundsSettings(ed_constants=args.ed_constants, **given)
+    except InputError as exc:                  # the library names parameters; the command line names flags
+        raise InputError(as_flags(str(exc)), culprit=FLAGS.get(exc.culprit, exc.culprit)) from None
     if args.final_gap is not None and not 1 <= args.final_gap <= MAX_FINAL_GAP_T:
         raise InputError(f"--final-gap must be a number of steps from 1 to {MAX_FINAL_GAP_T}, got {args.final_gap}",
                          culprit="--final-gap")
+    if args.size is not None and args.example is None and args.specs:
+        raise InputError("--size applies to the paper systems (--example) only", culprit="--size")
     if args.sigma0 is not None and args.example is None and args.specs:
         raise InputError("--sigma0 applies to the paper systems (--example) only; a SPEC file states its own",
                          culprit="--sigma0")
@@ -72,7 +102,8 @@ def run(args: argparse.Namespace) -> int:
         for k in kinds:
             if k not in KINDS:
                 raise InputError(f"unknown example {k!r}: choose from {', '.join(KINDS)}", culprit="--example")
-            systems.append(paper_system(k, sigma0=args.sigma0 or 0.0))
+            systems.append(paper_system(k, sigma0=args.sigma0 or 0.0, **({} if args.size is None else
+                                                                       {"n": args.size})))
     rows = bounds_table(systems, r=settings.r, kappa=settings.kappa, eta=settings.eta, T=settings.T,
                         epsilon=settings.epsilon, ed_constants=settings.ed_constants, ed_C=settings.ed_C,
                         ed_rho=settings.ed_rho, final_gap_T=args.final_gap,
@@ -87,5 +118,7 @@ def run(args: argparse.Namespace) -> int:
     prov = provenance(command=current_command())
     prov["spec_sha256"] = inputs[0]["sha256"] if len(inputs) == 1 else None
     prov["inputs"] = inputs
-    sys.stdout.write(with_provenance(render_table(rows, args.format), args.format, prov).rstrip("\n") + "\n")
+    text = render_table(rows, args.format, columns=cols if args.columns is not None else None, all_columns=args.all,
+                        caption=args.caption)
+    sys.stdout.write(with_provenance(text, args.format, prov).rstrip("\n") + "\n")
     return 0

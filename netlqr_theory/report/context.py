@@ -20,6 +20,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..bounds.settings import ED_SOURCES, PAPER_SETTINGS, BoundsSettings
+from ..bounds.verdicts import stabilize_hint
 from ..errors import InputError, UnstableControllerError
 from ..system import NetworkedSystem
 from ..validate import check_int, check_real
@@ -28,13 +29,6 @@ from ..validate import check_int, check_real
 VERDICTS = ("holds", "violated", "vacuous", "inconclusive")
 #: Largest number of Algorithm 1 steps the report's algorithm section runs (``netlqr verify --iterates``).
 MAX_ITERATES = 100_000
-
-#: The message for a K0 that does not stabilize: where to get one that does.
-def stabilize_hint(r: int) -> str:
-    """Where to get a controller in ``M^r`` that stabilizes (said wherever ``K0`` does not)."""
-    return (f"find a stabilizing controller in M^{r} with `netlqr controllers SPEC --r {r} --save K0.json` "
-            f"or netlqr_theory.stabilizing_controller(system, {r})")
-
 
 #: The hint at the default r = 2.
 STABILIZE_HINT = stabilize_hint(2)
