@@ -180,7 +180,9 @@ def decay_data(system: Any, K: Any, *, controller: str = "K", kappas: Sequence[i
             f"{controller} does not stabilize (floating rho(A - B K) = {rho_cl:.6g} >= 1): the local Q functions "
             "and the gradient are undefined; find a stabilizing K0 with netlqr controllers SPEC --save K0.json "
             "(netlqr_theory.stabilizing_controller(system, r) in Python)", spectral_radius=rho_cl)
-    ed = decay.measure_ed(system, K, kappas=kappas, agents=agents)
+    # the controller's one ED fit (decay.fitted_decay), shared with netlqr verify, unless a range is asked for
+    ed = (decay.fitted_decay(system, K) if kappas is None and agents is None
+          else decay.measure_ed(system, K, kappas=kappas, agents=agents))
     ge = decay.gradient_error_profile(system, K, kappas=kappas, agents=agents, r=r)
     if isinstance(t_max, bool) or not isinstance(t_max, (int, np.integer)) or not 1 <= t_max <= 200:
         raise InputError(f"t_max must be an integer from 1 to 200, got {t_max!r}", culprit="--t-max")

@@ -113,7 +113,9 @@ def _bounds_claims(b: Mapping[str, Any], settings: Mapping[str, Any], ed_assumed
         contra = tuple(v.get("contradicts") or ())
         out.append(Claim(key, v.get("label", ""), v.get("statement", ""), vv[0], vv[1], depends_on=("K0",),
                          certified=vv[2], contradicts=contra, section="bounds"))
-    base = ("K0", *ed_keys)
+    # the ED checks that decide whether a rate or a finite L_i exists are dependencies; the check of given
+    # constants is not: it refutes the assumption they are (contradicts), which rule 2 of claims applies
+    base = ("K0", *(k for k in ed_keys if k != "ed.given"))
     step = _verdict((b.get("step_size") or {}).get("verdict"))
     if step:
         out.append(Claim("step@K0", "condition:stepsizecondition",

@@ -28,8 +28,7 @@ _META = ("netlqr_version", "summary", "counts", "settings", "provenance", "certi
 #: Widest text line when the output is not a terminal.
 MAX_WIDTH = 100
 #: The line that says how to see the rest of a text report.
-DETAILS_POINTER = ("details: netlqr verify ... --details (every section), or --format markdown | json | latex "
-                   "(a document)")
+DETAILS_POINTER = "details: add --details (every section), or --format markdown | json | latex (a document)"
 
 
 def _fmt(v: Any) -> str:
