@@ -144,12 +144,23 @@ class _Missing(Exception):
     pass
 
 
-class _Space:
-    """Attribute access to the primitive scalars in one number system."""
+
+class Space:
+    """Attribute access to the primitive scalars in one number system (floats or arb balls): the one
+    evaluator of the theorem's formulas, used here, by :mod:`.uniform` and by the trajectory checks.
+
+    >>> q = Space({"C0": 2.0, "C_star": 1.0, "norm_Rc0": 4.0, "mu": 1.0}, FLOAT)
+    >>> float(E_of(q, q.C0, q.norm_Rc0)), float(E_of(q.with_values(C0=5.0), 5.0, q.norm_Rc0))
+    (2.0, 4.0)
+    """
 
     def __init__(self, mapping: Mapping[str, Any], ops: Any) -> None:
         self._m = dict(mapping)
         self.ops = ops
+
+    def with_values(self, **values: Any) -> "Space":
+        """The same space with some scalars replaced (a formula read at other inputs, e.g. a bound over S)."""
+        return Space({**self._m, **values}, self.ops)
 
     def __getattr__(self, name: str) -> Any:
         try:
@@ -173,8 +184,10 @@ class _Space:
         return self.ops.log(x)
 
 
-def _evaluate(formula: Callable[[_Space], Any], fspace: _Space, bspace: _Space | None,
-              reading: str, note: str | None = None) -> Number:
+def evaluate(formula: Callable[["Space"], Any], fspace: "Space", bspace: "Space | None",
+             reading: str, note: str | None = None) -> Number:
+    """A formula in both number systems: the float value and, with ``bspace``, the enclosure
+    (``None`` with the reason in ``note`` when an input is not enclosed)."""
     with np.errstate(all="ignore"):
         v = float(formula(fspace))
     enc, why = None, None
@@ -186,6 +199,8 @@ def _evaluate(formula: Callable[[_Space], Any], fspace: _Space, bspace: _Space |
                 why = "the enclosure is not finite"
         except _Missing as exc:
             why = f"input {exc.args[0]} is not enclosed"
+        except (AttributeError, TypeError) as exc:
+            why = f"an input is not enclosed ({exc})"
         except (ZeroDivisionError, ValueError) as exc:  # pragma: no cover - defensive
             why = str(exc)
     else:
@@ -197,64 +212,64 @@ def _evaluate(formula: Callable[[_Space], Any], fspace: _Space, bspace: _Space |
 
 
 # ------------------------------------------------------------ the formulas
-# Every formula reads the scalars of a _Space; d, n, and the ED products are
+# Every formula reads the scalars of a Space; d, n, and the ED products are
 # put into the space by _spaces().
 
-def E_of(q: _Space, C: Any, norm_Rc: Any) -> Any:
+def E_of(q: Space, C: Any, norm_Rc: Any) -> Any:
     """``E(C) = sqrt((C - C*) ||R + (C/mu) B^T B|| / mu)`` (``appen:equ:EK' bound``)."""
     return q.sqrt((C - q.C_star) * norm_Rc / q.mu)
 
 
-def E_at_K(q: _Space) -> Any:
+def E_at_K(q: Space) -> Any:
     """``sqrt(||R + B^T P_K B|| (C(K) - C*) / mu)`` (Fazel et al. 2018 bound on ``||E_K||_F`` at ``K``)."""
     return q.sqrt(q.norm_RK * (q.C - q.C_star) / q.mu)
 
 
-def upsilon_as_printed(q: _Space) -> Any:
+def upsilon_as_printed(q: Space) -> Any:
     """``Upsilon(C(K))`` exactly as printed in ``appen:equ:bound A-BK'``."""
     e = E_at_K(q)
     return q.norm_A + q.sqrt(q.d) * q.norm_B / q.r_min * (e + q.norm_BPA) + q.norm_B * (q.C / q.q_min) * e
 
 
-def upsilon_derived(q: _Space) -> Any:
+def upsilon_derived(q: Space) -> Any:
     """``||A|| + ||B|| ||K||_bound + 2 ||B|| (C/sigma_1(Q)) ||E||_bound`` (derived here, ``eta <= 1``)."""
     e = E_at_K(q)
     return q.norm_A + q.norm_B / q.r_min * (e + q.norm_BPA) + q.c(2.0) * q.norm_B * (q.C / q.q_min) * e
 
 
-def zeta(q: _Space) -> Any:
+def zeta(q: Space) -> Any:
     """``zeta = sqrt(2) E(C(K0)) / sigma_1(Q)`` (derived here; the constant in ``equ:bar L``)."""
     return q.sqrt(q.c(2.0)) * E_of(q, q.C0, q.norm_Rc0) / q.q_min
 
 
-def L_bar(q: _Space, rsig: str, qsig: str) -> Any:
+def L_bar(q: Space, rsig: str, qsig: str) -> Any:
     """``equ:bar L`` with the chosen eigenvalues for ``sigma_n(R)`` and ``sigma_n(Q)``."""
     Rn, Qn = getattr(q, rsig), getattr(q, qsig)
     return (q.c(2.0) * Rn + q.c(2.0) * q.norm_B ** 2 * q.C0 / q.mu
             + q.c(4.0) * q.sqrt(q.c(2.0)) * zeta(q) * q.norm_B * q.C0 / q.mu) * q.C0 / Qn
 
 
-def xi_perturbation(q: _Space) -> Any:
+def xi_perturbation(q: Space) -> Any:
     """First term: ``(1/16) (sigma_1(Q) mu / C(K))^2 / (||B|| ||P grad C|| (1 + ||A - BK||))``."""
     return q.c(1 / 16) * (q.q_min * q.mu / q.C) ** 2 / (q.norm_B * q.grad_proj_2 * (1 + q.norm_AK))
 
 
-def convergence(q: _Space) -> Any:
+def convergence(q: Space) -> Any:
     """Second term: ``sigma_1(Q) / (32 C(K) ||R + B^T P_K B||)``."""
     return q.q_min / (q.c(32.0) * q.C * q.norm_RK)
 
 
-def K2_stabilizing(q: _Space, ups: Any, delta: Any) -> Any:
+def K2_stabilizing(q: Space, ups: Any, delta: Any) -> Any:
     """Third term: ``sigma_1(Q) mu / (4 C(K) ||B|| (Upsilon + 1) delta)``, ``delta`` the bound on ``||K''-K'||/eta``."""
     return q.q_min * q.mu / (q.c(4.0) * q.C * q.norm_B * (ups + 1) * delta)
 
 
-def a_xi(q: _Space, ups: Any) -> Any:
+def a_xi(q: Space, ups: Any) -> Any:
     """``4 (C/sigma_1(Q))^2 ||B|| (Upsilon + 1) / mu``: Fazel et al. 2018 Lemma 16 at ``K'`` with ``||A-BK'|| <= Upsilon``."""
     return q.c(4.0) * (q.C / q.q_min) ** 2 * q.norm_B * (ups + 1) / q.mu
 
 
-def c_coefficients(q: _Space, ups: Any, printed: bool) -> tuple[Any, Any, Any]:
+def c_coefficients(q: Space, ups: Any, printed: bool) -> tuple[Any, Any, Any]:
     """``(c_1, c_2, c_3)`` with ``C(K'') - C(K') <= c_1 x + c_2 x^2 + c_3 x^3`` for ``x >= ||K'' - K'||_F``.
 
     Derived here from the cost difference lemma:
@@ -274,7 +289,7 @@ def c_coefficients(q: _Space, ups: Any, printed: bool) -> tuple[Any, Any, Any]:
     return c1, c2, c3
 
 
-def varpi(q: _Space, L: Any, c: tuple[Any, Any, Any], delta: Any, printed: bool) -> tuple[Any, Any, Any]:
+def varpi(q: Space, L: Any, c: tuple[Any, Any, Any], delta: Any, printed: bool) -> tuple[Any, Any, Any]:
     """``(varpi_0, varpi_1, varpi_2)`` with ``f_1^j rho^(j(kappa+1)) = c_j delta^j``.
 
     ``printed=True``: as printed (``||P grad||`` to the first power, ``+ (L/2) ||P grad||``);
@@ -287,7 +302,7 @@ def varpi(q: _Space, L: Any, c: tuple[Any, Any, Any], delta: Any, printed: bool)
     return g * g - t1, -t2 - L / 2 * g * g, -t3
 
 
-def _smallest_positive_root(q: _Space, a: Any, b: Any, disc: Any, c: Any) -> Any:
+def _smallest_positive_root(q: Space, a: Any, b: Any, disc: Any, c: Any) -> Any:
     """``(-b - sqrt(disc)) / (2 a)``, evaluated without cancellation: when ``b <= 0`` the equal form
     ``2 c / (-b + sqrt(disc))`` (valid when ``disc = b^2 - 4 a c``) is used; ``a = 0`` gives ``-c / b``."""
     if float(a) == 0:                  # exact gradient (varpi_2 = 0): the root of the linear b x + c
@@ -298,20 +313,20 @@ def _smallest_positive_root(q: _Space, a: Any, b: Any, disc: Any, c: Any) -> Any
     return (-b - root) / (q.c(2.0) * a)
 
 
-def root_condition(q: _Space, w: tuple[Any, Any, Any]) -> Any:
+def root_condition(q: Space, w: tuple[Any, Any, Any]) -> Any:
     """Fifth term as printed in ``condition:stepsizecondition``: ``(-w1 - sqrt(w1^2 - 4 w1 w2)) / (2 w2)``
     (the root of ``w2 x^2 + w1 x + w1``)."""
     w0, w1, w2 = w
     return _smallest_positive_root(q, w2, w1, w1 * w1 - q.c(4.0) * w1 * w2, w1)
 
 
-def root_corollary(q: _Space, w: tuple[Any, Any, Any]) -> Any:
+def root_corollary(q: Space, w: tuple[Any, Any, Any]) -> Any:
     """The root of ``corollary: large enough kappa``: ``(-w1 - sqrt(w1^2 - 4 w2 w0)) / (2 w2)``."""
     w0, w1, w2 = w
     return _smallest_positive_root(q, w2, w1, w1 * w1 - q.c(4.0) * w2 * w0, w0)
 
 
-def kappa_limit(q: _Space, power: int) -> Any:
+def kappa_limit(q: Space, power: int) -> Any:
     """``condition:kappa low limit``: ``log(2 sqrt(d) C E(C) C_ED sum L / (||P grad||^power sigma_1(Q))) / (-log rho) - 1``.
 
     ``power = 2`` as printed (and as derived from ``varpi_0 > 0``); ``power = 1``
@@ -322,17 +337,17 @@ def kappa_limit(q: _Space, power: int) -> Any:
     return q.log(num / (q.grad_proj_F ** power * q.q_min)) / (-q.log(q.ed_rho)) - 1
 
 
-def T_factor(q: _Space) -> Any:
+def T_factor(q: Space) -> Any:
     """``||Xi_K*|| / (eta mu^2 sigma_1(R))`` (``condition:T condition``)."""
     return q.norm_Xi_star / (q.eta * q.mu ** 2 * q.r_min)
 
 
-def T_min(q: _Space) -> Any:
+def T_min(q: Space) -> Any:
     """``condition:T condition``: ``||Xi_K*|| / (eta mu^2 sigma_1(R)) log((C(K0) - C*) / epsilon)``."""
     return T_factor(q) * q.log((q.C0 - q.C_star) / q.epsilon)
 
 
-def first_term_at_T(q: _Space) -> Any:
+def first_term_at_T(q: Space) -> Any:
     """``(1 - eta mu^2 sigma_1(R) / ||Xi_K*||)^T (C(K0) - C*)``: the transient of the induction at ``T = q.T``."""
     return (1 - q.eta * q.mu ** 2 * q.r_min / q.norm_Xi_star) ** q.T * (q.C0 - q.C_star)
 
@@ -443,11 +458,11 @@ class TheoremConstants:
     def epsilon_at(self, T: int) -> Number:
         """The transient ``(1 - eta mu^2 sigma_1(R)/||Xi*||)^T (C(K0) - C*)`` after ``T`` steps."""
         fs, bs = _spaces(self.primitives0, self.ed, self.kappa, self.eta, self.epsilon, T=T)
-        return _evaluate(first_term_at_T, fs, bs, AS_PRINTED)
+        return evaluate(first_term_at_T, fs, bs, AS_PRINTED)
 
 
 def _spaces(p: Primitives, ed: EDConstants, kappa: float, eta: float, epsilon: float, *,
-            delta_oracle: float | None = None, T: int | None = None) -> tuple[_Space, _Space | None]:
+            delta_oracle: float | None = None, T: int | None = None) -> tuple[Space, Space | None]:
     fv: dict[str, Any] = {k: np.float64(v) for k, v in p.values.items()}
     fv["d"] = np.float64(p.d)
     fv["eta"] = np.float64(eta)
@@ -458,7 +473,7 @@ def _spaces(p: Primitives, ed: EDConstants, kappa: float, eta: float, epsilon: f
     fv["ed_rho"] = np.float64(ed.rho if ed.rho is not None else math.nan)
     fv["delta_ed"] = np.float64(ed.error_bound(p.d, kappa))
     fv["delta_oracle"] = np.float64(delta_oracle if delta_oracle is not None else math.nan)
-    fs = _Space(fv, FLOAT)
+    fs = Space(fv, FLOAT)
     if not p.certified:
         return fs, None
     bv: dict[str, Any] = dict(p.balls)
@@ -473,7 +488,7 @@ def _spaces(p: Primitives, ed: EDConstants, kappa: float, eta: float, epsilon: f
     else:
         bv["delta_ed"] = None
     bv["delta_oracle"] = None      # floating point: the localized gradient is not enclosed
-    return fs, _Space(bv, BALL)
+    return fs, Space(bv, BALL)
 
 
 def _step_status(terms: dict[str, Number]) -> tuple[Number, str | None, str]:
@@ -573,10 +588,10 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
     fs0, bs0 = _spaces(p0, ed, kappa, eta, epsilon, delta_oracle=delta_or)
 
     def ev(fn, reading, note=None, *, zero=False):
-        return _evaluate(fn, fs0 if zero else fs, bs0 if zero else bs, reading, note)
+        return evaluate(fn, fs0 if zero else fs, bs0 if zero else bs, reading, note)
 
     mixed = "as printed (deferred parts derived here)"
-    Lb = {name: _evaluate(lambda q, a=a, b=b: L_bar(q, a, b), fs, bs, mixed if name == "as_printed" else DERIVED,
+    Lb = {name: evaluate(lambda q, a=a, b=b: L_bar(q, a, b), fs, bs, mixed if name == "as_printed" else DERIVED,
                           desc) for name, (a, b, desc) in L_BAR_READINGS.items()}
     z = ev(zeta, DERIVED)
     E = ev(lambda q: E_of(q, q.C, q.norm_Rc), AS_PRINTED, "appen:equ:EK' bound at C(K); identified with E(.)")
@@ -693,9 +708,9 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
             return q.C / q.q_min * (q.c(2.0) * E_ * x + q.norm_Rc * x * x)
 
         note_p = (ed_note or cond_note) if d2 == "ed" else "floating point: exact errors"
-        M1[name] = _evaluate(m1, fs0, bs0, DERIVED, "M_1 F_1(C(K0)) rho^(kappa+1): the bound on C(K'')-C(K') at "
+        M1[name] = evaluate(m1, fs0, bs0, DERIVED, "M_1 F_1(C(K0)) rho^(kappa+1): the bound on C(K'')-C(K') at "
                              "eta; " + note_p)
-        M2[name] = _evaluate(m2, fs0, bs0, DERIVED, f"M_2 F_2(C(K0)) rho^r with ||K'-K^h||_F <= eta x, x = {x2_note}")
+        M2[name] = evaluate(m2, fs0, bs0, DERIVED, f"M_2 F_2(C(K0)) rho^r with ||K'-K^h||_F <= eta x, x = {x2_note}")
 
         def gap(q, m1=m1, m2=m2):
             return q.epsilon + T_factor(q) * (m1(q) + m2(q))
@@ -703,8 +718,8 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
         def gap_rel(q, gap=gap):
             return gap(q) / q.C_star
 
-        perf[name] = {"bound": _evaluate(gap, fs0, bs0, AS_PRINTED + " (M_1 F_1, M_2 F_2 derived here)", note_p),
-                      "relative_bound": _evaluate(gap_rel, fs0, bs0, "bound / C(K*)", note_p)}
+        perf[name] = {"bound": evaluate(gap, fs0, bs0, AS_PRINTED + " (M_1 F_1, M_2 F_2 derived here)", note_p),
+                      "relative_bound": evaluate(gap_rel, fs0, bs0, "bound / C(K*)", note_p)}
         if d2 == "ed" and not math.isfinite(ed.sum_L):
             perf[name] = {k: Number(math.inf, None, v.reading, ed.status()) for k, v in perf[name].items()}
             M1[name] = Number(math.inf, None, DERIVED, ed.status())
@@ -765,5 +780,6 @@ def _findings(tc: TheoremConstants) -> list[str]:
     return out
 
 
-__all__ = ["TERMS", "TERM_PURPOSE", "READINGS", "L_BAR_READINGS", "Number", "StepSize", "TheoremConstants",
+__all__ = ["TERMS", "TERM_PURPOSE", "READINGS", "L_BAR_READINGS", "Number", "StepSize", "TheoremConstants", "Space",
+           "evaluate", "E_of", "xi_perturbation", "convergence", "L_bar",
            "theorem_constants", "gradient_error", "gradient_sed_constant", "oracle_kappa_min"]

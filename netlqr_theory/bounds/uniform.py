@@ -52,7 +52,8 @@ from ..errors import NetlqrError, InputError, UnstableControllerError
 from ..serialize import json_number
 from ..system import NetworkedSystem
 from ._arith import BALL, FLOAT, ball_from_float, interval_of_ball
-from .constants import L_bar, Number, gradient_sed_constant, theorem_constants
+from .constants import (E_of, L_bar, Number, Space, convergence, evaluate, gradient_sed_constant, theorem_constants,
+                        xi_perturbation)
 from .ed import EDConstants, ed_constants, expected_chi, policy_score_bounds, table_rho
 from .primitives import UNCERTIFIED, check_range, controller, norm2, primitives
 
@@ -229,67 +230,39 @@ def _number_json(n: Number) -> dict:
     return out
 
 
-class _Q:
-    """Scalars by name in one number system (float or arb ball)."""
-
-    def __init__(self, vals: dict, ops: Any) -> None:
-        self.__dict__.update(vals)
-        self.ops = ops
-
-    def c(self, x: float) -> Any:
-        return np.float64(x) if self.ops is FLOAT else ball_from_float(x)
-
-    def sqrt(self, x: Any) -> Any:
-        return self.ops.sqrt(x)
-
-
-def _num(formula: Callable[[_Q], Any], fq: _Q, bq: _Q | None, reading: str, note: str | None = None) -> Number:
-    with np.errstate(all="ignore"):
-        v = float(formula(fq))
-    enc = None
-    why = "certification not requested"
-    if bq is not None:
-        try:
-            enc = interval_of_ball(formula(bq))
-            why = "the enclosure is not finite" if enc is None else None
-        except (AttributeError, TypeError, ZeroDivisionError, ValueError) as exc:
-            why = f"an input is not enclosed ({exc})"
-    if enc is None:
-        note = f"{UNCERTIFIED}: {why}" if note is None else f"{note}; {UNCERTIFIED}: {why}"
-    return Number(v, enc, reading, note)
-
-
 # uniform bounds over S, written once for both number systems (docs/theory/uniform_constants.md)
-def _X(q: _Q) -> Any:
+def _X(q: Space) -> Any:
     """``(C(K0) - sigma0^2 tr R) / sigma_1(Q) >= tr Xi_K >= ||Xi_K||`` on S."""
     return (q.C0 - q.noise) / q.q_min
 
 
-def _Pb(q: _Q) -> Any:
+def _Pb(q: Space) -> Any:
     """``(C(K0) - sigma0^2 tr R) / mu >= tr P_K >= ||P_K||`` on S."""
     return (q.C0 - q.noise) / q.mu
 
 
-def _E0(q: _Q) -> Any:
-    """``E(C(K0)) = sqrt((C(K0) - C*) ||R + (C(K0)/mu) B^T B|| / mu) >= ||E_K||_F`` on S."""
-    return q.sqrt((q.C0 - q.C_star) * q.norm_Rc0 / q.mu)
+def _E0(q: Space) -> Any:
+    """``E(C(K0)) >= ||E_K||_F`` on S (:func:`.constants.E_of` at ``C(K0)``)."""
+    return E_of(q, q.C0, q.norm_Rc0)
 
 
-def _Kb(q: _Q) -> Any:
+def _Kb(q: Space) -> Any:
     """``(E(C(K0)) + ||B|| ||A|| P-bound) / sigma_1(R) >= ||K||`` on S (``K = R_K^{-1}(E_K + B^T P_K A)``)."""
     return (_E0(q) + q.norm_B * q.norm_A * _Pb(q)) / q.r_min
 
 
-def _Gb(q: _Q) -> Any:
+def _Gb(q: Space) -> Any:
     """``2 E(C(K0)) X >= ||grad C(K)||_F = ||2 E_K Xi_K||_F`` on S."""
     return q.c(2.0) * _E0(q) * _X(q)
 
 
-def _step_ed_free(q: _Q) -> Any:
-    """min over the ED-free terms (xi_perturbation, convergence) of their lower bounds on S."""
+def _step_ed_free(q: Space) -> Any:
+    """The ED-free terms (xi_perturbation, convergence) of :mod:`.constants`, read at their bounds over S:
+    ``C(K) <= C(K0)``, ``||P grad C|| <= ||grad C||_F``, ``||A - BK|| <= ||A|| + ||B|| ||K||``,
+    ``||R + B^T P_K B|| <= ||R + (C(K0)/mu) B^T B||``."""
     ups = q.norm_A + q.norm_B * _Kb(q)                   # >= ||A - B K||
-    xi = q.c(1 / 16) * (q.q_min * q.mu / q.C0) ** 2 / (q.norm_B * _Gb(q) * (1 + ups))
-    conv = q.q_min / (q.c(32.0) * q.C0 * q.norm_Rc0)
+    xi = xi_perturbation(q.with_values(C=q.C0, grad_proj_2=_Gb(q), norm_AK=ups))
+    conv = convergence(q.with_values(C=q.C0, norm_RK=q.norm_Rc0))
     return xi, conv
 
 
@@ -374,7 +347,7 @@ def sublevel_bounds(system: NetworkedSystem, *, r: float, rho: float | None = No
     p0 = primitives(system, K0, r=r, optimal=opt, evaluation=ev0, certify=bool(certify))
     fv = {k: np.float64(v) for k, v in p0.values.items()}
     fv["noise"] = np.float64(s0 ** 2 * float(np.trace(R)))
-    fq = _Q(fv, FLOAT)
+    fq = Space(fv, FLOAT)
     bq = None
     if certify and p0.certified:
         from flint import arb
@@ -384,29 +357,29 @@ def sublevel_bounds(system: NetworkedSystem, *, r: float, rho: float | None = No
         for x in np.diag(R):
             trR += arb(float(x))
         bv["noise"] = arb(float(s0)) ** 2 * trR
-        bq = _Q(bv, BALL)
+        bq = Space(bv, BALL)
     unif: dict[str, Number | None] = {}
     un: dict[str, str] = {}
     qpos = p0.values["q_min"] > 0
     if qpos:
-        unif["norm_Xi"] = _num(_X, fq, bq, DERIVED, "||Xi_K|| <= tr Xi_K <= (C(K) - sigma0^2 tr R)/sigma_1(Q) "
+        unif["norm_Xi"] = evaluate(_X, fq, bq, DERIVED, "||Xi_K|| <= tr Xi_K <= (C(K) - sigma0^2 tr R)/sigma_1(Q) "
                                "(Fazel et al. 2018, Lemma 13), C(K) <= C(K0)")
     else:
         unif["norm_Xi"] = None
         un["norm_Xi"] = "none known here: sigma_1(Q) = 0"
-    unif["norm_P"] = _num(_Pb, fq, bq, DERIVED, "||P_K|| <= tr P_K <= (C(K) - sigma0^2 tr R)/mu (Fazel et al. "
+    unif["norm_P"] = evaluate(_Pb, fq, bq, DERIVED, "||P_K|| <= tr P_K <= (C(K) - sigma0^2 tr R)/mu (Fazel et al. "
                           "2018, Lemma 13)")
-    unif["norm_E_F"] = _num(_E0, fq, bq, DERIVED, "||E_K||_F^2 <= ||R + B^T P_K B|| (C(K) - C*)/mu (Fazel et al. "
+    unif["norm_E_F"] = evaluate(_E0, fq, bq, DERIVED, "||E_K||_F^2 <= ||R + B^T P_K B|| (C(K) - C*)/mu (Fazel et al. "
                             "2018, Lemma 11) and B^T P_K B <= (C(K)/mu) B^T B; increasing in C(K)")
-    unif["norm_K"] = _num(_Kb, fq, bq, DERIVED, "K = (R + B^T P_K B)^{-1}(E_K + B^T P_K A), "
+    unif["norm_K"] = evaluate(_Kb, fq, bq, DERIVED, "K = (R + B^T P_K B)^{-1}(E_K + B^T P_K A), "
                           "||(R + B^T P_K B)^{-1}|| <= 1/sigma_1(R) (the bound on ||K|| of appen:equ:bound A-BK')")
     d_max = float(np.max(np.where(np.isfinite(system.graph.dist), system.graph.dist, 0.0)))
     if qpos:
-        unif["norm_grad_F"] = _num(_Gb, fq, bq, DERIVED, "grad C = 2 E_K Xi_K: ||grad C||_F <= 2 ||E_K||_F ||Xi_K||")
+        unif["norm_grad_F"] = evaluate(_Gb, fq, bq, DERIVED, "grad C = 2 E_K Xi_K: ||grad C||_F <= 2 ||E_K||_F ||Xi_K||")
         if rho is not None:
             def cg(q, dm=d_max, rh=rho):
                 return _Gb(q) * q.c(rh) ** (-q.c(dm)) if q.ops is FLOAT else _Gb(q) / (q.c(rh) ** int(dm))
-            unif["C_grad"] = _num(cg, fq, bq, DERIVED, f"every block ||[grad C]_ij||_F <= ||grad C||_F, times "
+            unif["C_grad"] = evaluate(cg, fq, bq, DERIVED, f"every block ||[grad C]_ij||_F <= ||grad C||_F, times "
                                   f"rho^(-D) with D = {d_max:g} the largest finite distance: weak (grows like "
                                   "rho^-diameter); rho taken as exact")
         else:
@@ -420,9 +393,9 @@ def sublevel_bounds(system: NetworkedSystem, *, r: float, rho: float | None = No
 
             def sumL(q, ch=ch, s0=s0, n=system.n, m=m_r):
                 return q.c(ch) * q.sqrt(q.c(float(n * m)) * _X(q)) / q.c(s0)
-            unif["L_max"] = _num(Lmax, fq, bq, DERIVED, "L_i = E||w_i|| E||x_{N_i^r}|| / sigma0 <= E||w_i|| "
+            unif["L_max"] = evaluate(Lmax, fq, bq, DERIVED, "L_i = E||w_i|| E||x_{N_i^r}|| / sigma0 <= E||w_i|| "
                                  "sqrt(tr Xi_K) / sigma0 (Jensen); E||w|| from lgamma, taken as exact")
-            unif["sum_L"] = _num(sumL, fq, bq, DERIVED, f"sum_i sqrt(tr [Xi]_(N_i^r)) <= sqrt(n m_r tr Xi_K), m_r = "
+            unif["sum_L"] = evaluate(sumL, fq, bq, DERIVED, f"sum_i sqrt(tr [Xi]_(N_i^r)) <= sqrt(n m_r tr Xi_K), m_r = "
                                  f"max_k |N_k^r| = {m_r} (Cauchy-Schwarz)")
         else:
             unif["L_max"] = unif["sum_L"] = None
@@ -433,9 +406,9 @@ def sublevel_bounds(system: NetworkedSystem, *, r: float, rho: float | None = No
 
         def const(q):
             return q.sqrt(_X(q) / q.mu)
-        unif["closed_loop_decay_constant"] = _num(const, fq, bq, DERIVED, "||(A - BK)^t|| <= c q^t on S with "
+        unif["closed_loop_decay_constant"] = evaluate(const, fq, bq, DERIVED, "||(A - BK)^t|| <= c q^t on S with "
                                                   "c = sqrt(X/mu), X = (C(K0) - sigma0^2 tr R)/sigma_1(Q)")
-        unif["closed_loop_decay_rate"] = _num(rate, fq, bq, DERIVED, "q = sqrt(1 - mu/X): from "
+        unif["closed_loop_decay_rate"] = evaluate(rate, fq, bq, DERIVED, "q = sqrt(1 - mu/X): from "
                                               "(A-BK) Xi (A-BK)^T = Xi - Psi <= (1 - mu/||Xi||) Xi")
     else:
         for k in ("norm_grad_F", "C_grad", "L_max", "sum_L"):
@@ -443,10 +416,10 @@ def sublevel_bounds(system: NetworkedSystem, *, r: float, rho: float | None = No
     un["kappa_lower_limit"] = ("sup over S is +inf (derived here): S intersected with M^r is compact and contains a "
                                "minimizer of C over M^r, where P_{M^r} grad C = 0 and the limit is infinite")
     # ---- ED-free step-size lower bound over S: 1/L-bar (natural reading) is uniform by construction
-    inv_L = _num(lambda q: 1 / L_bar(q, "r_max", "q_min"), fq, bq, DERIVED)
+    inv_L = evaluate(lambda q: 1 / L_bar(q, "r_max", "q_min"), fq, bq, DERIVED)
     if qpos:
-        xi_b = _num(lambda q: _step_ed_free(q)[0], fq, bq, DERIVED)
-        cv_b = _num(lambda q: _step_ed_free(q)[1], fq, bq, DERIVED)
+        xi_b = evaluate(lambda q: _step_ed_free(q)[0], fq, bq, DERIVED)
+        cv_b = evaluate(lambda q: _step_ed_free(q)[1], fq, bq, DERIVED)
         parts = [xi_b, cv_b, inv_L, Number(1.0, (1.0, 1.0), "as printed")]
         m = min(parts, key=lambda x: x.value)
         enc = (min(p.enclosure[0] for p in parts), min(p.enclosure[1] for p in parts)) \
