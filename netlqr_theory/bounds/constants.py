@@ -54,6 +54,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from ..certify.enclosure import Enclosure
 from ..display import summary_repr
 from ..examples import PAPER_PARAMETERS
 from .. import lqr
@@ -125,19 +126,27 @@ class Number:
             return "infinite"
         return "finite" if v > 0 else "nonpositive"
 
+    @property
+    def as_enclosure(self) -> Enclosure:
+        """The number as a :class:`~netlqr_theory.certify.enclosure.Enclosure` (undecided when uncertified):
+        the one home of the three-valued comparisons."""
+        if self.enclosure is None:
+            return Enclosure.undecided(self.value, self.note or UNCERTIFIED)
+        return Enclosure.from_bounds(self.enclosure[0], self.enclosure[1], estimate=self.value, method=self.reading)
+
+    @classmethod
+    def from_enclosure(cls, e: Enclosure, reading: str, note: str | None = None) -> "Number":
+        """A constant from a certified enclosure (``enclosure`` ``None`` when it is not certified)."""
+        return cls(float(e.estimate), (float(e.lo), float(e.hi)) if e.certified else None, reading,
+                   note if note is not None or e.certified else e.reason)
+
     def lt(self, x: float) -> bool | None:
-        """Three-valued ``value < x``: certified when enclosed, else ``None`` unless decided in float."""
-        if self.enclosure is not None:
-            lo, hi = self.enclosure
-            return True if hi < x else (False if lo >= x else None)
-        return None
+        """Three-valued ``value < x``: decided only by the enclosure (``None`` when uncertified)."""
+        return self.as_enclosure.lt(x)
 
     def gt(self, x: float) -> bool | None:
         """Three-valued ``value > x`` (see :meth:`lt`)."""
-        if self.enclosure is not None:
-            lo, hi = self.enclosure
-            return True if lo > x else (False if hi <= x else None)
-        return None
+        return self.as_enclosure.gt(x)
 
 
 class _Missing(Exception):
