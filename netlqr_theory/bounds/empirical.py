@@ -52,7 +52,8 @@ def _solves(ev: lqr.Evaluation) -> tuple[Callable, Callable]:
 
 
 def hessian_vector_product(system: NetworkedSystem, K: Any, D: Any, *,
-                           evaluation: lqr.Evaluation | None = None) -> np.ndarray:
+                           evaluation: lqr.Evaluation | None = None,
+                           operator: "HessianOperator | None" = None) -> np.ndarray:
     """``H_K[D]``, the derivative of ``grad C`` at ``K`` in the direction ``D`` (module docstring).
 
     Parameters
@@ -62,6 +63,8 @@ def hessian_vector_product(system: NetworkedSystem, K: Any, D: Any, *,
         Stabilizing controller and direction.
     evaluation : Evaluation, optional
         :func:`~netlqr_theory.lqr.evaluate` of ``K`` (reused).
+    operator : HessianOperator, optional
+        The products' shared pieces at ``K`` (:class:`HessianOperator`), made once for a run of products.
 
     Returns
     -------
@@ -91,44 +94,34 @@ def hessian_vector_product(system: NetworkedSystem, K: Any, D: Any, *,
     D = np.asarray(D, float)
     if D.shape != K.shape:
         raise InputError(f"D must have shape {K.shape}, got {D.shape}", culprit="D")
-    ev = evaluation if evaluation is not None else lqr.evaluate(system, K)
-    left, right = _solves(ev)
-    st = lqr_structure.structure(system)
-    F, E, Xi = ev.closed_loop, ev.E, ev.Xi
-    Fs = _sparse_operand(ev, F)
-    M = D.T @ E
-    dP = left(M + M.T)
-    N = np.asarray(Fs @ (st.B.left(D) @ Xi).T).T           # (B D) Xi F^T
-    dXi = right(-(N + N.T))
-    dE = _RK(system, ev) @ D - st.B.tleft(np.asarray((Fs.T @ dP.T).T))      # (R + B^T P B) D - B^T dP F
-    return 2.0 * (dE @ Xi) + 2.0 * (E @ dXi)
+    op = operator if operator is not None else HessianOperator(system, K, evaluation)
+    return op(D)
 
 
-_HVP_CACHE: dict = {}
+class HessianOperator:
+    """``D -> H_K[D]`` at one controller, owning what every product shares: the Lyapunov solves, the
+    closed loop in sparse form when sparse, and ``R + B^T P_K B`` (kept by the operator, not by the
+    module: they are freed with it)."""
 
+    def __init__(self, system: NetworkedSystem, K: Any, evaluation: lqr.Evaluation | None = None) -> None:
+        K = controller(system, K)
+        self.ev = ev = evaluation if evaluation is not None else lqr.evaluate(system, K)
+        self.left, self.right = _solves(ev)
+        st = lqr_structure.structure(system)
+        self.st = st
+        self.Fs = sparse_operand(ev.closed_loop)
+        self.RK = st.R.left(np.eye(system.d_u)) + st.B.tleft(st.B.tleft(ev.P).T).T if st.B.kind != "dense" else \
+            system.R + system.B.T @ ev.P @ system.B
 
-def _RK(system: NetworkedSystem, ev: lqr.Evaluation) -> np.ndarray:
-    """``R + B^T P_K B`` of one evaluation (kept for the last evaluation: every product along a
-    Lanczos run shares it)."""
-    hit = _HVP_CACHE.get("RK")
-    if hit is not None and hit[0] is ev:
-        return hit[1]
-    st = lqr_structure.structure(system)
-    RK = st.R.left(np.eye(system.d_u)) + st.B.tleft(st.B.tleft(ev.P).T).T if st.B.kind != "dense" else \
-        system.R + system.B.T @ ev.P @ system.B
-    _HVP_CACHE["RK"] = (ev, RK)
-    return RK
-
-
-def _sparse_operand(ev: lqr.Evaluation, F: np.ndarray):
-    """``F`` in CSR form when it has fewer than 10% nonzeros (a closed loop of a sparse ``A`` at ``K = 0``)."""
-    hit = _HVP_CACHE.get("F")
-    if hit is not None and hit[0] is ev:
-        return hit[1]
-
-    Fs = sparse_operand(F)
-    _HVP_CACHE["F"] = (ev, Fs)
-    return Fs
+    def __call__(self, D: np.ndarray) -> np.ndarray:
+        ev, st, Fs = self.ev, self.st, self.Fs
+        E, Xi = ev.E, ev.Xi
+        M = D.T @ E
+        dP = self.left(M + M.T)
+        N = np.asarray(Fs @ (st.B.left(D) @ Xi).T).T           # (B D) Xi F^T
+        dXi = self.right(-(N + N.T))
+        dE = self.RK @ D - st.B.tleft(np.asarray((Fs.T @ dP.T).T))      # (R + B^T P B) D - B^T dP F
+        return 2.0 * (dE @ Xi) + 2.0 * (E @ dXi)
 
 
 @dataclass(frozen=True)
@@ -188,12 +181,13 @@ def restricted_hessian_norm(system: NetworkedSystem, K: Any = None, *, r: float,
     if m == 0:
         return HessianNorm(0.0, 0, 0, "dense", True)
     count = [0]
+    op = HessianOperator(system, K, ev)
 
     def matvec(v: np.ndarray) -> np.ndarray:
         count[0] += 1
         D = np.zeros(K.size)
         D[idx] = np.ravel(v)
-        H = hessian_vector_product(system, K, D.reshape(K.shape), evaluation=ev)
+        H = op(D.reshape(K.shape))
         return H.ravel()[idx]
 
     if m <= dense_limit:
@@ -551,6 +545,6 @@ def final_gap(system: NetworkedSystem, *, r: float, eta: float, T: int, kappa: f
     return FinalGap(float(eta), int(T), float(r), kappa, gap, float(gap / opt.cost), trace, mono)
 
 
-__all__ = ["hessian_vector_product", "HessianNorm", "restricted_hessian_norm", "largest_stable_step",
+__all__ = ["hessian_vector_product", "HessianOperator", "HessianNorm", "restricted_hessian_norm", "largest_stable_step",
            "largest_descent_step", "OneStep", "one_step_descent",
            "EmpiricalSmoothness", "empirical_smoothness", "FinalGap", "final_gap"]

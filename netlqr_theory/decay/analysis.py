@@ -12,7 +12,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import NetlqrError, UnstableControllerError
-from ..lqr import closed_loop, evaluate, optimal_controller, spectral_radius
+from ..lqr import closed_loop, closed_loop_solver, evaluate, optimal_controller, spectral_radius
 from ..sed import SEDFit, closed_loop_powers, controller_sed, power_sed
 from .common import as_controller, to_json
 from .gradient import GradientErrorProfile, gradient_error_profile
@@ -146,10 +146,14 @@ def analyze_controller(system: Any, K: Any, name: str = "K", *, t_max: int = 20,
     sed: dict = {}
     if stable:
         say(f"{name}: exponential decay of Q_K^i")
+        # the closed-loop solver of K, owned here and shared by the two per-agent measurements (large systems)
+        solver = closed_loop_solver(system, K) if (ed_agents is not None or gradient_agents is not None) else None
         ed = given_ed if given_ed is not None else measure_ed(system, K, kappas=ed_kappas, agents=ed_agents,
-                                                              progress=lambda m: say(f"{name}: {m}"), evaluation=ev)
+                                                              progress=lambda m: say(f"{name}: {m}"), evaluation=ev,
+                                                              solver=solver)
         say(f"{name}: localized gradient errors")
-        ge = gradient_error_profile(system, K, kappas=gradient_kappas, agents=gradient_agents, evaluation=ev)
+        ge = gradient_error_profile(system, K, kappas=gradient_kappas, agents=gradient_agents, evaluation=ev,
+                                    solver=solver)
         say(f"{name}: SED fits")
         sed = dict(controller_sed(system, K, evaluation=ev, certified=certified, certify=certify))
     if powers:

@@ -13,9 +13,10 @@ import numpy as np
 
 from .. import localized
 from ..errors import InputError
+from ..lqr import closed_loop_solver
 from ..sed import envelope_fit, sparse_operand
 from .common import as_controller, check_int, kappa_list, max_distance, to_json
-from .measurement import NOISE_FLOOR, cached_closed_loop_solver, eigh_solver, evaluation_of, local_cost_parts
+from .measurement import NOISE_FLOOR, eigh_solver, evaluation_of, local_cost_parts
 
 
 # ============================================================= gradient error
@@ -69,7 +70,7 @@ class GradientErrorProfile:
 
 def gradient_error_profile(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
                            r: float | None = None, agents: Sequence[int] | None = None,
-                           evaluation: Any = None) -> GradientErrorProfile:
+                           evaluation: Any = None, solver: Any = None) -> GradientErrorProfile:
     """``||h_i(K) - grad_{K_i} C(K)||_F`` for each agent and ``kappa`` (default ``0..d_max``).
 
     Uses :func:`netlqr_theory.localized.localized_gradient_errors` with the
@@ -106,7 +107,7 @@ def gradient_error_profile(system: Any, K: Any, *, kappas: Sequence[int] | None 
         for c, k in enumerate(kap):
             errs[:, c] = localized.localized_gradient_errors(system, K, k, rr)
     else:
-        errs = _agent_gradient_errors(system, K, ev, ags, kap, rr)
+        errs = _agent_gradient_errors(system, K, ev, ags, kap, rr, solver)
     mx = tuple(float(v) for v in errs.max(axis=0)) if errs.size else tuple(0.0 for _ in kap)
     stationary = not ref > 1e-9 * max(1.0, abs(ev.cost))
     rel = tuple(None if stationary else v / ref for v in mx)
@@ -122,7 +123,7 @@ def gradient_error_profile(system: Any, K: Any, *, kappas: Sequence[int] | None 
 
 
 def _agent_gradient_errors(system: Any, K: np.ndarray, ev: Any, agents: Sequence[int], kappas: Sequence[int],
-                           r: float) -> np.ndarray:
+                           r: float, solver: Any = None) -> np.ndarray:
     """``||h_i(K) - [P_{M^r} grad C(K)]_i||_F`` for the given agents only (derived here).
 
     With ``S = N_i^kappa``, ``P^S`` the value matrix of ``sum_{j in S} (Q_j + K^T R_j K)`` and
@@ -135,7 +136,7 @@ def _agent_gradient_errors(system: Any, K: np.ndarray, ev: Any, agents: Sequence
     """
     n = system.n
     part = system.partition
-    solver = cached_closed_loop_solver(system, K)
+    solver = solver if solver is not None else closed_loop_solver(system, K)
     eig = eigh_solver(solver)
     F = np.asarray(ev.closed_loop, float)
     FXi = sparse_operand(F, min_n=0) @ np.asarray(ev.Xi, float)

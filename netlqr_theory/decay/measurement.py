@@ -178,7 +178,7 @@ ED_BATCH = 12
 
 def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
                agents: Sequence[int] | None = None, method: str = "auto",
-               progress: Any = None, evaluation: Any = None) -> EDMeasurement:
+               progress: Any = None, evaluation: Any = None, solver: Any = None) -> EDMeasurement:
     """Measure ``eps_i(kappa)`` for the given agents (default: all) and ``kappas`` (default ``0..d_max-1``)
     and fit ``(C, rho)`` (``def: Exponential Decay Property``, normalization of :data:`NORMALIZATION`).
 
@@ -188,6 +188,8 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     with the default ``kappas``, the ``kappa`` after which every agent's ``eps_i`` is below
     :data:`NOISE_FLOOR` times its ``eps_i(0)`` are not measured: ``eps_i`` is non-increasing in
     ``kappa`` (a sub-matrix of fewer columns), so they are rounding noise that is never fitted.
+    ``solver``: the closed-loop solver of ``K`` (:func:`netlqr_theory.lqr.closed_loop_solver`) when the
+    caller already has it (the Lanczos path needs one; the caller owns it and shares it between checks).
 
     Raises
     ------
@@ -225,7 +227,7 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
             H = local_q_function(system, K, i).H
             eps[r] = _eps_all(system, H, i, kap)
     else:
-        eps, kap, truncated = _ed_lanczos(system, K, ev, ags, kap, stop_early=kappas is None, say=say)
+        eps, kap, truncated = _ed_lanczos(system, K, ev, ags, kap, stop_early=kappas is None, say=say, solver=solver)
     mx = tuple(float(v) for v in eps.max(axis=0)) if ags else tuple(0.0 for _ in kap)
     # H^i comes from Lyapunov solves with absolute errors ~ eps ||H^i||: smaller values are noise
     floor = NOISE_FLOOR * max(mx, default=0.0)
@@ -279,7 +281,8 @@ def fit_agents(system: Any) -> tuple[int, ...] | None:
     return representative_agents(system.graph, SAMPLED_AGENTS)
 
 
-def fitted_decay(system: Any, K: Any, *, evaluation: Any = None, progress: Any = None) -> EDMeasurement:
+def fitted_decay(system: Any, K: Any, *, evaluation: Any = None, progress: Any = None,
+                 solver: Any = None) -> EDMeasurement:
     """The one fit of the exponential decay of a controller: :func:`measure_ed` over :func:`fit_agents`
     at the default ``kappas``.  ``netlqr verify`` (its decay section and ``--ed-constants fitted``) and
     ``netlqr figure decay`` all use it, so one controller gets one ``(C, rho)``; ``agents`` of the result
@@ -291,7 +294,7 @@ def fitted_decay(system: Any, K: Any, *, evaluation: Any = None, progress: Any =
     >>> m.agents == tuple(range(6)) and m.rho == measure_ed(s, s.K0).rho
     True
     """
-    return measure_ed(system, K, agents=fit_agents(system), evaluation=evaluation, progress=progress)
+    return measure_ed(system, K, agents=fit_agents(system), evaluation=evaluation, progress=progress, solver=solver)
 
 
 def evaluation_of(system: Any, K: np.ndarray, evaluation: Any = None) -> Any:
@@ -350,23 +353,9 @@ def eigh_solver(solver: Any) -> bool:
     return getattr(solver, "method", None) == "eigh" and getattr(solver, "V", None) is not None
 
 
-_SOLVER_CACHE: dict = {}
-
-
-def cached_closed_loop_solver(system: Any, K: np.ndarray) -> Any:
-    """:func:`netlqr_theory.lqr.closed_loop_solver`, kept for the last controller (the decay checks of one
-    controller share it)."""
-    hit = _SOLVER_CACHE.get("entry")
-    if hit is not None and hit[0] is system and np.array_equal(hit[1], K):
-        return hit[2]
-    solver = closed_loop_solver(system, K)
-    _SOLVER_CACHE["entry"] = (system, K.copy(), solver)
-    return solver
-
-
 def _ed_lanczos(system: Any, K: np.ndarray, ev: Any, agents: Sequence[int], kappas: Sequence[int], *,
-                stop_early: bool, say: Any) -> tuple[np.ndarray, list[int], int | None]:
-    solver = cached_closed_loop_solver(system, K)
+                stop_early: bool, say: Any, solver: Any = None) -> tuple[np.ndarray, list[int], int | None]:
+    solver = solver if solver is not None else closed_loop_solver(system, K)
     A, B = sparse_operand(system.A, min_n=0), sparse_operand(system.B, min_n=0)
     kap = list(kappas)
     values: dict[int, dict[int, float]] = {}
@@ -459,5 +448,5 @@ def _top_singular_values(system: Any, op: _LocalQOperator, i: int, kappas: Seque
     return result.tolist()
 
 __all__ = ["EDMeasurement", "measure_ed", "fitted_decay", "fit_agents", "LARGE_SYSTEM", "q_dependence", "out_coordinates", "representative_agents",
-           "evaluation_of", "local_cost_parts", "eigh_solver", "cached_closed_loop_solver", "NOISE_FLOOR",
+           "evaluation_of", "local_cost_parts", "eigh_solver", "NOISE_FLOOR",
            "NORMALIZATION", "ED_DENSE_MAX", "ED_LANCZOS_TOL", "ED_BATCH"]
