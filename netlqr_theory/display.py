@@ -126,12 +126,15 @@ def certified_digits(lo: float, hi: float, *, max_digits: int = MAX_DIGITS) -> s
     return _sig(float(best), digits)
 
 
-def format_number(v: Any) -> str:
-    """One printed form of a plain value: ``None`` -> ``"—"``, booleans ``yes``/``no``, integers exact,
-    floats to :data:`FLOAT_DIGITS` significant digits (``inf``, ``-inf``, ``nan`` spelled out).
+def format_number(v: Any, digits: int = FLOAT_DIGITS) -> str:
+    """The one printed form of a plain value: ``None`` -> ``"—"``, booleans ``yes``/``no``, integers
+    exact, floats to ``digits`` significant digits (default :data:`FLOAT_DIGITS`; ``inf``, ``-inf``,
+    ``nan`` spelled out), short lists of numbers in brackets.
 
     >>> [format_number(x) for x in (None, True, 12, 0.000123456, float("inf"))]
     ['—', 'yes', '12', '0.000123', 'inf']
+    >>> format_number([1, 0.5, "x"]), format_number(2 / 3, 10)
+    ('[1, 0.5, x]', '0.6666666667')
     """
     if v is None:
         return "\u2014"
@@ -143,7 +146,9 @@ def format_number(v: Any) -> str:
         x = float(v)
         if not math.isfinite(x):
             return "nan" if math.isnan(x) else ("inf" if x > 0 else "-inf")
-        return "0" if x == 0 else _sig(x, FLOAT_DIGITS)
+        return "0" if x == 0 else _sig(x, digits)
+    if isinstance(v, list) and len(v) <= MAX_ITEMS and all(isinstance(x, (int, float, str)) for x in v):
+        return "[" + ", ".join(x if isinstance(x, str) else format_number(x, digits) for x in v) + "]"
     return str(v)
 
 

@@ -83,6 +83,8 @@ def run(args: argparse.Namespace) -> int:
         print()
         print(f"saved {saved['file']}: K0 in M^{saved['r']} from {saved['method']}, rho(A - B K0) in "
               f"[{lo:.6g}, {hi:.6g}] (certified), C(K0) = {saved['cost']:.10g}")
+        if saved.get("tie"):
+            print(f"note: {saved['tie']}")
     return 0
 
 
@@ -116,5 +118,34 @@ def _save(args: argparse.Namespace, system, brackets) -> dict:
                   "cost": res.cost}
     data["provenance"] = prov
     write_text(args.save, json.dumps(data, indent=1), "--save")
-    return {"file": args.save, "r": res.r, "method": res.method, "rho_enclosure": [res.rho.lo, res.rho.hi],
-            "cost": res.cost, "tried": [a.to_dict() for a in res.tried]}
+    out = {"file": args.save, "r": res.r, "method": res.method, "rho_enclosure": [res.rho.lo, res.rho.hi],
+           "cost": res.cost, "tried": [a.to_dict() for a in res.tried], "bracket_best_method": b.best_method}
+    out["tie"] = tie_note(b, res.method, res.cost)
+    return out
+
+
+#: Relative difference of costs under which two methods tie for "best".
+TIE_RTOL = 1e-9
+
+
+def tie_note(bracket, method: str, cost: float | None) -> str | None:
+    """Why the saved controller's method differs from the bracket's best method, or ``None`` when it does not:
+    a tie (costs equal to :data:`TIE_RTOL`), or the certified search found a cheaper one.
+
+    >>> from types import SimpleNamespace as NS
+    >>> b = NS(best_method="sdp+pgd", candidates=[NS(method="sdp+pgd", cost=2.0)])
+    >>> tie_note(b, "truncation+pgd", 2.0 + 1e-12)
+    'truncation+pgd and sdp+pgd tie (costs equal to 1e-09 relative): either is the best controller found'
+    >>> tie_note(b, "sdp+pgd", 2.0) is None
+    True
+    """
+    if method == bracket.best_method or bracket.best_method is None:
+        return None
+    best = next((c for c in bracket.candidates if c.method == bracket.best_method), None)
+    if best is None or best.cost is None or cost is None:
+        return f"{method} was certified; {bracket.best_method} (the bracket's best) has no certified cost to compare"
+    if abs(best.cost - cost) <= TIE_RTOL * max(abs(cost), abs(best.cost)):
+        return (f"{method} and {bracket.best_method} tie (costs equal to {TIE_RTOL:g} relative): either is the best "
+                "controller found")
+    return (f"{method} (cost {cost:.10g}) is the certified controller of lowest cost; {bracket.best_method} "
+            f"(cost {best.cost:.10g}) is the bracket's best upper bound")

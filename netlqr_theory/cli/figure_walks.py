@@ -23,8 +23,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "family of the table, the library's proved bound always")
     p.add_argument("--t", type=int, default=20, metavar="T",
                    help=f"walk length of the left panel, T >= 0 (default 20; {_LIMITS})")
-    p.add_argument("--kappa", type=int, default=20, metavar="K",
-                   help="distance of the right panel, K >= 0 (default 20)")
+    p.add_argument("--kappa", type=int, default=None, metavar="K",
+                   help="distance of the right panel, K >= 0 (default 20, or the graph's largest distance when it "
+                        "is smaller: no pair lies farther apart)")
     p.add_argument("--tmax", type=int, default=40, metavar="T2",
                    help="largest t of the right panel, T2 >= 0 (default 40)")
     p.add_argument("--r", type=int, default=1,
@@ -66,6 +67,18 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--rows {args.rows} --cols {args.cols} gives {args.rows * args.cols} nodes; at most "
                          f"{max_family_nodes()} are supported (the grid's distance matrix is dense n x n)",
                          culprit="--rows")
+    from netlqr_theory.decay.common import max_distance
+
+    far = max_distance(graph) if graph is not None else (args.rows - 1) + (args.cols - 1)
+    notes = []
+    if args.kappa is None:
+        args.kappa = min(20, far)
+        if far < 20:
+            notes.append(f"--kappa defaults to {args.kappa}, the largest distance of the graph (20 would leave the "
+                         "panels empty)")
+    elif args.kappa > far:
+        notes.append(f"--kappa {args.kappa} exceeds the largest distance of the graph ({far}): no pair is that far "
+                     "apart, so the right panel is empty")
     for name, v in (("--t", args.t), ("--kappa", args.kappa), ("--tmax", args.tmax)):
         if v < 0:
             raise InputError(f"{name} must be an integer >= 0, got {v}", culprit=name)
@@ -91,10 +104,11 @@ def run(args: argparse.Namespace) -> int:
     paths = plot_figure(data, args.out, name="--out", provenance=prov)
     if args.format == "json":
         print_json({"files": paths[:3], "provenance_file": paths[3], "graph": data["graph"],
-                    "source": data["source"], "r": data["r"], "library": data["library"], "notes": data["notes"],
+                    "source": data["source"], "r": data["r"], "library": data["library"],
+                    "notes": notes + list(data["notes"]), "kappa": args.kappa,
                     "provenance": prov})
     else:
         print("\n".join(paths))
-        for note in data["notes"]:
+        for note in notes + list(data["notes"]):
             print(f"note: {note}")
     return 0

@@ -19,6 +19,7 @@ import textwrap
 from typing import Any
 
 from ..bounds.settings import PAPER_SETTINGS
+from ..display import format_number
 from ..latex import escape, math_text
 from .context import VERDICTS
 
@@ -32,16 +33,8 @@ DETAILS_POINTER = "details: add --details (every section), or --format markdown 
 
 
 def _fmt(v: Any) -> str:
-    if isinstance(v, bool) or v is None:
-        return {True: "yes", False: "no", None: "-"}[v]
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        return f"{v:.10g}" if math.isfinite(v) else ("inf" if v > 0 else "-inf" if v < 0 else "nan")
-    if isinstance(v, list) and len(v) <= 6 and all(isinstance(x, (int, float, str)) and not isinstance(x, bool)
-                                                    for x in v):
-        return "[" + ", ".join(_fmt(x) if not isinstance(x, str) else x for x in v) + "]"
-    return str(v)
+    """The details' printed form (:func:`netlqr_theory.display.format_number`, 10 digits; ``-`` for null)."""
+    return "-" if v is None else format_number(v, 10)
 
 
 class _Notes:
