@@ -429,7 +429,8 @@ def bounds_section(system: NetworkedSystem, settings: BoundsSettings, *, optimal
     pg["actual_note"] = (actual["note"] if actual else
                          f"no Algorithm 1 run in this report (T = {T} steps are not run by the bounds section); see "
                          "`netlqr verify --iterates T` or `netlqr table bounds --final-gap`")
-    pv = _performance_verdict(sv, kv, tv, main["bound"], actual, T)
+    exact = kappa_i >= dmax                          # the localized gradient is the exact gradient
+    pv = _performance_verdict(sv, kv, tv, main["bound"], actual, T, exact=exact)
     pg["verdict"] = pv
     out["performance_gap"] = pg
     # ---- ED / Lemma 2
@@ -499,8 +500,9 @@ def _run_gap(run: Any, C_star: float) -> dict | None:
                      f"eta = {run.eta:g}, {getattr(run, 'estimator', '?')} estimator); floating point")}
 
 
-def _performance_verdict(sv: dict, kv: dict, tv: dict, bound: Number, actual: dict | None, T: int) -> dict:
-    hyp = {"step size": sv["verdict"], "kappa limit": kv["verdict"]}
+def _performance_verdict(sv: dict, kv: dict, tv: dict, bound: Number, actual: dict | None, T: int, *,
+                         exact: bool = False) -> dict:
+    hyp = {"step size": sv["verdict"]} if exact else {"step size": sv["verdict"], "kappa limit": kv["verdict"]}
     bad = [k for k, v in hyp.items() if v in ("violated", "vacuous")]
     if bad:
         return make_verdict("vacuous", "the theorem's hypotheses fail: " + ", ".join(f"{k} {hyp[k]}" for k in bad))

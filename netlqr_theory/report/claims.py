@@ -209,8 +209,9 @@ def conclusion(claims: Sequence[Claim], chain: Sequence[str], statement: str,
                           tuple(path))
     open_ = next((c for c in links if c.verdict == "inconclusive"), None)
     if open_ is not None:
-        return Conclusion("undecided", statement, f"{open_.label} ({open_.statement}) is inconclusive: "
-                          f"{open_.reason}", keys)
+        path = [open_.key] + ([open_.cause] if open_.cause and open_.cause != open_.key else [])
+        return Conclusion("undecided", statement, f"{open_.label} [{open_.key}] ({open_.statement}) is inconclusive: "
+                          f"{open_.reason}", tuple(path))
     assumes = tuple(dict.fromkeys(a for c in links for a in c.assumes))
     if assumes:
         return Conclusion("established, assuming", statement,

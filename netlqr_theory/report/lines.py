@@ -46,6 +46,23 @@ def _g(x: Any) -> str:
     return f"{x:.4g}" if isinstance(x, (int, float)) and not isinstance(x, bool) else str(x)
 
 
+def exact_gradient(data: Mapping[str, Any], settings: Mapping[str, Any]) -> bool:
+    """Whether ``kappa`` reaches the largest distance of the graph: the localized gradient is then the exact
+    gradient, and the kappa limit is not needed by the conclusion."""
+    b = data.get("bounds") if isinstance(data.get("bounds"), dict) else {}
+    g = (b or {}).get("graph") or {}
+    dmax = g.get("diameter") if g.get("diameter") is not None else g.get("largest_distance")
+    kappa = settings.get("kappa")
+    return isinstance(dmax, int) and isinstance(kappa, int) and kappa >= dmax
+
+
+def chain_of(data: Mapping[str, Any], settings: Mapping[str, Any]) -> tuple[str, ...]:
+    """The keys the headline reads (:data:`CHAIN`, without the kappa limit when the gradient is exact)."""
+    if exact_gradient(data, settings):
+        return tuple(k for k in CHAIN if k not in ("kappa@K0", "kappa@run"))
+    return CHAIN
+
+
 def assumptions_of(data: Mapping[str, Any]) -> dict[str, Assumption]:
     """The ED constants the bounds section used, as assumptions (none for a rate that is proved)."""
     ed = ((data.get("bounds") or {}).get("ed") or {}) if isinstance(data.get("bounds"), dict) else {}
@@ -102,7 +119,7 @@ def _bounds_claims(b: Mapping[str, Any], settings: Mapping[str, Any], ed_assumed
     eta, kappa, T = settings.get("eta"), settings.get("kappa"), settings.get("T")
     g = b.get("graph") or {}
     dmax = g.get("diameter") if g.get("diameter") is not None else g.get("largest_distance")
-    exact = isinstance(dmax, int) and isinstance(kappa, int) and kappa >= dmax
+    exact = exact_gradient({"bounds": b}, settings)
     ed_keys: list[str] = []
     for v in (b.get("ed") or {}).get("verdicts") or []:
         key = v.get("key")
@@ -236,4 +253,4 @@ def claims_of(data: Mapping[str, Any], settings: Mapping[str, Any], *, in_Mr: bo
     return out
 
 
-__all__ = ["CHAIN", "ED_KEYS", "assumptions_of", "claims_of"]
+__all__ = ["CHAIN", "ED_KEYS", "assumptions_of", "claims_of", "chain_of", "exact_gradient"]

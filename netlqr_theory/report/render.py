@@ -119,7 +119,11 @@ def _ed_line(ed: dict) -> str:
         k = kinds.get(name)
         return f"{name} = {_fmt_short(v)} ({word.get(k, k)})" if v is not None else f"{name} not available"
 
-    return f"ED constants ({src}): {one('rho')}, {one('C')}"
+    line = f"ED constants ({src}): {one('rho')}, {one('C')}"
+    if src == "walks" and ed.get("rho") is None:
+        line += ("; the walks source offers no rate (Lemma 2's interaction fails at K(0)): --ed-constants fitted "
+                 "or --ed-C/--ed-rho give constants, taken as assumptions")
+    return line
 
 
 def _fmt_short(v: Any) -> str:
