@@ -15,9 +15,13 @@ are not counted; calls into numpy, scipy and the standard library are transparen
 ``returns to a module already left``
     calls into a module that is not on the current call stack but had been on it before (the walk
     left it and came back);
-``calls up a layer``
+``modules returned to``
+    how many distinct modules the walk came back to;
+``calls up a layer``, ``distinct upward edges``
     calls from a module into a module of a higher layer of docs/architecture.md (a theory module
-    calling into ``report``, say): each one is a dependency pointing the wrong way;
+    calling back into ``report`` through a context object, say), and the distinct (caller, callee)
+    module pairs among them, each listed: a dependency pointing the wrong way (a callback such as a
+    progress function passed down counts too);
 ``module transitions``
     calls whose callee's module differs from the caller's.
 
@@ -67,6 +71,8 @@ class Walk:
         self.returns = 0
         self.up = 0
         self.transitions = 0
+        self.up_edges: Counter[tuple[str, str]] = Counter()
+        self.returned: set[str] = set()
 
     def __call__(self, frame, event, arg) -> None:  # noqa: ANN001 - the sys.setprofile signature
         if event == "call":
@@ -79,8 +85,10 @@ class Walk:
                     self.transitions += 1
                     if layer_of(mod) > layer_of(prev):
                         self.up += 1
+                        self.up_edges[(prev, mod)] += 1
                 if mod in self.left and mod not in self.active:
                     self.returns += 1
+                    self.returned.add(mod)
             self.entered[mod] += 1
             self.active.append(mod)
             self.frames.append(frame)
@@ -92,7 +100,9 @@ class Walk:
 
     def to_dict(self) -> dict:
         return {"modules_entered": len(self.entered), "returns_to_a_module_left": self.returns,
-                "calls_up_a_layer": self.up, "module_transitions": self.transitions,
+                "modules_returned_to": len(self.returned), "calls_up_a_layer": self.up,
+                "distinct_upward_edges": len(self.up_edges), "module_transitions": self.transitions,
+                "upward_edges": [f"{a} -> {b} ({n})" for (a, b), n in sorted(self.up_edges.items())],
                 "modules": sorted(self.entered)}
 
 
@@ -117,8 +127,11 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(out, indent=2))
     else:
         print(f"netlqr verify {' '.join(argv)}")
-        for k in ("modules_entered", "returns_to_a_module_left", "calls_up_a_layer", "module_transitions"):
+        for k in ("modules_entered", "returns_to_a_module_left", "modules_returned_to", "calls_up_a_layer",
+                  "distinct_upward_edges", "module_transitions"):
             print(f"  {k.replace('_', ' ')}: {out[k]}")
+        for e in out["upward_edges"]:
+            print(f"    up: {e}")
     return 0 if code == 0 else code
 
 

@@ -1,10 +1,11 @@
-"""The certification post-hook of ``netlqr verify``: enclosures for the sections "optimal" and "initial".
+"""The certification of ``netlqr verify``: enclosures for the sections "optimal" and "initial".
 
-``enclose_report(ctx, report)`` runs after every section when certification is
-on.  It uses the cached floating results ``ctx.optimal`` and ``ctx.initial`` as
-centers (nothing is solved again except the Lyapunov certificates of the
-spectral-radius enclosures) and adds, for each numeric field ``x`` it can
-enclose, the sibling ``x_enclosure: [lo, hi]``; the exact real number (for the
+:func:`enclose_optimal` and :func:`enclose_initial` take plain inputs (the
+system, the floating optimum or evaluation of ``K0`` as centers: nothing is
+solved again except the Lyapunov certificates of the spectral-radius
+enclosures) and the section dict being built; the report's sections call them
+where they compute the values.  For each numeric field ``x`` they can enclose,
+they add the sibling ``x_enclosure: [lo, hi]``; the exact real number (for the
 binary64 data of the system and the computed gains) lies in ``[lo, hi]``.
 Fields it cannot enclose get ``x_enclosure: null`` and ``x_note: "floating
 point, uncertified: <reason>"``.  ``initial.stable`` and ``optimal.stabilizing``
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -134,123 +136,130 @@ def _rho_enclosure(F: Any, estimate: float | None, *, large_n: int | None = None
                                         f"lower: {how}")
 
 
-def enclose_report(ctx: Any, report: dict) -> None:
-    """Post-hook: add enclosures to ``report["optimal"]`` and ``report["initial"]`` and a ``certification`` section.
+@dataclass
+class CertificationLog:
+    """What the enclosures of a report's sections leave for its ``certification`` section: relative widths,
+    what stayed undecided, timings.  Owned by the report; each ``enclose_*`` call adds to it."""
 
-    Parameters
-    ----------
-    ctx : netlqr_theory.report.VerifyContext
-        Supplies ``system``, ``optimal`` and ``initial`` (cached floats, the centers).
-    report : dict
-        Modified in place.
+    widths: dict = field(default_factory=dict)
+    undecided: list = field(default_factory=list)
+    timings: dict = field(default_factory=dict)
 
-    Examples
-    --------
+
+def enclose_optimal(system: Any, optimal: Any, section: dict, *, bracket: Enclosure | None = None,
+                    log: CertificationLog | None = None) -> dict:
+    """Attach to the ``optimal`` section being built (``section``: its floating values) the enclosures of
+    ``C(K*)`` (the certified ``bracket`` when given, else :func:`optimal_cost_bracket`), the cost via
+    ``Xi``, ``rho(A - BK*)``, the gradient norm and the residuals; ``stabilizing`` becomes the certified
+    verdict.  Returns ``section``.
+
     >>> from netlqr_theory.examples import paper_system
-    >>> from netlqr_theory.report import VerifyContext, optimal_section, initial_section
-    >>> ctx = VerifyContext(paper_system("line", n=5))
-    >>> rep = {"optimal": optimal_section(ctx), "initial": initial_section(ctx)}
-    >>> enclose_report(ctx, rep)
-    >>> lo, hi = rep["optimal"]["cost_enclosure"]
-    >>> bool(lo <= rep["optimal"]["cost"] <= hi), rep["initial"]["stable"]
+    >>> from netlqr_theory.lqr import optimal_controller
+    >>> s = paper_system("line", n=5)
+    >>> opt = optimal_controller(s)
+    >>> sec = enclose_optimal(s, opt, {"cost": opt.cost, "stabilizing": True})
+    >>> lo, hi = sec["cost_enclosure"]
+    >>> bool(lo <= opt.cost <= hi), sec["stabilizing"]
     (True, True)
     """
+    log = log if log is not None else CertificationLog()
+    widths, undecided, timings = log.widths, log.undecided, log.timings
+    opt_sec = section
+    t0 = time.perf_counter()
+    opt = optimal
+    ce = certified_evaluation(system, opt.K, evaluation=opt.evaluation, tight=True)
+    timings["optimal_evaluation"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    if not ce.stable:
+        bracket = Enclosure.undecided(opt.cost, ce.reason or "")
+    elif bracket is None:
+        bracket = optimal_cost_bracket(system, opt)
+    timings["optimal_bracket"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    if ce.stable:
+        F = closed_loop_midrad(system, opt.K)
+        rho = _rho_enclosure(F, float(opt.spectral_radius)).intersect(ce.rho)
+    else:
+        rho = ce.rho
+    timings["optimal_spectral_radius"] = time.perf_counter() - t0
+    _put(opt_sec, "cost", bracket, widths, "optimal")
+    _put(opt_sec, "cost_via_xi", ce.cost, widths, "optimal")
+    _put(opt_sec, "spectral_radius", rho, widths, "optimal")
+    _put(opt_sec, "gradient_norm", ce.gradient_norm, widths, "optimal")
+    _put(opt_sec, "lyapunov_residual", ce.lyapunov_residual, widths, "optimal")
+    _label(opt_sec, "riccati_residual",
+           "a floating-point diagnostic of the DARE solve; the certified statement about the optimum "
+           "is optimal.cost_enclosure")
+    if "stabilizing" in opt_sec:
+        opt_sec["stabilizing"] = ce.stable
+        opt_sec["stabilizing_reason"] = ("rho(A - B K~) < 1 proven by a verified Lyapunov certificate"
+                                         if ce.stable else ce.reason)
+    opt_sec["cost_enclosure_method"] = bracket.method if bracket.certified else bracket.reason
+    opt_sec["spectral_radius_enclosure_method"] = rho.method
+    if not bracket.certified:
+        undecided.append(f"optimal.cost: {bracket.reason}")
+    if ce.stable is not True:
+        undecided.append(f"optimal.stabilizing: {ce.reason}")
+    return opt_sec
 
-    system = ctx.system
-    timings: dict[str, float] = {}
-    widths: dict[str, float | None] = {}
-    undecided: list[str] = []
-    t_all = time.perf_counter()
 
+def enclose_initial(system: Any, initial: Any, section: dict, *, log: CertificationLog | None = None) -> dict:
+    """Attach to the ``initial`` section being built the certified stability verdict of ``K0`` (proven
+    stable, proven unstable, or undecided, with the reason) and the enclosures of ``rho(A - BK0)``, the
+    costs, the gradient norm and the residual.  ``initial``: the floating evaluation of ``K0`` (``None``
+    when it does not stabilize).  Returns ``section``."""
+    log = log if log is not None else CertificationLog()
+    widths, undecided, timings = log.widths, log.undecided, log.timings
+    ini = section
+    t0 = time.perf_counter()
+    K0 = np.asarray(system.K0, float)
+    ce0 = certified_evaluation(system, K0, evaluation=initial, tight=True)
+    timings["initial_evaluation"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    F0 = closed_loop_midrad(system, K0)
+    if ce0.stable is None:
+        rho0 = ce0.rho
+    else:
+        rho0 = _rho_enclosure(F0, _float_or_none(ini.get("spectral_radius")))
+        rho0 = rho0.intersect(ce0.rho if ce0.stable else certify_stability(F0).rho)
+    timings["initial_spectral_radius"] = time.perf_counter() - t0
+    floating_stable = ini.get("stable")
+    ini["stable"] = ce0.stable
+    if ce0.stable is True:
+        ini["stable_reason"] = "rho(A - B K0) < 1 proven by a verified Lyapunov certificate"
+    elif ce0.stable is False:
+        ini["stable_reason"] = "rho(A - B K0) > 1 proven (indefinite Lyapunov certificate)"
+    else:
+        ini["stable_reason"] = f"undecided: {ce0.reason}"
+        undecided.append(f"initial.stable: {ce0.reason}")
+    if floating_stable is not None and ce0.stable is not None and bool(floating_stable) != ce0.stable:
+        ini["stable_note"] = (f"the floating-point test said stable={floating_stable}; the certified verdict "
+                              f"is {ce0.stable}")
+    if "stable_basis" in ini:
+        ini["stable_basis"] = "verified Lyapunov certificate" if ce0.stable is not None else \
+            "undecided (floating point eigenvalues only)"
+    _put(ini, "spectral_radius", rho0, widths, "initial")
+    if ce0.stable is True:
+        for key, enc in (("cost", ce0.cost), ("cost_via_xi", ce0.cost), ("gradient_norm", ce0.gradient_norm),
+                         ("lyapunov_residual", ce0.lyapunov_residual)):
+            _put(ini, key, enc, widths, "initial")
+    else:
+        for key in ("cost", "cost_via_xi", "gradient_norm", "lyapunov_residual"):
+            if isinstance(ini.get(key), (int, float)) and not isinstance(ini.get(key), bool):
+                _put(ini, key, None, widths, "initial", reason=f"K0 not proven stabilizing: {ce0.reason}")
+    ini["spectral_radius_enclosure_method"] = rho0.method if rho0.certified else rho0.reason
+    return ini
+
+
+def certification_section(system: Any, log: CertificationLog) -> dict:
+    """The report's ``certification`` section: what certified means, the methods, the relative widths,
+    the assumptions (and which were proven), what stayed undecided, the timings."""
     t0 = time.perf_counter()
     facts = system_facts(system)
-    timings["system_facts"] = time.perf_counter() - t0
+    log.timings["system_facts"] = time.perf_counter() - t0
     psi_pd = facts.psi_min.certified and facts.psi_min.lo > 0
     q_pd = facts.q_min.certified and facts.q_min.lo > 0
-
-    # ------------------------------------------------------------------ optimal
-    opt_sec = report.get("optimal")
-    if isinstance(opt_sec, dict):
-        t0 = time.perf_counter()
-        opt = ctx.optimal
-        ce = certified_evaluation(system, opt.K, evaluation=opt.evaluation, tight=True)
-        timings["optimal_evaluation"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        if not ce.stable:
-            bracket = Enclosure.undecided(opt.cost, ce.reason or "")
-        elif hasattr(ctx, "optimal_bracket"):
-            bracket = ctx.optimal_bracket()
-        else:
-            bracket = optimal_cost_bracket(system, opt)
-        timings["optimal_bracket"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        if ce.stable:
-            F = closed_loop_midrad(system, opt.K)
-            rho = _rho_enclosure(F, float(opt.spectral_radius)).intersect(ce.rho)
-        else:
-            rho = ce.rho
-        timings["optimal_spectral_radius"] = time.perf_counter() - t0
-        _put(opt_sec, "cost", bracket, widths, "optimal")
-        _put(opt_sec, "cost_via_xi", ce.cost, widths, "optimal")
-        _put(opt_sec, "spectral_radius", rho, widths, "optimal")
-        _put(opt_sec, "gradient_norm", ce.gradient_norm, widths, "optimal")
-        _put(opt_sec, "lyapunov_residual", ce.lyapunov_residual, widths, "optimal")
-        _label(opt_sec, "riccati_residual",
-               "a floating-point diagnostic of the DARE solve; the certified statement about the optimum "
-               "is optimal.cost_enclosure")
-        if "stabilizing" in opt_sec:
-            opt_sec["stabilizing"] = ce.stable
-            opt_sec["stabilizing_reason"] = ("rho(A - B K~) < 1 proven by a verified Lyapunov certificate"
-                                             if ce.stable else ce.reason)
-        opt_sec["cost_enclosure_method"] = bracket.method if bracket.certified else bracket.reason
-        opt_sec["spectral_radius_enclosure_method"] = rho.method
-        if not bracket.certified:
-            undecided.append(f"optimal.cost: {bracket.reason}")
-        if ce.stable is not True:
-            undecided.append(f"optimal.stabilizing: {ce.reason}")
-
-    # ------------------------------------------------------------------ initial
-    ini = report.get("initial")
-    if isinstance(ini, dict):
-        t0 = time.perf_counter()
-        K0 = np.asarray(system.K0, float)
-        ev = ctx.initial
-        ce0 = certified_evaluation(system, K0, evaluation=ev, tight=True)
-        timings["initial_evaluation"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        F0 = closed_loop_midrad(system, K0)
-        if ce0.stable is None:
-            rho0 = ce0.rho
-        else:
-            rho0 = _rho_enclosure(F0, _float_or_none(ini.get("spectral_radius")))
-            rho0 = rho0.intersect(ce0.rho if ce0.stable else certify_stability(F0).rho)
-        timings["initial_spectral_radius"] = time.perf_counter() - t0
-        floating_stable = ini.get("stable")
-        ini["stable"] = ce0.stable
-        if ce0.stable is True:
-            ini["stable_reason"] = "rho(A - B K0) < 1 proven by a verified Lyapunov certificate"
-        elif ce0.stable is False:
-            ini["stable_reason"] = "rho(A - B K0) > 1 proven (indefinite Lyapunov certificate)"
-        else:
-            ini["stable_reason"] = f"undecided: {ce0.reason}"
-            undecided.append(f"initial.stable: {ce0.reason}")
-        if floating_stable is not None and ce0.stable is not None and bool(floating_stable) != ce0.stable:
-            ini["stable_note"] = (f"the floating-point test said stable={floating_stable}; the certified verdict "
-                                  f"is {ce0.stable}")
-        if "stable_basis" in ini:
-            ini["stable_basis"] = "verified Lyapunov certificate" if ce0.stable is not None else \
-                "undecided (floating point eigenvalues only)"
-        _put(ini, "spectral_radius", rho0, widths, "initial")
-        if ce0.stable is True:
-            for key, enc in (("cost", ce0.cost), ("cost_via_xi", ce0.cost), ("gradient_norm", ce0.gradient_norm),
-                             ("lyapunov_residual", ce0.lyapunov_residual)):
-                _put(ini, key, enc, widths, "initial")
-        else:
-            for key in ("cost", "cost_via_xi", "gradient_norm", "lyapunov_residual"):
-                if isinstance(ini.get(key), (int, float)) and not isinstance(ini.get(key), bool):
-                    _put(ini, key, None, widths, "initial", reason=f"K0 not proven stabilizing: {ce0.reason}")
-        ini["spectral_radius_enclosure_method"] = rho0.method if rho0.certified else rho0.reason
-
+    undecided = list(log.undecided)
     assumptions_checked = {
         "Q positive definite (proven)": bool(q_pd),
         "Psi positive definite (proven)": bool(psi_pd),
@@ -265,21 +274,21 @@ def enclose_report(ctx: Any, report: dict) -> None:
     for k, v in needed.items():
         if not v:
             undecided.append(f"assumption not proven: {k}")
-    timings["total"] = time.perf_counter() - t_all
-    report["certification"] = {
+    log.timings["total"] = sum(v for k, v in log.timings.items() if k != "total")
+    return {
         "certified_means": "x_enclosure = [lo, hi] is proven to contain the exact real value of x for the "
                            "binary64 data, under the assumptions listed; null means not certified (see x_note)",
         "methods": dict(METHODS),
         "spectral_radius_kind": "two-sided enclosure [lower, upper] of rho (the fast path gives an upper bound "
                                 "only; the report uses the tight path)",
-        "relative_widths": widths,
+        "relative_widths": dict(log.widths),
         "assumptions": list(ASSUMPTIONS),
         "assumptions_checked": assumptions_checked,
         "undecided": undecided,
         "not_certified": {
             "optimal.riccati_residual": "floating-point diagnostic of the DARE solve",
         },
-        "timings": {k: float(v) for k, v in timings.items()},
+        "timings": {k: float(v) for k, v in log.timings.items()},
         "references": [
             "S. M. Rump, Verification methods: rigorous results using floating-point arithmetic, Acta Numerica 19 "
             "(2010)",
@@ -290,8 +299,22 @@ def enclose_report(ctx: Any, report: dict) -> None:
     }
 
 
+def enclose_report(ctx: Any, report: dict) -> None:
+    """The enclosures of ``report["optimal"]`` and ``report["initial"]`` and the ``certification`` section,
+    from ``ctx.system``, ``ctx.optimal`` and ``ctx.initial`` (kept for callers of the earlier post-hook;
+    ``netlqr verify`` attaches the enclosures where its sections compute the values,
+    :func:`enclose_optimal`, :func:`enclose_initial`)."""
+    log = CertificationLog()
+    if isinstance(report.get("optimal"), dict):
+        enclose_optimal(ctx.system, ctx.optimal, report["optimal"], log=log)
+    if isinstance(report.get("initial"), dict):
+        enclose_initial(ctx.system, ctx.initial, report["initial"], log=log)
+    report["certification"] = certification_section(ctx.system, log)
+
+
 def _float_or_none(x: Any) -> float | None:
     return float(x) if isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) else None
 
 
-__all__ = ["enclose_report", "ASSUMPTIONS", "METHODS"]
+__all__ = ["enclose_optimal", "enclose_initial", "certification_section", "CertificationLog", "enclose_report",
+           "ASSUMPTIONS", "METHODS"]

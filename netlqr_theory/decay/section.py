@@ -21,16 +21,17 @@ SECTION_DEFAULTS = {"t_max": 20, "walk_t_max": 20, "powers": (1, 2, 5, 10),
 
 def decay_section(system: Any, *, optimal: Any, extra: Mapping[str, np.ndarray] | None = None, sdp: Any = False,
                   sdp_note: str | None = None, certify: bool = True,
-                  certified_evaluation: Callable[[str, np.ndarray], Any] | None = None,
-                  ed_fit: Callable[[str, np.ndarray], Any] | None = None,
+                  controllers: Mapping[str, np.ndarray] | None = None, sdp_requested: bool | None = None,
+                  certified: Mapping[str, Any] | None = None, ed_fits: Mapping[str, Any] | None = None,
                   progress: Callable[[str], None] | None = None) -> dict:
     """Every decay check for ``K0``, ``K_star``, ``K_sdp`` (``sdp``: an SDP result already solved, or
-    ``False``) and the ``extra`` controllers (name -> K: the last iterate of Algorithm 1, ``K_alg``).
+    ``False``) and the ``extra`` controllers (name -> K: the last iterate of Algorithm 1, ``K_alg``); or
+    exactly the ``controllers`` given (name -> K, as :func:`~netlqr_theory.decay.decay_controllers` makes).
 
-    Plain inputs: the system, the DARE optimum, and optionally ``certified_evaluation(name, K)`` (a
-    certified evaluation or ``None``) and ``ed_fit(name, K)`` (the controller's one ED fit,
-    :func:`~netlqr_theory.decay.measurement.fitted_decay`; computed here when not given), so that the
-    caller shares them with other sections.  Keys: ``settings`` (ranges used; ``ed.agents`` says which
+    Plain inputs: the system, the DARE optimum, and optionally the results other sections share, as
+    data: ``certified`` (name -> certified evaluation or ``None``) and ``ed_fits`` (name -> the
+    controller's one ED fit, :func:`~netlqr_theory.decay.measurement.fitted_decay`; measured here
+    when absent).  Keys: ``settings`` (ranges used; ``ed.agents`` says which
     agents the fit measured), ``controllers.<name>.lemma1.verdict`` / ``.witness``,
     ``controllers.<name>.lemma2.walks.verdict``, ``controllers.<name>.lemma2.interaction.verdict`` /
     ``.value``, ``controllers.<name>.ed.rho``, ``controllers.<name>.sed.K.c`` / ``.gamma``, and more
@@ -42,9 +43,12 @@ def decay_section(system: Any, *, optimal: Any, extra: Mapping[str, np.ndarray] 
     dmax = max_distance(g)
     sampled = fit_agents(system)
     gk = tuple(sorted({k for k in opts["gradient_kappas"] if k <= dmax} | {dmax}))
-    ctrls = decay_controllers(system, optimal=optimal, extra=dict(extra or {}) or None, sdp=sdp)
-    if sdp is not False and sdp_note is None and "K_sdp" not in ctrls:
+    ctrls = dict(controllers) if controllers is not None else \
+        decay_controllers(system, optimal=optimal, extra=dict(extra or {}) or None, sdp=sdp)
+    asked = (sdp is not False) if sdp_requested is None else bool(sdp_requested)
+    if asked and sdp_note is None and "K_sdp" not in ctrls:
         sdp_note = "K_sdp omitted: the SDP gave no stabilizing controller (see the sdp section)"
+    certified_in = dict(certified or {})
     certified = {}
     agents_json: Any = "all" if sampled is None else list(sampled)
     out: dict = {"settings": {
@@ -63,10 +67,8 @@ def decay_section(system: Any, *, optimal: Any, extra: Mapping[str, np.ndarray] 
         "controllers": {}}
     for name, K in ctrls.items():
         say(f"decay: {name}")
-        cert = certified_evaluation(name, K) if (certify and certified_evaluation is not None) else None
-        fit = None
-        if ed_fit is not None and name != "K_sdp":
-            fit = ed_fit(name, K)
+        cert = certified_in.get(name) if certify else None
+        fit = (ed_fits or {}).get(name)
         a = analyze_controller(system, K, name, t_max=int(opts["t_max"]), ed_agents=sampled, gradient_kappas=gk,
                                powers=tuple(opts["powers"]), certify=bool(certify), certified=cert,
                                walk_t_max=int(opts["walk_t_max"]), gradient_agents=sampled,

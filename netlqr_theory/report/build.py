@@ -29,7 +29,7 @@ def _sdp_section(ctx: VerifyContext) -> dict:
 def _decay_section(ctx: VerifyContext) -> dict:
     """The decay section on the context's shared results (the SDP solved once, certified evaluations and
     ED fits made once per controller)."""
-    from ..decay import decay_section
+    from ..decay import decay_controllers, decay_section
     from ..errors import NetlqrError
 
     sdp_arg: Any = False
@@ -39,8 +39,12 @@ def _decay_section(ctx: VerifyContext) -> dict:
             sdp_arg = ctx.sdp_result()
         except (NetlqrError, ImportError) as exc:
             sdp_note = f"K_sdp omitted: the SDP solve failed ({ctx.record_error('SDP solve', exc)})"
-    return decay_section(ctx.system, optimal=ctx.optimal, extra=ctx.controllers, sdp=sdp_arg, sdp_note=sdp_note,
-                         certify=ctx.certify, certified_evaluation=ctx.certified_evaluation, ed_fit=ctx.ed_fit,
+    # the shared results are made here, once per controller, and handed down as data
+    ctrls = decay_controllers(ctx.system, optimal=ctx.optimal, extra=dict(ctx.controllers) or None, sdp=sdp_arg)
+    certified = {n: ctx.certified_evaluation(n, K) for n, K in ctrls.items()} if ctx.certify else {}
+    fits = {n: ctx.ed_fit(n, K) for n, K in ctrls.items() if n != "K_sdp"}
+    return decay_section(ctx.system, optimal=ctx.optimal, controllers=ctrls, sdp_requested=ctx.settings.sdp,
+                         sdp_note=sdp_note, certify=ctx.certify, certified=certified, ed_fits=fits,
                          progress=ctx.progress)
 
 
@@ -117,7 +121,7 @@ def run_verification(system: NetworkedSystem, settings: VerifySettings, *, certi
                      sections: Sequence[str] | None = None, progress: Callable[[str], None] | None = None,
                      provenance: dict | None = None):
     """Run the chosen sections and return the :class:`~netlqr_theory.report.result.Report`."""
-    from ..certify.section import enclose_report
+    from ..certify.section import certification_section
     from .certification import label_uncertified
     from .result import Report
 
@@ -128,21 +132,21 @@ def run_verification(system: NetworkedSystem, settings: VerifySettings, *, certi
         from ..bounds.ed_sources import resolve_source
 
         resolve_source(system, settings.ed_constants)   # e.g. "table" on a graph outside the table: refused now
-    ctx = VerifyContext(system, settings=settings, certify=bool(certify), progress=progress or (lambda m: None))
+    ctx = VerifyContext(system, settings=settings, certify=bool(certify), progress=progress)
     data: dict[str, Any] = {}
     timings: dict[str, float] = {}
     funcs = {name: fn for name, fn, _, _ in SECTIONS}
     for name in order:
-        ctx.progress(f"section {name} ...")
+        ctx.say(f"section {name} ...")
         ctx.section = name
         t0 = time.perf_counter()
         data[name] = funcs[name](ctx)
         timings[name] = time.perf_counter() - t0
     ctx.section = "certification"
-    if certify:
+    if certify and ("optimal" in data or "initial" in data):
         t0 = time.perf_counter()
-        enclose_report(ctx, data)
-        timings["enclose_report"] = time.perf_counter() - t0
+        data["certification"] = certification_section(system, ctx.certification)
+        timings["certification"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     label_uncertified(data, certify=bool(certify))
     settings_json = _settings_json(system, settings, data, order, added, ctx)

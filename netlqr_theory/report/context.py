@@ -184,8 +184,8 @@ class VerifyContext:
     settings : VerifySettings
     certify : bool
         False with ``--no-certify``: sections skip certification and label their numbers uncertified.
-    progress : callable
-        ``progress(message)`` reports progress.
+    progress : callable or None
+        ``progress(message)`` reports progress (handed as it is to the sections; :meth:`say` here).
     run : AlgorithmRun or None
         The algorithm section's Algorithm 1 run (every iterate kept), ``None`` if none was made.
     run_records : bounds.trajectory.TrajectoryRecorder or None
@@ -196,24 +196,38 @@ class VerifyContext:
         Exceptions turned into labels or verdicts (:meth:`record_error`).
     budget : dict or None
         Overrides of the bounds section's empirical work (:data:`netlqr_theory.bounds.section.BUDGETS`).
+    certification : certify.section.CertificationLog
+        What the enclosures attached by the sections leave for the ``certification`` section.
     """
 
     system: NetworkedSystem
     settings: VerifySettings = field(default_factory=VerifySettings)
     certify: bool = True
-    progress: Callable[[str], None] = field(default=lambda msg: None)
+    progress: Callable[[str], None] | None = None
     run: Any = None
     run_records: Any = None
     controllers: dict = field(default_factory=dict)
     errors: list = field(default_factory=list)
     section: str = ""
     budget: dict | None = None
+    certification: Any = None
     _certified: dict = field(default_factory=dict, repr=False)
     _ed_fits: dict = field(default_factory=dict, repr=False)
     _sdp: Any = field(default=None, repr=False)
     _sdp_solves: int = field(default=0, repr=False)
 
+    def __post_init__(self) -> None:
+        if self.certification is None:
+            from ..certify.section import CertificationLog
+
+            self.certification = CertificationLog()
+
     # --------------------------------------------------------------- reporting
+    def say(self, message: str) -> None:
+        """Report progress (nothing without a progress callable)."""
+        if self.progress is not None:
+            self.progress(message)
+
     def record_error(self, what: str, exc: BaseException) -> str:
         """Keep ``exc`` (met while computing ``what``) for the report; returns a one-line description."""
         text = f"{type(exc).__name__}: {exc}"
@@ -281,7 +295,10 @@ class VerifyContext:
                 ev = self.initial
             elif "optimal" in self.__dict__ and np.array_equal(K, self.optimal.K):
                 ev = self.optimal.evaluation
-            self._ed_fits[name] = fitted_decay(self.system, K, evaluation=ev)
+            try:
+                self._ed_fits[name] = fitted_decay(self.system, K, evaluation=ev)
+            except UnstableControllerError:            # no local Q function: nothing to fit
+                self._ed_fits[name] = None
         return self._ed_fits[name]
 
     @cached_property
@@ -302,7 +319,7 @@ class VerifyContext:
             from ..sdp import sdp_controller
 
             s = self.settings
-            self.progress(f"sdp: solving ({s.sdp_route}, {s.sdp_time_limit:g} s budget)")
+            self.say(f"sdp: solving ({s.sdp_route}, {s.sdp_time_limit:g} s budget)")
             self._sdp_solves += 1
             self._sdp = sdp_controller(self.system, route=s.sdp_route, time_limit=s.sdp_time_limit)
         return self._sdp

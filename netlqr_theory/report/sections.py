@@ -1,7 +1,9 @@
 """The report's own sections: the system, the optimum, ``K0`` and a run of Algorithm 1.
 
-Each section is ``section(ctx) -> dict`` of plain JSON data; the sections of
-other packages (``sdp``, ``decay``, ``bounds``) have the same form.
+Each section is ``section(ctx) -> dict`` of plain JSON data; with certification
+the optimum's and ``K0``'s enclosures are attached where the values are computed
+(:mod:`netlqr_theory.certify.section`).  The sections of other packages take
+plain inputs; :mod:`.build` hands them over.
 """
 from __future__ import annotations
 
@@ -46,9 +48,10 @@ def system_section(ctx: VerifyContext) -> dict:
 
 
 def optimal_section(ctx: VerifyContext) -> dict:
+    """The DARE optimum; with certification, its enclosures attached here (:func:`certify.section.enclose_optimal`)."""
     opt = ctx.optimal
     ev = opt.evaluation
-    return {
+    out = {
         "cost": opt.cost,
         "cost_via_xi": ev.cost_via_xi,
         "spectral_radius": opt.spectral_radius,
@@ -58,9 +61,31 @@ def optimal_section(ctx: VerifyContext) -> dict:
         "gradient_norm": float(np.linalg.norm(ev.gradient)),
         "solver": opt.method,
     }
+    if ctx.certify:
+        from ..bounds.primitives import CERTIFICATE_FAILURES
+        from ..certify.section import enclose_optimal
+
+        try:
+            bracket = ctx.optimal_bracket()
+        except CERTIFICATE_FAILURES as exc:
+            ctx.record_error("certified bracket of C(K*)", exc)
+            bracket = None
+        enclose_optimal(ctx.system, opt, out, bracket=bracket, log=ctx.certification)
+    return out
 
 
 def initial_section(ctx: VerifyContext) -> dict:
+    """``K0``: stable or not, its cost; with certification, the certified verdict and enclosures attached
+    here (:func:`certify.section.enclose_initial`)."""
+    out = _initial_values(ctx)
+    if ctx.certify:
+        from ..certify.section import enclose_initial
+
+        enclose_initial(ctx.system, ctx.initial, out, log=ctx.certification)
+    return out
+
+
+def _initial_values(ctx: VerifyContext) -> dict:
     ev = ctx.initial
     rho = ctx.initial_spectral_radius
     if ev is None:
