@@ -51,6 +51,8 @@ def test_verify_default_is_grid_and_formats():
     proc = run_cli("verify", "--format", "markdown", "--quiet", "--sections", "system,optimal")
     assert proc.returncode == 0 and "| `n_agents` | 121 |" in proc.stdout
     proc = run_cli("verify", "--example", "line", "--quiet", "--sections", "system,optimal")
+    assert proc.returncode == 0 and "cost" not in proc.stdout and "--details" in proc.stdout   # headline, summary
+    proc = run_cli("verify", "--example", "line", "--quiet", "--sections", "system,optimal", "--details")
     assert proc.returncode == 0 and "cost" in proc.stdout
 
 

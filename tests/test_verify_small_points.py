@@ -20,11 +20,18 @@ def test_cli_T_accepts_any_positive_integer(text, value, capsys):
     assert d["bounds"]["T_min"]["T"] == value
 
 
-@pytest.mark.parametrize("text", ["2.5", "1e-2", "0", "ten"])
-def test_cli_T_refuses_what_is_not_a_positive_integer(text, capsys):
+@pytest.mark.parametrize("text", ["2.5", "1e-2", "ten"])
+def test_cli_T_refuses_what_is_not_an_integer(text, capsys):
     with pytest.raises(SystemExit) as e:                 # argparse refuses it: exit code 2, one line
         main(["verify", "--example", "line", "--size", "4", "--T", text, "--quiet"])
     assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--T" in err
+
+
+@pytest.mark.parametrize("text", ["0", "-4"])
+def test_cli_T_refuses_what_is_not_positive(text, capsys):
+    assert main(["verify", "--example", "line", "--size", "4", "--T", text, "--quiet"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--T" in err
 

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ..display import format_certified, format_number
 from ..errors import InputError
 from ..system import NetworkedSystem
 from ._arith import interval_of_ball
@@ -54,6 +55,18 @@ def q_positive(system: NetworkedSystem, prims: Primitives) -> tuple[bool, str]:
 
 
 NEEDS_Q = ("xi_perturbation", "convergence", "K2_stabilizing", "descent")
+
+
+def shown(n: Number) -> str:
+    """A constant as the summary prints it: the digits its enclosure certifies
+    (:func:`netlqr_theory.display.format_certified`), else 4 significant digits (the reason says it is
+    floating point).
+
+    >>> shown(Number(62.6, (62.55, 62.65), "x")), shown(Number(1234.5678, None, "x"))
+    ('62.6', '1235')
+    """
+    text, certified = format_certified(n.value, n.enclosure)
+    return text if certified else format_number(n.value, 4)
 #: The step-size terms that use the ED constants (through the localized-gradient error bound).
 ED_TERMS = ("K2_stabilizing", "descent")
 
@@ -84,20 +97,20 @@ def step_verdict(s: StepSize, eta: float, *, conditional: bool, cond_note: str |
         if low:                      # eta already fails a term that is a real number: the nan term cannot help
             k, t = min(low, key=lambda kt: kt[1].value)
             if t.enclosure is None or t.enclosure[1] <= eta:
-                return make_verdict("violated", f"eta = {eta:g} >= {t.value:.4g}, the {k} term ({name}; "
+                return make_verdict("violated", f"eta = {eta:g} >= {shown(t)}, the {k} term ({name}; "
                                             f"{s.value.note or 'another term is not a real number'})",
                                 margin=t.value - eta)
         return make_verdict("inconclusive", s.value.note or "a term is not a real number")
     ok = s.admits(eta)
     bound = s.value.value
     if ok is None:
-        return make_verdict("inconclusive", f"eta = {eta:g} against the bound {bound:.4g} ({s.binding}): not decided "
+        return make_verdict("inconclusive", f"eta = {eta:g} against the bound {shown(s.value)} ({s.binding}): not decided "
                                         "(the enclosure contains eta)")
     if not ok:
-        return make_verdict("violated", f"eta = {eta:g} >= {bound:.4g}, the {s.binding} term ({name})",
+        return make_verdict("violated", f"eta = {eta:g} >= {shown(s.value)}, the {s.binding} term ({name})",
                         margin=bound - eta)
     cert = "certified" if s.value.enclosure is not None else "floating point, uncertified"
-    return make_verdict("holds", f"eta = {eta:g} < {bound:.4g} ({s.binding}; {cert})", margin=bound - eta,
+    return make_verdict("holds", f"eta = {eta:g} < {shown(s.value)} ({s.binding}; {cert})", margin=bound - eta,
                         certified=s.value.enclosure is not None, uses_ed=bool(conditional or s.binding in ED_TERMS))
 
 
@@ -117,8 +130,8 @@ def kappa_verdict(kl: Number, kappa: int, *, conditional: bool, q_ok: tuple[bool
     if gt is None:
         gt = kappa > v
     if not gt:
-        return make_verdict("violated", f"kappa = {kappa} <= limit {v:.4g}", margin=kappa - v)
-    return make_verdict("holds", f"kappa = {kappa} > limit {v:.4g}", margin=kappa - v,
+        return make_verdict("violated", f"kappa = {kappa} <= limit {shown(kl)}", margin=kappa - v)
+    return make_verdict("holds", f"kappa = {kappa} > limit {shown(kl)}", margin=kappa - v,
                         certified=kl.enclosure is not None)
 
 
@@ -137,8 +150,8 @@ def T_verdict(Tm: Number, T: int) -> dict:
         return make_verdict("inconclusive", f"T = {T} lies in the enclosure of T_min [{Tm.enclosure[0]:.6g}, "
                                         f"{Tm.enclosure[1]:.6g}]")
     if T >= v:
-        return make_verdict("holds", f"T = {T} >= T_min = {v:.6g}", margin=T - v, certified=Tm.enclosure is not None)
-    return make_verdict("violated", f"T = {T} < T_min = {v:.6g}", margin=T - v)
+        return make_verdict("holds", f"T = {T} >= T_min = {shown(Tm)}", margin=T - v, certified=Tm.enclosure is not None)
+    return make_verdict("violated", f"T = {T} < T_min = {shown(Tm)}", margin=T - v)
 
 
 

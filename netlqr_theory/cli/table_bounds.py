@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         settings = BoundsSettings(ed_constants=args.ed_constants, **given)
     except InputError as exc:                  # the library names parameters; the command line names flags
-        raise InputError(as_flags(str(exc)), culprit=FLAGS.get(exc.culprit, exc.culprit)) from None
+        raise InputError(as_flags(str(exc), exc.culprit), culprit=FLAGS.get(exc.culprit, exc.culprit)) from None
     if args.final_gap is not None and not 1 <= args.final_gap <= MAX_FINAL_GAP_T:
         raise InputError(f"--final-gap must be a number of steps from 1 to {MAX_FINAL_GAP_T}, got {args.final_gap}",
                          culprit="--final-gap")

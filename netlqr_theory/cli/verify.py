@@ -12,17 +12,19 @@ import math
 from ._common import add_system_arguments, load_system_from_args, print_json
 
 
-def _count(flag: str, minimum: int):
-    """An argparse type: any integer the user writes (``4000``, ``1e9``, ``200000000000000``), checked by
-    the library's validator under the flag's name."""
+def _count(flag: str):
+    """An argparse type: any integer the user writes (``4000``, ``1e9``, ``200000000000000``), read
+    exactly; its range is checked by the library's settings (the message names the flag)."""
     def parse(text: str) -> int:
-        from netlqr_theory.bounds.settings import parse_count
-        from netlqr_theory.errors import InputError
+        from decimal import Decimal, InvalidOperation
 
         try:
-            return parse_count(text, flag, minimum=minimum)
-        except InputError as exc:
-            raise argparse.ArgumentTypeError(str(exc)) from None
+            d = Decimal(text.strip().replace("_", ""))
+        except InvalidOperation:
+            raise argparse.ArgumentTypeError(f"{flag} must be an integer, got {text!r}") from None
+        if not d.is_finite() or d != d.to_integral_value():
+            raise argparse.ArgumentTypeError(f"{flag} must be an integer, got {text!r}")
+        return int(d)
     parse.__name__ = "integer"
     return parse
 
@@ -39,16 +41,17 @@ def _real_arg(text: str) -> float:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_system_arguments(p)
-    from netlqr_theory.bounds.settings import PAPER_SETTINGS as P
-
-    g = p.add_argument_group(f"the theorem's parameters (defaults: kappa = r = {P['kappa']}, the smallest of the "
-                             f"paper's lists; eta = {P['eta']:g} and T = {P['T']}, the paper's values)")
-    g.add_argument("--kappa", type=_count("--kappa", 0), default=P["kappa"], metavar="K",
-                   help=f"communication range kappa (default {P['kappa']})")
-    g.add_argument("--r", type=_count("--r", 0), default=P["r"], metavar="R", help=f"control range r (default {P['r']})")
-    g.add_argument("--eta", type=_real_arg, default=P["eta"], metavar="ETA", help=f"step size (default {P['eta']:g})")
-    g.add_argument("--T", type=_count("--T", 1), default=P["T"], metavar="T",
-                   help=f"number of steps: any positive integer, 1e9 and 200000000000000 too (default {P['T']})")
+    # the defaults are the library's (netlqr_theory.bounds.settings.PAPER_SETTINGS, read from the paper's
+    # Section V-A values in netlqr_theory.examples); none is written here, and --help imports no numpy
+    g = p.add_argument_group("the theorem's parameters (defaults: the paper's Section V-A values; kappa and r the "
+                             "smallest of its lists)")
+    g.add_argument("--kappa", type=_count("--kappa"), default=None, metavar="K",
+                   help="communication range kappa (default: the smallest of the paper's list)")
+    g.add_argument("--r", type=_count("--r"), default=None, metavar="R",
+                   help="control range r (default: the smallest of the paper's list)")
+    g.add_argument("--eta", type=_real_arg, default=None, metavar="ETA", help="step size (default: the paper's)")
+    g.add_argument("--T", type=_count("--T"), default=None, metavar="T",
+                   help="number of steps: any positive integer, 1e9 and 200000000000000 too (default: the paper's)")
     g.add_argument("--epsilon", type=_real_arg, default=None, metavar="E",
                    help="target accuracy of the main result (default 1e-3 C(K*))")
     g.add_argument("--ed-constants", choices=("auto", "table", "walks", "fitted", "given"), default="auto",
@@ -69,7 +72,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "scs-value (see docs/sdp.md)")
     p.add_argument("--sdp-time-limit", metavar="SECONDS", type=_real_arg, default=60.0,
                    help="time limit of the SDP solve (default 60)")
-    p.add_argument("--iterates", metavar="T", type=_count("--iterates", 0), default=None,
+    p.add_argument("--iterates", metavar="T", type=_count("--iterates"), default=None,
                    help="steps of Algorithm 1 (at kappa, r, eta) whose iterates the bounds and decay sections "
                         "check (default 100 for up to 200 agents, else 0)")
     p.add_argument("--sections", metavar="LIST", default=None,
@@ -89,12 +92,12 @@ def run(args: argparse.Namespace) -> int:
     from netlqr_theory.report import VerifySettings, run_verification, stderr_progress
 
     try:
-        settings = VerifySettings(kappa=args.kappa, r=args.r, eta=args.eta, T=args.T, epsilon=args.epsilon,
-                                  ed_constants=args.ed_constants, ed_C=args.ed_C, ed_rho=args.ed_rho,
-                                  iterates=args.iterates, sdp=args.sdp, sdp_route=args.sdp_route,
-                                  sdp_time_limit=args.sdp_time_limit)
+        given = {k: getattr(args, k) for k in ("kappa", "r", "eta", "T") if getattr(args, k) is not None}
+        settings = VerifySettings(**given, epsilon=args.epsilon, ed_constants=args.ed_constants, ed_C=args.ed_C,
+                                  ed_rho=args.ed_rho, iterates=args.iterates, sdp=args.sdp,
+                                  sdp_route=args.sdp_route, sdp_time_limit=args.sdp_time_limit)
     except InputError as exc:                  # the library names parameters; the command line names flags
-        raise InputError(as_flags(str(exc)), culprit=FLAGS.get(exc.culprit, exc.culprit)) from None
+        raise InputError(as_flags(str(exc), exc.culprit), culprit=FLAGS.get(exc.culprit, exc.culprit)) from None
     sections = [s.strip() for s in args.sections.split(",") if s.strip()] if args.sections is not None else None
     if sections is not None and not sections:
         raise InputError("no section named in --sections", culprit="--sections")
@@ -121,13 +124,19 @@ FLAGS = {"kappa": "--kappa", "r": "--r", "eta": "--eta", "T": "--T", "epsilon": 
          "sdp_time_limit": "--sdp-time-limit", "sdp": "--sdp"}
 
 
-def as_flags(message: str) -> str:
-    """A library message with the parameter names written as the flags a command-line user typed.
+def as_flags(message: str, culprit: str | None = None) -> str:
+    """A library message with the parameter names written as the flags a command-line user typed (a
+    one-letter name only where it is the culprit that opens the message).
 
     >>> as_flags("ed_constants = 'given' needs both ed_C and ed_rho (ed_C is missing)")
     "--ed-constants 'given' needs both --ed-C and --ed-rho (--ed-C is missing)"
+    >>> as_flags("T must be at least 1, got 0", "T")
+    '--T must be at least 1, got 0'
     """
     import re
+
+    if culprit in FLAGS and message.startswith(f"{culprit} "):
+        message = FLAGS[culprit] + message[len(culprit):]
 
     out = re.sub(r"\b(ed_constants|ed_C|ed_rho|sdp_time_limit|iterates|epsilon|kappa|eta)\b(?! =)",
                  lambda m: FLAGS[m.group(1)], message)
