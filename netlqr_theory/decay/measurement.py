@@ -27,9 +27,16 @@ from .common import as_controller, check_int, kappa_list, max_distance, to_json
 
 # ===================================================== the direct measurement
 def out_coordinates(system: Any, i: int, kappa: int) -> np.ndarray:
+    """The coordinates of ``z = (x, u)`` owned by the agents at distance ``> kappa`` from ``i``, increasing."""
+    system.graph.complement(i, kappa)                  # validates the agent
+    return np.flatnonzero(_far(system, int(i)) > kappa)
+
+
+def _far(system: Any, i: int) -> np.ndarray:
+    """``dist(i, owner(c))`` for every coordinate ``c`` of ``z = (x, u)`` (``inf`` across components)."""
     part = system.partition
-    comp = system.graph.complement(i, kappa)
-    return np.concatenate([part.x_index(comp), part.d_x + part.u_index(comp)]).astype(int)
+    owner = np.concatenate([part.x_owner, part.u_owner])
+    return np.asarray(system.graph.dist[i], float)[owner]
 
 
 def q_dependence(system: Any, K: Any, i: int, kappa: int, *, H: np.ndarray | None = None) -> float:
@@ -77,9 +84,10 @@ def _eps_all(system: Any, H: np.ndarray, i: int, kappas: Sequence[int]) -> list[
     import scipy.linalg as sla
 
     G = H.T @ H
+    far = _far(system, int(i))
     res = []
     for k in kappas:
-        out = out_coordinates(system, i, k)
+        out = np.flatnonzero(far > k)
         if out.size == 0:
             res.append(0.0)
             continue
