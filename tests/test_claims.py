@@ -278,3 +278,17 @@ def test_provenance_keys_are_rendered_whatever_they_are(contradicted):
     assert "code_identity: abc123" in render_text(d, details=True) and "libraries.numpy: 9.9" in render_text(
         d, details=True)
     assert "`code_identity`" in render_markdown(d)
+
+
+def test_established_assuming_fitted_constants_on_the_path():
+    """kappa at the diameter, a tiny step, a long horizon: every hypothesis holds, but only with the
+    decay fitted at K(0); the headline says so, and so does each line that uses the fit."""
+    rep = nt.verify(ns.line40(), r=1, kappa=39, ed_constants="fitted", eta=1e-12, T=10**15, iterates=0,
+                    sections=["initial", "bounds"])
+    c = rep.conclusion
+    assert c["verdict"] == "established, assuming" and set(c["assumes"]) == {"ed.C", "ed.rho"}
+    assert "fitted at K(0)" in c["reason"]
+    step = {e.key: e for e in rep.summary}["step@K0"]
+    assert step.verdict == "holds" and step.verdict_text.startswith("holds, assuming C = ")
+    assert step.certified is False                       # a fit is not a proof
+    assert rep.to_text().splitlines()[1].strip().startswith("ESTABLISHED, ASSUMING")
