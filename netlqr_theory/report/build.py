@@ -21,9 +21,10 @@ from .sections import algorithm_section, initial_section, optimal_section, syste
 
 
 def _sdp_section(ctx: VerifyContext) -> dict:
-    from ..sdp.section import report_section
+    """The SDP solved once (shared with the decay section), handed to the sdp section."""
+    from ..sdp.section import sdp_section
 
-    return report_section(ctx)
+    return sdp_section(ctx.system, ctx.sdp_result(), ctx.optimal, certify=ctx.certify)
 
 
 def _decay_section(ctx: VerifyContext) -> dict:

@@ -9,7 +9,7 @@
   exactly feasible.
 * :mod:`~netlqr_theory.sdp.routes` -- solver/form per size, memory estimates,
   isolated solves under a memory cap.
-* :func:`report_section` -- the ``sdp`` section of ``netlqr verify --sdp``.
+* :func:`sdp_section` -- the ``sdp`` section of ``netlqr verify --sdp`` (plain inputs; ``report_section`` the earlier name).
 
 Details, the route table and measurements: ``docs/sdp.md``.
 """
@@ -20,9 +20,9 @@ from .covariance import bellman_matrix, build_covariance_sdp, build_value_sdp
 from .dual import DualBound, dual_lower_bound, optimal_cost_lower_bound
 from .result import SdpResult
 from .routes import choose_route, estimate
-from .section import report_section
+from .section import report_section, sdp_section
 from .structured import build_structured_sdp
 
 __all__ = ["sdp_controller", "structured_sdp_controller", "dual_lower_bound", "optimal_cost_lower_bound",
            "DualBound", "SdpResult", "build_covariance_sdp", "build_value_sdp", "build_structured_sdp",
-           "bellman_matrix", "choose_route", "estimate", "report_section"]
+           "bellman_matrix", "choose_route", "estimate", "report_section", "sdp_section"]

@@ -1,9 +1,8 @@
-"""The ``sdp`` section of ``netlqr verify --sdp``.
+"""The ``sdp`` section of ``netlqr verify --sdp``: :func:`sdp_section` of plain inputs.
 
-The SDP is solved once per verification by :meth:`VerifyContext.sdp_result
-<netlqr_theory.report.VerifyContext.sdp_result>`, with the route and time limit
-of the settings (``sdp_route``, default ``"auto"``; ``sdp_time_limit``, default
-60 s); the decay section checks the same controller.
+The report solves the SDP once per verification (with the route and time limit
+of the settings: ``sdp_route``, default ``"auto"``; ``sdp_time_limit``, default
+60 s) and hands the result here; the decay section checks the same controller.
 """
 from __future__ import annotations
 
@@ -12,8 +11,9 @@ import math
 from ..serialize import json_number
 
 
-def report_section(ctx) -> dict:
-    """Solve the centralized SDP and report ``K_sdp`` against the DARE optimum.
+def sdp_section(system, result, optimal, *, certify: bool = True) -> dict:
+    """Report ``K_sdp`` of a solved centralized SDP (``result``: :func:`netlqr_theory.sdp.sdp_controller`)
+    against the DARE optimum ``optimal``.
 
     Keys: ``cost`` (exact ``C(K_sdp)``), ``rel_diff`` (``(C(K_sdp) - C(K*)) /
     C(K*)``), ``solver``, ``route``, ``status``, ``solve_time``,
@@ -28,15 +28,17 @@ def report_section(ctx) -> dict:
     Examples
     --------
     >>> from netlqr_theory.examples import paper_system
-    >>> from netlqr_theory.report import VerifyContext
-    >>> sec = report_section(VerifyContext(paper_system("line", n=5)))
+    >>> from netlqr_theory.lqr import optimal_controller
+    >>> from netlqr_theory.sdp import sdp_controller
+    >>> s = paper_system("line", n=5)
+    >>> sec = sdp_section(s, sdp_controller(s), optimal_controller(s))
     >>> sec["status"], abs(sec["rel_diff"]) < 1e-8, sec["dual_lower_bound_certified"]
     ('optimal', True, True)
     """
     from .dual import dual_lower_bound
 
-    res = ctx.sdp_result()
-    opt = ctx.optimal
+    res = result
+    opt = optimal
     out: dict = {
         "route": res.route,
         "solver": res.solver,
@@ -55,14 +57,14 @@ def report_section(ctx) -> dict:
         "isolated": res.isolated,
         "message": res.message,
     }
-    if res.K is not None and ctx.certify and res.stable:
-        enc = _certified_cost(ctx.system, res.K)
+    if res.K is not None and certify and res.stable:
+        enc = _certified_cost(system, res.K)
         if enc is not None:
             out["cost_enclosure"] = enc
     if res.choice is not None:
         out["route_reason"] = res.choice.reason
     if res.P is not None:
-        b = dual_lower_bound(ctx.system, res.P, source=f"sdp:{res.route}", certify=ctx.certify)
+        b = dual_lower_bound(system, res.P, source=f"sdp:{res.route}", certify=certify)
         out["dual_lower_bound"] = json_number(b.lower)
         out["dual_lower_bound_certified"] = b.certified
         out["dual_raw_value"] = json_number(b.estimate)
@@ -88,4 +90,10 @@ def _certified_cost(system, K):
     return ce.cost.as_list()
 
 
-__all__ = ["report_section"]
+def report_section(ctx) -> dict:
+    """The section from an object with ``system``, ``optimal``, ``certify`` and ``sdp_result()`` (the name of
+    earlier versions; ``netlqr verify`` calls :func:`sdp_section`)."""
+    return sdp_section(ctx.system, ctx.sdp_result(), ctx.optimal, certify=ctx.certify)
+
+
+__all__ = ["sdp_section", "report_section"]
