@@ -292,3 +292,15 @@ def test_established_assuming_fitted_constants_on_the_path():
     assert step.verdict == "holds" and step.verdict_text.startswith("holds, assuming C = ")
     assert step.certified is False                       # a fit is not a proof
     assert rep.to_text().splitlines()[1].strip().startswith("ESTABLISHED, ASSUMING")
+
+
+def test_the_grid_report_fits_a_screen():
+    """`netlqr verify --example grid`: headline, summary and the pointer in at most 60 lines of at most
+    100 columns when piped (the report of earlier versions had 1,292 lines up to 581 columns wide)."""
+    out = subprocess.run([sys.executable, "-m", "netlqr_theory.cli", "verify", "--example", "grid", "--quiet"],
+                         capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert len(lines) <= 60 and max(len(x) for x in lines) <= 100
+    assert lines[1].strip().startswith(("ESTABLISHED", "NOT ESTABLISHED", "UNDECIDED"))
+    assert "SUMMARY" in out.stdout and lines[-1].strip().startswith("details:")
