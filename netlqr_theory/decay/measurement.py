@@ -75,6 +75,28 @@ def q_dependence(system: Any, K: Any, i: int, kappa: int, *, H: np.ndarray | Non
     return float(np.linalg.norm(H[:, out], 2))
 
 
+def local_q_matrix(system: Any, K: np.ndarray, i: int, solver: Any) -> np.ndarray:
+    """``H^i`` of :func:`netlqr_theory.lqr.local_q_function` with a closed-loop solver the caller owns
+    (one per controller, shared by the agents): ``P_K^i`` from one solve, then
+    ``H^i = [[Q_i + A^T P A, A^T P B], [B^T P A, R_i + B^T P B]]``.
+
+    >>> import numpy as np
+    >>> from netlqr_theory.examples import paper_system
+    >>> from netlqr_theory.lqr import closed_loop_solver
+    >>> s = paper_system("line", n=5)
+    >>> H = local_q_matrix(s, s.K0, 2, closed_loop_solver(s, s.K0))
+    >>> bool(np.allclose(H, local_q_function(s, s.K0, 2).H, rtol=1e-12, atol=1e-14))
+    True
+    """
+    K = np.asarray(K, float)
+    Qi, Ri = system.local_Q[i], system.local_R[i]
+    P = solver.solve_left(Qi + K.T @ Ri @ K)
+    A, B = system.A, system.B
+    PA, PB = P @ A, P @ B
+    H = np.block([[Qi + A.T @ PA, A.T @ PB], [B.T @ PA, Ri + B.T @ PB]])
+    return 0.5 * (H + H.T)
+
+
 def _eps_all(system: Any, H: np.ndarray, i: int, kappas: Sequence[int]) -> list[float]:
     """``eps_i(kappa)`` for several ``kappa`` from one Gram matrix ``H^T H`` (``H`` symmetric).
 
@@ -231,9 +253,9 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     truncated = None
     if method == "dense":
         eps = np.zeros((len(ags), len(kap)))
+        solver = solver if solver is not None else closed_loop_solver(system, K)
         for r, i in enumerate(ags):
-            H = local_q_function(system, K, i).H
-            eps[r] = _eps_all(system, H, i, kap)
+            eps[r] = _eps_all(system, local_q_matrix(system, K, i, solver), i, kap)
     else:
         eps, kap, truncated = _ed_lanczos(system, K, ev, ags, kap, stop_early=kappas is None, say=say, solver=solver)
     mx = tuple(float(v) for v in eps.max(axis=0)) if ags else tuple(0.0 for _ in kap)
@@ -455,6 +477,6 @@ def _top_singular_values(system: Any, op: _LocalQOperator, i: int, kappas: Seque
     result[live] = np.sqrt(np.maximum(theta[live], 0.0))
     return result.tolist()
 
-__all__ = ["EDMeasurement", "measure_ed", "fitted_decay", "fit_agents", "LARGE_SYSTEM", "q_dependence", "out_coordinates", "representative_agents",
+__all__ = ["EDMeasurement", "measure_ed", "local_q_matrix", "fitted_decay", "fit_agents", "LARGE_SYSTEM", "q_dependence", "out_coordinates", "representative_agents",
            "evaluation_of", "local_cost_parts", "eigh_solver", "NOISE_FLOOR",
            "NORMALIZATION", "ED_DENSE_MAX", "ED_LANCZOS_TOL", "ED_BATCH"]
