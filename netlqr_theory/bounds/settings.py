@@ -179,38 +179,4 @@ def check_settings(**kwargs: Any) -> BoundsSettings:
     return BoundsSettings(**kwargs)
 
 
-def settings_of(ctx: Any) -> tuple[BoundsSettings, bool]:
-    """The settings of a verify context and whether they are the paper's (``paper_settings``).
-
-    Reads ``ctx.settings`` (the report's typed settings, with the attributes of
-    :class:`BoundsSettings` and ``paper_settings``); without it, the defaults
-    (the paper's values) with ``ctx.options["bounds"]`` overrides, and
-    ``paper_settings`` true when the values are the paper's and the system is a paper system.
-    """
-    st = getattr(ctx, "settings", None)
-    if st is not None and hasattr(st, "kappa"):
-        if isinstance(st, BoundsSettings):
-            bs = st
-        else:
-            bs = BoundsSettings(**{k: getattr(st, k) for k in BoundsSettings.__dataclass_fields__
-                                   if getattr(st, k, None) is not None or k in ("epsilon", "ed_C", "ed_rho")})
-        paper = getattr(st, "paper_settings", None)
-        if paper is None:
-            paper = getattr(ctx, "paper_settings", None)
-        if paper is None:
-            paper = bs.at_paper_values and _is_paper_system(ctx)
-        return bs, bool(paper)
-    raw = (getattr(ctx, "options", None) or {}).get("bounds")
-    kw = {}
-    if isinstance(raw, dict):
-        kw = {k: raw[k] for k in BoundsSettings.__dataclass_fields__ if k in raw}
-    bs = BoundsSettings(**kw)
-    return bs, bs.at_paper_values and _is_paper_system(ctx)
-
-
-def _is_paper_system(ctx: Any) -> bool:
-    meta = getattr(getattr(ctx, "system", None), "meta", None)
-    return bool(meta.get("paper")) if isinstance(meta, dict) else False
-
-
-__all__ = ["BoundsSettings", "check_settings", "settings_of", "parse_count", "ED_SOURCES", "PAPER_SETTINGS"]
+__all__ = ["BoundsSettings", "check_settings", "parse_count", "ED_SOURCES", "PAPER_SETTINGS"]
