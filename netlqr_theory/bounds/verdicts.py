@@ -59,14 +59,14 @@ NEEDS_Q = ("xi_perturbation", "convergence", "K2_stabilizing", "descent")
 
 def shown(n: Number) -> str:
     """A constant as the summary prints it: the digits its enclosure certifies
-    (:func:`netlqr_theory.display.format_certified`), else 4 significant digits (the reason says it is
-    floating point).
+    (:func:`netlqr_theory.display.format_certified`), else 6 significant digits of the floating-point
+    value (the verdict's ``certified`` is then false).
 
-    >>> shown(Number(62.6, (62.55, 62.65), "x")), shown(Number(1234.5678, None, "x"))
-    ('62.6', '1235')
+    >>> shown(Number(62.6, (62.55, 62.65), "x")), shown(Number(136976.123, None, "x"))
+    ('62.6', '136976')
     """
     text, certified = format_certified(n.value, n.enclosure)
-    return text if certified else format_number(n.value, 4)
+    return text if certified else format_number(n.value, 6)
 #: The step-size terms that use the ED constants (through the localized-gradient error bound).
 ED_TERMS = ("K2_stabilizing", "descent")
 
