@@ -54,13 +54,11 @@ def verify_timings(side: int, *, progress: bool) -> tuple[dict, float]:
     timings["(system construction)"] = t_build
     if "bounds" not in out:
         # the section is not registered in report.SECTIONS yet: time it on a fresh context
-        from netlqr_theory.bounds import report_section
-
-        ctx = rep.VerifyContext(system, progress=say or (lambda m: None))
+        ctx = rep.VerifyContext(system, progress=say)
         t1 = time.perf_counter()
         ctx.optimal, ctx.initial
         t2 = time.perf_counter()
-        report_section(ctx)
+        rep.run_section("bounds", ctx)
         timings["bounds (unregistered; own context)"] = time.perf_counter() - t2
         timings["(optimum + K0 for that context)"] = t2 - t1
         total += time.perf_counter() - t1
