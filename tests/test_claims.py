@@ -304,3 +304,10 @@ def test_the_grid_report_fits_a_screen():
     assert len(lines) <= 60 and max(len(x) for x in lines) <= 100
     assert lines[1].strip().startswith(("ESTABLISHED", "NOT ESTABLISHED", "UNDECIDED"))
     assert "SUMMARY" in out.stdout and lines[-1].strip().startswith("details:")
+
+
+def test_no_guarantee_from_a_report_that_did_not_check_the_hypotheses():
+    rep = nt.verify(ns.noisy_ring(), sections=["initial"], certify=False)
+    assert [e.key for e in rep.summary] == ["K0"] and rep.summary[0].verdict == "holds"
+    c = rep.conclusion
+    assert c["verdict"] == "undecided" and "not checked" in c["reason"] and "step@K0" in c["chain"]

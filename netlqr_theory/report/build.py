@@ -16,7 +16,7 @@ from ..errors import InputError
 from ..system import NetworkedSystem
 from .claims import conclusion, propagate
 from .context import SummaryEntry, VerifyContext, VerifySettings
-from .lines import assumptions_of, chain_of, claims_of
+from .lines import assumptions_of, chain_of, claims_of, required_of
 from .sections import algorithm_section, initial_section, optimal_section, system_section
 
 
@@ -155,7 +155,8 @@ def run_verification(system: NetworkedSystem, settings: VerifySettings, *, certi
     in_Mr = bool((system.project(system.K0, settings.r) == system.K0).all())
     claims = propagate(claims_of(data, settings_json, in_Mr=in_Mr, certify=bool(certify), assumptions=assumptions),
                        assumptions)
-    concl = conclusion(claims, chain_of(data, settings_json), _statement(system, settings, data), assumptions)
+    concl = conclusion(claims, chain_of(data, settings_json), _statement(system, settings, data), assumptions,
+                       required=required_of(data, settings_json))
     timings["summary"] = time.perf_counter() - t0
     order_summary = {n: i for i, n in enumerate(SECTION_NAMES)}
     summary = sorted((SummaryEntry.from_claim(c) for c in claims),

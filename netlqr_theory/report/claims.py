@@ -189,10 +189,12 @@ class Conclusion:
 
 
 def conclusion(claims: Sequence[Claim], chain: Sequence[str], statement: str,
-               assumptions: Mapping[str, Assumption] | None = None) -> Conclusion:
+               assumptions: Mapping[str, Assumption] | None = None, *,
+               required: Sequence[str] = ()) -> Conclusion:
     """The headline over the (propagated) claims whose keys are ``chain`` (the theorem's hypotheses,
     in the order a reader checks them).  Keys absent from ``claims`` are skipped (a section that did
-    not run); with no link at all the verdict is ``undecided``."""
+    not run), but when a key of ``required`` is absent the guarantee cannot be established: the
+    verdict is then ``undecided`` (unless a present link already fails)."""
     assumptions = dict(assumptions or {})
     by_key = {c.key: c for c in claims}
     links = [by_key[k] for k in chain if k in by_key]
@@ -207,6 +209,10 @@ def conclusion(claims: Sequence[Claim], chain: Sequence[str], statement: str,
         return Conclusion("not established", statement,
                           f"{root.label} [{root.key}] ({root.statement}) is {root.verdict}: {root.reason}",
                           tuple(path))
+    missing = [k for k in required if k not in by_key]
+    if missing:
+        return Conclusion("undecided", statement, f"not checked: {', '.join(missing)} (the sections that check "
+                          "them did not run, or stopped early)", tuple(missing))
     open_ = next((c for c in links if c.verdict == "inconclusive"), None)
     if open_ is not None:
         path = [open_.key] + ([open_.cause] if open_.cause and open_.cause != open_.key else [])

@@ -63,6 +63,13 @@ def chain_of(data: Mapping[str, Any], settings: Mapping[str, Any]) -> tuple[str,
     return CHAIN
 
 
+def required_of(data: Mapping[str, Any], settings: Mapping[str, Any]) -> tuple[str, ...]:
+    """The hypotheses without which the guarantee cannot be established: ``K(0)``, the step size, ``T``,
+    and the kappa limit unless the gradient is exact."""
+    base = ("K0", "step@K0", "T")
+    return base if exact_gradient(data, settings) else (*base, "kappa@K0")
+
+
 def assumptions_of(data: Mapping[str, Any]) -> dict[str, Assumption]:
     """The ED constants the bounds section used, as assumptions (none for a rate that is proved)."""
     ed = ((data.get("bounds") or {}).get("ed") or {}) if isinstance(data.get("bounds"), dict) else {}
@@ -253,4 +260,4 @@ def claims_of(data: Mapping[str, Any], settings: Mapping[str, Any], *, in_Mr: bo
     return out
 
 
-__all__ = ["CHAIN", "ED_KEYS", "assumptions_of", "claims_of", "chain_of", "exact_gradient"]
+__all__ = ["CHAIN", "ED_KEYS", "assumptions_of", "claims_of", "chain_of", "exact_gradient", "required_of"]
