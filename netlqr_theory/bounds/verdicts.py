@@ -90,7 +90,7 @@ def step_verdict(s: StepSize, eta: float, *, conditional: bool, cond_note: str |
     if s.status == "vacuous":
         why = s.value.note or "a term is <= 0"
         if s.binding in ("K2_stabilizing", "descent") and not math.isfinite(ed.sum_L):
-            why = f"{s.binding}: {ed.status()}"
+            why = f"the {s.binding} term: {ed.status().removeprefix('vacuous: ')}"
         return make_verdict("vacuous", why)
     if s.status == "undefined":
         low = [(k, t) for k, t in s.terms.items() if math.isfinite(t.value) and t.value <= eta]
@@ -120,7 +120,7 @@ def kappa_verdict(kl: Number, kappa: int, *, conditional: bool, q_ok: tuple[bool
         return make_verdict("vacuous", f"sigma_1(Q) = 0 ({q_ok[1]}): the limit divides by sigma_1(Q) (+inf)")
     v = kl.value
     if not math.isfinite(ed.sum_L):
-        return make_verdict("vacuous", f"the limit is +inf: {ed.status()}")
+        return make_verdict("vacuous", f"the limit is +inf: {ed.status().removeprefix('vacuous: ')}")
     if math.isnan(v):
         return make_verdict("inconclusive", "the limit is not a real number" + (f" ({kl.note})" if kl.note else ""))
     if math.isinf(v):
