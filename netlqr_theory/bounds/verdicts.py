@@ -2,9 +2,10 @@
 
 Each function turns a constant of :mod:`netlqr_theory.bounds.constants` and the
 user's parameter into a verdict with a one-line reason naming the binding
-quantity.  ``conditional=True`` (ED constants fitted, not proven uniform; see
-:mod:`netlqr_theory.bounds.ed_sources`): a violation stands, "holds" becomes
-"inconclusive".  ``sigma_1(Q) = 0`` makes every statement that needs it vacuous.
+quantity, and says whether its evidence is certified.  A verdict computed with
+fitted or given ED constants is reported as it is; what it takes on trust is
+attached by the report (:mod:`netlqr_theory.report.lines`), which words it
+"holds, assuming ...".  ``sigma_1(Q) = 0`` makes every statement that needs it vacuous.
 """
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ..display import format_certified, format_number
 from ..errors import InputError
 from ..system import NetworkedSystem
 from ._arith import interval_of_ball
@@ -23,6 +25,12 @@ from .primitives import Primitives
 
 
 VERDICTS = ("holds", "violated", "vacuous", "inconclusive")
+
+
+def stabilize_hint(r: int) -> str:
+    """Where to get a controller in ``M^r`` that stabilizes (said wherever ``K0`` does not)."""
+    return (f"find a stabilizing controller in M^{r} with `netlqr controllers SPEC --r {r} --save K0.json` "
+            f"or netlqr_theory.stabilizing_controller(system, {r})")
 
 
 def q_positive(system: NetworkedSystem, prims: Primitives) -> tuple[bool, str]:
@@ -49,6 +57,20 @@ def q_positive(system: NetworkedSystem, prims: Primitives) -> tuple[bool, str]:
 NEEDS_Q = ("xi_perturbation", "convergence", "K2_stabilizing", "descent")
 
 
+def shown(n: Number) -> str:
+    """A constant as the summary prints it: the digits its enclosure certifies
+    (:func:`netlqr_theory.display.format_certified`), else 6 significant digits of the floating-point
+    value (the verdict's ``certified`` is then false).
+
+    >>> shown(Number(62.6, (62.55, 62.65), "x")), shown(Number(136976.123, None, "x"))
+    ('62.6', '136976')
+    """
+    text, certified = format_certified(n.value, n.enclosure)
+    return text if certified else format_number(n.value, 6)
+#: The step-size terms that use the ED constants (through the localized-gradient error bound).
+ED_TERMS = ("K2_stabilizing", "descent")
+
+
 def make_verdict(v: str, reason: str, **extra: Any) -> dict:
     """``{"verdict": v, "reason": reason, **extra}`` (``v`` one of :data:`VERDICTS`; non-finite floats of
     ``extra`` dropped, so the record is plain JSON)."""
@@ -68,30 +90,28 @@ def step_verdict(s: StepSize, eta: float, *, conditional: bool, cond_note: str |
     if s.status == "vacuous":
         why = s.value.note or "a term is <= 0"
         if s.binding in ("K2_stabilizing", "descent") and not math.isfinite(ed.sum_L):
-            why = f"{s.binding}: {ed.status()}"
+            why = f"the {s.binding} term: {ed.status().removeprefix('vacuous: ')}"
         return make_verdict("vacuous", why)
     if s.status == "undefined":
         low = [(k, t) for k, t in s.terms.items() if math.isfinite(t.value) and t.value <= eta]
         if low:                      # eta already fails a term that is a real number: the nan term cannot help
             k, t = min(low, key=lambda kt: kt[1].value)
             if t.enclosure is None or t.enclosure[1] <= eta:
-                return make_verdict("violated", f"eta = {eta:g} >= {t.value:.4g}, the {k} term ({name}; "
+                return make_verdict("violated", f"eta = {eta:g} >= {shown(t)}, the {k} term ({name}; "
                                             f"{s.value.note or 'another term is not a real number'})",
                                 margin=t.value - eta)
         return make_verdict("inconclusive", s.value.note or "a term is not a real number")
     ok = s.admits(eta)
     bound = s.value.value
     if ok is None:
-        return make_verdict("inconclusive", f"eta = {eta:g} against the bound {bound:.4g} ({s.binding}): not decided "
+        return make_verdict("inconclusive", f"eta = {eta:g} against the bound {shown(s.value)} ({s.binding}): not decided "
                                         "(the enclosure contains eta)")
     if not ok:
-        return make_verdict("violated", f"eta = {eta:g} >= {bound:.4g}, the {s.binding} term ({name})",
+        return make_verdict("violated", f"eta = {eta:g} >= {shown(s.value)}, the {s.binding} term ({name})",
                         margin=bound - eta)
-    if conditional and s.binding is not None:
-        return make_verdict("inconclusive", f"eta = {eta:g} < {bound:.4g} ({s.binding}) only with the fitted ED C; "
-                                        f"not proven ({cond_note})", margin=bound - eta)
     cert = "certified" if s.value.enclosure is not None else "floating point, uncertified"
-    return make_verdict("holds", f"eta = {eta:g} < {bound:.4g} ({s.binding}; {cert})", margin=bound - eta)
+    return make_verdict("holds", f"eta = {eta:g} < {shown(s.value)} ({s.binding}; {cert})", margin=bound - eta,
+                        certified=s.value.enclosure is not None, uses_ed=bool(conditional or s.binding in ED_TERMS))
 
 
 def kappa_verdict(kl: Number, kappa: int, *, conditional: bool, q_ok: tuple[bool, str], ed: EDConstants) -> dict:
@@ -100,7 +120,7 @@ def kappa_verdict(kl: Number, kappa: int, *, conditional: bool, q_ok: tuple[bool
         return make_verdict("vacuous", f"sigma_1(Q) = 0 ({q_ok[1]}): the limit divides by sigma_1(Q) (+inf)")
     v = kl.value
     if not math.isfinite(ed.sum_L):
-        return make_verdict("vacuous", f"the limit is +inf: {ed.status()}")
+        return make_verdict("vacuous", f"the limit is +inf: {ed.status().removeprefix('vacuous: ')}")
     if math.isnan(v):
         return make_verdict("inconclusive", "the limit is not a real number" + (f" ({kl.note})" if kl.note else ""))
     if math.isinf(v):
@@ -110,11 +130,9 @@ def kappa_verdict(kl: Number, kappa: int, *, conditional: bool, q_ok: tuple[bool
     if gt is None:
         gt = kappa > v
     if not gt:
-        return make_verdict("violated", f"kappa = {kappa} <= limit {v:.4g}", margin=kappa - v)
-    if conditional:
-        return make_verdict("inconclusive", f"kappa = {kappa} > limit {v:.4g} only with the fitted ED C (not proven)",
-                        margin=kappa - v)
-    return make_verdict("holds", f"kappa = {kappa} > limit {v:.4g}", margin=kappa - v)
+        return make_verdict("violated", f"kappa = {kappa} <= limit {shown(kl)}", margin=kappa - v)
+    return make_verdict("holds", f"kappa = {kappa} > limit {shown(kl)}", margin=kappa - v,
+                        certified=kl.enclosure is not None)
 
 
 def T_verdict(Tm: Number, T: int) -> dict:
@@ -123,16 +141,18 @@ def T_verdict(Tm: Number, T: int) -> dict:
     if math.isnan(v):
         return make_verdict("inconclusive", "T_min is not a real number" + (f" ({Tm.note})" if Tm.note else ""))
     if v <= 0:
-        return make_verdict("holds", f"T_min = {v:.4g} <= 0 (C(K0) - C* <= epsilon): any T", margin=T - v)
+        return make_verdict("holds", f"T_min = {v:.4g} <= 0: the condition asks for no step (C(K0) - C* <= epsilon); "
+                                     "whether the run reaches epsilon is the result's line", margin=T - v,
+                            certified=Tm.enclosure is not None)
     if math.isinf(v):
         return make_verdict("vacuous", f"T_min = +inf ({Tm.note or 'not finite'})")
     if Tm.enclosure is not None and Tm.enclosure[0] <= T < Tm.enclosure[1]:
         return make_verdict("inconclusive", f"T = {T} lies in the enclosure of T_min [{Tm.enclosure[0]:.6g}, "
                                         f"{Tm.enclosure[1]:.6g}]")
     if T >= v:
-        return make_verdict("holds", f"T = {T} >= T_min = {v:.6g}", margin=T - v)
-    return make_verdict("violated", f"T = {T} < T_min = {v:.6g}", margin=T - v)
+        return make_verdict("holds", f"T = {T} >= T_min = {shown(Tm)}", margin=T - v, certified=Tm.enclosure is not None)
+    return make_verdict("violated", f"T = {T} < T_min = {shown(Tm)}", margin=T - v)
 
 
 
-__all__ = ["VERDICTS", "NEEDS_Q", "q_positive", "make_verdict", "step_verdict", "kappa_verdict", "T_verdict"]
+__all__ = ["VERDICTS", "NEEDS_Q", "ED_TERMS", "stabilize_hint", "q_positive", "make_verdict", "step_verdict", "kappa_verdict", "T_verdict"]

@@ -27,9 +27,16 @@ from .common import as_controller, check_int, kappa_list, max_distance, to_json
 
 # ===================================================== the direct measurement
 def out_coordinates(system: Any, i: int, kappa: int) -> np.ndarray:
+    """The coordinates of ``z = (x, u)`` owned by the agents at distance ``> kappa`` from ``i``, increasing."""
+    system.graph.complement(i, kappa)                  # validates the agent
+    return np.flatnonzero(_far(system, int(i)) > kappa)
+
+
+def _far(system: Any, i: int) -> np.ndarray:
+    """``dist(i, owner(c))`` for every coordinate ``c`` of ``z = (x, u)`` (``inf`` across components)."""
     part = system.partition
-    comp = system.graph.complement(i, kappa)
-    return np.concatenate([part.x_index(comp), part.d_x + part.u_index(comp)]).astype(int)
+    owner = np.concatenate([part.x_owner, part.u_owner])
+    return np.asarray(system.graph.dist[i], float)[owner]
 
 
 def q_dependence(system: Any, K: Any, i: int, kappa: int, *, H: np.ndarray | None = None) -> float:
@@ -68,6 +75,28 @@ def q_dependence(system: Any, K: Any, i: int, kappa: int, *, H: np.ndarray | Non
     return float(np.linalg.norm(H[:, out], 2))
 
 
+def local_q_matrix(system: Any, K: np.ndarray, i: int, solver: Any) -> np.ndarray:
+    """``H^i`` of :func:`netlqr_theory.lqr.local_q_function` with a closed-loop solver the caller owns
+    (one per controller, shared by the agents): ``P_K^i`` from one solve, then
+    ``H^i = [[Q_i + A^T P A, A^T P B], [B^T P A, R_i + B^T P B]]``.
+
+    >>> import numpy as np
+    >>> from netlqr_theory.examples import paper_system
+    >>> from netlqr_theory.lqr import closed_loop_solver
+    >>> s = paper_system("line", n=5)
+    >>> H = local_q_matrix(s, s.K0, 2, closed_loop_solver(s, s.K0))
+    >>> bool(np.allclose(H, local_q_function(s, s.K0, 2).H, rtol=1e-12, atol=1e-14))
+    True
+    """
+    K = np.asarray(K, float)
+    Qi, Ri = system.local_Q[i], system.local_R[i]
+    P = solver.solve_left(Qi + K.T @ Ri @ K)
+    A, B = system.A, system.B
+    PA, PB = P @ A, P @ B
+    H = np.block([[Qi + A.T @ PA, A.T @ PB], [B.T @ PA, Ri + B.T @ PB]])
+    return 0.5 * (H + H.T)
+
+
 def _eps_all(system: Any, H: np.ndarray, i: int, kappas: Sequence[int]) -> list[float]:
     """``eps_i(kappa)`` for several ``kappa`` from one Gram matrix ``H^T H`` (``H`` symmetric).
 
@@ -77,9 +106,10 @@ def _eps_all(system: Any, H: np.ndarray, i: int, kappas: Sequence[int]) -> list[
     import scipy.linalg as sla
 
     G = H.T @ H
+    far = _far(system, int(i))
     res = []
     for k in kappas:
-        out = out_coordinates(system, i, k)
+        out = np.flatnonzero(far > k)
         if out.size == 0:
             res.append(0.0)
             continue
@@ -178,7 +208,7 @@ ED_BATCH = 12
 
 def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
                agents: Sequence[int] | None = None, method: str = "auto",
-               progress: Any = None, evaluation: Any = None) -> EDMeasurement:
+               progress: Any = None, evaluation: Any = None, solver: Any = None) -> EDMeasurement:
     """Measure ``eps_i(kappa)`` for the given agents (default: all) and ``kappas`` (default ``0..d_max-1``)
     and fit ``(C, rho)`` (``def: Exponential Decay Property``, normalization of :data:`NORMALIZATION`).
 
@@ -188,6 +218,8 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     with the default ``kappas``, the ``kappa`` after which every agent's ``eps_i`` is below
     :data:`NOISE_FLOOR` times its ``eps_i(0)`` are not measured: ``eps_i`` is non-increasing in
     ``kappa`` (a sub-matrix of fewer columns), so they are rounding noise that is never fitted.
+    ``solver``: the closed-loop solver of ``K`` (:func:`netlqr_theory.lqr.closed_loop_solver`) when the
+    caller already has it (the Lanczos path needs one; the caller owns it and shares it between checks).
 
     Raises
     ------
@@ -221,11 +253,11 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     truncated = None
     if method == "dense":
         eps = np.zeros((len(ags), len(kap)))
+        solver = solver if solver is not None else closed_loop_solver(system, K)
         for r, i in enumerate(ags):
-            H = local_q_function(system, K, i).H
-            eps[r] = _eps_all(system, H, i, kap)
+            eps[r] = _eps_all(system, local_q_matrix(system, K, i, solver), i, kap)
     else:
-        eps, kap, truncated = _ed_lanczos(system, K, ev, ags, kap, stop_early=kappas is None, say=say)
+        eps, kap, truncated = _ed_lanczos(system, K, ev, ags, kap, stop_early=kappas is None, say=say, solver=solver)
     mx = tuple(float(v) for v in eps.max(axis=0)) if ags else tuple(0.0 for _ in kap)
     # H^i comes from Lyapunov solves with absolute errors ~ eps ||H^i||: smaller values are noise
     floor = NOISE_FLOOR * max(mx, default=0.0)
@@ -257,6 +289,42 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     rho_step = max(steps) if steps else None
     eps.setflags(write=False)
     return EDMeasurement(tuple(kap), ags, eps, mx, float(C), rho, rho_step, NORMALIZATION, note)
+
+
+#: Above this many coordinates (``d_x + d_u``) the one ED fit of a controller (:func:`fitted_decay`)
+#: measures representative agents only (:func:`representative_agents`) and says which.
+LARGE_SYSTEM = 1000
+#: How many representative agents a large system's fit samples.
+SAMPLED_AGENTS = 6
+
+
+def fit_agents(system: Any) -> tuple[int, ...] | None:
+    """The agents of a controller's ED fit: ``None`` (every agent) up to :data:`LARGE_SYSTEM`
+    coordinates, else :data:`SAMPLED_AGENTS` representative agents.
+
+    >>> from netlqr_theory.examples import paper_system
+    >>> fit_agents(paper_system("grid")) is None
+    True
+    """
+    if system.d_x + system.d_u <= LARGE_SYSTEM:
+        return None
+    return representative_agents(system.graph, SAMPLED_AGENTS)
+
+
+def fitted_decay(system: Any, K: Any, *, evaluation: Any = None, progress: Any = None,
+                 solver: Any = None) -> EDMeasurement:
+    """The one fit of the exponential decay of a controller: :func:`measure_ed` over :func:`fit_agents`
+    at the default ``kappas``.  ``netlqr verify`` (its decay section and ``--ed-constants fitted``) and
+    ``netlqr figure decay`` all use it, so one controller gets one ``(C, rho)``; ``agents`` of the result
+    says which agents were measured (all, or the sample of a large system).
+
+    >>> from netlqr_theory.examples import paper_system
+    >>> s = paper_system("line", n=6)
+    >>> m = fitted_decay(s, s.K0)
+    >>> m.agents == tuple(range(6)) and m.rho == measure_ed(s, s.K0).rho
+    True
+    """
+    return measure_ed(system, K, agents=fit_agents(system), evaluation=evaluation, progress=progress, solver=solver)
 
 
 def evaluation_of(system: Any, K: np.ndarray, evaluation: Any = None) -> Any:
@@ -315,23 +383,9 @@ def eigh_solver(solver: Any) -> bool:
     return getattr(solver, "method", None) == "eigh" and getattr(solver, "V", None) is not None
 
 
-_SOLVER_CACHE: dict = {}
-
-
-def cached_closed_loop_solver(system: Any, K: np.ndarray) -> Any:
-    """:func:`netlqr_theory.lqr.closed_loop_solver`, kept for the last controller (the decay checks of one
-    controller share it)."""
-    hit = _SOLVER_CACHE.get("entry")
-    if hit is not None and hit[0] is system and np.array_equal(hit[1], K):
-        return hit[2]
-    solver = closed_loop_solver(system, K)
-    _SOLVER_CACHE["entry"] = (system, K.copy(), solver)
-    return solver
-
-
 def _ed_lanczos(system: Any, K: np.ndarray, ev: Any, agents: Sequence[int], kappas: Sequence[int], *,
-                stop_early: bool, say: Any) -> tuple[np.ndarray, list[int], int | None]:
-    solver = cached_closed_loop_solver(system, K)
+                stop_early: bool, say: Any, solver: Any = None) -> tuple[np.ndarray, list[int], int | None]:
+    solver = solver if solver is not None else closed_loop_solver(system, K)
     A, B = sparse_operand(system.A, min_n=0), sparse_operand(system.B, min_n=0)
     kap = list(kappas)
     values: dict[int, dict[int, float]] = {}
@@ -423,6 +477,6 @@ def _top_singular_values(system: Any, op: _LocalQOperator, i: int, kappas: Seque
     result[live] = np.sqrt(np.maximum(theta[live], 0.0))
     return result.tolist()
 
-__all__ = ["EDMeasurement", "measure_ed", "q_dependence", "out_coordinates", "representative_agents",
-           "evaluation_of", "local_cost_parts", "eigh_solver", "cached_closed_loop_solver", "NOISE_FLOOR",
+__all__ = ["EDMeasurement", "measure_ed", "local_q_matrix", "fitted_decay", "fit_agents", "LARGE_SYSTEM", "q_dependence", "out_coordinates", "representative_agents",
+           "evaluation_of", "local_cost_parts", "eigh_solver", "NOISE_FLOOR",
            "NORMALIZATION", "ED_DENSE_MAX", "ED_LANCZOS_TOL", "ED_BATCH"]
