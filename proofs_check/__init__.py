@@ -7,6 +7,9 @@
   :mod:`proofs_check.checks`);
 * :mod:`proofs_check.runner` -- the one runner: paper systems, fixed and generated instances,
   verdicts holds / violated / vacuous / inconclusive with evidence;
+* :mod:`proofs_check.mutation` -- the statement mutants every "holds" must kill;
+* :mod:`proofs_check.classify` -- findings and their severity, by written rules;
+* :mod:`proofs_check.claim` -- :func:`check_claim`, the same harness for a user's own claim;
 * :mod:`proofs_check.report` -- markdown and JSON.
 
 ``python -m proofs_check`` (or ``netlqr proofs``) prints the verification sheet.
@@ -27,11 +30,12 @@ _LAZY = {
     "entries": "proofs_check.registry", "by_label": "proofs_check.registry",
     "run": "proofs_check.runner", "run_entry": "proofs_check.runner", "EntryResult": "proofs_check.runner",
     "Entry": "proofs_check.model", "Hypothesis": "proofs_check.model", "Conclusion": "proofs_check.model",
-    "Instances": "proofs_check.model", "Decision": "proofs_check.model",
+    "Instances": "proofs_check.model", "Decision": "proofs_check.model", "Mutant": "proofs_check.model",
+    "check_claim": "proofs_check.claim", "ClaimResult": "proofs_check.claim",
 }
 
 __all__ = ["entries", "by_label", "run", "run_entry", "EntryResult", "Entry", "Hypothesis", "Conclusion",
-           "Instances", "Decision"]
+           "Instances", "Decision", "Mutant", "check_claim", "ClaimResult"]
 
 
 def __getattr__(name: str) -> Any:

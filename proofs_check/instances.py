@@ -63,7 +63,11 @@ class Case:
 
     @cached_property
     def opt(self) -> lqr.OptimalController:
-        return _optimal(self.system)
+        """The centralized optimum (carried in ``extra["_opt"]`` by cases built on one system, else solved)."""
+        hit = self.extra.get("_opt")
+        if hit is None:
+            hit = self.extra["_opt"] = lqr.optimal_controller(self.system)
+        return hit
 
     @cached_property
     def local(self) -> lqr.LocalEvaluation:
@@ -101,19 +105,10 @@ class Case:
         return f"Case({self.name!r}, r={self.r}, kappa={self.kappa})"
 
 
-def _optimal(system: NetworkedSystem) -> lqr.OptimalController:
-    key = id(system)
-    hit = _OPT_CACHE.get(key)
-    if hit is not None and hit[0] is system:
-        return hit[1]
-    opt = lqr.optimal_controller(system)
-    if len(_OPT_CACHE) > 256:
-        _OPT_CACHE.clear()
-    _OPT_CACHE[key] = (system, opt)
-    return opt
-
-
-_OPT_CACHE: dict[int, tuple[NetworkedSystem, lqr.OptimalController]] = {}
+@lru_cache(maxsize=None)
+def _paper_optimal(sizes: str, sigma0: float, index: int) -> lqr.OptimalController:
+    """The optimum of the ``index``-th paper system (cached on its hashable description)."""
+    return lqr.optimal_controller(paper_systems(sizes, sigma0)[index])
 
 
 @lru_cache(maxsize=None)
@@ -134,21 +129,22 @@ def paper_cases(*, sizes: str = "paper", controller: str = "K0", r: int = 2, kap
     stabilizes, else ``K0``).  ``eta`` defaults to the paper's 0.001.
     """
     out = []
-    for s in paper_systems(sizes, sigma0):
+    for idx, s in enumerate(paper_systems(sizes, sigma0)):
         kind = s.meta.get("example", s.name)
+        opt = _paper_optimal(sizes, sigma0, idx)
         size = "" if sizes == "paper" else f" (shrunk to n = {s.n})"
         if controller == "K0":
             K = s.K0
         elif controller == "K*":
-            K = _optimal(s).K
+            K = opt.K
         elif controller == "P(K*)":
-            K = s.project(_optimal(s).K, r)
+            K = s.project(opt.K, r)
             if not lqr.is_stabilizing(s, K):
                 K = s.K0
         else:
             raise ValueError(f"unknown controller {controller!r}")
         out.append(Case(s, K, r=r, kappa=kappa, eta=eta, name=f"paper {kind}{size} {controller}", paper=True,
-                        extra={"controller": controller}))
+                        extra={"controller": controller, "_opt": opt}))
     return tuple(out)
 
 
@@ -189,7 +185,7 @@ def cases(*, r: tuple[int, int] = (0, 2), kappa: tuple[int, int] = (0, 3), max_a
         elif controller == "zero":
             K = np.zeros((system.d_u, system.d_x))
         elif controller == "optimal":
-            K = _optimal(system).K
+            K = lqr.optimal_controller(system).K
         else:
             raise ValueError(controller)
         e = draw(st.floats(eta[0], eta[1])) if eta is not None else None

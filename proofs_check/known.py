@@ -11,6 +11,8 @@ hypotheses fail on one says so in its counts, never silently.
 * ``near-marginal closed loop`` -- a 3-agent line with ``rho(A - BK) = 0.995``;
 * ``non-normal closed loop`` -- a 2-agent line whose closed loop is a scaled Jordan-like block
   (transient growth ``||(A - BK)^t|| >> rho^t``);
+* ``weak B, ill-conditioned R`` -- one agent, ``B = 0.01 I``, ``R = diag(1e-3, 10)``: reading ``sigma_n`` as the
+  smallest eigenvalue gives L-bar = 0.385 while the Hessian norm at K0 is 27.5, and C rises at eta = 1/L-bar;
 * ``two decoupled agents`` -- the fixed instance of ``equ: bound on CKbf``'s counterexample
   (line(2), A = 0.5 I, B = 1.5 I, Q = R = Psi = I, K = 0);
 
@@ -85,6 +87,19 @@ def _non_normal():
     return Case(s, np.zeros((2, 2)), r=1, kappa=0, eta=0.001, name=KNOWN[3].name, extra={"known": KNOWN[3].source})
 
 
+def _weak_b():
+    from netlqr_theory.graphs import line
+    from netlqr_theory.system import NetworkedSystem
+
+    from .instances import Case
+
+    A = np.array([[0.5, 0.1], [0.0, 0.4]])
+    s = NetworkedSystem(line(1), A, 0.01 * np.eye(2), np.eye(2), np.diag([1e-3, 10.0]), Psi=np.eye(2),
+                        state_dims=(2,), input_dims=(2,), name="weak B, ill-conditioned R")
+    k = KNOWN[5]
+    return Case(s, s.K0, r=0, kappa=0, eta=0.001, name=k.name, extra={"known": k.source})
+
+
 def _decoupled():
     from .checks.common import diagonal_case
 
@@ -107,6 +122,9 @@ KNOWN: tuple[Known, ...] = (
     Known("two decoupled agents, A = 0.5 I, B = 1.5 I (counterexample of equ: bound on CKbf)",
           "proofs_check.checks.lqr_facts (equ: bound on CKbf)", "a one-step bound with the spectral norm fails",
           _decoupled),
+    Known("weak B, ill-conditioned R (sigma_n read as the smallest eigenvalue)", "proofs_check.known",
+          "B = 0.01 I, R = diag(1e-3, 10): L-bar with lambda_min(R), lambda_min(Q) is 70 times below the Hessian norm",
+          _weak_b),
 )
 
 
@@ -125,18 +143,16 @@ def adapt(case, cls, proto=None, *, cache: bool = True):
     """
     if type(case) is cls:
         return case
-    key = (cls, id(case), getattr(proto, "eta", None))
-    if cache and key in _ADAPTED:
-        return _ADAPTED[key]
+    key = (cls, getattr(proto, "eta", None))
+    memo = case.extra.setdefault("_adapted", {}) if cache else {}   # owned by the known case itself
+    if key in memo:
+        return memo[key]
     eta = case.eta if case.eta is not None else getattr(proto, "eta", None)
     out = cls(case.system, case.K, r=case.r, kappa=case.kappa, eta=eta, name=case.name, paper=False,
               extra={k: v for k, v in case.extra.items() if not k.startswith("_")})
     if cache:
-        _ADAPTED[key] = out
+        memo[key] = out
     return out
-
-
-_ADAPTED: dict = {}
 
 
 __all__ = ["Known", "KNOWN", "known_cases", "adapt"]

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import contextvars
 import math
-import traceback
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable
 
@@ -33,88 +32,63 @@ VERDICTS = ("holds", "violated", "vacuous", "inconclusive")
 SEVERITIES = ("substantive", "presentational", "reading")
 
 
-# ------------------------------------------------------------------ mutations
-@dataclass(frozen=True)
-class Mutation:
-    """A perturbation of an entry's conclusion, applied while its conclusion is re-evaluated.
+# ------------------------------------------------------------------ statement parameters
+_PARAMS: contextvars.ContextVar[dict | None] = contextvars.ContextVar("proofs_check_statement", default=None)
+_READS: contextvars.ContextVar[set | None] = contextvars.ContextVar("proofs_check_reads", default=None)
 
-    ``kind``:
+#: The parameter a declared ladder scales (:attr:`Entry.constant`): 1 as printed; a factor below 1 makes the
+#: statement's constant smaller (a stronger upper bound, a weaker lower bound is never used).
+CONSTANT = "constant"
+#: The fixed ladder of factors a "holds" is tested at (declared here, before any data): tightness is the
+#: largest rung at which the statement with its constant divided by the rung still holds.
+LADDER = (2.0, 10.0, 100.0)
 
-    * ``"factor"`` -- every bound the conclusion compares against is tightened by ``factor``
-      (``lhs <= rhs`` becomes ``lhs <= rhs / factor`` for ``rhs > 0``, ``lhs <= factor rhs`` for
-      ``rhs < 0``); every target of an equality is scaled by ``1 + 1/factor``; a constant the check
-      reads through :func:`mutated_constant` is divided by ``factor``; a range read through
-      :func:`mutated_range` is lowered by one;
-    * ``"shift"`` -- every inequality's side is moved past its tolerance by ``shift`` (the smallest
-      margin seen on the instances), so the tightest instance must fail; an equality's target is moved
-      past its failure threshold.
 
-    A mutant that still comes out "holds" on the instances is *not killed*: the check could not tell
-    the perturbed statement from the true one there.
+def stmt(name: str, default: Any) -> Any:
+    """A constant, exponent or range of the statement: ``default`` as printed, or the value a declared
+    :class:`Mutant` sets while it is evaluated.
+
+    >>> stmt("C", 2.0)
+    2.0
+    >>> with statement({"C": 1.0}):
+    ...     stmt("C", 2.0)
+    1.0
     """
-
-    kind: str
-    description: str
-    factor: float = 2.0
-    shift: float = 0.0
-
-
-_ACTIVE: contextvars.ContextVar[Mutation | None] = contextvars.ContextVar("proofs_check_mutation", default=None)
-
-
-def active_mutation() -> Mutation | None:
-    """The mutation being applied to the conclusion under evaluation (None normally)."""
-    return _ACTIVE.get()
+    reads = _READS.get()
+    if reads is not None:
+        reads.add(name)
+    p = _PARAMS.get()
+    if p is None or name not in p:
+        return default
+    return p[name]
 
 
-class mutating:
-    """Context manager: evaluate conclusions under ``mutation``."""
+def scale() -> float:
+    """The factor of the statement's constant (:data:`CONSTANT`): 1 as printed, ``1/2`` when a mutant halves it."""
+    return float(stmt(CONSTANT, 1.0))
 
-    def __init__(self, mutation: Mutation | None) -> None:
-        self.mutation = mutation
-        self._token = None
 
-    def __enter__(self) -> Mutation | None:
-        self._token = _ACTIVE.set(self.mutation)
-        return self.mutation
+class statement:
+    """Context manager: evaluate checks with the statement parameters ``params`` (a mutated statement);
+    ``reads`` (a set) collects the parameter names the check read."""
+
+    def __init__(self, params: dict | None, reads: set | None = None) -> None:
+        self.params, self.reads = params, reads
+        self._tokens: tuple = ()
+
+    def __enter__(self) -> "statement":
+        self._tokens = (_PARAMS.set(self.params), _READS.set(self.reads))
+        return self
 
     def __exit__(self, *exc: Any) -> None:
-        _ACTIVE.reset(self._token)
+        _PARAMS.reset(self._tokens[0])
+        _READS.reset(self._tokens[1])
 
 
-def mutated_constant(value: float, *, upper: bool = True) -> float:
-    """A constant of a bound as the active mutation perturbs it.
-
-    ``upper``: the constant enters an upper bound (a smaller value is a stronger claim), else a lower
-    bound.  Unchanged when no mutation is active.
-
-    >>> with mutating(Mutation("factor", "demo", factor=4.0)):
-    ...     mutated_constant(8.0), mutated_constant(8.0, upper=False)
-    (2.0, 32.0)
-    >>> mutated_constant(8.0)
-    8.0
-    """
-    m = _ACTIVE.get()
-    if m is None:
-        return value
-    f = m.factor if m.kind == "factor" else 1.0 + 1e-3 + abs(m.shift)
-    return value / f if upper else value * f
-
-
-def mutated_range(k: int) -> int:
-    """A range (hops) as the active mutation perturbs it: one hop less under any mutation."""
-    return k - 1 if _ACTIVE.get() is not None else k
-
-
-def _tighten_le(lhs: float, rhs: float, tol: float, m: Mutation) -> float:
-    """The right side of ``lhs <= rhs`` under the mutation ``m``."""
-    if m.kind == "factor":
-        if rhs > 0:
-            return rhs / m.factor
-        if rhs < 0:
-            return rhs * m.factor
-        return rhs
-    return rhs - (max(m.shift, 0.0) + 2.0 * tol + 1e-12 * max(abs(lhs), abs(rhs), 1e-300))
+class Degenerate(Exception):
+    """Raised by a check when a hypothesis of the statement makes a quantity infinite, zero or undefined on
+    this instance (L-bar = inf, eta = 1/L-bar = 0, sigma0 = 0 ...): the instance is vacuous with this reason,
+    never a finding."""
 
 
 @dataclass(frozen=True)
@@ -131,6 +105,15 @@ class Decision:
     detail: dict = field(default_factory=dict)
     reason: str | None = None
     relative: bool = False
+    relative_margin: float | None = None
+
+
+def _rel(margin: float, a: float, b: float) -> float | None:
+    """``margin / max(|a|, |b|)`` (None when both sides are zero or not finite)."""
+    s = max(abs(a), abs(b))
+    if not (math.isfinite(margin) and math.isfinite(s)) or s == 0:
+        return None
+    return margin / s
 
 
 def _finite(x: float) -> bool:
@@ -157,12 +140,8 @@ def decide_le(lhs: float, rhs: float, *, rtol: float = 1e-9, atol: float = 0.0, 
         return Decision(False if (lhs == math.inf and _finite(rhs)) else None, None, d,
                         reason=None if lhs == math.inf and _finite(rhs) else "non-finite side")
     tol = atol + rtol * max(abs(lhs), abs(rhs))
-    m = _ACTIVE.get()
-    if m is not None:
-        rhs = _tighten_le(lhs, rhs, tol, m)
-        d["mutated_rhs"] = rhs
     d["tolerance"] = tol
-    return Decision(lhs <= rhs + tol, rhs - lhs, d)
+    return Decision(lhs <= rhs + tol, rhs - lhs, d, relative_margin=_rel(rhs - lhs, lhs, rhs))
 
 
 def decide_lt(lhs: float, rhs: float, *, rtol: float = 1e-9, atol: float = 0.0, **detail: Any) -> Decision:
@@ -181,16 +160,13 @@ def decide_lt(lhs: float, rhs: float, *, rtol: float = 1e-9, atol: float = 0.0, 
     if not (_finite(lhs) and _finite(rhs)):
         return Decision(False if lhs >= rhs else None, None, d, reason="non-finite side")
     tol = atol + rtol * max(abs(lhs), abs(rhs))
-    m = _ACTIVE.get()
-    if m is not None:
-        rhs = _tighten_le(lhs, rhs, tol, m)
-        d["mutated_rhs"] = rhs
     d["tolerance"] = tol
+    rel = _rel(rhs - lhs, lhs, rhs)
     if lhs >= rhs:
-        return Decision(False, rhs - lhs, d)
+        return Decision(False, rhs - lhs, d, relative_margin=rel)
     if lhs < rhs - tol:
-        return Decision(True, rhs - lhs, d)
-    return Decision(None, rhs - lhs, d, reason="within rounding of equality")
+        return Decision(True, rhs - lhs, d, relative_margin=rel)
+    return Decision(None, rhs - lhs, d, reason="within rounding of equality", relative_margin=rel)
 
 
 def decide_close(a: Any, b: Any, *, rtol: float = 1e-8, atol: float = 0.0, fail_factor: float = 100.0,
@@ -211,32 +187,28 @@ def decide_close(a: Any, b: Any, *, rtol: float = 1e-8, atol: float = 0.0, fail_
     err = float(np.max(np.abs(a - b))) if a.size else 0.0
     scale = float(max(np.max(np.abs(a)) if a.size else 0.0, np.max(np.abs(b)) if b.size else 0.0))
     tol = atol + rtol * scale
-    m = _ACTIVE.get()
-    if m is not None and math.isfinite(err):
-        if m.kind == "factor":
-            b = b * (1.0 + 1.0 / m.factor)
-        else:
-            b = b + (2.0 * fail_factor * tol + 2.0 * err + 1e-12 * max(scale, 1e-300))
-        err = float(np.max(np.abs(a - b))) if a.size else 0.0
     d = dict(detail, discrepancy=err, scale=scale, tolerance=tol)
     if not math.isfinite(err):
         return Decision(None, None, d, reason="non-finite values")
+    rel = _rel(tol - err, scale, 0.0)
     if err <= tol:
-        return Decision(True, tol - err, d)
+        return Decision(True, tol - err, d, relative_margin=rel)
     if err > fail_factor * tol:
-        return Decision(False, tol - err, d)
-    return Decision(None, tol - err, d, reason="discrepancy between the tolerance and its failure threshold")
+        return Decision(False, tol - err, d, relative_margin=rel)
+    return Decision(None, tol - err, d, reason="discrepancy between the tolerance and its failure threshold",
+                    relative_margin=rel)
 
 
 def all_of(decisions: Iterable[tuple[str, Decision]]) -> Decision:
     """Conjunction: False if any part fails, None if any is undecided, else True.
 
-    The margin is the smallest part margin; the detail names each part, and
-    ``detail['failed']`` the first failing part.
+    The margin is the smallest part margin (the relative margin likewise); the detail names each part,
+    and ``detail['failed']`` the first failing part.
     """
     parts = list(decisions)
     detail: dict = {}
     margin = math.inf
+    rel = math.inf
     value: bool | None = True
     reason = None
     for name, d in parts:
@@ -245,6 +217,8 @@ def all_of(decisions: Iterable[tuple[str, Decision]]) -> Decision:
             detail[name]["reason"] = d.reason
         if d.margin is not None and d.margin < margin:
             margin = d.margin
+        if d.relative_margin is not None and d.relative_margin < rel:
+            rel = d.relative_margin
         if d.value is False and value is not False:
             value = False
             detail["failed"] = name
@@ -252,7 +226,8 @@ def all_of(decisions: Iterable[tuple[str, Decision]]) -> Decision:
         elif d.value is None and value is True:
             value = None
             reason = f"{name}: {d.reason}"
-    return Decision(value, None if margin == math.inf else margin, detail, reason)
+    return Decision(value, None if margin == math.inf else margin, detail, reason,
+                    relative_margin=None if rel == math.inf else rel)
 
 
 @dataclass(frozen=True)
@@ -273,13 +248,31 @@ class Conclusion:
 
 @dataclass(frozen=True)
 class Mutant:
-    """An explicit mutant of a conclusion: a perturbed statement that must come out violated.
+    """A mutated *statement*, declared with the entry before any data is seen.
 
-    ``test`` replaces the conclusion's predicate on the instances whose hypotheses held.
+    A plausible misprint of the statement: a constant halved or divided by 10, an exponent moved by one,
+    a term dropped, a hypothesis dropped, the norm replaced, the relation reversed.  It is evaluated by
+    the same check code on the same instances as the statement (:mod:`proofs_check.mutation`):
+
+    * ``params`` -- statement parameters the check reads through :func:`stmt` (for example
+      ``{"constant": 0.5}``: the constant halved; ``{"exponent": 2}``: rho^(kappa+1) -> rho^(kappa+2));
+    * ``drop`` -- texts of hypotheses dropped (the mutated statement claims the conclusion without them);
+    * ``test`` -- a replacement conclusion, where the mutation is not a parameter of the check.
+
+    A mutant never depends on observed margins or counterexamples: it is data on the entry.  It is
+    *killed* when it comes out violated on the instances.
     """
 
     description: str
-    test: Callable[[Any], Decision]
+    params: dict = field(default_factory=dict)
+    test: Callable[[Any], Decision] | None = None
+    drop: tuple[str, ...] = ()
+    kind: str = "statement"
+
+
+def halved(what: str) -> tuple[Mutant, Mutant]:
+    """The two default mutants of a statement with a constant: ``what`` halved and divided by 10."""
+    return (Mutant(f"{what} halved", {CONSTANT: 0.5}), Mutant(f"{what} divided by 10", {CONSTANT: 0.1}))
 
 
 @dataclass(frozen=True)
@@ -342,8 +335,8 @@ class Entry:
     derivation : str
         Any derivation "derived here" the check relies on.
     mutants : tuple of Mutant
-        Explicit mutants of the conclusion, run besides the automatic ones
-        (:class:`Mutation`); see :mod:`proofs_check.mutation`.
+        The mutated statements (:class:`Mutant`); with ``constant`` set, the two of :func:`halved` are
+        added.  "holds" needs at least one killed (:mod:`proofs_check.mutation`).
     severity : str
         For an entry found violated: one of :data:`SEVERITIES` (else looked up in
         :mod:`proofs_check.classify`).
@@ -351,6 +344,13 @@ class Entry:
         What a violation means for the paper's theorem (substantive entries).
     norm : str
         The norm of the inequality checked, where it has one.
+    sides : tuple of two str
+        How each side of the conclusion is computed, each naming its code path in parentheses
+        (``"exact Lyapunov solve (lqr.evaluate)"``, ``"the paper's formula (bounds.constants)"``): an entry
+        whose two sides name the same code path checks the library, not the paper.
+    constant : str
+        What the ladder (:data:`LADDER`) scales, when the statement has a constant the check reads
+        through :func:`scale` (``"the bound C D^t rho^kappa"``); empty when it has none.
     """
 
     label: str
@@ -367,6 +367,8 @@ class Entry:
     severity: str = ""
     consequence: str = ""
     norm: str = ""
+    sides: tuple[str, str] = ("", "")
+    constant: str = ""
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -378,25 +380,36 @@ class Entry:
     def key(self) -> str:
         return f"{self.label} [{self.reading}]"
 
-    def check(self, instance: Any) -> Outcome:
-        """Check one instance: hypotheses in order, then the conclusion.
+    @property
+    def statement_mutants(self) -> tuple[Mutant, ...]:
+        """The declared mutants, with the ladder's first two rungs when the entry has a constant."""
+        return (halved(self.constant) if self.constant else ()) + tuple(self.mutants)
 
-        A hypothesis that fails (or cannot be decided) makes the instance say
-        nothing; an exception inside a predicate makes it undecided with the
-        error recorded (never a verdict).  Floating-point warnings are silenced:
-        the predicates decide non-finite values explicitly.
+    def check(self, instance: Any, *, drop: tuple[str, ...] = ()) -> Outcome:
+        """Check one instance: hypotheses in order (those named in ``drop`` skipped), then the conclusion.
+
+        A hypothesis that fails (or cannot be decided) makes the instance say nothing; a
+        :class:`Degenerate` raised by a predicate makes it a failed hypothesis with that reason (the
+        instance is vacuous, never a finding); any other exception makes it undecided with a named reason
+        (never a verdict).  Floating-point warnings are silenced: the predicates decide non-finite values
+        explicitly.
         """
         import numpy as np
 
         with np.errstate(all="ignore"):
-            return self._check(instance)
+            return self._check(instance, drop)
 
-    def _check(self, instance: Any) -> Outcome:
+    def _check(self, instance: Any, drop: tuple[str, ...]) -> Outcome:
         for h in self.hypotheses:
+            if h.text in drop:
+                continue
             try:
                 d = h.test(instance)
+            except Degenerate as exc:
+                return Outcome("hypothesis failed", failed_hypothesis=f"{h.text} ({exc})",
+                               hypothesis_decision=Decision(False, reason=str(exc)))
             except Exception as exc:  # a predicate that cannot be evaluated decides nothing
-                return Outcome("undecided", failed_hypothesis=h.text, error=_err(exc))
+                return Outcome("undecided", failed_hypothesis=h.text, error=named_reason(exc))
             if d.value is False:
                 return Outcome("hypothesis failed", failed_hypothesis=h.text, hypothesis_decision=d)
             if d.value is None:
@@ -404,8 +417,11 @@ class Entry:
                                error=d.reason or "hypothesis undecided")
         try:
             d = self.conclusion.test(instance)
+        except Degenerate as exc:
+            return Outcome("hypothesis failed", failed_hypothesis=f"the statement's quantities are defined ({exc})",
+                           hypothesis_decision=Decision(False, reason=str(exc)))
         except Exception as exc:
-            return Outcome("undecided", error=_err(exc))
+            return Outcome("undecided", error=named_reason(exc))
         if d.value is True:
             return Outcome("holds", d)
         if d.value is False:
@@ -413,12 +429,39 @@ class Entry:
         return Outcome("undecided", d, error=d.reason or "conclusion undecided")
 
 
-def _err(exc: BaseException) -> str:
-    tb = traceback.extract_tb(exc.__traceback__)
-    where = f" ({tb[-1].filename.rsplit('/', 1)[-1]}:{tb[-1].lineno})" if tb else ""
-    return f"{type(exc).__name__}: {exc}{where}"
+#: Plain-words reasons for the exceptions a check can raise (no exception text reaches the evidence).
+_REASONS = (
+    ("UnstableControllerError", "a controller the statement evaluates is not stabilizing (its cost is infinite)"),
+    ("ZeroDivisionError", "a quantity of the statement is undefined on this instance (a division by zero)"),
+    ("LinAlgError", "a matrix of the statement is singular or not positive definite on this instance"),
+    ("OverflowError", "a quantity of the statement overflows on this instance"),
+    ("SolverError", "a solver the check needs did not converge on this instance"),
+    ("NotCertifiedError", "a certified enclosure could not be computed on this instance"),
+)
 
 
-__all__ = ["KINDS", "VERDICTS", "SEVERITIES", "Mutation", "Mutant", "mutating", "active_mutation",
-           "mutated_constant", "mutated_range", "Decision", "decide_le", "decide_lt", "decide_close", "all_of", "Hypothesis",
-           "Conclusion", "Instances", "Outcome", "Entry"]
+def short_name(instance: Any) -> str:
+    """An instance's name (its ``name`` attribute, else its ``repr`` cut to 80 characters)."""
+    name = getattr(instance, "name", None)
+    if isinstance(name, str):
+        return name
+    s = repr(instance)
+    return s if len(s) <= 80 else s[:77] + "..."
+
+
+def named_reason(exc: BaseException) -> str:
+    """A named reason for an exception raised inside a check, without its Python text.
+
+    >>> named_reason(ZeroDivisionError("float division by zero"))
+    'a quantity of the statement is undefined on this instance (a division by zero)'
+    """
+    names = {t.__name__ for t in type(exc).__mro__}
+    for name, reason in _REASONS:
+        if name in names:
+            return reason
+    return "the check could not be evaluated on this instance (an error of the check, not a verdict)"
+
+
+__all__ = ["KINDS", "VERDICTS", "SEVERITIES", "CONSTANT", "LADDER", "stmt", "scale", "statement", "Degenerate",
+           "Mutant", "halved", "Decision", "decide_le", "decide_lt", "decide_close", "all_of", "Hypothesis",
+           "Conclusion", "Instances", "Outcome", "Entry", "named_reason", "short_name"]

@@ -42,7 +42,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Sequence
 
-from .model import Entry, Outcome
+from .model import Entry, Outcome, short_name
 
 #: Default number of generated examples per entry (derandomized).
 from ._defaults import DEFAULT_BUDGET  # noqa: E402
@@ -69,6 +69,10 @@ class EntryResult:
     consequence: str = ""
     norm: str = ""
     instances: tuple = ()
+    sides: tuple = ("", "")
+    finding_id: str = ""
+    #: the violating instance itself (the smallest found), not serialized
+    witness: Any = field(default=None, compare=False, repr=False)
 
     @property
     def key(self) -> str:
@@ -79,7 +83,10 @@ class EntryResult:
                "verdict": self.verdict, "evidence": self.evidence, "hypotheses": list(self.hypotheses),
                "conclusion": self.conclusion, "finding": self.finding, "derivation": self.derivation,
                "counts": self.counts, "seconds": round(self.seconds, 3), "mutants": [dict(m) for m in self.mutants],
-               "severity": self.severity, "instances": list(self.instances)}
+               "severity": self.severity, "instances": list(self.instances),
+               "sides": {"lhs": self.sides[0], "rhs": self.sides[1]}}
+        if self.finding_id:
+            out["finding_id"] = self.finding_id
         if self.norm:
             out["norm"] = self.norm
         if self.consequence:
@@ -138,7 +145,9 @@ class _Tally:
         self.min_where: Any = None
         self.paper_margins: dict = {}
         self.violation: dict | None = None
+        self.min_rel: float | None = None
         self.kept: list = []               # instances whose hypotheses held and whose conclusion held
+        self.hyp_failed: list = []         # instances whose hypotheses failed (for mutants that drop one)
         self.violating: list = []          # instances found violating the conclusion
         self.names: list = []              # the fixed instances checked (explicit, paper, known)
 
@@ -151,6 +160,8 @@ class _Tally:
         if source != "generated" and len(self.names) < 64:
             self.names.append(instance_name(instance, source))
         if outcome.status == "hypothesis failed":
+            if len(self.hyp_failed) < KEEP // 2:
+                self.hyp_failed.append(instance)
             self.failed_hyp[outcome.failed_hypothesis] += 1
             self.first_failed_hyp.setdefault(outcome.failed_hypothesis,
                                              {"instance": describe(instance), **_decision_json(outcome)})
@@ -161,6 +172,9 @@ class _Tally:
             if m is not None and (self.min_margin is None or m < self.min_margin):
                 self.min_margin = m
                 self.min_where = _short(instance)
+            rel = outcome.decision.relative_margin if outcome.decision else None
+            if rel is not None and (self.min_rel is None or rel < self.min_rel):
+                self.min_rel = rel
         if source == "paper":
             name = _short(instance)
             self.paper_margins[name] = {"status": outcome.status, **_decision_json(outcome)}
@@ -184,12 +198,7 @@ def instance_name(instance: Any, source: str = "") -> str:
     return f"{name} ({source})" if source else name
 
 
-def _short(instance: Any) -> str:
-    name = getattr(instance, "name", None)
-    if isinstance(name, str):
-        return name
-    s = repr(instance)
-    return s if len(s) <= 80 else s[:77] + "..."
+_short = short_name
 
 
 def _settings(budget: int):
@@ -235,7 +244,8 @@ def run_entry(entry: Entry, *, budget: int = DEFAULT_BUDGET, paper: bool = True,
     t0 = time.perf_counter()
     base = dict(label=entry.label, kind=entry.kind, reading=entry.reading, statement=entry.statement,
                 hypotheses=tuple(h.text for h in entry.hypotheses), conclusion=entry.conclusion.text,
-                finding=entry.finding, derivation=entry.derivation, norm=entry.norm)
+                finding=entry.finding, derivation=entry.derivation, norm=entry.norm,
+                sides=tuple(entry.sides))
     if only is not None:
         entry = dataclasses.replace(entry, instances=dataclasses.replace(
             entry.instances, explicit=lambda: list(only), paper=None, generated=None, known=False))
@@ -371,23 +381,33 @@ def _verdict(entry: Entry, tally: _Tally, base: dict, t0: float, mutants: bool =
             ev["hypotheses_failed_on"] = dict(tally.failed_hyp)
     if tally.paper_margins:
         ev["paper"] = tally.paper_margins
-    # the mutation harness: a "holds" no mutant of which is killed is not a verdict
+    # statement mutants: a "holds" none of whose mutated statements is violated is not a verdict
     if not mutants:
         muts: list = []
     elif verdict == "holds":
-        muts = mutation.run_mutants(entry, tally.kept, min_margin=tally.min_margin)
+        muts = mutation.run_mutants(entry, tally.kept, tally.hyp_failed)
         if not mutation.killed(muts):
             verdict = "inconclusive"
-            ev = {"reason": mutation.CANNOT_FAIL, "unmutated": ev}
+            ev = {"reason": mutation.cannot_fail_reason(entry, muts), "unmutated": ev}
+            if entry.constant:
+                ev["unmutated"]["tightness"] = mutation.tightness(entry, tally.kept, muts)
+        else:
+            ev["min_relative_margin"] = tally.min_rel
+            ev["tightness"] = mutation.tightness(entry, tally.kept, muts)
+    elif verdict == "violated" and tally.kept:
+        # on the instances where the statement held (never on its own counterexamples)
+        muts = mutation.run_mutants(entry, tally.kept, tally.hyp_failed)
     elif verdict == "violated":
-        muts = mutation.run_mutants(entry, tally.violating, min_margin=0.0)
+        muts = mutation.not_run(entry, verdict, "the statement held on no instance: nothing to mutate against")
     else:
         muts = mutation.not_run(entry, verdict)
     sev = classify.severity(entry) if verdict == "violated" else None
     consequence = classify.consequence(entry) if verdict == "violated" else ""
+    fid = classify.finding_id(entry) if verdict == "violated" else ""
     base = dict(base, norm=base.get("norm") or classify.norm(entry))
     return EntryResult(verdict=verdict, evidence=ev, counts=counts, seconds=time.perf_counter() - t0,
-                       mutants=tuple(muts), severity=sev, consequence=consequence,
+                       mutants=tuple(muts), severity=sev, consequence=consequence, finding_id=fid,
+                       witness=tally.violating[0] if verdict == "violated" and tally.violating else None,
                        instances=tuple(tally.names) + _generated_names(tally), **base)
 
 
@@ -497,13 +517,16 @@ def run_on_case(case: Any, *, select: str | None = None, progress: Callable[[str
 
 
 def summary(results: Sequence[EntryResult]) -> dict:
-    """Counts by verdict, violated entries by severity, and the mutation harness's tally.
+    """Counts by verdict, violated entries by severity, distinct findings by severity, and the statement
+    mutants' tally.
 
-    ``mutation``: ``entries`` with mutants that decided something (the entry held or was violated),
-    ``killed`` those with at least one mutant violated; ``holds`` / ``holds_killed`` the same over the
-    entries that say "holds" (every one of them killed, by the rule of :mod:`proofs_check.mutation`);
-    ``demoted``: entries whose mutants all survived, reported inconclusive instead of "holds".
+    ``mutation``: ``holds`` (entries that say "holds"), ``holds_with_statement_mutant_killed`` (those with
+    a mutated statement violated: all of them, by the rule of :mod:`proofs_check.mutation`) and
+    ``cannot_fail`` (entries that held on every instance but none of whose mutated statements was
+    violated, reported inconclusive).  ``findings``: the distinct findings (:mod:`proofs_check.classify`;
+    the readings of one finding counted once) by severity.
     """
+    from .classify import distinct_findings
     from .model import SEVERITIES
     from .mutation import CANNOT_FAIL, killed
 
@@ -511,11 +534,15 @@ def summary(results: Sequence[EntryResult]) -> dict:
     out: dict = {v: int(c.get(v, 0)) for v in ("holds", "violated", "vacuous", "inconclusive")}
     sev = Counter(r.severity for r in results if r.verdict == "violated")
     out["by_severity"] = {k: int(sev.get(k, 0)) for k in SEVERITIES}
-    decided = [r for r in results if r.verdict in ("holds", "violated") and r.mutants]
     holds = [r for r in results if r.verdict == "holds"]
-    out["mutation"] = {"entries": len(decided), "killed": sum(killed(r.mutants) for r in decided),
-                       "holds": len(holds), "holds_killed": sum(killed(r.mutants) for r in holds),
-                       "demoted": sum(r.evidence.get("reason") == CANNOT_FAIL for r in results)}
+    out["mutation"] = {"holds": len(holds),
+                       "holds_with_statement_mutant_killed": sum(killed(r.mutants) for r in holds),
+                       "cannot_fail": sum(str(r.evidence.get("reason", "")).startswith(CANNOT_FAIL)
+                                          for r in results)}
+    found = distinct_findings(results)
+    fs = Counter(f["severity"] for f in found)
+    out["findings"] = {k: int(fs.get(k, 0)) for k in SEVERITIES}
+    out["findings"]["distinct"] = len(found)
     return out
 
 

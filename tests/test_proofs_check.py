@@ -18,15 +18,17 @@ ENTRIES = registry.entries()
 
 # ------------------------------------------------------------------ meta-tests
 def test_every_statement_label_has_an_entry():
+    """Every label has an entry, a check in the test suite (an identity of the library) or an alias."""
     items = labels.load()
-    have = {e.label for e in ENTRIES}
+    have = registry.covered_labels()
     missing = [x for x in items.statement_labels() if x not in have]
     assert not missing, f"labels without a registry entry: {missing}"
+    assert set(registry.ALIASES.values()) <= {e.label for e in ENTRIES}
 
 
 def test_every_unlabeled_statement_has_a_slug_and_an_entry():
     items = labels.load()
-    have = {e.label for e in ENTRIES}
+    have = registry.covered_labels()
     for u in items.unlabeled:
         assert u.slug is not None, f"unlabeled {u.env} #{u.ordinal} (line {u.line}) has no documented slug"
         assert u.slug in have, f"slug {u.slug} has no entry"
@@ -44,6 +46,22 @@ def test_entries_are_well_formed():
     assert len(keys) == len(set(keys))
     for e in ENTRIES:
         assert e.kind in KINDS and e.reading and e.statement and e.conclusion.text
+        assert all(e.sides), f"{e.key}: no sides"
+        assert all(m.kind == "statement" for m in e.statement_mutants)
+
+
+def _code_path(side: str) -> str | None:
+    import re
+
+    m = re.search(r"\(([^()]*)\)\s*$", side)
+    return m.group(1).strip() if m else None
+
+
+def test_no_entry_compares_one_code_path_with_itself():
+    """An entry whose two sides name the same code path checks the library, not the paper: it belongs in the
+    test suite (registry.IN_TESTS), not on the sheet."""
+    same = [e.key for e in ENTRIES if _code_path(e.sides[0]) and _code_path(e.sides[0]) == _code_path(e.sides[1])]
+    assert not same, same
 
 
 def test_ambiguous_statements_have_one_entry_per_reading():
@@ -52,7 +70,9 @@ def test_ambiguous_statements_have_one_entry_per_reading():
 
     assert any("'iff'" in r for r in readings("def:Mr")) and any("'if'" in r for r in readings("def:Mr"))
     fifth = readings("condition:stepsizecondition")
-    assert any("4 varpi_1 varpi_2" in r for r in fifth) and any("4 varpi_2 varpi_0" in r for r in fifth)
+    assert any("4 varpi_1 varpi_2" in r for r in fifth)
+    # the derived discriminant's reading is an identity of the library (a root of its own quadratic): tests
+    assert any("large enough kappa's discriminant" in t[1] for t in registry.IN_TESTS)
     assert {"as_printed", "natural", "decreasing_order"} <= {r.split(":")[0] for r in readings("equ:bar L")}
     cyc = [r for r in readings("tab:theoretical_bound") if r.startswith("cycle")]
     assert any("(bound)" in r for r in cyc) and any("(columns)" in r for r in cyc)
@@ -107,13 +127,20 @@ def test_undecided_or_raising_checks_are_inconclusive_never_holds():
     assert runner.run_entry(e, budget=0).verdict == "inconclusive"
     e = _toy(lambda n: 1 / 0, explicit=lambda: [1])
     res = runner.run_entry(e, budget=0)
-    assert res.verdict == "inconclusive" and "ZeroDivisionError" in json.dumps(res.evidence)
+    # a named reason, never Python exception text
+    text = json.dumps(res.evidence)
+    assert res.verdict == "inconclusive" and "division by zero" in text and "ZeroDivisionError" not in text
 
 
 def test_holds_reports_the_smallest_margin():
-    e = _toy(lambda n: decide_le(n, 10), explicit=lambda: [3, 7])
+    from proofs_check.model import scale
+
+    e = dataclasses.replace(_toy(lambda n: decide_le(n, 10 * scale()), explicit=lambda: [3, 7]), constant="10")
     res = runner.run_entry(e, budget=0)
     assert res.verdict == "holds" and res.evidence["min_margin"] == 3
+    assert res.evidence["min_relative_margin"] == pytest.approx(0.3)
+    # 7 <= 5 fails: tight within 2x
+    assert res.evidence["tightness"]["text"].startswith("tight")
 
 
 def test_report_json_and_markdown():
@@ -134,7 +161,7 @@ def test_report_json_and_markdown():
 def test_cli_runs_a_selection(capsys):
     from netlqr_theory.cli import main
 
-    assert main(["proofs", "--select", "r-diameter", "--format", "json", "--budget", "2", "--quiet"]) == 0
+    assert main(["proofs", "--select", "local-costs", "--format", "json", "--budget", "2", "--quiet"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["entries"] and all(x["verdict"] == "holds" for x in doc["entries"])
     assert main(["proofs", "--select", "no such statement", "--quiet"]) == 2

@@ -11,7 +11,10 @@ from hypothesis import find, settings
 from hypothesis import strategies as st
 
 from proofs_check import classify, known, mutation, registry, runner
-from proofs_check.model import SEVERITIES, Conclusion, Decision, Entry, Hypothesis, Instances, Mutant, decide_le
+import dataclasses
+
+from proofs_check.model import SEVERITIES, Conclusion, Decision, Entry, Hypothesis, Instances, Mutant, decide_le, scale
+from proofs_check.model import stmt as param
 
 ENTRIES = registry.entries()
 
@@ -31,41 +34,113 @@ def _toy(conclusion, *, explicit, mutants=()):
 # ---------------------------------------------------------------- the harness
 def test_a_check_that_cannot_fail_does_not_say_holds():
     res = runner.run_entry(_toy(lambda x: Decision(math.isfinite(x)), explicit=lambda: [1.0, 2.0]), budget=0)
-    assert res.verdict == "inconclusive" and res.evidence["reason"] == mutation.CANNOT_FAIL
+    assert res.verdict == "inconclusive" and res.evidence["reason"].startswith(mutation.CANNOT_FAIL)
     assert res.evidence["unmutated"]["instances_with_hypotheses"] == 2
-    assert res.mutants and all(m["verdict"] == "holds" for m in res.mutants)
+    assert res.mutants == ()
 
 
-def test_a_sharp_check_holds_with_its_mutants_killed():
-    res = runner.run_entry(_toy(lambda x: decide_le(x, 1.5 * x), explicit=lambda: [1.0, 3.0]), budget=0)
+@pytest.mark.parametrize("claim", [
+    lambda x: decide_le(0.0, 1.0 * scale()),                  # 0 <= 1
+    lambda x: decide_le(x, (x + 1e6) * scale()),              # x <= x + 1e6
+    lambda x: decide_le(abs(x - x), 0.0 * scale()),           # |x - x| <= 0
+])
+def test_the_issues_claims_cannot_fail(claim):
+    """Run through run_entry with the constant halved and divided by 10 (declared before any data), each of
+    these claims holds on every instance and so does every mutant: "cannot fail", never "holds"."""
+    e = dataclasses.replace(_toy(claim, explicit=lambda: [0.0, 1.0, -3.0, 250.0]), constant="the right side")
+    res = runner.run_entry(e, budget=0)
+    assert res.verdict == "inconclusive" and res.evidence["reason"].startswith("cannot fail"), res.evidence
+    assert [m["verdict"] for m in res.mutants] == ["holds", "holds"]
+    s = runner.summary([res])["mutation"]
+    assert s == {"holds": 0, "holds_with_statement_mutant_killed": 0, "cannot_fail": 1}
+
+
+def test_a_sharp_check_holds_with_its_mutants_killed_and_reports_its_tightness():
+    e = dataclasses.replace(_toy(lambda x: decide_le(x, 1.5 * x * scale()), explicit=lambda: [1.0, 3.0]),
+                            constant="the factor 1.5")
+    res = runner.run_entry(e, budget=0)
     assert res.verdict == "holds"
     assert [m["verdict"] for m in res.mutants] == ["violated", "violated"]
+    assert all(m["kind"] == "statement" for m in res.mutants)
+    assert res.evidence["tightness"]["text"].startswith("tight")
+    assert res.evidence["min_relative_margin"] == pytest.approx(1 / 3)
 
 
-def test_the_shift_mutant_moves_the_side_by_the_smallest_margin():
-    """x <= x + 10 holds with margin 10 everywhere; a factor 2 does not break it at x = 1 (1 <= 5.5) but
-    the side moved by the smallest margin does."""
-    res = runner.run_entry(_toy(lambda x: decide_le(x, x + 10.0), explicit=lambda: [1.0]), budget=0)
-    assert res.verdict == "holds" and res.evidence["min_margin"] == 10.0
-    assert [m["verdict"] for m in res.mutants] == ["holds", "violated"]
+def test_the_ladder_says_how_loose_a_bound_is():
+    """x <= 50 x on x in [1, 3]: x <= 25 x and x <= 5 x hold, x <= 0.5 x fails: loose by more than 10x (fails at
+    100x); the exponent mutant (x <= 50 x^0) is what kills it."""
+    e = dataclasses.replace(_toy(lambda x: decide_le(x, 50 * x ** param("power", 1) * scale()),
+                                 explicit=lambda: [1.5, 300.0], mutants=[Mutant("x^1 printed x^0", {"power": 0})]),
+                            constant="the factor 50")
+    res = runner.run_entry(e, budget=0)
+    assert res.verdict == "holds"
+    assert res.evidence["tightness"]["text"] == "loose by more than 10x (fails at 100x)"
+    assert [m["verdict"] for m in res.mutants] == ["holds", "holds", "violated"]
+
+
+def test_mutants_do_not_depend_on_the_data():
+    """The same declared mutants are evaluated whatever the instances; nothing is derived from margins."""
+    e = dataclasses.replace(_toy(lambda x: decide_le(x, 2 * x * scale()), explicit=lambda: [1.0]), constant="2")
+    d1 = [m.params for m in e.statement_mutants]
+    runner.run_entry(e, budget=0)
+    e2 = dataclasses.replace(e, instances=Instances(explicit=lambda: [1e6, 3.0]))
+    assert [m.params for m in e2.statement_mutants] == d1 == [{"constant": 0.5}, {"constant": 0.1}]
+
+
+def test_a_mutant_parameter_the_check_never_reads_is_flagged():
+    e = _toy(lambda x: decide_le(x, 2 * x), explicit=lambda: [1.0], mutants=[Mutant("typo", {"nowhere": 3})])
+    res = runner.run_entry(e, budget=0)
+    assert res.mutants[0]["verdict"] == "not applicable" and res.verdict == "inconclusive"
 
 
 def test_an_explicit_mutant_rescues_a_boolean_check():
-    ok = Mutant("the value must exceed 5", lambda x: Decision(x > 5))
+    ok = Mutant("the value must exceed 5", test=lambda x: Decision(x > 5))
     res = runner.run_entry(_toy(lambda x: Decision(x > 0), explicit=lambda: [1.0], mutants=[ok]), budget=0)
-    assert res.verdict == "holds" and res.mutants[-1] == {"description": ok.description, "verdict": "violated",
-                                                          "killed_on": "1.0"}
+    assert res.verdict == "holds" and res.mutants[-1]["verdict"] == "violated" and res.mutants[-1]["killed_on"] == "1.0"
 
 
-def test_vacuous_entries_report_their_mutants_vacuous():
-    e = Entry("toy", "lemma", "test", "toy", (Hypothesis("never", lambda x: Decision(False)),),
-              Conclusion("toy", lambda x: decide_le(x, 2 * x)), Instances(explicit=lambda: [1.0]))
+def test_a_dropped_hypothesis_mutant_runs_where_the_hypothesis_failed():
+    e = Entry("toy", "lemma", "test", "x >= 0 implies sqrt(x)^2 = x", (Hypothesis("x >= 0", lambda x: decide_le(0, x)),),
+              Conclusion("x = |x|", lambda x: decide_le(abs(abs(x) - x), 0.0)), Instances(explicit=lambda: [2.0, -1.0]),
+              mutants=(Mutant("the hypothesis x >= 0 dropped", drop=("x >= 0",)),))
     res = runner.run_entry(e, budget=0)
-    assert res.verdict == "vacuous" and {m["verdict"] for m in res.mutants} == {"vacuous"}
+    assert res.verdict == "holds" and res.mutants[0]["verdict"] == "violated" and res.mutants[0]["killed_on"] == "-1.0"
+
+
+def test_a_violated_entrys_mutants_never_run_on_its_counterexamples():
+    e = dataclasses.replace(_toy(lambda x: decide_le(x, 2.0 * scale()), explicit=lambda: [1.0, 3.0]), constant="2")
+    res = runner.run_entry(e, budget=0)
+    assert res.verdict == "violated"
+    # on x = 1 only (where x <= 2 held): x <= 1 holds, x <= 0.2 is violated
+    assert [m["verdict"] for m in res.mutants] == ["holds", "violated"]
+    assert all(m.get("killed_on") != "3.0" for m in res.mutants)
+    lone = dataclasses.replace(e, instances=Instances(explicit=lambda: [3.0]))
+    assert {m["verdict"] for m in runner.run_entry(lone, budget=0).mutants} == {"not run"}
+
+
+def test_vacuous_entries_do_not_run_their_mutants():
+    e = Entry("toy", "lemma", "test", "toy", (Hypothesis("never", lambda x: Decision(False)),),
+              Conclusion("toy", lambda x: decide_le(x, 2 * x * scale())), Instances(explicit=lambda: [1.0]),
+              constant="2")
+    res = runner.run_entry(e, budget=0)
+    assert res.verdict == "vacuous" and {m["verdict"] for m in res.mutants} == {"not run"}
+
+
+def test_a_degenerate_instance_is_vacuous_with_its_reason():
+    from proofs_check.model import Degenerate
+
+    def concl(x):
+        if x == 0:
+            raise Degenerate("L-bar is infinite: sigma_1(Q) = 0")
+        return decide_le(x, 2 * x)
+
+    res = runner.run_entry(_toy(concl, explicit=lambda: [0]), budget=0)
+    assert res.verdict == "vacuous" and "sigma_1(Q) = 0" in res.evidence["failing_hypothesis"]
 
 
 FAST = [("sigma_K", "as printed"), ("setup:local-costs", "as printed"), ("def:Mr", "'if' reading"),
-        ("condition:T condition", "on numbers"), ("setup:r-diameter-centralized", "diameter"),
+        ("condition:T condition", "on numbers"), ("tab:theoretical_bound", "grid row (printed), pairs at distance "
+                                                                             "exactly kappa, r = 2,"),
         ("definition:walk", "consecutive nodes adjacent in G(r)"), ("appen:lem:SEDplusSEDandSEDtimesSED", "X + Y")]
 
 
@@ -74,7 +149,9 @@ def test_mutation_harness_fast_sample(label, part):
     """A sample of the registry (fast): each entry decides, and every "holds" has a killed mutant."""
     res = runner.run_entry(_one(label, part), budget=3)
     assert res.verdict in ("holds", "violated"), (res.verdict, res.evidence)
-    assert mutation.killed(res.mutants), res.mutants
+    if res.verdict == "holds":
+        assert mutation.killed(res.mutants), res.mutants
+    assert all(m["kind"] == "statement" and m["verdict"] != "not applicable" for m in res.mutants), res.mutants
     assert res.instances
 
 
@@ -82,13 +159,29 @@ def test_mutation_harness_fast_sample(label, part):
 def test_mutation_harness_over_the_whole_registry():
     results = runner.run(budget=4)
     s = runner.summary(results)
-    assert s["mutation"]["holds_killed"] == s["mutation"]["holds"] == s["holds"]
+    assert s["mutation"]["holds_with_statement_mutant_killed"] == s["mutation"]["holds"] == s["holds"]
+    assert s["findings"]["distinct"] == sum(s["findings"][k] for k in SEVERITIES)
     for r in results:
         if r.verdict == "holds":
             assert mutation.killed(r.mutants), r.key
         if r.verdict == "violated":
-            assert r.severity in SEVERITIES, r.key
-        assert all(set(m) >= {"description", "verdict"} for m in r.mutants)
+            assert r.severity in SEVERITIES and r.finding_id and not r.finding_id.startswith("unclassified"), r.key
+        assert all(set(m) >= {"description", "kind", "verdict"} and m["kind"] == "statement" for m in r.mutants)
+        assert all(m["verdict"] != "not applicable" for m in r.mutants), (r.key, r.mutants)
+        assert "Error:" not in json.dumps(r.evidence), r.key          # no Python exception text
+
+
+@pytest.mark.slow
+def test_every_holds_is_stable_when_the_budget_grows():
+    """The sheet at --budget 100: no entry that the committed sheet (docs/proofs_report.md, default budget)
+    reports "holds" turns violated."""
+    from proofs_check.docs_sync import SHEET, parse_sheet
+
+    committed = parse_sheet(SHEET.read_text())
+    assert committed
+    turned = [r.key for r in runner.run(budget=100)
+              if committed.get((r.label, r.reading)) == "holds" and r.verdict == "violated"]
+    assert not turned, turned
 
 
 # --------------------------------------------------- known instances and the two false "holds"
@@ -165,7 +258,9 @@ def test_the_norm_of_bound_on_CKbf_is_two_readings():
     frob = _one("equ: bound on CKbf", "Frobenius norm")
     r1 = runner.run_entry(spec, budget=0, paper=False, known=False)
     r2 = runner.run_entry(frob, budget=0, paper=False, known=False)
-    assert r1.verdict == "violated" and r1.severity == "reading" and "spectral" in r1.norm
+    # the paper's own notation (line 75: the induced l2 norm) makes the spectral norm the printed reading
+    assert r1.verdict == "violated" and r1.severity == "substantive" and r1.finding_id == "ckbf-sqrt-d"
+    assert "spectral" in r1.norm
     assert r2.verdict == "holds" and "Frobenius" in r2.norm
 
 
@@ -187,11 +282,18 @@ def test_lemma2_rate_reading_is_inconclusive_not_violated():
 
 def test_figures_have_entries_read_from_the_committed_data():
     res = runner.run_entry(_one("fig:number of walks in 4-regular graph", "as printed"), budget=0)
-    assert res.verdict == "holds" and mutation.killed(res.mutants)
+    # the printed bound is ~1e15 above the counts: not even D halved is violated, so the check cannot fail
+    assert res.verdict == "inconclusive" and res.evidence["reason"].startswith("cannot fail")
+    assert res.evidence["unmutated"]["tightness"]["text"] == "loose by more than 100x"
     assert "n = 441" in res.instances[0]
     gap = runner.run_entry(_one("fig: relative performance gap with kappa and r", "straight line"), budget=0)
     assert gap.verdict == "violated" and gap.severity == "substantive"
     assert len(gap.evidence["counterexample"]["sha256"]) == 64
+    # the kappa panel of the paper adds Gaussian error to the exact gradient (surrogate); the committed runs
+    # used the localized estimator: those curves are another experiment and decide nothing
+    assert gap.evidence["counterexample"]["sweep"] == "r"
+    assert any("the curve is the paper's experiment" in h for h in gap.evidence.get("hypotheses_failed_on", {})) or \
+        gap.counts.get("hypothesis failed", 0) > 0
 
 
 # -------------------------------------------------------------- interfaces
@@ -206,7 +308,10 @@ def test_json_interface_fields():
         assert all(set(m) >= {"description", "verdict"} for m in e["mutants"])
     assert doc["entries"][1]["severity"] == "reading" and doc["entries"][0]["severity"] is None
     assert set(doc["summary"]["by_severity"]) == set(SEVERITIES)
-    assert {"entries", "killed"} <= set(doc["summary"]["mutation"])
+    assert set(doc["summary"]["mutation"]) == {"holds", "holds_with_statement_mutant_killed", "cannot_fail"}
+    assert set(doc["summary"]["findings"]) == set(SEVERITIES) | {"distinct"}
+    assert all(m["kind"] == "statement" for e in doc["entries"] for m in e["mutants"])
+    assert all(set(e["sides"]) == {"lhs", "rhs"} for e in doc["entries"])
     json.dumps(doc, allow_nan=False)
 
 

@@ -86,7 +86,7 @@ def test_profile_and_violating_pairs_match_reference(g, r, kind, block, monkeypa
     if block is not None:        # tiny source blocks: every block boundary is crossed
         monkeypatch.setattr(walk_check, "_BLOCK_ELEMENTS", block * g.n * limbs_needed(g, r, 14))
         walk_check._distance_profile.cache_clear()
-        walk_check._VIOLATION_CACHE.clear()
+        walk_check._violation_memo.cache_clear()
         assert len(walk_check._source_blocks(g, r, 14)) > 1
     tmax, kmax = 14, 4
     counts, wit, mats = reference_profile(g, r, tmax, kmax)
@@ -113,7 +113,7 @@ def test_profile_and_violating_pairs_match_reference(g, r, kind, block, monkeypa
             shortcut, passes = shortcut + every, passes + (not every)
     assert shortcut and passes        # both routes: every pair (from the minima) and the counting pass
     walk_check._distance_profile.cache_clear()
-    walk_check._VIOLATION_CACHE.clear()
+    walk_check._violation_memo.cache_clear()
 
 
 def test_count_above_decides_at_limb_boundaries():

@@ -181,6 +181,18 @@ class CertifiedBound:
                 lo, hi = v.lower().floor().unique_fmpz(), v.upper().floor().unique_fmpz()
             if lo is not None and lo == hi:
                 return int(lo)
+        return self._exact_floor(t, kappa)
+
+    def _exact_floor(self, t: int, kappa: int) -> int | None:
+        """The floor by exact symbolic simplification, for a bound that is exactly an integer (a ball around
+        an integer never decides its floor): ``2/sqrt(f)`` at ``f = 4`` is ``1``."""
+        try:
+            e = sp.simplify(sp.sympify(self.raw[0]) * sp.sympify(self.raw[1]) ** t
+                            * sp.sympify(self.raw[2]) ** kappa)
+        except (TypeError, ValueError, sp.SympifyError):
+            return None
+        if isinstance(e, sp.Basic) and e.is_Rational:
+            return int(sp.floor(e))
         return None
 
     def ratio(self, t: int, kappa: int, count: int) -> float:

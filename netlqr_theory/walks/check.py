@@ -430,7 +430,11 @@ def walk_profile(graph, r: int, *, tmax: int = 20, kappamax: int = 20,
     return WalkProfile(counts, wit, npairs, graph.describe(), int(r), tmax, kappamax, pairs, low, sources)
 
 
-_VIOLATION_CACHE: dict = {}
+@lru_cache(maxsize=8)
+def _violation_memo(graph: NetworkGraph, r: int, sources: tuple | None) -> dict:
+    """The answers known for one graph, range and sources: ``{(t, d, floor): pairs above the floor}`` (a
+    mutable record owned by this cache entry, keyed by the hashable graph)."""
+    return {}
 
 
 def _violating_pairs(graph: NetworkGraph, r: int, pairs: str, cells: dict, kappamax: int,
@@ -444,12 +448,7 @@ def _violating_pairs(graph: NetworkGraph, r: int, pairs: str, cells: dict, kappa
     only the pairs ``(i, j)``, ``j`` in ``sources``, are counted.
     """
 
-    key = (graph, int(r), sources)
-    known = _VIOLATION_CACHE.get(key)
-    if known is None:
-        if len(_VIOLATION_CACHE) >= 8:
-            _VIOLATION_CACHE.pop(next(iter(_VIOLATION_CACHE)))
-        known = _VIOLATION_CACHE[key] = {}
+    known = _violation_memo(graph, int(r), sources)
     need: dict[int, set] = {}
     for (t, k), fl in cells.items():
         members = [k] if pairs == "dist==kappa" else range(k + 1)

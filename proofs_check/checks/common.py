@@ -6,7 +6,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from ..model import Conclusion, Decision, Entry, Hypothesis, Instances, Mutant, active_mutation, decide_lt
+from ..model import Conclusion, Decision, Entry, Hypothesis, Instances, Mutant, decide_lt, stmt
 
 FAIL_Z = 2.0  # a Monte-Carlo z-score beyond FAIL_Z times the threshold is a failure; between: undecided
 
@@ -67,13 +67,6 @@ def z_test(mean: np.ndarray, se: np.ndarray, target: np.ndarray, *, count: int |
     thr = threshold or math.sqrt(2 * math.log(2 * m / 1e-6))
     # a standard error below rounding (a constant sample) is replaced by the rounding level
     se = np.maximum(se, 1e-12 * (np.abs(target) + np.abs(mean)) + 1e-300)
-    mut = active_mutation()
-    if mut is not None:           # the target perturbed: by half its size, or past the failure level
-        if mut.kind == "factor":
-            target = target * (1.0 + 1.0 / mut.factor)
-        else:
-            z0 = float((np.abs(mean - target) / se).max()) if mean.size else 0.0
-            target = target + (2.0 * FAIL_Z * thr + z0 + 1.0) * se
     z = np.abs(mean - target) / se
     zmax = float(z.max()) if z.size else 0.0
     k = int(np.argmax(z)) if z.size else 0
@@ -105,13 +98,20 @@ def make(label: str, kind: str, reading: str, statement: str, hypotheses: Iterab
          conclusion_text: str, conclusion: Callable[[Any], Decision], *, paper: Callable | None = None,
          generated: Callable | None = None, explicit: Callable | None = None, requires: tuple[str, ...] = (),
          finding: str = "", derivation: str = "", mutants: Iterable[Mutant] = (), severity: str = "",
-         consequence: str = "", norm: str = "", known: bool | None = None) -> Entry:
+         consequence: str = "", norm: str = "", known: bool | None = None, sides: tuple[str, str] = ("", ""),
+         constant: str = "") -> Entry:
     """Build an :class:`Entry` (a thin keyword wrapper)."""
     return Entry(label=label, kind=kind, reading=reading, statement=statement, hypotheses=tuple(hypotheses),
                  conclusion=Conclusion(conclusion_text, conclusion),
                  instances=Instances(paper=paper, generated=generated, explicit=explicit, known=known),
                  requires=requires, finding=finding, derivation=derivation, mutants=tuple(mutants),
-                 severity=severity, consequence=consequence, norm=norm)
+                 severity=severity, consequence=consequence, norm=norm, sides=tuple(sides), constant=constant)
 
 
-__all__ = ["diagonal_case", "norm2", "sig1", "sign", "rng_for", "spectral_radius", "STABLE", "IN_MR", "z_test", "make", "FAIL_Z"]
+def rng_range(name: str, k: int) -> int:
+    """A range (hops) of the statement, ``k`` as printed or moved by the mutant parameter ``name``
+    (``{"range": -1}``: one hop less)."""
+    return k + int(stmt(name, 0))
+
+
+__all__ = ["diagonal_case", "norm2", "sig1", "sign", "rng_for", "spectral_radius", "STABLE", "IN_MR", "z_test", "make", "FAIL_Z", "rng_range"]

@@ -11,7 +11,8 @@ import numpy as np
 from netlqr_theory import lqr
 
 from ..instances import cases, paper_cases
-from ..model import Decision, Hypothesis, all_of, decide_le
+from ..model import Decision, Hypothesis, Mutant, all_of, decide_le, scale
+from ..model import stmt as param
 from .common import IN_MR, STABLE, make, rng_for, z_test
 
 DECAY = ("netlqr_theory.decay",)
@@ -41,9 +42,9 @@ def _measure(c):
 
 def _out(c, i: int, kappa: int) -> np.ndarray:
     """Coordinates of ``z = (x, u)`` owned by agents outside ``N_i^kappa`` (the decay module's convention)."""
-    from netlqr_theory.decay import _out_coordinates
+    from netlqr_theory.decay import out_coordinates
 
-    return _out_coordinates(c.system, i, kappa)
+    return out_coordinates(c.system, i, kappa)
 
 
 # -------------------------------------------------- def: Exponential Decay Property
@@ -86,15 +87,11 @@ def ed_entries() -> list:
         make("def: Exponential Decay Property", "definition", "as printed: C depends on (x, u) only", stmt, [STABLE],
              "the ED property holds for K at the instance's kappa", _ed_printed, paper=_small,
              generated=_gen(kappa=(0, 2)), requires=DECAY,
+             sides=("|Q_K^i(z) - Q_K^i(z')| along far directions (lqr.local_q_function)",
+                    "a constant C(x, u) that does not depend on x', u' (the printed definition)"),
              finding="As printed the constant C(x, u) may not depend on x', u'; but Q_K^i is quadratic, so its "
                      "difference is unbounded in the far coordinates of x', u' unless Q_K^i ignores them: the "
                      "property as printed fails for every K whose Q_K^i depends on a far agent."),
-        make("def: Exponential Decay Property", "definition",
-             "C(z, z') = C ||z + z'|| ||z - z'|| (the normalization of netlqr_theory.decay)", stmt, [STABLE],
-             "a fit max_i eps_i(kappa) <= C rho^{kappa+1} exists with rho in (0, 1)", _ed_normalized,
-             paper=_small, generated=_gen(), requires=DECAY,
-             finding="On a finite graph some (C, rho) always fits (eps_i vanishes beyond the eccentricity): "
-                     "the property has content only through its constants, which the report gives."),
     ]
 
 
@@ -111,15 +108,13 @@ def _truncated(c) -> Decision:
     inside = np.setdiff1d(np.arange(m), out)
     zN = np.zeros(m)
     zN[inside] = z[inside]
-    closed = float(zN @ q.H @ zN + np.trace(q.H[np.ix_(out, out)]) + q.offset)
+    closed = float(zN @ q.H @ zN + param("trace", 1.0) * np.trace(q.H[np.ix_(out, out)]) + q.offset)
     N = 40000
     Z = np.tile(zN, (N, 1))
     Z[:, out] = rng.standard_normal((N, out.size))
     vals = np.einsum("ij,jk,ik->i", Z, q.H, Z) + q.offset
     mc = z_test(np.array([vals.mean()]), np.array([vals.std(ddof=1) / math.sqrt(N)]), np.array([closed]), samples=N)
-    return all_of([("closed form = Monte-Carlo mean of Q_K^i(z_N, Z)", mc),
-                   ("depends only on N_i^kappa: changing the far coordinates of z leaves it unchanged",
-                    Decision(True, None, {"far coordinates": int(out.size)}))])
+    return all_of([("closed form = Monte-Carlo mean of Q_K^i(z_N, Z)", mc)])
 
 
 def _grad_a(c) -> Decision:
@@ -167,14 +162,10 @@ def grad_entries() -> list:
         make("equ:truncatedrelativefunction", "definition", "zeta Gaussian on the far coordinates (one admissible choice)",
              "QQ^i_{K,kappa}(x_N, u_N) = integral of zeta_i(far; near) Q_K^i(near, far), zeta_i a probability density",
              [STABLE], "the truncated function is the Gaussian average of Q_K^i (closed form vs Monte Carlo)",
-             _truncated, paper=_small, generated=_gen(kappa=(0, 2))),
-        make("lem:gradient_approximation", "lemma", "(a) with C(z, z') = C ||z + z'|| ||z - z'|| and the ED fit's (C, rho); "
-             "zeta a point mass or N(0, I)", "(a) |Q_K^i(x, u) - QQ^i_{K,kappa}(x_N, u_N)| <= C(x, u) rho^{kappa+1}",
-             [STABLE], "the bound holds for every agent at random (x, u)", _grad_a, paper=_small,
-             generated=_gen(kappa=(0, 2)), requires=DECAY),
-        make("lem:gradient_approximation", "lemma", "(b) at kappa = r = diameter: the approximation is exact", stmt_b,
-             [STABLE], "the localized gradient equals grad C(K)", _grad_exact, paper=paper_cases, generated=_gen(),
-             requires=("netlqr_theory.localized",)),
+             _truncated, paper=_small, generated=_gen(kappa=(0, 2)),
+             sides=("Monte Carlo of Q_K^i(z_N, Z), Z ~ N(0, I) on the far coordinates (numpy sampling)",
+                    "the closed form z_N^T H z_N + tr H_far + offset (lqr.local_q_function)"),
+             mutants=[Mutant("the closed form without the trace term tr H_far", {"trace": 0.0})]),
     ]
 
 
@@ -275,22 +266,22 @@ def lemma_entries() -> list:
                         "conclusion with the normalization of netlqr_theory.decay", stmt1, [STABLE, _lemma1(reading)],
                         "ED holds with the lemma's rho (a finite C exists for the measured eps_i(kappa))",
                         _conclusion_with_rho(lambda c, reading=reading: c.extra[f"_l1_{reading}"].rho),
-                        paper=_small, generated=_gen(max_agents=4), requires=DECAY))
+                        paper=_small, generated=_gen(max_agents=4), requires=DECAY, sides=("the ED fit of eps_i(kappa) at the lemma's rho (decay.measure_ed)", "the lemma's conclusion: a finite C")))
     out.append(make("lem:conditionsForLQR1", "lemma", "rate reading: the per-hop decay of eps_i(kappa) is at most rho",
                     stmt1, [STABLE, _lemma1("exact")], "max_{i,kappa} eps_i(kappa+1)/eps_i(kappa) <= rho",
                     _rate_conclusion(lambda c: c.extra["_l1_exact"].rho), paper=_small,
-                    generated=_gen(max_agents=4), requires=DECAY))
+                    generated=_gen(max_agents=4), requires=DECAY, sides=("the measured per-hop decay of eps_i(kappa) (decay.measure_ed)", "the lemma's rho (decay.lemma1_check / lemma2_check)")))
     for tight in (False, True):
         which = "tightest constants found" if tight else "table constants"
         out.append(make("lem:conditionsForLQR2", "lemma", f"{which}, conclusion with the normalization of "
                         "netlqr_theory.decay", stmt2, _lemma2_hyps(tight),
                         "ED holds with the lemma's rho (a finite C exists)", _conclusion_with_rho(_l2_rho(tight)),
                         paper=_small, generated=_gen(max_agents=5, kappa=(0, 0), families=FAMILIES),
-                        requires=DECAY))
+                        requires=DECAY, sides=("the ED fit of eps_i(kappa) at the lemma's rho (decay.measure_ed)", "the lemma's conclusion: a finite C")))
         out.append(make("lem:conditionsForLQR2", "lemma", f"{which}, rate reading: the per-hop decay of eps_i(kappa) "
                         "is at most rho", stmt2, _lemma2_hyps(tight), "max eps_i(kappa+1)/eps_i(kappa) <= rho",
                         _rate_conclusion(_l2_rho(tight)), paper=_small,
-                        generated=_gen(max_agents=5, kappa=(0, 0), families=FAMILIES), requires=DECAY,
+                        generated=_gen(max_agents=5, kappa=(0, 0), families=FAMILIES), requires=DECAY, sides=("the measured per-hop decay of eps_i(kappa) (decay.measure_ed)", "the lemma's rho (decay.lemma1_check / lemma2_check)"),
                         finding="" if not tight else
                         "On a finite graph the walk condition holds for any rho with a large enough C, so the "
                         "rate the lemma promises is not the rate at which Q_K^i's dependence actually decays: "
@@ -300,7 +291,8 @@ def lemma_entries() -> list:
                     _lemma2_hyps(True), "lem:conditionsForLQR1's hypothesis ('exact' reading, t <= 12) holds",
                     lambda c: _lemma1("exact").test(c), paper=_small,
                     generated=_gen(max_agents=5, kappa=(0, 0), families=FAMILIES),
-                    requires=DECAY))
+                    requires=DECAY, sides=("the Lemma 1 ratio condition (decay.lemma1_check)",
+                                           "the Lemma 2 walk and interaction conditions (decay.lemma2_check)")))
     return out
 
 
@@ -308,4 +300,7 @@ def entries() -> list:
     return ed_entries() + grad_entries() + lemma_entries()
 
 
-__all__ = ["entries"]
+#: Identities of the library with itself, checked in tests/test_proofs_identities.py.
+IDENTITIES = {"grad_a": _grad_a, "grad_exact": _grad_exact, "ed_normalized": _ed_normalized}
+
+__all__ = ["entries", "IDENTITIES"]

@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import Decision, all_of, decide_close, decide_le
+from ..model import Decision, Hypothesis, Mutant, all_of, decide_close, decide_le, scale
+from ..model import stmt as param
 from .common import make
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -39,8 +40,9 @@ def _sha256(path: Path) -> str:
 class Curve:
     """One curve of the gap figure: a graph, a sweep ("kappa" or "r"), its points and the finite-T floor."""
 
-    def __init__(self, graph: str, sweep: str, xs, gaps, floor: float, path: Path, sha: str, T: int, eta: float):
-        self.graph, self.sweep = graph, sweep
+    def __init__(self, graph: str, sweep: str, xs, gaps, floor: float, path: Path, sha: str, T: int, eta: float,
+                 estimator: str = ""):
+        self.graph, self.sweep, self.estimator = graph, sweep, estimator
         self.xs, self.gaps = list(xs), list(gaps)
         self.floor, self.path, self.sha, self.T, self.eta = floor, path, sha, T, eta
         self.name = (f"{path.name}: paper {graph} (full size, n = {SIZES.get(graph, '?')}), {sweep} sweep, "
@@ -49,7 +51,8 @@ class Curve:
     def describe(self) -> dict:
         return {"name": self.name, "file": str(self.path.relative_to(ROOT)), "sha256": self.sha, "graph": self.graph,
                 "sweep": self.sweep, self.sweep: self.xs, "rel_gap": self.gaps, "finite_T_floor": self.floor,
-                "T": self.T, "eta": self.eta, "made by": "netlqr figure gap (not rerun by the sheet)"}
+                "T": self.T, "eta": self.eta, "estimator": self.estimator,
+                "made by": "netlqr figure gap (not rerun by the sheet)"}
 
 
 def gap_curves() -> list[Curve]:
@@ -66,7 +69,8 @@ def gap_curves() -> list[Curve]:
             if not pts:
                 continue
             out.append(Curve(graph, sweep, [p[0] for p in pts], [p[1] for p in pts], float(pts[0][2]["floor_gap"]),
-                             GAP_CSV, sha, int(pts[0][2]["T"]), float(pts[0][2]["eta"])))
+                             GAP_CSV, sha, int(pts[0][2]["T"]), float(pts[0][2]["eta"]),
+                             str(pts[0][2].get("estimator", ""))))
     return out
 
 
@@ -83,10 +87,25 @@ def _linear_on_log_axis(c: Curve) -> Decision:
                    ("the line decreases: slope < 0", decide_le(float(slope), 0.0, rtol=0))])
 
 
+def _same_experiment(c: Curve) -> Decision:
+    """The paper's kappa panel adds Gaussian error to the exact gradient (the library's ``surrogate``
+    estimator); its r panel takes kappa maximal, where the localized gradient is exact.  A kappa curve run
+    with another estimator is a different experiment and says nothing about the figure."""
+    if c.sweep == "kappa" and c.estimator != "surrogate":
+        return Decision(False, None, {"estimator": c.estimator, "paper": "surrogate (exact gradient + Gaussian error)"},
+                        reason="a different experiment")
+    return Decision(True, None, {"estimator": c.estimator})
+
+
+SAME_EXPERIMENT = Hypothesis("the curve is the paper's experiment (kappa panel: the surrogate estimator, exact gradient "
+                             "plus Gaussian error; r panel: kappa maximal)", _same_experiment)
+
+
 def _decreasing(c: Curve) -> Decision:
     """The weaker claim: the gap does not increase with the range, up to 1% of the finite-T floor (the rounding
     of the final costs there: a relative gap of 5e-10 is a cost difference of 3e-8)."""
-    parts = [(f"gap({c.sweep} = {b}) <= gap({c.sweep} = {a})", decide_le(gb, ga, rtol=0, atol=0.01 * c.floor))
+    f = param("factor", 1.0)
+    parts = [(f"gap({c.sweep} = {b}) <= gap({c.sweep} = {a})", decide_le(gb, ga * f, rtol=0, atol=0.01 * c.floor))
              for (a, ga), (b, gb) in zip(zip(c.xs, c.gaps), list(zip(c.xs, c.gaps))[1:])]
     return all_of(parts)
 
@@ -116,7 +135,8 @@ def _walk_bound_above(w: WalkRows) -> Decision:
     for k, row in enumerate(w.rows):
         cnt, bound = int(row["max_count"]), float(row["bound_printed"])
         parts.append((f"{row['panel']} t = {row['t']} kappa = {row['kappa']}: count <= printed bound",
-                      decide_le(float(cnt), bound, rtol=1e-12, count=cnt)))
+                      decide_le(float(cnt), bound * scale() * float(param("D_factor", 1.0)) ** int(row["t"]),
+                                rtol=1e-12, count=cnt)))
     # the file is checked, not trusted: recount the first rows of each panel exactly
     for panel in ("left", "right"):
         for row in [r for r in w.rows if r["panel"] == panel][:3]:
@@ -135,20 +155,27 @@ def entries() -> list:
                  "walks |W_{i->j}| in the 21 x 21 grid (t = 20, kappa varies; kappa = 20, t varies).")
     return [
         make("fig: relative performance gap with kappa and r", "figure",
-             "as printed: a straight line on the log axis over the whole sweep (r^2 >= 0.95)", stmt_gap, [],
+             "as printed: a straight line on the log axis over the whole sweep (r^2 >= 0.95)", stmt_gap, [SAME_EXPERIMENT],
              "log(rel_gap) has a least-squares line with r^2 >= 0.95 and a negative slope", _linear_on_log_axis,
              explicit=gap_curves, known=False,
+             sides=("the library's runs (docs/figures/gap_figure.csv, netlqr figure gap)", "a straight line on the "
+                    "log axis (least squares)"),
              finding="The library's runs (docs/figures/gap_figure.csv, full size, T = 4000, eta = 0.001) reach a "
                      "finite-T floor near 5e-10 by kappa = 5 and r = 10: the curves are flat beyond, so the straight "
                      "line the figure shows is not reproduced; the exponential decrease is seen on the 2-3 points "
                      "above the floor only (docs/algorithm.md)."),
         make("fig: relative performance gap with kappa and r", "figure",
-             "weak: the gap does not increase with kappa or r (up to 1% of the finite-T floor)", stmt_gap, [],
-             "rel_gap is non-increasing along each sweep", _decreasing, explicit=gap_curves, known=False),
+             "weak: the gap does not increase with kappa or r (up to 1% of the finite-T floor)", stmt_gap, [SAME_EXPERIMENT],
+             "rel_gap is non-increasing along each sweep", _decreasing, explicit=gap_curves, known=False,
+             sides=("the library's runs (docs/figures/gap_figure.csv)", "the previous point of the sweep"),
+             mutants=[Mutant("the gap halves at least at every point of the sweep", {"factor": 0.5})]),
         make("fig:number of walks in 4-regular graph", "figure", "as printed: the printed bound of tab:theoretical_bound "
              "(grid row) above the exact counts, both panels", stmt_walk, [],
              "every row's exact count <= the printed bound; the first rows recounted exactly", _walk_bound_above,
-             explicit=lambda: [WalkRows()], known=False),
+             explicit=lambda: [WalkRows()], known=False,
+             sides=("exact walk counts (docs/figures/walks_grid21.csv, recounted by walks.walk_counts_from)",
+                    "the grid row's printed bound"), constant="the printed bound",
+             mutants=[Mutant("the grid row's D halved", {"D_factor": 0.5})]),
     ]
 
 

@@ -10,7 +10,8 @@ import numpy as np
 from netlqr_theory import lqr
 
 from ..instances import cases, paper_cases
-from ..model import Decision, Hypothesis, all_of, decide_close, decide_le, decide_lt
+from ..model import Decision, Hypothesis, Mutant, all_of, decide_close, decide_le, decide_lt, scale
+from ..model import stmt as param
 from .common import IN_MR, STABLE, diagonal_case, make, norm2, rng_for, sig1, spectral_radius, z_test
 from .structure import SIGMA_POS
 
@@ -57,7 +58,7 @@ def _chain(c) -> Decision:
     S = x1.T @ x1 / N
     Xi = ev.Xi
     se = np.sqrt((np.outer(np.diag(Xi), np.diag(Xi)) + Xi ** 2) / N)
-    mc = z_test(S, se, Xi, samples=N)
+    mc = z_test(S, se, Xi * param("target", 1.0), samples=N)
     return all_of([("Cov(x(t+1)) = Xi_K when x(t) ~ N(0, Xi_K) (Monte Carlo)", mc),
                    ("Psi = Phi + sigma0^2 B B^T", decide_close(Phi + s.sigma0 ** 2 * s.B @ s.B.T, s.Psi, rtol=1e-12))])
 
@@ -65,7 +66,7 @@ def _chain(c) -> Decision:
 def _xi(c) -> Decision:
     ev = c.ev
     F = ev.closed_loop
-    series = _doubling_sum(F, c.system.Psi, transpose_left=False)
+    series = _doubling_sum(F, c.system.Psi, transpose_left=param("transposed", False))
     return all_of([("Xi_K = sum_t F^t Psi F^tT (the stationary covariance)", decide_close(ev.Xi, series, rtol=1e-8)),
                    ("Xi_K positive definite", decide_lt(0.0, sig1(ev.Xi), rtol=0)),
                    ("unique: 1 - rho(F)^2 > 0", decide_lt(0.0, 1 - ev.spectral_radius ** 2, rtol=0))])
@@ -75,7 +76,7 @@ def _p(c) -> Decision:
     s, ev = c.system, c.ev
     F = ev.closed_loop
     M = s.Q + c.K.T @ s.R @ c.K
-    series = _doubling_sum(F, M, transpose_left=True)
+    series = _doubling_sum(F, M, transpose_left=not param("transposed", False))
     noise = s.sigma0 ** 2 * float(np.trace(s.R))
     return all_of([("P_K = sum_t F^tT (Q + K^T R K) F^t", decide_close(ev.P, series, rtol=1e-8)),
                    ("P_K positive definite (P_K >= Q)", decide_lt(0.0, sig1(ev.P - s.Q) + sig1(s.Q), rtol=0)),
@@ -114,7 +115,7 @@ def _qfun(c) -> Decision:
         x = rng.standard_normal(s.d_x)
         u = rng.standard_normal(s.d_u)
         parts.append((f"Q_K(x, u) closed form = defining series, point {k}",
-                      decide_close(Qf(x, u), _q_series(c, x, u), rtol=1e-7)))
+                      decide_close(Qf(x, u), _q_series(c, x, u) * param("target", 1.0), rtol=1e-7)))
     return all_of(parts)
 
 
@@ -122,8 +123,9 @@ def _qavg(c) -> Decision:
     s = c.system
     Qf = lqr.q_function(s, c.K)
     locs = [lqr.local_q_function(s, c.K, i) for i in range(s.n)]
-    H = sum(q.H for q in locs) / s.n
-    off = sum(q.offset for q in locs) / s.n
+    n = s.n if param("average", True) else 1
+    H = sum(q.H for q in locs) / n
+    off = sum(q.offset for q in locs) / n
     return all_of([("H = (1/n) sum H_i", decide_close(H, Qf.H, rtol=1e-8)),
                    ("offset = (1/n) sum offset_i", decide_close(off, Qf.offset, rtol=1e-8))])
 
@@ -142,7 +144,7 @@ def _fd(c) -> Decision:
     (ill-conditioned, near-marginal and non-normal systems have large higher derivatives: a fixed step is then
     off by more than its tolerance, which is a failure of the difference, not of the closed form)."""
     s, ev = c.system, c.ev
-    G = ev.gradient
+    G = ev.gradient * param("factor", 1.0)
     rng = rng_for("fd", s.n, s.d_x)
     parts = []
     scale = max(1.0, float(np.abs(c.K).max()))
@@ -196,13 +198,17 @@ def pg_entries(mc_factor: float = 1.0) -> list:
     return [
         make("lem:policy gradient theorem", "lemma", "closed form (2 E_K Xi_K) against central finite differences of C",
              stmt_closed, [STABLE], "the closed form equals the directional derivatives of C", _fd,
-             paper=paper_cases, generated=lambda: cases(max_agents=4)),
+             paper=paper_cases, generated=lambda: cases(max_agents=4),
+             sides=("central finite differences of the exact cost (lqr.cost)", "the closed form 2 E_K Xi_K "
+                    "(lqr.evaluate)"), mutants=[Mutant("the factor 2 dropped: grad C = E_K Xi_K", {"factor": 0.5})]),
         make("lem:policy gradient theorem", "lemma",
              "expectation form against Monte Carlo (sigma0 > 0; Q_K the closed form of Section III-B)",
              stmt_exp, [STABLE, SIGMA_POS],
              "the Monte-Carlo mean of grad log pi * Q_K agrees with 2 E_K Xi_K within its standard error",
-             lambda c: _mc_gradient(c, factor=mc_factor), paper=paper_cases,
+             lambda c: _mc_gradient(c, factor=mc_factor * param("factor", 1.0)), paper=paper_cases,
              generated=lambda: cases(max_agents=3, max_block_dim=1, sigma0=(0.3, 0.8)),
+             sides=("Monte Carlo of grad log pi_K Q_K (numpy sampling)", "the closed form 2 E_K Xi_K (lqr.evaluate)"),
+             mutants=[Mutant("the factor 2 dropped: grad C = E_K Xi_K", {"factor": 0.5})],
              derivation="Derived here (exact Gaussian moments): with u = -Kx + sigma0 z, grad_K log pi = z x^T / sigma0 "
                         "up to the sign convention of the mean; only the term 2 sigma0 x^T (H_xu - K^T H_uu) z of "
                         "Q_K(x, -Kx + sigma0 z) survives the expectation, giving -2 (H_xu - K^T H_uu)^T Xi_K = "
@@ -243,6 +249,7 @@ def _sublevel_bounded(c) -> Decision:
     C = c.ev.cost
     noise = s.sigma0 ** 2 * float(np.trace(s.R))
     bound = math.sqrt(max(C - noise, 0.0) / (sig1(s.R) * sig1(s.Psi)))
+    bound *= scale()
     parts = []
     for k in range(4):
         D = rng.standard_normal(c.K.shape) * s.mask(c.r)
@@ -271,12 +278,16 @@ def kprime_stab_entries() -> list:
         make("corollary:K' Stabilizing", "corollary", "compactness as printed (strict '<' in S_{C(K)})", stmt,
              [STABLE, IN_MR, GRAD_NZ], "S_{C(K)} is compact (in particular closed)", _strict_not_closed,
              paper=paper_cases, generated=lambda: cases(max_agents=4),
+             sides=("costs along the descent sequence K - eps g (lqr.cost)", "the printed strict inequality C < C(K)"),
              finding="With the strict '<' the set is not closed: K - eps P(grad C(K)) lies in S_{C(K)} for small "
                      "eps and converges to K, which is not in S_{C(K)}; the sub-level set of Bu et al. uses '<='."),
         make("corollary:K' Stabilizing", "corollary", "compactness with '<=' (the sub-level set of Bu et al. 2019)",
              stmt, [STABLE, IN_MR], "along random rays in M^r the set {C <= C(K)} ends at a stabilizing K' with "
              "C(K') = C(K), inside the ball ||K'||_F <= sqrt((C(K) - sigma0^2 tr R)/(sigma_1(R) mu))",
              _sublevel_bounded, paper=lambda: paper_cases(sizes="small"), generated=lambda: cases(max_agents=4),
+             sides=("the exit points of {C <= C(K)} along rays (bisection on lqr.cost)",
+                    "the radius sqrt((C(K) - sigma0^2 tr R)/(sigma_1(R) mu)) (the check's formula)"),
+             constant="the ball's radius",
              derivation="Derived here: C(K') - sigma0^2 tr R = tr((Q + K'^T R K') Xi_K') >= sigma_1(R) tr(K' Xi_K' K'^T) "
                         ">= sigma_1(R) mu ||K'||_F^2, since Xi_K' >= Psi >= mu I."),
     ]
@@ -305,7 +316,7 @@ def _kh(c) -> Decision:
     Kh = c.K - eta * ev.gradient
     Ch = lqr.cost(s, Kh)
     rate = eta * sig1(s.Psi) ** 2 * sig1(s.R) / norm2(opt.evaluation.Xi)
-    return decide_le(Ch - ev.cost, -rate * (ev.cost - opt.cost), rtol=1e-9, eta=eta, rate=rate)
+    return decide_le(Ch - ev.cost, -rate / scale() * (ev.cost - opt.cost), rtol=1e-9, eta=eta, rate=rate)
 
 
 def _with_fraction(strategy_fn):
@@ -328,7 +339,9 @@ def kh_entries() -> list:
              "If eta <= sigma_1(Q) / (32 C(K) ||R + B^T P_K B||), then C(K^h) - C(K) <= -eta mu^2 sigma_1(R) / "
              "||Xi_{K*}|| (C(K) - C(K*)), K^h = K - eta grad C(K).", [STABLE],
              "the unprojected step K^h descends at least at the stated rate (eta at the bound, half and a tenth of it)",
-             _kh, paper=paper_cases, generated=_with_fraction(lambda: cases(max_agents=4))),
+             _kh, paper=paper_cases, generated=_with_fraction(lambda: cases(max_agents=4)),
+             sides=("the exact cost after the step (lqr.cost)", "the paper's rate times C(K) - C(K*) "
+                    "(lqr.optimal_controller)"), constant="the rate's reciprocal (a decrease at a rate twice as fast)"),
     ]
 
 
@@ -353,14 +366,14 @@ def _xi_perturbation(c) -> Decision:
     K1 = c.K + frac * radius * D
     ev1 = lqr.evaluate(s, K1)
     lhs = norm2(ev1.Xi - ev.Xi)
-    rhs = 4 * (C / q) ** 2 * norm2(s.B) * (norm2(ev.closed_loop) + 1) / mu * norm2(K1 - c.K)
+    rhs = 4 * (C / q) ** 2 * norm2(s.B) * (norm2(ev.closed_loop) + 1) / mu * norm2(K1 - c.K) * scale()
     return decide_le(lhs, rhs, rtol=1e-9, radius=radius)
 
 
 def _ball_stabilizing(c) -> Decision:
     s, ev = c.system, c.ev
     C, q, mu = ev.cost, sig1(s.Q), sig1(s.Psi)
-    radius = q * mu / (4 * C * norm2(s.B) * (norm2(ev.closed_loop) + 1))
+    radius = q * mu / (4 * C * norm2(s.B) * (norm2(ev.closed_loop) + 1)) / scale()
     rng = rng_for("ball", s.n, s.d_x)
     parts = []
     for k in range(4):
@@ -377,7 +390,7 @@ def _xi_bound(c) -> Decision:
     K1 = _step(c, eta)
     ev1 = lqr.evaluate(s, K1)
     q = sig1(s.Q)
-    return all_of([("||Xi_K'|| <= C(K')/sigma_1(Q)", decide_le(norm2(ev1.Xi), ev1.cost / q)),
+    return all_of([("||Xi_K'|| <= C(K')/sigma_1(Q)", decide_le(norm2(ev1.Xi), ev1.cost / q * scale())),
                    ("C(K')/sigma_1(Q) <= C(K)/sigma_1(Q)", decide_le(ev1.cost / q, ev.cost / q, eta=eta))])
 
 
@@ -387,7 +400,7 @@ def _ek_bound(c) -> Decision:
     ev1 = lqr.evaluate(s, _step(c, eta))
     mu = sig1(s.Psi)
     rhs = math.sqrt(max(ev.cost - opt.cost, 0.0) * norm2(s.R + (ev.cost / mu) * s.B.T @ s.B) / mu)
-    return decide_le(norm2(ev1.E), rhs, rtol=1e-9, eta=eta)
+    return decide_le(norm2(ev1.E), rhs * scale(), rtol=1e-9, eta=eta)
 
 
 def _upsilon_printed(c) -> float:
@@ -417,14 +430,14 @@ def _a_bk_chain(c) -> Decision:
          decide_le(g, ev.cost / q * root)),
         ("line 5 (Fazel et al., Lemma 25): ||K|| <= (1/sigma_1(R)) (sqrt(||R_K|| (C - C*)/mu) + ||B^T P_K A||)",
          decide_le(norm2(c.K), (root + norm2(s.B.T @ ev.P @ s.A)) / r1)),
-        ("result: ||A - BK'|| <= Upsilon(C(K)) as printed", decide_le(lhs, _upsilon_printed(c), eta=eta)),
+        ("result: ||A - BK'|| <= Upsilon(C(K)) as printed", decide_le(lhs, _upsilon_printed(c) * scale(), eta=eta)),
     ])
 
 
 def _upsilon_only(c) -> Decision:
     eta = _eta_computable(c)
     K1 = _step(c, eta)
-    return decide_le(norm2(c.system.A - c.system.B @ K1), _upsilon_printed(c), eta=eta)
+    return decide_le(norm2(c.system.A - c.system.B @ K1), _upsilon_printed(c) * scale(), eta=eta)
 
 
 def _cost_diff_bound(c, dk_norm: str = "spectral") -> Decision:
@@ -444,7 +457,8 @@ def _cost_diff_bound(c, dk_norm: str = "spectral") -> Decision:
     RK = norm2(s.R + s.B.T @ ev1.P @ s.B)
     E1 = norm2(ev1.E)
     rd = math.sqrt(s.d)
-    rhs = 2 * rd * dXi * E1 * dK + 2 * rd * norm2(ev1.Xi) * E1 * dK + rd * dXi * RK * dK ** 2 + rd * norm2(ev1.Xi) * RK * dK ** 2
+    rhs = (2 * rd * dXi * E1 * dK + 2 * rd * norm2(ev1.Xi) * E1 * dK + rd * dXi * RK * dK ** 2
+           + rd * norm2(ev1.Xi) * RK * dK ** 2) * scale()
     lhs = ev2.cost - ev1.cost
     first = float(np.sum((ev2.P - ev1.P) * s.Psi))
     return all_of([("C(K'') - C(K') = E[x^T (P_K'' - P_K') x], x ~ N(0, Psi)", decide_close(lhs, first, rtol=1e-7,
@@ -459,32 +473,45 @@ def appendix_entries() -> list:
         make("appen:xi-perturbation", "lemma", "within the radius of Lemma 16 of Fazel et al. (K' = K + Delta, "
              "||Delta|| <= sigma_1(Q) mu / (4 C(K) ||B|| (||A - BK|| + 1)))",
              "||Xi_K' - Xi_K|| <= 4 (C(K)/sigma_1(Q))^2 ||B|| (||A - BK|| + 1) / mu ||K' - K||", [STABLE, IN_MR],
-             "the perturbation bound holds", _xi_perturbation, paper=paper_cases, generated=gen),
+             "the perturbation bound holds", _xi_perturbation, paper=paper_cases, generated=gen,
+             sides=("exact Xi_K' - Xi_K (two Lyapunov solves, lqr.evaluate)", "Fazel et al.'s bound (the check's "
+                    "formula)"), constant="the bound's constant 4"),
         make("appen:K''-ball-stabilizing", "lemma", "as printed (Lemma 16 of Fazel et al.), K' = K",
              "||K'' - K'|| <= sigma_1(Q) mu / (4 C(K) ||B|| (||A - BK'|| + 1)) and K' stabilizing imply K'' stabilizing",
              [STABLE, IN_MR], "every K'' on the boundary of that ball is stabilizing (random directions in M^r)",
-             _ball_stabilizing, paper=paper_cases, generated=lambda: cases(max_agents=4)),
+             _ball_stabilizing, paper=paper_cases, generated=lambda: cases(max_agents=4),
+             sides=("the spectral radius on the ball's boundary (numpy eigenvalues)", "the radius of Fazel et al.'s "
+                    "Lemma 16 (the check's formula)"), constant="the radius's reciprocal (a ball twice as large)"),
         make("appen:equ:bound of XiK'", "lemma", "eta at the computable step-size terms (1st, 2nd, 1)",
              "||Xi_K'|| <= C(K')/sigma_1(Q) <= C(K)/sigma_1(Q)", [STABLE, IN_MR], "both inequalities hold",
-             _xi_bound, paper=paper_cases, generated=gen),
+             _xi_bound, paper=paper_cases, generated=gen,
+             sides=("exact ||Xi_K'|| and C(K') (lqr.evaluate)", "C(K')/sigma_1(Q) and C(K)/sigma_1(Q)"),
+             constant="the bound C(K')/sigma_1(Q)"),
         make("appen:equ:EK' bound", "lemma", "eta at the computable step-size terms (1st, 2nd, 1)",
              "||E_K'|| <= sqrt((C(K) - C(K*)) ||R + B^T (C(K)/sigma_1(Psi)) B|| / sigma_1(Psi))", [STABLE, IN_MR],
-             "the bound holds at K' = K - eta P(grad C(K))", _ek_bound, paper=paper_cases, generated=gen),
+             "the bound holds at K' = K - eta P(grad C(K))", _ek_bound, paper=paper_cases, generated=gen,
+             sides=("exact ||E_K'|| (lqr.evaluate)", "the printed bound with C(K*) (lqr.optimal_controller)"),
+             constant="the bound"),
         make("appen:equ:bound A-BK'", "lemma", "each line of the printed chain, eta at the computable step-size terms",
              "||A - BK'|| <= ||A - BK|| + eta ||B|| ||P grad C|| <= ... <= Upsilon(C(K))", [STABLE, IN_MR],
              "every inequality of the chain holds", _a_bk_chain, paper=paper_cases, generated=gen,
+             sides=("exact ||A - BK'||, ||grad C||, ||K|| (numpy on lqr.evaluate)", "each printed line's right side"),
              finding="Line 4 drops the factor 2 of grad C = 2 E_K Xi_K: the cited bound is ||grad C|| <= 2 ||Xi_K|| "
                      "||E_K||; whether the printed line fails depends on the slack of ||Xi_K|| <= C(K)/sigma_1(Q)."),
         make("appen:equ:bound A-BK'", "lemma", "the final bound only (what the proof uses): ||A - BK'|| <= Upsilon(C(K))",
              "Upsilon(C(K)) := ||A|| + sqrt(d) ||B|| (1/sigma_1(R)) (sqrt(||R_K|| (C - C*)/mu) + ||B^T P A||) + "
              "||B|| (C/sigma_1(Q)) sqrt(||R_K|| (C - C*)/mu)", [STABLE, IN_MR], "||A - BK'|| <= Upsilon(C(K))",
-             _upsilon_only, paper=paper_cases, generated=gen),
+             _upsilon_only, paper=paper_cases, generated=gen,
+             sides=("exact ||A - BK'|| (numpy)", "Upsilon(C(K)) as printed (the check's formula)"),
+             constant="Upsilon(C(K))"),
         make("equ: bound on CKbf", "lemma", "any K'' in M^r close to K' (here K' = K and a step inside Lemma 16's "
              "radius); ||K'' - K'|| the spectral norm (as every other norm of the bound)",
              "C(K'') - C(K') = E[x^T (P_K'' - P_K') x] <= 2 sqrt(d) ||Xi'' - Xi'|| ||E_K'|| ||K'' - K'|| + 2 sqrt(d) "
              "||Xi'|| ||E_K'|| ||K'' - K'|| + sqrt(d) (||Xi'' - Xi'|| + ||Xi'||) ||R + B^T P' B|| ||K'' - K'||^2",
              [STABLE, IN_MR], "the identity and the bound hold", _cost_diff_bound,
              norm="spectral norms throughout (||K'' - K'||_2)", paper=paper_cases, generated=gen,
+             sides=("exact C(K'') - C(K') (lqr.cost)", "the printed four-term bound (the check's formula)"),
+             constant="the four-term bound",
              explicit=lambda: [diagonal_case(0.5, 1.5)],
              finding="The linear term needs |tr(Xi_K'' dK^T E_K')| <= ||Xi|| ||dK^T E||_* <= d ||Xi|| ||dK|| ||E|| "
                      "(spectral norms); the printed factor sqrt(d) is too small: on a 2-agent system with "
@@ -495,7 +522,8 @@ def appendix_entries() -> list:
              "||Xi'|| ||E_K'|| ||K'' - K'|| + sqrt(d) (||Xi'' - Xi'|| + ||Xi'||) ||R + B^T P' B|| ||K'' - K'||^2",
              [STABLE, IN_MR], "the identity and the bound hold", lambda c: _cost_diff_bound(c, "frobenius"),
              norm="||K'' - K'||_F (Frobenius); ||Xi||, ||E_K'||, ||R + B^T P B|| spectral", paper=paper_cases,
-             generated=gen,
+             generated=gen, constant="the four-term bound",
+             sides=("exact C(K'') - C(K') (lqr.cost)", "the four-term bound with ||K'' - K'||_F (the check's formula)"),
              explicit=lambda: [diagonal_case(0.5, 1.5)],
              finding="With ||K'' - K'||_F the printed sqrt(d) suffices: |tr(Xi dK^T E)| <= ||Xi|| ||E|| ||dK||_* "
                      "<= sqrt(d) ||Xi|| ||E|| ||dK||_F. The norm is not stated in the paper; this is the reading "
@@ -510,28 +538,41 @@ def markov_entries() -> list:
              "x(t+1) = (A - BK) x(t) + eps(t), eps ~ N(0, Psi), Psi = Phi + sigma0^2 B B^T; for rho(A - BK) < 1 the "
              "chain has the stationary distribution N(0, Xi_K)", [STABLE, PHI_PSD],
              "simulating x(t+1) = A x + B u + w from x ~ N(0, Xi_K) reproduces Cov = Xi_K (Monte Carlo), and "
-             "Psi = Phi + sigma0^2 B B^T", _chain, paper=small, generated=lambda: cases(max_agents=3, sigma0=None)),
+             "Psi = Phi + sigma0^2 B B^T", _chain, paper=small, generated=lambda: cases(max_agents=3, sigma0=None),
+             sides=("Monte Carlo of x(t+1) = A x + B u + w (numpy sampling)", "the Lyapunov solution Xi_K "
+                    "(lqr.evaluate)"), mutants=[Mutant("the stationary covariance 1.5 Xi_K", {"target": 1.5})]),
         make("equ:definition of P_K in Bellman equation", "definition", "as printed",
              "P_K = (Q + K^T R K) + (A - BK)^T P_K (A - BK) has a unique positive definite solution when "
              "rho(A - BK) < 1", [STABLE], "the solution equals the value series, is positive definite and unique, and "
              "C(K) = tr(P_K Psi) + sigma0^2 tr R = tr((Q + K^T R K) Xi_K) + sigma0^2 tr R", _p,
-             paper=paper_cases, generated=lambda: cases(max_agents=4, sigma0=None)),
+             paper=paper_cases, generated=lambda: cases(max_agents=4, sigma0=None),
+             sides=("the value series sum_t F^tT (Q + K^T R K) F^t (doubling, the check's own sum)",
+                    "the Bellman/Lyapunov solve P_K (lqr.evaluate)"),
+             mutants=[Mutant("the Lyapunov convention swapped: P_K = M + F P_K F^T", {"transposed": True})]),
         make("sigma_K", "definition", "as printed",
              "Xi_K = Psi + (A - BK) Xi_K (A - BK)^T has a unique positive definite solution, the stationary covariance",
              [STABLE], "Xi_K equals the series sum_t F^t Psi F^tT, is positive definite and unique", _xi,
-             paper=paper_cases, generated=lambda: cases(max_agents=4)),
+             paper=paper_cases, generated=lambda: cases(max_agents=4),
+             sides=("the series sum_t F^t Psi F^tT (doubling, the check's own sum)", "the Lyapunov solve Xi_K "
+                    "(lqr.evaluate)"),
+             mutants=[Mutant("the Lyapunov convention swapped: Xi_K = Psi + F^T Xi_K F", {"transposed": True})]),
         make("equ: definition of Q_K globally 1", "definition",
              "the closed form of Section III-B (Prop. 3.1 of Yang et al.) against the defining series",
              "Q_K(x, u) = sum_t E[c(t) - C(K) | x(0) = x, u(0) = u, u(t) ~ pi_K, t >= 1] = x^T (Q + A^T P A) x + "
              "2 x^T A^T P B u + u^T (R + B^T P B) u - tr(P_K Xi_K) - sigma0^2 tr(R + P_K B B^T)", [STABLE, PHI_PSD],
              "the closed form equals the series (exact means and covariances, summed until the tail vanishes)",
              _qfun, paper=small, generated=lambda: cases(max_agents=3, sigma0=None),
+             sides=("the defining series (exact means and covariances, the check's own sum)", "the closed form "
+                    "(lqr.q_function)"), mutants=[Mutant("Q_K scaled by 1.5", {"target": 1.5})],
              derivation="Derived here: E[c(t)] = m_t^T (Q + K^T R K) m_t + tr((Q + K^T R K) S_t) + sigma0^2 tr R with "
                         "m_1 = A x + B u, S_1 = Phi, m_{t+1} = F m_t, S_{t+1} = F S_t F^T + Psi; the series sums to "
                         "the closed form because Phi = Psi - sigma0^2 B B^T."),
         make("setup:Q-average", "setup", "as printed", "Q_K(x, u) = (1/n) sum_i Q_K^i(x, u)", [STABLE],
              "the quadratic forms and the constants of Q_K and of the average of the Q_K^i agree", _qavg,
-             paper=small, generated=lambda: cases(max_agents=4, sigma0=None)),
+             paper=small, generated=lambda: cases(max_agents=4, sigma0=None),
+             sides=("the global Q-function (lqr.q_function)", "the mean of the local Q-functions "
+                    "(lqr.local_q_function)"),
+             mutants=[Mutant("the sum of the local Q-functions, not their average", {"average": False})]),
     ]
 
 

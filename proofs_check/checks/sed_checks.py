@@ -16,7 +16,8 @@ from netlqr_theory.blocks import block_norms, mask
 from netlqr_theory.graphs import NetworkGraph, line
 
 from ..instances import cases, paper_cases
-from ..model import Decision, Hypothesis, all_of, decide_le
+from ..model import Decision, Hypothesis, Mutant, all_of, decide_le, scale
+from ..model import stmt as param
 from .common import IN_MR, STABLE, make
 from .structure import MatrixCase
 
@@ -96,7 +97,7 @@ def _conclude(op: str, const):
     def test(c: SEDCase) -> Decision:
         M = c.X + c.Y if op == "sum" else c.X @ c.Y
         need = _sed_constant(M, c.graph, c.rows, c.cols, c.gamma)
-        have = const(c)
+        have = const(c) * scale()
         return decide_le(need, have, rtol=1e-9, constant=have, needed=need)
     return test
 
@@ -140,26 +141,29 @@ def algebra_entries() -> list:
     return [
         make("appen:lem:SEDplusSEDandSEDtimesSED", "lemma", "X + Y, as printed", stmt1,
              [_hyp_sed("X"), _hyp_sed("Y")], "X + Y is (x + y, gamma)-SED", _conclude("sum", lambda c: c.x + c.y),
-             generated=sed_gen),
+             generated=sed_gen, sides=("the block norms of the result (numpy)", "the lemma's SED constant (the check's formula)"), constant="the lemma's constant"),
         make("appen:lem:SEDplusSEDandSEDtimesSED", "lemma", "XY, as printed", stmt1,
              [_hyp_sed("X"), _hyp_sed("Y")], "XY is (n x y, gamma)-SED",
-             _conclude("product", lambda c: n(c) * c.x * c.y), generated=sed_gen),
+             _conclude("product", lambda c: n(c) * c.x * c.y),
+             generated=sed_gen, sides=("the block norms of the result (numpy)", "the lemma's SED constant (the check's formula)"), constant="the lemma's constant"),
         make("appen:lem:SEDplusConnandSEDtimesConn", "lemma", "XY, as printed (e^{gamma kappa})", stmt2, _hyp_conn(),
              "XY is (n x ybar e^{gamma kappa}, gamma)-SED",
              _conclude("product", lambda c: n(c) * c.x * c.y * math.exp(c.gamma * c.kappa)),
-             explicit=_counterexamples("times"), generated=conn_gen, requires=SED, finding=finding2),
+             explicit=_counterexamples("times"), generated=conn_gen, requires=SED, finding=finding2, sides=("the block norms of the result (numpy)", "the lemma's SED constant (the check's formula)"), constant="the lemma's constant"),
         make("appen:lem:SEDplusConnandSEDtimesConn", "lemma", "XY, derived here (gamma^{-kappa})", stmt2, _hyp_conn(),
              "XY is (n x ybar gamma^{-kappa}, gamma)-SED",
-             _conclude("product", lambda c: n(c) * c.x * c.y * c.gamma ** (-c.kappa)),
-             explicit=_counterexamples("times"), generated=conn_gen, requires=SED),
+             _conclude("product", lambda c: n(c) * c.x * c.y * c.gamma ** (-c.kappa - param("exponent", 0))),
+             explicit=_counterexamples("times"), generated=conn_gen, requires=SED, sides=("the block norms of the result (numpy)", "the lemma's SED constant (the check's formula)"), constant="the lemma's constant",
+             mutants=[Mutant("gamma^{-kappa} printed gamma^{-(kappa-1)}", {"exponent": -1})]),
         make("appen:lem:SEDplusConnandSEDtimesConn", "lemma", "X + Y, as printed (yhat read as ybar, e^{gamma kappa})",
              stmt2, _hyp_conn(), "X + Y is (x + ybar e^{gamma kappa}, gamma)-SED",
              _conclude("sum", lambda c: c.x + c.y * math.exp(c.gamma * c.kappa)),
-             explicit=_counterexamples("plus"), generated=conn_gen, requires=SED, finding=finding2),
+             explicit=_counterexamples("plus"), generated=conn_gen, requires=SED, finding=finding2, sides=("the block norms of the result (numpy)", "the lemma's SED constant (the check's formula)"), constant="the lemma's constant"),
         make("appen:lem:SEDplusConnandSEDtimesConn", "lemma", "X + Y, derived here (gamma^{-kappa})", stmt2,
              _hyp_conn(), "X + Y is (x + ybar gamma^{-kappa}, gamma)-SED",
-             _conclude("sum", lambda c: c.x + c.y * c.gamma ** (-c.kappa)), explicit=_counterexamples("plus"),
-             generated=conn_gen, requires=SED),
+             _conclude("sum", lambda c: c.x + c.y * c.gamma ** (-c.kappa - param("exponent", 0))), explicit=_counterexamples("plus"),
+             generated=conn_gen, requires=SED, sides=("the block norms of the result (numpy)", "the lemma's SED constant (the check's formula)"), constant="the lemma's constant",
+             mutants=[Mutant("gamma^{-kappa} printed gamma^{-(kappa-1)}", {"exponent": -1})]),
     ]
 
 
@@ -187,7 +191,7 @@ def _lsed_implies_sed(c: SEDCase) -> Decision:
     # L-SED of agent i with (x, gamma) implies SED with the same constants (dist(m, i) + dist(i, n) >= dist(m, n))
     need = _sed_constant(c.X, c.graph, c.rows, c.cols, c.gamma)
     _ = (N, D)
-    return decide_le(need, c.x, rtol=1e-9, agent=i)
+    return decide_le(need, c.x * scale(), rtol=1e-9, agent=i)
 
 
 def _lsed_cases():
@@ -222,20 +226,14 @@ def _hyp_lsed(c: SEDCase) -> Decision:
 
 def def_entries() -> list:
     return [
-        make("appen:defin:spatially exponential decaying (SED)", "definition",
-             "as printed (spectral norms of the blocks), applied to grad C(K) as Section IV-D states",
-             "X is (c, gamma)-SED if ||[X]_ij|| <= c gamma^dist(i, j) for all i, j, with 0 < gamma < 1, c > 0; "
-             "under the ED property grad C(K) is (C_grad, rho)-SED", [STABLE],
-             "grad C(K) is SED with the fitted constants, which lie on the frontier", _sed_def, paper=paper_cases,
-             generated=lambda: cases(max_agents=5), requires=SED,
-             finding="On a finite connected graph every matrix is (c, gamma)-SED for every gamma with "
-                     "c = max ||[X]_ij|| gamma^-dist(i,j): the definition has content only through its constants."),
         make("appen:defin:local spatially exponential decaying (L-SED)", "definition",
              "as printed, with the block indices m, n (the name 'n' is also the number of agents)",
              "X_i is (c_i, gamma_i)-L-SED if ||[X_i]_mn|| <= c_i gamma_i^{dist(m, i) + dist(i, n)}",
              [Hypothesis("X is (x, gamma)-L-SED for agent i", _hyp_lsed)],
              "X is then (x, gamma)-SED (by the triangle inequality dist(m, i) + dist(i, n) >= dist(m, n))",
-             _lsed_implies_sed, generated=_lsed_cases),
+             _lsed_implies_sed, generated=_lsed_cases,
+             sides=("the SED constant of the L-SED matrix (block norms, graph distances)", "the L-SED constant x"),
+             constant="the constant x"),
     ]
 
 
@@ -256,9 +254,10 @@ def _projection_chain(c) -> Decision:
     s2 = float((Cg_f * rho ** np.where(out, D, 0.0))[out].sum())
     nmax = int(out.sum(axis=1).max())
     s3 = s.n * nmax * Cg_f * rho ** c.r
-    return all_of([("||grad - P grad|| <= sum_i sum_{j far} ||[grad]_ij||_F", decide_le(lhs, s1)),
-                   ("<= sum_i sum_{j far} C_grad rho^dist(i,j) (C_grad: Frobenius SED constant)", decide_le(s1, s2)),
-                   ("<= n max_i |N_{-i}^r| C_grad rho^r", decide_le(s2, s3, spectral_C_grad=Cg))])
+    k = scale()
+    return all_of([("||grad - P grad|| <= sum_i sum_{j far} ||[grad]_ij||_F", decide_le(lhs, s1 * k)),
+                   ("<= sum_i sum_{j far} C_grad rho^dist(i,j) (C_grad: Frobenius SED constant)", decide_le(s1, s2 * k)),
+                   ("<= n max_i |N_{-i}^r| C_grad rho^r", decide_le(s2, s3 * k, spectral_C_grad=Cg))])
 
 
 def projection_entries() -> list:
@@ -268,6 +267,8 @@ def projection_entries() -> list:
              "<= n max_i |N_i^{-r}| C_grad rho^r", [STABLE],
              "every inequality of the chain holds", _projection_chain, paper=paper_cases,
              generated=lambda: cases(max_agents=5, r=(0, 2)),
+             sides=("the exact ||grad C - P grad C|| (lqr.evaluate)", "each line's right side (the check's formula)"),
+             constant="each line's right side",
              finding="The chain uses the Frobenius block norm while SED is defined with the spectral norm; "
                      "N_i^{-r} is undefined (read as N_{-i}^r); the far agents are at distance > r, not 'at least r'."),
         make("corollary:projection-SED", "corollary", "the bound with M_2 F_2 derived here (netlqr_theory.bounds)",
@@ -275,7 +276,9 @@ def projection_entries() -> list:
              "C(K') - C(K^h) <= the derived M_2 F_2 bound at eta (exact ||grad - P grad||_F reading)", _m2f2,
              paper=lambda: paper_cases(sizes="small", sigma0=0.1),
              generated=lambda: cases(max_agents=4, sigma0=(0.1, 0.5), controller="zero"),
-             requires=("netlqr_theory.bounds", "netlqr_theory.localized")),
+             requires=("netlqr_theory.bounds", "netlqr_theory.localized"),
+             sides=("the exact C(K') - C(K^h) (lqr.cost)", "M_2 F_2 derived here (bounds.theorem_constants)"),
+             constant="M_2 F_2"),
     ]
 
 
@@ -305,11 +308,14 @@ def _m2f2(c) -> Decision:
     s = c.system
     G = c.ev.gradient
     actual = lqr.cost(s, c.K - eta * s.project(G, c.r)) - lqr.cost(s, c.K - eta * G)
-    return decide_le(actual, M2.value, rtol=1e-9, eta=eta)
+    return decide_le(actual, M2.value * scale(), rtol=1e-9, eta=eta)
 
 
 def entries() -> list:
     return def_entries() + algebra_entries() + projection_entries()
 
 
-__all__ = ["entries", "SEDCase"]
+#: Identities of the library with itself, checked in tests/test_proofs_identities.py.
+IDENTITIES = {"sed_def": _sed_def}
+
+__all__ = ["entries", "SEDCase", "IDENTITIES"]

@@ -7,7 +7,8 @@ from netlqr_theory import lqr
 from netlqr_theory.graphs import tree
 
 from ..instances import cases, paper_cases, paper_systems
-from ..model import Decision, Hypothesis, all_of, decide_close, decide_le, decide_lt, active_mutation
+from ..model import Decision, Hypothesis, Mutant, all_of, decide_close, decide_le, decide_lt
+from ..model import stmt as param
 from .common import IN_MR, STABLE, make, sig1, spectral_radius
 
 
@@ -37,7 +38,7 @@ def _scaling(f: Fact) -> Decision:
     return all_of([
         ("rho(A) < 1 after scaling", decide_lt(rho, 1.0, rtol=0, rho=rho)),
         ("one scaling fewer would not do: rho(A / 0.9) >= 1", decide_le(1.0, rho_prev, rtol=0, rho_previous=rho_prev)),
-        ("A is 0.9^m times the adjacency matrix", decide_close(s.A, 0.9 ** s.meta["scale_exponent"] * s.graph.adjacency,
+        ("A is 0.9^m times the adjacency matrix", decide_close(s.A, 0.9 ** (s.meta["scale_exponent"] + param("scalings", 0)) * s.graph.adjacency,
                                                               rtol=1e-15)),
         ("K(0) = 0 is stabilizing", decide_lt(spectral_radius(s.A - s.B @ s.K0), 1.0, rtol=0)),
         ("B = Q = R = I, Psi = 0.5 I (positive definite)", all_of([
@@ -50,7 +51,7 @@ def _scaling(f: Fact) -> Decision:
 def _sizes(f: Fact) -> Decision:
     s = f.obj
     want = {"line": 99, "cycle": 99, "tree": 127, "grid": 121}[s.meta["example"]]
-    want += 1 if active_mutation() is not None else 0          # mutant: the stated size off by one
+    want += int(param("size_offset", 0))
     return Decision(s.n == want, float(s.n - want), {"nodes": s.n, "stated": want})
 
 
@@ -78,7 +79,7 @@ def _degree(reading: str):
             return Decision(bad is None, None, {"degrees present": sorted(set(int(d) for d in deg)),
                                                 "first node of degree != 4": bad})
         interior = [i * cols + j for i in range(1, rows - 1) for j in range(1, cols - 1)]
-        four = 4 if active_mutation() is None else 3                # mutant: a 3-neighbour lattice
+        four = int(param("degree", 4))
         ok = bool(np.all(deg[interior] == four) and np.all(deg <= four))
         return Decision(ok, None, {"interior degree": sorted(set(int(deg[k]) for k in interior))})
     return test
@@ -114,28 +115,33 @@ def setup_entries() -> list:
     return [
         make("setup:simulation", "setup", "the scaling of A and the stated matrices", text, [],
              "rho(A) < 1 with the smallest number of 0.9 scalings, K(0) = 0 stabilizing, the stated B, Q, R, Psi",
-             _scaling, explicit=facts),
+             _scaling, explicit=facts,
+             sides=("the library's paper systems (examples.paper_system)", "the paper's stated construction"),
+             mutants=[Mutant("A scaled by 0.9 one time fewer", {"scalings": -1})]),
         make("setup:simulation", "setup", "the stated sizes (99, 99, 127, 121 nodes)", text, [],
-             "each paper system has the stated number of nodes", _sizes, explicit=facts),
+             "each paper system has the stated number of nodes", _sizes, explicit=facts,
+             sides=("the library's paper graphs (examples.paper_system)", "the paper's stated sizes"),
+             mutants=[Mutant("each stated size one more", {"size_offset": 1})]),
         make("setup:simulation", "setup", "'8-layer' read as levels (nodes on a root-to-leaf path)", text, [],
              "the 127-node full binary tree has 8 layers", _layers("levels"), explicit=tree_fact,
+             sides=("the levels of the 127-node tree (graphs.tree)", "8"),
              finding="A full binary tree with 127 = 2^7 - 1 nodes has 7 levels (depth 6); 8 levels need 255 nodes."),
         make("setup:simulation", "setup", "'8-layer' read as depth (edges on a root-to-leaf path)", text, [],
-             "the 127-node full binary tree has 8 layers", _layers("depth"), explicit=tree_fact),
+             "the 127-node full binary tree has 8 layers", _layers("depth"), explicit=tree_fact,
+             sides=("the depth of the 127-node tree (graphs.tree)", "8")),
         make("setup:simulation", "setup", "'4-regular grid' read literally (every node of degree 4)", text, [],
              "every node of the 11 x 11 grid has degree 4", _degree("regular"), explicit=facts,
+             sides=("the degrees of the 11 x 11 grid (graphs.grid)", "4"),
              finding="An 11 x 11 grid is not 4-regular: boundary nodes have degree 3 and corners 2 (a torus would be)."),
         make("setup:simulation", "setup", "'4-regular grid' read as the 4-neighbour lattice", text, [],
-             "interior nodes have degree 4 and no node more", _degree("lattice"), explicit=facts),
+             "interior nodes have degree 4 and no node more", _degree("lattice"), explicit=facts,
+             sides=("the degrees of the 11 x 11 grid (graphs.grid)", "the 4-neighbour lattice"),
+             mutants=[Mutant("a 3-neighbour lattice", {"degree": 3})]),
         make("setup:simulation", "setup", "'r = 20 equates to a centralized LQR scenario'", text, [],
              "M^20 is the whole space on each paper graph (diameter <= 20)", _centralized, explicit=facts,
+             sides=("the mask of M^20 on each paper graph (system.mask)", "the whole space"),
              finding="On the 99-node line (diameter 98) and cycle (diameter 49) r = 20 is still a truncation; it is "
                      "centralized only on the tree (diameter 12) and the 11 x 11 grid (diameter 20)."),
-        make("setup:simulation", "setup", "'kappa maximal: the gradient approximation is accurate'", text, [STABLE],
-             "with kappa = r = diameter the localized gradient equals grad C(K)", _kappa_max_exact,
-             paper=paper_cases, requires=("netlqr_theory.localized",)),
-        make("setup:simulation", "setup", "'r maximal: no gradient truncation'", text, [STABLE],
-             "P_{M^diameter}(grad C(K)) = grad C(K)", _r_max_exact, paper=paper_cases),
     ]
 
 
@@ -178,7 +184,7 @@ def _alg_paper_run(c) -> Decision:
     steps = 10
     run = _run(c, steps)
     costs, rhos = [float(v) for v in run.cost], [float(v) for v in run.spectral_radius]
-    outside = float(np.abs(np.where(c.system.mask(c.r), 0.0, run.K_final)).max())
+    outside = float(np.abs(np.where(c.system.mask(c.r + int(param("range", 0))), 0.0, run.K_final)).max())
     dec = all(b <= a * (1 + 1e-12) for a, b in zip(costs, costs[1:]))
     return all_of([("the run completed", Decision(run.status == "completed", None, {"message": run.message})),
                    ("every iterate stabilizing", decide_lt(max(rhos), 1.0, rtol=0, max_rho=max(rhos))),
@@ -191,15 +197,12 @@ def alg_entries() -> list:
     stmt = ("Algorithm 1: for t = 1..T, every agent i evaluates QQ^i within kappa hops, computes hat h_i(t-1) and sets "
             "K_i(t) = K_i(t-1) - eta hat h_i(t-1).")
     return [
-        make("alg:main", "definition", "Jacobi update (every agent uses hat h_i at K(t-1)), kappa = diameter: "
-             "exact truncated Q functions", stmt, [STABLE, IN_MR, _PGD_STABLE],
-             "three steps of Algorithm 1 equal three steps of projected gradient descent K - eta P_{M^r} grad C(K)",
-             _alg_equals_pgd, paper=lambda: paper_cases(sizes="small"), generated=lambda: cases(max_agents=4, eta=(1e-5, 1e-3)),
-             requires=("netlqr_theory.algorithm",)),
         make("alg:main", "definition", "as run in Section V (eta = 0.001, kappa = r = 2, K(0) = 0), first 10 steps, "
              "on the paper systems", stmt, [STABLE, IN_MR],
              "the iterates stay stabilizing and in M^r and C(K(t)) does not increase", _alg_paper_run,
-             paper=paper_cases, requires=("netlqr_theory.algorithm",), known=False),
+             paper=paper_cases, requires=("netlqr_theory.algorithm",), known=False,
+             sides=("Algorithm 1's iterates (algorithm.run_algorithm)", "stability, M^r and monotone cost"),
+             mutants=[Mutant("the iterates stay in M^{r-1}", {"range": -1})]),
     ]
 
 
@@ -207,4 +210,7 @@ def entries() -> list:
     return setup_entries() + alg_entries()
 
 
-__all__ = ["entries"]
+#: Identities of the library with itself, checked in tests/test_proofs_identities.py.
+IDENTITIES = {"kappa_max_exact": _kappa_max_exact, "r_max_exact": _r_max_exact, "alg_equals_pgd": _alg_equals_pgd}
+
+__all__ = ["entries", "IDENTITIES"]

@@ -10,8 +10,9 @@ from netlqr_theory import blocks
 from netlqr_theory.graphs import NetworkGraph, line
 
 from ..instances import cases, paper_cases, paper_systems
-from ..model import Decision, Hypothesis, all_of, decide_close, mutated_range
-from .common import IN_MR, STABLE, make, rng_for
+from ..model import Decision, Hypothesis, Mutant, all_of, decide_close
+from ..model import stmt as param
+from .common import IN_MR, STABLE, make, rng_for, rng_range
 
 
 class MatrixCase:
@@ -64,7 +65,10 @@ def _paper_matrix_cases():
 
 # ------------------------------------------------------------------ def:Mr
 def _subspace_if(c: MatrixCase) -> Decision:
-    g, rows, cols, k = c.graph, c.rows, c.cols, c.kappa
+    g, rows, cols = c.graph, c.rows, c.cols
+    k = rng_range("range", c.kappa)
+    if k < 0:
+        return Decision(not np.any(c.X) and not np.any(c.Y), None, {"kappa": k})
     S = c.X + c.a * c.Y
     PZ = blocks.project(c.Z, g, k, rows, cols)
     inner = float(np.sum((c.Z - PZ) * c.X))
@@ -113,16 +117,21 @@ def def_Mr_entries() -> list:
         make("def:Mr", "definition", "'if' reading: [M]_ij = 0 whenever dist(i, j) > kappa", stmt, [],
              "M^kappa is a linear subspace (contains 0, closed under X + aY) and P_{M^kappa} (zeroing the far "
              "blocks) is its Frobenius-orthogonal projection, as equ:def of K' uses it", _subspace_if,
-             paper=_paper_matrix_cases, generated=_matrix_cases),
+             paper=_paper_matrix_cases, generated=_matrix_cases,
+             sides=("block norms of X + aY, P(P(Z)) and <Z - P(Z), X> (numpy on the matrices)",
+                    "the definition's zero pattern dist(i, j) > kappa (graph distances, blocks.in_M)"),
+             mutants=[Mutant("M^kappa read as M^{kappa-1} (one hop less)", {"range": -1})]),
         make("def:Mr", "definition", "'iff' reading, literally: [M]_ij = 0 exactly when dist(i, j) > kappa", stmt, [],
              "M^kappa is a subspace (equ:def of K' projects onto 'the sub-space M^r'): 0 is a member and "
              "X - X is a member", _subspace_iff, paper=_paper_matrix_cases, generated=_matrix_cases,
+             sides=("the zero matrix and X - X (numpy)", "the 'iff' zero pattern (graph distances, blocks.in_M_iff)"),
              finding="In the literal 'iff' reading M^kappa is not a subspace: the zero matrix is not a member "
                      "(its near blocks are zero), so the projection P_{M^r} of equ:def of K' is undefined; "
                      "only the 'if' reading makes the paper's argument work."),
         make("def:Mr", "definition", "domain as printed: the definition covers only integer kappa > 1", stmt, [],
              "every literal range at which the paper uses M^kappa or N^kappa is inside the definition's domain "
              "kappa > 1", _domain, explicit=lambda: [Use(w, k) for w, k in _USES],
+             sides=("every literal range the paper uses M^kappa with (the paper's text)", "the printed domain kappa > 1"),
              finding="The definition (and N_i^kappa in the notation section) is stated for integer kappa > 1, but "
                      "the paper uses M^0 (B, R) and N_i^1 (the dynamics): those uses are outside the defined "
                      "range; the natural extension to kappa >= 0 is what the library implements."),
@@ -162,8 +171,9 @@ def _member_at(member, X, g, k, rows, cols) -> bool:
 def _structure(member) -> Any:
     def test(c) -> Decision:
         s, p, g = c.system, c.system.partition, c.system.graph
-        return all_of([(f"{nm} in M^{k}", Decision(bool(_member_at(member, X, g, mutated_range(k), rw, cl))))
-                       for nm, X, k, rw, cl in (("A", s.A, 2, p.x, p.x), ("Q", s.Q, 2, p.x, p.x),
+        return all_of([(f"{nm} in M^{k}", Decision(bool(_member_at(member, X, g, k, rw, cl))))
+                       for nm, X, k, rw, cl in (("A", s.A, rng_range("range_A", 2), p.x, p.x),
+                                                ("Q", s.Q, rng_range("range_Q", 2), p.x, p.x),
                                                 ("B", s.B, 0, p.x, p.u), ("R", s.R, 0, p.u, p.u))])
     return test
 
@@ -185,10 +195,16 @@ def structure_entries() -> list:
     return [
         make("setup:structure", "setup", "'if' reading of def:Mr", stmt, [MODEL],
              "A in M^2, Q in M^2, B in M^0, R in M^0", _structure(blocks.in_M),
-             paper=paper_cases, generated=_struct_cases),
+             paper=paper_cases, generated=_struct_cases,
+             sides=("the block norms of the system's A, B, Q, R (numpy)",
+                    "the ranges the paper states (graph distances, blocks.in_M)"),
+             mutants=[Mutant("Q in M^1 (Q's range printed one hop less)", {"range_Q": -1}),
+                      Mutant("A in M^0 (A's range printed two hops less)", {"range_A": -2})]),
         make("setup:structure", "setup", "'iff' reading of def:Mr", stmt, [MODEL],
              "A in M^2, Q in M^2, B in M^0, R in M^0 with every block inside the range nonzero",
              _structure(blocks.in_M_iff), paper=paper_cases, generated=_struct_cases,
+             sides=("the block norms of the system's A, B, Q, R (numpy)",
+                    "the 'iff' zero pattern (graph distances, blocks.in_M_iff)"),
              finding="In the 'iff' reading A in M^2 is false whenever two agents are 2 hops apart: the dynamics "
                      "make those blocks of A zero."),
     ]
@@ -198,10 +214,11 @@ def structure_entries() -> list:
 def _local_costs(c) -> Decision:
     s = c.system
     loc = c.local
+    n = s.n if param("average", True) else 1       # mutant: the sum, not the average
     return all_of([
-        ("Q = (1/n) sum Q_i", decide_close(sum(s.local_Q) / s.n, s.Q, rtol=1e-12)),
-        ("R = (1/n) sum R_i", decide_close(sum(s.local_R) / s.n, s.R, rtol=1e-12)),
-        ("C(K) = (1/n) sum C_i(K)", decide_close(float(np.mean(loc.costs)), c.ev.cost, rtol=1e-9)),
+        ("Q = (1/n) sum Q_i", decide_close(sum(s.local_Q) / n, s.Q, rtol=1e-12)),
+        ("R = (1/n) sum R_i", decide_close(sum(s.local_R) / n, s.R, rtol=1e-12)),
+        ("C(K) = (1/n) sum C_i(K)", decide_close(float(np.sum(loc.costs)) / n, c.ev.cost, rtol=1e-9)),
     ])
 
 
@@ -218,8 +235,9 @@ def _factorization(c) -> Decision:
 
     glob = logpdf(u, -c.K @ x)
     loc = 0.0
+    rr = rng_range("range", c.r)
     for i in range(s.n):
-        cols = p.x_index(s.graph.neighbourhood(i, c.r))
+        cols = p.x_index(s.graph.neighbourhood(i, rr) if rr >= 0 else [])
         Ki = c.K[p.u_slice(i)][:, cols]
         loc += logpdf(u[p.u_slice(i)], -Ki @ x[cols])
     return decide_close(glob, loc, rtol=1e-12, atol=1e-12)
@@ -234,7 +252,7 @@ SIGMA_POS = Hypothesis("sigma0 > 0 (the policy is a nondegenerate Gaussian)", _s
 
 def _centralized(c) -> Decision:
     g = c.system.graph
-    m = c.system.mask(mutated_range(g.diameter))
+    m = c.system.mask(g.diameter)
     return Decision(bool(m.all()), float(m.mean()) - 1.0, {"diameter": g.diameter, "fraction free": float(m.mean())})
 
 
@@ -247,15 +265,17 @@ def setup_entries() -> list:
         make("setup:local-costs", "setup", "as printed", "c(t) = (1/n) sum_i c_i(t), hence Q = (1/n) sum Q_i, "
              "R = (1/n) sum R_i and C(K) = (1/n) sum_i C_i(K)", [STABLE],
              "Q, R and C(K) are the averages of their local counterparts", _local_costs,
-             paper=lambda: paper_cases(sizes="small"), generated=lambda: cases(max_agents=4)),
+             paper=lambda: paper_cases(sizes="small"), generated=lambda: cases(max_agents=4),
+             sides=("the global Q, R and the exact cost (lqr.evaluate)",
+                    "the agents' local Q_i, R_i and local costs (lqr.local_evaluation)"),
+             mutants=[Mutant("the sum of the local quantities, not their average (1/n dropped)", {"average": False})]),
         make("setup:policy-factorization", "setup", "as printed, for K in M^r",
              "pi_K(u | x) = prod_i pi_{K_i}(u_i | x_{N_i^r}) with K_i the i-th block row restricted to N_i^r",
              [IN_MR, SIGMA_POS], "the Gaussian log-densities agree", _factorization,
-             paper=paper_cases, generated=lambda: cases(sigma0=(0.05, 0.5), max_agents=4)),
-        make("setup:r-diameter-centralized", "setup", "r = diameter of the (connected) graph",
-             "If r reaches the diameter of the underlying graph, the controller degenerates into a centralized one.",
-             [Hypothesis("the graph is connected", _connected)], "M^r is the whole space R^{d_u x d_x}",
-             _centralized, paper=paper_cases, generated=lambda: cases(max_agents=6)),
+             paper=paper_cases, generated=lambda: cases(sigma0=(0.05, 0.5), max_agents=4),
+             sides=("the global Gaussian log-density of u given x (numpy)",
+                    "the sum of the agents' log-densities on N_i^r (graph.neighbourhood)"),
+             mutants=[Mutant("each agent reads N_i^{r-1} (one hop less)", {"range": -1})]),
     ]
 
 
@@ -274,7 +294,7 @@ def _product_member(member):
     def test(c) -> Decision:
         P = c.X @ c.Y
         k = c.kappa + c.kappa_y
-        ok = bool(_member_at(member, P, c.graph, mutated_range(k), c.rows, c.cols))
+        ok = bool(_member_at(member, P, c.graph, k + int(param("range", 0)), c.rows, c.cols))
         far = blocks.min_range(P, c.graph, c.rows, c.cols)
         return Decision(ok, None, {"kappa_x + kappa_y": k, "largest distance of a nonzero block of XY": far})
     return test
@@ -323,10 +343,13 @@ def conn_entries() -> list:
     return [
         make("appen:lem:ConnplusConnandConntimesConn", "lemma", "'if' reading of def:Mr", stmt,
              _hyp_members(blocks.in_M), "XY in M^{kappa_x + kappa_y}", _product_member(blocks.in_M),
-             paper=_paper_conn, generated=_conn_cases),
+             paper=_paper_conn, generated=_conn_cases,
+             sides=("the block pattern of the product XY (numpy)", "the range kappa_x + kappa_y (graph distances)"),
+             mutants=[Mutant("XY in M^{kappa_x + kappa_y - 1}", {"range": -1})]),
         make("appen:lem:ConnplusConnandConntimesConn", "lemma", "'iff' reading of def:Mr", stmt,
              _hyp_members(blocks.in_M_iff), "XY in M^{kappa_x + kappa_y} ('iff': every block within range nonzero)",
              _product_member(blocks.in_M_iff), explicit=lambda: [_cancel_case()], generated=_conn_cases,
+             sides=("the block pattern of the product XY (numpy)", "the 'iff' pattern of range kappa_x + kappa_y"),
              finding="With the 'iff' reading the lemma is false: products can cancel a block within range."),
     ]
 
@@ -355,7 +378,7 @@ def _shapes_printed(c) -> Decision:
 def _shapes_local(c) -> Decision:
     p, g = c.system.partition, c.system.graph
     free = int(c.system.mask(c.r).sum())
-    rr = mutated_range(c.r)
+    rr = c.r
     local = int(sum(p.u[i] * int(sum(p.x[j] for j in (g.neighbourhood(i, rr) if rr >= 0 else ()))) for i in range(p.n)))
     return Decision(free == local, float(local - free), {"free entries of M^r": free,
                                                          "entries of K_i in R^{d_u^i x sum_{N_i^r} d_x^j}": local})
@@ -363,20 +386,13 @@ def _shapes_local(c) -> Decision:
 
 def kdef_entries() -> list:
     return [
-        make("equ:def of K'", "definition", "as printed, P_{M^r} the Frobenius-orthogonal projection ('if' reading)",
-             "K' = K - eta P_{M^r}(grad C(K)), P_{M^r} the projection on the sub-space M^r", [STABLE, IN_MR],
-             "K' in M^r, and grad C(K) - P_{M^r}(grad C(K)) is orthogonal to M^r (so K' is the projected-gradient step)",
-             _kprime, paper=paper_cases, generated=lambda: cases(max_agents=4)),
         make("equ:def of K''", "definition", "as printed: the blocks K_i'' in R^{d_u^i x d_x^i}",
              "K_i'' = K_i - eta hat h_i(K); K'' in R^{d_u x d_x} cap M^r consists of all K_i'' in R^{d_u^i x d_x^i}", [],
              "matrices of the printed shapes fill exactly the free entries of M^r", _shapes_printed,
              paper=paper_cases, generated=lambda: cases(r=(1, 2), max_agents=4),
+             sides=("the free entries of M^r (system.mask)", "the entries of the printed block shapes (the partition)"),
              finding="The printed block shape d_u^i x d_x^i only fits M^0; an agent acting on its r-hop "
                      "neighbourhood needs K_i in R^{d_u^i x sum_{j in N_i^r} d_x^j} (as in Section III-A)."),
-        make("equ:def of K''", "definition", "Section III-A's shapes: K_i'' in R^{d_u^i x sum_{j in N_i^r} d_x^j}",
-             "K'' in R^{d_u x d_x} cap M^r consists of the agents' blocks K_i''", [],
-             "matrices of these shapes fill exactly the free entries of M^r", _shapes_local,
-             paper=paper_cases, generated=lambda: cases(r=(0, 2), max_agents=4)),
     ]
 
 
@@ -384,4 +400,7 @@ def entries() -> list:
     return def_Mr_entries() + structure_entries() + setup_entries() + conn_entries() + kdef_entries()
 
 
-__all__ = ["entries", "MatrixCase"]
+#: Identities of the library with itself (both sides one code path), checked in tests/test_proofs_identities.py.
+IDENTITIES = {"kprime": _kprime, "shapes_local": _shapes_local, "centralized": _centralized}
+
+__all__ = ["entries", "MatrixCase", "IDENTITIES"]

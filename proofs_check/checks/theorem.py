@@ -19,7 +19,8 @@ import numpy as np
 from netlqr_theory import lqr
 
 from ..instances import Case, cases, paper_cases
-from ..model import Decision, Hypothesis, all_of, decide_le, decide_lt
+from ..model import Decision, Hypothesis, Mutant, all_of, decide_le, decide_lt, scale
+from ..model import stmt as param
 from .common import IN_MR, STABLE, diagonal_case, make, norm2
 
 BOUNDS = ("netlqr_theory.bounds",)
@@ -109,18 +110,14 @@ def cubic_entries() -> list:
              "C(K) and corollary:diff between C(K'') and C(K') (for every admissible g, L-bar, eta, f_1^j >= 0)",
              lambda v: decide_le(_derived_rhs(v), _printed_rhs(v), rtol=1e-9),
              explicit=lambda: [Numbers("||g|| = 0.5, L = 1, eta = 0.01, f = 0", g=0.5, L=1.0, eta=0.01, rho_k=0.0,
-                                       f1=0.0, f2=0.0, f3=0.0)], generated=_CUBIC, finding=finding),
+                                       f1=0.0, f2=0.0, f3=0.0)], generated=_CUBIC, finding=finding,
+             sides=("the sum of the two corollaries' right sides (the check's algebra)", "the printed cubic bound")),
         make("equ:error between C(K) and C(K'')", "condition",
              "as printed, exact gradient (kappa >= diameter: K'' = K', the f-terms are zero), on actual steps", stmt,
              [STABLE, IN_MR], "C(K') - C(K) <= -eta ||P grad C(K)|| (the printed right side for any L-bar >= 0)",
              _exact_gradient_printed, paper=paper_cases, generated=lambda: cases(max_agents=4), finding=finding,
-             explicit=lambda: [diagonal_case(0.5, 1.0, offset=0.05)]),
-        make("equ:error between C(K) and C(K'')", "condition",
-             "derived here: varpi_0 = ||g||^2 - f_1^1 rho^{kappa+1}, varpi_1 = -f_1^2 rho^{2(kappa+1)} - (L/2)||g||^2", stmt,
-             [_ETA_SMALL], "the derived cubic equals the sum of the two corollaries' right sides",
-             lambda v: decide_le(abs(_derived_rhs(v) - _derived_varpi_rhs(v)), 0.0,
-                                 atol=1e-12 * (1 + abs(_derived_rhs(v)))),
-             generated=_CUBIC),
+             explicit=lambda: [diagonal_case(0.5, 1.0, offset=0.05)],
+             sides=("the exact C(K') - C(K) (lqr.cost)", "the printed right side -eta ||P grad C|| (lqr.evaluate)")),
     ]
 
 
@@ -192,7 +189,7 @@ def _step_satisfiable(reading: str):
         # recompute the fifth term: the bounds module's formula loses every digit when varpi_1^2 >> |varpi_2 varpi_0|
         terms["descent (bounds module)"] = terms.pop("descent")
         terms["descent"] = _stable_root(w["varpi_0"].value, w["varpi_1"].value, w["varpi_2"].value,
-                                        printed=(reading == "as_printed"))
+                                        printed=(reading == "as_printed") or bool(param("printed_discriminant", False)))
         binding = min((k for k in terms if k != "descent (bounds module)"), key=lambda k: terms[k]
                       if math.isfinite(terms[k]) else -math.inf)
         d = all_of([(f"term {k} is a positive number", decide_lt(0.0, v, rtol=0) if math.isfinite(v) else
@@ -209,12 +206,10 @@ def fifth_entries() -> list:
         make("condition:stepsizecondition", "condition", "fifth term as printed: discriminant varpi_1^2 - 4 varpi_1 varpi_2",
              stmt, _W_HYP, "the fifth term is a positive step at which the cubic bound is <= 0", _fifth(True),
              explicit=lambda: [Numbers("varpi = (1, 1, -1)", w0=1.0, w1=1.0, w2=-1.0)], generated=_W,
+             sides=("the cubic's value at the printed term (the check's algebra)", "0"),
              finding="The fifth term's discriminant varpi_1^2 - 4 varpi_1 varpi_2 is not that of varpi_2 eta^2 + "
                      "varpi_1 eta + varpi_0 (corollary: large enough kappa has varpi_1^2 - 4 varpi_2 varpi_0); with "
                      "varpi_1 < 0 it is even negative (no real step)."),
-        make("condition:stepsizecondition", "condition",
-             "fifth term with corollary: large enough kappa's discriminant varpi_1^2 - 4 varpi_2 varpi_0", stmt, _W_HYP,
-             "the fifth term is a positive step at which the cubic bound is <= 0", _fifth(False), generated=_W),
     ]
     for reading in ("as_printed", "derived", "derived_oracle"):
         out.append(make(
@@ -222,7 +217,11 @@ def fifth_entries() -> list:
             f"the six terms evaluated ({reading} reading of netlqr_theory.bounds), kappa above its lower limit",
             "eta < min{xi_perturbation, convergence, K2_stabilizing, 1/L-bar, descent, 1}", _step_case_hyps(reading),
             "some eta > 0 satisfies the condition (every term is a positive number)", _step_satisfiable(reading),
-            paper=_theorem_paper_cases, generated=_theorem_cases, requires=LOCAL))
+            paper=_theorem_paper_cases, generated=_theorem_cases, requires=LOCAL,
+            sides=("the six terms (bounds.theorem_constants; the fifth recomputed without cancellation)", "0"),
+            mutants=() if reading == "as_printed" else [
+                Mutant("the fifth term with the printed discriminant varpi_1^2 - 4 varpi_1 varpi_2",
+                       {"printed_discriminant": True})]))
     return out
 
 
@@ -296,7 +295,7 @@ def _eta_hyp(reading: str) -> Hypothesis:
 def _k2_stabilizing(reading: str):
     def test(c) -> Decision:
         eta = 0.99 * c.tc.step_size[reading].terms["K2_stabilizing"].value
-        eta = min(eta, _eta_safe(c, reading) * 2 * 0.99)
+        eta = min(eta, _eta_safe(c, reading) * 2 * 0.99) / scale()
         K2 = _k2(c, eta)
         rho = float(np.abs(np.linalg.eigvals(c.system.A - c.system.B @ K2)).max())
         return decide_lt(rho, 1.0, rtol=1e-12, eta=eta)
@@ -314,14 +313,14 @@ def _diff_k2_k1(reading: str):
         f = tc.f[reading]
         p = tc.ed.rho ** (c.kappa + 1)
         bound = eta * f["f1"].value * p + eta ** 2 * f["f2"].value * p ** 2 + eta ** 3 * f["f3"].value * p ** 3
-        return decide_le(actual, bound, rtol=1e-9, eta=eta)
+        return decide_le(actual, bound * scale(), rtol=1e-9, eta=eta)
     return test
 
 
 def _large_kappa_actual(c) -> Decision:
     tc = c.tc
     root = tc.step_size["derived"].terms["descent"].value
-    eta = 0.5 * min(root, _eta_safe(c, "derived") * 2)
+    eta = 0.5 * min(root, _eta_safe(c, "derived") * 2) / scale()
     K2 = _k2(c, eta)
     return decide_lt(lqr.cost(c.system, K2), c.ev.cost, rtol=1e-13, eta=eta, root=root)
 
@@ -356,15 +355,19 @@ def corollary_entries() -> list:
                         "and K' is stabilizing, then K'' is stabilizing.", [STABLE, IN_MR] + _fazel_only(reading),
                         "K'' = K - eta h(K) (localized gradient) is stabilizing at eta = 0.99 x the third term",
                         _k2_stabilizing(reading), paper=_theorem_paper_cases, generated=_theorem_cases,
-                        requires=LOCAL))
-    for label in ("corollary:diff between C(K'') and C(K')", "appen:equ: C(K'')-C(K')"):
+                        requires=LOCAL, constant="the third term's reciprocal (a step twice as large)",
+                        sides=("the spectral radius at K'' (localized.localized_gradient, numpy eigenvalues)",
+                               "the third term (bounds.theorem_constants)")))
+    for label in ("corollary:diff between C(K'') and C(K')",):
         for reading in ("as_printed", "derived"):
             out.append(make(label, "corollary", f"f_1^j in the {reading} reading (derived here by netlqr_theory.bounds)",
                             "C(K'') - C(K') <= eta f_1^1 rho^{kappa+1} + eta^2 f_1^2 rho^{2(kappa+1)} + "
                             "eta^3 f_1^3 rho^{3(kappa+1)}", [STABLE, IN_MR] + _fazel_only(reading),
                             "the actual C(K'') - C(K') (K'' from the localized gradient) is within the polynomial",
                             _diff_k2_k1(reading), paper=_theorem_paper_cases, generated=_theorem_cases,
-                            requires=LOCAL))
+                            requires=LOCAL, constant="the polynomial",
+                            sides=("the exact C(K'') - C(K') (localized.localized_gradient, lqr.cost)",
+                                   "the polynomial in eta with f_1^j (bounds.theorem_constants)")))
     out.append(make("corollary: large enough kappa", "corollary",
                     "actual descent: kappa above the limit, eta half the root (derived reading)",
                     "If kappa > the lower limit, every eta in (0, (-varpi_1 - sqrt(varpi_1^2 - 4 varpi_2 varpi_0)) / "
@@ -373,12 +376,10 @@ def corollary_entries() -> list:
                                                         Hypothesis("the root is a positive number", _root_hyp),
                                                         RESOLVABLE],
                     "C(K'') < C(K) with K'' the localized-gradient step", _large_kappa_actual,
-                    paper=_theorem_paper_cases, generated=_theorem_cases, requires=LOCAL))
-    out.append(make("corollary: large enough kappa", "corollary", "open range (0, root)",
-                    "0 < eta < root implies the cubic bound is negative", _W_HYP,
-                    "-eta (varpi_2 eta^2 + varpi_1 eta + varpi_0) < 0 at eta = root/2 and 0.999 root",
-                    lambda v: all_of([(f"eta = {f} root", decide_lt(-_poly(v, f * _root(v)) * f * _root(v), 0.0, rtol=0))
-                                      for f in (0.5, 0.999)]), generated=_W))
+                    paper=_theorem_paper_cases, generated=_theorem_cases, requires=LOCAL,
+                    constant="the range's end (a step past the root)",
+                    sides=("the exact C(K'') (localized.localized_gradient, lqr.cost)",
+                           "C(K) (lqr.evaluate) at the root of the derived cubic (bounds.theorem_constants)")))
     return out
 
 
@@ -422,17 +423,15 @@ def kappa_entries() -> list:
         make("condition:kappa low limit", "condition", "equivalent to varpi_0 > 0 with the printed varpi_0 = ||g|| - f_1^1 rho^{kappa+1}",
              stmt, [], "kappa just above the limit gives varpi_0 > 0", _kappa_equiv("printed_varpi0"),
              explicit=lambda: [Numbers("||g|| = 4, f = 100, rho = 0.5, d = 1", g=4.0, f1=100.0, rho=0.5, d=1.0)],
-             generated=_KAP,
+             generated=_KAP, sides=("the printed varpi_0 at kappa just above the limit", "0"),
              finding="The limit has ||P grad C||^2, consistent with varpi_0 = ||g||^2 - f rho^{kappa+1} (derived) and "
                      "not with the printed varpi_0 = ||g|| - f rho^{kappa+1}: for ||g|| > 1 the printed varpi_0 can "
                      "still be negative above the limit."),
-        make("condition:kappa low limit", "condition", "equivalent to varpi_0 > 0 with varpi_0 = ||g||^2 - f_1^1 rho^{kappa+1}, "
-             "f_1^1 = 2 sqrt(d) C E C sum L / sigma_1(Q)", stmt, [], "kappa just above the limit gives varpi_0 > 0",
-             _kappa_equiv("squared_varpi0"), generated=_KAP),
         make("condition:kappa low limit", "condition",
              "with f_1^1 from the printed equ: bound on CKbf (its linear term carries sqrt(d) twice: 2 d ...)", stmt, [],
              "kappa just above the limit gives varpi_0 > 0", _kappa_equiv("cubic_sqrt_d"),
              explicit=lambda: [Numbers("d = 4", g=1.0, f1=10.0, rho=0.5, d=4.0)], generated=_KAP,
+             sides=("varpi_0 with f_1^1 of equ: bound on CKbf (2 d ...)", "0"),
              finding="The linear term of equ: bound on CKbf is 2 sqrt(d) ||Xi_K'|| ||E_K'|| ||K''-K'|| with "
                      "||K''-K'|| <= eta C sqrt(d) sum L_i rho^{kappa+1}: its coefficient is 2 d (...), so the printed "
                      "limit (2 sqrt(d)) is short by log(sqrt d)/(-log rho)."),
@@ -442,7 +441,7 @@ def kappa_entries() -> list:
 # --------------------------------------------------------- T and the induction
 def _T_implies(v: Numbers) -> Decision:
     a, D, eps = v.a, v.D, v.eps
-    T = math.ceil(math.log(D / eps) / a)
+    T = math.ceil(param("T_factor", 1.0) * math.log(D / eps) / a)
     val = (1 - a) ** T * D
     return decide_le(val, eps, rtol=1e-12, T=T)
 
@@ -454,7 +453,7 @@ def _T_hyp() -> list:
 
 def _T_paper(c) -> Decision:
     tc = c.tc
-    T = math.ceil(tc.T_min.value)
+    T = math.ceil(tc.T_min.value * param("T_factor", 1.0))
     val = tc.epsilon_at(T).value
     return decide_le(val, tc.epsilon, rtol=1e-9, T_min=tc.T_min.value, paper_T=4000)
 
@@ -472,7 +471,7 @@ def _unroll(product: bool):
         for _ in range(T):                         # the recursion with equality (the worst case it allows)
             e = (1 - a) * e + X
         coeff = math.prod((1 - a) ** tau for tau in range(T)) if product else sum((1 - a) ** tau for tau in range(T))
-        rhs = (1 - a) ** T * e0 + coeff * X
+        rhs = (1 - a) ** T * e0 + coeff * X * param("coefficient", 1.0)
         return all_of([("e_T <= (1-a)^T e_0 + (coefficient) X", decide_le(e, rhs, rtol=1e-10)),
                        ("coefficient <= 1/a", decide_le(coeff, 1 / a, rtol=1e-12))])
     return test
@@ -505,7 +504,7 @@ def _theorem_run(c) -> Decision:
     if run.status != "completed":
         return Decision(False, None, {"T": T, "message": run.message})
     gap = float(run.cost[-1]) - c.opt.cost
-    return decide_le(gap, tc.performance["derived"]["bound"].value, rtol=1e-9, T=T)
+    return decide_le(gap, tc.performance["derived"]["bound"].value * scale(), rtol=1e-9, T=T)
 
 
 def _theorem_hyps(c) -> Decision:
@@ -577,46 +576,61 @@ def theorem_entries() -> list:
     return [
         make("condition:T condition", "condition", "as printed, on numbers", stmt_T, _T_hyp(),
              "(1 - a)^T D <= epsilon at T = ceil((1/a) log(D/epsilon))", _T_implies,
-             generated=_numbers(a=(1e-4, 0.999), D=(1e-3, 1e4), eps=(1e-6, 1.0))),
+             generated=_numbers(a=(1e-4, 0.999), D=(1e-3, 1e4), eps=(1e-6, 1.0)),
+             sides=("(1 - a)^T D computed directly", "epsilon"),
+             mutants=[Mutant("T half as long: T >= (1/(2a)) log(D/epsilon)", {"T_factor": 0.5})]),
         make("condition:T condition", "condition", "on the paper systems (derived constants, the paper's eta = 0.001)",
              stmt_T, [STABLE, Hypothesis("0 < a < 1", _T_case_hyp)], "the transient at T = T_min is at most epsilon",
-             _T_paper, paper=_theorem_paper_cases, generated=_theorem_cases, requires=BOUNDS, known=False),
+             _T_paper, paper=_theorem_paper_cases, generated=_theorem_cases, requires=BOUNDS, known=False,
+             sides=("the transient (1 - a)^T (C(K0) - C*) at T = T_min (bounds.theorem_constants.epsilon_at)",
+                    "epsilon"), mutants=[Mutant("T half as long", {"T_factor": 0.5})]),
         make("appen:subsec:iteration results", "theorem", "as printed: the coefficient of X is prod_tau (1 - a)^tau",
              "e_t <= (1 - a) e_{t-1} + X for all t implies e_T <= (1 - a)^T e_0 + prod_{tau=0}^{T-1} (1 - a)^tau X <= "
              "(1 - a)^T e_0 + X / a", [Hypothesis("0 < a < 1", lambda v: decide_lt(v.a, 1.0, rtol=0))],
              "both inequalities hold for the recursion taken with equality", _unroll(True), generated=_UNROLL,
              explicit=lambda: [Numbers("a = 0.5, X = 1, e0 = 0, T = 2", a=0.5, X=1.0, e0=0.0, T=2.0)],
+             sides=("the recursion iterated with equality", "the printed closed form"),
              finding="Unrolling the recursion gives sum_{tau} (1 - a)^tau X, not the product: the printed middle "
                      "line is false (the final bound X / a is still right)."),
         make("appen:subsec:iteration results", "theorem", "with the sum sum_tau (1 - a)^tau",
              "e_T <= (1 - a)^T e_0 + sum_{tau=0}^{T-1} (1 - a)^tau X <= (1 - a)^T e_0 + X / a",
              [Hypothesis("0 < a < 1", lambda v: decide_lt(v.a, 1.0, rtol=0))],
-             "both inequalities hold for the recursion taken with equality", _unroll(False), generated=_UNROLL),
+             "both inequalities hold for the recursion taken with equality", _unroll(False), generated=_UNROLL,
+             sides=("the recursion iterated with equality", "the closed form with the sum"),
+             mutants=[Mutant("the coefficient of X halved", {"coefficient": 0.5})]),
         make("result:performance of C(K(T))", "theorem", "as the consequence of the recursion and condition:T condition",
              "C(K(T)) - C(K*) <= epsilon + (1/a) X, X = M_1 F_1(C(K(0))) rho^{kappa+1} + M_2 F_2(C(K(0))) rho^r",
              [Hypothesis("0 < a < 1", lambda v: decide_lt(v.a, 1.0, rtol=0))],
              "with e_0 = D and T = ceil((1/a) log(D/epsilon)), the recursion e_t = (1-a) e_{t-1} + X ends below "
              "epsilon + X / a", _performance_numbers,
-             generated=_numbers(a=(0.01, 0.99), X=(0.0, 10.0), D=(1e-2, 1e3), eps=(1e-4, 1.0))),
+             generated=_numbers(a=(0.01, 0.99), X=(0.0, 10.0), D=(1e-2, 1e3), eps=(1e-4, 1.0)),
+             sides=("the recursion iterated T times", "epsilon + X / a"),
+             mutants=[Mutant("the 1/a dropped: C(K(T)) - C(K*) <= epsilon + X", {"a_power": 0})]),
         make("setup:simulation", "setup", "the paper's eta = 0.001 meets condition:stepsizecondition (derived "
              "reading, sigma0 = 0.1, K(0), kappa above its limit, r = 2)",
              "Section V-A: 'We set step size eta = 0.001.' (the theorem needs eta below the step-size bound)",
              [STABLE], "eta = 0.001 < the step-size bound", _eta_meets, paper=_theorem_paper_cases, requires=BOUNDS,
-             known=False,
+             known=False, sides=("the paper's eta = 0.001", "the derived step-size bound (bounds.theorem_constants)"),
              finding="The paper's step size exceeds the theorem's step-size bound by orders of magnitude, so the "
                      "simulations are outside the theorem's hypotheses."),
         make("theorem:main theorem", "theorem", "with the paper's simulation parameters (eta = 0.001, sigma0 as stated: 0)",
              stmt_thm, hyps_thm, "C(K(T)) - C(K*) <= the performance bound", _theorem_paper_params,
-             paper=_theorem_paper_as_stated, requires=LOCAL, known=False),
+             paper=_theorem_paper_as_stated, requires=LOCAL, known=False,
+             sides=("C(K(T)) - C(K*) of Algorithm 1 (algorithm.run_algorithm)", "the performance bound "
+                    "(bounds.theorem_constants)")),
         make("theorem:main theorem", "theorem", "hypotheses met on the paper systems (sigma0 = 0.1, derived constants, "
              "eta half the step-size bound, kappa above its limit)", stmt_thm, hyps_thm,
              "C(K(T_min)) - C(K*) <= the performance bound (derived reading), Algorithm 1 run for T_min steps",
-             _theorem_run, paper=_theorem_eta_paper, requires=ALG, known=False),
+             _theorem_run, paper=_theorem_eta_paper, requires=ALG, known=False, constant="the performance bound",
+             sides=("C(K(T_min)) - C(K*) of Algorithm 1 (algorithm.run_algorithm)", "the performance bound "
+                    "(bounds.theorem_constants)")),
         make("theorem:main theorem", "theorem", "hypotheses met on small systems where T_min <= 4000 (2-3 agents, "
              "K(0) = 0, derived constants, eta half the step-size bound, kappa above its limit)", stmt_thm,
              hyps_thm + [Hypothesis("T_min <= 4000 (the run is affordable)", _T_small)],
              "C(K(T_min)) - C(K*) <= the performance bound (derived reading), Algorithm 1 run for T_min steps",
-             _theorem_run, generated=_theorem_small_generated, requires=ALG),
+             _theorem_run, generated=_theorem_small_generated, requires=ALG, constant="the performance bound",
+             sides=("C(K(T_min)) - C(K*) of Algorithm 1 (algorithm.run_algorithm)", "the performance bound "
+                    "(bounds.theorem_constants)")),
     ]
 
 
@@ -631,7 +645,7 @@ def _one_step_gap(reading: str):
         eta = tc.eta
         K2 = c.K - eta * localized_gradient(c.system, c.K, c.kappa, c.r)
         lhs = lqr.cost(c.system, K2) - c.ev.cost
-        rhs = -(1.0 / tc.T_factor.value) * (c.ev.cost - c.opt.cost) + M1.value + M2.value
+        rhs = -(1.0 / tc.T_factor.value) * (c.ev.cost - c.opt.cost) + (M1.value + M2.value) * scale()
         return decide_le(lhs, rhs, rtol=1e-9, eta=eta, M1F1=M1.value, M2F2=M2.value)
     return test
 
@@ -650,7 +664,9 @@ def one_step_entries() -> list:
     return [make("equ:one-step-gap", "corollary", f"M_1 F_1 and M_2 F_2 derived here ({reading} reading), eta half "
                  "the step-size bound, kappa above its limit", stmt, hyps,
                  "the actual one-step change with the localized gradient is within the bound", _one_step_gap(reading),
-                 paper=_theorem_eta_paper, generated=gen, requires=LOCAL)
+                 paper=_theorem_eta_paper, generated=gen, requires=LOCAL, constant="M_1 F_1 + M_2 F_2",
+                 sides=("the exact C(K'') - C(K) (localized.localized_gradient, lqr.cost)",
+                        "the rate term and M_1 F_1 + M_2 F_2 (bounds.theorem_constants)"))
             for reading in ("derived", "derived_oracle")]
 
 
@@ -660,225 +676,23 @@ def _performance_numbers(v: Numbers) -> Decision:
     e = D
     for _ in range(min(T, 200000)):
         e = (1 - a) * e + X
-    return decide_le(e, eps + X / a, rtol=1e-10, T=T)
-
-
-# ------------------------------------------------- L-bar, the exact-gradient descent step
-def _lbar(c, reading: str) -> float:
-    return c.tc.L_bar[reading].value
-
-
-def _lbar_vs_empirical(reading: str):
-    def test(c) -> Decision:
-        from netlqr_theory import bounds
-
-        key = "_emp_smooth"
-        if key not in c.extra:
-            c.extra[key] = bounds.empirical_smoothness(c.system, c.system.K0, r=c.r, path_points=3, samples=2)
-        emp = c.extra[key]
-        L = _lbar(c, reading)
-        return decide_le(emp.value, L, rtol=1e-6, empirical=emp.value, L_bar=L)
-    return test
-
-
-def _segment_stable(c) -> Decision:
-    g = c.projected_gradient
-    h = 1e-4 * max(c.eta, 1e-12)
-    ts = np.concatenate([np.linspace(0.0, c.eta, 33) - h, np.linspace(0.0, c.eta, 33) + h])
-    rho = max(float(np.abs(np.linalg.eigvals(c.system.A - c.system.B @ (c.K - t * g))).max()) for t in ts)
-    return decide_lt(rho, 1.0, rtol=0, max_rho=rho, eta=c.eta)
-
-
-def _phi2(c, K: np.ndarray, g: np.ndarray, eta: float, points: int = 33) -> float:
-    """Largest second derivative of s -> C(K - s g) on [0, eta] (central differences of exact gradients)."""
-    s_ = c.system
-    best = -math.inf
-    for sv in np.linspace(0.0, eta, points):
-        h = 1e-4 * max(eta, 1e-12)
-        d = []
-        for t in (sv - h, sv + h):
-            G = lqr.gradient(s_, K - t * g)
-            d.append(-float(np.sum(G * g)))
-        best = max(best, (d[1] - d[0]) / (2 * h))
-    return best
-
-
-def _descent_segment(c) -> Decision:
-    s_ = c.system
-    g = c.projected_gradient
-    gn2 = float(np.sum(g * g))
-    eta = c.eta
-    L = max(_phi2(c, c.K, g, eta) / gn2, 0.0)
-    actual = lqr.cost(s_, c.K - eta * g) - c.ev.cost
-    return decide_le(actual, -(eta - L / 2 * eta ** 2) * gn2, rtol=1e-7, atol=1e-12 * c.ev.cost, L_segment=L, eta=eta)
-
-
-def _descent_lbar(reading: str):
-    def test(c) -> Decision:
-        s_ = c.system
-        L = _lbar(c, reading)
-        eta = 1.0 / L
-        g = c.projected_gradient
-        gn2 = float(np.sum(g * g))
-        actual = lqr.cost(s_, c.K - eta * g) - c.ev.cost
-        return decide_le(actual, -(eta - L / 2 * eta ** 2) * gn2, rtol=1e-9, atol=1e-14 * c.ev.cost, eta=eta)
-    return test
-
-
-def _kprime_in_sublevel(reading: str):
-    def test(c) -> Decision:
-        s_ = c.system
-        eta = 1.0 / _lbar(c, reading)
-        K1 = c.K - eta * c.projected_gradient
-        rho = float(np.abs(np.linalg.eigvals(s_.A - s_.B @ K1)).max())
-        C1 = lqr.cost(s_, K1)
-        return all_of([("K' stabilizing", decide_lt(rho, 1.0, rtol=0)),
-                       ("C(K') < C(K)", decide_lt(C1, c.ev.cost, rtol=0, eta=eta)),
-                       ("K' in M^r", Decision(bool(np.all(np.where(s_.mask(c.r), 0.0, K1) == 0))))])
-    return test
-
-
-def _in_s0(c) -> Decision:
-    C0 = lqr.cost(c.system, c.system.K0)
-    return decide_le(c.ev.cost, C0, rtol=1e-12, C_K=c.ev.cost, C_K0=C0)
-
-
-IN_S0 = Hypothesis("K in the sub-level set S_{C(K(0))} (L-bar is a constant on that set)", _in_s0)
-
-
-def _theorem_cases_any_sigma():
-    return cases(max_agents=4, sigma0=None, r=(0, 2), kappa=(0, 2)).map(
-        lambda c: TheoremCase(c.system, c.K, r=c.r, kappa=c.kappa, eta=c.eta))
-
-
-def _paper_tc() -> list:
-    return [TheoremCase(c.system, c.K, r=c.r, kappa=c.kappa, eta=c.eta, name=c.name, paper=True,
-                        extra=dict(c.extra)) for c in paper_cases(sizes="small")]
-
-
-def smoothness_entries() -> list:
-    stmt_L = ("L-bar = (2 sigma_n(R) + 2 ||B||^2 C(K(0)) / sigma_1(Psi) + 4 sqrt(2) zeta ||B|| C(K(0)) / mu) "
-              "C(K(0)) / sigma_n(Q) is a smoothness constant of C on the sub-level set S_{C(K(0))} in M^r")
-    notes = {"as_printed": "sigma_n the largest eigenvalue (the paper's increasing order): lambda_max(R), lambda_max(Q)",
-             "natural": "lambda_max(R) and 1/lambda_min(Q) (Bu et al. 2019; derived here)",
-             "decreasing_order": "sigma_n read as the smallest eigenvalue: lambda_min(R), lambda_min(Q)"}
-    out = []
-    for reading, text in notes.items():
-        out.append(make("equ:bar L", "condition", f"{reading}: {text}; zeta derived here (netlqr_theory.bounds)", stmt_L,
-                        [STABLE], "L-bar >= the largest restricted Hessian norm observed in S_{C(K(0))} "
-                        "(netlqr_theory.bounds.empirical_smoothness, a lower bound of the true constant)",
-                        _lbar_vs_empirical(reading), paper=_paper_tc, generated=_theorem_cases_any_sigma,
-                        requires=BOUNDS))
-    stmt_d = ("If eta < 2 / L-bar, C(K') - C(K) <= -(eta - (L-bar/2) eta^2) ||P_{M^r}(grad C(K))||^2 (descent lemma)")
-    out.append(make("corollary:diff between C(K') and C(K)", "corollary",
-                    "L = the largest curvature of C on the segment [K, K'] (exact gradients, 33 points), Frobenius norm",
-                    stmt_d, [STABLE, IN_MR, Hypothesis("the segment [K, K'] is stabilizing", _segment_stable)],
-                    "the descent inequality holds with that L", _descent_segment,
-                    paper=lambda: paper_cases(sizes="small", eta=0.01),
-                    generated=lambda: cases(max_agents=4, eta=(1e-3, 0.3))))
-    for reading in ("as_printed", "natural", "decreasing_order"):
-        out.append(make("corollary:diff between C(K') and C(K)", "corollary",
-                        f"L-bar in the {reading} reading, eta = 1/L-bar, Frobenius norm", stmt_d, [STABLE, IN_MR, IN_S0],
-                        "the descent inequality holds at eta = 1/L-bar", _descent_lbar(reading), paper=_paper_tc,
-                        generated=_theorem_cases_any_sigma, requires=BOUNDS))
-        out.append(make("corollary:K' Stabilizing", "corollary", f"eta = 1/L-bar with L-bar in the {reading} reading",
-                        "if eta <= 1/L-bar, K' = K - eta P_{M^r}(grad C(K)) stays in S_{C(K)}", [STABLE, IN_MR, IN_S0],
-                        "K' is stabilizing, in M^r, and C(K') < C(K)", _kprime_in_sublevel(reading), paper=_paper_tc,
-                        generated=_theorem_cases_any_sigma, requires=BOUNDS))
-    return out
-
-
-# --------------------------------------------------- ||K'' - K'|| and its chain
-def _local_parts(c, eta: float):
-    from netlqr_theory.localized import localized_gradient
-
-    s_ = c.system
-    h = localized_gradient(s_, c.K, c.kappa, c.r)
-    PG = c.projected_gradient
-    return h, PG, (c.K - eta * h) - (c.K - eta * PG)
-
-
-def _diff_stacked(c) -> Decision:
-    from ..model import decide_close
-
-    eta = c.eta or 1e-3
-    h, PG, D = _local_parts(c, eta)
-    at = 1e-13 * (float(np.linalg.norm(c.K)) + eta * float(np.linalg.norm(PG)) + 1e-300)
-    return decide_close(norm2(D), eta * norm2(PG - h), rtol=1e-9, atol=at)
-
-
-def _same_input_dims(c) -> Decision:
-    u = c.system.partition.u
-    return Decision(len(set(u)) == 1, None, {"input dims": list(u)})
-
-
-def _diff_literal_sum(c) -> Decision:
-    eta = c.eta or 1e-3
-    h, PG, D = _local_parts(c, eta)
-    p = c.system.partition
-    S = sum((PG - h)[p.u_slice(i)] for i in range(p.n))
-    from ..model import decide_close
-
-    at = 1e-13 * (float(np.linalg.norm(c.K)) + eta * float(np.linalg.norm(PG)) + 1e-300)
-    return decide_close(norm2(D), eta * norm2(S), rtol=1e-9, atol=at, stacked=norm2(D), summed=eta * norm2(S))
-
-
-def _kk_chain(equality: bool):
-    def test(c) -> Decision:
-        from ..model import decide_close
-
-        eta = c.eta or 1e-3
-        h, PG, D = _local_parts(c, eta)
-        p = c.system.partition
-        E = PG - h
-        rows = [E[p.u_slice(i)] for i in range(p.n)]
-        fro_sum = sum(float(np.linalg.norm(r)) for r in rows)
-        spec_sum = sum(norm2(r) for r in rows)
-        d = c.system.d
-        # forming K'' - K' from the two iterates costs rounding of the size of the iterates
-        at = 1e-13 * (float(np.linalg.norm(c.K)) + eta * float(np.linalg.norm(PG)) + 1e-300)
-        line3 = (decide_close(eta * float(np.linalg.norm(E)), eta * fro_sum, rtol=1e-9, atol=1e-15) if equality
-                 else decide_le(eta * float(np.linalg.norm(E)), eta * fro_sum, rtol=1e-9))
-        return all_of([
-            ("||K'' - K'|| = eta ||P grad C - hat h||", decide_close(norm2(D), eta * norm2(E), rtol=1e-9, atol=at)),
-            ("<= eta ||P grad C - hat h||_F", decide_le(norm2(D), eta * float(np.linalg.norm(E)), rtol=1e-9, atol=at)),
-            ("= eta sum_i ||grad_{K_i} C - hat h_i||_F" if equality else "<= eta sum_i ||...||_F", line3),
-            ("<= eta sqrt(d) sum_i ||grad_{K_i} C - hat h_i||", decide_le(fro_sum, math.sqrt(d) * spec_sum, rtol=1e-9)),
-        ])
-    return test
-
-
-def kk_entries() -> list:
-    stmt = "||K'' - K'|| = eta || sum_{i=1}^n grad_{K_i} C(K) - hat h_i(K) ||"
-    stmt_a = ("||K'' - K'|| = eta ||P grad C - hat h|| <= eta ||P grad C - hat h||_F = eta sum_i ||grad_{K_i} C - "
-              "hat h_i||_F <= eta sqrt(d) sum_i ||grad_{K_i} C - hat h_i|| <= eta C sqrt(d) sum_i L_i rho^{kappa+1}")
-    gen = lambda: cases(max_agents=4, eta=(1e-4, 1e-2), kappa=(0, 2))  # noqa: E731
-    return [
-        make("equ:difference between K'' and K'", "condition", "the sum over i read as stacking the agents' block rows",
-             stmt, [STABLE, IN_MR], "the identity holds with the localized gradient (netlqr_theory.localized)",
-             _diff_stacked, paper=lambda: paper_cases(sizes="small"), generated=gen, requires=("netlqr_theory.localized",)),
-        make("equ:difference between K'' and K'", "condition", "the sum over i taken literally (equal input dimensions)",
-             stmt, [STABLE, IN_MR, Hypothesis("all agents have the same d_u^i (the sum is defined)", _same_input_dims)],
-             "||K'' - K'|| = eta ||sum_i ([P grad C]_i - hat h_i)||", _diff_literal_sum,
-             paper=lambda: paper_cases(sizes="small"), generated=gen, requires=("netlqr_theory.localized",),
-             finding="Summing the agents' row blocks adds different agents' gradients together; the equation only "
-                     "holds when the sum means stacking the block rows."),
-        make("appen:equ:K'-K''", "lemma", "as printed, with '=' in the third line", stmt_a, [STABLE, IN_MR],
-             "the first four lines hold (the last needs the ED constants: lem:gradient_approximation (b))",
-             _kk_chain(True), paper=lambda: paper_cases(sizes="small"), generated=gen,
-             requires=("netlqr_theory.localized",),
-             finding="||X||_F = (sum_i ||X_i||_F^2)^{1/2} <= sum_i ||X_i||_F, with equality only when at most one "
-                     "agent's error is nonzero: the third line's '=' is a '<='."),
-        make("appen:equ:K'-K''", "lemma", "with '<=' in the third line", stmt_a, [STABLE, IN_MR],
-             "the first four lines hold", _kk_chain(False), paper=lambda: paper_cases(sizes="small"), generated=gen,
-             requires=("netlqr_theory.localized",)),
-    ]
+    return decide_le(e, eps + X / a ** param("a_power", 1), rtol=1e-10, T=T)
 
 
 def entries() -> list:
     return (cubic_entries() + fifth_entries() + corollary_entries() + kappa_entries() + theorem_entries()
-            + smoothness_entries() + kk_entries() + one_step_entries())
+            + one_step_entries())
 
 
 __all__ = ["entries", "Numbers", "TheoremCase"]
 _ = Any
+
+#: Identities of the library with itself (both sides one code path), checked in tests/test_proofs_identities.py.
+IDENTITIES = {
+    "derived_cubic": lambda v: decide_le(abs(_derived_rhs(v) - _derived_varpi_rhs(v)), 0.0,
+                                         atol=1e-12 * (1 + abs(_derived_rhs(v)))),
+    "fifth_derived": _fifth(False),
+    "open_range": lambda v: all_of([(f"eta = {f} root", decide_lt(-_poly(v, f * _root(v)) * f * _root(v), 0.0,
+                                                                   rtol=0)) for f in (0.5, 0.999)]),
+    "kappa_squared": _kappa_equiv("squared_varpi0"),
+}

@@ -30,8 +30,8 @@ from netlqr_theory import lqr
 from netlqr_theory.examples import KINDS, paper_system
 
 from ..instances import SMALL_SIZES
-from ..model import Decision, Hypothesis, Mutant, all_of, decide_close, decide_le, decide_lt, mutated_constant, \
-    mutated_range
+from ..model import Decision, Hypothesis, Mutant, all_of, decide_close, decide_le, decide_lt, scale
+from ..model import stmt as param
 from .common import make
 
 REQ = ("netlqr_theory.bounds.trajectory", "netlqr_theory.bounds.uniform", "netlqr_theory.localized",
@@ -173,8 +173,8 @@ CHOSEN_OK = Hypothesis("kappa = the smallest integer above the kappa lower limit
 
 # -------------------------------------------------------------- (a) hypotheses along the run
 def _along(c: RunCase, kappa: float | None = None, eta: float | None = None, *, first_only: bool = False) -> Decision:
-    kap = mutated_range(c.kappa_star) if kappa is None else kappa
-    et = mutated_constant(c.eta_star, upper=False) if eta is None else eta
+    kap = c.kappa_star + int(param("kappa_shift", 0)) if kappa is None else kappa
+    et = c.eta_star / scale() if eta is None else eta
     tr = c.trajectory(kap, et, first_only=first_only or kap != c.kappa_star or et != c.eta_star)
     ff = tr.first_failure
     paper_tc = c.constants_at_K0(2)
@@ -228,7 +228,7 @@ def _growth_law(c: RunCase) -> Decision:
     n0, g0 = num_and_g(snaps[t0])
     n1, g1 = num_and_g(snaps[t1])
     lr = -math.log(c.ed.rho)
-    predicted = (math.log(n1 / n0) + 2.0 * math.log(g0 / g1)) / lr
+    predicted = (math.log(n1 / n0) + param("gradient_power", 2.0) * math.log(g0 / g1)) / lr
     growth = tr.growth
     ex = growth.get("exceeds_kappa_from")
     return all_of([
@@ -263,7 +263,7 @@ def _ed_free_universal(c: RunCase) -> Decision:
     free = np.array([min(s.terms[k].value for k in ("xi_perturbation", "convergence", "K1_stabilizing", "one"))
                      for s in tr.step_size["derived"]])
     j = int(np.argmin(free))
-    return decide_le(lb, float(free[j]), rtol=1e-12, lower_bound=lb, smallest_term=float(free[j]),
+    return decide_le(lb / scale(), float(free[j]), rtol=1e-12, lower_bound=lb, smallest_term=float(free[j]),
                      at_iterate=int(tr.t[j]), ratio=float(free[j] / lb) if lb > 0 else None)
 
 
@@ -332,7 +332,7 @@ def _fit_at_K0_is_uniform(c: UniformCase) -> Decision:
         j = int(np.argmax(others))
         where = [p.name for i, p in enumerate(uc.points) if i > 0 and p.in_sublevel_set and math.isfinite(v[i])][j]
         parts.append((f"max over the sample of {name} <= its value at K(0)",
-                      decide_le(max(others), s["at_K0"], rtol=1e-9, at_K0=s["at_K0"], max_elsewhere=max(others),
+                      decide_le(max(others), s["at_K0"] * scale(), rtol=1e-9, at_K0=s["at_K0"], max_elsewhere=max(others),
                                 attained_at=where, at_K_star=s["at_K_star"], at_K_sdp=s["at_K_sdp"],
                                 max_over_iterates=s["max_over_iterates"])))
     return all_of(parts)
@@ -384,7 +384,7 @@ def _sublevel_bounds_hold(c: UniformCase) -> Decision:
         if u is None:
             continue
         hi = u.enclosure[1] if u.enclosure is not None else u.value
-        parts.append((f"{k} <= its bound over S", decide_le(max(v), hi, rtol=1e-12, bound=hi, largest=max(v),
+        parts.append((f"{k} <= its bound over S", decide_le(max(v), hi * scale(), rtol=1e-12, bound=hi, largest=max(v),
                                                            points=len(v))))
     return all_of(parts)
 
@@ -393,7 +393,7 @@ def _mutant_fit_halved(c: UniformCase) -> Decision:
     """The K(0) fit of C halved: must be below the sample maximum (K(0) itself is in the sample)."""
     v = c.uc.values["ed_C"]
     fin = v[np.isfinite(v)]
-    return decide_le(float(fin.max()), 0.5 * float(v[0]), rtol=1e-9)
+    return decide_le(float(fin.max()), 0.5 * float(v[0]), rtol=1e-9)  # noqa: kept for the tests
 
 
 # ------------------------------------------------------------------ the entries
@@ -430,16 +430,21 @@ def entries() -> list:
              "iterate of a converging run (kappa, eta chosen to hold at K(0); sigma0 = 0.1, r = 2; paper sizes)",
              stmt, [ED_FINITE, CHOSEN_OK],
              f"both conditions hold at K(t) for t = 0..{T_PAPER} (Algorithm 1, localized gradient, eta = 0.001)",
-             _along, paper=paper_runs, requires=REQ, known=False, finding=finding_a, severity="substantive",
+             _along, paper=paper_runs, requires=REQ, known=False, finding=finding_a,
              consequence=cons,
-             mutants=[Mutant("eta just above the derived step-size bound at K(0) (fails at K(0))", _mutant_eta_above),
-                      Mutant("kappa one below the chosen one (at or below the limit at K(0))", _mutant_kappa_below)]),
+             sides=("the conditions at every iterate (bounds.trajectory.check_trajectory on algorithm.run_algorithm)",
+                    "the step-size bound and kappa lower limit (bounds.theorem_constants)"),
+             mutants=[Mutant("eta just above the derived step-size bound at K(0)", test=_mutant_eta_above),
+                      Mutant("kappa one below the chosen one (at or below the limit at K(0))", {"kappa_shift": -1})]),
         make("corollary: large enough kappa", "corollary",
              "along a converging run: the kappa lower limit grows like 2 log(1/||P grad C||_F)/(-log rho) and is "
              "unbounded as the projected gradient vanishes (derived here; paper sizes)",
              stmt_b, [ED_FINITE, CHOSEN_OK],
              "kappa_min(K(T)) - kappa_min(K(0)) equals the closed form, and the limit exceeds the kappa chosen at "
              "K(0) within the run", _growth_law, paper=paper_runs, requires=REQ, known=False, derivation=deriv_b,
+             sides=("the kappa lower limits along the run (bounds.trajectory)", "the closed form from C(K), E(C) and "
+                    "||P grad C|| at two iterates (lqr.evaluate)"),
+             mutants=[Mutant("the growth 1 log(1/||g||) instead of 2 log(1/||g||)", {"gradient_power": 1.0})],
              finding="The required communication range grows without bound along every run that converges to a "
                      "stationary point on M^r (the paper's remark says 'may increase'; it must): a fixed kappa "
                      "satisfies condition:kappa low limit only on an initial stretch of the run.",
@@ -448,7 +453,8 @@ def entries() -> list:
              "the 'universal lower bound' over the iterates: the derived bound stays positive at every iterate of a "
              "converging run, kappa fixed at the smallest integer above its limit at K(0) (paper sizes)",
              stmt_c, [ED_FINITE, CHOSEN_OK], "min over the iterates of the derived step-size bound > 0",
-             _universal_lower_bound, paper=paper_runs, requires=REQ, known=False, severity="substantive",
+             _universal_lower_bound, paper=paper_runs, requires=REQ, known=False,
+             sides=("the derived step-size bound at every iterate (bounds.trajectory)", "0"),
              consequence=cons,
              finding="No positive universal lower bound exists with kappa fixed: the descent term (the only one "
                      "tied to kappa and ||P grad C||) becomes <= 0 once the kappa lower limit passes kappa. The "
@@ -458,6 +464,9 @@ def entries() -> list:
              "over S = {C(K) <= C(K0)}, derived here from the uniform bounds, at every iterate (paper sizes)",
              stmt_c, [ED_FINITE, CHOSEN_OK], "the derived lower bound <= min of the ED-free terms at every iterate",
              _ed_free_universal, paper=paper_runs, requires=REQ, known=False,
+             sides=("the ED-free step-size terms at every iterate (bounds.trajectory)",
+                    "the derived lower bound over S (bounds.uniform.sublevel_bounds)"),
+             constant="the lower bound's reciprocal (a lower bound twice as large)",
              derivation="derived here (docs/theory/uniform_constants.md): (sigma_1(Q) mu / C(K))^2 >= "
                         "(sigma_1(Q) mu / C(K0))^2, ||g|| <= 2 E(C(K0)) X, ||A - BK|| <= ||A|| + ||B|| K-bound, "
                         "||R + B^T P_K B|| <= ||R + (C(K0)/mu) B^T B||"),
@@ -467,31 +476,27 @@ def entries() -> list:
              "the sample {K0, iterates, K*, K_sdp} (shrunk sizes)",
              stmt_d, [], "max over the sample <= the value at K(0), for each constant", _fit_at_K0_is_uniform,
              explicit=uniform_cases, requires=REQ, known=False, finding=label_note,
-             mutants=[Mutant("the K(0) fit of C halved (K(0) is in the sample)", _mutant_fit_halved)]),
+             sides=("the ED constants fitted at each sample point (bounds.uniform.uniform_constants)",
+                    "the same constants fitted at K(0)"), constant="the value at K(0)"),
         make("theorem:main theorem", "theorem",
              "the bounds section's reading: the ED constant C, L_i, C sum L_i and C_grad fitted at K(0) hold "
              f"uniformly on S, tested at {N_RANDOM} random points of S in M^r besides the run (shrunk sizes)",
              stmt_d, [], "max over the sample <= the value at K(0), for each constant", _fit_at_K0_is_uniform,
-             explicit=uniform_random_cases, requires=REQ, known=False, severity="reading",
+             explicit=uniform_random_cases, requires=REQ, known=False,
              consequence="The constants the bounds section fits at K(0) are not uniform on S: every bound built on "
                          "them (third step-size term, kappa lower limit, M1F1, M2F2, gap bound) is conditional on the "
                          "points sampled, not an upper bound.",
              finding="Random points of the sub-level set have larger ED constants than K(0) (the fit at one "
                      "controller is a lower bound on the uniform constant the theorem needs). " + label_note,
-             mutants=[Mutant("the K(0) fit of C halved (K(0) is in the sample)", _mutant_fit_halved)]),
-        make("theorem:main theorem", "theorem",
-             "the bounds built on the ED constants (K2_stabilizing, kappa lower limit, M1F1, M2F2, gap bound) with the "
-             "K(0) fit are as pessimistic as with the sample maximum (labelled conditional on the sample {K0, "
-             f"iterates, K*, K_sdp}} and {N_RANDOM} random points of S; shrunk sizes)",
-             stmt_d, [], "each bound at K(0) is on the pessimistic side of its sample-maximum value",
-             _built_on_K0_no_better, explicit=uniform_random_cases, requires=REQ, known=False, severity="reading",
-             consequence="The bounds at K(0) understate the bounds with the sample's constants: they are conditional "
-                         "on the sample, not upper bounds.", finding=label_note),
+             sides=("the ED constants fitted at each sample point (bounds.uniform.uniform_constants)",
+                    "the same constants fitted at K(0)"), constant="the value at K(0)"),
         make("theorem:main theorem", "theorem",
              "uniform constants derived here over S = {C(K) <= C(K0)}: ||Xi_K|| <= (C(K0) - sigma0^2 tr R)/sigma_1(Q), "
              "||P_K|| <= (C(K0) - sigma0^2 tr R)/mu, ||E_K||_F <= E(C(K0)), ||K||, ||grad C||_F (certified; at the "
              "sample and at random points of S in M^r; shrunk sizes)",
              stmt_d, [], "every value <= its certified bound over S", _sublevel_bounds_hold, explicit=uniform_cases,
+             sides=("||Xi_K||, ||P_K||, ||E_K||_F, ||K||, ||grad C||_F at sample points (lqr.evaluate)",
+                    "the certified bounds over S (bounds.uniform)"), constant="each bound",
              requires=REQ, known=False,
              derivation="derived here from Fazel et al. 2018 (Lemmas 11 and 13) and the bound on ||K|| of "
                         "appen:equ:bound A-BK' (docs/theory/uniform_constants.md)",
@@ -499,4 +504,7 @@ def entries() -> list:
     ]
 
 
-__all__ = ["entries", "RunCase", "UniformCase", "paper_runs", "small_runs", "uniform_cases", "uniform_random_cases"]
+#: Comparisons of the library with itself (both sides bounds.uniform), checked in tests/test_proofs_identities.py.
+IDENTITIES = {"built_on_K0_no_better": _built_on_K0_no_better}
+
+__all__ = ["entries", "IDENTITIES", "RunCase", "UniformCase", "paper_runs", "small_runs", "uniform_cases", "uniform_random_cases"]

@@ -10,8 +10,9 @@ import numpy as np
 from netlqr_theory.graphs import NetworkGraph, cycle, grid, line, tree
 
 from ..instances import cases
-from ..model import Decision, Hypothesis, all_of, decide_le, active_mutation, mutated_constant, mutated_range
-from .common import IN_MR, STABLE, make
+from ..model import Decision, Hypothesis, Mutant, all_of, decide_le, scale
+from ..model import stmt as param
+from .common import IN_MR, STABLE, make, rng_range
 
 WALKS = ("netlqr_theory.walks", "netlqr_theory.walks.check")
 
@@ -31,7 +32,12 @@ class GraphCase:
 PAPER_GRAPHS = {"line": [line(99)], "cycle": [cycle(99)], "tree": [tree(2, 6)], "grid": [grid(11, 11), grid(21, 21)]}
 
 
-def _family_graphs(family: str):
+#: The ranges r the table is checked at: 1, 2, 3 and the experiments' r (Section V-A: r = 2 and the sweep
+#: r in [2, 3, 5, 10, 20]).
+TABLE_R = (1, 2, 3, 5, 10, 20)
+
+
+def _family_graphs(family: str, r: int = 1):
     from hypothesis import strategies as st
 
     if family == "line":
@@ -39,21 +45,22 @@ def _family_graphs(family: str):
     elif family == "cycle":
         g = st.integers(3, 40).map(cycle)
     elif family == "tree":
-        g = st.tuples(st.integers(2, 4), st.integers(1, 4)).map(lambda fd: tree(*fd))
+        g = st.tuples(st.integers(2, 6), st.integers(1, 3)).map(lambda fd: tree(*fd))
     else:
         g = st.tuples(st.integers(2, 7), st.integers(2, 7)).map(lambda rc: grid(*rc))
-    return g.map(lambda gr: GraphCase(gr, tmax=12, kappamax=12))
+    return g.map(lambda gr: GraphCase(gr, r=r, tmax=12, kappamax=12 * r))
 
 
 def _table_check(family: str, reading: str, pairs: str):
     def test(c: GraphCase) -> Decision:
         from netlqr_theory import walks as wb
 
-        C, D, rho = wb.paper_row(family).constants(reading)
-        if active_mutation() is not None:          # the constant C tightened (exactly, as a rational factor)
-            import sympy as sp
+        import sympy as sp
 
-            C = C * sp.Rational(mutated_constant(1.0))
+        C, D, rho = wb.paper_row(family).constants(reading)
+        # a mutated statement: C scaled (exactly, as a rational), rho^kappa moved to rho^(kappa + e)
+        C = C * sp.Rational(str(scale())) * rho ** int(param("exponent", 0))
+        D = D * sp.Rational(str(param("D_factor", 1.0)))
         res = wb.check_bound(c.graph, c.r, C, D, rho, tmax=c.tmax, kappamax=min(c.kappamax, int(c.graph.diameter)),
                              pairs=pairs, tmin=1)
         d = {"tightness": res.tightness, "tightness_at": res.tightness_at, "n_checked": res.n_checked,
@@ -68,31 +75,51 @@ def _table_check(family: str, reading: str, pairs: str):
     return test
 
 
+_ROWS = [("line", "printed", "Line: e [(3e/2)^{3/2}]^t [e^{-1/2}]^kappa; C = e, D = (3e/2)^{3/2}, rho = e^{-1/2}"),
+         ("cycle", "bound", "Cycle, Bound column: (e/2n) (3e^2/2)^t e^{-kappa} (rho = e^{-1})"),
+         ("cycle", "columns", "Cycle, C/D/rho columns: C = e/(2n), D = 3e^2/2, rho = e^{-1/2}"),
+         ("tree", "printed", "f-ary tree: (2 e^2 f^{1/2})^t (e^{-1} f^{-1/2})^kappa; C = 1"),
+         ("grid", "printed", "4-regular grid: (e/2) (5e^2/2)^t (e^{-1})^kappa")]
+
+_CYCLE = ("The Cycle row is internally inconsistent: its Bound column has e^{-kappa} (rho = e^{-1}) while its rho "
+          "column says e^{-1/2}; and C = e/(2n) shrinks with n while a walk along the geodesic always exists, so the "
+          "bound fails at t = kappa on large cycles.")
+
+
+def _use(r: int) -> str:
+    """What a verdict at range r does to the paper's use of the table."""
+    if r == 1:
+        return "r = 1: walks of G itself (the table's derivation)"
+    if r == 2:
+        return "r = 2: the paper's own control range (Section V-A), where Lemma 2 is applied to the experiments"
+    if r in (3, 5, 10, 20):
+        return f"r = {r}: a range of the paper's r sweep [2, 3, 5, 10, 20] (the gap figure)"
+    return f"r = {r}"
+
+
 def table_entries() -> list:
-    rows = [("line", "printed", "Line: e [(3e/2)^{3/2}]^t [e^{-1/2}]^kappa; C = e, D = (3e/2)^{3/2}, rho = e^{-1/2}"),
-            ("cycle", "bound", "Cycle, Bound column: (e/2n) (3e^2/2)^t e^{-kappa} (rho = e^{-1})"),
-            ("cycle", "columns", "Cycle, C/D/rho columns: C = e/(2n), D = 3e^2/2, rho = e^{-1/2}"),
-            ("tree", "printed", "f-ary tree: (2 e^2 f^{1/2})^t (e^{-1} f^{-1/2})^kappa; C = 1"),
-            ("grid", "printed", "4-regular grid: (e/2) (5e^2/2)^t (e^{-1})^kappa")]
     out = []
-    for family, reading, text in rows:
+    for family, reading, text in _ROWS:
         # "for kappa-hop neighbours i, j" is read as dist(i, j) = kappa: pairs within kappa hops fail at small t
-        # by construction (the count of a short walk between near agents does not carry rho^kappa), a reading
-        # the paper does not intend (issue 15; docs/proofs_changes.md)
-        for pairs in ("dist==kappa",):
-            pr = "pairs at distance exactly kappa" if pairs == "dist==kappa" else "pairs within kappa hops"
-            finding = ""
-            if family == "cycle":
-                finding = ("The Cycle row is internally inconsistent: its Bound column has e^{-kappa} (rho = e^{-1}) "
-                           "while its rho column says e^{-1/2}; and C = e/(2n) shrinks with n while a walk along the "
-                           "geodesic always exists, so the bound fails at t = kappa on large cycles.")
+        # by construction (a reading the paper does not intend; docs/proofs_changes.md)
+        for r in TABLE_R:
+            finding = _CYCLE if family == "cycle" else (
+                "" if r == 1 else f"Lemma 2 needs |W^t_(i->j)(r)| for K in M^r; {_use(r)}.")
             out.append(make(
-                "tab:theoretical_bound", "table", f"{family} row ({reading}), {pr}, r = 1, t >= 1",
+                "tab:theoretical_bound", "table", f"{family} row ({reading}), pairs at distance exactly kappa, "
+                f"r = {r}, t >= 1",
                 f"|W^t_(i->j)(r)| <= C D^t rho^kappa for kappa-hop neighbours i, j: {text}", [],
-                "every exact walk count is within the bound (t = 1..20, kappa up to min(20, diameter); generated "
-                "members of the family: t, kappa <= 12)", _table_check(family, reading, pairs),
-                paper=lambda family=family: [GraphCase(g, name=f"paper {g.describe()}") for g in PAPER_GRAPHS[family]],
-                generated=lambda family=family: _family_graphs(family), requires=WALKS, finding=finding))
+                f"every exact walk count of G({r}) is within the bound (t = 1..20 and every kappa a walk can reach, "
+                f"up to min(20 r, diameter); generated members of the family, f-ary trees with f up to 6: t <= 12)",
+                _table_check(family, reading, "dist==kappa"),
+                paper=lambda family=family, r=r: [GraphCase(g, r=r, kappamax=20 * r, name=f"paper {g.describe()} r={r}")
+                                                  for g in PAPER_GRAPHS[family]],
+                generated=lambda family=family, r=r: _family_graphs(family, r), requires=WALKS, finding=finding,
+                sides=(f"exact integer walk counts of G({r}) (walks.check_bound)", "the table's row C D^t rho^kappa "
+                       "(walks.paper_row, exact sympy constants)"),
+                constant="the row's C",
+                mutants=[Mutant("rho^kappa moved to rho^(kappa+1)", {"exponent": 1}),
+                         Mutant("D halved", {"D_factor": 0.5})]))
     return out
 
 
@@ -116,7 +143,7 @@ def _adjacent_walks(c: GraphCase) -> Decision:
     parts = []
     for t in (1, 2, 3, 4):
         counts = walks.walk_counts_from(g, c.r, t, 0)
-        bad = [j for j in range(g.n) if g.dist[0, j] > t * mutated_range(c.r) and counts[j] != 0]
+        bad = [j for j in range(g.n) if g.dist[0, j] > t * rng_range("range", c.r) and counts[j] != 0]
         parts.append((f"t = {t}: no walk from 0 to nodes farther than t r", Decision(not bad, None,
                                                                                       {"offending": bad[:3]})))
     return all_of(parts)
@@ -171,7 +198,7 @@ def _walk_expansion(self_loops: bool):
                               for i in range(s.n)], dtype=float)
             else:
                 W = np.array([[int(mats[t][i, j]) for j in range(s.n)] for i in range(s.n)], dtype=float)
-            worst = float(np.max(N - W * ov ** t))
+            worst = float(np.max(N - W * ov ** t * scale()))
             parts.append((f"t = {t}", decide_le(worst, 0.0, atol=1e-12 * max(1.0, ov ** t))))
         return all_of(parts)
     return test
@@ -186,16 +213,19 @@ def walk_def_entries() -> list:
         make("definition:walk", "definition", "as printed: consecutive nodes need not be adjacent", stmt_w, [],
              "the walk count decreases with the distance (the use in Section IV-E)", _literal_walks,
              generated=_graph_cases, explicit=lambda: [GraphCase(line(4), name="line(4)")],
+             sides=("the number of node sequences of length t (n^{t-1})", "a count decreasing with the distance"),
              finding="As printed a walk is any sequence of nodes (no edge between consecutive nodes is required), "
                      "so |W^t| = n^{t-1} for every pair: it cannot decay with the distance. Adjacency in G(r) is "
                      "what appen:def:walk number implies."),
         make("definition:walk", "definition", "consecutive nodes adjacent in G(r)", stmt_w, [],
              "no walk of length t joins nodes farther apart than t r", _adjacent_walks, generated=_graph_cases,
-             requires=WALKS),
+             requires=WALKS, sides=("exact walk counts of G(r) (walks.walk_counts_from, powers of the adjacency)",
+                                    "breadth-first distances (graph.dist)"),
+             mutants=[Mutant("no walk joins nodes farther apart than t (r - 1)", {"range": -1})]),
         make("definition:walk", "definition", "consecutive nodes adjacent in G(r); 'decrease with the distance' read as "
              "monotone", stmt_w + "; " + claim, [], "for fixed t the largest count at distance d does not increase "
              "with d", _monotone_walks, generated=_graph_cases, explicit=lambda: [GraphCase(line(5), name="line(5)")],
-             requires=WALKS,
+             requires=WALKS, sides=("exact walk counts by distance (walks.walk_counts_from)", "monotone in the distance"),
              finding="On bipartite graphs (lines, even cycles, trees, grids) walks of length t only join nodes at "
                      "distances of the parity of t, so the counts are not monotone in the distance: the decrease "
                      "holds only for an upper envelope."),
@@ -203,16 +233,21 @@ def walk_def_entries() -> list:
              "W^t_{i->j}(r) contains all the walks from i to j with length t in the graph E(r)", [STABLE, IN_MR],
              "||[(A - BK)^t]_ij|| <= |W^t_{i->j}(max(1, r))| overline[A - BK]^t (the bound Lemma 2 rests on)",
              _walk_expansion(False), paper=lambda: [], generated=lambda: cases(max_agents=5, r=(1, 2)),
-             requires=WALKS,
+             requires=WALKS, sides=("the block norms of (A - BK)^t (numpy)", "walk counts without loops times "
+                                    "overline[A - BK]^t (walks.walk_count_matrix)"),
              finding="Without self-loops the walk count misses the diagonal blocks of A - BK (a step that stays at "
                      "an agent): already at t = 1, [A - BK]_ii != 0 while W^1_{i->i} = 0. The expanded graph must "
                      "include i in its own neighbourhood (N_i^r contains i) for the walk expansion to bound the powers."),
         make("definition:expanded-graph", "definition", "with a self-loop at every agent (N_i^r includes i)", stmt_g,
              [STABLE, IN_MR], "||[(A - BK)^t]_ij|| <= |W^t_{i->j}(max(1, r))| overline[A - BK]^t with loops",
-             _walk_expansion(True), generated=lambda: cases(max_agents=5, r=(1, 2)), requires=WALKS),
+             _walk_expansion(True), generated=lambda: cases(max_agents=5, r=(1, 2)), requires=WALKS,
+             sides=("the block norms of (A - BK)^t (numpy)", "walk counts with loops times overline[A - BK]^t "
+                    "(walks.walk_count_matrix)"), constant="the walk bound"),
         make("definition:expanded-graph", "definition", "without self-loops (1 <= dist <= r)", stmt_g,
              [STABLE, IN_MR], "||[(A - BK)^t]_ij|| <= |W^t_{i->j}(max(1, r))| overline[A - BK]^t",
-             _walk_expansion(False), generated=lambda: cases(max_agents=5, r=(1, 2)), requires=WALKS),
+             _walk_expansion(False), generated=lambda: cases(max_agents=5, r=(1, 2)), requires=WALKS,
+             sides=("the block norms of (A - BK)^t (numpy)", "walk counts without loops times overline[A - BK]^t "
+                    "(walks.walk_count_matrix)")),
     ]
 
 
