@@ -1,38 +1,47 @@
-"""Near-marginal, non-normal closed loops: accuracy and time of the exact gradient, in one run.
+"""Near-marginal, non-normal closed loops: accuracy and time of the exact gradient, against a certified
+reference, every solver given the same input.
 
     NETLQR_NUM_THREADS=1 OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_nonnormal.py [--n 300]
 
-Closed loop ``F = A - B K = U (D + N) U^T``: ``U`` a random orthogonal matrix, ``D`` diagonal with
-``rho = 0.99999`` and the other eigenvalues uniform in ``[-0.9, 0.99]``, ``N`` strictly upper
-triangular ``s N(0, 1) / sqrt(n)`` (``s = 0.5``: mildly non-normal, ``s = 1``: strongly non-normal).
-The system has ``n`` agents on the complete graph (``A`` dense), ``B = Q = R = Psi = I`` and
-``K = 0.1 N(0, 1)``, so ``A = F + K``.
+Closed loop ``F = U (D + N) U^T``: ``U`` a random orthogonal matrix, ``D`` diagonal with ``rho = 0.99999``
+and the other eigenvalues uniform in ``[-0.9, 0.99]``, ``N`` strictly upper triangular
+``s N(0, 1) / sqrt(n)`` (``s = 0.5``: mildly non-normal, ``s = 1``: strongly non-normal).  The system has
+``n`` agents on the complete graph, ``A = F``, ``B = Q = R = Psi = I`` and ``K = 0``: every solver gets the
+same matrix ``F`` (with ``K != 0`` the library would form ``fl(A - K)``, one rounding away from the ``F``
+another solver is handed, and on this closed loop one rounding of ``F`` moves the solution by more than
+the errors ranked).  The gradient is ``grad C(0) = -2 P F X`` with ``P = I + F^T P F`` and
+``X = I + F X F^T``.
 
-Gradient ``grad C(K) = 2 (R K - B^T P_K F) Xi_K`` from:
+Candidates:
 
-* ``library``: :func:`netlqr_theory.lqr.evaluate` (the solver it chose, and why, are printed:
-  ``Evaluation.method``, ``Evaluation.solver_reason``; ``"schur"`` is the library's own
-  Bartels-Stewart on the complex Schur form, :func:`netlqr_theory.mateqn._schur_stein`);
-* ``doubling``: the doubling solver forced (``LyapunovSolver(F, method="doubling")``, with its
-  residual refinement), what the library used before choosing by the power growth;
+* ``library``: :func:`netlqr_theory.lqr.evaluate` (the solver it chose and why are printed);
+* ``doubling``: the doubling solver forced (``LyapunovSolver(F, method="doubling")``);
 * ``scipy schur``: two ``scipy.linalg.solve_discrete_lyapunov(..., method="bilinear")`` calls;
 * ``slycot``: ``control.dlyap`` (python-control with slycot's ``SB03MD``), if installed;
-* the reference: the ``scipy schur`` solutions refined three times with the residual computed in
-  ``numpy.longdouble`` (64-bit mantissa) and the correction solved in binary64, then the gradient
-  in ``longdouble``.
+* ``long double``: the previous reference of this benchmark (scipy's solutions refined three times with
+  the residual in ``numpy.longdouble``), now ranked like the others.
 
-Printed: wall seconds (one run each) and the relative Frobenius error of the gradient against
-the reference, with its ratio to the Schur solver's error.  Load average printed.
+The reference is certified with python-flint ``arb`` balls at 256 bits: ``P`` and ``X`` are refined
+(residual in ``arb``, correction from scipy in binary64) until the residual stops falling; then
+``||P - P*||_2 <= delta ||P||_2 / (1 - delta)`` with ``delta = ||R_P||_F`` (the residual enclosed in
+``arb``), valid once ``P`` is certified positive definite (so ``rho(F) < 1`` by Lyapunov's theorem;
+:func:`_error_bound`).  The gradient's certified error bound
+follows; the benchmark refuses to rank (exit status 1) unless that bound is below 1e-3 times the
+smallest error it ranks.  Printed: wall seconds (one run each), the relative Frobenius error of each
+gradient against the reference, and the reference's certified bound.
 """
 from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 
 import numpy as np
 import scipy.linalg as sla
 from _common import load_average  # noqa: E402  (benchmarks/_common.py)
+
+PREC = 256
 
 
 def closed_loop(n: int, s: float, seed: int = 0) -> np.ndarray:
@@ -43,84 +52,177 @@ def closed_loop(n: int, s: float, seed: int = 0) -> np.ndarray:
     return U @ (np.diag(lam) + N) @ U.T
 
 
-def reference(F, M, Psi, P0, X0):
+def longdouble_reference(F: np.ndarray, P0: np.ndarray, X0: np.ndarray) -> np.ndarray:
+    """The benchmark's previous reference: three refinements with the residual in numpy.longdouble."""
     L = np.longdouble
-    FL = F.astype(L)
+    FL, I = F.astype(L), np.eye(F.shape[0], dtype=L)
 
-    def refine(X, C, left):
+    def refine(X, left):
         XL = X.astype(L)
-        CL = C.astype(L)
         for _ in range(3):
-            R = CL + (FL.T @ XL @ FL if left else FL @ XL @ FL.T) - XL
+            R = I + (FL.T @ XL @ FL if left else FL @ XL @ FL.T) - XL
             XL = XL + sla.solve_discrete_lyapunov(F.T if left else F, R.astype(float), method="bilinear").astype(L)
         return XL
-    return refine(P0, M, True), refine(X0, Psi, False)
+    PL, XL = refine(P0, True), refine(X0, False)
+    return (-2 * PL @ FL @ XL).astype(float)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--n", type=int, default=300)
-    ap.add_argument("--scales", default="0.5,1.0")
-    args = ap.parse_args()
+# ----------------------------------------------------------------- the certified reference
+def _mid(M) -> np.ndarray:
+    return np.array([[float(M[i, j].mid()) for j in range(M.ncols())] for i in range(M.nrows())])
 
+
+def _fro_upper(M) -> float:
+    """A certified upper bound of the Frobenius norm of an arb or acb matrix."""
+    import flint
+
+    s = flint.arb(0)
+    for i in range(M.nrows()):
+        for j in range(M.ncols()):
+            s += abs(M[i, j]).upper() ** 2      # a ball around 0 would make sqrt undefined: square the upper bound
+    return float(s.sqrt().upper())
+
+
+def _refine(F: np.ndarray, Fa, left: bool, X0: np.ndarray, steps: int = 12):
+    """X = I + F^T X F (left) or X = I + F X F^T, refined in arb (kept symmetric); returns the arb matrix
+    and its residual R = I + F^T X F - X (an arb matrix)."""
+    import flint
+
+    n = F.shape[0]
+    I = flint.arb_mat(np.eye(n).tolist())
+    Ft = Fa.transpose()
+    X = flint.arb_mat((0.5 * (X0 + X0.T)).tolist())
+    last = np.inf
+    for _ in range(steps):
+        R = I + (Ft * X * Fa if left else Fa * X * Ft) - X
+        r = _fro_upper(R)
+        if r >= 0.5 * last:           # the residual stopped falling: the arithmetic's floor
+            break
+        last = r
+        D = sla.solve_discrete_lyapunov(F.T if left else F, _mid(R), method="bilinear")
+        X = X + flint.arb_mat((0.5 * (D + D.T)).tolist())
+    X = (X + X.transpose()) * flint.arb(0.5)
+    return X, I + (Ft * X * Fa if left else Fa * X * Ft) - X
+
+
+def _positive_definite(P) -> bool:
+    """Certify that the symmetric arb matrix ``P`` is positive definite: with ``V, Lambda`` from ``eigh`` of
+    its midpoint, ``V^T P V = Lambda + E1`` and ``V^T V = I + E2`` enclosed; ``||E2|| < 1`` makes ``V``
+    nonsingular and ``min Lambda > ||E1||_F`` makes ``Lambda + E1`` positive definite, hence ``P``
+    (Sylvester's law of inertia)."""
+    import flint
+
+    lam, V = np.linalg.eigh(_mid(P))
+    Va = flint.arb_mat(V.tolist())
+    Vt = Va.transpose()
+    E1 = Vt * P * Va - flint.arb_mat(np.diag(lam).tolist())
+    E2 = Vt * Va - flint.arb_mat(np.eye(len(lam)).tolist())
+    return _fro_upper(E2) < 1 and float(lam.min()) > _fro_upper(E1)
+
+
+def _error_bound(P, R) -> float:
+    """A certified bound of ``||P - P*||_F`` from the residual ``R`` of ``P = I + G P G^T`` (``G = F^T`` or
+    ``F``): with ``delta = ||R||_F < 1`` and ``P`` positive definite, ``P - G P G^T = I - R`` is positive
+    definite, so ``rho(F) < 1`` (Lyapunov) and ``P - P* = -sum_t G^t R G^tT``; ``-delta I <= R <= delta I``
+    gives ``||P - P*||_2 <= delta ||P*||_2``, so ``||P - P*||_2 <= delta ||P||_2 / (1 - delta)``."""
+    n = P.nrows()
+    delta = _fro_upper(R)
+    if not (delta < 1 and _positive_definite(P)):
+        return float("inf")
+    return float(np.sqrt(n)) * delta * _fro_upper(P) / (1 - delta) * (1 + 1e-12)
+
+
+def certified_reference(F: np.ndarray, P0: np.ndarray, X0: np.ndarray) -> tuple[np.ndarray, float, dict]:
+    """The gradient -2 P F X with P, X certified; returns (gradient, certified relative error bound, notes)."""
+    import flint
+
+    flint.ctx.prec = PREC
+    Fa = flint.arb_mat(F.tolist())
+    P, RP = _refine(F, Fa, True, P0)
+    X, RX = _refine(F, Fa, False, X0)
+    bP, bX = _error_bound(P, RP), _error_bound(X, RX)
+    G = (P * Fa * X) * (-2)
+    nP, nX, nF = _fro_upper(P), _fro_upper(X), _fro_upper(Fa)
+    dG = 2 * nF * (bP * nX + nP * bX + bP * bX) + _radius_fro(G)
+    Gm = _mid(G)
+    rel = dG / float(np.linalg.norm(Gm))
+    return Gm, rel, {"error_P": bP, "error_X": bX, "residual_P": _fro_upper(RP), "residual_X": _fro_upper(RX)}
+
+
+def _radius_fro(M) -> float:
+    return float(np.sqrt(sum(float(M[i, j].rad()) ** 2 for i in range(M.nrows()) for j in range(M.ncols()))))
+
+
+# ----------------------------------------------------------------- the candidates
+def candidates(F: np.ndarray):
     from netlqr_theory import lqr, mateqn
     from netlqr_theory.graphs import NetworkGraph
     from netlqr_theory.system import NetworkedSystem
 
+    n = F.shape[0]
+    g = NetworkGraph(n, tuple((i, j) for i in range(n) for j in range(i + 1, n)))
+    I = np.eye(n)
+    system = NetworkedSystem(g, F, I, I, I, Psi=I)
+    K = np.zeros((n, n))
+    rows = {}
+    t = time.perf_counter()
+    ev = lqr.evaluate(system, K)
+    rows["library"] = (time.perf_counter() - t, ev.gradient, f"{ev.method}: {ev.solver_reason}")
+    t = time.perf_counter()
+    sol = mateqn.LyapunovSolver(F, method="doubling")
+    P, X = sol.solve_left(I), sol.solve_right(I)
+    rows["doubling"] = (time.perf_counter() - t, -2 * P @ F @ X, f"{sol.steps} squarings, growth {sol.growth:.3g}")
+    t = time.perf_counter()
+    Ps = sla.solve_discrete_lyapunov(F.T, I, method="bilinear")
+    Xs = sla.solve_discrete_lyapunov(F, I, method="bilinear")
+    rows["scipy schur"] = (time.perf_counter() - t, -2 * Ps @ F @ Xs, "bilinear + Bartels-Stewart")
+    try:
+        import control
+
+        t = time.perf_counter()
+        Pc, Xc = np.asarray(control.dlyap(F.T, I)), np.asarray(control.dlyap(F, I))
+        rows["slycot"] = (time.perf_counter() - t, -2 * Pc @ F @ Xc, "control.dlyap (SB03MD)")
+    except Exception as exc:  # noqa: BLE001 - reported, not fatal
+        print(f"slycot unavailable: {type(exc).__name__}")
+    t = time.perf_counter()
+    GL = longdouble_reference(F, Ps, Xs)
+    rows["long double"] = (time.perf_counter() - t, GL, "the previous reference (3 long-double refinements)")
+    return rows, Ps, Xs
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=300)
+    ap.add_argument("--scales", default="0.5,1.0")
+    args = ap.parse_args()
     print(f"threads: NETLQR_NUM_THREADS={os.environ.get('NETLQR_NUM_THREADS', '(unset: 1)')} "
           f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', '(unset)')} "
           f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', '(unset)')}; load average {load_average()}")
-    try:
-        import control
-    except ImportError:  # pragma: no cover
-        control = None
-    n = args.n
-    g = NetworkGraph(n, tuple((i, j) for i in range(n) for j in range(i + 1, n)))
-    I = np.eye(n)
+    status = 0
     for s in (float(v) for v in args.scales.split(",")):
-        F = closed_loop(n, s)
-        K = 0.1 * np.random.default_rng(1).standard_normal((n, n))
-        system = NetworkedSystem(g, F + K, I, I, I, Psi=I)
-        M = I + K.T @ K
-        rows = {}
-
-        def grad(P, X):
-            return 2.0 * (K - P @ F) @ X
-
+        F = closed_loop(args.n, s)
+        rows, Ps, Xs = candidates(F)
         t = time.perf_counter()
-        ev = lqr.evaluate(system, K)
-        rows["library"] = (time.perf_counter() - t, ev.gradient, f"{ev.method}: {ev.solver_reason}")
-        t = time.perf_counter()
-        sol = mateqn.LyapunovSolver(F, method="doubling")
-        P, X = sol.solve_left(M), sol.solve_right(I)
-        rows["doubling"] = (time.perf_counter() - t, grad(P, X), f"{sol.steps} squarings, growth {sol.growth:.3g}")
-        t = time.perf_counter()
-        Ps = sla.solve_discrete_lyapunov(F.T, M, method="bilinear")
-        Xs = sla.solve_discrete_lyapunov(F, I, method="bilinear")
-        rows["scipy schur"] = (time.perf_counter() - t, grad(Ps, Xs), "bilinear + Bartels-Stewart")
-        if control is not None:
-            try:
-                t = time.perf_counter()
-                Pc = np.asarray(control.dlyap(F.T, M))
-                Xc = np.asarray(control.dlyap(F, I))
-                rows["slycot"] = (time.perf_counter() - t, grad(Pc, Xc), "control.dlyap (SB03MD)")
-            except Exception as exc:  # noqa: BLE001 - reported, not fatal
-                print(f"slycot unavailable: {exc}")
-        t = time.perf_counter()
-        PL, XL = reference(F, M, I, Ps, Xs)
-        L = np.longdouble
-        GL = 2 * (K.astype(L) - PL @ F.astype(L)) @ XL
+        G, bound, notes = certified_reference(F, Ps, Xs)
         t_ref = time.perf_counter() - t
-        nG = float(np.linalg.norm(GL.astype(float)))
-        errs = {k: float(np.linalg.norm((v[1].astype(L) - GL).astype(float))) / nG for k, v in rows.items()}
+        nG = float(np.linalg.norm(G))
+        errs = {k: float(np.linalg.norm(v[1] - G)) / nG for k, v in rows.items()}
         rho = float(np.abs(np.linalg.eigvals(F)).max())
         dep = np.linalg.norm(F @ F.T - F.T @ F) / np.linalg.norm(F) ** 2
-        print(f"\nn = {n}, s = {s}: rho(F) = {rho:.7f}, ||F F^T - F^T F||_F / ||F||_F^2 = {dep:.2f} "
-              f"(reference {t_ref:.1f} s); load {load_average()}")
+        print(f"\nn = {args.n}, s = {s}: rho(F) = {rho:.7f}, ||F F^T - F^T F||_F / ||F||_F^2 = {dep:.2f}; "
+              f"certified reference ({PREC} bits, {t_ref:.1f} s): relative error <= {bound:.1e} "
+              f"(||P - P*||_F <= {notes['error_P']:.1e}, ||X - X*||_F <= {notes['error_X']:.1e}; residuals "
+              f"{notes['residual_P']:.1e}, {notes['residual_X']:.1e}); load {load_average()}")
+        if not bound < 1e-3 * min(errs.values()):
+            print(f"the reference's certified bound {bound:.1e} is not 1000 times below the smallest error "
+                  f"ranked ({min(errs.values()):.1e}): not ranked")
+            status = 1
+            continue
         print(f"{'solver':<12} {'seconds':>8} {'rel. grad error':>16} {'/ schur error':>14}  note")
-        for k, (sec, _, note) in rows.items():
+        for k, (sec, _, note) in sorted(rows.items(), key=lambda kv: errs[kv[0]]):
             print(f"{k:<12} {sec:8.3f} {errs[k]:16.3e} {errs[k] / errs['scipy schur']:14.2f}  {note}")
+    return status
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

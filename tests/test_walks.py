@@ -147,3 +147,38 @@ def test_bad_input_names_the_culprit(call, culprit):
     with pytest.raises(InputError) as exc:
         call()
     assert exc.value.culprit == culprit
+
+
+def test_the_grid_row_fails_at_r_2_on_the_papers_grid():
+    """Issue 22: at r = 2 (the paper's control range) the 11 x 11 grid has 127,492 walks of length 8 between
+    agents 12 hops apart, above the Grid row's bound e/2 (5e^2/2)^8 e^-12 = 113,230.25 (exact integers)."""
+    import sympy as sp
+
+    from netlqr_theory.graphs import grid
+    from netlqr_theory.walks import check_bound, paper_row, walk_count_matrix
+
+    g = grid(11, 11)
+    W = walk_count_matrix(g, 2, 8)
+    far = [(i, j) for i in range(g.n) for j in range(g.n) if g.dist[i, j] == 12]
+    assert max(int(W[i, j]) for i, j in far) == 127_492
+    C, D, rho = paper_row("grid").constants()
+    assert int(sp.floor(C * D ** 8 * rho ** 12)) == 113_230
+    res = check_bound(g, 2, C, D, rho, tmax=8, kappamax=12, tmin=8)
+    cell = [v for v in res.violations if (v["t"], v["kappa"]) == (8, 12)]
+    assert res.verdict == "violated" and cell and cell[0]["count"] == 127_492 and cell[0]["floor"] == 113_230
+    assert g.dist[cell[0]["i"], cell[0]["j"]] == 12
+
+
+def test_table_walks_cli_at_r_2_names_the_witness(capsys):
+    import json
+
+    from netlqr_theory.cli import main
+
+    assert main(["table", "walks", "--graph", "grid:11x11", "--r", "2", "--no-tightest", "--format", "json"]) == 0
+    out = capsys.readouterr().out
+    doc = json.loads(out[out.index("{"):] if not out.lstrip().startswith(("[", "{")) else out)
+    rows = doc["rows"] if isinstance(doc, dict) and "rows" in doc else doc
+    row = rows[0]
+    assert row["r"] == 2 and row["holds"] == "violated"
+    w = row["violations"][0]
+    assert {"t", "kappa", "i", "j", "count", "floor"} <= set(w) and w["count"] > w["floor"]

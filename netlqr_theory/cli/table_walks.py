@@ -22,9 +22,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="comma-separated ranges r >= 1 (r >= 0 with --no-tightest; default 1); a range beyond "
                         "a graph's largest distance d acts as d (G(r) = G(d)), which the output says")
     p.add_argument("--tmax", type=int, default=20, help=f"largest walk length t (default 20; {_LIMITS})")
-    p.add_argument("--kappamax", type=int, default=20,
-                   help="largest distance kappa (default 20); distances beyond a graph's largest distance "
-                        "have no pairs")
+    p.add_argument("--kappamax", type=int, default=None,
+                   help="largest distance kappa (default 20 r for the largest r given: a walk of length t in G(r) "
+                        "reaches distance r t); distances beyond a graph's largest distance have no pairs")
     p.add_argument("--pairs", choices=("dist==kappa", "dist<=kappa"), default="dist==kappa",
                    help="reading of 'kappa-hop neighbours' for the verdict (the other is reported too)")
     p.add_argument("--no-tightest", action="store_true", help="skip the tightest constants")
@@ -37,7 +37,8 @@ def run(args: argparse.Namespace) -> int:
 
     tightest = not args.no_tightest
     rs = parse_int_list(args.r, "--r", 1 if tightest else 0)     # (r = 0: the analytic bound needs r >= 1)
-    tmax, kappamax = check_range(args.tmax, args.kappamax, tname="--tmax", kname="--kappamax")
+    kappamax = args.kappamax if args.kappamax is not None else min(20 * max(rs), 1000)
+    tmax, kappamax = check_range(args.tmax, kappamax, tname="--tmax", kname="--kappamax")
     if args.graph and (args.family is not None or args.n is not None):
         raise InputError("give --graph, or --family and --n, not both", culprit="--family")
     specs = None

@@ -25,6 +25,14 @@ def _phi_psd(c) -> Decision:
     return decide_le(-lam, 0.0, atol=1e-12 * max(1.0, norm2(c.system.Psi)), sigma_1_Phi=lam)
 
 
+def _q_pd(c) -> Decision:
+    q = sig1(c.system.Q)
+    return Decision(q > 1e-14 * max(1.0, norm2(c.system.Q)), q, {"sigma_1(Q)": q},
+                    reason=None if q > 0 else "Q is singular: sigma_1(Q) = 0 and the bound divides by it")
+
+
+Q_PD = Hypothesis("sigma_1(Q) > 0 (the bound divides by sigma_1(Q))", _q_pd)
+
 PHI_PSD = Hypothesis("Phi = Psi - sigma0^2 B B^T is positive semidefinite (a process-noise covariance)", _phi_psd)
 
 
@@ -472,35 +480,35 @@ def appendix_entries() -> list:
     return [
         make("appen:xi-perturbation", "lemma", "within the radius of Lemma 16 of Fazel et al. (K' = K + Delta, "
              "||Delta|| <= sigma_1(Q) mu / (4 C(K) ||B|| (||A - BK|| + 1)))",
-             "||Xi_K' - Xi_K|| <= 4 (C(K)/sigma_1(Q))^2 ||B|| (||A - BK|| + 1) / mu ||K' - K||", [STABLE, IN_MR],
+             "||Xi_K' - Xi_K|| <= 4 (C(K)/sigma_1(Q))^2 ||B|| (||A - BK|| + 1) / mu ||K' - K||", [STABLE, IN_MR, Q_PD],
              "the perturbation bound holds", _xi_perturbation, paper=paper_cases, generated=gen,
              sides=("exact Xi_K' - Xi_K (two Lyapunov solves, lqr.evaluate)", "Fazel et al.'s bound (the check's "
                     "formula)"), constant="the bound's constant 4"),
         make("appen:K''-ball-stabilizing", "lemma", "as printed (Lemma 16 of Fazel et al.), K' = K",
              "||K'' - K'|| <= sigma_1(Q) mu / (4 C(K) ||B|| (||A - BK'|| + 1)) and K' stabilizing imply K'' stabilizing",
-             [STABLE, IN_MR], "every K'' on the boundary of that ball is stabilizing (random directions in M^r)",
+             [STABLE, IN_MR, Q_PD], "every K'' on the boundary of that ball is stabilizing (random directions in M^r)",
              _ball_stabilizing, paper=paper_cases, generated=lambda: cases(max_agents=4),
              sides=("the spectral radius on the ball's boundary (numpy eigenvalues)", "the radius of Fazel et al.'s "
                     "Lemma 16 (the check's formula)"), constant="the radius's reciprocal (a ball twice as large)"),
         make("appen:equ:bound of XiK'", "lemma", "eta at the computable step-size terms (1st, 2nd, 1)",
-             "||Xi_K'|| <= C(K')/sigma_1(Q) <= C(K)/sigma_1(Q)", [STABLE, IN_MR], "both inequalities hold",
+             "||Xi_K'|| <= C(K')/sigma_1(Q) <= C(K)/sigma_1(Q)", [STABLE, IN_MR, Q_PD], "both inequalities hold",
              _xi_bound, paper=paper_cases, generated=gen,
              sides=("exact ||Xi_K'|| and C(K') (lqr.evaluate)", "C(K')/sigma_1(Q) and C(K)/sigma_1(Q)"),
              constant="the bound C(K')/sigma_1(Q)"),
         make("appen:equ:EK' bound", "lemma", "eta at the computable step-size terms (1st, 2nd, 1)",
-             "||E_K'|| <= sqrt((C(K) - C(K*)) ||R + B^T (C(K)/sigma_1(Psi)) B|| / sigma_1(Psi))", [STABLE, IN_MR],
+             "||E_K'|| <= sqrt((C(K) - C(K*)) ||R + B^T (C(K)/sigma_1(Psi)) B|| / sigma_1(Psi))", [STABLE, IN_MR, Q_PD],
              "the bound holds at K' = K - eta P(grad C(K))", _ek_bound, paper=paper_cases, generated=gen,
              sides=("exact ||E_K'|| (lqr.evaluate)", "the printed bound with C(K*) (lqr.optimal_controller)"),
              constant="the bound"),
         make("appen:equ:bound A-BK'", "lemma", "each line of the printed chain, eta at the computable step-size terms",
-             "||A - BK'|| <= ||A - BK|| + eta ||B|| ||P grad C|| <= ... <= Upsilon(C(K))", [STABLE, IN_MR],
+             "||A - BK'|| <= ||A - BK|| + eta ||B|| ||P grad C|| <= ... <= Upsilon(C(K))", [STABLE, IN_MR, Q_PD],
              "every inequality of the chain holds", _a_bk_chain, paper=paper_cases, generated=gen,
              sides=("exact ||A - BK'||, ||grad C||, ||K|| (numpy on lqr.evaluate)", "each printed line's right side"),
              finding="Line 4 drops the factor 2 of grad C = 2 E_K Xi_K: the cited bound is ||grad C|| <= 2 ||Xi_K|| "
                      "||E_K||; whether the printed line fails depends on the slack of ||Xi_K|| <= C(K)/sigma_1(Q)."),
         make("appen:equ:bound A-BK'", "lemma", "the final bound only (what the proof uses): ||A - BK'|| <= Upsilon(C(K))",
              "Upsilon(C(K)) := ||A|| + sqrt(d) ||B|| (1/sigma_1(R)) (sqrt(||R_K|| (C - C*)/mu) + ||B^T P A||) + "
-             "||B|| (C/sigma_1(Q)) sqrt(||R_K|| (C - C*)/mu)", [STABLE, IN_MR], "||A - BK'|| <= Upsilon(C(K))",
+             "||B|| (C/sigma_1(Q)) sqrt(||R_K|| (C - C*)/mu)", [STABLE, IN_MR, Q_PD], "||A - BK'|| <= Upsilon(C(K))",
              _upsilon_only, paper=paper_cases, generated=gen,
              sides=("exact ||A - BK'|| (numpy)", "Upsilon(C(K)) as printed (the check's formula)"),
              constant="Upsilon(C(K))"),
@@ -508,7 +516,7 @@ def appendix_entries() -> list:
              "radius); ||K'' - K'|| the spectral norm (as every other norm of the bound)",
              "C(K'') - C(K') = E[x^T (P_K'' - P_K') x] <= 2 sqrt(d) ||Xi'' - Xi'|| ||E_K'|| ||K'' - K'|| + 2 sqrt(d) "
              "||Xi'|| ||E_K'|| ||K'' - K'|| + sqrt(d) (||Xi'' - Xi'|| + ||Xi'||) ||R + B^T P' B|| ||K'' - K'||^2",
-             [STABLE, IN_MR], "the identity and the bound hold", _cost_diff_bound,
+             [STABLE, IN_MR, Q_PD], "the identity and the bound hold", _cost_diff_bound,
              norm="spectral norms throughout (||K'' - K'||_2)", paper=paper_cases, generated=gen,
              sides=("exact C(K'') - C(K') (lqr.cost)", "the printed four-term bound (the check's formula)"),
              constant="the four-term bound",
@@ -520,7 +528,7 @@ def appendix_entries() -> list:
              "radius); ||K'' - K'|| the Frobenius norm (what appen:equ:K'-K'' bounds), the other norms spectral",
              "C(K'') - C(K') = E[x^T (P_K'' - P_K') x] <= 2 sqrt(d) ||Xi'' - Xi'|| ||E_K'|| ||K'' - K'|| + 2 sqrt(d) "
              "||Xi'|| ||E_K'|| ||K'' - K'|| + sqrt(d) (||Xi'' - Xi'|| + ||Xi'||) ||R + B^T P' B|| ||K'' - K'||^2",
-             [STABLE, IN_MR], "the identity and the bound hold", lambda c: _cost_diff_bound(c, "frobenius"),
+             [STABLE, IN_MR, Q_PD], "the identity and the bound hold", lambda c: _cost_diff_bound(c, "frobenius"),
              norm="||K'' - K'||_F (Frobenius); ||Xi||, ||E_K'||, ||R + B^T P B|| spectral", paper=paper_cases,
              generated=gen, constant="the four-term bound",
              sides=("exact C(K'') - C(K') (lqr.cost)", "the four-term bound with ||K'' - K'||_F (the check's formula)"),
