@@ -83,13 +83,12 @@ def _fro_upper(M) -> float:
     return float(s.sqrt().upper())
 
 
-def _refine(F: np.ndarray, Fa, left: bool, X0: np.ndarray, steps: int = 12):
-    """X = I + F^T X F (left) or X = I + F X F^T, refined in arb (kept symmetric); returns the arb matrix
-    and its residual R = I + F^T X F - X (an arb matrix)."""
+def _refine(F: np.ndarray, Fa, left: bool, X0: np.ndarray, C: np.ndarray, steps: int = 12):
+    """X = C + F^T X F (left) or X = C + F X F^T, refined in arb (kept symmetric); returns the arb matrix
+    and its residual R = C + F^T X F - X (an arb matrix)."""
     import flint
 
-    n = F.shape[0]
-    I = flint.arb_mat(np.eye(n).tolist())
+    I = flint.arb_mat(C.tolist())
     Ft = Fa.transpose()
     X = flint.arb_mat((0.5 * (X0 + X0.T)).tolist())
     last = np.inf
@@ -120,27 +119,35 @@ def _positive_definite(P) -> bool:
     return _fro_upper(E2) < 1 and float(lam.min()) > _fro_upper(E1)
 
 
-def _error_bound(P, R) -> float:
-    """A certified bound of ``||P - P*||_F`` from the residual ``R`` of ``P = I + G P G^T`` (``G = F^T`` or
-    ``F``): with ``delta = ||R||_F < 1`` and ``P`` positive definite, ``P - G P G^T = I - R`` is positive
-    definite, so ``rho(F) < 1`` (Lyapunov) and ``P - P* = -sum_t G^t R G^tT``; ``-delta I <= R <= delta I``
-    gives ``||P - P*||_2 <= delta ||P*||_2``, so ``||P - P*||_2 <= delta ||P||_2 / (1 - delta)``."""
+def _error_bound(P, R, c: float) -> float:
+    """A certified bound of ``||P - P*||_F`` from the residual ``R`` of ``P = C + G P G^T`` (``G = F^T`` or
+    ``F``, ``C >= c I``): with ``delta = ||R||_F < c`` and ``P`` positive definite, ``P - G P G^T = C - R``
+    is positive definite, so ``rho(F) < 1`` (Lyapunov) and ``P - P* = -sum_t G^t R G^tT``;
+    ``-delta I <= R <= delta I`` and ``sum_t G^t G^tT <= P*/c`` give ``||P - P*||_2 <= delta ||P*||_2 / c``,
+    so ``||P - P*||_2 <= delta ||P||_2 / (c - delta)``."""
     n = P.nrows()
     delta = _fro_upper(R)
-    if not (delta < 1 and _positive_definite(P)):
+    if not (delta < c and _positive_definite(P)):
         return float("inf")
-    return float(np.sqrt(n)) * delta * _fro_upper(P) / (1 - delta) * (1 + 1e-12)
+    return float(np.sqrt(n)) * delta * _fro_upper(P) / (c - delta) * (1 + 1e-12)
 
 
-def certified_reference(F: np.ndarray, P0: np.ndarray, X0: np.ndarray) -> tuple[np.ndarray, float, dict]:
-    """The gradient -2 P F X with P, X certified; returns (gradient, certified relative error bound, notes)."""
+def certified_reference(F: np.ndarray, P0: np.ndarray, X0: np.ndarray, Q: np.ndarray | None = None,
+                        Psi: np.ndarray | None = None) -> tuple[np.ndarray, float, dict]:
+    """The gradient at K = 0, ``-2 P F X`` (``B = I``, ``A = F``) with ``P = Q + F^T P F`` and
+    ``X = Psi + F X F^T`` certified (``Q = Psi = I`` by default, positive definite); returns (gradient,
+    certified relative error bound, notes)."""
     import flint
 
     flint.ctx.prec = PREC
+    n = F.shape[0]
+    Q = np.eye(n) if Q is None else Q
+    Psi = np.eye(n) if Psi is None else Psi
     Fa = flint.arb_mat(F.tolist())
-    P, RP = _refine(F, Fa, True, P0)
-    X, RX = _refine(F, Fa, False, X0)
-    bP, bX = _error_bound(P, RP), _error_bound(X, RX)
+    P, RP = _refine(F, Fa, True, P0, Q)
+    X, RX = _refine(F, Fa, False, X0, Psi)
+    bP = _error_bound(P, RP, float(np.linalg.eigvalsh(Q)[0]) * (1 - 1e-12))
+    bX = _error_bound(X, RX, float(np.linalg.eigvalsh(Psi)[0]) * (1 - 1e-12))
     G = (P * Fa * X) * (-2)
     nP, nX, nF = _fro_upper(P), _fro_upper(X), _fro_upper(Fa)
     dG = 2 * nF * (bP * nX + nP * bX + bP * bX) + _radius_fro(G)
@@ -190,10 +197,39 @@ def candidates(F: np.ndarray):
     return rows, Ps, Xs
 
 
+def paper_systems_table() -> int:
+    """The systems of benchmarks/bench_gradient.py at K0 = 0 (n = 99, 121): the library, the scipy baseline
+    and the long-double reference ``lqr.reference_gradient``, ranked against the certified reference."""
+    import bench_gradient as bg
+
+    from netlqr_theory import lqr
+
+    status = 0
+    print(f"\n{'system':<28} {'library':>10} {'scipy':>10} {'long dbl':>10} {'reference bound':>16}")
+    for make, n in ((bg.paper_like, 99), (bg.nonsymmetric, 99), (bg.paper_like, 121), (bg.nonsymmetric, 121)):
+        system = make(n)
+        A, Psi = np.asarray(system.A), np.asarray(system.Psi)
+        assert np.array_equal(system.B, np.eye(n)) and np.array_equal(system.Q, np.eye(n))
+        K = system.K0
+        P0 = sla.solve_discrete_lyapunov(A.T, np.eye(n))
+        X0 = sla.solve_discrete_lyapunov(A, Psi)
+        G, bound, _ = certified_reference(A, P0, X0, np.eye(n), Psi)
+        nG = float(np.linalg.norm(G))
+        errs = [float(np.linalg.norm(x - G)) / nG for x in (lqr.gradient(system, K), bg.naive_gradient(system, K),
+                                                            lqr.reference_gradient(system, K))]
+        print(f"{system.name:<28} " + " ".join(f"{e:10.2e}" for e in errs) + f" {bound:16.1e}")
+        if not bound < 1e-3 * min(e for e in errs if e > 0):
+            print("  the reference's bound is not 1000 times below the smallest error: not ranked")
+            status = 1
+    return status
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=300)
     ap.add_argument("--scales", default="0.5,1.0")
+    ap.add_argument("--paper-systems", action="store_true",
+                    help="also rank bench_gradient.py's systems (n = 99, 121, K0 = 0) against the certified reference")
     args = ap.parse_args()
     print(f"threads: NETLQR_NUM_THREADS={os.environ.get('NETLQR_NUM_THREADS', '(unset: 1)')} "
           f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS', '(unset)')} "
@@ -221,6 +257,8 @@ def main() -> int:
         print(f"{'solver':<12} {'seconds':>8} {'rel. grad error':>16} {'/ schur error':>14}  note")
         for k, (sec, _, note) in sorted(rows.items(), key=lambda kv: errs[kv[0]]):
             print(f"{k:<12} {sec:8.3f} {errs[k]:16.3e} {errs[k] / errs['scipy schur']:14.2f}  {note}")
+    if args.paper_systems:
+        status |= paper_systems_table()
     return status
 
 

@@ -43,7 +43,7 @@ IN_TESTS: tuple[tuple[str, str, str, str], ...] = (
      "graph distances", _T + "test_local_shapes_fill_M_r"),
     ("setup:r-diameter-centralized", "r = diameter of the (connected) graph", "mask(diameter) is all ones by the "
      "definition of the diameter", _T + "test_mask_at_the_diameter_is_full"),
-    ("lem:gradient_approximation", "(a) with the ED fit's (C, rho)", "the fit's C is the largest ratio eps_i(kappa) "
+    ("lem:gradient_approximation", "(a) with C(z, z') = C ||z + z'|| ||z - z'|| and the ED fit's (C, rho)", "the fit's C is the largest ratio eps_i(kappa) "
      "it is fitted to: Cauchy-Schwarz on eps's own definition", _T + "test_gradient_approximation_a_on_its_fit"),
     ("lem:gradient_approximation", "(b) at kappa = r = diameter", "the localized evaluation is the exact one there",
      _T + "test_localized_gradient_exact_at_the_diameter"),
@@ -51,7 +51,7 @@ IN_TESTS: tuple[tuple[str, str, str, str], ...] = (
      "gradient at kappa = diameter is the exact one", _T + "test_localized_gradient_exact_at_the_diameter"),
     ("setup:simulation", "'r maximal: no gradient truncation'", "P_{M^diameter} is the identity mask",
      _T + "test_projection_at_the_diameter_is_the_identity"),
-    ("alg:main", "Jacobi update, kappa = diameter", "Algorithm 1 with exact truncated Q functions is projected gradient "
+    ("alg:main", "Jacobi update (every agent uses hat h_i at K(t-1)), kappa = diameter", "Algorithm 1 with exact truncated Q functions is projected gradient "
      "descent by construction", _T + "test_algorithm_at_the_diameter_is_projected_gradient_descent"),
     ("condition:stepsizecondition", "fifth term with corollary: large enough kappa's discriminant", "the term is "
      "a root of the quadratic it is evaluated at", _T + "test_fifth_term_is_a_root"),
@@ -59,15 +59,16 @@ IN_TESTS: tuple[tuple[str, str, str, str], ...] = (
      _T + "test_cubic_negative_below_its_root"),
     ("condition:kappa low limit", "equivalent to varpi_0 > 0 with varpi_0 = ||g||^2 - f_1^1 rho^{kappa+1}",
      "kappa set to the limit + 1e-6 solves the limit's own inequality", _T + "test_kappa_limit_solves_its_inequality"),
-    ("equ:error between C(K) and C(K'')", "derived here: varpi_0 = ||g||^2 - ...", "two library formulas of the same "
+    ("equ:error between C(K) and C(K'')", "derived here: varpi_0 = ||g||^2 - f_1^1 rho^{kappa+1}", "two library formulas of the same "
      "polynomial", _T + "test_derived_cubic_is_the_sum_of_the_corollaries"),
     ("equ:difference between K'' and K'", "the sum over i read as stacking the agents' block rows", "(K - eta h) - "
      "(K - eta P grad C) = eta (P grad C - h) up to rounding", _T + "test_stacked_difference"),
-    ("appen:defin:spatially exponential decaying (SED)", "as printed, applied to grad C(K)", "the fitted c is the "
+    ("appen:defin:spatially exponential decaying (SED)", "as printed (spectral norms of the blocks), applied to grad C(K)", "the fitted c is the "
      "frontier max ||[X]_ij|| gamma^-dist by definition", _T + "test_sed_fit_is_its_frontier"),
     ("def: Exponential Decay Property", "C(z, z') = C ||z + z'|| ||z - z'||", "a fit of the measured eps_i(kappa) "
      "always exists on a finite graph (the decay module against itself)", _T + "test_ed_fit_exists"),
-    ("theorem:main theorem", "the bounds built on the ED constants with the K(0) fit against the sample maximum",
+    ("theorem:main theorem", "the bounds built on the ED constants (K2_stabilizing, kappa lower limit, M1F1, M2F2, gap "
+     "bound) with the K(0) fit",
      "both sides are bounds.uniform at different points", _T + "test_bounds_at_K0_against_the_sample_maximum"),
 )
 

@@ -109,6 +109,18 @@ def _kprime_in_sublevel(reading: str):
     return test
 
 
+def _resolvable(reading: str) -> Hypothesis:
+    """The step eta = 1/L-bar must change C(K) by more than its rounding for a comparison to say anything
+    (L-bar of 1e16 makes K' = K in floating point): a limit of the check, not a hypothesis of the paper."""
+    def test(c) -> Decision:
+        L = _lbar(c, reading)
+        g = c.projected_gradient
+        dec = float(np.sum(g * g)) / L
+        return decide_lt(1e-10 * c.ev.cost, dec, rtol=0, predicted_decrease=dec, L_bar=L)
+    return Hypothesis(f"the step 1/L-bar ({reading}) is resolvable in floating point: ||P grad C||_F^2 / L-bar > "
+                      "1e-10 C(K) (a limit of the check, not a hypothesis of the paper)", test)
+
+
 def _in_s0(c) -> Decision:
     C0 = lqr.cost(c.system, c.system.K0)
     return decide_le(c.ev.cost, C0, rtol=1e-12, C_K=c.ev.cost, C_K0=C0)
@@ -153,13 +165,15 @@ def smoothness_entries() -> list:
                            "the descent-lemma bound with the curvature of the segment (central differences of lqr.gradient)")))
     for reading in ("as_printed", "natural", "decreasing_order"):
         out.append(make("corollary:diff between C(K') and C(K)", "corollary",
-                        f"L-bar in the {reading} reading, eta = 1/L-bar, Frobenius norm", stmt_d, [STABLE, IN_MR, IN_S0],
+                        f"L-bar in the {reading} reading, eta = 1/L-bar, Frobenius norm", stmt_d,
+                        [STABLE, IN_MR, IN_S0, _resolvable(reading)],
                         "the descent inequality holds at eta = 1/L-bar", _descent_lbar(reading), paper=_paper_tc,
                         generated=_theorem_cases_any_sigma, requires=BOUNDS, constant="L-bar in the bound",
                         sides=("the exact C(K') - C(K) (lqr.cost)", "-(eta - L-bar eta^2/2) ||P grad C||^2 with L-bar "
                                "by the paper's formula (bounds.theorem_constants)")))
         out.append(make("corollary:K' Stabilizing", "corollary", f"eta = 1/L-bar with L-bar in the {reading} reading",
-                        "if eta <= 1/L-bar, K' = K - eta P_{M^r}(grad C(K)) stays in S_{C(K)}", [STABLE, IN_MR, IN_S0],
+                        "if eta <= 1/L-bar, K' = K - eta P_{M^r}(grad C(K)) stays in S_{C(K)}",
+                        [STABLE, IN_MR, IN_S0, _resolvable(reading)],
                         "K' is stabilizing, in M^r, and C(K') < C(K)", _kprime_in_sublevel(reading), paper=_paper_tc,
                         generated=_theorem_cases_any_sigma, requires=BOUNDS, constant="L-bar (a step 1/L-bar larger)",
                         sides=("the spectral radius and exact cost at K' (numpy, lqr.cost)",

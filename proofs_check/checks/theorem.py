@@ -454,8 +454,13 @@ def _T_hyp() -> list:
 def _T_paper(c) -> Decision:
     tc = c.tc
     T = math.ceil(tc.T_min.value * param("T_factor", 1.0))
-    val = tc.epsilon_at(T).value
-    return decide_le(val, tc.epsilon, rtol=1e-9, T_min=tc.T_min.value, paper_T=4000)
+    # (1 - a)^T D as D exp(T log1p(-a)): the naive power loses T * 1e-16 / a of its digits when a is tiny
+    # (a = 1e-9, T = 1.4e9 moved it past epsilon by 3e-8 relative: a rounding of 1 - a, not of the statement)
+    a = 1.0 / tc.T_factor.value
+    D = tc.epsilon_at(0).value
+    val = D * math.exp(T * math.log1p(-a))
+    return decide_le(val, tc.epsilon, rtol=1e-9, T_min=tc.T_min.value, paper_T=4000, a=a,
+                     naive_power=tc.epsilon_at(T).value)
 
 
 def _T_case_hyp(c) -> Decision:
@@ -582,8 +587,8 @@ def theorem_entries() -> list:
         make("condition:T condition", "condition", "on the paper systems (derived constants, the paper's eta = 0.001)",
              stmt_T, [STABLE, Hypothesis("0 < a < 1", _T_case_hyp)], "the transient at T = T_min is at most epsilon",
              _T_paper, paper=_theorem_paper_cases, generated=_theorem_cases, requires=BOUNDS, known=False,
-             sides=("the transient (1 - a)^T (C(K0) - C*) at T = T_min (bounds.theorem_constants.epsilon_at)",
-                    "epsilon"), mutants=[Mutant("T half as long", {"T_factor": 0.5})]),
+             sides=("the transient D exp(T log1p(-a)) at T = T_min (the check's own formula)",
+                    "epsilon (bounds.theorem_constants)"), mutants=[Mutant("T half as long", {"T_factor": 0.5})]),
         make("appen:subsec:iteration results", "theorem", "as printed: the coefficient of X is prod_tau (1 - a)^tau",
              "e_t <= (1 - a) e_{t-1} + X for all t implies e_T <= (1 - a)^T e_0 + prod_{tau=0}^{T-1} (1 - a)^tau X <= "
              "(1 - a)^T e_0 + X / a", [Hypothesis("0 < a < 1", lambda v: decide_lt(v.a, 1.0, rtol=0))],

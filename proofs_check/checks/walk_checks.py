@@ -115,6 +115,8 @@ def table_entries() -> list:
                 paper=lambda family=family, r=r: [GraphCase(g, r=r, kappamax=20 * r, name=f"paper {g.describe()} r={r}")
                                                   for g in PAPER_GRAPHS[family]],
                 generated=lambda family=family, r=r: _family_graphs(family, r), requires=WALKS, finding=finding,
+                explicit=(lambda r=r: [GraphCase(tree(5, 2), r=r, kappamax=20 * r, name=f"tree(5, 2) r={r}")])
+                if family == "tree" else None,
                 sides=(f"exact integer walk counts of G({r}) (walks.check_bound)", "the table's row C D^t rho^kappa "
                        "(walks.paper_row, exact sympy constants)"),
                 constant="the row's C",
