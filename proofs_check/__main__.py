@@ -89,7 +89,7 @@ def run(args: argparse.Namespace, prog: str = "python -m proofs_check") -> int:
         raise InputError("--r, --kappa and --eta apply to --spec only (the paper's instances carry their own)",
                          culprit="--spec")
     progress = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     skipped = None
     if spec is not None:
         case = _user_case(args)
@@ -100,15 +100,16 @@ def run(args: argparse.Namespace, prog: str = "python -m proofs_check") -> int:
         results = runner.run(budget=args.budget, select=args.select, progress=progress)
         if args.select and not results:
             raise InputError(f"no entry matches --select {args.select!r}", culprit="--select")
-    secs = time.perf_counter() - t0
+    secs, cpu = time.perf_counter() - t0, time.process_time() - c0
     cmd = command_line(args, prog)
     if args.format == "json":
         import json
 
         text = json.dumps(report.to_json(results, command=cmd, budget=args.budget, seconds=secs,
-                                         not_applicable=skipped), indent=1) + "\n"
+                                         not_applicable=skipped, cpu_seconds=cpu), indent=1) + "\n"
     else:
-        text = report.to_markdown(results, command=cmd, budget=args.budget, seconds=secs, not_applicable=skipped)
+        text = report.to_markdown(results, command=cmd, budget=args.budget, seconds=secs, not_applicable=skipped,
+                                  cpu_seconds=cpu)
     if args.output is not None:
         write_text(args.output, text, "--output")
     else:

@@ -35,8 +35,6 @@ WHY: dict[str, str] = {
     "localized estimator while the paper's kappa panel adds Gaussian error to the exact gradient (surrogate): they "
     "are another experiment and now fail the hypothesis 'the curve is the paper's experiment'; the r curves "
     "(kappa maximal, the paper's experiment) still fail",
-    "tab:theoretical_bound [tree row (printed), pairs at distance exactly kappa, r = 1": "generated f-ary trees now "
-    "reach f = 6 (the row is stated for any f); at r = 1 it holds",
 }
 
 
@@ -117,7 +115,8 @@ def tallies(before: dict, after: dict) -> list[str]:
     out.append(f"| holds with a killed mutant | {mb.get('holds_killed', '?')} of {mb.get('holds', '?')} (margin-based "
                f"mutants) | {ma.get('holds_with_statement_mutant_killed')} of {ma.get('holds')} (statement mutants) |")
     out.append(f"| \"cannot fail\" | {mb.get('demoted', '?')} | {ma.get('cannot_fail')} |")
-    out.append(f"| seconds (header) | {before.get('seconds')} | {after.get('seconds')} |")
+    out.append(f"| seconds (wall clock of the run that wrote each JSON) | {before.get('seconds')} | "
+               f"{after.get('seconds')} |")
     return out
 
 

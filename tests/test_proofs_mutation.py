@@ -220,7 +220,9 @@ def test_stress_strategies(kind):
 
     from hypothesis import Phase
 
-    cfg = settings(max_examples=200, derandomize=True, database=None, deadline=None, phases=[Phase.generate])
+    # derandomized, but the draw sequence of find() depends on hypothesis's state left by earlier tests:
+    # a budget that does not rest on the first 200 draws
+    cfg = settings(max_examples=2000, derandomize=True, database=None, deadline=None, phases=[Phase.generate])
     if kind == "ill_conditioned":
         s = find(nst.stress_systems(kind, max_agents=3), lambda s: np.linalg.cond(s.Q) > 1e3, settings=cfg)
         assert np.linalg.cond(s.Q) > 1e3
