@@ -97,8 +97,10 @@ def one_line(r: EntryResult) -> str:
         return "; ".join(bits)
     if r.verdict == "holds":
         m = ev.get("min_margin")
-        return (f"{ev.get('instances_with_hypotheses', '?')} instances; smallest margin "
-                f"{_fmt(m) if m is not None else 'n/a'} at {ev.get('min_margin_at')}")
+        n = ev.get("instances_with_hypotheses", "?")
+        if m is None:           # a yes/no conclusion (membership, a count): no margin to report
+            return f"{n} instances, every one satisfies the conclusion (a yes/no check: no margin)"
+        return f"{n} instances; smallest margin {_fmt(m)} at {ev.get('min_margin_at')}"
     if r.verdict == "vacuous":
         return f"hypothesis never held: {ev.get('failing_hypothesis')}"
     reason = ev.get("reason", "")
@@ -141,9 +143,11 @@ def _tightness_line(r: EntryResult) -> str:
     ev = r.evidence
     t = (ev.get("tightness") or {}).get("text")
     rel = ev.get("min_relative_margin")
-    bits = [t] if t else []
+    bits = [t] if t and not t.startswith("no constant") else []
     if rel is not None:
         bits.append(f"smallest relative margin {_fmt(rel)}")
+    if not bits and r.verdict == "holds":
+        return "no constant to scale and no margin (a yes/no conclusion)"
     return "; ".join(bits)
 
 

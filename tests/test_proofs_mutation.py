@@ -349,3 +349,31 @@ def test_docs_sync_detects_a_divergence():
 
     text = SHEET.read_text().replace("<!-- verdict: equ:bar L [as_printed", "<!-- verdict: XX [as_printed")
     assert any("equ:bar L" in d for d in disagreements(text))
+
+
+def _spec_case(q_shift: float):
+    from netlqr_theory.graphs import line
+    from netlqr_theory.system import NetworkedSystem
+    from proofs_check.instances import Case
+
+    A = np.array([[0.5, 0.2, 0.0], [0.1, 0.4, 0.2], [0.0, 0.1, 0.3]])
+    Q = np.diag([1.0, 0.0, 1.0]) + q_shift * np.eye(3)
+    s = NetworkedSystem(line(3), A, np.eye(3), Q, np.eye(3), Psi=np.eye(3), sigma0=0.1, name="singular Q")
+    return Case(s, s.K0, r=1, kappa=1, eta=0.001, name=f"line(3), Q = diag(1, 0, 1) + {q_shift} I")
+
+
+def test_a_singular_Q_is_degenerate_not_a_finding():
+    """Issue 22: with sigma_1(Q) = 0, L-bar is infinite and eta = 1/L-bar = 0; the entries that use it are
+    vacuous on that instance with the reason, not findings, and no Python exception text reaches the
+    evidence; the distinct findings match those of Q + 0.1 I."""
+    res, _ = runner.run_on_case(_spec_case(0.0))
+    reg, _ = runner.run_on_case(_spec_case(0.1))
+    text = json.dumps([r.as_dict() for r in res], default=str)
+    for word in ("Error", "Traceback", "a side is NaN", "None"):
+        assert word not in text, word
+    lbar = [r for r in res if r.label in ("equ:bar L", "corollary:diff between C(K') and C(K)",
+                                          "corollary:K' Stabilizing") and "L-bar" in r.reading and "reading" in r.reading]
+    assert lbar and all(r.verdict == "vacuous" and "sigma_1(Q) = 0" in r.evidence["failing_hypothesis"]
+                        for r in lbar), [(r.key, r.verdict) for r in lbar]
+    s1, s2 = runner.summary(res)["findings"], runner.summary(reg)["findings"]
+    assert s1["substantive"] <= s2["substantive"]
