@@ -102,7 +102,8 @@ def one_line(r: EntryResult) -> str:
             return f"{n} instances, every one satisfies the conclusion (a yes/no check: no margin)"
         return f"{n} instances; smallest margin {_fmt(m)} at {ev.get('min_margin_at')}"
     if r.verdict == "vacuous":
-        return f"hypothesis never held: {ev.get('failing_hypothesis')}"
+        why = (ev.get("example") or {}).get("reason")
+        return f"hypothesis never held: {ev.get('failing_hypothesis')}" + (f" ({why})" if why else "")
     reason = ev.get("reason", "")
     und = ev.get("undecided") or []
     if und:

@@ -149,7 +149,7 @@ def _step_case_hyps(reading: str) -> list:
     def varpi(c, key: str):
         return c.tc.varpi[reading][key].value
 
-    return [Hypothesis("the ED inputs are finite (sigma0 > 0, so L_i < inf)", lambda c: _ed_finite(c)),
+    return [Hypothesis(ED_TEXT, lambda c: _ed_finite(c)),
             Hypothesis(f"varpi_0 > 0 ({reading} reading: kappa above its lower limit)",
                        lambda c: decide_lt(0.0, varpi(c, "varpi_0"), rtol=0, varpi_0=varpi(c, "varpi_0"))),
             Hypothesis(f"varpi_2 < 0 ({reading} reading: the gradient-error bound is positive, kappa below the "
@@ -157,10 +157,16 @@ def _step_case_hyps(reading: str) -> list:
                                                                        varpi_2=varpi(c, "varpi_2")))]
 
 
+ED_TEXT = "the ED constants are finite (C and rho available; L_i < inf, which needs sigma0 > 0)"
+
+
 def _ed_finite(c) -> Decision:
+    """The ED constants the bound uses are finite; otherwise the failure says which one is not (never a
+    hypothesis the instance meets, such as sigma0 > 0 when sigma0 = 0.1)."""
     tc = c.tc
     ok = tc.ed.finite
-    return Decision(ok, None, {"ed": tc.ed.status()})
+    status = tc.ed.status()
+    return Decision(ok, None, {"ed": status, "sigma0": c.system.sigma0}, reason=None if ok else status)
 
 
 def _kappa_ok(c, reading: str) -> Decision:
@@ -344,7 +350,7 @@ def _root_hyp(c) -> Decision:
 
 
 def _fazel_only(reading: str):
-    return [Hypothesis("the ED inputs are finite (sigma0 > 0, so L_i < inf)", _ed_finite), _eta_hyp(reading)]
+    return [Hypothesis(ED_TEXT, _ed_finite), _eta_hyp(reading)]
 
 
 def corollary_entries() -> list:
@@ -371,7 +377,7 @@ def corollary_entries() -> list:
     out.append(make("corollary: large enough kappa", "corollary",
                     "actual descent: kappa above the limit, eta half the root (derived reading)",
                     "If kappa > the lower limit, every eta in (0, (-varpi_1 - sqrt(varpi_1^2 - 4 varpi_2 varpi_0)) / "
-                    "(2 varpi_2)] makes C decrease.", [STABLE, IN_MR, Hypothesis("the ED inputs are finite", _ed_finite),
+                    "(2 varpi_2)] makes C decrease.", [STABLE, IN_MR, Hypothesis(ED_TEXT, _ed_finite),
                                                         _eta_hyp("derived"),
                                                         Hypothesis("the root is a positive number", _root_hyp),
                                                         RESOLVABLE],
@@ -575,7 +581,7 @@ def theorem_entries() -> list:
     stmt_thm = ("Under the ED property along the process, eta satisfying condition:stepsizecondition and kappa above "
                 "condition:kappa low limit, T >= condition:T condition gives C(K(T)) - C(K*) <= epsilon + "
                 "||Xi_K*|| / (eta mu^2 sigma_1(R)) [M_1 F_1 rho^{kappa+1} + M_2 F_2 rho^r].")
-    hyps_thm = [STABLE, Hypothesis("the ED inputs are finite (sigma0 > 0)", _ed_finite),
+    hyps_thm = [STABLE, Hypothesis(ED_TEXT, _ed_finite),
                 Hypothesis("kappa above the lower limit", lambda c: _kappa_ok(c, "as_printed")),
                 Hypothesis("eta satisfies condition:stepsizecondition (derived reading)", _theorem_hyps)]
     return [
@@ -663,7 +669,7 @@ def one_step_entries() -> list:
     stmt = ("C(K'') - C(K) <= -eta mu^2 sigma_1(R) / ||Xi_K*|| (C(K) - C(K*)) + M_1 F_1(C(K)) rho^{kappa+1} + "
             "M_2 F_2(C(K)) rho^r")
     hyps = [STABLE, IN_MR, Hypothesis("K = K(0) (where the bounds module evaluates M_1 F_1 and M_2 F_2)", _at_k0),
-            Hypothesis("the ED inputs are finite (sigma0 > 0)", _ed_finite),
+            Hypothesis(ED_TEXT, _ed_finite),
             Hypothesis("eta satisfies condition:stepsizecondition (derived reading)", _theorem_hyps)]
     gen = lambda: _theorem_eta_generated()  # noqa: E731
     return [make("equ:one-step-gap", "corollary", f"M_1 F_1 and M_2 F_2 derived here ({reading} reading), eta half "

@@ -155,7 +155,8 @@ def small_runs() -> list[RunCase]:
 
 # -------------------------------------------------------------- hypotheses
 def _ed_finite(c: RunCase) -> Decision:
-    return Decision(bool(c.ed.finite), None, {"ed": c.ed.status()})
+    ok = bool(c.ed.finite)
+    return Decision(ok, None, {"ed": c.ed.status()}, reason=None if ok else c.ed.status())
 
 
 def _chosen_ok_at_K0(c: RunCase) -> Decision:
@@ -166,7 +167,8 @@ def _chosen_ok_at_K0(c: RunCase) -> Decision:
                    ("the derived step-size bound at K(0) is positive", decide_lt(0.0, b, rtol=0, bound=b))])
 
 
-ED_FINITE = Hypothesis("the ED inputs are finite (sigma0 > 0)", _ed_finite)
+ED_FINITE = Hypothesis("the ED constants are finite (C and rho available; L_i < inf, which needs sigma0 > 0)",
+                       _ed_finite)
 CHOSEN_OK = Hypothesis("kappa = the smallest integer above the kappa lower limit at K(0) and eta = half the derived "
                        "step-size bound at K(0) satisfy both conditions at K(0)", _chosen_ok_at_K0)
 
