@@ -134,8 +134,7 @@ def scale() -> None:
     for side in (30, 50):
         g = grid(side, side)
         for r in (1, 2 * side - 2):
-            walk_check._distance_profile.cache_clear()
-            walk_check._violation_memo.cache_clear()
+            walk_check.clear_caches()
             C, D, rho = walks.paper_constants_exact(g)
             t0 = time.perf_counter()
             prof = walks.walk_profile(g, r, tmax=20, kappamax=20)

@@ -74,9 +74,9 @@ class ClaimResult:
     evidence: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        from .report import _jsonable
+        from .report import plain_json
 
-        return _jsonable({"verdict": self.verdict, "reason": self.reason, "mutants": list(self.mutants),
+        return plain_json({"verdict": self.verdict, "reason": self.reason, "mutants": list(self.mutants),
                           "counterexample": self.counterexample, "evidence": self.evidence})
 
 

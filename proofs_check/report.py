@@ -38,9 +38,9 @@ from .runner import EntryResult, summary
 VERDICT_MARK = {"holds": "holds", "violated": "**violated**", "vacuous": "vacuous", "inconclusive": "inconclusive"}
 
 
-def _jsonable(obj: Any) -> Any:
+def plain_json(obj: Any) -> Any:
     """Plain JSON data; objects without a JSON form become their ``repr``."""
-    from netlqr_theory.cli._common import jsonable
+    from netlqr_theory.serialize import jsonable
 
     return json.loads(json.dumps(jsonable(obj), default=repr))
 
@@ -67,7 +67,7 @@ def to_json(results: Sequence[EntryResult], *, command: str, budget: int, second
         doc["seconds"] = round(seconds, 1)
     if cpu_seconds is not None:
         doc["cpu_seconds"] = round(cpu_seconds, 1)
-    return _jsonable(doc)
+    return plain_json(doc)
 
 
 def _fmt(x: Any) -> str:
@@ -113,12 +113,12 @@ def one_line(r: EntryResult) -> str:
 
 
 def _short(x: Any, n: int = 80) -> str:
-    s = json.dumps(_jsonable(x)) if not isinstance(x, str) else x
+    s = json.dumps(plain_json(x)) if not isinstance(x, str) else x
     return s if len(s) <= n else s[: n - 3] + "..."
 
 
 def _evidence_block(r: EntryResult) -> list[str]:
-    ev = _jsonable(r.evidence)
+    ev = plain_json(r.evidence)
     text = json.dumps(ev, indent=1)
     if len(text) > 4000:
         text = text[:4000] + "\n... (truncated; the JSON report has the full evidence)"

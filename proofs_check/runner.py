@@ -96,7 +96,7 @@ class EntryResult:
 
 def describe(instance: Any) -> Any:
     """JSON-able description of an instance (its ``describe()`` if it has one)."""
-    from netlqr_theory.cli._common import jsonable
+    from netlqr_theory.serialize import jsonable
 
     if hasattr(instance, "describe") and callable(instance.describe):
         try:
@@ -107,7 +107,7 @@ def describe(instance: Any) -> Any:
 
 
 def _decision_json(outcome: Outcome) -> dict:
-    from netlqr_theory.cli._common import jsonable
+    from netlqr_theory.serialize import jsonable
 
     out: dict = {}
     d = outcome.decision or outcome.hypothesis_decision

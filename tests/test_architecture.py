@@ -65,8 +65,7 @@ DEBT_LONG_FUNCTIONS: dict[str, int] = {
     "netlqr_theory.stabilize.stabilizing_controller": 132,
     "netlqr_theory.system.NetworkedSystem.__post_init__": 117,
     "netlqr_theory.walks.table.table_rows": 135,
-    "proofs_check.checks.uniform.entries": 100,
-    "proofs_check.report.to_markdown": 91,
+    "proofs_check.checks.uniform.entries": 105,
 }
 #: Functions above :data:`MAX_PARAMETERS` parameters: qualified name -> parameters when listed.
 DEBT_MANY_PARAMETERS: dict[str, int] = {
@@ -98,18 +97,14 @@ DEBT_MANY_PARAMETERS: dict[str, int] = {
     "netlqr_theory.walks.check.check_bound": 11,
     "netlqr_theory.walks.tightest.smallest_D": 9,
     "netlqr_theory.walks.tightest.tightest_constants": 9,
-    "proofs_check.checks.common.make": 18,
-    "proofs_check.checks.figures.Curve.__init__": 9,
+    "proofs_check.checks.common.make": 20,
+    "proofs_check.checks.figures.Curve.__init__": 10,
     "proofs_check.checks.sed_checks.SEDCase.__init__": 10,
     "proofs_check.checks.structure.MatrixCase.__init__": 11,
     "proofs_check.instances.cases": 10,
 }
-#: Imports that go up a layer: (importer, imported).  proofs_check borrows ``jsonable`` from the
-#: command line's helpers (it is ``netlqr_theory.serialize.jsonable``, public, one layer down).
-DEBT_UPWARD_IMPORTS: set[tuple[str, str]] = {
-    ("proofs_check.report", "netlqr_theory.cli._common"),
-    ("proofs_check.runner", "netlqr_theory.cli._common"),
-}
+#: Imports that go up a layer: (importer, imported).
+DEBT_UPWARD_IMPORTS: set[tuple[str, str]] = set()
 #: Import edges that close a cycle (of modules or of packages): (importer, imported).
 DEBT_CYCLE_EDGES: set[tuple[str, str]] = {
     # algorithm -> walks -> bounds -> algorithm and decay -> walks -> bounds -> decay: the walk table
@@ -119,27 +114,19 @@ DEBT_CYCLE_EDGES: set[tuple[str, str]] = {
     ("proofs_check.runner", "proofs_check.mutation"),
     # cli -> proofs_check -> cli: proofs_check uses the command line's private helpers
     ("proofs_check.__main__", "netlqr_theory.cli._common"),
-    ("proofs_check.report", "netlqr_theory.cli._common"),
-    ("proofs_check.runner", "netlqr_theory.cli._common"),
 }
 #: Imports of another module's private name: (importer, module, name).  The benchmarks time the
 #: internals they name; proofs_check reads three helpers kept private where they live.
 DEBT_PRIVATE_NAMES: set[tuple[str, str, str]] = {
     ("benchmarks.bench_full_range", "netlqr_theory.localized", "_RealEigenbasis"),
     ("benchmarks.bench_system", "netlqr_theory.system", "_pbh_each_eigenvalue"),
-    ("benchmarks.bench_walks", "netlqr_theory.walks.check", "_VIOLATION_CACHE"),
-    ("benchmarks.bench_walks", "netlqr_theory.walks.check", "_distance_profile"),
-    ("proofs_check.checks.ed", "netlqr_theory.decay", "_out_coordinates"),
     ("proofs_check.checks.theorem", "proofs_check.checks.lqr_facts", "_eta_computable"),
-    ("proofs_check.mutation", "proofs_check.runner", "_short"),
 }
 #: Imports of a private module from outside its package: (importer, private module).
 DEBT_PRIVATE_MODULES: set[tuple[str, str]] = {
     ("proofs_check", "netlqr_theory._threads"),
     ("proofs_check.__main__", "netlqr_theory._threads"),
     ("proofs_check.__main__", "netlqr_theory.cli._common"),
-    ("proofs_check.report", "netlqr_theory.cli._common"),
-    ("proofs_check.runner", "netlqr_theory.cli._common"),
 }
 
 

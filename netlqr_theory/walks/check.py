@@ -437,6 +437,12 @@ def _violation_memo(graph: NetworkGraph, r: int, sources: tuple | None) -> dict:
     return {}
 
 
+def clear_caches() -> None:
+    """Forget the distance profiles and the violation answers kept per graph (for timing a cold run)."""
+    _distance_profile.cache_clear()
+    _violation_memo.cache_clear()
+
+
 def _violating_pairs(graph: NetworkGraph, r: int, pairs: str, cells: dict, kappamax: int,
                      sources: tuple | None = None) -> dict:
     """Number of ordered pairs violating, per violated ``(t, kappa)`` (``cells`` maps it to the floor).
@@ -591,6 +597,6 @@ def decide(graph: NetworkGraph, prof: WalkProfile, bound: "CertifiedBound", tmin
                           sources=prof.sources,
                           holds_on_sources=(not violations and not n_undecided) if partial else None)
 
-__all__ = ["check_bound", "WalkBoundCheck", "walk_profile", "WalkProfile", "check_range", "check_t_range",
+__all__ = ["clear_caches", "check_bound", "WalkBoundCheck", "walk_profile", "WalkProfile", "check_range", "check_t_range",
            "check_pairs", "range_limits_text", "max_distance", "decide", "PAIR_READINGS", "MAX_TMAX",
            "MAX_KAPPAMAX", "MAX_CELLS", "DEFAULT_MAX_WORK"]
