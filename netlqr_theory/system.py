@@ -48,6 +48,7 @@ import numpy as np
 from .blocks import BlockPartition, block_norms, mask
 from .errors import AssumptionError, InputError
 from .graphs import NetworkGraph, as_graph
+from .system_sparse import DenseRules, has_sparse_operator, init_sparse, register_rules
 from .system_checks import (UNSTABLE_MARGIN, blocks_full_row_rank, pbh_each_eigenvalue, schur_split,
                             uncontrollable_modes, unobservable_modes)
 
@@ -393,6 +394,9 @@ def as_sigma0(sigma0: Any) -> float:
     return value
 
 
+register_rules(DenseRules(as_matrix, as_sigma0, MAX_MAGNITUDE, SYMMETRY_RTOL))
+
+
 @dataclass(frozen=True, eq=False)
 class NetworkedSystem:
     """A networked LQR system (Section III of the paper), validated at construction.
@@ -401,7 +405,9 @@ class NetworkedSystem:
     ----------
     graph : NetworkGraph, networkx graph or spec string
         The communication/interaction graph on the ``n`` agents.
-    A : (d_x, d_x) array
+    A : (d_x, d_x) array or scipy.sparse matrix
+        When any operator is sparse, all are stored as CSR arrays and validated block by block
+        (:mod:`netlqr_theory.system_sparse`; explicit ``local_costs`` are then refused).
     B : (d_x, d_u) array
     Q : (d_x, d_x) symmetric positive semidefinite array
         With ``(Q^{1/2}, A)`` detectable when ``Q`` is singular (every eigenvalue of ``A``
@@ -481,6 +487,9 @@ class NetworkedSystem:
         s(self, "partition", part)
         s(self, "state_dims", part.x)
         s(self, "input_dims", part.u)
+        if has_sparse_operator(self):
+            init_sparse(self, g, part)          # block-by-block validation; nothing of size d_x^2 is formed
+            return
         dx, du = part.d_x, part.d_u
 
         A = as_matrix(self.A, "A")
@@ -645,6 +654,11 @@ class NetworkedSystem:
     @property
     def d_x(self) -> int:
         return self.partition.d_x
+
+    @property
+    def is_sparse(self) -> bool:
+        """Whether the operators are stored as ``scipy.sparse`` CSR arrays (:mod:`netlqr_theory.system_sparse`)."""
+        return not isinstance(self.A, np.ndarray)
 
     @property
     def d_u(self) -> int:

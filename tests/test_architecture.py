@@ -31,9 +31,10 @@ MAX_LINES = 800
 #: (``__main__`` modules, the SDP worker process) belong to the top layer.
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("base", ("errors", "validate", "serialize", "display", "latex", "progress", "_threads")),
-    ("model", ("graphs", "blocks", "system", "system_checks", "spec", "examples", "provenance", "_output")),
+    ("model", ("graphs", "blocks", "system", "system_checks", "system_sparse", "spec", "spec_blocks", "examples",
+               "provenance", "_output")),
     ("linalg", ("mateqn",)),
-    ("lqr", ("lqr", "lqr_structure", "certify", "localized", "localized_plan", "strategies")),
+    ("lqr", ("lqr", "lqr_structure", "certify", "localized", "localized_plan", "strategies", "sparse")),
     ("theory", ("sed", "walks", "walk_bounds", "decay", "sdp", "structured", "stabilize", "algorithm", "bounds")),
     ("experiments", ("sweep", "sweep_db", "gap_figure", "decay_figure")),
     ("report", ("report",)),
