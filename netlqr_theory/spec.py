@@ -13,6 +13,9 @@ JSON layout (schema: ``docs/spec/netlqr-system-1.schema.json``)::
      "K0": [[...]],                                      # optional, default 0
      "provenance": {...}}                                # optional, how the file was made (kept in meta)
 
+The block-sparse form ``netlqr-blocks/1`` (per-agent and per-edge blocks; JSON and ``.npz`` with
+coordinate triplets) is read by the same :func:`load_system`: :mod:`netlqr_theory.spec_blocks`.
+
 The ``.npz`` variant stores the same names as arrays (``graph_nodes``,
 ``graph_edges`` of shape ``(E, 2)``, ``local_Q`` and ``local_R`` of shape
 ``(n, d, d)``, ``format`` and ``name`` as 0-d string arrays) and is read with
@@ -50,6 +53,7 @@ from typing import Any
 
 import numpy as np
 
+from . import spec_blocks
 from .errors import InputError
 from .graphs import NetworkGraph
 from .system import NetworkedSystem
@@ -239,7 +243,10 @@ def _no_duplicate_keys(pairs: list) -> dict:
 
 
 def _load_json(path: Path) -> NetworkedSystem:
-    return system_from_dict(read_json(path), source=str(path))
+    data = read_json(path)
+    if isinstance(data, dict) and data.get("format") == spec_blocks.FORMAT:
+        return spec_blocks.system_from_blocks(data, source=str(path))
+    return system_from_dict(data, source=str(path))
 
 
 def read_json(path: str | os.PathLike, limit: int | None = None) -> Any:
@@ -308,8 +315,11 @@ def _npy_header(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, key: str
     return shape, dtype
 
 
-def _read_npz_arrays(path: Path) -> dict[str, np.ndarray]:
-    """The arrays of an ``.npz`` archive, every member checked before it is loaded; never unpickles."""
+def _read_npz_arrays(path: Path, known: set[str] | None = None) -> dict[str, np.ndarray]:
+    """The arrays of an ``.npz`` archive, every member checked before it is loaded; never unpickles.
+
+    ``known`` (default :data:`NPZ_KEYS`): the member names accepted."""
+    known = NPZ_KEYS if known is None else known
     with _open_regular(path) as fh:
         try:
             head = fh.read(6)
@@ -329,9 +339,9 @@ def _read_npz_arrays(path: Path) -> dict[str, np.ndarray]:
         with zf:
             infos = zf.infolist()
             keys = [i.filename[:-4] if i.filename.endswith(".npy") else i.filename for i in infos]
-            unknown = sorted(set(keys) - NPZ_KEYS)
+            unknown = sorted(set(keys) - known)
             if unknown:
-                raise InputError(f"{path}: unknown array {unknown[0]!r} (known: {', '.join(sorted(NPZ_KEYS))})",
+                raise InputError(f"{path}: unknown array {unknown[0]!r} (known: {', '.join(sorted(known))})",
                                  culprit=unknown[0])
             dup = sorted(k for k, c in Counter(keys).items() if c > 1)
             if dup:
@@ -362,7 +372,14 @@ def _npz_real(v: np.ndarray, path: Path, key: str, ndim: int | None = None) -> n
 
 
 def _load_npz(path: Path) -> NetworkedSystem:
-    data = _read_npz_arrays(path)
+    data = _read_npz_arrays(path, NPZ_KEYS | spec_blocks.NPZ_KEYS)
+    fmt = data.get("format")
+    if fmt is not None and fmt.dtype.kind == "U" and fmt.ndim == 0 and str(fmt) == spec_blocks.FORMAT:
+        return spec_blocks.system_from_block_arrays(data, source=str(path))
+    unknown = sorted(set(data) - NPZ_KEYS)
+    if unknown:
+        raise InputError(f"{path}: unknown array {unknown[0]!r} (known: {', '.join(sorted(NPZ_KEYS))})",
+                         culprit=unknown[0])
     spec: dict[str, Any] = {}
     for key in ("format", "name"):
         if key in data:
@@ -436,9 +453,24 @@ def load_system(path: str | os.PathLike) -> NetworkedSystem:
     raise InputError(f"{p}: unknown spec file type {p.suffix!r} (use .json or .npz)", culprit=str(p))
 
 
-def save_system(system: NetworkedSystem, path: str | os.PathLike) -> None:
-    """Write a spec file; the format follows the extension (``.json`` or ``.npz``)."""
+def save_system(system: NetworkedSystem, path: str | os.PathLike, *, blocks: bool | None = None) -> None:
+    """Write a spec file; the format follows the extension (``.json`` or ``.npz``).
+
+    ``blocks``: write the block-sparse form ``netlqr-blocks/1`` (:mod:`netlqr_theory.spec_blocks`);
+    default: for a system holding sparse operators.
+    """
     p = Path(path)
+    if blocks is None:
+        blocks = system.is_sparse
+    if blocks:
+        if p.suffix.lower() == ".json":
+            p.write_text(json.dumps(spec_blocks.system_to_blocks(system)) + "\n", encoding="utf-8")
+            return
+        if p.suffix.lower() != ".npz":
+            raise InputError(f"{p}: unknown spec file type {p.suffix!r} (use .json or .npz)", culprit=str(p))
+        with open(p, "wb") as fh:
+            np.savez_compressed(fh, **spec_blocks.system_to_block_arrays(system))
+        return
     d = system_to_dict(system)
     if p.suffix.lower() == ".json":
         p.write_text(json.dumps(d, indent=1) + "\n", encoding="utf-8")
