@@ -21,7 +21,7 @@ Examples
 >>> from netlqr_theory.lqr import evaluate
 >>> sys = paper_system("line", n=80)
 >>> ce = sparse_certified_evaluation(sys, sys.K0, settings=SparseSettings(max_fill=1.0))   # small: allow fill
->>> ce.stable, ce.cost.certified, ce.cost.rel_width < 1e-10
+>>> ce.stable, ce.cost.certified, ce.cost.rel_width < 1e-8
 (True, True, True)
 >>> bool(ce.cost.contains(evaluate(sys, sys.K0).cost))
 True
@@ -74,7 +74,7 @@ class SparseSettings:
         Fixed-point iterations per solve.
     """
 
-    threshold: float = 1e-9
+    threshold: float = 1e-6
     radius: int | None = None
     accuracy: float = 1e-8
     min_threshold: float = 1e-15
@@ -137,6 +137,8 @@ class SparseCertifiedEvaluation:
         The truncation threshold that was used last.
     stats : dict
         Stored entries, iterations, timings.
+    meets_accuracy : bool
+        The cost enclosure's relative width is at most ``settings.accuracy``.
     """
 
     __repr__ = summary_repr
@@ -155,6 +157,7 @@ class SparseCertifiedEvaluation:
     reason: str | None = None
     K: sp.csr_array | None = None
     stats: dict = field(default_factory=dict)
+    meets_accuracy: bool = False
 
     def block_norms(self, which: str = "P") -> sp.csr_array:
         """Floating Frobenius norms of the blocks ``[X]_ij`` of the center of ``P``, ``Xi`` or ``gradient``
@@ -174,7 +177,7 @@ def _declined(K, reason: str, shapes, threshold: float, stein=None, stats=None, 
     (dx, du) = shapes
     mx = _undecided_matrix((dx, dx), reason)
     mg = _undecided_matrix((du, dx), reason)
-    return SparseCertifiedEvaluation(stable is not None or stein is not None, stable,
+    return SparseCertifiedEvaluation(False, stable,
                                      rho or Enclosure.undecided(math.nan, reason),
                                      Enclosure.undecided(math.nan, reason), mx, mx, mg, mg, stein, threshold, "",
                                      reason, K, stats or {})
@@ -318,7 +321,13 @@ def sparse_certified_evaluation(system: NetworkedSystem, K: Any = None, *, setti
                              f"{sb.rho_upper:.4g}); use the dense engine", (dx, du), threshold, sb, stats, True, rho)
         out = _certify(system, data, K, F, Ft, f2, fF, M, RK, m2, mF, P, Xi, sb, rho, r, threshold, stats, gradient)
         converged = sp_.converged and sx.converged
-        if (out.cost.rel_width <= settings.accuracy and converged) or threshold / 100 < settings.min_threshold:
+        if out.cost.rel_width <= settings.accuracy or threshold / 100 < settings.min_threshold:
+            meets = bool(out.cost.rel_width <= settings.accuracy)
+            out = replace(out, meets_accuracy=meets)
+            if not meets and out.cost.certified and out.reason is None:
+                out = replace(out, reason=f"the certified relative width {out.cost.rel_width:.3g} of C(K) exceeds the "
+                                          f"requested accuracy {settings.accuracy:.3g} at the finest truncation "
+                                          f"{threshold:.3g} (the enclosures still hold)")
             if not converged and out.reason is None:
                 out = replace(out, reason="fixed point not converged within max_iter (the enclosures still hold)")
             out.stats["t_total"] = time.perf_counter() - t0

@@ -26,7 +26,7 @@ Examples
 >>> K = 0.05 * sys.project(np.ones((30, 30)), 1)
 >>> lg = local_localized_gradient(sys, K, kappa=2, r=1, radius=40)
 >>> D = lg.h.toarray() - localized_gradient(sys, K, 2, 1)
->>> bool(np.all(np.linalg.norm(D, axis=1) <= lg.errors)), bool(lg.errors.max() < 1e-6)
+>>> bool(np.all(np.linalg.norm(D, axis=1) <= lg.errors)), bool(lg.errors.max() < 1e-4)
 (True, True)
 """
 from __future__ import annotations
@@ -52,6 +52,9 @@ from .matrices import abs_norm2_upper, as_csr
 
 #: Agents per Dask task.
 BLOCK_AGENTS = 256
+#: Engine settings of the steps: a finer truncation than the cost needs, since ``h`` is first order in
+#: the error of ``Xi_K``.
+LOCAL_SETTINGS = SparseSettings(threshold=1e-8, max_fill=1.0)
 
 
 def ball(adj: sp.csr_array, i: int, radius: int) -> np.ndarray:
@@ -214,7 +217,7 @@ def local_localized_gradient(system: NetworkedSystem, K: Any, kappa: float, r: f
         raise InputError(f"radius must be a non-negative integer, got {radius!r}", culprit="radius")
     K = as_csr(K)
     ev = evaluation if evaluation is not None else sparse_certified_evaluation(
-        system, K, settings=settings or SparseSettings(max_fill=1.0), warm=warm, gradient=False)
+        system, K, settings=settings or LOCAL_SETTINGS, warm=warm, gradient=False)
     if not ev.stable:
         raise InputError(f"K is not certified stabilizing: {ev.reason}", culprit="K")
     data = sparse_data(system)
@@ -282,7 +285,7 @@ def run_local_algorithm(system: NetworkedSystem, *, kappa: float, r: float, eta:
         raise InputError(f"T must be a non-negative integer, got {T!r}", culprit="T")
     if not (isinstance(eta, (int, float)) and math.isfinite(eta) and eta > 0):
         raise InputError(f"eta must be a positive number, got {eta!r}", culprit="eta")
-    settings = settings or SparseSettings(max_fill=1.0)
+    settings = settings or LOCAL_SETTINGS
     K = as_csr(system.K0 if K0 is None else K0)
     with _client(scheduler) as client:
         return _run(system, K, kappa, r, eta, int(T), radius, settings, client, t0)

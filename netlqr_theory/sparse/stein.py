@@ -89,7 +89,8 @@ def stein_bound(F: sp.csr_array, d_norm: float, *, threshold: float = 1e-16, max
         if s >= max_power:
             return SteinBound(None, math.inf, rho_up if rho_up < 1 else math.inf, s, tuple(norms), peak,
                               f"||F^s||_2 bounds did not fall below {target ** 0.5:.3g} within {max_power} powers "
-                              f"(last bound {norms[s]:.6g}): rho(A - B K) is too close to 1 for this certificate")
+                              f"(last bound {norms[s]:.6g}): rho(A - B K) is too close to 1 for this certificate, or the powers "
+                              f"were truncated too coarsely (threshold {threshold:.3g})")
         H = sp.csr_array(G @ F)
         e2, _ = product_error(G, F, x_abs2=ga, y_abs2=fa)
         H, drop2, _ = truncate(H, threshold * max_abs(H))
