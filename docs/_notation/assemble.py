@@ -2,7 +2,7 @@
 from pathlib import Path
 
 HERE = Path(__file__).parent
-ORDER = ["00_foundation", "lqr", "certify", "sdp", "walks", "decay", "bounds", "algorithm", "verify", "proofs"]
+ORDER = ["00_foundation", "lqr", "certify", "sparse", "sdp", "walks", "decay", "bounds", "algorithm", "verify", "proofs"]
 TITLES = {"lqr": "Exact LQR layer: solvers and conventions", "certify": "Certified numbers (`netlqr_theory.certify`)",
           "decay": "SED and the Exponential Decay Property", "proofs": "proofs_check"}
 HEADER = """# Notation: paper symbol to code
