@@ -39,7 +39,9 @@ from ..certify.enclosure import Enclosure, add_down, add_up, div_up, mul_up
 from ..display import summary_repr
 from ..system import NetworkedSystem
 from .data import sparse_data
-from .evaluation import SparseCertifiedEvaluation, SparseSettings, sparse_certified_evaluation, trace_product
+from .evaluation import (SparseCertifiedEvaluation, SparseSettings, closed_loop, sparse_certified_evaluation, stage_cost,
+                         trace_product)
+from .stein import solve_stein
 from .matrices import abs_norm2_upper, as_csr, max_abs, truncate
 
 
@@ -130,29 +132,40 @@ def optimal_cost_bracket_sparse(system: NetworkedSystem, ev: SparseCertifiedEval
                                  method=f"upper C(K~); lower {how}")
 
 
+def _floating_P(data, K: sp.csr_array, threshold: float, warm: sp.csr_array | None, max_nnz: int):
+    """The truncated floating ``P_K`` of an intermediate Newton iterate (no certification) and ``tr(P Psi)``."""
+    F, _, _ = closed_loop(data, K)
+    M, _, _, _ = stage_cost(data, K)
+    sol = solve_stein(F, sp.csr_array(F.T), M, transpose_left=True, threshold=threshold, X0=warm, max_nnz=max_nnz)
+    c, _ = trace_product(sol.X, data.Psi)
+    return sol, c
+
+
 def sparse_optimal_controller(system: NetworkedSystem, K0: Any = None, *, settings: SparseSettings | None = None,
                               tol: float = 1e-9, max_newton: int = 30) -> SparseOptimalController:
     """Newton–Kleinman from ``K0`` (default ``system.K0``, which must stabilize) with sparse iterates.
 
-    Stops when ``max |K_{j+1} - K_j| <= tol max |K_{j+1}|`` or the cost stops decreasing; the bracket is
-    then certified for the final iterate (:func:`optimal_cost_bracket_sparse`).
+    The intermediate iterates need only the floating ``P_j`` (truncated, warm-started from the previous
+    one; coarse at first, refined as the steps shrink); the initial and the final gain are certified.
+    Stops when ``max |K_{j+1} - K_j| <= tol max |K_{j+1}|``, when the relative cost decrease falls below
+    a tenth of ``settings.accuracy``, or when the cost stops decreasing; the bracket is then
+    certified for the final iterate (:func:`optimal_cost_bracket_sparse`).
     """
     settings = settings or SparseSettings()
     data = sparse_data(system)
     K = as_csr(system.K0 if K0 is None else K0)
-    ev = sparse_certified_evaluation(system, K, settings=settings, gradient=False)
-    costs = [ev.cost.estimate]
-    step = math.inf
-    it = 0
-    reason = None
+    ev0 = sparse_certified_evaluation(system, K, settings=replace(settings, accuracy=math.inf), gradient=False)
+    if not ev0.stable:
+        return SparseOptimalController(K, optimal_cost_bracket_sparse(system, ev0), ev0, 0, (), math.inf,
+                                       f"K0 is not certified stabilizing: {ev0.reason}")
+    budget = max(int(settings.max_fill * system.d_x ** 2), 10 * system.d_x)
     th = max(settings.threshold, COARSE_THRESHOLD)
-    ev = sparse_certified_evaluation(system, K, settings=replace(settings, threshold=th, accuracy=math.inf),
-                                     gradient=False) if th > settings.threshold else ev
+    sol, c = _floating_P(data, K, th, ev0.P.center, budget)
+    costs = [ev0.cost.estimate]
+    step, it, reason = math.inf, 0, None
+    history = [(K, sol.X)]
     while it < max_newton:
-        if not ev.stable:
-            reason = f"iterate {it} not certified: {ev.reason}"
-            break
-        P = ev.P.center
+        P = sol.X
         BtP = sp.csr_array(data.Bt @ P)
         S = sp.csr_array(data.R + BtP @ data.B)
         N = sp.csr_array(BtP @ data.A)
@@ -160,26 +173,37 @@ def sparse_optimal_controller(system: NetworkedSystem, K0: Any = None, *, settin
         Knew = matrix_cg(S, N, K, threshold=max(th, 0.1 * math.sqrt(settings.accuracy)), tol=1e-3 * tol)
         step = max_abs(sp.csr_array(Knew - K))
         it += 1
-        evn = sparse_certified_evaluation(system, Knew, settings=replace(settings, threshold=th, accuracy=math.inf)
-                                          if th > settings.threshold else settings, warm=ev, gradient=False)
-        same_level = evn.threshold >= ev.threshold
-        if not evn.stable or (same_level and not evn.cost.estimate <= ev.cost.estimate * (1 + 1e-12)):
+        new, cn = _floating_P(data, Knew, th, P, budget)
+        if not new.converged or not cn <= c * (1 + 1e-12):
+            if th > settings.threshold:
+                th = max(settings.threshold, th * 1e-2)
+                sol, c = _floating_P(data, K, th, P, budget)
+                continue
             reason = "the Newton step did not decrease the cost (truncation level reached); kept the previous iterate"
             break
-        decrease = abs(ev.cost.estimate - evn.cost.estimate) / max(abs(evn.cost.estimate), 1e-300)
-        K, ev = Knew, evn
-        costs.append(ev.cost.estimate)
+        decrease = (c - cn) / max(abs(cn), 1e-300)
+        K, sol, c = Knew, new, cn
+        costs.append(cn)
+        history.append((K, sol.X))
         if th > settings.threshold:
             # inexact Newton: refine the truncation as the steps shrink (quadratic convergence)
-            th = max(settings.threshold, min(th, 1e-2 * decrease))
+            th2 = max(settings.threshold, min(th, 1e-2 * decrease))
+            if th2 < th:
+                th = th2
+                sol, c = _floating_P(data, K, th, sol.X, budget)
             continue
-        if step <= tol * max(max_abs(K), 1e-300) or decrease <= 0.1 * min(settings.accuracy, tol):
+        if step <= tol * max(max_abs(K), 1e-300) or decrease <= 0.1 * settings.accuracy:
             break
-    if ev.threshold > settings.threshold or not ev.stable:
-        ev = sparse_certified_evaluation(system, K, settings=settings, warm=ev, gradient=False)
+    ev = None
+    for Kc, Pc in reversed(history):            # certify the last iterate; an earlier one if that fails
+        warm = replace(ev0, P=replace(ev0.P, center=Pc))
+        ev = sparse_certified_evaluation(system, Kc, settings=settings, warm=warm, gradient=False)
+        if ev.stable:
+            K = Kc
+            break
+        reason = f"the final iterate was not certified ({ev.reason}); an earlier one is reported"
     bracket = optimal_cost_bracket_sparse(system, ev)
-    return SparseOptimalController(K, bracket, ev, it, tuple(costs), step, reason,
-                                   stats={"nnz_K": K.nnz})
+    return SparseOptimalController(K, bracket, ev, it, tuple(costs), step, reason, stats={"nnz_K": K.nnz})
 
 
 __all__ = ["SparseOptimalController", "sparse_optimal_controller", "optimal_cost_bracket_sparse", "matrix_cg"]
