@@ -217,3 +217,14 @@ def test_auto_engine_falls_back_to_dense_when_the_sparse_one_declines():
     res = certified_evaluation_auto(sparse_paper_system("grid", n=10))
     assert res.choice.engine == "dense" and "declined" in res.choice.reason
     assert _overlap(res.evaluation.cost, certified_evaluation(system, system.K0).cost)
+
+
+def test_eigenvalue_bounds_of_the_sparse_enclosures_contain_the_exact_extremes():
+    system = paper_system("grid", n=20)
+    ce = sparse_certified_evaluation(system, settings=SparseSettings(max_fill=1.0))
+    ev = lqr.evaluate(system, system.K0)
+    for enc, X in ((ce.P, ev.P), (ce.Xi, ev.Xi)):
+        lam = np.linalg.eigvalsh(X)
+        lo, hi = enc.eigenvalue_bounds()
+        assert lo.lo <= lam[0] <= lo.hi and hi.lo <= lam[-1] <= hi.hi
+        assert hi.width < 0.25 * lam[-1]      # Gershgorin (above) and the all-ones Rayleigh quotient (below)

@@ -105,6 +105,34 @@ class SparseMatrixEnclosure:
             return Enclosure.undecided(c, self.reason or "not certified")
         return Enclosure.from_midrad(c, min(self.radius, self.radius_F), method="sparse a posteriori")
 
+    def eigenvalue_bounds(self) -> tuple[Enclosure, Enclosure]:
+        """Certified ``(lambda_min, lambda_max)`` enclosures of the exact symmetric matrix in the ball, from
+        Gershgorin discs of the center widened by the radius (Weyl: eigenvalues move by at most
+        ``||X - center||_2``); ``lambda_max`` is also capped by ``||center||_abs + radius`` and bounded
+        below by the Rayleigh quotient of the all-ones vector.  Gershgorin's lower bound of ``lambda_min``
+        is weak for matrices with large off-diagonal row sums (``P_K`` of the paper's grid); there the
+        equations give better ones (``P_K >= Q``, ``Xi_K >= Psi``)."""
+        if not self.certified:
+            return (Enclosure.undecided(math.nan, self.reason or "not certified"),) * 2
+        C = self.center
+        d = C.diagonal()
+        off = np.bincount(np.repeat(np.arange(C.shape[0]), np.diff(C.indptr)), weights=np.abs(C.data),
+                          minlength=C.shape[0]) - np.abs(d)
+        m = max(max_row_nnz(C), 1)
+        off = inflate(np.maximum(off, 0.0) + 2 * gamma(m + 2) * np.abs(d), m + 2)
+        lo_min = add_down(float(np.nextafter(d - off, -np.inf).min()), -self.radius)
+        hi_min = add_up(float(np.nextafter(d + off, np.inf).min()), self.radius)
+        top = min(float(np.nextafter(d + off, np.inf).max()), abs_norm2_upper(C))
+        hi_max = add_up(top, self.radius)
+        # lambda_max >= the Rayleigh quotient of the all-ones vector, sum_ij c_ij / n (rounded down)
+        tot = float(np.sum(C.data))
+        err = mul_up(gamma(max(C.nnz, 1)), float(inflate(float(np.sum(np.abs(C.data))), C.nnz + 1)))
+        rayleigh = (tot - err) / C.shape[0] if C.shape[0] else -math.inf
+        rayleigh = math.nextafter(math.nextafter(rayleigh, -math.inf), -math.inf)
+        lo_max = add_down(max(float(np.nextafter(d - off, -np.inf).max()), rayleigh), -self.radius)
+        return (Enclosure.from_bounds(lo_min, hi_min, method="Gershgorin + radius"),
+                Enclosure.from_bounds(lo_max, hi_max, method="Gershgorin + radius"))
+
     def contains(self, X, *, slack: float = 0.0) -> bool:
         """Floating check ``||X - center||_F <= radius_F (1 + slack)`` (for tests against references)."""
         if not self.certified:
