@@ -221,3 +221,27 @@ def test_a_sparse_system_with_rank_deficient_B_says_stabilizability_was_not_chec
     B = sp.csr_array(np.diag([1.0, 0.0, 1.0, 1.0]))
     s = _sparse_line(B=B)
     assert "not checked" in s.meta["sparse_checks"]["stabilizability"]
+
+
+# ------------------------------------------------------------------ the JSON schema of the block form
+def _schema():
+    from pathlib import Path
+
+    return json.loads((Path(__file__).parents[1] / "docs" / "spec" / "netlqr-blocks-1.schema.json").read_text())
+
+
+def test_written_block_specs_follow_the_schema(tmp_path):
+    jsonschema = pytest.importorskip("jsonschema")
+    save_system(_two_dim_system(), tmp_path / "s.json", blocks=True)
+    jsonschema.validate(json.loads((tmp_path / "s.json").read_text()), _schema())
+    jsonschema.validate(_spec(), _schema())
+
+
+@pytest.mark.parametrize("changes", [dict(Qq=[]), dict(format="netlqr-blocks/9"), dict(R=None),
+                                     dict(Phi=[[0, 0, [[1.0]]]]), dict(A={"0": 1}), dict(B=[[0, 1, [[1.0]]]])])
+def test_schema_and_loader_refuse_the_same_structural_errors(changes):
+    jsonschema = pytest.importorskip("jsonschema")
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(_spec(**changes), _schema())
+    with pytest.raises(InputError):
+        system_from_blocks(_spec(**changes))
