@@ -42,8 +42,9 @@ from ..display import summary_repr
 from ..errors import InputError
 from ..system import NetworkedSystem
 from .data import SparseData, sparse_data
-from .matrices import (abs_norm2_upper, as_csr, block_norms_sparse, fro_upper, hop_pattern, lift_pattern,
-                       max_row_nnz, product_error, sum_error_norms, symmetrize, truncate)
+from ..system_sparse import hop_pattern, lift_pattern
+from .matrices import (abs_norm2_upper, as_csr, block_norms_sparse, fro_upper, max_row_nnz, product_error,
+                       sum_error_norms, symmetrize, truncate)
 from .stein import SteinBound, solve_stein, stein_bound, stein_residual
 
 _INF = math.inf

@@ -33,9 +33,9 @@ import math
 import numpy as np
 import scipy.sparse as sp
 
-from ..certify.enclosure import add_up, mul_up, sqrt_down, sqrt_up
+from ..certify.enclosure import mul_up, sqrt_down, sqrt_up
 from ..certify.fast import REALMIN, U, deflate, gamma, inflate
-from ..system_sparse import adjacency_csr, hop_pattern, lift_pattern, owners
+from ..system_sparse import owners
 
 
 def as_csr(X) -> sp.csr_array:
@@ -187,7 +187,7 @@ def symmetrize(X: sp.csr_array) -> sp.csr_array:
     return sp.csr_array(Y)
 
 
-# ----------------------------------------------------------------------------- graph patterns
+# ----------------------------------------------------------------------------- per agent pair
 def block_norms_sparse(X: sp.csr_array, rows: tuple[int, ...], cols: tuple[int, ...]) -> sp.csr_array:
     """Frobenius norms of the blocks ``[X]_ij`` as an ``n x n`` sparse array (only nonzero blocks stored).
 
@@ -207,5 +207,5 @@ def up(x: float) -> float:
 
 
 __all__ = ["as_csr", "absolute", "max_row_nnz", "norm1_upper", "norminf_upper", "abs_norm2_upper", "fro_upper",
-           "fro_lower", "max_abs", "product_error", "sum_error_norms", "truncate", "symmetrize", "adjacency_csr",
-           "hop_pattern", "lift_pattern", "owners", "block_norms_sparse", "add_up"]
+           "fro_lower", "max_abs", "product_error", "sum_error_norms", "truncate", "symmetrize", "block_norms_sparse",
+           "up"]

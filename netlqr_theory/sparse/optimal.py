@@ -32,7 +32,6 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-import numpy as np
 import scipy.sparse as sp
 
 from ..certify.enclosure import Enclosure, add_down, add_up, div_up, mul_up
