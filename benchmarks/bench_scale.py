@@ -123,6 +123,8 @@ def spec_rgg(n: int) -> dict:
 
 
 def widths(side: int) -> list[dict]:
+    import numpy as np
+
     from netlqr_theory.sparse import SparseSettings, sparse_certified_evaluation
     from netlqr_theory.sparse.examples import sparse_paper_system
 
@@ -133,7 +135,7 @@ def widths(side: int) -> list[dict]:
         t0 = time.perf_counter()
         ev = sparse_certified_evaluation(system, r=1, settings=SparseSettings(threshold=th, accuracy=math.inf,
                                                                               max_fill=1.0))
-        g = float(abs(ev.gradient.center).max())
+        g = float(np.linalg.norm(ev.gradient.center.data))
         rows.append({"threshold": th, "cost_rel_width": ev.cost.rel_width, "P_radius": ev.P.radius,
                      "grad_rel_radius": ev.gradient.radius_F / max(g, 1e-300), "nnz_P": ev.P.center.nnz,
                      "time": time.perf_counter() - t0})
@@ -198,7 +200,7 @@ def main() -> None:
         wrows = _sub(["--one", "widths", str(a.widths), "0"])
         for w in wrows:
             print(f"threshold {w['threshold']:.0e}: C rel width {w['cost_rel_width']:.2e}, ||P - P~||_2 <= "
-                  f"{w['P_radius']:.2e}, grad rel radius {w['grad_rel_radius']:.2e}, nnz(P) {w['nnz_P']}, "
+                  f"{w['P_radius']:.2e}, grad F radius / ||G~||_F {w['grad_rel_radius']:.2e}, nnz(P) {w['nnz_P']}, "
                   f"{w['time']:.1f} s")
     if a.plot:
         _plot(a.plot, rows, wrows, a.optimal, a.widths)
@@ -231,7 +233,7 @@ def _plot(folder: str, rows, wrows, optimal: bool, side: int) -> None:
         fig, ax = plt.subplots(figsize=(5, 3.5))
         th = [w["threshold"] for w in wrows]
         ax.loglog(th, [w["cost_rel_width"] for w in wrows], "o-", label="C(K0): relative width")
-        ax.loglog(th, [w["grad_rel_radius"] for w in wrows], "s-", label="grad C on M^1: rel. F radius")
+        ax.loglog(th, [w["grad_rel_radius"] for w in wrows], "s-", label="grad C on M^1: F radius / ||G~||_F")
         ax.loglog(th, [w["P_radius"] for w in wrows], "^-", label="||P - P~||_2 bound")
         ax.set_xlabel("truncation threshold (relative)")
         ax.set_ylabel("certified width")

@@ -57,6 +57,7 @@ from . import spec_blocks
 from .errors import InputError
 from .graphs import NetworkGraph
 from .system import NetworkedSystem
+from .system_sparse import dense_copy
 
 FORMAT = "netlqr-system/1"
 KNOWN_KEYS = {"format", "name", "description", "graph", "state_dims", "input_dims", "A", "B", "Q", "R",
@@ -420,8 +421,12 @@ def _load_npz(path: Path) -> NetworkedSystem:
     return system_from_dict(spec, source=str(path))
 
 
-def load_system(path: str | os.PathLike) -> NetworkedSystem:
+def load_system(path: str | os.PathLike, *, sparse: bool = True) -> NetworkedSystem:
     """Load and validate a spec file (``.json`` or ``.npz``).
+
+    A block-sparse spec (``netlqr-blocks/1``) gives a system holding sparse operators; with
+    ``sparse=False`` (for code that needs dense matrices) it is made dense, or refused with an
+    :class:`InputError` when ``d_x`` exceeds :data:`netlqr_theory.system_sparse.DENSE_MAX_DIM`.
 
     Raises
     ------
@@ -446,11 +451,15 @@ def load_system(path: str | os.PathLike) -> NetworkedSystem:
         raise InputError(f"{p!r}: invalid path ({exc})", culprit="path") from None
     if stat.S_ISDIR(st.st_mode):
         raise InputError(f"{p}: is a directory, not a spec file", culprit=str(p))
-    if p.suffix.lower() == ".npz":
-        return _load_npz(p)
-    if p.suffix.lower() == ".json":
-        return _load_json(p)
-    raise InputError(f"{p}: unknown spec file type {p.suffix!r} (use .json or .npz)", culprit=str(p))
+    if p.suffix.lower() not in (".npz", ".json"):
+        raise InputError(f"{p}: unknown spec file type {p.suffix!r} (use .json or .npz)", culprit=str(p))
+    system = _load_npz(p) if p.suffix.lower() == ".npz" else _load_json(p)
+    if not sparse and system.is_sparse:
+        try:
+            return dense_copy(system, culprit=str(p))
+        except InputError as exc:
+            raise InputError(f"{p}: {exc.message}", culprit=str(p)) from None
+    return system
 
 
 def save_system(system: NetworkedSystem, path: str | os.PathLike, *, blocks: bool | None = None) -> None:

@@ -436,6 +436,29 @@ def init_sparse(system: Any, graph: NetworkGraph, part: BlockPartition) -> None:
     s(system, "meta", {**dict(system.meta), "sparse_checks": checks})
 
 
+#: Largest ``d_x`` a system given by sparse operators is turned dense for (``dense_copy``).
+DENSE_MAX_DIM = 4000
+
+
+def dense_copy(system: Any, *, culprit: str = "engine") -> Any:
+    """The same system with dense matrices (for code that needs them), at most :data:`DENSE_MAX_DIM` coordinates.
+
+    Raises :class:`InputError` naming ``culprit`` for a larger system.
+    """
+    if isinstance(system.A, np.ndarray):
+        return system
+    if system.d_x > DENSE_MAX_DIM:
+        raise InputError(f"this needs the dense d_x x d_x matrices, but d_x = {system.d_x} > {DENSE_MAX_DIM} for a "
+                         f"system given by sparse operators; use the sparse engine (netlqr_theory.sparse)",
+                         culprit=culprit)
+    kw = {k: getattr(system, k).toarray() for k in ("A", "B", "Q", "R", "K0")}
+    noise = {"Phi": system.Phi.toarray()} if system.Phi is not None else {"Psi": system.Psi.toarray()}
+    meta = {k: v for k, v in system.meta.items() if k != "sparse_checks"}
+    return type(system)(system.graph, kw["A"], kw["B"], kw["Q"], kw["R"], **noise, sigma0=system.sigma0,
+                        state_dims=system.state_dims, input_dims=system.input_dims, K0=kw["K0"], name=system.name,
+                        meta=meta)
+
+
 def has_sparse_operator(system: Any) -> bool:
     """Whether any operator field of the (not yet validated) system is a ``scipy.sparse`` matrix."""
     return any(sp.issparse(getattr(system, k)) for k in SPARSE_FIELDS)
@@ -443,4 +466,4 @@ def has_sparse_operator(system: Any) -> bool:
 
 __all__ = ["adjacency_csr", "hop_pattern", "lift_pattern", "owners", "as_sparse_matrix", "sparse_symmetric",
            "check_sparse_structure", "check_sparse_definite", "SparseLocalCosts", "sparse_default_local_costs",
-           "init_sparse", "has_sparse_operator"]
+           "init_sparse", "has_sparse_operator", "dense_copy", "DENSE_MAX_DIM"]

@@ -245,3 +245,14 @@ def test_schema_and_loader_refuse_the_same_structural_errors(changes):
         jsonschema.validate(_spec(**changes), _schema())
     with pytest.raises(InputError):
         system_from_blocks(_spec(**changes))
+
+
+def test_load_system_can_make_a_small_block_spec_dense_and_refuses_a_large_one(tmp_path):
+    small = sparse_paper_system("grid", n=5)
+    save_system(small, tmp_path / "s.json")
+    dense = load_system(tmp_path / "s.json", sparse=False)
+    assert not dense.is_sparse and np.array_equal(dense.A, small.A.toarray())
+    save_system(sparse_paper_system("grid", n=64), tmp_path / "big.npz")       # d_x = 4096
+    with pytest.raises(InputError, match="big.npz: this needs the dense"):
+        load_system(tmp_path / "big.npz", sparse=False)
+    assert load_system(tmp_path / "big.npz").is_sparse

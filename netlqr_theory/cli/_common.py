@@ -36,7 +36,7 @@ def load_system_from_args(args: argparse.Namespace, default: str | None = "grid"
     if args.spec:
         from netlqr_theory.spec import load_system
 
-        return load_system(args.spec)
+        return load_system(args.spec, sparse=False)     # the commands use dense matrices
     kind = args.example or default
     if kind is None:
         raise InputError("give a SPEC file or --example KIND", culprit="SPEC")

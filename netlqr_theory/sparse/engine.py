@@ -32,6 +32,7 @@ import scipy.sparse as sp
 
 from ..errors import InputError
 from ..system import NetworkedSystem
+from ..system_sparse import DENSE_MAX_DIM, dense_copy
 from .data import sparse_data
 from .evaluation import SparseSettings, closed_loop, sparse_certified_evaluation
 from .matrices import as_csr
@@ -44,8 +45,6 @@ SPARSE_MIN_AGENTS = 1600
 #: Above this floating ``rho(A - BK)`` the truncated matrices are effectively dense (issue 24's probe:
 #: at 0.95 the 10^4-agent P took 293 s; at 2,500 agents the sparse path lost, P 87 % full).
 RHO_DENSE = 0.97
-#: Largest ``d_x`` a sparse-held system is densified to for the dense engine.
-DENSE_MAX_DIM = 4000
 
 ENGINES = ("auto", "dense", "sparse")
 
@@ -101,14 +100,7 @@ def choose_engine(system: NetworkedSystem, K: Any = None, engine: str = "auto") 
 
 def densified(system: NetworkedSystem) -> NetworkedSystem:
     """The same system with dense matrices (for the dense engine; at most :data:`DENSE_MAX_DIM` coordinates)."""
-    if not system.is_sparse:
-        return system
-    if system.d_x > DENSE_MAX_DIM:
-        raise InputError(f"d_x = {system.d_x} is too large to densify (at most {DENSE_MAX_DIM})", culprit="engine")
-    kw = {k: getattr(system, k).toarray() for k in ("A", "B", "Q", "R", "Psi", "K0")}
-    return NetworkedSystem(system.graph, kw["A"], kw["B"], kw["Q"], kw["R"], Psi=kw["Psi"], sigma0=system.sigma0,
-                           state_dims=system.state_dims, input_dims=system.input_dims, K0=kw["K0"],
-                           name=system.name, meta=dict(system.meta))
+    return dense_copy(system)
 
 
 @dataclass(frozen=True, eq=False)
