@@ -2,7 +2,7 @@
 
 Run:  NETLQR_NUM_THREADS=1 OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_scale.py \
           [--sides 50,71,100,141,200,316] [--compare 50] [--optimal] [--spec-rgg 10000] \
-          [--widths 50] [--plot docs/figures]
+          [--widths 50] [--dask 50] [--plot docs/figures]
 
 Each measurement runs in a fresh subprocess (``--one``), so its peak resident memory (``ru_maxrss``)
 is its own.  For the paper's grid ``paper_system("grid", n=side)`` built with sparse operators
@@ -19,7 +19,8 @@ path (``certify.certified_evaluation`` and ``lqr.optimal_controller`` + ``certif
 and the sparse one in one run on the same system, and prints both enclosures, whether they overlap and
 the speed ratio.  ``--spec-rgg N`` writes a random geometric system of N agents to a block ``.npz`` spec
 and times loading plus certifying it.  ``--widths SIDE`` prints (and with ``--plot`` draws) the certified
-widths against the truncation threshold.
+widths against the truncation threshold.  ``--dask SIDE`` times one step's local gradients (Algorithm 1,
+``kappa = 2``, ``r = 1``) in process and on a local Dask cluster of two worker processes.
 """
 from __future__ import annotations
 
@@ -142,6 +143,31 @@ def widths(side: int) -> list[dict]:
     return rows
 
 
+def dask_local(side: int) -> dict:
+    """One step's local gradients (kappa = 2, r = 1, truncation radius 4) in process and on a local Dask
+    cluster of two worker processes (one thread each); the engine's Xi_K is computed once and shared."""
+    import numpy as np
+    from distributed import LocalCluster
+
+    from netlqr_theory.sparse import sparse_certified_evaluation
+    from netlqr_theory.sparse.examples import sparse_paper_system
+    from netlqr_theory.sparse.local import LOCAL_SETTINGS, local_localized_gradient
+
+    system = sparse_paper_system("grid", n=side)
+    ev = sparse_certified_evaluation(system, settings=LOCAL_SETTINGS, gradient=False)
+    t0 = time.perf_counter()
+    alone = local_localized_gradient(system, system.K0, 2, 1, radius=4, evaluation=ev)
+    t_alone = time.perf_counter() - t0
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        t0 = time.perf_counter()
+        on = local_localized_gradient(system, system.K0, 2, 1, radius=4, evaluation=ev,
+                                      scheduler=cluster.scheduler_address)
+        t_dask = time.perf_counter() - t0
+    same = bool((on.h != alone.h).nnz == 0 and np.array_equal(on.errors, alone.errors))
+    return {"n": system.n, "t_alone": t_alone, "t_dask": t_dask, "speedup": t_alone / t_dask, "identical": same,
+            "max_error": float(alone.errors.max())}
+
+
 def _sub(args: list[str]) -> dict | list:
     res = subprocess.run([sys.executable, os.path.abspath(__file__), *args], capture_output=True, text=True,
                          check=True)
@@ -155,13 +181,14 @@ def main() -> None:
     p.add_argument("--compare", type=int, default=0)
     p.add_argument("--spec-rgg", type=int, default=0)
     p.add_argument("--widths", type=int, default=0)
+    p.add_argument("--dask", type=int, default=0)
     p.add_argument("--plot", default="")
     p.add_argument("--one", nargs=3)
     a = p.parse_args()
     if a.one:
         kind, side, opt = a.one
         print(json.dumps({"compare": lambda: compare(int(side)), "rgg": lambda: spec_rgg(int(side)),
-                          "widths": lambda: widths(int(side))}.get(kind, lambda: one(kind, int(side), opt == "1"))()))
+                          "widths": lambda: widths(int(side)), "dask": lambda: dask_local(int(side))}.get(kind, lambda: one(kind, int(side), opt == "1"))()))
         return
     print(f"threads: {thread_setting()}; load average at start: {load_average()}")
     rows = []
@@ -195,6 +222,11 @@ def main() -> None:
         print(f"random geometric spec, n = {g['n']} ({g['file_bytes']} bytes): load {g['t_load']:.1f} s, C(K0) "
               f"{g['t_cost']:.1f} s (rel width {g['cost_rel_width']:.2e}), K* {g['t_opt']:.1f} s (bracket rel width "
               f"{g['opt_rel_width']:.2e}); peak {g['peak_mb']:.0f} MB")
+    if a.dask:
+        d = _sub(["--one", "dask", str(a.dask), "0"])
+        print(f"local gradients, n = {d['n']} (kappa 2, r 1, radius 4): in process {d['t_alone']:.1f} s, Dask (2 local "
+              f"workers) {d['t_dask']:.1f} s, speed-up {d['speedup']:.2f}x, identical: {d['identical']}, largest "
+              f"per-agent error bound {d['max_error']:.2e}")
     wrows = []
     if a.widths:
         wrows = _sub(["--one", "widths", str(a.widths), "0"])
