@@ -228,3 +228,18 @@ def test_eigenvalue_bounds_of_the_sparse_enclosures_contain_the_exact_extremes()
         lo, hi = enc.eigenvalue_bounds()
         assert lo.lo <= lam[0] <= lo.hi and hi.lo <= lam[-1] <= hi.hi
         assert hi.width < 0.25 * lam[-1]      # Gershgorin (above) and the all-ones Rayleigh quotient (below)
+
+
+def test_a_warm_started_stein_solve_converges_within_the_fill_budget():
+    from netlqr_theory.sparse.stein import solve_stein
+
+    system = sparse_paper_system("grid", n=30)
+    F = sp.csr_array(system.A)
+    C = sp.csr_array(system.Q)
+    cold = solve_stein(F, sp.csr_array(F.T), C, transpose_left=True, threshold=1e-6)
+    other = sp.csr_array(0.9 * system.A)                        # a neighbouring closed loop's solution
+    start = solve_stein(other, sp.csr_array(other.T), C, transpose_left=True, threshold=1e-6)
+    warm = solve_stein(F, sp.csr_array(F.T), C, transpose_left=True, threshold=1e-6, X0=start.X,
+                       max_nnz=int(1.5 * cold.X.nnz))
+    assert cold.converged and warm.converged and warm.X.nnz <= 1.5 * cold.X.nnz
+    assert abs(warm.X - cold.X).max() <= 1e-5 * abs(cold.X).max()

@@ -142,6 +142,7 @@ def solve_stein(F: sp.csr_array, Ft: sp.csr_array, C: sp.csr_array, *, transpose
         T = C
     else:
         T = sp.csr_array(C + sp.csr_array(left @ sp.csr_array(X0 @ right)) - X0)
+        T, _, _ = truncate(T, 0.1 * threshold * max(max_abs(X0), max_abs(C)), bounds=False)
         X = sp.csr_array(X0 + T)
     scale = max(max_abs(X), max_abs(C))
     inc = max_abs(T)
