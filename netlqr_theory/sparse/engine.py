@@ -39,8 +39,8 @@ from .matrices import as_csr
 
 #: Agents from which ``engine="auto"`` prefers the sparse engine on a dense-held system.  Measured on
 #: the paper's grid at ``K0 = 0``, one BLAS thread, certified ``C(K0)``: at 900 agents the sparse engine
-#: declines (``P~`` 30 % full), at 1,600 it takes 3.0 s against 4.6 s dense, at 2,500 12.2 s against
-#: 19.3 s (``benchmarks/bench_scale.py --compare 50``; ``docs/theory/sparse_certification.md``).
+#: declines (``P~`` 30 % full), at 1,600 it takes 3.0 s against 4.6 s dense, at 2,500 3.8 s against
+#: 18.3 s (``benchmarks/bench_scale.py --compare 50``; ``docs/theory/sparse_certification.md``).
 SPARSE_MIN_AGENTS = 1600
 #: Above this floating ``rho(A - BK)`` the truncated matrices are effectively dense (issue 24's probe:
 #: at 0.95 the 10^4-agent P took 293 s; at 2,500 agents the sparse path lost, P 87 % full).
