@@ -129,7 +129,7 @@ def test_system_built_for_lemma2_shows_the_property():
     assert m.rho <= rho and m.rho_step <= rho
     for k, e in zip(m.kappas, m.max_epsilon):
         assert e <= m.C_at(rho) * rho ** (k + 1) * (1 + 1e-12)
-    a = decay.analyze_controller(s, s.K0, "K0", t_max=5)
+    a = decay.analyze_controller(s, s.K0, "K0", decay.DecaySettings(t_max=5))
     assert a.statements["lemma2"]["verdict"] == "holds"
 
 
@@ -323,5 +323,5 @@ def test_lemma1_without_pairs_is_vacuous_not_holds():
     g2 = nx.path_graph(3)
     s2 = NetworkedSystem(g2, 0.5 * I + 0.2 * nx.to_numpy_array(g2), I, I, I, Psi=I, K0=np.zeros((3, 3)))
     assert decay.lemma1_check(s2, s2.K0, t_max=4, kappas=[1]).verdict in ("holds", "violated")
-    a = decay.analyze_controller(s, s.K0, t_max=4, certify=False, lemma1_kappas=[1])
+    a = decay.analyze_controller(s, s.K0, settings=decay.DecaySettings(t_max=4, certify=False, lemma1_kappas=(1,)))
     assert a.statements["lemma1"]["verdict"] == "vacuous"

@@ -50,7 +50,7 @@ Examples
 """
 from __future__ import annotations
 
-from .analysis import ControllerDecay, analyze_controller, decay_controllers
+from .analysis import ControllerDecay, DecaySettings, SharedResults, analyze_controller, decay_controllers
 from .common import LEMMA1_READINGS, VERDICTS
 from .docs import docs_markdown, write_docs
 from .gradient import TRUNCATION, GradientErrorProfile, gradient_error_profile
@@ -59,7 +59,7 @@ from .lemma2 import ConditionCheck, Lemma2Check, control_range, lemma2_check
 from .measurement import (ED_BATCH, ED_DENSE_MAX, ED_LANCZOS_TOL, NOISE_FLOOR, NORMALIZATION, EDMeasurement,
                           LARGE_SYSTEM, fit_agents, fitted_decay, measure_ed, out_coordinates, q_dependence,
                           representative_agents)
-from .section import SECTION_DEFAULTS, decay_section, report_section
+from .section import SECTION_DEFAULTS, decay_section, report_section, section_settings
 
 #: The old private name of :func:`out_coordinates`, kept for one release.
 _out_coordinates = out_coordinates
@@ -70,5 +70,6 @@ __all__ = [
     "gradient_error_profile", "ControllerDecay", "analyze_controller", "decay_controllers",
     "representative_agents", "report_section", "write_docs", "docs_markdown", "control_range", "out_coordinates",
     "NOISE_FLOOR", "NORMALIZATION", "TRUNCATION", "ED_DENSE_MAX", "ED_LANCZOS_TOL", "ED_BATCH", "SECTION_DEFAULTS",
-    "LARGE_SYSTEM", "decay_section", "fitted_decay", "fit_agents",
+    "LARGE_SYSTEM", "decay_section", "fitted_decay", "fit_agents", "DecaySettings", "SharedResults",
+    "section_settings",
 ]

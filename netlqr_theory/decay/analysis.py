@@ -12,7 +12,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import NetlqrError, UnstableControllerError
-from ..lqr import closed_loop, closed_loop_solver, evaluate, optimal_controller, spectral_radius
+from ..lqr import closed_loop, evaluate, optimal_controller, spectral_radius
 from ..sed import SEDFit, closed_loop_powers, controller_sed, power_sed
 from .common import as_controller, to_json
 from .gradient import GradientErrorProfile, gradient_error_profile
@@ -93,76 +93,142 @@ def _statement(hyp: str, hyp_rho: float | None, ed: EDMeasurement | None) -> dic
             "note": "measured decay slower than promised; C_{Q_K^i} is not stated, so no contradiction is proved"}
 
 
-def analyze_controller(system: Any, K: Any, name: str = "K", *, t_max: int = 20,
-                       lemma1_kappas: Sequence[int] | None = None, ed_kappas: Sequence[int] | None = None,
-                       ed_agents: Sequence[int] | None = None, gradient_kappas: Sequence[int] | None = None,
-                       powers: Sequence[int] = (1, 2, 5, 10), certify: bool = True, certified: Any = None,
-                       walk_t_max: int = 20, lemma1_reading: str = "exact", gradient_agents: Sequence[int] | None = None,
-                       progress: Any = None, ed: EDMeasurement | None = None) -> ControllerDecay:
+@dataclass(frozen=True)
+class DecaySettings:
+    """The ranges of the decay checks of one controller (:func:`analyze_controller`).
+
+    Attributes
+    ----------
+    t_max : int
+        Powers ``t = 1..t_max`` of ``A - B K`` for Lemma 1.
+    walk_t_max : int
+        Walk lengths ``t = 0..walk_t_max`` for Lemma 2.
+    powers : tuple of int
+        The powers whose SED is fitted.
+    certify : bool
+        Rigorous rounding bounds for the block norms (Lemma 1, the interaction condition, the SED fits).
+    lemma1_kappas, ed_kappas, gradient_kappas : tuple of int or None
+        The ``kappa`` checked (``None``: each check's default range).
+    lemma1_reading : str
+        One of :data:`~netlqr_theory.decay.common.LEMMA1_READINGS`.
+    ed_agents, gradient_agents : tuple of int or None
+        The agents of the ED measurement and of the gradient errors (``None``: all).
+
+    >>> DecaySettings(t_max=5).powers
+    (1, 2, 5, 10)
+    """
+
+    t_max: int = 20
+    walk_t_max: int = 20
+    powers: tuple[int, ...] = (1, 2, 5, 10)
+    certify: bool = True
+    lemma1_kappas: tuple[int, ...] | None = None
+    lemma1_reading: str = "exact"
+    ed_kappas: tuple[int, ...] | None = None
+    ed_agents: tuple[int, ...] | None = None
+    gradient_kappas: tuple[int, ...] | None = None
+    gradient_agents: tuple[int, ...] | None = None
+
+
+@dataclass(frozen=True)
+class SharedResults:
+    """What other parts of a run already computed for one controller, used instead of computing it again.
+
+    Attributes
+    ----------
+    evaluation : lqr.Evaluation or None
+        The floating evaluation of ``K`` (its :attr:`~netlqr_theory.lqr.Evaluation.solver` is the one
+        closed-loop solver the per-agent measurements share).
+    certified : certify.CertifiedEvaluation or None
+        Makes the SED fits of ``P_K``, ``Xi_K`` and ``grad C`` certified.
+    ed : EDMeasurement or None
+        The controller's one ED fit (:func:`~netlqr_theory.decay.measurement.fitted_decay`).
+    """
+
+    evaluation: Any = None
+    certified: Any = None
+    ed: EDMeasurement | None = None
+
+
+def _evaluation(system: Any, K: np.ndarray, given: Any) -> tuple[Any, float]:
+    """``(evaluation or None, rho(A - B K))``: the given evaluation of this ``K``, else a new one (which
+    decides stability and gives rho without a separate eigvals)."""
+    if given is not None and np.array_equal(getattr(given, "K", None), K):
+        return given, float(given.spectral_radius)
+    try:
+        ev = evaluate(system, K)
+        return ev, float(ev.spectral_radius)
+    except UnstableControllerError:
+        return None, spectral_radius(closed_loop(system, K))
+
+
+def analyze_controller(system: Any, K: Any, name: str = "K", settings: DecaySettings | None = None, *,
+                       shared: SharedResults | None = None, progress: Any = None) -> ControllerDecay:
     """All decay checks of one controller.
 
     Lemma 1 and Lemma 2 need no stability; the ED measurement, the gradient
     error and the SED fits of ``P_K``, ``Xi_K``, ``grad C`` need a stabilizing
     ``K`` (``None`` otherwise).  ``statements`` records the implication of each
-    lemma on this instance (:func:`_statement`).  ``gradient_agents`` restricts
-    the gradient errors to those agents (default: all); ``progress(message)``
-    is called before each check; ``ed`` is an ED measurement of ``K`` already made
-    (:func:`~netlqr_theory.decay.measurement.fitted_decay`), used instead of measuring again.
+    lemma on this instance (:func:`_statement`).  ``settings`` gives the ranges
+    (:class:`DecaySettings`); ``shared`` what is already computed for ``K``
+    (:class:`SharedResults`); ``progress(message)`` is called before each check.
+
+    One pass over the powers of ``A - B K`` serves Lemma 1, the SED fits of the powers, the
+    interaction condition and the SED fit of ``A - B K`` (the rounding bound of ``fl(A - B K)`` is
+    computed once).
 
     Examples
     --------
     >>> from netlqr_theory.examples import paper_system
     >>> s = paper_system("line", n=6)
-    >>> a = analyze_controller(s, s.K0, "K0", t_max=5)
+    >>> a = analyze_controller(s, s.K0, "K0", DecaySettings(t_max=5))
     >>> a.lemma1.verdict, a.statements["lemma1"]["verdict"], a.ed.rho < 1
     ('violated', 'vacuous', True)
     """
     t0 = time.perf_counter()
+    st = settings if settings is not None else DecaySettings()
+    sh = shared if shared is not None else SharedResults()
     K = as_controller(system, K)
-    try:                        # the evaluation decides stability and gives rho without a separate eigvals
-        ev = evaluate(system, K)
-        rho_cl = float(ev.spectral_radius)
-    except UnstableControllerError:
-        ev = None
-        rho_cl = spectral_radius(closed_loop(system, K))
+    ev, rho_cl = _evaluation(system, K, sh.evaluation)
     stable = ev is not None and rho_cl < 1
-    # one pass over the powers of A - B K serves Lemma 1 and the SED fits of the powers
-    keep = {int(t) for t in powers or ()}
-    kept: dict[int, tuple] = {}
-
-    def _powers():
-        for t, M, E in closed_loop_powers(system.A, system.B, K, t_max, error_bounds=certify):
-            if t in keep:
-                kept[t] = (M, E)
-            yield t, M, E
-
     say = progress or (lambda m: None)
-    say(f"{name}: Lemma 1 (powers t = 1..{t_max})")
-    l1 = lemma1_check(system, K, t_max=t_max, kappas=lemma1_kappas, certify=certify, reading=lemma1_reading,
-                      powers=_powers())
+    say(f"{name}: Lemma 1 (powers t = 1..{st.t_max})")
+    kept: dict[int, tuple] = {}
+    l1 = lemma1_check(system, K, t_max=st.t_max, kappas=st.lemma1_kappas, certify=st.certify,
+                      reading=st.lemma1_reading, powers=_kept_powers(system, K, st, kept))
     say(f"{name}: Lemma 2 (walk counts)")
-    l2 = lemma2_check(system, K, t_max=walk_t_max)
-    given_ed, ed, ge = ed, None, None
+    F1, E1 = kept.get(1, (None, None))
+    l2 = lemma2_check(system, K, t_max=st.walk_t_max, closed_loop=(F1, E1) if st.certify and F1 is not None else None)
+    ed = ge = None
     sed: dict = {}
     if stable:
         say(f"{name}: exponential decay of Q_K^i")
-        # the closed-loop solver of K, owned here and shared by the two per-agent measurements (large systems)
-        solver = closed_loop_solver(system, K) if (ed_agents is not None or gradient_agents is not None) else None
-        ed = given_ed if given_ed is not None else measure_ed(system, K, kappas=ed_kappas, agents=ed_agents,
-                                                              progress=lambda m: say(f"{name}: {m}"), evaluation=ev,
-                                                              solver=solver)
+        ed = sh.ed if sh.ed is not None else measure_ed(system, K, kappas=st.ed_kappas, agents=st.ed_agents,
+                                                        progress=lambda m: say(f"{name}: {m}"), evaluation=ev)
         say(f"{name}: localized gradient errors")
-        ge = gradient_error_profile(system, K, kappas=gradient_kappas, agents=gradient_agents, evaluation=ev,
-                                    solver=solver)
+        ge = gradient_error_profile(system, K, kappas=st.gradient_kappas, agents=st.gradient_agents, evaluation=ev,
+                                    solver=ev.solver if st.gradient_agents is not None else None)
         say(f"{name}: SED fits")
-        sed = dict(controller_sed(system, K, evaluation=ev, certified=certified, certify=certify))
-    if powers:
-        sed["powers"] = power_sed(system, K, powers, certify=certify, powers=kept)
+        E_cl = E1 if F1 is not None and np.array_equal(F1, ev.closed_loop) else None
+        sed = dict(controller_sed(system, K, evaluation=ev, certified=sh.certified, certify=st.certify,
+                                  closed_loop_bound=E_cl))
+    if st.powers:
+        sed["powers"] = power_sed(system, K, st.powers, certify=st.certify,
+                                  powers={t: v for t, v in kept.items() if t in st.powers})
     l1_rho = l1.rho if (l1.rho is not None and l1.rho < 1) else None
     statements = {"lemma1": _statement(l1.verdict, l1_rho, ed), "lemma2": _statement(l2.verdict, l2.rho, ed),
                   "lemma2_tightest": _statement(l2.verdict_tightest, l2.rho_tightest, ed)}
     return ControllerDecay(name, float(rho_cl), bool(stable), l1, l2, ed, ge, sed, statements,
                            time.perf_counter() - t0)
+
+
+def _kept_powers(system: Any, K: np.ndarray, st: DecaySettings, kept: dict):
+    """The powers of ``A - B K`` for Lemma 1, keeping ``t = 1`` and the SED powers in ``kept``."""
+    keep = {1} | {int(t) for t in st.powers or ()}
+    for t, M, E in closed_loop_powers(system.A, system.B, K, st.t_max, error_bounds=st.certify):
+        if t in keep:
+            kept[t] = (M, E)
+        yield t, M, E
 
 
 def decay_controllers(system: Any, *, optimal: Any = None, extra: Mapping[str, Any] | None = None,
@@ -207,4 +273,4 @@ def _sdp_controller(system: Any, result: Any = None) -> np.ndarray | None:
         return None
     return np.asarray(result.K, float)
 
-__all__ = ["ControllerDecay", "analyze_controller", "decay_controllers"]
+__all__ = ["ControllerDecay", "DecaySettings", "SharedResults", "analyze_controller", "decay_controllers"]

@@ -13,7 +13,7 @@ from .. import __version__
 from ..examples import paper_system
 from ..sed import SEDFit
 
-from .analysis import ControllerDecay, analyze_controller, decay_controllers
+from .analysis import ControllerDecay, DecaySettings, SharedResults, analyze_controller, decay_controllers
 from .common import max_distance
 from .lemma2 import control_range
 
@@ -45,8 +45,9 @@ def _witness_text(w: dict | None) -> str:
 
 
 def docs_markdown(system: Any, *, command: str, analyses: Mapping[str, ControllerDecay] | None = None,
-                  **kwargs: Any) -> str:
-    """The markdown table of every condition's verdict, value and witness for one system."""
+                  settings: DecaySettings | None = None) -> str:
+    """The markdown table of every condition's verdict, value and witness for one system (``settings``: the
+    ranges of :func:`analyze_controller`, its defaults when omitted)."""
     ctrls = decay_controllers(system)
     if analyses is None:
         analyses = {}
@@ -57,7 +58,7 @@ def docs_markdown(system: Any, *, command: str, analyses: Mapping[str, Controlle
                 cert = certified_evaluation(system, K)
             except (NetlqrError, np.linalg.LinAlgError, ArithmeticError):   # labelled uncertified in the table
                 cert = None
-            analyses[k] = analyze_controller(system, K, k, certified=cert, **kwargs)
+            analyses[k] = analyze_controller(system, K, k, settings, shared=SharedResults(certified=cert))
     g = system.graph
     lines = [f"# Decay conditions: {system.name or g.describe()} ({g.describe()}, {g.n} agents, diameter "
              f"{max_distance(g)})", "",

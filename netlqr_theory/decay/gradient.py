@@ -16,7 +16,7 @@ from ..errors import InputError
 from ..lqr import closed_loop_solver
 from ..sed import envelope_fit, sparse_operand
 from .common import as_controller, check_int, kappa_list, max_distance, to_json
-from .measurement import NOISE_FLOOR, eigh_solver, evaluation_of, local_cost_parts
+from .measurement import NOISE_FLOOR, cost_in_eigenbasis, cost_matrix, eigh_solver, evaluation_of, local_cost_parts
 
 
 # ============================================================= gradient error
@@ -171,16 +171,10 @@ def _agent_gradient_errors(system: Any, K: np.ndarray, ev: Any, agents: Sequence
                 Qs[np.ix_(px, px)] += parts[j][1]
                 Rs[np.ix_(pu, pu)] += parts[j][3]
             if eig:
-                Vx = V[xs]
-                KV = K[us] @ V
-                Ct = Vx.T @ (Qs @ Vx) + KV.T @ (Rs @ KV)
-                Y = solver.divide(0.5 * (Ct + Ct.T))
+                Y = solver.divide(_sym(cost_in_eigenbasis((xs, Qs, us, Rs), K, V)))
                 row = (BtV[ui] @ Y) @ VtFXi                # [B^T P^use A_K Xi]_i
             else:
-                C = np.zeros((system.d_x, system.d_x))
-                C[np.ix_(xs, xs)] += Qs
-                C += K[us].T @ Rs @ K[us]
-                Puse = solver.solve_left(0.5 * (C + C.T))
+                Puse = solver.solve_left(_sym(cost_matrix((xs, Qs, us, Rs), K, system.d_x)))
                 row = bi.T @ (Puse @ FXi)
             if use is inside:
                 if full_row is None:
@@ -189,5 +183,8 @@ def _agent_gradient_errors(system: Any, K: np.ndarray, ev: Any, agents: Sequence
             d = (2.0 / n) * row * mask[ui]
             errs[a, c] = float(np.linalg.norm(d))
     return errs
+
+def _sym(X: np.ndarray) -> np.ndarray:
+    return 0.5 * (X + X.T)
 
 __all__ = ["GradientErrorProfile", "gradient_error_profile", "TRUNCATION"]

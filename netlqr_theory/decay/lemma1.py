@@ -213,103 +213,120 @@ def lemma1_check(system: Any, K: Any, *, t_max: int = 20, kappas: Sequence[int] 
         raise InputError(f"reading must be one of {list(LEMMA1_READINGS)}, got {reading!r}", culprit="reading")
     t_max = check_int(t_max, "t_max", 1)
     K = as_controller(system, K)
-    g = system.graph
-    D = g.dist
-    dmax = max_distance(g)
-    kap = kappa_list(kappas, range(max(dmax, 0)))
-    x = system.partition.x
-    kap = tuple(k for k in kap if k + 1 <= dmax)
+    dmax = max_distance(system.graph)
+    kap = tuple(k for k in kappa_list(kappas, range(max(dmax, 0))) if k + 1 <= dmax)
     if not kap:
         return Lemma1Check("vacuous", 0.0, 0.0, None, None, (), (), t_max, (), reading, certify,
                            "no pair (i, i') at kappa, kappa + 1 hops: the ratio condition constrains nothing "
                            "(it is satisfied by every rho, so nothing was tested)")
-    seg = _DistanceSegments(D, dmax)
-    cum_s = reading != "exact"          # S = {dist(i, j) <= kappa}
-    cum_p = reading == "literal"        # P = {dist(i', j) <= kappa + 1}
-    rho_t: list[float] = []
-    rho_k = {k: 0.0 for k in kap}
-    best_est = (-1.0, None)
-    best_up = 0.0
-    witness = None
-    undecided = None
+    scan = _RatioScan(_DistanceSegments(system.graph.dist, dmax), kap, reading, certify)
+    x = system.partition.x
     for t, M, E in powers if powers is not None else closed_loop_powers(system.A, system.B, K, t_max,
                                                                          error_bounds=certify):
         if t > t_max:
             break
         if certify:
-            est, lo, hi = block_norm_bounds(M, x, x, abs_error=E)
+            scan.add(t, *block_norm_bounds(M, x, x, abs_error=E))
         else:
             est = block_norms(M, x, x)
-            lo = hi = est
-        r_t = 0.0
-        scale = 1e3 * np.finfo(float).eps * float(est.max())
+            scan.add(t, est, est, est)
+    return scan.result(t_max)
+
+
+class _RatioScan:
+    """The ratios ``||[F^t]_i'j|| / ||[F^t]_ij||`` of :func:`lemma1_check`, one power ``t`` at a time:
+    the largest ratio (float and rigorous upper bound), where it is attained, and the first certified
+    violation (the witness) or the first ratio not decided below 1."""
+
+    def __init__(self, seg: _DistanceSegments, kappas: tuple[int, ...], reading: str, certify: bool) -> None:
+        self.seg, self.kappas, self.reading, self.certify = seg, kappas, reading, certify
+        self.cum_s = reading != "exact"          # S = {dist(i, j) <= kappa}
+        self.cum_p = reading == "literal"        # P = {dist(i', j) <= kappa + 1}
+        self.rho_t: list[float] = []
+        self.rho_k = {k: 0.0 for k in kappas}
+        self.best_est: tuple[float, dict | None] = (-1.0, None)
+        self.best_up = 0.0
+        self.witness: dict | None = None
+        self.undecided: dict | None = None
+
+    def add(self, t: int, est: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+        """The block norms of ``F^t``: float values and rigorous bounds (all three equal when uncertified)."""
+        seg, cp, cs = self.seg, self.cum_p, self.cum_s
         # per (distance d, column j): extreme block norms over the rows i at distance d from j
-        est_max, est_min = seg.extremes(est, cum_p, cum_s)
-        if certify:
-            hi_max, hi_min = seg.extremes(hi, cum_p, cum_s)
-            lo_max, lo_min = seg.extremes(lo, cum_p, cum_s)
+        ext = {"est": seg.extremes(est, cp, cs)}
+        ext["hi"], ext["lo"] = (seg.extremes(hi, cp, cs), seg.extremes(lo, cp, cs)) if self.certify else \
+            (ext["est"], ext["est"])
+        lo_max_s = seg.reduce(lo, np.maximum, True) if self.reading == "literal" else None
+        r_t = 0.0
+        for k in self.kappas:
+            js = np.flatnonzero(seg.has(k + 1, cp) & seg.has(k, cs))
+            if js.size:
+                r_t = max(r_t, self._kappa(t, k, js, (est, lo, hi), ext, lo_max_s))
+        self.rho_t.append(float(r_t))
+
+    def _kappa(self, t: int, k: int, js: np.ndarray, norms: tuple, ext: dict, lo_max_s: Any) -> float:
+        est, lo, hi = norms
+        seg, cp, cs = self.seg, self.cum_p, self.cum_s
+        r_est = _ratios(ext["est"][0][k + 1, js], ext["est"][1][k, js])
+        r_up = _ratios(ext["hi"][0][k + 1, js], ext["lo"][1][k, js])
+        m_est = float(r_est.max())
+        self.rho_k[k] = max(self.rho_k[k], m_est)
+        self.best_up = max(self.best_up, float(r_up.max()))
+        if m_est > self.best_est[0]:
+            j = int(js[int(np.argmax(r_est))])
+            ip, ii = seg.arg(est, j, k + 1, cp, np.argmax), seg.arg(est, j, k, cs, np.argmin)
+            self.best_est = (m_est, {"t": t, "kappa": k, "j": j, "i": ii, "i_prime": ip,
+                                     "norm_i": float(est[ii, j]), "norm_i_prime": float(est[ip, j])})
+        if self.witness is None:
+            self._look_for_witness(t, k, js, norms, ext, (r_up, lo_max_s))
+        return m_est
+
+    def _look_for_witness(self, t: int, k: int, js: np.ndarray, norms: tuple, ext: dict, extra: tuple) -> None:
+        est, lo, hi = norms
+        r_up, lo_max_s = extra
+        seg, cp, cs = self.seg, self.cum_p, self.cum_s
+        num_lo, den_hi = ext["lo"][0][k + 1, js], ext["hi"][1][k, js]
+        certain = (num_lo > 0) & (num_lo >= den_hi)
+        literal = np.zeros_like(certain)
+        if self.reading == "literal":
+            # i' = i is allowed: any block provably non-zero within kappa violates
+            literal = ~certain & (lo_max_s[k, js] > 0)
+        hit = np.flatnonzero(certain | literal)
+        first = int(hit[0]) if hit.size else js.size
+        if self.undecided is None:
+            und = np.flatnonzero(r_up[:first] >= 1)
+            if und.size:
+                self.undecided = {"t": t, "kappa": k, "j": int(js[int(und[0])])}
+        if not hit.size:
+            return
+        j = int(js[first])
+        if certain[first]:
+            ip, ii = seg.arg(lo, j, k + 1, cp, np.argmax), seg.arg(hi, j, k, cs, np.argmin)
         else:
-            hi_max, hi_min, lo_max, lo_min = est_max, est_min, est_max, est_min
-        lo_max_s = seg.reduce(lo, np.maximum, True) if reading == "literal" else None
-        for k in kap:
-            cols = seg.has(k + 1, cum_p) & seg.has(k, cum_s)
-            if not cols.any():
-                continue
-            js = np.flatnonzero(cols)
-            num_est, den_est = est_max[k + 1, js], est_min[k, js]
-            num_hi, den_lo = hi_max[k + 1, js], lo_min[k, js]
-            num_lo, den_hi = lo_max[k + 1, js], hi_min[k, js]
-            r_est = _ratios(num_est, den_est)
-            r_up = _ratios(num_hi, den_lo)
-            m_est = float(r_est.max())
-            r_t = max(r_t, m_est)
-            rho_k[k] = max(rho_k[k], m_est)
-            best_up = max(best_up, float(r_up.max()))
-            if m_est > best_est[0]:
-                j = int(js[int(np.argmax(r_est))])
-                ip, ii = seg.arg(est, j, k + 1, cum_p, np.argmax), seg.arg(est, j, k, cum_s, np.argmin)
-                best_est = (m_est, {"t": t, "kappa": k, "j": j, "i": ii, "i_prime": ip,
-                                    "norm_i": float(est[ii, j]), "norm_i_prime": float(est[ip, j])})
-            if witness is not None:
-                continue
-            certain = (num_lo > 0) & (num_lo >= den_hi)
-            literal = np.zeros_like(certain)
-            if reading == "literal":
-                # i' = i is allowed: any block provably non-zero within kappa violates
-                literal = ~certain & (lo_max_s[k, js] > 0)
-            hit = np.flatnonzero(certain | literal)
-            first = int(hit[0]) if hit.size else js.size
-            if undecided is None:
-                und = np.flatnonzero(r_up[:first] >= 1)
-                if und.size:
-                    undecided = {"t": t, "kappa": k, "j": int(js[int(und[0])])}
-            if hit.size:
-                j = int(js[first])
-                if certain[first]:
-                    ip, ii = seg.arg(lo, j, k + 1, cum_p, np.argmax), seg.arg(hi, j, k, cum_s, np.argmin)
-                else:
-                    ip = ii = seg.arg(lo, j, k, True, np.argmax)
-                witness = {"t": t, "kappa": k, "j": j, "i": ii, "i_prime": ip,
-                           "norm_i": float(est[ii, j]), "norm_i_prime": float(est[ip, j]),
-                           "norm_i_bounds": [float(lo[ii, j]), float(hi[ii, j])],
-                           "norm_i_prime_bounds": [float(lo[ip, j]), float(hi[ip, j])],
-                           "certified": bool(certify),
-                           "norm_i_at_rounding_level": bool(0 < est[ii, j] <= scale)}
-        rho_t.append(float(r_t))
-    rho = best_est[0] if best_est[0] >= 0 else 0.0
-    if witness is not None:
-        verdict = "violated"
-        note = None if certify else "floating point, uncertified"
-    elif best_up < 1:
-        verdict = "holds"
-        note = f"checked for t = 1..{t_max} only; the lemma asks for every t"
-    else:
-        verdict = "inconclusive"
-        note = f"a ratio could not be decided below 1 (first at {undecided})"
-    return Lemma1Check(verdict, rho if np.isfinite(rho) else None,
-                       best_up if (certify and np.isfinite(best_up)) else None, witness, best_est[1],
-                       tuple(v if np.isfinite(v) else None for v in rho_t),
-                       tuple(rho_k[k] if np.isfinite(rho_k[k]) else None for k in kap),
-                       t_max, kap, reading, bool(certify), note)
+            ip = ii = seg.arg(lo, j, k, True, np.argmax)
+        scale = 1e3 * np.finfo(float).eps * float(est.max())
+        self.witness = {"t": t, "kappa": k, "j": j, "i": ii, "i_prime": ip,
+                        "norm_i": float(est[ii, j]), "norm_i_prime": float(est[ip, j]),
+                        "norm_i_bounds": [float(lo[ii, j]), float(hi[ii, j])],
+                        "norm_i_prime_bounds": [float(lo[ip, j]), float(hi[ip, j])],
+                        "certified": bool(self.certify),
+                        "norm_i_at_rounding_level": bool(0 < est[ii, j] <= scale)}
+
+    def result(self, t_max: int) -> Lemma1Check:
+        rho = self.best_est[0] if self.best_est[0] >= 0 else 0.0
+        if self.witness is not None:
+            verdict = "violated"
+            note = None if self.certify else "floating point, uncertified"
+        elif self.best_up < 1:
+            verdict = "holds"
+            note = f"checked for t = 1..{t_max} only; the lemma asks for every t"
+        else:
+            verdict = "inconclusive"
+            note = f"a ratio could not be decided below 1 (first at {self.undecided})"
+        fin = (lambda v: v if np.isfinite(v) else None)
+        return Lemma1Check(verdict, fin(rho), fin(self.best_up) if self.certify else None, self.witness,
+                           self.best_est[1], tuple(fin(v) for v in self.rho_t),
+                           tuple(fin(self.rho_k[k]) for k in self.kappas), t_max, self.kappas, self.reading,
+                           bool(self.certify), note)
 
 __all__ = ["Lemma1Check", "lemma1_check"]

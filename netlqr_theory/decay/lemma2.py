@@ -125,10 +125,14 @@ def _both(*verdicts: str) -> str:
     return "inconclusive"
 
 
-def _overline_bounds(system: Any, K: np.ndarray) -> tuple[float, float, float]:
-    """``overline[A - BK]``: float value and rigorous bounds (rounding of ``A - BK`` included)."""
-    F = system.A - system.B @ K
-    E1 = closed_loop_error(system.A, system.B, K, F)
+def _overline_bounds(system: Any, K: np.ndarray, closed_loop: tuple | None = None) -> tuple[float, float, float]:
+    """``overline[A - BK]``: float value and rigorous bounds (rounding of ``A - BK`` included).
+    ``closed_loop``: ``(F, E)`` with ``F = fl(A - B K)`` and ``E >= |F - (A - B K)|`` already computed."""
+    if closed_loop is not None and closed_loop[1] is not None:
+        F, E1 = closed_loop
+    else:
+        F = system.A - system.B @ K
+        E1 = closed_loop_error(system.A, system.B, K, F)
     x = system.partition.x
     est, lo, hi = block_norm_bounds(F, x, x, abs_error=E1)
     return float(est.max()), float(lo.max()), float(hi.max())
@@ -160,15 +164,30 @@ def _interaction(ov: tuple[float, float, float], D: Any, source: str) -> Conditi
                           None if v_lo is None or v_hi is None else (v_lo, v_hi))
 
 
-def _walk_check(graph: Any, r: int, C: Any, D: Any, rho: Any, t_max: int, kappa_max: int, pairs: str,
-                source: str, tmin: int = 0) -> ConditionCheck:
-    res = wb.check_bound(graph, r, C, D, rho, tmax=t_max, kappamax=kappa_max, pairs=pairs, tmin=tmin)
+@dataclass(frozen=True)
+class _WalkRange:
+    """The walk lengths ``tmin..t_max``, distances ``0..kappa_max`` and pairs of a walk-count check."""
+
+    t_max: int
+    kappa_max: int
+    pairs: str
+    tmin: int = 0
+
+    def starting_at(self, tmin: int) -> "_WalkRange":
+        return _WalkRange(self.t_max, self.kappa_max, self.pairs, tmin)
+
+
+def _walk_check(graph: Any, r: int, constants: tuple, source: str, rng: _WalkRange) -> ConditionCheck:
+    """The walk condition ``|W^t_{i->j}(r)| <= C D^t rho^kappa`` with ``constants = (C, D, rho)`` over ``rng``."""
+    C, D, rho = constants
+    res = wb.check_bound(graph, r, C, D, rho, tmax=rng.t_max, kappamax=rng.kappa_max, pairs=rng.pairs,
+                         tmin=rng.tmin)
     value = None if res.tightness is None else (0.0 if res.tightness == math.inf else 1.0 / res.tightness)
     if res.tightness is None:
         value = 0.0
     wit = res.violations[0] if res.violations else res.tightness_at
     sources = getattr(res, "sources", None)
-    consts = {"C": float(C), "D": float(D), "rho": float(rho), "source": source, "pairs": pairs,
+    consts = {"C": float(C), "D": float(D), "rho": float(rho), "source": source, "pairs": rng.pairs,
               "t_range": [res.tmin, res.tmax], "kappa_range": [0, res.kappamax],
               "sources": "all" if sources is None else
                          f"{len(sources)} of {graph.n} (work budget): {list(sources)}"}
@@ -219,7 +238,7 @@ def control_range(system: Any, K: Any) -> int:
 
 
 def lemma2_check(system: Any, K: Any, *, r: int | None = None, t_max: int = 20, kappa_max: int | None = None,
-                 pairs: str = "dist==kappa") -> Lemma2Check:
+                 pairs: str = "dist==kappa", closed_loop: tuple | None = None) -> Lemma2Check:
     """Check the hypotheses of ``lem:conditionsForLQR2`` for one controller.
 
     Walk counts ``|W^t_{i->j}(r)|`` in ``G(r)`` against ``C D^t rho^kappa`` for
@@ -231,6 +250,8 @@ def lemma2_check(system: Any, K: Any, *, r: int | None = None, t_max: int = 20, 
     ``graph.family`` and with the tightest constants found
     (``walks.tightest_constants``: the walk condition then holds by
     construction, and the interaction uses the smallest ``D`` on the front with ``rho < 1``).
+    ``closed_loop``: ``(F, E)``, ``F = fl(A - B K)`` with its rounding bound ``E``
+    (:func:`netlqr_theory.sed.closed_loop_powers` gives both at ``t = 1``), used instead of computing them.
 
     ``r`` defaults to ``max(1, control_range(K))``: ``K in M^r`` is what the
     lemma assumes, and ``A - BK`` lives in ``M^max(1, r)`` (``G(0)`` has no
@@ -255,7 +276,8 @@ def lemma2_check(system: Any, K: Any, *, r: int | None = None, t_max: int = 20, 
     r_used = max(1, rK) if r is None else check_int(r, "r")
     kmax = min(20, dmax) if kappa_max is None else check_int(kappa_max, "kappa_max")
     t_max = check_int(t_max, "t_max")
-    ov = _overline_bounds(system, K)
+    ov = _overline_bounds(system, K, closed_loop)
+    rng = _WalkRange(t_max, kmax, pairs)
     notes = []
     if r is None and rK < 1:
         notes.append(f"K is in M^{rK}; G(r) taken with r = 1 because A - BK is in M^1")
@@ -274,16 +296,15 @@ def lemma2_check(system: Any, K: Any, *, r: int | None = None, t_max: int = 20, 
         Ca, Da, rhoa = wb.paper_constants_arb(g)
         rho_tab = rho
         src = f"tab:theoretical_bound ({g.family}, reading {row.default_reading!r})"
-        walks = _walk_check(g, r_used, C, D, rho, t_max, kmax, pairs, src)
+        walks = _walk_check(g, r_used, (C, D, rho), src, rng)
         inter = _interaction(ov, Da, src)
-        w1 = _walk_check(g, r_used, C, D, rho, t_max, kmax, pairs, src + ", t >= 1", tmin=1)
+        w1 = _walk_check(g, r_used, (C, D, rho), src + ", t >= 1", rng.starting_at(1))
         readings["t>=1"] = {"walks": w1.to_dict(), "interaction": inter.to_dict()}
         for name in row.readings:
             if name == row.default_reading:
                 continue
             C2, D2, rho2 = wb.paper_constants(g, name)
-            w2 = _walk_check(g, r_used, C2, D2, rho2, t_max, kmax, pairs,
-                             f"tab:theoretical_bound ({g.family}, reading {name!r})")
+            w2 = _walk_check(g, r_used, (C2, D2, rho2), f"tab:theoretical_bound ({g.family}, reading {name!r})", rng)
             readings[name] = {"walks": w2.to_dict(),
                               "interaction": _interaction(ov, wb.paper_constants_arb(g, name)[1],
                                                           name).to_dict()}
@@ -300,7 +321,7 @@ def lemma2_check(system: Any, K: Any, *, r: int | None = None, t_max: int = 20, 
         # the interaction only sees D: take the smallest D, then (the strongest promise) the smallest rho
         Cb, Db, rb = min(front, key=lambda c: (c[1], c[2]))
         src = "tightest found (smallest D, then smallest rho < 1)"
-        wt = _walk_check(g, r_used, Cb, Db, rb, t_max, kmax, pairs, src)
+        wt = _walk_check(g, r_used, (Cb, Db, rb), src, rng)
         it = _interaction(ov, Db, src)
     verdict = _both(walks.verdict, inter.verdict)
     return Lemma2Check(r_used, walks, inter, wt, it, readings, verdict, rho_tab, "; ".join(notes) or None,

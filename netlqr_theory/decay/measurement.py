@@ -14,6 +14,7 @@ from Lanczos on the operator ``Z -> H^i Z``, never formed.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -95,29 +96,6 @@ def local_q_matrix(system: Any, K: np.ndarray, i: int, solver: Any) -> np.ndarra
     PA, PB = P @ A, P @ B
     H = np.block([[Qi + A.T @ PA, A.T @ PB], [B.T @ PA, Ri + B.T @ PB]])
     return 0.5 * (H + H.T)
-
-
-def _eps_all(system: Any, H: np.ndarray, i: int, kappas: Sequence[int]) -> list[float]:
-    """``eps_i(kappa)`` for several ``kappa`` from one Gram matrix ``H^T H`` (``H`` symmetric).
-
-    ``(H[:, out]^T H[:, out]) = (H H)[out, out]``; each entry is a dot product of
-    two columns, so its rounding error is relative to those (small) columns.
-    """
-    import scipy.linalg as sla
-
-    G = H.T @ H
-    far = _far(system, int(i))
-    res = []
-    for k in kappas:
-        out = np.flatnonzero(far > k)
-        if out.size == 0:
-            res.append(0.0)
-            continue
-        sub = G[np.ix_(out, out)]
-        m = sub.shape[0]
-        lam = sla.eigvalsh(sub, subset_by_index=[m - 1, m - 1]) if m > 1 else np.array([sub[0, 0]])
-        res.append(float(np.sqrt(max(float(lam[-1]), 0.0))))
-    return res
 
 
 @dataclass(frozen=True)
@@ -219,7 +197,8 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     :data:`NOISE_FLOOR` times its ``eps_i(0)`` are not measured: ``eps_i`` is non-increasing in
     ``kappa`` (a sub-matrix of fewer columns), so they are rounding noise that is never fitted.
     ``solver``: the closed-loop solver of ``K`` (:func:`netlqr_theory.lqr.closed_loop_solver`) when the
-    caller already has it (the Lanczos path needs one; the caller owns it and shares it between checks).
+    caller already has it (the caller owns it and shares it between checks); ``evaluation`` is accepted
+    for callers of the earlier interface and not needed.
 
     Raises
     ------
@@ -240,7 +219,6 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     if method not in ("auto", "dense", "lanczos"):
         raise InputError(f"method must be 'auto', 'dense' or 'lanczos', got {method!r}", culprit="method")
     K = as_controller(system, K)
-    ev = evaluation_of(system, K, evaluation)          # raises UnstableControllerError early
     g = system.graph
     dmax = max_distance(g)
     kap = kappa_list(kappas, range(max(dmax, 1)))
@@ -251,13 +229,11 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
         method = "dense" if system.d_x + system.d_u <= ED_DENSE_MAX else "lanczos"
     say = progress or (lambda m: None)
     truncated = None
+    solver = solver if solver is not None else closed_loop_solver(system, K)   # raises UnstableControllerError
     if method == "dense":
-        eps = np.zeros((len(ags), len(kap)))
-        solver = solver if solver is not None else closed_loop_solver(system, K)
-        for r, i in enumerate(ags):
-            eps[r] = _eps_all(system, local_q_matrix(system, K, i, solver), i, kap)
+        eps = _ed_dense(system, K, solver, ags, kap)
     else:
-        eps, kap, truncated = _ed_lanczos(system, K, ev, ags, kap, stop_early=kappas is None, say=say, solver=solver)
+        eps, kap, truncated = _ed_lanczos(system, K, ags, kap, stop_early=kappas is None, say=say, solver=solver)
     mx = tuple(float(v) for v in eps.max(axis=0)) if ags else tuple(0.0 for _ in kap)
     # H^i comes from Lyapunov solves with absolute errors ~ eps ||H^i||: smaller values are noise
     floor = NOISE_FLOOR * max(mx, default=0.0)
@@ -289,6 +265,195 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     rho_step = max(steps) if steps else None
     eps.setflags(write=False)
     return EDMeasurement(tuple(kap), ags, eps, mx, float(C), rho, rho_step, NORMALIZATION, note)
+
+
+# ============================================== every agent's eps_i at once
+#: Agents whose local factors are formed together (one BLAS-3 product per batch).
+ED_AGENT_BATCH = 32
+
+
+def _psd_factor(X: np.ndarray) -> np.ndarray:
+    """``L`` (``m x r``) with ``X = L L^T + S``, ``S`` positive semidefinite with every diagonal entry at most
+    ``eps max_k X_kk`` (pivoted Cholesky, LAPACK ``dpstrf``): ``X`` to its own rounding level, in the
+    numerical rank ``r`` (derived here; ``docs/theory/exponential_decay.md``)."""
+    from scipy.linalg import lapack
+
+    m = X.shape[0]
+    top = float(np.max(np.diagonal(X))) if m else 0.0
+    if not top > 0:
+        return np.zeros((m, 0))
+    c, piv, rank, info = lapack.dpstrf(X, lower=1, tol=np.finfo(float).eps * top)
+    if info < 0:                                                        # pragma: no cover
+        raise np.linalg.LinAlgError(f"dpstrf failed (info = {info})")
+    L = np.zeros((m, rank))
+    L[piv[:m] - 1] = np.tril(c)[:, :rank]
+    return L
+
+
+def _local_cost_block(system: Any, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(J, D)``: the coordinates ``J`` of ``z = (x, u)`` that agent ``i``'s local costs touch and
+    ``D = diag(Q_i, R_i)`` on them (``|J| x |J|``)."""
+    xs, Qc, us, Rc = local_cost_parts(system, i)
+    J = np.concatenate([xs, system.d_x + us]).astype(int)
+    D = np.zeros((J.size, J.size))
+    D[:xs.size, :xs.size] = Qc
+    D[xs.size:, xs.size:] = Rc
+    return J, D
+
+
+def _column_factors(G: np.ndarray, J: np.ndarray, D: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """``(Z_far, Z)`` for ``H = G^T G + E_J D E_J^T`` (``E_J`` the columns ``J`` of the identity):
+    ``||Z[:, S]||_2 = ||H[:, S]||_2`` for every column set ``S``, and ``Z_far`` (``rank(G)`` rows) the
+    same for the sets that miss ``J`` (``Z`` is ``None`` when ``D = 0``: then ``Z_far`` serves all).
+
+    ``H = M Y`` with ``M = [G^T  E_J]`` and ``Y = [G; D E_J^T]``; ``M = Q R`` (one QR), so
+    ``||H[:, S]|| = ||R Y[:, S]||``; off ``J``, ``Y[:, S] = [G_S; 0]`` and ``R Y[:, S]`` is
+    ``R_11 G_S`` (``R_11`` the leading ``r x r`` block of ``R``, zeros below).
+    """
+    r, N = G.shape
+    if not D.any():
+        J, D = J[:0], D[:0, :0]
+    if r + J.size == 0:
+        return np.zeros((0, N)), None
+    EJ = np.zeros((N, J.size))
+    EJ[J, np.arange(J.size)] = 1.0
+    R = np.linalg.qr(np.hstack([G.T, EJ]), mode="r")
+    far = R[:r, :r] @ G
+    if J.size == 0:
+        return far, None
+    Y = np.zeros((r + J.size, N))
+    Y[:r] = G
+    Y[r:, J] = D
+    return far, R @ Y
+
+
+def _agent_factors(system: Any, K: np.ndarray, solver: Any, agents: Sequence[int]):
+    """``(i, G^i)`` for the agents: ``H^i = G^{iT} G^i + diag(Q_i, R_i)``, ``G^i`` of ``r_i`` rows.
+
+    ``H^i = diag(Q_i, R_i) + W^T P_K^i W`` with ``W = [A B]``, and ``P_K^i = L L^T`` to its rounding
+    level (:func:`_psd_factor`), so ``G^i = L^T W`` (``r_i`` the numerical rank of ``P_K^i``).  On the
+    eigh path ``P_K^i = V Y^i V^T`` and ``L = V L_Y``: a batch of agents shares one product
+    ``[L_Y ...]^T (V^T W)``; otherwise ``P_K^i`` is one solve of the controller's solver each.
+    """
+    W = np.hstack([np.asarray(system.A, float), np.asarray(system.B, float)])
+    eig = eigh_solver(solver)
+    if eig:
+        V = solver.V
+        What = V.T @ W
+    for start in range(0, len(agents), ED_AGENT_BATCH):
+        batch = [int(i) for i in agents[start:start + ED_AGENT_BATCH]]
+        if eig:
+            Ls = [_psd_factor(solver.divide(_sym(cost_in_eigenbasis(local_cost_parts(system, i), K, V))))
+                  for i in batch]
+            Gall = np.hstack(Ls).T @ What
+        else:
+            Ls = [_psd_factor(solver.solve_left(_sym(cost_matrix(local_cost_parts(system, i), K, system.d_x))))
+                  for i in batch]
+            Gall = np.hstack(Ls).T @ W
+        ends = np.cumsum([L.shape[1] for L in Ls])
+        yield from zip(batch, np.split(Gall, ends[:-1]))
+
+
+def _agent_eps(system: Any, i: int, G: np.ndarray, far: np.ndarray, kappas: list[int]) -> list[float]:
+    """``eps_i(kappa)`` for the ascending ``kappas`` from ``H^i = G^T G + diag(Q_i, R_i)``
+    (:func:`_column_factors`): the column sets that miss the local costs' coordinates from ``Z_far``,
+    the others (``kappa = 0`` when ``Q_i`` reaches the neighbours) from the full factor."""
+    J, D = _local_cost_block(system, i)
+    Zfar, Z = _column_factors(G, J, D)
+    live = J[np.any(D != 0, axis=0)]
+    touch = [c for c, k in enumerate(kappas) if Z is not None and np.any(far[live] > k)]
+    rest = [c for c in range(len(kappas)) if c not in touch]
+    out = [0.0] * len(kappas)
+    for cs, Zc in ((rest, Zfar), (touch, Z)):
+        if cs:
+            for c, v in zip(cs, _nested_norms(Zc, far, [kappas[c] for c in cs])):
+                out[c] = v
+    return out
+
+
+def _sym(X: np.ndarray) -> np.ndarray:
+    return 0.5 * (X + X.T)
+
+
+def cost_matrix(parts: tuple, K: np.ndarray, d_x: int) -> np.ndarray:
+    """``Q_S + K^T R_S K`` (dense, ``d_x x d_x``) from local cost parts ``(x support, Q_S on it, u support,
+    R_S on it)`` (:func:`local_cost_parts` of one agent, or summed over a set of agents)."""
+    xs, Qc, us, Rc = parts
+    C = np.zeros((d_x, d_x))
+    C[np.ix_(xs, xs)] += Qc
+    Ku = K[us]
+    C += Ku.T @ Rc @ Ku
+    return C
+
+
+def cost_in_eigenbasis(parts: tuple, K: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """``V^T (Q_S + K^T R_S K) V`` from local cost parts (:func:`cost_matrix`), in ``O(|supp| d_x^2)``."""
+    xs, Qc, us, Rc = parts
+    Vx = V[xs]
+    KV = K[us] @ V
+    return Vx.T @ (Qc @ Vx) + KV.T @ (Rc @ KV)
+
+
+def _top_eigenvalue(G: np.ndarray) -> float:
+    """The largest eigenvalue of a symmetric ``G`` (LAPACK ``dsyevr`` for that one eigenvalue)."""
+    from scipy.linalg import lapack
+
+    m = G.shape[0]
+    if m == 1:
+        return float(G[0, 0])
+    w, _, _, _, info = lapack.dsyevr(G, compute_v=0, range="I", lower=1, il=m, iu=m, overwrite_a=1)
+    if info != 0:                                                       # pragma: no cover
+        raise np.linalg.LinAlgError(f"dsyevr failed (info = {info})")
+    return float(w[0])
+
+
+def _nested_norms(Z: np.ndarray, far: np.ndarray, kappas: Sequence[int]) -> list[float]:
+    """``||Z[:, far > kappa]||_2`` for every ``kappa`` of the ascending ``kappas``.
+
+    The sets are nested, so one Gram matrix serves them: ``Z_S^T Z_S`` (principal submatrices of one
+    product) for the sets of at most ``p`` columns (``p`` the rows of ``Z``), and ``Z_S Z_S^T``
+    (``p x p``, accumulated shell by shell from the far end: sums of positive semidefinite terms, no
+    cancellation) for the larger ones.  Each norm is the square root of one largest eigenvalue.
+    """
+    p = Z.shape[0]
+    sizes = [int(np.count_nonzero(far > k)) for k in kappas]
+    out = [0.0] * len(kappas)
+    if p == 0:
+        return out
+    small = [c for c, m in enumerate(sizes) if 0 < m <= p]
+    if small:
+        S = np.flatnonzero(far > kappas[small[0]])
+        ZS = Z[:, S]
+        G = ZS.T @ ZS
+        for c in small:
+            keep = np.flatnonzero(far[S] > kappas[c])
+            out[c] = math.sqrt(max(_top_eigenvalue(G[np.ix_(keep, keep)]), 0.0))
+    large = [c for c, m in enumerate(sizes) if m > p]
+    if large:
+        M = ZS @ ZS.T if small else np.zeros((p, p))
+        upper = math.inf if not small else kappas[small[0]]
+        for c in reversed(large):            # shells (kappa_c, upper], from the far end inwards
+            sh = np.flatnonzero((far > kappas[c]) & ~(far > upper))
+            if sh.size:
+                Zs = Z[:, sh]
+                M += Zs @ Zs.T
+            upper = kappas[c]
+            out[c] = math.sqrt(max(_top_eigenvalue(M.copy()), 0.0))
+    return out
+
+
+def _ed_dense(system: Any, K: np.ndarray, solver: Any, agents: Sequence[int], kappas: Sequence[int]) -> np.ndarray:
+    """``eps_i(kappa)`` of :func:`q_dependence` for the agents and (ascending) ``kappas``: every agent's
+    ``Z^i`` (:func:`_agent_factors`, the closed-loop solver shared) and its nested norms
+    (:func:`_nested_norms`)."""
+    part = system.partition
+    owner = np.concatenate([part.x_owner, part.u_owner])
+    dist = np.asarray(system.graph.dist, float)
+    eps = np.zeros((len(agents), len(kappas)))
+    row = {a: r for r, a in enumerate(agents)}
+    for i, G in _agent_factors(system, K, solver, agents):
+        eps[row[i]] = _agent_eps(system, i, G, dist[i][owner], list(kappas))
+    return eps
 
 
 #: Above this many coordinates (``d_x + d_u``) the one ED fit of a controller (:func:`fitted_decay`)
@@ -352,20 +517,12 @@ class _LocalQOperator:
     def __init__(self, system: Any, K: np.ndarray, solver: Any, i: int, A: Any, B: Any) -> None:
         self.dx = system.d_x
         self.A, self.B = A, B
-        xs, Qc, us, Rc = local_cost_parts(system, i)
-        self.xs, self.Qc, self.us, self.Rc = xs, Qc, us, Rc
+        parts = local_cost_parts(system, i)
+        self.xs, self.Qc, self.us, self.Rc = parts
         if eigh_solver(solver):
-            V = solver.V
-            Vx = V[xs]
-            KV = K[us] @ V
-            Ct = Vx.T @ (Qc @ Vx) + KV.T @ (Rc @ KV)
-            self.V, self.Y, self.P = V, solver.divide(0.5 * (Ct + Ct.T)), None
+            self.V, self.Y, self.P = solver.V, solver.divide(_sym(cost_in_eigenbasis(parts, K, solver.V))), None
         else:
-            Ci = np.zeros((system.d_x, system.d_x))
-            Ci[np.ix_(xs, xs)] += Qc
-            Ku = K[us]
-            Ci += Ku.T @ Rc @ Ku
-            self.P = solver.solve_left(0.5 * (Ci + Ci.T))
+            self.P = solver.solve_left(_sym(cost_matrix(parts, K, system.d_x)))
 
     def __call__(self, Z: np.ndarray) -> np.ndarray:
         dx = self.dx
@@ -383,7 +540,7 @@ def eigh_solver(solver: Any) -> bool:
     return getattr(solver, "method", None) == "eigh" and getattr(solver, "V", None) is not None
 
 
-def _ed_lanczos(system: Any, K: np.ndarray, ev: Any, agents: Sequence[int], kappas: Sequence[int], *,
+def _ed_lanczos(system: Any, K: np.ndarray, agents: Sequence[int], kappas: Sequence[int], *,
                 stop_early: bool, say: Any, solver: Any = None) -> tuple[np.ndarray, list[int], int | None]:
     solver = solver if solver is not None else closed_loop_solver(system, K)
     A, B = sparse_operand(system.A, min_n=0), sparse_operand(system.B, min_n=0)
@@ -477,6 +634,6 @@ def _top_singular_values(system: Any, op: _LocalQOperator, i: int, kappas: Seque
     result[live] = np.sqrt(np.maximum(theta[live], 0.0))
     return result.tolist()
 
-__all__ = ["EDMeasurement", "measure_ed", "local_q_matrix", "fitted_decay", "fit_agents", "LARGE_SYSTEM", "q_dependence", "out_coordinates", "representative_agents",
+__all__ = ["EDMeasurement", "measure_ed", "local_q_matrix", "cost_matrix", "cost_in_eigenbasis", "fitted_decay", "fit_agents", "LARGE_SYSTEM", "q_dependence", "out_coordinates", "representative_agents",
            "evaluation_of", "local_cost_parts", "eigh_solver", "NOISE_FLOOR",
            "NORMALIZATION", "ED_DENSE_MAX", "ED_LANCZOS_TOL", "ED_BATCH"]

@@ -28,25 +28,25 @@ def _sdp_section(ctx: VerifyContext) -> dict:
 
 
 def _decay_section(ctx: VerifyContext) -> dict:
-    """The decay section on the context's shared results (the SDP solved once, certified evaluations and
-    ED fits made once per controller)."""
-    from ..decay import decay_controllers, decay_section
+    """The decay section on the context's shared results (the SDP solved once; the floating and certified
+    evaluations and the ED fit made once per controller)."""
+    from ..decay import SharedResults, decay_controllers, decay_section
     from ..errors import NetlqrError
 
     sdp_arg: Any = False
-    sdp_note = None
+    notes = []
     if ctx.settings.sdp:
         try:
             sdp_arg = ctx.sdp_result()
         except (NetlqrError, ImportError) as exc:
-            sdp_note = f"K_sdp omitted: the SDP solve failed ({ctx.record_error('SDP solve', exc)})"
+            notes.append(f"K_sdp omitted: the SDP solve failed ({ctx.record_error('SDP solve', exc)})")
     # the shared results are made here, once per controller, and handed down as data
     ctrls = decay_controllers(ctx.system, optimal=ctx.optimal, extra=dict(ctx.controllers) or None, sdp=sdp_arg)
-    certified = {n: ctx.certified_evaluation(n, K) for n, K in ctrls.items()} if ctx.certify else {}
-    fits = {n: ctx.ed_fit(n, K) for n, K in ctrls.items() if n != "K_sdp"}
-    return decay_section(ctx.system, optimal=ctx.optimal, controllers=ctrls, sdp_requested=ctx.settings.sdp,
-                         sdp_note=sdp_note, certify=ctx.certify, certified=certified, ed_fits=fits,
-                         progress=ctx.progress)
+    if ctx.settings.sdp and not notes and "K_sdp" not in ctrls:
+        notes.append("K_sdp omitted: the SDP gave no stabilizing controller (see the sdp section)")
+    shared = {n: SharedResults(ctx.evaluation(n, K), ctx.certified_evaluation(n, K) if ctx.certify else None,
+                               ctx.ed_fit(n, K) if n != "K_sdp" else None) for n, K in ctrls.items()}
+    return decay_section(ctx.system, ctrls, shared=shared, certify=ctx.certify, notes=notes, progress=ctx.progress)
 
 
 def _bounds_section(ctx: VerifyContext) -> dict:

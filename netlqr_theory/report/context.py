@@ -212,6 +212,7 @@ class VerifyContext:
     budget: dict | None = None
     certification: Any = None
     _certified: dict = field(default_factory=dict, repr=False)
+    _evaluations: dict = field(default_factory=dict, repr=False)
     _ed_fits: dict = field(default_factory=dict, repr=False)
     _sdp: Any = field(default=None, repr=False)
     _sdp_solves: int = field(default=0, repr=False)
@@ -265,6 +266,29 @@ class VerifyContext:
             return open_loop_rho(self.system)
         return spectral_radius(closed_loop(self.system, self.system.K0))
 
+    def evaluation(self, name: str, K: np.ndarray):
+        """The floating evaluation (:func:`netlqr_theory.lqr.evaluate`) of the controller ``name``, made once
+        and shared by the sections (``K0``'s and the optimum's are the ones the context holds); ``None``
+        when ``K`` does not stabilize.  Its ``solver`` is the one closed-loop solver of the controller."""
+        K = np.asarray(K, float)
+        hit = self._evaluations.get(name)
+        if hit is not None and np.array_equal(hit[0], K):
+            return hit[1]
+        ev = None
+        if "optimal" in self.__dict__ and np.array_equal(K, self.optimal.K):
+            ev = self.optimal.evaluation
+        elif np.array_equal(K, self.system.K0):
+            ev = self.initial
+        else:
+            from ..lqr import evaluate
+
+            try:
+                ev = evaluate(self.system, K)
+            except UnstableControllerError:
+                ev = None
+        self._evaluations[name] = (K.copy(), ev)
+        return ev
+
     def certified_evaluation(self, name: str, K: np.ndarray):
         """``certify.certified_evaluation(system, K)``, computed once per controller name and shared by
         the sections; ``None`` when certification failed, with the error recorded (:attr:`errors`)."""
@@ -272,13 +296,8 @@ class VerifyContext:
             from ..certify import certified_evaluation
             from ..errors import NetlqrError
 
-            ev = None                # reuse a floating evaluation the context already holds
-            if "optimal" in self.__dict__ and np.array_equal(K, self.optimal.K):
-                ev = self.optimal.evaluation
-            elif "initial" in self.__dict__ and self.initial is not None and np.array_equal(K, self.system.K0):
-                ev = self.initial
-            try:
-                self._certified[name] = certified_evaluation(self.system, K, evaluation=ev)
+            try:   # centred on the floating evaluation the context holds
+                self._certified[name] = certified_evaluation(self.system, K, evaluation=self.evaluation(name, K))
             except (NetlqrError, ArithmeticError, np.linalg.LinAlgError) as exc:
                 self.record_error(f"certified evaluation of {name}", exc)
                 self._certified[name] = None
@@ -286,17 +305,14 @@ class VerifyContext:
 
     def ed_fit(self, name: str, K: np.ndarray):
         """The one ED fit of a controller (:func:`netlqr_theory.decay.fitted_decay`), made once per
-        controller name and shared by the decay section and the bounds section's ``fitted`` source."""
+        controller name and shared by the decay section and the bounds section's ``fitted`` source; it
+        uses the closed-loop solver of the controller's one evaluation (:meth:`evaluation`)."""
         if name not in self._ed_fits:
             from ..decay import fitted_decay
 
-            ev = None
-            if "initial" in self.__dict__ and self.initial is not None and np.array_equal(K, self.system.K0):
-                ev = self.initial
-            elif "optimal" in self.__dict__ and np.array_equal(K, self.optimal.K):
-                ev = self.optimal.evaluation
+            ev = self.evaluation(name, K)
             try:
-                self._ed_fits[name] = fitted_decay(self.system, K, evaluation=ev)
+                self._ed_fits[name] = None if ev is None else fitted_decay(self.system, K, evaluation=ev)
             except UnstableControllerError:            # no local Q function: nothing to fit
                 self._ed_fits[name] = None
         return self._ed_fits[name]

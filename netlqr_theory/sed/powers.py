@@ -212,8 +212,8 @@ def sparse_operand(X: Any, *, min_n: int = 200) -> Any:
 
 # ------------------------------------------------------ controller matrices
 def controller_sed(system: Any, K: Any, *, evaluation: Any = None, certified: Any = None,
-                   certify: bool = False, base_bounds: tuple[float, float] = (1e-12, 1 - 1e-12)
-                   ) -> dict[str, SEDFit]:
+                   certify: bool = False, base_bounds: tuple[float, float] = (1e-12, 1 - 1e-12),
+                   closed_loop_bound: np.ndarray | None = None) -> dict[str, SEDFit]:
     """SED fits of ``A``, ``A - B K``, ``K``, ``P_K``, ``Xi_K`` and ``grad C(K)`` of one controller.
 
     Parameters
@@ -226,6 +226,8 @@ def controller_sed(system: Any, K: Any, *, evaluation: Any = None, certified: An
         Its matrix enclosures make the ``P_K``, ``Xi_K`` and ``grad_C`` fits certified.
     certify : bool
         Certify ``A``, ``A - B K`` and ``K`` (exact inputs; rounding of ``A - B K`` bounded a priori).
+    closed_loop_bound : ndarray, optional
+        A rounding bound of ``evaluation.closed_loop`` (:func:`closed_loop_error`) already computed.
 
     Returns
     -------
@@ -253,7 +255,8 @@ def controller_sed(system: Any, K: Any, *, evaluation: Any = None, certified: An
     out: dict[str, SEDFit] = {}
     out["A"] = sed_fit(system.A, g, x, x, certified=certify, base_bounds=base_bounds)
     if certify:
-        E1 = closed_loop_error(system.A, system.B, K, ev.closed_loop)
+        E1 = closed_loop_bound if closed_loop_bound is not None else closed_loop_error(system.A, system.B, K,
+                                                                                       ev.closed_loop)
         out["A_minus_BK"] = sed_fit(ev.closed_loop, g, x, x, abs_error=E1, certified=True, base_bounds=base_bounds)
     else:
         out["A_minus_BK"] = sed_fit(ev.closed_loop, g, x, x, base_bounds=base_bounds)
