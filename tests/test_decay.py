@@ -325,3 +325,117 @@ def test_lemma1_without_pairs_is_vacuous_not_holds():
     assert decay.lemma1_check(s2, s2.K0, t_max=4, kappas=[1]).verdict in ("holds", "violated")
     a = decay.analyze_controller(s, s.K0, settings=decay.DecaySettings(t_max=4, certify=False, lemma1_kappas=(1,)))
     assert a.statements["lemma1"]["verdict"] == "vacuous"
+
+
+# ------------------------------------------- the all-agent ED measurement
+def _eps_by_definition(system, K, kappas):
+    """eps_i(kappa) = ||H^i[:, out_i(kappa)]||_2 from each agent's H^i (lqr.local_q_function): one SVD
+    per pair, nothing shared."""
+    out = np.zeros((system.n, len(kappas)))
+    for i in range(system.n):
+        H = local_q_function(system, K, i).H
+        for c, k in enumerate(kappas):
+            cols = decay.out_coordinates(system, i, k)
+            out[i, c] = np.linalg.norm(H[:, cols], 2) if cols.size else 0.0
+    return out
+
+
+def _assert_same_eps(m, ref):
+    # the floating H^i carries absolute errors of a few eps ||H^i|| (the Lyapunov solves), so values
+    # are compared relative to the largest one, and relatively where they stand above that noise
+    scale = max(float(ref.max()), 1e-300)
+    assert np.all(np.abs(m.epsilon - ref) <= 1e-12 * scale + 1e-9 * ref)
+
+
+@given(nst.systems_with_controllers(r=1, max_agents=6), st.data())
+@settings(max_examples=25, deadline=None)
+def test_ed_of_all_agents_equals_the_definition(pair, data):
+    """Heterogeneous blocks, local costs over the neighbourhood (kappa = 0 reaches them), non-symmetric
+    closed loops (the doubling solver)."""
+    system, K = pair
+    try:
+        m = decay.measure_ed(system, K, method="dense")
+    except UnstableControllerError:
+        return
+    _assert_same_eps(m, _eps_by_definition(system, K, m.kappas))
+    agents = data.draw(st.lists(st.integers(0, system.n - 1), min_size=1, max_size=3, unique=True))
+    sub = decay.measure_ed(system, K, agents=agents, kappas=m.kappas)
+    assert sub.agents == tuple(sorted(agents))
+    assert np.allclose(sub.epsilon, m.epsilon[sorted(agents)], rtol=1e-12, atol=1e-14 * max(m.epsilon.max(), 1e-300))
+
+
+def _nonnormal_line(n=6):
+    g = line(n)
+    A = 0.5 * np.eye(n) + 4.0 * np.eye(n, k=1)             # transient growth: the Schur solver
+    I = np.eye(n)
+    return NetworkedSystem(g, A * (0.6 / 0.5), I, I, I, Psi=I)
+
+
+@pytest.mark.parametrize("make, method", [
+    (lambda: paper_system("grid", n=4), "eigh"),                       # symmetric A - BK at K0 = 0
+    (lambda: _nonnormal_line(), "schur"),
+])
+def test_ed_of_all_agents_on_each_solver_path(make, method):
+    from netlqr_theory.lqr import closed_loop_solver
+
+    s = make()
+    for K in (s.K0, optimal_controller(s).K):
+        m = decay.measure_ed(s, K)
+        if K is s.K0:
+            assert closed_loop_solver(s, K).method == method
+        _assert_same_eps(m, _eps_by_definition(s, K, m.kappas))
+
+
+def test_ed_of_all_agents_across_components_and_for_a_singular_q():
+    """Coordinates of another component are at infinite distance: outside N_i^kappa for every kappa."""
+    from netlqr_theory.graphs import NetworkGraph
+    from nonfamily_systems import singular_q
+
+    g = NetworkGraph(5, [(0, 1), (1, 2), (3, 4)])
+    A = 0.4 * np.eye(5) + 0.2 * g.adjacency
+    I = np.eye(5)
+    s = NetworkedSystem(g, A, I, I, I, Psi=I)
+    assert {3, 4, 8, 9} <= set(decay.out_coordinates(s, 0, 5).tolist())   # x_3, x_4, u_3, u_4
+    m = decay.measure_ed(s, s.K0, kappas=range(0, 3))
+    assert m.epsilon[0, 0] > 0 and m.epsilon[0, 2] == 0.0  # agent 0: nothing couples it to 3, 4
+    _assert_same_eps(m, _eps_by_definition(s, s.K0, m.kappas))
+    sq = singular_q()
+    m = decay.measure_ed(sq, sq.K0)
+    _assert_same_eps(m, _eps_by_definition(sq, sq.K0, m.kappas))
+
+
+def test_one_ed_measurement_and_one_evaluation_per_controller_in_a_report(monkeypatch):
+    """The context makes each controller's floating evaluation and ED fit once; the decay section and the
+    bounds section's fitted constants use them (no measurement or evaluation made twice)."""
+    import netlqr_theory.decay.analysis as analysis
+    import netlqr_theory.decay.measurement as measurement
+    import netlqr_theory.lqr as lqr
+    import netlqr_theory.report.context as context
+    from netlqr_theory.report import VerifyContext, VerifySettings, run_section
+
+    calls = {"ed": [], "evaluate": []}
+    real_ed, real_eval = measurement.measure_ed, lqr.evaluate
+
+    def counted_ed(system, K, **kw):
+        calls["ed"].append(np.array(K))
+        return real_ed(system, K, **kw)
+
+    def counted_eval(system, K):
+        calls["evaluate"].append(np.array(K))
+        return real_eval(system, K)
+
+    monkeypatch.setattr(measurement, "measure_ed", counted_ed)
+    monkeypatch.setattr(analysis, "measure_ed", counted_ed)
+    monkeypatch.setattr(lqr, "evaluate", counted_eval)
+    monkeypatch.setattr(analysis, "evaluate", counted_eval)
+    s = paper_system("cycle", n=7)
+    ctx = VerifyContext(s, settings=VerifySettings(ed_constants="fitted", iterates=3), certify=False)
+    for name in ("optimal", "initial", "algorithm", "decay", "bounds"):
+        run_section(name, ctx)
+    Ks = [s.K0, ctx.optimal.K, ctx.controllers["K_alg"]]
+    for K in Ks:
+        assert sum(np.array_equal(K, k) for k in calls["ed"]) == 1
+    # K0 and K* come with the context's own evaluations; K_alg is evaluated once for all its checks
+    assert sum(np.array_equal(ctx.controllers["K_alg"], k) for k in calls["evaluate"]) <= 1
+    assert context.VerifyContext.evaluation(ctx, "K_alg", ctx.controllers["K_alg"]) is \
+        ctx.evaluation("K_alg", ctx.controllers["K_alg"])

@@ -105,7 +105,8 @@ def gradient_error_profile(system: Any, K: Any, *, kappas: Sequence[int] | None 
     if ags is None:
         errs = np.zeros((g.n, len(kap)))
         for c, k in enumerate(kap):
-            errs[:, c] = localized.localized_gradient_errors(system, K, k, rr)
+            if not g.within(k).all():        # every agent within kappa: h_i is the exact gradient, error 0
+                errs[:, c] = localized.localized_gradient_errors(system, K, k, rr)
     else:
         errs = _agent_gradient_errors(system, K, ev, ags, kap, rr, solver)
     mx = tuple(float(v) for v in errs.max(axis=0)) if errs.size else tuple(0.0 for _ in kap)
