@@ -75,7 +75,7 @@ def test_fit_is_a_valid_pair_and_recovers_exact_decay(data):
     c0 = data.draw(st.floats(0.1, 10))
     g0 = data.draw(st.floats(0.05, 0.9))
     X = c0 * g0 ** g.dist
-    f = sed.sed_fit(X, g, certified=True)
+    f = sed.sed_fit(X, g, accuracy=sed.EXACT)
     assert f.gamma == pytest.approx(g0, rel=1e-9)
     assert f.c == pytest.approx(c0, rel=1e-9)
     assert f.c_upper >= c0 * (1 - 1e-15)
@@ -139,8 +139,8 @@ def test_is_sed_three_valued():
     X = 0.5 ** g.dist
     assert sed.is_sed(X, g, 1.0, 0.5) is True                  # exact powers of 1/2: decided on the boundary
     assert sed.is_sed(X, g, 0.99, 0.5) is False
-    assert sed.is_sed(X, g, 1.0, 0.5, radius=1e-3) is None      # a perturbation could break it
-    assert sed.is_sed(X, g, 2.0, 0.5, radius=1e-3) is True
+    assert sed.is_sed(X, g, 1.0, 0.5, accuracy=sed.Accuracy(radius=1e-3)) is None      # a perturbation could break it
+    assert sed.is_sed(X, g, 2.0, 0.5, accuracy=sed.Accuracy(radius=1e-3)) is True
 
 
 # --------------------------------------------------------------------- L-SED

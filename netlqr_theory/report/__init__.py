@@ -16,9 +16,8 @@ and along the run).  See docs/tutorial.md.
 from __future__ import annotations
 
 import os
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
-from ..bounds.settings import PAPER_SETTINGS
 from ..progress import stderr_progress
 from ..provenance import provenance as _provenance
 from ..system import NetworkedSystem
@@ -31,18 +30,18 @@ from .result import Report
 from .sections import algorithm_section, initial_section, optimal_section, system_section
 
 
-def verify(system: NetworkedSystem, *, kappa: int = PAPER_SETTINGS["kappa"], r: int = PAPER_SETTINGS["r"],
-           eta: float = PAPER_SETTINGS["eta"], T: int = PAPER_SETTINGS["T"],
-           epsilon: float | None = None, ed_constants: str = "auto", ed_C: float | None = None,
-           ed_rho: float | None = None, sections: Sequence[str] | None = None, certify: bool = True,
-           iterates: int | None = None, sdp: bool = False, sdp_route: str = "auto", sdp_time_limit: float = 60.0,
+def verify(system: NetworkedSystem, settings: VerifySettings | None = None, *,
+           sections: Sequence[str] | None = None, certify: bool = True,
            progress: Callable[[str], None] | None = None, spec_path: str | os.PathLike | None = None,
-           command: str | None = None) -> Report:
+           command: str | None = None, **theorem: Any) -> Report:
     """Check the paper's statements for ``system`` at ``kappa``, ``r``, ``eta``, ``T``.
 
     Parameters
     ----------
     system : NetworkedSystem
+    settings : VerifySettings, optional
+        What to check the theorem at (default the paper's settings); the keywords below set or
+        replace its fields one by one.
     kappa, r : int
         Communication and control ranges (default 2, the smallest of the paper's lists).
     eta : float
@@ -57,14 +56,14 @@ def verify(system: NetworkedSystem, *, kappa: int = PAPER_SETTINGS["kappa"], r: 
         certifies for this graph's ``G(r)`` (any graph), the decay measured at ``K0`` (a lower bound
         of what the theorem needs uniformly: everything built on it is labelled conditional), or
         ``ed_C``/``ed_rho`` as given.  ``auto``: given if given, else table where it applies, else walks.
-    sections : list of str, optional
-        Sections to run (default all but ``sdp``); the sections they need run too.
-    certify : bool
-        Certified enclosures (default); ``False`` labels every number uncertified.
     iterates : int, optional
         Steps of the Algorithm 1 run whose iterates are checked (default 100 up to 200 agents, else 0).
     sdp, sdp_route, sdp_time_limit
         Solve the SDP for the optimal controller once, with this route and time limit.
+    sections : list of str, optional
+        Sections to run (default all but ``sdp``); the sections they need run too.
+    certify : bool
+        Certified enclosures (default); ``False`` labels every number uncertified.
     progress : callable, optional
         ``progress(message)``; :func:`~netlqr_theory.progress.stderr_progress` prints to stderr.
     spec_path : path, optional
@@ -82,14 +81,28 @@ def verify(system: NetworkedSystem, *, kappa: int = PAPER_SETTINGS["kappa"], r: 
     Raises
     ------
     InputError
-        A setting out of range or of the wrong type (the message names it).
+        A setting out of range, of the wrong type or unknown (the message names it).
     """
-    settings = VerifySettings(kappa=kappa, r=r, eta=eta, T=T, epsilon=epsilon, ed_constants=ed_constants,
-                              ed_C=ed_C, ed_rho=ed_rho, iterates=iterates, sdp=sdp, sdp_route=sdp_route,
-                              sdp_time_limit=sdp_time_limit)
+    settings = _settings(settings, theorem)
     prov = _provenance(system=system if spec_path is None else None, spec_path=spec_path, command=command)
     return run_verification(system, settings, certify=certify, sections=sections, progress=progress,
                             provenance=prov)
+
+
+def _settings(settings: VerifySettings | None, theorem: dict[str, Any]) -> VerifySettings:
+    """``settings`` (default :class:`VerifySettings`) with the fields of ``theorem`` replaced, validated."""
+    from dataclasses import fields, replace
+
+    from ..errors import InputError
+
+    if settings is not None and not isinstance(settings, VerifySettings):
+        raise InputError(f"settings must be a VerifySettings, got {type(settings).__name__}", culprit="settings")
+    known = {f.name for f in fields(VerifySettings)}
+    unknown = sorted(set(theorem) - known)
+    if unknown:
+        raise InputError(f"unknown setting {unknown[0]!r}: choose from {', '.join(sorted(known))}",
+                         culprit=unknown[0])
+    return replace(settings, **theorem) if settings is not None else VerifySettings(**theorem)
 
 
 __all__ = ["verify", "Report", "SummaryEntry", "VerifySettings", "VerifyContext", "VERDICTS", "ED_SOURCES",

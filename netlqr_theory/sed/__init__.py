@@ -20,7 +20,8 @@ two components, at infinite distance, makes ``c_X = inf``; the zero matrix has
 :class:`DecayProfile`; :func:`sed_fit` picks one point of the frontier (the
 "best fit", defined in :func:`envelope_fit`).
 
-Norms are spectral (``ord=2``) unless ``ord="fro"``.  *Certified* profiles carry
+Norms are spectral (``ord=2``) unless ``ord="fro"``.  *Certified* profiles (given the
+:class:`Accuracy` of ``X``: :data:`EXACT`, or an entrywise or spectral bound of its rounding) carry
 rigorous upper bounds of every ``m_X(d)`` for the exact matrix (see
 :func:`block_norm_bounds`), and then :meth:`DecayProfile.frontier_upper` is a
 rigorous upper bound of ``c_X(gamma)``.
@@ -62,11 +63,11 @@ from .algebra import (OMEGA, AlgebraConstant, AlgebraResult, algebra_counterexam
                       connected_sum, sed_plus_connected, sed_product, sed_sum, sed_times_connected)
 from .norms import block_norm_bounds
 from .powers import ARB_ERROR_MAX_ENTRIES, closed_loop_error, closed_loop_powers, controller_sed, power_sed, sparse_operand
-from .profile import (DecayProfile, SEDFit, decay_profile, envelope_fit, is_sed, local_decay_profile, local_sed_fit,
+from .profile import (EXACT, Accuracy, DecayProfile, SEDFit, decay_profile, envelope_fit, is_sed, local_decay_profile, local_sed_fit,
                       sed_constant, sed_fit)
 
 __all__ = [
-    "DecayProfile", "SEDFit", "AlgebraConstant", "AlgebraResult", "OMEGA",
+    "Accuracy", "EXACT", "DecayProfile", "SEDFit", "AlgebraConstant", "AlgebraResult", "OMEGA",
     "block_norm_bounds", "decay_profile", "local_decay_profile", "sed_constant", "is_sed",
     "envelope_fit", "sed_fit", "local_sed_fit", "controller_sed", "closed_loop_error", "closed_loop_powers", "power_sed",
     "sed_sum", "sed_product", "sed_plus_connected", "sed_times_connected", "connected_product",

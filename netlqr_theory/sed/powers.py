@@ -15,7 +15,7 @@ import numpy as np
 from ..errors import InputError
 from ..lqr import evaluate
 from .norms import TINY, UNIT_ROUNDOFF, float_up, round_up
-from .profile import SEDFit, sed_fit
+from .profile import EXACT, Accuracy, SEDFit, sed_fit
 
 
 # ---------------------------------------------- powers with rounding bounds
@@ -253,19 +253,20 @@ def controller_sed(system: Any, K: Any, *, evaluation: Any = None, certified: An
     x, u = part.x, part.u
     K = ev.K
     out: dict[str, SEDFit] = {}
-    out["A"] = sed_fit(system.A, g, x, x, certified=certify, base_bounds=base_bounds)
+    exact = EXACT if certify else None
+    out["A"] = sed_fit(system.A, g, x, x, accuracy=exact, base_bounds=base_bounds)
     if certify:
         E1 = closed_loop_bound if closed_loop_bound is not None else closed_loop_error(system.A, system.B, K,
                                                                                        ev.closed_loop)
-        out["A_minus_BK"] = sed_fit(ev.closed_loop, g, x, x, abs_error=E1, certified=True, base_bounds=base_bounds)
+        out["A_minus_BK"] = sed_fit(ev.closed_loop, g, x, x, accuracy=Accuracy(abs_error=E1), base_bounds=base_bounds)
     else:
         out["A_minus_BK"] = sed_fit(ev.closed_loop, g, x, x, base_bounds=base_bounds)
-    out["K"] = sed_fit(K, g, u, x, certified=certify, base_bounds=base_bounds)
+    out["K"] = sed_fit(K, g, u, x, accuracy=exact, base_bounds=base_bounds)
     for key, mat, enc, rr, cc in (("P_K", ev.P, "P", x, x), ("Xi_K", ev.Xi, "Xi", x, x),
                                   ("grad_C", ev.gradient, "gradient", u, x)):
         me = getattr(certified, enc, None) if certified is not None else None
         if me is not None and getattr(me, "certified", False):
-            out[key] = sed_fit(me.center, g, rr, cc, radius=float(me.radius), certified=True,
+            out[key] = sed_fit(me.center, g, rr, cc, accuracy=Accuracy(radius=float(me.radius)),
                                base_bounds=base_bounds)
         else:
             out[key] = sed_fit(mat, g, rr, cc, base_bounds=base_bounds)
@@ -298,7 +299,8 @@ def power_sed(system: Any, K: Any, ts: Sequence[int], *, certify: bool = False,
                 have[t] = (M, E)
     for t in want:
         M, E = have[t]
-        out[t] = sed_fit(M, system.graph, x, x, abs_error=E, certified=certify, base_bounds=base_bounds)
+        acc = Accuracy(abs_error=E) if (certify or E is not None) else None
+        out[t] = sed_fit(M, system.graph, x, x, accuracy=acc, base_bounds=base_bounds)
     return out
 
 __all__ = ["closed_loop_error", "closed_loop_powers", "sparse_operand", "controller_sed", "power_sed",

@@ -23,6 +23,37 @@ from .norms import as_block_matrix, block_norm_bounds, check_gamma, float_up
 
 # ------------------------------------------------------------------ profiles
 @dataclass(frozen=True)
+class Accuracy:
+    """What a float matrix ``X`` is known to be, for the certified profiles and fits.
+
+    ``X`` lies within ``abs_error`` of the exact matrix entrywise (``|X - X_exact| <= abs_error``),
+    within ``radius`` in the spectral norm, or, with neither (:data:`EXACT`), its float entries are the
+    exact matrix.  A profile or fit given an ``Accuracy`` carries rigorous upper bounds of every block
+    norm of the exact matrix (:func:`~netlqr_theory.sed.norms.block_norm_bounds`); without one it is
+    floating point, uncertified.
+
+    >>> Accuracy(radius=1e-3).radius, EXACT.abs_error is None
+    (0.001, True)
+    """
+
+    abs_error: np.ndarray | None = None
+    radius: float | None = None
+
+
+#: The accuracy of a matrix whose float entries are the exact matrix.
+EXACT = Accuracy()
+
+
+def _norms(M: np.ndarray, r: Sequence[int], c: Sequence[int], ord: int | str, accuracy: Accuracy | None
+           ) -> tuple[np.ndarray, np.ndarray | None]:
+    """Block norms (float) and, with ``accuracy``, their rigorous upper bounds for the exact matrix."""
+    if accuracy is None:
+        return block_norms(M, r, c, ord=ord), None
+    est, _, hi = block_norm_bounds(M, r, c, abs_error=accuracy.abs_error, radius=accuracy.radius, ord=ord)
+    return est, hi
+
+
+@dataclass(frozen=True)
 class DecayProfile:
     """Largest block norm at each distance: ``m(d) = max_{D_ij = d} ||[X]_ij||``.
 
@@ -100,8 +131,8 @@ def _profile(est: np.ndarray, hi: np.ndarray | None, D: np.ndarray, ord: int | s
 
 
 def decay_profile(X: Any, graph: NetworkGraph, rows: Sequence[int] | None = None,
-                  cols: Sequence[int] | None = None, *, ord: int | str = 2, certified: bool = False,
-                  abs_error: np.ndarray | None = None, radius: float | None = None) -> DecayProfile:
+                  cols: Sequence[int] | None = None, *, ord: int | str = 2,
+                  accuracy: Accuracy | None = None) -> DecayProfile:
     """The SED profile of ``X`` (``appen:defin:spatially exponential decaying (SED)``).
 
     Parameters
@@ -110,9 +141,9 @@ def decay_profile(X: Any, graph: NetworkGraph, rows: Sequence[int] | None = None
     graph : NetworkGraph
     rows, cols : block sizes per agent (default: scalar blocks)
     ord : 2 or "fro"
-    certified : bool
-        Also compute rigorous upper bounds (:func:`block_norm_bounds`) for the
-        exact matrix within ``abs_error`` (entrywise) / ``radius`` (spectral) of ``X``.
+    accuracy : Accuracy, optional
+        Also compute rigorous upper bounds (:func:`block_norm_bounds`) for the exact matrix within
+        this accuracy of ``X`` (:data:`EXACT`: ``X`` is exact).
 
     Raises
     ------
@@ -123,23 +154,20 @@ def decay_profile(X: Any, graph: NetworkGraph, rows: Sequence[int] | None = None
     --------
     >>> import numpy as np
     >>> from netlqr_theory.graphs import line
-    >>> p = decay_profile(np.eye(3) + np.eye(3, k=2), line(3), certified=True)
+    >>> p = decay_profile(np.eye(3) + np.eye(3, k=2), line(3), accuracy=EXACT)
     >>> p.max_norm, p.frontier(0.5), p.frontier_upper(0.5) >= 4.0
     ((1.0, 0.0, 1.0), 4.0, True)
     """
     M, r, c = as_block_matrix(X, graph, rows, cols)
-    if certified or abs_error is not None or radius is not None:
-        est, _, hi = block_norm_bounds(M, r, c, abs_error=abs_error, radius=radius, ord=ord)
-        return _profile(est, hi, graph.dist, ord, "SED")
-    est = block_norms(M, r, c, ord=ord)
-    return _profile(est, None, graph.dist, ord, "SED")
+    est, hi = _norms(M, r, c, ord, accuracy)
+    return _profile(est, hi, graph.dist, ord, "SED")
 
 
 def local_decay_profile(X: Any, graph: NetworkGraph, i: int, rows: Sequence[int] | None = None,
-                        cols: Sequence[int] | None = None, *, ord: int | str = 2, certified: bool = False,
-                        abs_error: np.ndarray | None = None, radius: float | None = None) -> DecayProfile:
+                        cols: Sequence[int] | None = None, *, ord: int | str = 2,
+                        accuracy: Accuracy | None = None) -> DecayProfile:
     """The L-SED profile of ``X_i`` for agent ``i``: distance ``dist(m, i) + dist(i, n)`` of block ``(m, n)``
-    (``appen:defin:local spatially exponential decaying (L-SED)``).
+    (``appen:defin:local spatially exponential decaying (L-SED)``; ``accuracy`` as in :func:`decay_profile`).
 
     Examples
     --------
@@ -156,12 +184,8 @@ def local_decay_profile(X: Any, graph: NetworkGraph, i: int, rows: Sequence[int]
     if not 0 <= int(i) < graph.n:
         raise InputError(f"agent {i} does not exist (agents are 0..{graph.n - 1})", culprit="i")
     d = graph.dist[:, int(i)]
-    D = np.add.outer(d, d)
-    if certified or abs_error is not None or radius is not None:
-        est, _, hi = block_norm_bounds(M, r, c, abs_error=abs_error, radius=radius, ord=ord)
-    else:
-        est, hi = block_norms(M, r, c, ord=ord), None
-    return _profile(est, hi, D, ord, f"L-SED({int(i)})")
+    est, hi = _norms(M, r, c, ord, accuracy)
+    return _profile(est, hi, np.add.outer(d, d), ord, f"L-SED({int(i)})")
 
 
 def sed_constant(X: Any, graph: NetworkGraph, gamma: float, rows: Sequence[int] | None = None,
@@ -178,9 +202,8 @@ def sed_constant(X: Any, graph: NetworkGraph, gamma: float, rows: Sequence[int] 
 
 
 def is_sed(X: Any, graph: NetworkGraph, c: float, gamma: float, rows: Sequence[int] | None = None,
-           cols: Sequence[int] | None = None, *, abs_error: np.ndarray | None = None,
-           radius: float | None = None) -> bool | None:
-    """Three-valued ``(c, gamma)``-SED test of the exact matrix.
+           cols: Sequence[int] | None = None, *, accuracy: Accuracy = EXACT) -> bool | None:
+    """Three-valued ``(c, gamma)``-SED test of the exact matrix (within ``accuracy`` of ``X``).
 
     True: every block provably satisfies ``||[X]_ij|| <= c gamma^dist(i, j)``;
     False: some block provably violates it; None: undecided by the rounding
@@ -196,7 +219,8 @@ def is_sed(X: Any, graph: NetworkGraph, c: float, gamma: float, rows: Sequence[i
     g = check_gamma(gamma)
     if not c > 0:
         raise InputError(f"c must be positive, got {c!r}", culprit="c")
-    _, lo, hi = block_norm_bounds(M, r, cc, abs_error=abs_error, radius=radius)
+    acc = accuracy if accuracy is not None else EXACT
+    _, lo, hi = block_norm_bounds(M, r, cc, abs_error=acc.abs_error, radius=acc.radius)
     import flint
 
     D = graph.dist
@@ -337,13 +361,13 @@ def _fit_profile(p: DecayProfile, base_bounds: tuple[float, float]) -> SEDFit:
 
 
 def sed_fit(X: Any, graph: NetworkGraph, rows: Sequence[int] | None = None, cols: Sequence[int] | None = None, *,
-            ord: int | str = 2, certified: bool = False, abs_error: np.ndarray | None = None,
-            radius: float | None = None, base_bounds: tuple[float, float] = (1e-12, 1 - 1e-12)) -> SEDFit:
+            ord: int | str = 2, accuracy: Accuracy | None = None,
+            base_bounds: tuple[float, float] = (1e-12, 1 - 1e-12)) -> SEDFit:
     """Best-fit SED constants of ``X``: :func:`envelope_fit` on :func:`decay_profile`.
 
     The returned ``c`` is the frontier at the fitted ``gamma``, so ``X`` is
     ``(c, gamma)``-SED (exactly up to the float block norms; ``c_upper`` is
-    rigorous when ``certified``).
+    rigorous when an ``accuracy`` is given).
 
     Examples
     --------
@@ -351,17 +375,15 @@ def sed_fit(X: Any, graph: NetworkGraph, rows: Sequence[int] | None = None, cols
     >>> from netlqr_theory.graphs import grid
     >>> g = grid(3, 3)
     >>> X = 2.0 * 0.3 ** g.dist
-    >>> f = sed_fit(X, g, certified=True)
+    >>> f = sed_fit(X, g, accuracy=EXACT)
     >>> bool(np.isclose(f.gamma, 0.3) and np.isclose(f.c, 2.0) and f.c_upper >= f.c)
     True
     """
-    p = decay_profile(X, graph, rows, cols, ord=ord, certified=certified, abs_error=abs_error, radius=radius)
-    return _fit_profile(p, base_bounds)
+    return _fit_profile(decay_profile(X, graph, rows, cols, ord=ord, accuracy=accuracy), base_bounds)
 
 
 def local_sed_fit(X: Any, graph: NetworkGraph, i: int, rows: Sequence[int] | None = None,
-                  cols: Sequence[int] | None = None, *, ord: int | str = 2, certified: bool = False,
-                  abs_error: np.ndarray | None = None, radius: float | None = None,
+                  cols: Sequence[int] | None = None, *, ord: int | str = 2, accuracy: Accuracy | None = None,
                   base_bounds: tuple[float, float] = (1e-12, 1 - 1e-12)) -> SEDFit:
     """Best-fit L-SED constants ``(c_i, gamma_i)`` of ``X_i`` around agent ``i``.
 
@@ -373,9 +395,7 @@ def local_sed_fit(X: Any, graph: NetworkGraph, i: int, rows: Sequence[int] | Non
     >>> bool(np.isclose(f.c, 3.0) and np.isclose(f.gamma, 0.2))
     True
     """
-    p = local_decay_profile(X, graph, i, rows, cols, ord=ord, certified=certified, abs_error=abs_error,
-                            radius=radius)
-    return _fit_profile(p, base_bounds)
+    return _fit_profile(local_decay_profile(X, graph, i, rows, cols, ord=ord, accuracy=accuracy), base_bounds)
 
-__all__ = ["DecayProfile", "decay_profile", "local_decay_profile", "sed_constant", "is_sed", "envelope_fit",
+__all__ = ["Accuracy", "EXACT", "DecayProfile", "decay_profile", "local_decay_profile", "sed_constant", "is_sed", "envelope_fit",
            "SEDFit", "sed_fit", "local_sed_fit"]
