@@ -29,14 +29,25 @@ loaded machine slows all candidates alike):
 
 The load average is printed with each table: other processes on the machine
 slow every candidate, so compare the ratios of one run.
+
+``--old OLD`` (a checkout of earlier code): every candidate's time of the old and of this checkout,
+alternately in fresh processes (``--repeats`` runs of each, each run the minimum of ``--inner``
+repeats), medians and the ratio new / old per controller and candidate; ``scipy exact`` is the same
+code in both and shows the noise of the session.
 """
 from __future__ import annotations
 
 import argparse
 import os
+import sys
 
-import numpy as np
-from _common import cpu_seconds, load_average  # noqa: E402  (benchmarks/_common.py)
+from _common import alternate, child_code, cpu_seconds, load_average, median  # noqa: E402  (benchmarks/_common.py)
+
+NEW = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+if child_code(sys.argv):
+    sys.path.insert(0, child_code(sys.argv))     # a child of --old runs the code it is given
+
+import numpy as np  # noqa: E402
 
 
 def controllers(system, which):
@@ -64,7 +75,14 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--kappas", default="2,3,5,10,20")
     ap.add_argument("--controllers", default="iterate-3,iterate-50,random,zero,optimal")
+    ap.add_argument("--old", help="a checkout of earlier code: compare old and new in this session")
+    ap.add_argument("--runs", type=int, default=3, help="runs of each version with --old (default 3)")
+    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--code", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.old:
+        compare(args)
+        return
 
     import scipy.linalg as sla
 
@@ -86,6 +104,7 @@ def main() -> None:
     kappas = [int(k) for k in args.kappas.split(",")]
     ops = {k: LocalizedGradient(system, k, np.inf) for k in kappas}
     summary = []
+    measured: dict[str, dict[str, float]] = {}
 
     def scipy_gradient(K):
         F = A - B @ K
@@ -106,6 +125,9 @@ def main() -> None:
             for name, f in cands.items():
                 res[name].append(cpu_seconds(f))
         best = {name: min(v) for name, v in res.items()}
+        if args.child:
+            measured[label] = best
+            continue
         naive = min(cpu_seconds(lambda: ops[kappas[0]]._reference(K, 0.0)) for _ in range(2))
         ev = ops[kappas[0]].evaluate(K)
         base, grad, sp = best["exact"], best["lqr.gradient"], best["scipy exact"]
@@ -118,10 +140,37 @@ def main() -> None:
         trunc = [best[f"localized kappa={k}"] for k in kappas if not ops[k].full_range]
         if trunc:
             summary.append((label, ev.method, min(trunc) / grad, max(trunc) / grad, max(trunc) / sp))
+    if args.child:
+        import json
+
+        print(json.dumps(measured))
+        return
     print("\nlocalized (truncated kappa) per step, range over kappa:")
     print(f"{'K':<12} {'method':<12} {'/ lqr.gradient':>18} {'/ scipy exact':>14}")
     for label, method, lo, hi, hs in summary:
         print(f"{label:<12} {method:<12} {lo:8.2f} - {hi:5.2f}  {hs:13.2f}")
+
+
+def compare(args) -> None:
+    """Every candidate, old and new alternately (see the module docstring)."""
+    print(f"threads: NETLQR_NUM_THREADS={os.environ.get('NETLQR_NUM_THREADS')} "
+          f"OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS')} "
+          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}; load average at start {load_average()}")
+    child = ["--n", str(args.n), "--repeats", str(args.repeats), "--kappas", args.kappas,
+             "--controllers", args.controllers]
+    runs = alternate(os.path.abspath(__file__), args.old, NEW, child, args.runs)
+    print(f"\nbench_algorithm, grid {args.n}x{args.n}, old = {args.old}, new = {NEW}: CPU ms (minimum of "
+          f"{args.repeats} repeats per run), median over {args.runs} runs each, alternating; load average at end "
+          f"{load_average()}")
+    print(f"{'K':<12} {'candidate':<22} {'old':>9} {'new':>9} {'ratio':>7}")
+    ratios, controls = [], []
+    for label, cands in runs["new"][0].items():
+        for name in cands:
+            o, n = (median([r[label][name] for r in runs[v]]) for v in ("old", "new"))
+            (controls if name == "scipy exact" else ratios).append(n / o)
+            print(f"{label:<12} {name:<22} {1e3 * o:9.2f} {1e3 * n:9.2f} {n / o:7.2f}")
+    print(f"median ratio new / old: library {median(ratios):.2f} (range {min(ratios):.2f} - {max(ratios):.2f}); "
+          f"scipy exact (same code) {median(controls):.2f} (range {min(controls):.2f} - {max(controls):.2f})")
 
 
 if __name__ == "__main__":

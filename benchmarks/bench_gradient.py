@@ -17,6 +17,11 @@ Each is measured at K0 and at gradient-descent iterates t = 1 and t = 10
 
 Run:  python benchmarks/bench_gradient.py            (about 2 minutes on an idle core)
       python benchmarks/bench_gradient.py --sizes 99,121 --no-threads
+      python benchmarks/bench_gradient.py --old OLD [--repeats 3] [--sizes 99,121,441]
+
+``--old OLD`` (a checkout of earlier code): the table's library times of the old and of this checkout,
+alternately in fresh processes, medians over ``--repeats`` runs, the ratio new / old per row; the
+baseline (scipy, the same code in both) shows the noise of the session.
 """
 from __future__ import annotations
 
@@ -25,7 +30,10 @@ import os
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))   # run from a checkout
+from _common import alternate, child_code, load_average, median  # noqa: E402  (benchmarks/_common.py)
+
+NEW = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, child_code(sys.argv) or NEW)   # run from a checkout (a child of --old: the code it is given)
 
 for _v in ("NETLQR_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_v, "1")
@@ -166,17 +174,51 @@ def run_loop(n: int = 121, steps: int = 200) -> None:
               f"4000 steps = {4000 * dc:.1f} s CPU")
 
 
+def compare(old: str, sizes: list[int], repeats: int) -> None:
+    """The library and baseline times of the table, old and new alternately (see the module docstring)."""
+    print(f"threads: {', '.join(f'{v}={os.environ.get(v)}' for v in ('NETLQR_NUM_THREADS', 'OMP_NUM_THREADS', 'OPENBLAS_NUM_THREADS'))}; "
+          f"load average at start {load_average()}")
+    runs = alternate(os.path.abspath(__file__), old, NEW, ["--sizes", ",".join(map(str, sizes))], repeats)
+    keys = [(r["system"], r["n"], r["t"]) for r in runs["new"][0]]
+    print(f"\nbench_gradient, old = {old}, new = {NEW}: CPU ms, best of each run, median over {repeats} runs "
+          f"each, alternating; load average at end {load_average()}")
+    print(f"{'system':<26}{'n':>6}{'t':>4}{'old':>9}{'new':>9}{'ratio':>7}{'scipy old':>11}{'scipy new':>11}{'ratio':>7}")
+    ratios, controls = [], []
+    for c, (name, n, t) in enumerate(keys):
+        m = {v: (median([r[c]["fast"] for r in runs[v]]), median([r[c]["naive"] for r in runs[v]]))
+             for v in ("old", "new")}
+        ratios.append(m["new"][0] / m["old"][0])
+        controls.append(m["new"][1] / m["old"][1])
+        print(f"{name:<26}{n:>6}{t:>4}{1e3 * m['old'][0]:>9.2f}{1e3 * m['new'][0]:>9.2f}{ratios[-1]:>7.2f}"
+              f"{1e3 * m['old'][1]:>11.1f}{1e3 * m['new'][1]:>11.1f}{controls[-1]:>7.2f}")
+    print(f"median ratio new / old: library {median(ratios):.2f} (range {min(ratios):.2f} - {max(ratios):.2f}); "
+          f"scipy baseline (same code) {median(controls):.2f} (range {min(controls):.2f} - {max(controls):.2f})")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="99,121,441,1000")
     ap.add_argument("--no-threads", action="store_true", help="skip the 1-vs-2 thread comparison")
     ap.add_argument("--wall", action="store_true", help="time the table by wall clock instead of CPU time")
+    ap.add_argument("--old", help="a checkout of earlier code: compare old and new in this session")
+    ap.add_argument("--repeats", type=int, default=3, help="runs of each version with --old (default 3)")
+    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--code", help=argparse.SUPPRESS)
     args = ap.parse_args()
     global CLOCK
     if args.wall:
         CLOCK = time.perf_counter
     sizes = [int(s) for s in args.sizes.split(",")]
     threadpool_limits(limits=1, user_api="blas")
+    if args.old:
+        compare(args.old, sizes, args.repeats)
+        return
+    if args.child:
+        import json
+
+        rows = run_table(sizes)
+        print(json.dumps([{k: r[k] for k in ("system", "n", "t", "fast", "naive")} for r in rows]))
+        return
     pools = [(p["internal_api"], p["num_threads"]) for p in threadpool_info() if p["user_api"] == "blas"]
     print(f"netlqr-theory {nt.__version__}, numpy {np.__version__}, scipy {__import__('scipy').__version__}; "
           f"BLAS pools (api, threads): {pools}; os.cpu_count() = {os.cpu_count()}")
