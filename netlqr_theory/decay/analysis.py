@@ -12,7 +12,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from ..errors import NetlqrError, UnstableControllerError
-from ..lqr import closed_loop, evaluate, optimal_controller, spectral_radius
+from ..lqr import closed_loop, closed_loop_solver, evaluate, optimal_controller, spectral_radius
 from ..sed import SEDFit, closed_loop_powers, controller_sed, power_sed
 from .common import as_controller, to_json
 from .gradient import GradientErrorProfile, gradient_error_profile
@@ -137,17 +137,20 @@ class SharedResults:
     Attributes
     ----------
     evaluation : lqr.Evaluation or None
-        The floating evaluation of ``K`` (its :attr:`~netlqr_theory.lqr.Evaluation.solver` is the one
-        closed-loop solver the per-agent measurements share).
+        The floating evaluation of ``K``.
     certified : certify.CertifiedEvaluation or None
         Makes the SED fits of ``P_K``, ``Xi_K`` and ``grad C`` certified.
     ed : EDMeasurement or None
         The controller's one ED fit (:func:`~netlqr_theory.decay.measurement.fitted_decay`).
+    solver : mateqn.LyapunovSolver or None
+        The closed-loop solver of ``K`` (:func:`netlqr_theory.lqr.closed_loop_solver`) that the per-agent
+        measurements share (the ED fit's, when it was made with it).
     """
 
     evaluation: Any = None
     certified: Any = None
     ed: EDMeasurement | None = None
+    solver: Any = None
 
 
 def _evaluation(system: Any, K: np.ndarray, given: Any) -> tuple[Any, float]:
@@ -203,11 +206,14 @@ def analyze_controller(system: Any, K: Any, name: str = "K", settings: DecaySett
     sed: dict = {}
     if stable:
         say(f"{name}: exponential decay of Q_K^i")
+        solver = sh.solver
+        if solver is None and (sh.ed is None or st.gradient_agents is not None):
+            solver = closed_loop_solver(system, K)        # one per controller, shared by the per-agent checks
         ed = sh.ed if sh.ed is not None else measure_ed(system, K, kappas=st.ed_kappas, agents=st.ed_agents,
-                                                        progress=lambda m: say(f"{name}: {m}"), evaluation=ev)
+                                                        progress=lambda m: say(f"{name}: {m}"), solver=solver)
         say(f"{name}: localized gradient errors")
         ge = gradient_error_profile(system, K, kappas=st.gradient_kappas, agents=st.gradient_agents, evaluation=ev,
-                                    solver=ev.solver if st.gradient_agents is not None else None)
+                                    solver=solver)
         say(f"{name}: SED fits")
         E_cl = E1 if F1 is not None and np.array_equal(F1, ev.closed_loop) else None
         sed = dict(controller_sed(system, K, evaluation=ev, certified=sh.certified, certify=st.certify,

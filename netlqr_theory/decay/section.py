@@ -86,7 +86,7 @@ def decay_section(system: Any, controllers: Mapping[str, np.ndarray] | None = No
         say(f"decay: {name}")
         sh = (shared or {}).get(name) or SharedResults()
         if not certify:
-            sh = SharedResults(sh.evaluation, None, sh.ed)
+            sh = SharedResults(sh.evaluation, None, sh.ed, sh.solver)
         a = analyze_controller(system, K, name, st, shared=sh, progress=lambda m: say(f"decay: {m}"))
         out["controllers"][name] = a.to_dict()
         certified[name] = sh.certified is not None

@@ -45,7 +45,8 @@ def _decay_section(ctx: VerifyContext) -> dict:
     if ctx.settings.sdp and not notes and "K_sdp" not in ctrls:
         notes.append("K_sdp omitted: the SDP gave no stabilizing controller (see the sdp section)")
     shared = {n: SharedResults(ctx.evaluation(n, K), ctx.certified_evaluation(n, K) if ctx.certify else None,
-                               ctx.ed_fit(n, K) if n != "K_sdp" else None) for n, K in ctrls.items()}
+                               ctx.ed_fit(n, K) if n != "K_sdp" else None, ctx.closed_loop_solver(n, K))
+              for n, K in ctrls.items()}
     return decay_section(ctx.system, ctrls, shared=shared, certify=ctx.certify, notes=notes, progress=ctx.progress)
 
 

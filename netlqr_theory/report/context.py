@@ -213,6 +213,7 @@ class VerifyContext:
     certification: Any = None
     _certified: dict = field(default_factory=dict, repr=False)
     _evaluations: dict = field(default_factory=dict, repr=False)
+    _solvers: dict = field(default_factory=dict, repr=False)
     _ed_fits: dict = field(default_factory=dict, repr=False)
     _sdp: Any = field(default=None, repr=False)
     _sdp_solves: int = field(default=0, repr=False)
@@ -303,16 +304,31 @@ class VerifyContext:
                 self._certified[name] = None
         return self._certified[name]
 
+    def closed_loop_solver(self, name: str, K: np.ndarray):
+        """The prepared solver of ``A - B K`` (:func:`netlqr_theory.lqr.closed_loop_solver`) of the controller
+        ``name``, made once and shared by its per-agent measurements; ``None`` when ``K`` does not stabilize."""
+        K = np.asarray(K, float)
+        hit = self._solvers.get(name)
+        if hit is None or not np.array_equal(hit[0], K):
+            from ..lqr import closed_loop_solver
+
+            try:
+                hit = (K.copy(), closed_loop_solver(self.system, K))
+            except UnstableControllerError:
+                hit = (K.copy(), None)
+            self._solvers[name] = hit
+        return hit[1]
+
     def ed_fit(self, name: str, K: np.ndarray):
         """The one ED fit of a controller (:func:`netlqr_theory.decay.fitted_decay`), made once per
-        controller name and shared by the decay section and the bounds section's ``fitted`` source; it
-        uses the closed-loop solver of the controller's one evaluation (:meth:`evaluation`)."""
+        controller name with the controller's one closed-loop solver (:meth:`closed_loop_solver`) and
+        shared by the decay section and the bounds section's ``fitted`` source."""
         if name not in self._ed_fits:
             from ..decay import fitted_decay
 
-            ev = self.evaluation(name, K)
+            solver = self.closed_loop_solver(name, K)
             try:
-                self._ed_fits[name] = None if ev is None else fitted_decay(self.system, K, evaluation=ev)
+                self._ed_fits[name] = None if solver is None else fitted_decay(self.system, K, solver=solver)
             except UnstableControllerError:            # no local Q function: nothing to fit
                 self._ed_fits[name] = None
         return self._ed_fits[name]
