@@ -361,7 +361,8 @@ def _agent_eps(system: Any, i: int, G: np.ndarray, far: np.ndarray, kappas: list
     J, D = _local_cost_block(system, i)
     Zfar, Z = _column_factors(G, J, D)
     live = J[np.any(D != 0, axis=0)]
-    touch = [c for c, k in enumerate(kappas) if Z is not None and np.any(far[live] > k)]
+    reach = float(far[live].max()) if (Z is not None and live.size) else -math.inf
+    touch = [c for c, k in enumerate(kappas) if k < reach]           # O = out_i(kappa) meets the costs
     rest = [c for c in range(len(kappas)) if c not in touch]
     out = [0.0] * len(kappas)
     for cs, Zc in ((rest, Zfar), (touch, Z)):
@@ -410,34 +411,36 @@ def _top_eigenvalue(G: np.ndarray) -> float:
 def _nested_norms(Z: np.ndarray, far: np.ndarray, kappas: Sequence[int]) -> list[float]:
     """``||Z[:, far > kappa]||_2`` for every ``kappa`` of the ascending ``kappas``.
 
-    The sets are nested, so one Gram matrix serves them: ``Z_S^T Z_S`` (principal submatrices of one
-    product) for the sets of at most ``p`` columns (``p`` the rows of ``Z``), and ``Z_S Z_S^T``
-    (``p x p``, accumulated shell by shell from the far end: sums of positive semidefinite terms, no
-    cancellation) for the larger ones.  Each norm is the square root of one largest eigenvalue.
+    With the columns in decreasing ``far``, every set is a leading block of columns, so one Gram matrix
+    serves them: leading principal sub-matrices of ``Z_O^T Z_O`` for the sets of at most ``p`` columns
+    (``p`` the rows of ``Z``), and the ``p x p`` matrix ``Z_O Z_O^T``, accumulated shell by shell from
+    the far end (sums of positive semidefinite terms, no cancellation), for the larger ones.  Each norm
+    is the square root of one largest eigenvalue.
     """
     p = Z.shape[0]
-    sizes = [int(np.count_nonzero(far > k)) for k in kappas]
     out = [0.0] * len(kappas)
     if p == 0:
         return out
+    order = np.argsort(-far, kind="stable")
+    Zo = Z[:, order]
+    # m_k = #{c : far_c > kappa}: far decreasing along order, so a search on the negated values
+    sizes = np.searchsorted(-far[order], -np.asarray(kappas, float), side="left").tolist()
     small = [c for c, m in enumerate(sizes) if 0 < m <= p]
     if small:
-        S = np.flatnonzero(far > kappas[small[0]])
-        ZS = Z[:, S]
+        ZS = Zo[:, :sizes[small[0]]]
         G = ZS.T @ ZS
         for c in small:
-            keep = np.flatnonzero(far[S] > kappas[c])
-            out[c] = math.sqrt(max(_top_eigenvalue(G[np.ix_(keep, keep)]), 0.0))
+            m = sizes[c]
+            out[c] = math.sqrt(max(_top_eigenvalue(G[:m, :m].copy()), 0.0))
     large = [c for c, m in enumerate(sizes) if m > p]
     if large:
         M = ZS @ ZS.T if small else np.zeros((p, p))
-        upper = math.inf if not small else kappas[small[0]]
-        for c in reversed(large):            # shells (kappa_c, upper], from the far end inwards
-            sh = np.flatnonzero((far > kappas[c]) & ~(far > upper))
-            if sh.size:
-                Zs = Z[:, sh]
+        done = sizes[small[0]] if small else 0
+        for c in reversed(large):            # shells from the far end inwards
+            if sizes[c] > done:
+                Zs = Zo[:, done:sizes[c]]
                 M += Zs @ Zs.T
-            upper = kappas[c]
+                done = sizes[c]
             out[c] = math.sqrt(max(_top_eigenvalue(M.copy()), 0.0))
     return out
 
