@@ -8,9 +8,12 @@ so for ``z, z'`` equal on the coordinates of ``N_i^kappa``::
 
 with ``out_i(kappa)`` the state and input coordinates of the agents outside
 ``N_i^kappa`` (:func:`out_coordinates`); ``eps_i(kappa)`` is the smallest
-such constant (derived here).  Small systems form ``H^i`` (:func:`q_dependence`);
-above ``ED_DENSE_MAX`` coordinates the top singular values of the blocks come
-from Lanczos on the operator ``Z -> H^i Z``, never formed.
+such constant (derived here; :func:`q_dependence` computes it from ``H^i`` itself).
+Up to ``ED_DENSE_MAX`` coordinates :func:`measure_ed` measures every agent from a factor of
+``H^i`` in the numerical rank of ``P_K^i`` (pivoted Cholesky), one QR and nested Gram matrices per
+agent, with one closed-loop solver for all of them (:func:`_agent_factors`, :func:`_agent_eps`);
+above it the top singular values of the blocks come from Lanczos on the operator ``Z -> H^i Z``,
+never formed.
 """
 from __future__ import annotations
 
@@ -172,8 +175,8 @@ def representative_agents(graph: Any, k: int = 6) -> tuple[int, ...]:
 
 
 #: Largest number of coordinates of ``z = (x, u)`` for which :func:`measure_ed` takes dense eigenvalues
-#: of the Gram matrix ``H^i H^i``; above it, batched Lanczos iterations on ``H^i[:, out]``
-#: (:func:`_ed_lanczos`), which never form ``H^i``.
+#: (of the Gram matrices of a factor of ``H^i``, :func:`_ed_dense`); above it, batched Lanczos
+#: iterations on ``H^i[:, out]`` (:func:`_ed_lanczos`), which never form ``H^i``.
 ED_DENSE_MAX = 1000
 
 #: Relative accuracy of the Lanczos path: iterations stop when the Ritz residual bound of the
@@ -190,7 +193,8 @@ def measure_ed(system: Any, K: Any, *, kappas: Sequence[int] | None = None,
     """Measure ``eps_i(kappa)`` for the given agents (default: all) and ``kappas`` (default ``0..d_max-1``)
     and fit ``(C, rho)`` (``def: Exponential Decay Property``, normalization of :data:`NORMALIZATION`).
 
-    ``method``: ``"dense"`` (largest eigenvalue of ``(H^i H^i)[out, out]`` by LAPACK), ``"lanczos"``
+    ``method``: ``"dense"`` (largest eigenvalue of ``(H^i H^i)[out, out]`` by LAPACK, from a factor of
+    ``H^i`` in the numerical rank of ``P_K^i``: :func:`_ed_dense`), ``"lanczos"``
     (batched Lanczos on ``H^i[:, out]`` to relative accuracy :data:`ED_LANCZOS_TOL`, ``O(n^2)`` per
     iteration) or ``"auto"`` (dense up to :data:`ED_DENSE_MAX` coordinates).  On the Lanczos path
     with the default ``kappas``, the ``kappa`` after which every agent's ``eps_i`` is below
