@@ -107,11 +107,6 @@ DEBT_MANY_PARAMETERS: dict[str, int] = {
 DEBT_UPWARD_IMPORTS: set[tuple[str, str]] = set()
 #: Import edges that close a cycle (of modules or of packages): (importer, imported).
 DEBT_CYCLE_EDGES: set[tuple[str, str]] = {
-    # algorithm -> walks -> bounds -> algorithm and decay -> walks -> bounds -> decay: the walk table
-    # reads the ED sources of the theorem's constants (function-local import)
-    ("netlqr_theory.walks.table", "netlqr_theory.bounds.ed_sources"),
-    # mutation <-> runner
-    ("proofs_check.runner", "proofs_check.mutation"),
     # cli -> proofs_check -> cli: proofs_check uses the command line's private helpers
     ("proofs_check.__main__", "netlqr_theory.cli._common"),
 }

@@ -375,7 +375,7 @@ def test_singular_Q_makes_the_statements_that_need_it_vacuous():
 
 
 def test_distinct_rows_both_encodings():
-    from netlqr_theory.bounds.ed_sources import _distinct_rows
+    from netlqr_theory.walks.potential import _distinct_rows
 
     rng = np.random.default_rng(0)
     cnt = rng.integers(0, 4, size=(500, 6))

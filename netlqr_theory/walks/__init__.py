@@ -12,6 +12,8 @@ One idea per module, in the order they build on one another:
 * :mod:`.check` -- the walk profile ``M(t, kappa)`` and the check of a bound
   against it (``lem:conditionsForLQR2``), with the two readings of
   "kappa-hop neighbours";
+* :mod:`.potential` -- the walk potential ``D(rho)`` of ``G(r)``: walk-count constants for every
+  ``t`` on any graph (derived here);
 * :mod:`.analytic` -- bounds valid for every ``t`` (derived here);
 * :mod:`.tightest` -- the tightest constants found on an instance;
 * :mod:`.table` -- the table checked on instances and its rendering;
@@ -42,6 +44,7 @@ _MODULES = {
               "FAMILIES"),
     "check": ("check_bound", "WalkBoundCheck", "walk_profile", "WalkProfile", "check_range", "PAIR_READINGS",
               "MAX_TMAX", "MAX_KAPPAMAX", "MAX_CELLS", "DEFAULT_MAX_WORK", "range_limits_text"),
+    "potential": ("WalkPotential", "walk_potential_bound", "POTENTIAL_MAX_WORK"),
     "analytic": ("analytic_bound", "AnalyticBound", "implied_for_all_t", "MAX_ANALYTIC_RANGE"),
     "tightest": ("smallest_D", "tightest_constants", "TightestConstants"),
     "table": ("paper_graphs", "table_rows", "format_table"),

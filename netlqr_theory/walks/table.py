@@ -20,6 +20,7 @@ from ..latex import booktabs_table, math_text
 from .analytic import analytic_bound, implied_for_all_t
 from .check import PAIR_READINGS, check_bound, check_pairs, check_t_range, max_distance
 from .paper import FAMILIES, FAMILY_ALIASES, paper_constants_exact, paper_row
+from .potential import walk_potential_bound
 from .tightest import smallest_D, tightest_constants
 
 
@@ -34,14 +35,12 @@ def library_constants(graph, r: int, rho: Any = LIBRARY_RHO) -> dict:
     """Walk-count constants the library proves for ``G(r)`` of *any* graph, for every ``t`` (derived here).
 
     ``|W^t_{i->j}(r)| <= D(rho)^t rho^dist(i,j)`` with ``C = 1`` and ``D(rho)`` the exact rational of
-    :func:`netlqr_theory.bounds.ed_sources.walk_potential_bound` (the weight ``rho^dist(., j)``
+    :func:`netlqr_theory.walks.potential.walk_potential_bound` (the weight ``rho^dist(., j)``
     argument; docs/theory/exponential_decay.md).  Returned as exact ``Fraction`` ``C, D, rho``
     with the method and whether the per-target rows were exact (``False``: the coarser rows of the
     work limit, still valid).
     """
     from fractions import Fraction
-
-    from ..bounds.ed_sources import walk_potential_bound
 
     rho = Fraction(rho)
     wp = walk_potential_bound(as_graph(graph), int(r))
