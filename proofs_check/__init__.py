@@ -38,13 +38,21 @@ __all__ = ["entries", "by_label", "run", "run_entry", "EntryResult", "Entry", "H
            "Instances", "Decision", "Mutant", "check_claim", "ClaimResult"]
 
 
+_limited = False
+
+
 def __getattr__(name: str) -> Any:
+    """Load a public name on first use; the first load limits the BLAS pools as the command line does
+    (:func:`netlqr_theory.limit_threads`, ``NETLQR_NUM_THREADS``, default 1), once."""
+    global _limited
     mod = _LAZY.get(name)
     if mod is None:
         raise AttributeError(f"module 'proofs_check' has no attribute {name!r}")
-    from netlqr_theory import _threads
+    if not _limited:
+        from netlqr_theory import limit_threads
 
-    _threads.apply_default()
+        _limited = True
+        limit_threads()
     value = getattr(importlib.import_module(mod), name)
     globals()[name] = value
     return value

@@ -45,7 +45,7 @@ from typing import Any, Callable, Iterable, Sequence
 from .model import Entry, Outcome, short_name
 
 #: Default number of generated examples per entry (derandomized).
-from ._defaults import DEFAULT_BUDGET  # noqa: E402
+from .defaults import DEFAULT_BUDGET  # noqa: E402
 
 
 @dataclass(frozen=True)

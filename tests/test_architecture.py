@@ -106,10 +106,7 @@ DEBT_MANY_PARAMETERS: dict[str, int] = {
 #: Imports that go up a layer: (importer, imported).
 DEBT_UPWARD_IMPORTS: set[tuple[str, str]] = set()
 #: Import edges that close a cycle (of modules or of packages): (importer, imported).
-DEBT_CYCLE_EDGES: set[tuple[str, str]] = {
-    # cli -> proofs_check -> cli: proofs_check uses the command line's private helpers
-    ("proofs_check.__main__", "netlqr_theory.cli._common"),
-}
+DEBT_CYCLE_EDGES: set[tuple[str, str]] = set()
 #: Imports of another module's private name: (importer, module, name).  The benchmarks time the
 #: internals they name; proofs_check reads three helpers kept private where they live.
 DEBT_PRIVATE_NAMES: set[tuple[str, str, str]] = {
@@ -118,11 +115,7 @@ DEBT_PRIVATE_NAMES: set[tuple[str, str, str]] = {
     ("proofs_check.checks.theorem", "proofs_check.checks.lqr_facts", "_eta_computable"),
 }
 #: Imports of a private module from outside its package: (importer, private module).
-DEBT_PRIVATE_MODULES: set[tuple[str, str]] = {
-    ("proofs_check", "netlqr_theory._threads"),
-    ("proofs_check.__main__", "netlqr_theory._threads"),
-    ("proofs_check.__main__", "netlqr_theory.cli._common"),
-}
+DEBT_PRIVATE_MODULES: set[tuple[str, str]] = set()
 
 
 # ------------------------------------------------------------------ the source

@@ -153,3 +153,49 @@ def test_the_public_types_are_registered_with_hypothesis():
     assert p.d_x == sum(p.x) and len(p.x) == 2
     s = find(st.from_type(NetworkedSystem), lambda s: s.n >= 3)
     assert s.n == 3 and np.allclose(s.Q, s.Q.T)
+
+
+ENTRY_POINTS = [
+    # (command, arguments whose run raises an InputError, a fragment of the one line)
+    (["-m", "netlqr_theory.cli"], ["verify", "--example", "grid", "--kappa", "-1", "--quiet"], "kappa"),
+    (["-m", "proofs_check"], ["--budget", "-1"], "--budget"),
+    (["-m", "proofs_check.changes"], ["{tmp}/none.json", "{tmp}/none.json"], "none.json"),
+    (["-m", "netlqr_theory.decay"], ["--docs", "{tmp}", "--kinds", "nosuch"], "nosuch"),
+    (["-m", "netlqr_theory.cli.docs_bounds"], ["--docs", "{tmp}/no/such/dir/bounds.md"], "--docs"),
+]
+
+
+@pytest.mark.parametrize("command, args, fragment", ENTRY_POINTS, ids=[" ".join(c) for c, _, _ in ENTRY_POINTS])
+def test_every_entry_point_turns_an_input_error_into_one_line(command, args, fragment, tmp_path):
+    """The one error policy (:func:`netlqr_theory.cli.run_main`) at every entry point: an InputError
+    raised while the command runs is one line ``error: ...`` on stderr, exit code 2, no traceback."""
+    env = dict(os.environ, NETLQR_NUM_THREADS="1")
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in args]
+    out = subprocess.run([sys.executable, *command, *argv], capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 2, out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], out.stderr
+    assert "Traceback" not in out.stderr
+
+
+def test_every_main_runs_under_the_one_error_policy():
+    """Every ``main`` of the two packages hands its body to ``run_main`` (``netlqr``'s own parser
+    errors and the entry points' argument errors go through :class:`netlqr_theory.cli.Parser`)."""
+    import ast
+
+    root = os.path.join(os.path.dirname(__file__), "..")
+    found = []
+    for top in ("netlqr_theory", "proofs_check"):
+        for dirpath, _dirs, files in os.walk(os.path.join(root, top)):
+            for f in files:
+                if not f.endswith(".py"):
+                    continue
+                path = os.path.join(dirpath, f)
+                tree = ast.parse(open(path, encoding="utf-8").read())
+                for node in tree.body:
+                    if isinstance(node, ast.FunctionDef) and node.name == "main":
+                        calls = {n.func.id for n in ast.walk(node) if isinstance(n, ast.Call)
+                                 and isinstance(n.func, ast.Name)}
+                        found.append((os.path.relpath(path, root), "run_main" in calls))
+    assert len(found) >= 5, found
+    assert all(ok for _, ok in found), [p for p, ok in found if not ok]

@@ -6,7 +6,10 @@ libraries only inside ``run`` so that ``netlqr --help`` answers quickly.
 
 Exit codes: 0 success, 2 invalid input (one line ``error: ...`` on stderr
 naming the culprit), 1 internal failure: the one error policy of every entry
-point, :func:`netlqr_theory.cli._common.run_main`.
+point, :func:`run_main` (with :class:`Parser`, the argument parser whose errors
+are one line too).  Every entry point uses them: ``netlqr`` (:func:`main`),
+``python -m proofs_check``, ``python -m proofs_check.changes``,
+``python -m netlqr_theory.decay`` and ``python -m netlqr_theory.cli.docs_bounds``.
 """
 from __future__ import annotations
 
@@ -99,6 +102,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                          f"(see netlqr {args.command} --help)\n")
         return 2
     return run_main(lambda: args._run(args))
+
+
+__all__ = ["main", "build_parser", "groups_of", "run_main", "Parser", "COMMANDS"]
 
 
 if __name__ == "__main__":  # pragma: no cover

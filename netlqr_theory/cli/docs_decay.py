@@ -1,14 +1,17 @@
 """``python -m netlqr_theory.decay --docs DIR [--kinds line,cycle,tree,grid]``: regenerate ``docs/decay/<family>.md``.
 
-The pages come from :func:`netlqr_theory.decay.write_docs`; this module is the command line around it
-(also ``python -m netlqr_theory.cli.docs_decay``).  Bad input (an unknown family, a directory that cannot
-be written) prints one line ``error: ...`` on stderr and exits with 2.
+The pages come from :func:`netlqr_theory.decay.write_docs`; this module is the command line
+around it (also ``python -m netlqr_theory.cli.docs_decay``), under the one error policy of every entry
+point (:func:`netlqr_theory.cli.run_main`): bad input (an unknown family, a directory that cannot be
+written) prints one line ``error: ...`` on stderr and exits with 2.
 """
 from __future__ import annotations
 
 import argparse
 import sys
 from typing import Sequence
+
+from ._common import Parser, run_main
 
 PROG = "python -m netlqr_theory.decay"
 
@@ -20,28 +23,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from netlqr_theory.errors import InputError
     from netlqr_theory.decay import write_docs
 
     kinds = [k.strip() for k in args.kinds.split(",") if k.strip()]
-    for path in write_docs(args.docs, kinds, progress=lambda m: sys.stderr.write(m + "\n")):
+    try:
+        paths = write_docs(args.docs, kinds, progress=lambda m: sys.stderr.write(m + "\n"))
+    except OSError as exc:
+        raise InputError(f"--docs {args.docs!r}: {exc.strerror or exc}", culprit="--docs") from None
+    for path in paths:
         print(path)
     return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from netlqr_theory.errors import InputError
-
-    p = argparse.ArgumentParser(prog=PROG, description="regenerate docs/decay/<family>.md")
+    p = Parser(prog=PROG, description="regenerate docs/decay/<family>.md")
     add_arguments(p)
     args = p.parse_args(argv)
-    try:
-        return run(args)
-    except InputError as exc:
-        sys.stderr.write(f"error: {exc}\n")
-        return 2
-    except OSError as exc:
-        sys.stderr.write(f"error: --docs {args.docs!r}: {exc.strerror or exc}\n")
-        return 2
+    return run_main(lambda: run(args))
 
 
 if __name__ == "__main__":

@@ -13,8 +13,6 @@ True
 from __future__ import annotations
 
 import json
-import sys
-from typing import Sequence
 
 #: Reasons for particular entries (key: "label [reading part]") that their new evidence does not state.
 WHY: dict[str, str] = {
@@ -72,7 +70,7 @@ def explain(old: dict | None, new: dict | None, key: str) -> str:
 
 def table(before: dict, after: dict) -> list[str]:
     """Markdown rows for every entry whose verdict, severity or finding changed."""
-    from .registry import ALIASES, IN_TESTS
+    from ..registry import ALIASES, IN_TESTS
 
     olds = {_key(e): e for e in before["entries"]}
     news = {_key(e): e for e in after["entries"]}
@@ -120,19 +118,24 @@ def tallies(before: dict, after: dict) -> list[str]:
     return out
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    args = list(sys.argv[1:] if argv is None else argv)
-    if len(args) != 2:
-        sys.stderr.write("usage: python -m proofs_check.changes BEFORE.json AFTER.json\n")
-        return 2
+def read_sheet(path: str) -> dict:
+    """A verification sheet written by ``python -m proofs_check --format json``.
+
+    Raises
+    ------
+    InputError
+        If the file cannot be read or is not JSON (the message names the file).
+    """
+    from netlqr_theory.errors import InputError
+
     try:
-        before, after = (json.loads(open(p).read()) for p in args)
+        with open(path, encoding="utf-8") as fh:
+            return json.loads(fh.read())
     except (OSError, ValueError) as exc:
-        sys.stderr.write(f"error: cannot read the sheets: {exc}\n")
-        return 2
-    print("\n".join(tallies(before, after) + [""] + table(before, after)))
-    return 0
+        why = getattr(exc, "strerror", None) or exc
+        raise InputError(f"cannot read the sheet {path}: {why}", culprit=path) from None
 
 
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
+def changes_markdown(before: dict, after: dict) -> str:
+    """The two tallies side by side, then one row per entry that changed."""
+    return "\n".join(tallies(before, after) + [""] + table(before, after))
