@@ -160,7 +160,7 @@ def test_ed_quantity_against_brute_force(pair, data):
     kappa = data.draw(st.integers(0, max(int(system.graph.diameter) - 1, 0)))
     q = local_q_function(system, K, i)
     eps = decay.q_dependence(system, K, i, kappa, H=q.H)
-    out = decay._out_coordinates(system, i, kappa)
+    out = decay.out_coordinates(system, i, kappa)
     inside = np.setdiff1d(np.arange(system.d_x + system.d_u), out)
     rng = np.random.default_rng(data.draw(st.integers(0, 2 ** 31)))
     # the rollout is truncated: its error is about rho^(2 horizon) for the closed loop's rho

@@ -20,7 +20,7 @@ WALK_BOUNDS = ["PaperRow", "paper_row", "paper_constants", "paper_constants_exac
 DECAY = ["VERDICTS", "LEMMA1_READINGS", "Lemma1Check", "lemma1_check", "ConditionCheck", "Lemma2Check", "lemma2_check",
          "EDMeasurement", "q_dependence", "measure_ed", "GradientErrorProfile", "gradient_error_profile",
          "ControllerDecay", "analyze_controller", "decay_controllers", "representative_agents", "report_section",
-         "write_docs", "docs_markdown", "control_range", "NOISE_FLOOR"]
+         "control_range", "NOISE_FLOOR"]
 SED = ["DecayProfile", "SEDFit", "AlgebraConstant", "AlgebraResult", "OMEGA", "block_norm_bounds", "decay_profile",
        "local_decay_profile", "sed_constant", "is_sed", "envelope_fit", "sed_fit", "local_sed_fit", "controller_sed",
        "closed_loop_error", "closed_loop_powers", "power_sed", "sed_sum", "sed_product", "sed_plus_connected",

@@ -1,6 +1,6 @@
 """``python -m netlqr_theory.decay --docs DIR [--kinds line,cycle,tree,grid]``: regenerate ``docs/decay/<family>.md``.
 
-The pages come from :func:`netlqr_theory.decay.write_docs`; this module is the command line
+The pages come from :func:`netlqr_theory.report.decay_docs.write_docs`; this module is the command line
 around it (also ``python -m netlqr_theory.cli.docs_decay``), under the one error policy of every entry
 point (:func:`netlqr_theory.cli.run_main`): bad input (an unknown family, a directory that cannot be
 written) prints one line ``error: ...`` on stderr and exits with 2.
@@ -24,7 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from netlqr_theory.errors import InputError
-    from netlqr_theory.decay import write_docs
+    from netlqr_theory.report.decay_docs import write_docs
 
     kinds = [k.strip() for k in args.kinds.split(",") if k.strip()]
     try:

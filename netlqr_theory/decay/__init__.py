@@ -24,17 +24,16 @@ What is checked (each as printed, readings kept apart; see
   ``kappa`` (:func:`gradient_error_profile`, via
   :func:`netlqr_theory.localized.localized_gradient_errors`).
 
-:func:`analyze_controller` runs all of them on one controller,
-:func:`report_section` is the ``decay`` section of ``netlqr verify`` and
-:func:`write_docs` regenerates ``docs/decay/<family>.md``
+:func:`analyze_controller` runs all of them on one controller and
+:func:`report_section` is the ``decay`` section of ``netlqr verify``; the pages
+``docs/decay/<family>.md`` are written by :mod:`netlqr_theory.report.decay_docs`
 (``python -m netlqr_theory.decay --docs docs/decay``, the command line of
 :mod:`netlqr_theory.cli.docs_decay`).
 
 Modules: :mod:`.lemma1`, :mod:`.lemma2`, :mod:`.measurement` (the ED
 measurement, dense or with Lanczos operators), :mod:`.gradient` (the
 gradient-error profile), :mod:`.analysis` (all checks on one controller),
-:mod:`.section` (the report section), :mod:`.docs` (the generated pages) and
-:mod:`.common` (verdict words, argument checks, JSON values).  Every public
+:mod:`.section` (the report section) and :mod:`.common` (verdict words, argument checks, JSON values).  Every public
 name is importable from the package, ``netlqr_theory.decay.<name>``.
 
 Verdict words: ``"holds"``, ``"violated"``, ``"vacuous"`` (the hypotheses
@@ -52,7 +51,6 @@ from __future__ import annotations
 
 from .analysis import ControllerDecay, analyze_controller, decay_controllers
 from .common import LEMMA1_READINGS, VERDICTS
-from .docs import docs_markdown, write_docs
 from .gradient import TRUNCATION, GradientErrorProfile, gradient_error_profile
 from .lemma1 import Lemma1Check, lemma1_check
 from .lemma2 import ConditionCheck, Lemma2Check, control_range, lemma2_check
@@ -61,14 +59,11 @@ from .measurement import (ED_BATCH, ED_DENSE_MAX, ED_LANCZOS_TOL, NOISE_FLOOR, N
                           representative_agents)
 from .section import SECTION_DEFAULTS, decay_section, report_section
 
-#: The old private name of :func:`out_coordinates`, kept for one release.
-_out_coordinates = out_coordinates
-
 __all__ = [
     "VERDICTS", "LEMMA1_READINGS", "Lemma1Check", "lemma1_check", "ConditionCheck", "Lemma2Check",
     "lemma2_check", "EDMeasurement", "q_dependence", "measure_ed", "GradientErrorProfile",
     "gradient_error_profile", "ControllerDecay", "analyze_controller", "decay_controllers",
-    "representative_agents", "report_section", "write_docs", "docs_markdown", "control_range", "out_coordinates",
+    "representative_agents", "report_section", "control_range", "out_coordinates",
     "NOISE_FLOOR", "NORMALIZATION", "TRUNCATION", "ED_DENSE_MAX", "ED_LANCZOS_TOL", "ED_BATCH", "SECTION_DEFAULTS",
     "LARGE_SYSTEM", "decay_section", "fitted_decay", "fit_agents",
 ]

@@ -1,5 +1,7 @@
 """The pages ``docs/decay/<family>.md``: :func:`docs_markdown` for one system, :func:`write_docs` for the
-paper's families (the command line is :mod:`netlqr_theory.cli.docs_decay`)."""
+paper's families (the command line is :mod:`netlqr_theory.cli.docs_decay`, run as
+``python -m netlqr_theory.decay --docs docs/decay``).  The checks come from :mod:`netlqr_theory.decay`;
+this module only writes them down."""
 from __future__ import annotations
 
 import os
@@ -7,15 +9,12 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import NetlqrError
-
 from .. import __version__
+from ..decay import ControllerDecay, analyze_controller, control_range, decay_controllers
+from ..decay.common import max_distance
+from ..errors import NetlqrError
 from ..examples import paper_system
 from ..sed import SEDFit
-
-from .analysis import ControllerDecay, analyze_controller, decay_controllers
-from .common import max_distance
-from .lemma2 import control_range
 
 
 # ========================================================== generated docs
