@@ -108,11 +108,10 @@ DEBT_UPWARD_IMPORTS: set[tuple[str, str]] = set()
 #: Import edges that close a cycle (of modules or of packages): (importer, imported).
 DEBT_CYCLE_EDGES: set[tuple[str, str]] = set()
 #: Imports of another module's private name: (importer, module, name).  The benchmarks time the
-#: internals they name; proofs_check reads three helpers kept private where they live.
+#: internals they name (kept private where they live, in modules being rewritten elsewhere).
 DEBT_PRIVATE_NAMES: set[tuple[str, str, str]] = {
     ("benchmarks.bench_full_range", "netlqr_theory.localized", "_RealEigenbasis"),
     ("benchmarks.bench_system", "netlqr_theory.system", "_pbh_each_eigenvalue"),
-    ("proofs_check.checks.theorem", "proofs_check.checks.lqr_facts", "_eta_computable"),
 }
 #: Imports of a private module from outside its package: (importer, private module).
 DEBT_PRIVATE_MODULES: set[tuple[str, str]] = set()

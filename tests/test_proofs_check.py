@@ -214,10 +214,10 @@ def test_false_lemma_policy_gradient_without_the_factor_two():
 
 def test_false_corollary_kh_descent_rate_too_fast():
     from netlqr_theory import lqr
-    from proofs_check.checks.lqr_facts import _eta_conv
+    from proofs_check.checks.lqr_facts import eta_convergence
 
     def fast(c):   # a claimed halving of the gap in one step of the stated size
-        eta = _eta_conv(c)
+        eta = eta_convergence(c)
         Ch = lqr.cost(c.system, c.K - eta * c.ev.gradient)
         return decide_le(Ch - c.ev.cost, -0.5 * (c.ev.cost - c.opt.cost))
 

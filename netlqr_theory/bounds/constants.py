@@ -268,6 +268,27 @@ def convergence(q: Space) -> Any:
     return q.q_min / (q.c(32.0) * q.C * q.norm_RK)
 
 
+def ed_free_terms(*, q_min: float, mu: float, C: float, norm_B: float, grad_proj_2: float, norm_AK: float,
+                  norm_RK: float) -> dict[str, float]:
+    """The first two terms of ``condition:stepsizecondition`` from plain numbers, in floating point.
+
+    ``xi_perturbation`` (:func:`xi_perturbation`) and ``convergence`` (:func:`convergence`): the one
+    home of the two formulas, read at the given scalars (``q_min = sigma_1(Q)``, ``mu = sigma_1(Psi)``,
+    ``C = C(K)``, ``norm_B = ||B||``, ``grad_proj_2 = ||P_{M^r} grad C(K)||``,
+    ``norm_AK = ||A - B K||``, ``norm_RK = ||R + B^T P_K B||``).  A zero projected gradient gives
+    ``xi_perturbation = inf``.
+
+    >>> t = ed_free_terms(q_min=1.0, mu=0.5, C=2.0, norm_B=1.0, grad_proj_2=1.0, norm_AK=1.0, norm_RK=1.0)
+    >>> t["convergence"] == 1 / 64, t["xi_perturbation"] == (1 / 16) * (0.5 / 2.0) ** 2 / 2
+    (True, True)
+    """
+    values = {"q_min": q_min, "mu": mu, "C": C, "norm_B": norm_B, "grad_proj_2": grad_proj_2, "norm_AK": norm_AK,
+              "norm_RK": norm_RK}
+    q = Space({k: np.float64(v) for k, v in values.items()}, FLOAT)
+    with np.errstate(all="ignore"):
+        return {"xi_perturbation": float(xi_perturbation(q)), "convergence": float(convergence(q))}
+
+
 def K2_stabilizing(q: Space, ups: Any, delta: Any) -> Any:
     """Third term: ``sigma_1(Q) mu / (4 C(K) ||B|| (Upsilon + 1) delta)``, ``delta`` the bound on ``||K''-K'||/eta``."""
     return q.q_min * q.mu / (q.c(4.0) * q.C * q.norm_B * (ups + 1) * delta)
@@ -790,5 +811,5 @@ def _findings(tc: TheoremConstants) -> list[str]:
 
 
 __all__ = ["TERMS", "TERM_PURPOSE", "READINGS", "L_BAR_READINGS", "Number", "StepSize", "TheoremConstants", "Space",
-           "evaluate", "E_of", "xi_perturbation", "convergence", "L_bar",
+           "evaluate", "E_of", "xi_perturbation", "convergence", "ed_free_terms", "L_bar",
            "theorem_constants", "gradient_error", "gradient_sed_constant", "oracle_kappa_min"]

@@ -302,15 +302,20 @@ def kprime_stab_entries() -> list:
 
 
 # ----------------------------------------------------- corollary:Kh-descent
-def _eta_conv(c) -> float:
+def ed_free_terms(c) -> dict[str, float]:
+    """The first two terms of condition:stepsizecondition at the case's ``K`` (the formulas of
+    :func:`netlqr_theory.bounds.constants.ed_free_terms`, read at this check's own numpy scalars)."""
+    from netlqr_theory.bounds.constants import ed_free_terms as ed_free_terms_of
+
     s, ev = c.system, c.ev
-    return sig1(s.Q) / (32 * ev.cost * norm2(s.R + s.B.T @ ev.P @ s.B))
+    return ed_free_terms_of(q_min=sig1(s.Q), mu=sig1(s.Psi), C=ev.cost, norm_B=norm2(s.B),
+                            grad_proj_2=norm2(c.projected_gradient), norm_AK=norm2(ev.closed_loop),
+                            norm_RK=norm2(s.R + s.B.T @ ev.P @ s.B))
 
 
-def _eta_xi(c) -> float:
-    s, ev = c.system, c.ev
-    g = norm2(c.projected_gradient)
-    return (sig1(s.Q) * sig1(s.Psi) / ev.cost) ** 2 / (16 * norm2(s.B) * max(g, 1e-300) * (1 + norm2(ev.closed_loop)))
+def eta_convergence(c) -> float:
+    """The second term of condition:stepsizecondition, ``sigma_1(Q) / (32 C(K) ||R + B^T P_K B||)``."""
+    return ed_free_terms(c)["convergence"]
 
 
 def _case_eta(c, bound: float) -> float:
@@ -320,7 +325,7 @@ def _case_eta(c, bound: float) -> float:
 
 def _kh(c) -> Decision:
     s, ev, opt = c.system, c.ev, c.opt
-    eta = _case_eta(c, _eta_conv(c))
+    eta = _case_eta(c, eta_convergence(c))
     Kh = c.K - eta * ev.gradient
     Ch = lqr.cost(s, Kh)
     rate = eta * sig1(s.Psi) ** 2 * sig1(s.R) / norm2(opt.evaluation.Xi)
@@ -354,9 +359,11 @@ def kh_entries() -> list:
 
 
 # --------------------------------------------------- appendix one-step bounds
-def _eta_computable(c) -> float:
-    """The computable terms of condition:stepsizecondition (1st, 2nd and the constant 1)."""
-    return _case_eta(c, min(_eta_xi(c), _eta_conv(c), 1.0))
+def eta_computable(c) -> float:
+    """The computable terms of condition:stepsizecondition (1st, 2nd and the constant 1), times the
+    case's ``eta_fraction``."""
+    t = ed_free_terms(c)
+    return _case_eta(c, min(t["xi_perturbation"], t["convergence"], 1.0))
 
 
 def _step(c, eta: float) -> np.ndarray:
@@ -394,7 +401,7 @@ def _ball_stabilizing(c) -> Decision:
 
 def _xi_bound(c) -> Decision:
     s, ev = c.system, c.ev
-    eta = _eta_computable(c)
+    eta = eta_computable(c)
     K1 = _step(c, eta)
     ev1 = lqr.evaluate(s, K1)
     q = sig1(s.Q)
@@ -404,7 +411,7 @@ def _xi_bound(c) -> Decision:
 
 def _ek_bound(c) -> Decision:
     s, ev, opt = c.system, c.ev, c.opt
-    eta = _eta_computable(c)
+    eta = eta_computable(c)
     ev1 = lqr.evaluate(s, _step(c, eta))
     mu = sig1(s.Psi)
     rhs = math.sqrt(max(ev.cost - opt.cost, 0.0) * norm2(s.R + (ev.cost / mu) * s.B.T @ s.B) / mu)
@@ -422,7 +429,7 @@ def _upsilon_printed(c) -> float:
 
 def _a_bk_chain(c) -> Decision:
     s, ev, opt = c.system, c.ev, c.opt
-    eta = _eta_computable(c)
+    eta = eta_computable(c)
     K1 = _step(c, eta)
     q, r1, mu = sig1(s.Q), sig1(s.R), sig1(s.Psi)
     lhs = norm2(s.A - s.B @ K1)
@@ -443,7 +450,7 @@ def _a_bk_chain(c) -> Decision:
 
 
 def _upsilon_only(c) -> Decision:
-    eta = _eta_computable(c)
+    eta = eta_computable(c)
     K1 = _step(c, eta)
     return decide_le(norm2(c.system.A - c.system.B @ K1), _upsilon_printed(c) * scale(), eta=eta)
 
@@ -588,4 +595,4 @@ def entries() -> list:
     return markov_entries() + pg_entries() + kprime_stab_entries() + kh_entries() + appendix_entries()
 
 
-__all__ = ["entries", "pg_entries", "_eta_conv", "_eta_xi", "_eta_computable"]
+__all__ = ["entries", "pg_entries", "ed_free_terms", "eta_convergence", "eta_computable"]

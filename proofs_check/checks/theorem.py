@@ -85,10 +85,10 @@ _CUBIC = _numbers(g=(0.01, 10.0), L=(0.01, 100.0), eta=(1e-4, 0.02), rho_k=(0.0,
 
 def _exact_gradient_printed(c: Case) -> Decision:
     """kappa >= diameter: K'' = K' and the f-terms vanish; the printed bound reads C(K') - C(K) <= -eta ||g|| - ..."""
-    from .lqr_facts import _eta_computable
+    from .lqr_facts import eta_computable
 
     s = c.system
-    eta = _eta_computable(c)
+    eta = eta_computable(c)
     g = c.projected_gradient
     actual = lqr.cost(s, c.K - eta * g) - c.ev.cost
     gn = norm2(g)
