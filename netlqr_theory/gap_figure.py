@@ -58,10 +58,12 @@ import numpy as np
 
 from ._output import figure_axes
 from .errors import InputError
+from .examples import KINDS, PAPER_PARAMETERS
 
-GRAPHS = ("line", "cycle", "tree", "grid")
+GRAPHS = tuple(KINDS)
 SWEEPS = ("kappa", "r")
-VALUES = (2, 3, 5, 10, 20)
+#: The paper's ``kappa`` list (Section V-A; its ``r`` list is the same): the values of both sweeps.
+VALUES = tuple(PAPER_PARAMETERS["kappa_values"])
 #: Columns of the figure's CSV / JSON rows.
 ROW_FIELDS = ("graph", "sweep", "kappa", "r", "rel_gap", "final_cost", "optimal_cost", "initial_cost",
               "diameter", "truncated", "estimator", "T", "eta", "status", "iterations", "max_spectral_radius",
@@ -179,8 +181,8 @@ def _cost_estimate(cfg) -> float:
 
 
 def gap_rows(*, graphs: Sequence[str] = GRAPHS, sweeps: Sequence[str] = SWEEPS, values: Sequence[int] = VALUES,
-             kappas: Sequence[int] | None = None, rs: Sequence[int] | None = None, T: int = 4000,
-             eta: float = 0.001, estimator: str = "localized", sizes: dict | None = None,
+             kappas: Sequence[int] | None = None, rs: Sequence[int] | None = None, T: int = PAPER_PARAMETERS["T"],
+             eta: float = PAPER_PARAMETERS["eta"], estimator: str = "localized", sizes: dict | None = None,
              options: dict | None = None, jobs: int = 1, database: str | None = None,
              scheduler: Any = None, progress: bool = True) -> list[dict]:
     """Run (or read back) the figure's runs and return one row per (graph, sweep, value).
@@ -194,7 +196,7 @@ def gap_rows(*, graphs: Sequence[str] = GRAPHS, sweeps: Sequence[str] = SWEEPS, 
     values : ints
         The ``kappa`` and ``r`` values (default ``2, 3, 5, 10, 20``);
         ``kappas`` / ``rs`` override them per sweep.
-    T, eta : the paper's ``4000`` and ``0.001`` by default.
+    T, eta : the paper's (:data:`netlqr_theory.examples.PAPER_PARAMETERS`, ``4000`` and ``0.001``) by default.
     estimator : {"localized", "surrogate"}
         Estimator of the ``kappa`` sweep (the ``r`` sweep uses exact gradients).
     sizes : dict, optional

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from netlqr_theory import lqr
-from netlqr_theory.examples import KINDS, paper_system
+from netlqr_theory.examples import KINDS, PAPER_PARAMETERS, paper_system
 from netlqr_theory.system import NetworkedSystem
 
 #: Whether generated cases include the stress systems by default (the sheet: yes; tests of the runner's
@@ -32,6 +32,13 @@ STRESS = True
 #: Reduced sizes for the checks that cost more than a few Lyapunov solves
 #: (the same construction as the paper's, with fewer agents).
 SMALL_SIZES = {"line": 9, "cycle": 9, "tree": 3, "grid": 3}
+
+#: The paper's simulation values (Section V-A; :data:`netlqr_theory.examples.PAPER_PARAMETERS`): ``eta``, ``T``
+#: and the smallest ``kappa`` and ``r`` of its lists, the defaults of every check that runs at them.
+PAPER_ETA = PAPER_PARAMETERS["eta"]
+PAPER_T = PAPER_PARAMETERS["T"]
+PAPER_KAPPA = min(PAPER_PARAMETERS["kappa_values"])
+PAPER_R = min(PAPER_PARAMETERS["r_values"])
 
 
 class Case:
@@ -120,8 +127,8 @@ def paper_systems(sizes: str = "paper", sigma0: float = 0.0) -> tuple[NetworkedS
 
 
 @lru_cache(maxsize=None)
-def paper_cases(*, sizes: str = "paper", controller: str = "K0", r: int = 2, kappa: int = 2,
-                eta: float | None = 0.001, sigma0: float = 0.0) -> tuple[Case, ...]:
+def paper_cases(*, sizes: str = "paper", controller: str = "K0", r: int = PAPER_R, kappa: int = PAPER_KAPPA,
+                eta: float | None = PAPER_ETA, sigma0: float = 0.0) -> tuple[Case, ...]:
     """One case per paper system.
 
     ``controller``: ``"K0"`` (the paper's ``K(0) = 0``), ``"K*"`` (the

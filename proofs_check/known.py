@@ -43,61 +43,61 @@ def _smoothness():
     from netlqr_theory.graphs import line
     from netlqr_theory.system import NetworkedSystem
 
-    from .instances import Case
+    from .instances import PAPER_ETA, Case
 
     A = np.array([[-0.9, -0.37], [0.16, -0.01]])
     s = NetworkedSystem(line(1), A, 0.3 * np.eye(2), np.diag([0.003, 0.08]), np.diag([1.4, 6.0]), Psi=5 * np.eye(2),
                         state_dims=(2,), input_dims=(2,), name="smoothness counterexample")
-    return Case(s, s.K0, r=0, kappa=0, eta=0.001, name=KNOWN[0].name, extra={"known": KNOWN[0].source})
+    return Case(s, s.K0, r=0, kappa=0, eta=PAPER_ETA, name=KNOWN[0].name, extra={"known": KNOWN[0].source})
 
 
 def _ill_conditioned():
     from netlqr_theory.graphs import line
     from netlqr_theory.system import NetworkedSystem
 
-    from .instances import Case
+    from .instances import PAPER_ETA, Case
 
     A = np.array([[0.5, 0.2, 0.0], [0.2, 0.5, 0.2], [0.0, 0.2, 0.5]])
     s = NetworkedSystem(line(3), A, np.eye(3), np.diag([1e-3, 1.0, 1e3]), np.diag([1e-2, 1.0, 1e2]), Psi=np.eye(3),
                         sigma0=0.1, name="ill-conditioned Q and R")
-    return Case(s, np.zeros((3, 3)), r=1, kappa=1, eta=0.001, name=KNOWN[1].name, extra={"known": KNOWN[1].source})
+    return Case(s, np.zeros((3, 3)), r=1, kappa=1, eta=PAPER_ETA, name=KNOWN[1].name, extra={"known": KNOWN[1].source})
 
 
 def _near_marginal():
     from netlqr_theory.graphs import line
     from netlqr_theory.system import NetworkedSystem
 
-    from .instances import Case
+    from .instances import PAPER_ETA, Case
 
     A = np.array([[0.995, 0.1, 0.0], [0.0, 0.9, 0.1], [0.0, 0.0, 0.9]])
     s = NetworkedSystem(line(3), A, 0.5 * np.eye(3), np.eye(3), np.eye(3), Psi=np.eye(3), sigma0=0.1,
                         name="near-marginal closed loop")
-    return Case(s, np.zeros((3, 3)), r=1, kappa=1, eta=0.001, name=KNOWN[2].name, extra={"known": KNOWN[2].source})
+    return Case(s, np.zeros((3, 3)), r=1, kappa=1, eta=PAPER_ETA, name=KNOWN[2].name, extra={"known": KNOWN[2].source})
 
 
 def _non_normal():
     from netlqr_theory.graphs import line
     from netlqr_theory.system import NetworkedSystem
 
-    from .instances import Case
+    from .instances import PAPER_ETA, Case
 
     A = np.array([[0.6, 3.0], [0.0, 0.6]])
     s = NetworkedSystem(line(2), A, np.eye(2), np.eye(2), np.eye(2), Psi=np.eye(2), sigma0=0.1,
                         name="non-normal closed loop")
-    return Case(s, np.zeros((2, 2)), r=1, kappa=0, eta=0.001, name=KNOWN[3].name, extra={"known": KNOWN[3].source})
+    return Case(s, np.zeros((2, 2)), r=1, kappa=0, eta=PAPER_ETA, name=KNOWN[3].name, extra={"known": KNOWN[3].source})
 
 
 def _weak_b():
     from netlqr_theory.graphs import line
     from netlqr_theory.system import NetworkedSystem
 
-    from .instances import Case
+    from .instances import PAPER_ETA, Case
 
     A = np.array([[0.5, 0.1], [0.0, 0.4]])
     s = NetworkedSystem(line(1), A, 0.01 * np.eye(2), np.eye(2), np.diag([1e-3, 10.0]), Psi=np.eye(2),
                         state_dims=(2,), input_dims=(2,), name="weak B, ill-conditioned R")
     k = KNOWN[5]
-    return Case(s, s.K0, r=0, kappa=0, eta=0.001, name=k.name, extra={"known": k.source})
+    return Case(s, s.K0, r=0, kappa=0, eta=PAPER_ETA, name=k.name, extra={"known": k.source})
 
 
 def _decoupled():

@@ -24,16 +24,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from netlqr_theory.errors import InputError
-    from netlqr_theory.examples import PAPER_PARAMETERS
     from netlqr_theory.progress import stderr_progress
     from netlqr_theory.report.tables import write_docs
 
     from ._common import check_output_file
 
     check_output_file(args.docs, "--docs")          # before the tables are computed, not after
-    T = PAPER_PARAMETERS["T"] if args.final_gap is None else args.final_gap
     try:
-        write_docs(args.docs, sigma0=args.sigma0, final_gap_T=T, progress=stderr_progress)
+        write_docs(args.docs, sigma0=args.sigma0, final_gap_T=args.final_gap, progress=stderr_progress)
     except OSError as exc:
         raise InputError(f"--docs {args.docs!r}: {exc.strerror or exc}", culprit="--docs") from None
     return 0

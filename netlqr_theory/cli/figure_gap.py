@@ -16,9 +16,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--graphs", default="line,cycle,tree,grid",
                    help="comma-separated: paper graphs (line, cycle, tree, grid), example:KIND[:N] or spec files "
                         "(JSON/NPZ, a connected graph each); default line,cycle,tree,grid")
-    p.add_argument("--T", type=int, default=4000, help="steps (default 4000)")
-    p.add_argument("--eta", type=float, default=0.001, help="step size (default 0.001)")
-    p.add_argument("--values", default="2,3,5,10,20", help="kappa and r values (default 2,3,5,10,20)")
+    # the defaults are the library's (netlqr_theory.examples.PAPER_PARAMETERS); --help imports no numpy
+    p.add_argument("--T", type=int, default=None, help="steps (default: the paper's)")
+    p.add_argument("--eta", type=float, default=None, help="step size (default: the paper's)")
+    p.add_argument("--values", default=None, help="comma-separated kappa and r values (default: the paper's lists)")
     p.add_argument("--estimator", choices=("localized", "surrogate"), default="localized",
                    help="estimator of the kappa sweep (default localized)")
     p.add_argument("--noise-rho", type=float, default=None, help="rho of the surrogate's noise law")
@@ -130,9 +131,11 @@ def run(args: argparse.Namespace) -> int:
     options = {} if args.noise_rho is None else {"noise_rho": args.noise_rho}
     jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
     command = current_command()
+    given = {"T": args.T, "eta": args.eta,
+             "values": None if args.values is None else parse_int_list(args.values, "--values")}
     t0 = time.perf_counter()
     out = make_figure(command=command, plot_figure=not args.no_plot, graphs=graphs,
-                      sweeps=sweeps, values=parse_int_list(args.values, "--values"), T=args.T, eta=args.eta,
+                      sweeps=sweeps, **{k: v for k, v in given.items() if v is not None},
                       estimator=args.estimator, sizes=sizes or None, options=options, jobs=jobs,
                       database=args.database, scheduler=args.scheduler, progress=not args.no_progress)
     out["files"] = [] if args.no_plot else write_gap_figure(out, args.out)

@@ -14,6 +14,8 @@ import sys
 
 #: Largest ``--final-gap`` (steps of exact projected gradient descent per system).
 MAX_FINAL_GAP_T = 1_000_000
+#: ``--final-gap`` without a number: the paper's ``T`` (read from the library when the command runs).
+PAPER_T = "the paper's T"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -30,12 +32,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--all", action="store_true", help="print every column")
     p.add_argument("--list-columns", action="store_true", help="list the columns and exit")
     p.add_argument("--caption", default=None, help="the LaTeX caption")
-    p.add_argument("--r", default=None, metavar="R", help="control range r, a non-negative integer (default 2, "
-                                                         "the paper's smallest)")
+    # the defaults are the library's (netlqr_theory.bounds.settings.PAPER_SETTINGS); --help imports no numpy
+    p.add_argument("--r", default=None, metavar="R", help="control range r, a non-negative integer (default: the "
+                                                         "smallest of the paper's list)")
     p.add_argument("--kappa", default=None, metavar="K", help="communication range kappa, a non-negative integer "
-                                                             "(default 2, the paper's smallest)")
-    p.add_argument("--eta", default=None, metavar="ETA", help="step size compared (default the paper's 0.001)")
-    p.add_argument("--T", default=None, metavar="T", help="number of steps compared (default the paper's 4000)")
+                                                             "(default: the smallest of the paper's list)")
+    p.add_argument("--eta", default=None, metavar="ETA", help="step size compared (default: the paper's)")
+    p.add_argument("--T", default=None, metavar="T", help="number of steps compared (default: the paper's)")
     p.add_argument("--epsilon", default=None, metavar="E",
                    help="target of condition:T condition (default 1e-3 C(K*))")
     p.add_argument("--ed-constants", default="auto", metavar="SOURCE",
@@ -44,9 +47,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ed-C", default=None, metavar="C", help="the ED constant C (implies --ed-constants given)")
     p.add_argument("--ed-rho", default=None, metavar="RHO",
                    help="the ED rate rho in (0, 1) (implies --ed-constants given)")
-    p.add_argument("--final-gap", type=int, default=None, metavar="T", nargs="?", const=4000,
-                   help="also run T steps (default 4000) of exact projected gradient descent with eta at "
-                        "r = the largest distance and report the actual final gap")
+    p.add_argument("--final-gap", type=int, default=None, metavar="T", nargs="?", const=PAPER_T,
+                   help="also run T steps (default: the paper's T) of exact projected gradient descent with eta "
+                        "at r = the largest distance and report the actual final gap")
     p.add_argument("--no-certify", action="store_true", help="skip certification")
     p.add_argument("--no-empirical", action="store_true", help="skip the empirical smoothness and descent step")
     p.add_argument("--format", choices=("latex", "markdown", "csv", "json"), default="markdown")
@@ -80,6 +83,10 @@ def run(args: argparse.Namespace) -> int:
         settings = BoundsSettings(ed_constants=args.ed_constants, **given)
     except InputError as exc:                  # the library names parameters; the command line names flags
         raise InputError(as_flags(str(exc), exc.culprit), culprit=FLAGS.get(exc.culprit, exc.culprit)) from None
+    if args.final_gap is PAPER_T:
+        from netlqr_theory.examples import PAPER_PARAMETERS
+
+        args.final_gap = PAPER_PARAMETERS["T"]
     if args.final_gap is not None and not 1 <= args.final_gap <= MAX_FINAL_GAP_T:
         raise InputError(f"--final-gap must be a number of steps from 1 to {MAX_FINAL_GAP_T}, got {args.final_gap}",
                          culprit="--final-gap")

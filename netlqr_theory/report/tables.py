@@ -316,13 +316,19 @@ def docs_markdown(rows_paper: Sequence[dict], rows_noisy: Sequence[dict], *, sig
     return "\n".join(out)
 
 
-def write_docs(path: str, *, sigma0: float = 0.3, final_gap_T: int = 4000,
+def write_docs(path: str, *, sigma0: float = 0.3, final_gap_T: int | None = None,
                progress: Callable[[str], None] | None = None) -> str:
-    """Regenerate ``docs/bounds.md`` (both tables; about 10 s to a few minutes); returns the markdown."""
+    """Regenerate ``docs/bounds.md`` (both tables; about 10 s to a few minutes); returns the markdown.
+
+    ``final_gap_T``: the steps of exact projected gradient descent behind the actual gap (default the
+    paper's ``T``)."""
     import time
 
     from ..bounds.table import bounds_table
-    from ..examples import KINDS, paper_system
+    from ..examples import KINDS, PAPER_PARAMETERS, paper_system
+
+    if final_gap_T is None:
+        final_gap_T = PAPER_PARAMETERS["T"]
 
     t0 = time.perf_counter()
     rows0 = bounds_table([paper_system(k) for k in KINDS], final_gap_T=final_gap_T, progress=progress)

@@ -15,7 +15,7 @@ import numpy as np
 from netlqr_theory.blocks import block_norms, mask
 from netlqr_theory.graphs import NetworkGraph, line
 
-from ..instances import cases, paper_cases
+from ..instances import PAPER_ETA, cases, paper_cases
 from ..model import Decision, Hypothesis, Mutant, all_of, decide_le, scale
 from ..model import stmt as param
 from .common import IN_MR, STABLE, make
@@ -287,7 +287,7 @@ def _steps_stable(c) -> Decision:
 
     s = c.system
     G = c.ev.gradient
-    ok = lqr.is_stabilizing(s, c.K - 1e-3 * s.project(G, c.r)) and lqr.is_stabilizing(s, c.K - 1e-3 * G)
+    ok = lqr.is_stabilizing(s, c.K - PAPER_ETA * s.project(G, c.r)) and lqr.is_stabilizing(s, c.K - PAPER_ETA * G)
     return Decision(ok)
 
 

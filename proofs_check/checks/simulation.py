@@ -6,7 +6,7 @@ import numpy as np
 from netlqr_theory import lqr
 from netlqr_theory.graphs import tree
 
-from ..instances import cases, paper_cases, paper_systems
+from ..instances import PAPER_ETA, cases, paper_cases, paper_systems
 from ..model import Decision, Hypothesis, Mutant, all_of, decide_close, decide_le, decide_lt
 from ..model import stmt as param
 from .common import IN_MR, STABLE, make, sig1, spectral_radius
@@ -150,14 +150,14 @@ def _run(c, steps: int, *, kappa: float | None = None, r: float | None = None):
     """Algorithm 1 as implemented by netlqr_theory.algorithm (estimator (a), exact truncated Q functions)."""
     from netlqr_theory.algorithm import run_algorithm
 
-    e = c.eta if c.eta is not None else 1e-3
+    e = c.eta if c.eta is not None else PAPER_ETA
     return run_algorithm(c.system, kappa=c.kappa if kappa is None else kappa, r=c.r if r is None else r, eta=e,
                          T=steps, K0=c.K, step_size_check=None, optimal=c.opt)
 
 
 def _pgd_stable(c) -> Decision:
     s = c.system
-    e = c.eta if c.eta is not None else 1e-3
+    e = c.eta if c.eta is not None else PAPER_ETA
     Kp = c.K.copy()
     for _ in range(3):
         Kp = Kp - e * s.project(lqr.gradient(s, Kp), c.r)
@@ -172,7 +172,7 @@ _PGD_STABLE = Hypothesis("three projected-gradient steps stay stabilizing", _pgd
 def _alg_equals_pgd(c) -> Decision:
     s = c.system
     diam = int(s.graph.diameter)
-    e = c.eta if c.eta is not None else 1e-3
+    e = c.eta if c.eta is not None else PAPER_ETA
     K = _run(c, 3, kappa=diam).K_final
     Kp = c.K.copy()
     for _ in range(3):

@@ -13,7 +13,7 @@ import numpy as np
 
 from netlqr_theory import lqr
 
-from ..instances import cases, paper_cases
+from ..instances import PAPER_ETA, cases, paper_cases
 from ..model import Decision, Degenerate, Hypothesis, Mutant, all_of, decide_le, decide_lt, scale
 from ..model import stmt as param
 from .common import IN_MR, STABLE, make, norm2
@@ -194,7 +194,7 @@ def _local_parts(c, eta: float):
 def _diff_stacked(c) -> Decision:
     from ..model import decide_close
 
-    eta = c.eta or 1e-3
+    eta = c.eta or PAPER_ETA
     h, PG, D = _local_parts(c, eta)
     at = 1e-13 * (float(np.linalg.norm(c.K)) + eta * float(np.linalg.norm(PG)) + 1e-300)
     return decide_close(norm2(D), eta * norm2(PG - h), rtol=1e-9, atol=at)
@@ -206,7 +206,7 @@ def _same_input_dims(c) -> Decision:
 
 
 def _diff_literal_sum(c) -> Decision:
-    eta = c.eta or 1e-3
+    eta = c.eta or PAPER_ETA
     h, PG, D = _local_parts(c, eta)
     p = c.system.partition
     S = sum((PG - h)[p.u_slice(i)] for i in range(p.n))
@@ -220,7 +220,7 @@ def _kk_chain(equality: bool):
     def test(c) -> Decision:
         from ..model import decide_close
 
-        eta = c.eta or 1e-3
+        eta = c.eta or PAPER_ETA
         h, PG, D = _local_parts(c, eta)
         p = c.system.partition
         E = PG - h

@@ -9,7 +9,7 @@ import numpy as np
 from netlqr_theory import blocks
 from netlqr_theory.graphs import NetworkGraph, line
 
-from ..instances import cases, paper_cases, paper_systems
+from ..instances import PAPER_ETA, cases, paper_cases, paper_systems
 from ..model import Decision, Hypothesis, Mutant, all_of, decide_close
 from ..model import stmt as param
 from .common import IN_MR, STABLE, make, rng_for, rng_range
@@ -359,7 +359,7 @@ def _kprime(c) -> Decision:
     s = c.system
     G = c.ev.gradient
     PG = s.project(G, c.r)
-    eta = c.eta if c.eta is not None else 1e-3
+    eta = c.eta if c.eta is not None else PAPER_ETA
     K1 = c.K - eta * PG
     D = rng_for("kprime", s.n).standard_normal(G.shape) * s.mask(c.r)
     return all_of([("K' in M^r", Decision(bool(np.all(np.where(s.mask(c.r), 0.0, K1) == 0)))),

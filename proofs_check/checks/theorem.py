@@ -18,7 +18,7 @@ import numpy as np
 
 from netlqr_theory import lqr
 
-from ..instances import Case, cases, paper_cases
+from ..instances import PAPER_ETA, PAPER_T, Case, cases, paper_cases
 from ..model import Decision, Hypothesis, Mutant, all_of, decide_le, decide_lt, scale
 from ..model import stmt as param
 from .common import IN_MR, STABLE, diagonal_case, make, norm2
@@ -465,7 +465,7 @@ def _T_paper(c) -> Decision:
     a = 1.0 / tc.T_factor.value
     D = tc.epsilon_at(0).value
     val = D * math.exp(T * math.log1p(-a))
-    return decide_le(val, tc.epsilon, rtol=1e-9, T_min=tc.T_min.value, paper_T=4000, a=a,
+    return decide_le(val, tc.epsilon, rtol=1e-9, T_min=tc.T_min.value, paper_T=PAPER_T, a=a,
                      naive_power=tc.epsilon_at(T).value)
 
 
@@ -497,15 +497,15 @@ def _theorem_paper_params(c) -> Decision:  # the conclusion cannot be evaluated 
 
 def _eta_meets(c) -> Decision:
     s = c.tc.step_size["derived"]
-    ok = s.admits(0.001)
-    return Decision(ok, s.value.value - 0.001 if math.isfinite(s.value.value) else None,
-                    {"step-size bound": s.value.value, "binding": s.binding, "status": s.status, "eta": 0.001})
+    ok = s.admits(PAPER_ETA)
+    return Decision(ok, s.value.value - PAPER_ETA if math.isfinite(s.value.value) else None,
+                    {"step-size bound": s.value.value, "binding": s.binding, "status": s.status, "eta": PAPER_ETA})
 
 
 def _theorem_run(c) -> Decision:
     tc = c.tc
     T = math.ceil(tc.T_min.value) if math.isfinite(tc.T_min.value) else math.inf
-    if not T <= 4000:
+    if not T <= PAPER_T:
         return Decision(None, None, {"T_min": tc.T_min.value},
                         reason=f"T >= T_min = {tc.T_min.value:.3g} steps of Algorithm 1 cannot be run here")
     from netlqr_theory.algorithm import run_algorithm
@@ -541,7 +541,7 @@ class _EtaTheoremCase(TheoremCase):
         from netlqr_theory import bounds
 
         return bounds.theorem_constants(self.system, self.K, r=self.r, kappa=self.kappa, certify=False,
-                                        optimal=self.opt, evaluation=self.ev, eta=self.eta or 0.001)
+                                        optimal=self.opt, evaluation=self.ev, eta=self.eta or PAPER_ETA)
 
 
 def _theorem_eta_paper() -> list:

@@ -29,7 +29,7 @@ import numpy as np
 from netlqr_theory import lqr
 from netlqr_theory.examples import KINDS, paper_system
 
-from ..instances import SMALL_SIZES
+from ..instances import PAPER_ETA, SMALL_SIZES
 from ..model import Decision, Hypothesis, Mutant, all_of, decide_close, decide_le, decide_lt, scale
 from ..model import stmt as param
 from .common import make
@@ -103,7 +103,7 @@ class RunCase:
     def run(self):
         from netlqr_theory.algorithm import run_algorithm
 
-        return run_algorithm(self.system, kappa=self.kappa_star, r=R_RANGE, eta=1e-3, T=self.T, keep_every=1,
+        return run_algorithm(self.system, kappa=self.kappa_star, r=R_RANGE, eta=PAPER_ETA, T=self.T, keep_every=1,
                              step_size_check=None, optimal=self.opt)
 
     def trajectory(self, kappa: float, eta: float, *, first_only: bool = False):
