@@ -232,7 +232,7 @@ def test_certified_enclosures_contain_the_float_values():
     tc = theorem_constants(s, r=1, kappa=1, prims=p, oracle=False)
     for t in ("xi_perturbation", "convergence"):
         num = tc.step_size["as_printed"].terms[t]
-        assert num.enclosure is not None and num.enclosure[0] <= num.value <= num.enclosure[1]
+        assert num.certified and num.lo <= num.value <= num.hi
 
 
 # ---------------------------------------------------------- a table a paper can paste

@@ -204,12 +204,13 @@ def test_sources_differ_as_documented(sys_noise):
 
 
 def test_verdict_functions_decide_by_the_numbers():
-    from netlqr_theory.bounds.constants import Number, StepSize
+    from netlqr_theory.bounds.constants import StepSize
+    from netlqr_theory.certify.enclosure import Enclosure
 
-    terms = {k: Number(v, None, "x") for k, v in
+    terms = {k: Enclosure.uncertified(v, "x") for k, v in
              {"xi_perturbation": 0.01, "convergence": 0.02, "K2_stabilizing": 0.005, "K1_stabilizing": 0.1,
               "descent": 0.3, "one": 1.0}.items()}
-    s = StepSize("derived", terms, Number(0.005, None, "x"), "K2_stabilizing", "ok")
+    s = StepSize("derived", terms, Enclosure.uncertified(0.005, "x"), "K2_stabilizing", "ok")
     ed = ed_constants(paper_system("line", n=3, sigma0=0.3), r=1, C=1.0, rho=0.5)
     q = (True, "test")
     assert step_verdict(s, 0.001, conditional=False, cond_note=None, q_ok=q, ed=ed, name="d")["verdict"] == "holds"
@@ -218,13 +219,13 @@ def test_verdict_functions_decide_by_the_numbers():
     assert step_verdict(s, 0.006, conditional=True, cond_note="c", q_ok=q, ed=ed, name="d")["verdict"] == "violated"
     assert step_verdict(s, 0.001, conditional=False, cond_note=None, q_ok=(False, "Q singular"), ed=ed,
                         name="d")["verdict"] == "vacuous"
-    kl = Number(3.2, None, "x")
+    kl = Enclosure.uncertified(3.2, "x")
     assert kappa_verdict(kl, 3, conditional=False, q_ok=q, ed=ed)["verdict"] == "violated"
     assert kappa_verdict(kl, 4, conditional=False, q_ok=q, ed=ed)["verdict"] == "holds"
     assert kappa_verdict(kl, 4, conditional=True, q_ok=q, ed=ed)["verdict"] == "holds"
-    assert T_verdict(Number(1000.5, None, "x"), 1000)["verdict"] == "violated"
-    assert T_verdict(Number(1000.5, None, "x"), 1001)["verdict"] == "holds"
-    assert T_verdict(Number(1000.5, (999.0, 1002.0), "x"), 1001)["verdict"] == "inconclusive"
+    assert T_verdict(Enclosure.uncertified(1000.5, "x"), 1000)["verdict"] == "violated"
+    assert T_verdict(Enclosure.uncertified(1000.5, "x"), 1001)["verdict"] == "holds"
+    assert T_verdict(Enclosure.from_bounds(999.0, 1002.0, estimate=1000.5, method="x"), 1001)["verdict"] == "inconclusive"
 
 
 class _Ctx(VerifyContext):

@@ -233,7 +233,7 @@ def test_certify_decides_on_enclosures_and_progress_is_reported(kite_run):
                            certify=True)
     assert ok.status == "holds" and ok.certified and ok.to_dict()["certified_note"].startswith("certified")
     assert bad.status == "violated" and bad.first_failure.certified
-    assert all(st.value.enclosure is not None for st in ok.step_size["derived"])
+    assert all(st.value.certified for st in ok.step_size["derived"])
     check_trajectory(s, run, kappa=3, r=1, eta=1e-12, ed=ed, optimal=opt, progress=msgs.append)
     assert msgs and all(m.startswith("trajectory: iterate") for m in msgs)
 

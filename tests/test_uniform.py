@@ -68,7 +68,7 @@ def test_uniform_bounds_hold_on_the_sample_and_on_random_points_of_S(kite):
                "norm_K": np.linalg.norm(K, 2), "norm_grad_F": np.linalg.norm(2 * E @ Xi),
                "L_max": policy_score_bounds(s, K, r=1).max(), "sum_L": policy_score_bounds(s, K, r=1).sum()}
         for name, v in got.items():
-            assert v <= uc.uniform[name].enclosure[1], name
+            assert v <= uc.uniform[name].hi, name
         # uniform closed-loop decay ||F^t|| <= c q^t
         c, q = uc.uniform["closed_loop_decay_constant"].value, uc.uniform["closed_loop_decay_rate"].value
         Ft = np.eye(6)
@@ -93,7 +93,7 @@ def test_xi_bound_is_attained_in_closed_form():
     uc = uniform_constants(s, r=0, kappa=0, sdp=False, certify=True)
     xi0 = psi / (1 - a * a)
     assert uc.values["norm_Xi"][0] == pytest.approx(xi0, rel=1e-13)
-    lo, hi = uc.uniform["norm_Xi"].enclosure
+    lo, hi = uc.uniform["norm_Xi"].as_list()
     assert lo <= xi0 * (1 + 1e-12) and xi0 <= hi
     assert not xi0 <= (1 - 1e-9) * lo                  # the bound moved by 1e-9 is violated at K0
     # the decay bound ||F^t|| = a^t <= c q^t with X/mu = 1/(1 - a^2): the rate q = a is exact, c = 1/sqrt(1 - a^2)

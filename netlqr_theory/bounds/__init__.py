@@ -37,7 +37,7 @@ True
 """
 from __future__ import annotations
 
-from .constants import (L_BAR_READINGS, READINGS, TERM_PURPOSE, TERMS, Number, StepSize, TheoremConstants,
+from .constants import (L_BAR_READINGS, READINGS, TERM_PURPOSE, TERMS, StepSize, TheoremConstants,
                         gradient_error, gradient_sed_constant, oracle_kappa_min, theorem_constants)
 from .ed import EDConstants, ed_constants, expected_gaussian_norm, policy_score_bounds, table_rho
 from .empirical import (EmpiricalSmoothness, FinalGap, HessianNorm, OneStep, empirical_smoothness, final_gap,
@@ -51,7 +51,7 @@ from .table import DEFAULT_COLUMNS, TABLE_COLUMNS, bounds_table
 from .trajectory_records import TheoremStepSizeCheck, TrajectoryRecorder
 
 __all__ = [
-    "TERMS", "TERM_PURPOSE", "READINGS", "L_BAR_READINGS", "Number", "StepSize", "TheoremConstants",
+    "TERMS", "TERM_PURPOSE", "READINGS", "L_BAR_READINGS", "StepSize", "TheoremConstants",
     "theorem_constants", "gradient_error", "gradient_sed_constant", "oracle_kappa_min",
     "EDConstants", "ed_constants", "expected_gaussian_norm", "policy_score_bounds", "table_rho",
     "EmpiricalSmoothness", "FinalGap", "HessianNorm", "OneStep", "empirical_smoothness", "final_gap",

@@ -77,4 +77,16 @@ def interval_of_ball(x: Any) -> tuple[float, float] | None:
     return lo, hi
 
 
-__all__ = ["FLOAT", "BALL", "ball_from_interval", "ball_from_float", "interval_of_ball"]
+def enclosure_of_ball(x: Any, estimate: float, *, method: str = "", note: str | None = None) -> Any:
+    """The :class:`~netlqr_theory.certify.enclosure.Enclosure` of a ball around the float ``estimate``
+    (outward-rounded ends; uncertified when the ball is ``None`` or not finite): where a ball's
+    interval becomes a certified number."""
+    from ..certify.enclosure import Enclosure
+
+    iv = interval_of_ball(x)
+    if iv is None:
+        return Enclosure.uncertified(estimate, method, note)
+    return Enclosure.from_bounds(iv[0], iv[1], estimate=estimate, method=method, note=note)
+
+
+__all__ = ["FLOAT", "BALL", "ball_from_interval", "ball_from_float", "interval_of_ball", "enclosure_of_ball"]

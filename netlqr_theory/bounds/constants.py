@@ -41,10 +41,10 @@ each natural reading is computed and every number says which one it uses:
     ``sqrt(d) C sum_i L_i rho^(kappa+1)`` (what the theorem would give if the
     Exponential Decay bound were tight); needs :mod:`netlqr_theory.localized`.
 
-Certification: a number carries ``enclosure = (lo, hi)`` when all its inputs
-are enclosed by :mod:`netlqr_theory.certify` (ED inputs are then taken as
-exact, as stated in ``note``); otherwise ``enclosure is None`` and the number is
-"floating point, uncertified".
+Every number is a :class:`~netlqr_theory.certify.enclosure.Enclosure` (the library's one scalar
+certified-number type): certified, ``[lo, hi]``, when all its inputs are enclosed by
+:mod:`netlqr_theory.certify` (ED inputs are then taken as exact, as stated in ``note``); otherwise
+undecided and "floating point, uncertified".  ``reading`` says which formula gave it.
 """
 from __future__ import annotations
 
@@ -60,7 +60,7 @@ from ..examples import PAPER_PARAMETERS
 from .. import lqr
 from ..system import NetworkedSystem
 from ..validate import check_real
-from ._arith import BALL, FLOAT, ball_from_float, interval_of_ball
+from ._arith import BALL, FLOAT, ball_from_float, enclosure_of_ball
 from .ed import EDConstants, ed_constants
 from .exact_errors import gradient_error, gradient_sed_constant
 from .primitives import UNCERTIFIED, Primitives, check_range, controller, primitives
@@ -95,60 +95,6 @@ DERIVED = "derived here"
 
 
 # -------------------------------------------------------------------- numbers
-@dataclass(frozen=True)
-class Number:
-    """One constant: its floating-point value, its enclosure and its provenance.
-
-    Attributes
-    ----------
-    value : float
-        Floating-point value (may be ``inf`` or ``nan``).
-    enclosure : (float, float) or None
-        ``(lo, hi)`` provably containing the exact value, or ``None`` (uncertified).
-    reading : str
-        "as printed", "derived here", "as printed (deferred parts derived here)", ...
-    note : str or None
-        Why it is uncertified, vacuous or undefined.
-    """
-
-    value: float
-    enclosure: tuple[float, float] | None
-    reading: str
-    note: str | None = None
-
-    @property
-    def status(self) -> str:
-        """``"finite"``, ``"infinite"``, ``"nonpositive"`` or ``"undefined"`` (nan)."""
-        v = self.value
-        if math.isnan(v):
-            return "undefined"
-        if math.isinf(v):
-            return "infinite"
-        return "finite" if v > 0 else "nonpositive"
-
-    @property
-    def as_enclosure(self) -> Enclosure:
-        """The number as a :class:`~netlqr_theory.certify.enclosure.Enclosure` (undecided when uncertified):
-        the one home of the three-valued comparisons."""
-        if self.enclosure is None:
-            return Enclosure.undecided(self.value, self.note or UNCERTIFIED)
-        return Enclosure.from_bounds(self.enclosure[0], self.enclosure[1], estimate=self.value, method=self.reading)
-
-    @classmethod
-    def from_enclosure(cls, e: Enclosure, reading: str, note: str | None = None) -> "Number":
-        """A constant from a certified enclosure (``enclosure`` ``None`` when it is not certified)."""
-        return cls(float(e.estimate), (float(e.lo), float(e.hi)) if e.certified else None, reading,
-                   note if note is not None or e.certified else e.reason)
-
-    def lt(self, x: float) -> bool | None:
-        """Three-valued ``value < x``: decided only by the enclosure (``None`` when uncertified)."""
-        return self.as_enclosure.lt(x)
-
-    def gt(self, x: float) -> bool | None:
-        """Three-valued ``value > x`` (see :meth:`lt`)."""
-        return self.as_enclosure.gt(x)
-
-
 class _Missing(Exception):
     pass
 
@@ -194,30 +140,26 @@ class Space:
 
 
 def evaluate(formula: Callable[["Space"], Any], fspace: "Space", bspace: "Space | None",
-             reading: str, note: str | None = None) -> Number:
+             reading: str, note: str | None = None) -> Enclosure:
     """A formula in both number systems: the float value and, with ``bspace``, the enclosure
-    (``None`` with the reason in ``note`` when an input is not enclosed)."""
+    (uncertified, with the reason in ``note``, when an input is not enclosed)."""
     with np.errstate(all="ignore"):
         v = float(formula(fspace))
-    enc, why = None, None
+    why = "certification not available"
     if bspace is not None:
         try:
-            b = formula(bspace)
-            enc = interval_of_ball(b)
-            if enc is None:
-                why = "the enclosure is not finite"
+            out = enclosure_of_ball(formula(bspace), v, method=reading, note=note)
+            if out.certified:
+                return out
+            why = "the enclosure is not finite"
         except _Missing as exc:
             why = f"input {exc.args[0]} is not enclosed"
         except (AttributeError, TypeError) as exc:
             why = f"an input is not enclosed ({exc})"
         except (ZeroDivisionError, ValueError) as exc:  # pragma: no cover - defensive
             why = str(exc)
-    else:
-        why = "certification not available"
-    if enc is None:
-        extra = f"{UNCERTIFIED}: {why}"
-        note = extra if note is None else f"{note}; {extra}"
-    return Number(v, enc, reading, note)
+    extra = f"{UNCERTIFIED}: {why}"
+    return Enclosure.uncertified(v, reading, extra if note is None else f"{note}; {extra}")
 
 
 # ------------------------------------------------------------ the formulas
@@ -390,9 +332,9 @@ class StepSize:
     Attributes
     ----------
     reading : str
-    terms : dict name -> Number
+    terms : dict name -> Enclosure
         The six terms, keyed by :data:`TERMS`.
-    value : Number
+    value : Enclosure
         Their minimum (``eta`` must be strictly smaller).
     binding : str or None
         The term that attains the minimum (``None`` when undefined).
@@ -404,8 +346,8 @@ class StepSize:
     __repr__ = summary_repr
 
     reading: str
-    terms: dict[str, Number]
-    value: Number
+    terms: dict[str, Enclosure]
+    value: Enclosure
     binding: str | None
     status: str
 
@@ -436,23 +378,23 @@ class TheoremConstants:
     primitives : Primitives
         Scalars at ``K``; ``primitives0`` at ``K0`` (the same object when ``K = K0``).
     step_size : dict reading -> StepSize
-    L_bar : dict reading -> Number
+    L_bar : dict reading -> Enclosure
         Readings of :data:`L_BAR_READINGS`.
-    zeta, E, E0 : Number
+    zeta, E, E0 : Enclosure
         ``zeta``, ``E(C(K))`` and ``E(C(K0))``.
-    upsilon : dict {"as_printed", "derived"} -> Number
-    f : dict reading -> dict {"f1","f2","f3"} -> Number
+    upsilon : dict {"as_printed", "derived"} -> Enclosure
+    f : dict reading -> dict {"f1","f2","f3"} -> Enclosure
         ``f_1^j(C(K))`` (``c_j s^j`` with ``s = sqrt(d) C sum L_i``).
-    varpi : dict reading -> dict {"varpi_0","varpi_1","varpi_2"} -> Number
+    varpi : dict reading -> dict {"varpi_0","varpi_1","varpi_2"} -> Enclosure
     descent_variants : dict
         All four combinations of (printed / derived ``varpi``) x (condition / corollary root).
-    kappa_lower_limit : dict -> Number
+    kappa_lower_limit : dict -> Enclosure
     oracle : dict
         ``delta`` (the exact ``||h - P grad||_F``) and the oracle's smallest good kappa.
-    T_min, T_factor : Number
-    performance : dict reading -> dict of Number
-    M1F1, M2F2 : dict reading -> Number
-    C_grad : Number
+    T_min, T_factor : Enclosure
+    performance : dict reading -> dict of Enclosure
+    M1F1, M2F2 : dict reading -> Enclosure
+    C_grad : Enclosure
         SED constant of ``grad C(K0)`` at rate ``rho`` (max_ij ||[grad]_ij||_F rho^-dist).
     findings : list of str
     """
@@ -467,25 +409,25 @@ class TheoremConstants:
     primitives: Primitives
     primitives0: Primitives = field(repr=False)
     step_size: dict[str, StepSize]
-    L_bar: dict[str, Number]
-    zeta: Number = field(repr=False)
-    E: Number = field(repr=False)
-    E0: Number = field(repr=False)
-    upsilon: dict[str, Number] = field(repr=False)
-    f: dict[str, dict[str, Number]] = field(repr=False)
-    varpi: dict[str, dict[str, Number]] = field(repr=False)
-    descent_variants: dict[str, Number] = field(repr=False)
-    kappa_lower_limit: dict[str, Number] = field(repr=False)
+    L_bar: dict[str, Enclosure]
+    zeta: Enclosure = field(repr=False)
+    E: Enclosure = field(repr=False)
+    E0: Enclosure = field(repr=False)
+    upsilon: dict[str, Enclosure] = field(repr=False)
+    f: dict[str, dict[str, Enclosure]] = field(repr=False)
+    varpi: dict[str, dict[str, Enclosure]] = field(repr=False)
+    descent_variants: dict[str, Enclosure] = field(repr=False)
+    kappa_lower_limit: dict[str, Enclosure] = field(repr=False)
     oracle: dict[str, Any] = field(repr=False)
-    T_min: Number
-    T_factor: Number = field(repr=False)
-    performance: dict[str, dict[str, Number]] = field(repr=False)
-    M1F1: dict[str, Number] = field(repr=False)
-    M2F2: dict[str, Number] = field(repr=False)
-    C_grad: Number = field(repr=False)
+    T_min: Enclosure
+    T_factor: Enclosure = field(repr=False)
+    performance: dict[str, dict[str, Enclosure]] = field(repr=False)
+    M1F1: dict[str, Enclosure] = field(repr=False)
+    M2F2: dict[str, Enclosure] = field(repr=False)
+    C_grad: Enclosure = field(repr=False)
     findings: list[str] = field(default_factory=list)
 
-    def epsilon_at(self, T: int) -> Number:
+    def epsilon_at(self, T: int) -> Enclosure:
         """The transient ``(1 - eta mu^2 sigma_1(R)/||Xi*||)^T (C(K0) - C*)`` after ``T`` steps."""
         fs, bs = _spaces(self.primitives0, self.ed, self.kappa, self.eta, self.epsilon, T=T)
         return evaluate(first_term_at_T, fs, bs, AS_PRINTED)
@@ -521,25 +463,22 @@ def _spaces(p: Primitives, ed: EDConstants, kappa: float, eta: float, epsilon: f
     return fs, Space(bv, BALL)
 
 
-def _step_status(terms: dict[str, Number]) -> tuple[Number, str | None, str]:
+def _step_status(terms: dict[str, Enclosure]) -> tuple[Enclosure, str | None, str]:
     vals = {k: t.value for k, t in terms.items()}
     nonpos = [k for k, v in vals.items() if not math.isnan(v) and v <= 0]
     nans = [k for k, v in vals.items() if math.isnan(v)]
-    encs = [t.enclosure for t in terms.values()]
     if nonpos:
         k = min(nonpos, key=lambda k: vals[k])
         t = terms[k]
-        return Number(t.value, t.enclosure, t.reading,
-                      f"vacuous: term {k} is {t.value:.6g} <= 0, so no step size satisfies the condition"), k, "vacuous"
+        return t.with_note(f"vacuous: term {k} is {t.value:.6g} <= 0, so no step size satisfies the condition"), k, \
+            "vacuous"
     if nans:
-        return Number(math.nan, None, terms[nans[0]].reading,
-                      f"undefined: term(s) {', '.join(nans)} are not real numbers"), None, "undefined"
+        return Enclosure.uncertified(math.nan, terms[nans[0]].reading,
+                                     f"undefined: term(s) {', '.join(nans)} are not real numbers"), None, "undefined"
     k = min(vals, key=lambda k: vals[k])
-    enc = None
-    if all(e is not None for e in encs):
-        enc = (min(e[0] for e in encs), min(e[1] for e in encs))
-    note = None if enc is not None else f"{UNCERTIFIED}: some term is not enclosed"
-    return Number(vals[k], enc, terms[k].reading, note), k, "ok"
+    certified = all(t.certified for t in terms.values())
+    note = None if certified else f"{UNCERTIFIED}: some term is not enclosed"
+    return Enclosure.minimum(list(terms.values()), method=terms[k].reading, note=note), k, "ok"
 
 
 def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa: float,
@@ -637,8 +576,8 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
                                delta="delta_oracle", reading=DERIVED + " (exact gradient error for the ED bound)"),
     }
     steps: dict[str, StepSize] = {}
-    fdict: dict[str, dict[str, Number]] = {}
-    wdict: dict[str, dict[str, Number]] = {}
+    fdict: dict[str, dict[str, Enclosure]] = {}
+    wdict: dict[str, dict[str, Enclosure]] = {}
     for name, sp in spec.items():
         if name == "derived_oracle" and delta_or is None:
             continue
@@ -666,7 +605,7 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
                                  sp["reading"], note_ed),
             "K1_stabilizing": ev(lambda q, Lf=Lf: 1 / Lf(q), sp["reading"]),
             "descent": ev(lambda q, sp=sp, ws=ws: sp["root"](q, ws(q)), sp["reading"], note_ed),
-            "one": Number(1.0, (1.0, 1.0), AS_PRINTED),
+            "one": Enclosure.exact(1.0, AS_PRINTED),
         }
         val, binding, status = _step_status(terms)
         steps[name] = StepSize(name, terms, val, binding, status)
@@ -697,22 +636,22 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
           "from_printed_varpi0": ev(lambda q: kappa_limit(q, 1), "from the printed varpi_0 = ||P grad|| - f_1^1 rho^(kappa+1)",
                                     ed_note or cond_note)}
     if not math.isfinite(ed.sum_L):
-        kl = {k: Number(math.inf, None, v.reading, ed.status()) for k, v in kl.items()}
+        kl = {k: Enclosure.uncertified(math.inf, v.reading, ed.status()) for k, v in kl.items()}
 
     Tf = ev(T_factor, AS_PRINTED, zero=True)
     Tm = ev(T_min, AS_PRINTED, zero=True)
 
     # performance bound at K0 (F_1, F_2 are functions of C(K(0)))
     rho = ed.rho
-    C_grad = Number(math.nan, None, DERIVED, "rho not available")
+    C_grad = Enclosure.uncertified(math.nan, DERIVED, "rho not available")
     if rho is not None:
-        C_grad = Number(gradient_sed_constant(system, p0.evaluation.gradient, rho), None, DERIVED,
+        C_grad = Enclosure.uncertified(gradient_sed_constant(system, p0.evaluation.gradient, rho), DERIVED,
                         f"SED constant of grad C(K0) at rate rho (evaluated at K0, a lower bound on a uniform "
                         f"constant); {UNCERTIFIED}")
     n_out = int((~system.graph.within(r)).sum(axis=1).max())
-    perf: dict[str, dict[str, Number]] = {}
-    M1: dict[str, Number] = {}
-    M2: dict[str, Number] = {}
+    perf: dict[str, dict[str, Enclosure]] = {}
+    M1: dict[str, Enclosure] = {}
+    M2: dict[str, Enclosure] = {}
     for name, dname, d2 in (("derived", "delta_ed", "ed"), ("derived_oracle", "delta_oracle", "oracle")):
         if name == "derived_oracle" and delta_or is None:
             continue
@@ -751,8 +690,8 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
         perf[name] = {"bound": evaluate(gap, fs0, bs0, AS_PRINTED + " (M_1 F_1, M_2 F_2 derived here)", note_p),
                       "relative_bound": evaluate(gap_rel, fs0, bs0, "bound / C(K*)", note_p)}
         if d2 == "ed" and not math.isfinite(ed.sum_L):
-            perf[name] = {k: Number(math.inf, None, v.reading, ed.status()) for k, v in perf[name].items()}
-            M1[name] = Number(math.inf, None, DERIVED, ed.status())
+            perf[name] = {k: Enclosure.uncertified(math.inf, v.reading, ed.status()) for k, v in perf[name].items()}
+            M1[name] = Enclosure.uncertified(math.inf, DERIVED, ed.status())
 
     orc: dict[str, Any] = {"delta": delta_or,
                            "note": "exact ||h(K) - P_{M^r} grad C(K)||_F = ||K'' - K'||_F / eta "
@@ -810,6 +749,6 @@ def _findings(tc: TheoremConstants) -> list[str]:
     return out
 
 
-__all__ = ["TERMS", "TERM_PURPOSE", "READINGS", "L_BAR_READINGS", "Number", "StepSize", "TheoremConstants", "Space",
+__all__ = ["TERMS", "TERM_PURPOSE", "READINGS", "L_BAR_READINGS", "StepSize", "TheoremConstants", "Space",
            "evaluate", "E_of", "xi_perturbation", "convergence", "ed_free_terms", "L_bar",
            "theorem_constants", "gradient_error", "gradient_sed_constant", "oracle_kappa_min"]

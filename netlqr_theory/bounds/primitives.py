@@ -22,6 +22,7 @@ from scipy.sparse.linalg import ArpackError, svds
 
 from .. import certify as cert
 from .. import lqr, validate
+from ..certify.enclosure import UNCERTIFIED
 from ..certify.fast import gamma
 from ..display import summary_repr
 from ..errors import NetlqrError
@@ -51,7 +52,6 @@ PRIMITIVES: dict[str, str] = {
     "norm_Xi_star": "||Xi_{K*}||",
 }
 
-UNCERTIFIED = "floating point, uncertified"
 
 #: The failures of a rigorous enclosure that leave a number uncertified (its reason recorded) instead
 #: of raising: the library's errors (NotCertifiedError, SolverError, InputError), LAPACK's, arithmetic

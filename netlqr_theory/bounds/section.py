@@ -37,7 +37,8 @@ from ..errors import InputError
 from ..examples import PAPER_PARAMETERS
 from ..serialize import jsonable
 from ..system import NetworkedSystem
-from .constants import (L_BAR_READINGS, TERM_PURPOSE, TERMS, Number, StepSize, TheoremConstants,
+from ..certify.enclosure import Enclosure
+from .constants import (L_BAR_READINGS, TERM_PURPOSE, TERMS, StepSize, TheoremConstants,
                         oracle_kappa_min, theorem_constants)
 from .ed import EDConstants
 from .ed_sources import resolve_ed, resolve_source
@@ -71,10 +72,10 @@ def budget_for(d: int) -> dict:
 
 
 # ------------------------------------------------------------------ JSON helpers
-def put(d: dict, key: str, num: Number | float | None, note: str | None = None) -> None:
+def put(d: dict, key: str, num: Enclosure | float | None, note: str | None = None) -> None:
     """Store a number as ``key`` (``None`` if not finite), ``key_enclosure`` and ``key_note``."""
-    if isinstance(num, Number):
-        v, enc, nt = num.value, num.enclosure, num.note
+    if isinstance(num, Enclosure):
+        v, enc, nt = num.value, num.as_list(), num.note
     else:
         v, enc, nt = (math.nan if num is None else float(num)), None, None
     nt = note if note is not None else nt
@@ -85,7 +86,7 @@ def put(d: dict, key: str, num: Number | float | None, note: str | None = None) 
         nt = word if nt is None else f"{word}; {nt}"
     else:
         d[key] = float(v)
-    d[f"{key}_enclosure"] = list(enc) if enc is not None else None
+    d[f"{key}_enclosure"] = enc
     if nt is not None or enc is None:
         d[f"{key}_note"] = nt if nt is not None else "floating point, uncertified"
 
@@ -500,7 +501,7 @@ def _run_gap(run: Any, C_star: float) -> dict | None:
                      f"eta = {run.eta:g}, {getattr(run, 'estimator', '?')} estimator); floating point")}
 
 
-def _performance_verdict(sv: dict, kv: dict, tv: dict, bound: Number, actual: dict | None, T: int, *,
+def _performance_verdict(sv: dict, kv: dict, tv: dict, bound: Enclosure, actual: dict | None, T: int, *,
                          exact: bool = False) -> dict:
     hyp = {"step size": sv["verdict"]} if exact else {"step size": sv["verdict"], "kappa limit": kv["verdict"]}
     bad = [k for k, v in hyp.items() if v in ("violated", "vacuous")]

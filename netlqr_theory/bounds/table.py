@@ -22,7 +22,8 @@ from ..examples import PAPER_PARAMETERS
 from ..system import NetworkedSystem
 from .constants import oracle_kappa_min, theorem_constants
 from .empirical import empirical_smoothness, final_gap, largest_descent_step
-from ._arith import interval_of_ball
+from ..certify.enclosure import Enclosure
+from ._arith import enclosure_of_ball
 from .primitives import primitives
 from .verdicts import T_verdict, kappa_verdict, q_positive, stabilize_hint, step_verdict
 
@@ -139,22 +140,19 @@ def bounds_table(systems: Iterable[NetworkedSystem], *, r: int | None = None, ka
         notes: dict[str, str] = {}
         encl: dict[str, list[float] | None] = {}
 
-        def val(key, num, enclosure=None):
-            v = num.value if hasattr(num, "value") else num
-            enc = getattr(num, "enclosure", None) if enclosure is None else enclosure
-            encl[key] = [float(enc[0]), float(enc[1])] if enc is not None else None
-            if v is None or not math.isfinite(v):
-                notes[key] = (getattr(num, "note", None) or "") + (" [+inf]" if v is not None and v > 0 and
-                                                                  math.isinf(v) else "")
+        def val(key, num):
+            e = num if isinstance(num, Enclosure) else Enclosure.uncertified(math.nan if num is None else num)
+            encl[key] = e.as_list()
+            if not math.isfinite(e.value):
+                notes[key] = (e.note or "") + (" [+inf]" if e.value > 0 and math.isinf(e.value) else "")
                 return None
-            return float(v)
+            return float(e.value)
 
-        def ball(key):
-            b = p.balls.get(key)
-            return interval_of_ball(b) if b is not None else None
+        def ball(key, value):
+            return enclosure_of_ball(p.balls.get(key), value)
 
         row: dict[str, Any] = {"system": name, "n": system.n, "sigma0": system.sigma0,
-                               "C0": val("C0", p["C0"], ball("C0")), "C_star": val("C_star", opt.cost, ball("C_star")),
+                               "C0": val("C0", ball("C0", p["C0"])), "C_star": val("C_star", ball("C_star", opt.cost)),
                                "L_bar_as_printed": val("L_bar_as_printed", tc.L_bar["as_printed"]),
                                "L_bar_natural": val("L_bar_natural", tc.L_bar["natural"])}
         for reading in ("as_printed", "derived"):

@@ -61,7 +61,8 @@ from ..errors import InputError, UnstableControllerError
 from ..serialize import json_number, jsonable
 from ..validate import check_real
 from ..system import NetworkedSystem
-from .constants import TERMS, Number, StepSize, theorem_constants
+from ..certify.enclosure import Enclosure
+from .constants import TERMS, StepSize, theorem_constants
 from .ed import EDConstants, ed_constants
 from .primitives import UNCERTIFIED, check_range, controller, primitives
 from .trajectory_records import TrajectoryRecorder, fast_primitives
@@ -137,7 +138,7 @@ class TrajectoryCheck:
         The reading that decides :attr:`first_failure` and :attr:`status`.
     step_size : dict reading -> tuple of StepSize
         ``condition:stepsizecondition`` at each stable iterate.
-    kappa_lower_limit : tuple of Number
+    kappa_lower_limit : tuple of Enclosure
         ``condition:kappa low limit`` at each stable iterate.
     spectral_radius, cost, gradient_norm : ndarray
         ``rho(A - B K(t))`` (from the run's records when an ``AlgorithmRun`` is
@@ -338,12 +339,11 @@ def _decide_step(step: StepSize, eta: float) -> tuple[bool | None, str, bool, bo
     nonpos = [k for k, v in vals.items() if not math.isnan(v) and v <= 0]
     if nonpos:
         k = min(nonpos, key=lambda k: vals[k])
-        enc = terms[k].enclosure
         return (False, f"term {k} = {vals[k]:.6g} <= 0: no step size satisfies condition:stepsizecondition",
-                True, enc is not None and enc[1] <= 0, vals[k])
+                True, terms[k].le(0.0) is True, vals[k])
     # certified failure: some term's enclosure lies at or below eta
     for k, t in terms.items():
-        if t.enclosure is not None and t.enclosure[1] <= eta:
+        if t.le(eta) is True:
             return False, f"eta = {eta:.6g} >= term {k} = {t.value:.6g} (certified)", False, True, t.value
     fin_bad = [k for k, v in vals.items() if math.isfinite(v) and v <= eta]
     if fin_bad:
@@ -353,11 +353,11 @@ def _decide_step(step: StepSize, eta: float) -> tuple[bool | None, str, bool, bo
     if nans:
         return None, f"term(s) {', '.join(nans)} not a real number: undecided", False, False, math.nan
     m = min(vals, key=lambda k: vals[k])
-    cert = all(t.enclosure is not None and t.enclosure[0] > eta for t in terms.values())
+    cert = all(t.gt(eta) is True for t in terms.values())
     return True, f"eta = {eta:.6g} < {vals[m]:.6g} (binding term {m})", False, cert, vals[m]
 
 
-def _decide_kappa(kl: Number, kappa: float) -> tuple[bool | None, str, bool, bool]:
+def _decide_kappa(kl: Enclosure, kappa: float) -> tuple[bool | None, str, bool, bool]:
     """``(ok, reason, vacuous, certified)`` of ``kappa > kappa_min``."""
     v = kl.value
     if math.isnan(v):
@@ -483,7 +483,7 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
 
     n_it = len(Ks)
     steps: dict[str, list[StepSize]] = {rd: [] for rd in TRAJECTORY_READINGS}
-    kls: list[Number] = []
+    kls: list[Enclosure] = []
     rho_arr = np.full(n_it, np.nan)
     cost_arr = np.full(n_it, np.nan)
     g_arr = np.full(n_it, np.nan)
@@ -652,7 +652,7 @@ def _ed_source(ed: EDConstants | None) -> str:
 
 
 def _growth(t: np.ndarray, g: np.ndarray, kl: np.ndarray, kappa: float, ed: EDConstants | None,
-            kls: Sequence[Number], cost: np.ndarray, system: NetworkedSystem) -> dict:
+            kls: Sequence[Enclosure], cost: np.ndarray, system: NetworkedSystem) -> dict:
     """Where the kappa lower limit grows as ``||P grad||_F`` shrinks (see the module docstring)."""
     out: dict[str, Any] = {
         "formula": "kappa_min(K) = [log(2 sqrt(d) C(K) E(C(K)) C sum_i L_i / sigma_1(Q)) - 2 log ||P_{M^r} grad "

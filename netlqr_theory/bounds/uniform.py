@@ -51,8 +51,9 @@ from .. import lqr
 from ..errors import NetlqrError, InputError, UnstableControllerError
 from ..serialize import json_number
 from ..system import NetworkedSystem
-from ._arith import BALL, FLOAT, ball_from_float, interval_of_ball
-from .constants import (E_of, L_bar, Number, Space, convergence, evaluate, gradient_sed_constant, theorem_constants,
+from ._arith import BALL, FLOAT
+from ..certify.enclosure import Enclosure
+from .constants import (E_of, L_bar, Space, convergence, evaluate, gradient_sed_constant, theorem_constants,
                         xi_perturbation)
 from .ed import EDConstants, ed_constants, expected_chi, policy_score_bounds, table_rho
 from .primitives import UNCERTIFIED, check_range, controller, norm2, primitives
@@ -114,14 +115,14 @@ class UniformConstants:
     points : tuple of SamplePoint
     values : dict name -> ndarray
         Each constant of :data:`UNIFORM_CONSTANTS` and :data:`NORMS` at every point (aligned with ``points``).
-    uniform : dict name -> Number or None
+    uniform : dict name -> Enclosure or None
         Upper bound over ``S`` derived here (``None``: none known; :attr:`uniform_notes` says why).
     uniform_notes : dict name -> str
     bounds : dict name -> dict
         For each of :data:`BUILT_BOUNDS`: ``at_K0`` (the ED constant fitted at ``K0`` exactly as at the
         other points), ``given`` (with the ``ed`` passed in, when one is), ``sample_max`` and
-        ``uniform_L`` (``L_i`` replaced by its certified bound over S), each a :class:`Number`.
-    step_size_ed_free : Number
+        ``uniform_L`` (``L_i`` replaced by its certified bound over S), each an :class:`Enclosure`.
+    step_size_ed_free : Enclosure
         Lower bound over ``S`` of the four ED-free terms of ``condition:stepsizecondition``.
     notes : tuple of str
     """
@@ -134,7 +135,7 @@ class UniformConstants:
     uniform: dict
     uniform_notes: dict
     bounds: dict
-    step_size_ed_free: Number
+    step_size_ed_free: Enclosure
     certified: bool
     notes: tuple = field(default_factory=tuple)
 
@@ -217,14 +218,14 @@ class UniformConstants:
 
 
 # ---------------------------------------------------------------- helpers
-def _number_json(n: Number) -> dict:
-    out: dict[str, Any] = {"value": json_number(n.value), "enclosure": list(n.enclosure) if n.enclosure else None,
+def _number_json(n: Enclosure) -> dict:
+    out: dict[str, Any] = {"value": json_number(n.value), "enclosure": n.as_list(),
                            "reading": n.reading}
     notes = [] if n.note is None else [n.note]
     if not math.isfinite(n.value):
         notes.insert(0, "undefined (not a real number)" if math.isnan(n.value) else
                      ("+inf" if n.value > 0 else "-inf"))
-    if n.enclosure is None and not any(UNCERTIFIED in x for x in notes):
+    if not n.certified and not any(UNCERTIFIED in x for x in notes):
         notes.append(UNCERTIFIED)
     out["note"] = "; ".join(notes)
     return out
@@ -303,12 +304,12 @@ class SublevelBounds:
 
     Attributes
     ----------
-    bounds : dict name -> Number or None
+    bounds : dict name -> Enclosure or None
         ``norm_Xi``, ``norm_P``, ``norm_E_F``, ``norm_K``, ``norm_grad_F``, ``C_grad``, ``L_max``,
         ``sum_L``, ``closed_loop_decay_constant``, ``closed_loop_decay_rate`` (``None``: none known here).
     notes : dict name -> str
         Why a bound is missing (and the kappa lower limit, whose supremum over S is infinite).
-    step_size_ed_free : Number
+    step_size_ed_free : Enclosure
         A lower bound over S of the four ED-free terms of ``condition:stepsizecondition``.
     certified : bool
     primitives0 : Primitives
@@ -317,7 +318,7 @@ class SublevelBounds:
 
     bounds: dict
     notes: dict
-    step_size_ed_free: Number
+    step_size_ed_free: Enclosure
     certified: bool
     primitives0: Any
 
@@ -358,7 +359,7 @@ def sublevel_bounds(system: NetworkedSystem, *, r: float, rho: float | None = No
             trR += arb(float(x))
         bv["noise"] = arb(float(s0)) ** 2 * trR
         bq = Space(bv, BALL)
-    unif: dict[str, Number | None] = {}
+    unif: dict[str, Enclosure | None] = {}
     un: dict[str, str] = {}
     qpos = p0.values["q_min"] > 0
     if qpos:
@@ -420,15 +421,13 @@ def sublevel_bounds(system: NetworkedSystem, *, r: float, rho: float | None = No
     if qpos:
         xi_b = evaluate(lambda q: _step_ed_free(q)[0], fq, bq, DERIVED)
         cv_b = evaluate(lambda q: _step_ed_free(q)[1], fq, bq, DERIVED)
-        parts = [xi_b, cv_b, inv_L, Number(1.0, (1.0, 1.0), "as printed")]
-        m = min(parts, key=lambda x: x.value)
-        enc = (min(p.enclosure[0] for p in parts), min(p.enclosure[1] for p in parts)) \
-            if all(p.enclosure is not None for p in parts) else None
-        step_free = Number(m.value, enc, DERIVED, "min over S of xi_perturbation, convergence, 1/L-bar (natural) "
-                           "and 1, from the uniform bounds (||g|| <= ||grad C||_F, ||A - BK|| <= ||A|| + ||B|| "
-                           "||K||)" + ("" if enc else f"; {UNCERTIFIED}"))
+        parts = [xi_b, cv_b, inv_L, Enclosure.exact(1.0, "as printed")]
+        certified = all(p.certified for p in parts)
+        step_free = Enclosure.minimum(parts, method=DERIVED, note=(
+            "min over S of xi_perturbation, convergence, 1/L-bar (natural) and 1, from the uniform bounds "
+            "(||g|| <= ||grad C||_F, ||A - BK|| <= ||A|| + ||B|| ||K||)" + ("" if certified else f"; {UNCERTIFIED}")))
     else:
-        step_free = Number(math.nan, None, DERIVED, "undefined: sigma_1(Q) = 0")
+        step_free = Enclosure.uncertified(math.nan, DERIVED, "undefined: sigma_1(Q) = 0")
     return SublevelBounds(unif, un, step_free, bool(bq is not None), p0)
 
 
@@ -602,7 +601,7 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
     tc_given = theorem_constants(system, K0, r=r, kappa=kappa, ed=ed, eta=eta, optimal=opt, certify=bool(certify),
                                  oracle=False, prims=p0, prims0=p0)
     # ---- bounds built on the constants: at K0 (the same fit as at the other points), as given, sample maxima
-    bounds: dict[str, dict[str, Number]] = {}
+    bounds: dict[str, dict[str, Enclosure]] = {}
     ed0 = tc_given.ed
     if rho is not None and math.isfinite(vals["ed_C"][0]):
         ed_fit0 = ed_constants(system, K0, r=r, C=float(vals["ed_C"][0]), rho=rho, L=Ls[0], evaluation=ev0)
@@ -647,15 +646,11 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
             "K2_stabilizing": tc.step_size[rd].terms["K2_stabilizing"],
             "kappa_lower_limit": tc.kappa_lower_limit["as_printed"],
             "M1F1": tc.M1F1[rd],
-            "M2F2": Number(M2, None, DERIVED, f"M_2 F_2 rho^r with C_grad = {cgrad:.6g}"),
-            "gap_bound": Number(gap, None, "as printed (M_1 F_1, M_2 F_2 derived here)", None),
+            "M2F2": Enclosure.uncertified(M2, DERIVED, f"M_2 F_2 rho^r with C_grad = {cgrad:.6g}"),
+            "gap_bound": Enclosure.uncertified(gap, "as printed (M_1 F_1, M_2 F_2 derived here)"),
         }
         for bname, num in vals_b.items():
-            enc = num.enclosure if key in ("at_K0", "given") else None
-            note = lab if (num.note is None or enc is None) else f"{lab}; {num.note}"
-            if enc is None and UNCERTIFIED not in note:
-                note += f"; {UNCERTIFIED}"
-            bounds.setdefault(bname, {})[key] = Number(num.value, enc, num.reading, note)
+            bounds.setdefault(bname, {})[key] = _labelled(num, lab, certified=key in ("at_K0", "given"))
     if ed0 is not None and not ed0.finite:
         notes.append(f"ED constants at K0: {ed0.status()}")
     certified = bool(bq)
@@ -664,6 +659,16 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
                      + f"; '{SAMPLE_LABEL}' then includes them")
     return UniformConstants(r, kappa, rho, tuple(points), vals, unif, un, bounds, step_free, certified,
                             tuple(notes))
+
+
+def _labelled(num: Enclosure, label: str, *, certified: bool) -> Enclosure:
+    """A bound built on the constants, with the label of what it rests on (its enclosure kept only where
+    ``certified``: the bounds at ``K0`` and from the given constants)."""
+    certified = certified and num.certified
+    note = label if (num.note is None or not certified) else f"{label}; {num.note}"
+    if not certified and UNCERTIFIED not in note:
+        note += f"; {UNCERTIFIED}"
+    return num.with_note(note) if certified else Enclosure.uncertified(num.value, num.reading, note)
 
 
 def random_sublevel_points(system: NetworkedSystem, *, r: float, count: int, seed: int = 0,

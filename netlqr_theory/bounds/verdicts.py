@@ -17,8 +17,9 @@ import numpy as np
 from ..display import format_certified, format_number
 from ..errors import InputError
 from ..system import NetworkedSystem
-from ._arith import interval_of_ball
-from .constants import Number, StepSize
+from ._arith import enclosure_of_ball
+from ..certify.enclosure import Enclosure
+from .constants import StepSize
 from .ed import EDConstants
 from .primitives import Primitives
 
@@ -44,11 +45,9 @@ def q_positive(system: NetworkedSystem, prims: Primitives) -> tuple[bool, str]:
         v = getattr(system, name, None)
         if isinstance(v, (int, float, np.floating)) and not isinstance(v, bool):
             return bool(v > 0), f"system.{name} = {float(v):.6g}"
-    ball = prims.balls.get("q_min")
-    if ball is not None:
-        enc = interval_of_ball(ball)
-        if enc is not None and enc[0] > 0:
-            return True, f"sigma_1(Q) in [{enc[0]:.6g}, {enc[1]:.6g}] (certified)"
+    q = enclosure_of_ball(prims.balls.get("q_min"), prims["q_min"])
+    if q.gt(0.0) is True:
+        return True, f"sigma_1(Q) in [{q.lo:.6g}, {q.hi:.6g}] (certified)"
     q = prims["q_min"]
     tol = 8 * np.finfo(float).eps * max(abs(prims["q_max"]), 1.0) * max(system.d_x, 1)
     return bool(q > tol), f"sigma_1(Q) = {q:.6g} (floating point)"
@@ -57,15 +56,15 @@ def q_positive(system: NetworkedSystem, prims: Primitives) -> tuple[bool, str]:
 NEEDS_Q = ("xi_perturbation", "convergence", "K2_stabilizing", "descent")
 
 
-def shown(n: Number) -> str:
+def shown(n: Enclosure) -> str:
     """A constant as the summary prints it: the digits its enclosure certifies
     (:func:`netlqr_theory.display.format_certified`), else 6 significant digits of the floating-point
     value (the verdict's ``certified`` is then false).
 
-    >>> shown(Number(62.6, (62.55, 62.65), "x")), shown(Number(136976.123, None, "x"))
+    >>> shown(Enclosure.from_bounds(62.55, 62.65, estimate=62.6)), shown(Enclosure.uncertified(136976.123))
     ('62.6', '136976')
     """
-    text, certified = format_certified(n.value, n.enclosure)
+    text, certified = format_certified(n.value, n.as_list())
     return text if certified else format_number(n.value, 6)
 #: The step-size terms that use the ED constants (through the localized-gradient error bound).
 ED_TERMS = ("K2_stabilizing", "descent")
@@ -96,7 +95,7 @@ def step_verdict(s: StepSize, eta: float, *, conditional: bool, cond_note: str |
         low = [(k, t) for k, t in s.terms.items() if math.isfinite(t.value) and t.value <= eta]
         if low:                      # eta already fails a term that is a real number: the nan term cannot help
             k, t = min(low, key=lambda kt: kt[1].value)
-            if t.enclosure is None or t.enclosure[1] <= eta:
+            if not t.certified or t.hi <= eta:
                 return make_verdict("violated", f"eta = {eta:g} >= {shown(t)}, the {k} term ({name}; "
                                             f"{s.value.note or 'another term is not a real number'})",
                                 margin=t.value - eta)
@@ -109,12 +108,12 @@ def step_verdict(s: StepSize, eta: float, *, conditional: bool, cond_note: str |
     if not ok:
         return make_verdict("violated", f"eta = {eta:g} >= {shown(s.value)}, the {s.binding} term ({name})",
                         margin=bound - eta)
-    cert = "certified" if s.value.enclosure is not None else "floating point, uncertified"
+    cert = "certified" if s.value.certified else "floating point, uncertified"
     return make_verdict("holds", f"eta = {eta:g} < {shown(s.value)} ({s.binding}; {cert})", margin=bound - eta,
-                        certified=s.value.enclosure is not None, uses_ed=bool(conditional or s.binding in ED_TERMS))
+                        certified=s.value.certified, uses_ed=bool(conditional or s.binding in ED_TERMS))
 
 
-def kappa_verdict(kl: Number, kappa: int, *, conditional: bool, q_ok: tuple[bool, str], ed: EDConstants) -> dict:
+def kappa_verdict(kl: Enclosure, kappa: int, *, conditional: bool, q_ok: tuple[bool, str], ed: EDConstants) -> dict:
     """``condition:kappa low limit`` for the user's ``kappa``."""
     if not q_ok[0]:
         return make_verdict("vacuous", f"sigma_1(Q) = 0 ({q_ok[1]}): the limit divides by sigma_1(Q) (+inf)")
@@ -125,17 +124,16 @@ def kappa_verdict(kl: Number, kappa: int, *, conditional: bool, q_ok: tuple[bool
         return make_verdict("inconclusive", "the limit is not a real number" + (f" ({kl.note})" if kl.note else ""))
     if math.isinf(v):
         return make_verdict("vacuous", f"the limit is +inf ({kl.note or 'not finite'})")
-    gt = None if kl.enclosure is None else (True if kl.enclosure[1] < kappa else
-                                            (False if kl.enclosure[0] >= kappa else None))
+    gt = kl.lt(kappa)
     if gt is None:
         gt = kappa > v
     if not gt:
         return make_verdict("violated", f"kappa = {kappa} <= limit {shown(kl)}", margin=kappa - v)
     return make_verdict("holds", f"kappa = {kappa} > limit {shown(kl)}", margin=kappa - v,
-                        certified=kl.enclosure is not None)
+                        certified=kl.certified)
 
 
-def T_verdict(Tm: Number, T: int) -> dict:
+def T_verdict(Tm: Enclosure, T: int) -> dict:
     """``condition:T condition`` for the user's ``T``."""
     v = Tm.value
     if math.isnan(v):
@@ -143,14 +141,13 @@ def T_verdict(Tm: Number, T: int) -> dict:
     if v <= 0:
         return make_verdict("holds", f"T_min = {v:.4g} <= 0: the condition asks for no step (C(K0) - C* <= epsilon); "
                                      "whether the run reaches epsilon is the result's line", margin=T - v,
-                            certified=Tm.enclosure is not None)
+                            certified=Tm.certified)
     if math.isinf(v):
         return make_verdict("vacuous", f"T_min = +inf ({Tm.note or 'not finite'})")
-    if Tm.enclosure is not None and Tm.enclosure[0] <= T < Tm.enclosure[1]:
-        return make_verdict("inconclusive", f"T = {T} lies in the enclosure of T_min [{Tm.enclosure[0]:.6g}, "
-                                        f"{Tm.enclosure[1]:.6g}]")
+    if Tm.certified and Tm.lo <= T < Tm.hi:
+        return make_verdict("inconclusive", f"T = {T} lies in the enclosure of T_min [{Tm.lo:.6g}, {Tm.hi:.6g}]")
     if T >= v:
-        return make_verdict("holds", f"T = {T} >= T_min = {shown(Tm)}", margin=T - v, certified=Tm.enclosure is not None)
+        return make_verdict("holds", f"T = {T} >= T_min = {shown(Tm)}", margin=T - v, certified=Tm.certified)
     return make_verdict("violated", f"T = {T} < T_min = {shown(Tm)}", margin=T - v)
 
 

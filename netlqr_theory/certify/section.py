@@ -28,12 +28,11 @@ from typing import Any
 import numpy as np
 
 from .bracket import optimal_cost_bracket
-from .enclosure import Enclosure, add_down, add_up, mul_up
+from .enclosure import UNCERTIFIED, Enclosure, add_down, add_up, mul_up
 from .evaluation import certified_evaluation, closed_loop_midrad, system_facts
 from .fast import MidRad, inflate, nonneg_norm2_upper
 from .primitives import certify_stability, rho_lower_bound, spectral_radius_enclosure, symmetric_norm
 
-UNCERTIFIED = "floating point, uncertified"
 
 ASSUMPTIONS = [
     "IEEE 754 binary64 arithmetic, rounding to nearest, gradual underflow",

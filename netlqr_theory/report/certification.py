@@ -9,8 +9,8 @@ means.
 """
 from __future__ import annotations
 
+from ..certify.enclosure import UNCERTIFIED
 
-UNCERTIFIED = "floating point, uncertified"
 SKIP_SUFFIXES = ("_enclosure", "_note", "_reason", "_method")
 #: Durations of the computation, not quantities of the system.
 DURATION_SUFFIXES = ("seconds", "_time")

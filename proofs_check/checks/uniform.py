@@ -385,7 +385,7 @@ def _sublevel_bounds_hold(c: UniformCase) -> Decision:
         u = uc.uniform.get(k)
         if u is None:
             continue
-        hi = u.enclosure[1] if u.enclosure is not None else u.value
+        hi = u.hi if u.certified else u.value
         parts.append((f"{k} <= its bound over S", decide_le(max(v), hi * scale(), rtol=1e-12, bound=hi, largest=max(v),
                                                            points=len(v))))
     return all_of(parts)
