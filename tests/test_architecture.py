@@ -64,7 +64,6 @@ DEBT_LONG_FUNCTIONS: dict[str, int] = {
     "netlqr_theory.localized_plan.prefix_plan": 96,
     "netlqr_theory.stabilize.stabilizing_controller": 132,
     "netlqr_theory.system.NetworkedSystem.__post_init__": 117,
-    "netlqr_theory.walks.table.table_rows": 135,
     "proofs_check.checks.uniform.entries": 105,
 }
 #: Functions above :data:`MAX_PARAMETERS` parameters: qualified name -> parameters when listed.
@@ -94,9 +93,6 @@ DEBT_MANY_PARAMETERS: dict[str, int] = {
     "netlqr_theory.structured._candidate": 10,
     "netlqr_theory.structured.projected_gradient_descent": 9,
     "netlqr_theory.structured.structured_bracket": 10,
-    "netlqr_theory.walks.check.check_bound": 11,
-    "netlqr_theory.walks.tightest.smallest_D": 9,
-    "netlqr_theory.walks.tightest.tightest_constants": 9,
     "proofs_check.checks.common.make": 20,
     "proofs_check.checks.figures.Curve.__init__": 10,
     "proofs_check.checks.sed_checks.SEDCase.__init__": 10,

@@ -42,7 +42,7 @@ _MODULES = {
     "symbols": ("t_sym", "kappa_sym", "n_sym", "f_sym"),
     "paper": ("PaperRow", "paper_row", "paper_constants", "paper_constants_exact", "paper_constants_arb",
               "FAMILIES"),
-    "check": ("check_bound", "WalkBoundCheck", "walk_profile", "WalkProfile", "check_range", "PAIR_READINGS",
+    "check": ("check_bound", "WalkRange", "WalkBoundCheck", "walk_profile", "WalkProfile", "check_range", "PAIR_READINGS",
               "MAX_TMAX", "MAX_KAPPAMAX", "MAX_CELLS", "DEFAULT_MAX_WORK", "range_limits_text"),
     "potential": ("WalkPotential", "walk_potential_bound", "POTENTIAL_MAX_WORK"),
     "analytic": ("analytic_bound", "AnalyticBound", "implied_for_all_t", "MAX_ANALYTIC_RANGE"),

@@ -31,7 +31,7 @@ Examples
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 from functools import lru_cache
 from typing import Any
 
@@ -167,6 +167,65 @@ def check_t_range(tmin: Any, tmax: Any, kappamax: Any) -> tuple[int, int, int]:
     if tmin > tmax:
         raise InputError(f"tmin = {tmin} exceeds tmax = {tmax}", culprit="tmin")
     return int(tmin), tmax, kappamax
+
+
+@dataclass(frozen=True)
+class WalkRange:
+    """Where a walk check looks: the options that travel together through :func:`check_bound`,
+    :func:`~netlqr_theory.walks.tightest.smallest_D` and :func:`~netlqr_theory.walks.tightest.tightest_constants`.
+
+    Validated once, on construction (:func:`check_t_range`, :func:`check_pairs`).
+
+    Attributes
+    ----------
+    tmax, kappamax : int
+        Lengths ``t <= tmax`` and distances ``kappa <= kappamax`` (limits: :func:`check_range`).
+    pairs : str
+        ``"dist==kappa"`` (default) or ``"dist<=kappa"``: the reading of "kappa-hop neighbours".
+    tmin, kappamin : int
+        The smallest length and distance checked (default 0).
+    max_work : float, optional
+        Work budget of the exact counts (:func:`walk_profile`).
+
+    >>> WalkRange(tmax=8, kappamax=6).tmax, WalkRange.of(WalkRange(tmax=8), tmin=1).tmin
+    (8, 1)
+    """
+
+    tmax: int = 20
+    kappamax: int = 20
+    pairs: str = "dist==kappa"
+    tmin: int = 0
+    kappamin: int = 0
+    max_work: float | None = None
+
+    def __post_init__(self) -> None:
+        pairs = check_pairs(self.pairs)
+        tmin, tmax, kappamax = check_t_range(self.tmin, self.tmax, self.kappamax)
+        k = self.kappamin
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k:
+            raise InputError(f"kappamin must be a non-negative integer, got {k!r}", culprit="kappamin")
+        for name, v in (("pairs", pairs), ("tmin", tmin), ("tmax", tmax), ("kappamax", kappamax),
+                        ("kappamin", int(k))):
+            object.__setattr__(self, name, v)
+
+    @classmethod
+    def of(cls, within: "WalkRange | None" = None, **options: Any) -> "WalkRange":
+        """``within`` (default :class:`WalkRange()`) with the fields named in ``options`` replaced.
+
+        Raises
+        ------
+        InputError
+            For an option that is not a field (the message lists them) or a value out of range.
+        """
+        names = [f.name for f in fields(cls)]
+        unknown = sorted(set(options) - set(names))
+        if unknown:
+            raise InputError(f"unknown walk-range option(s) {unknown}: choose from {names}", culprit=unknown[0])
+        if within is None:
+            return cls(**options)
+        if not isinstance(within, cls):
+            raise InputError(f"within must be a WalkRange, got {type(within).__name__}", culprit="within")
+        return replace(within, **options) if options else within
 
 
 @dataclass(frozen=True)
@@ -479,9 +538,8 @@ def _violating_pairs(graph: NetworkGraph, r: int, pairs: str, cells: dict, kappa
     return out
 
 
-def check_bound(graph, r: int, C: Any, D: Any, rho: Any, *, tmax: int = 20, kappamax: int = 20,
-                pairs: str = "dist==kappa", tmin: int = 0, kappamin: int = 0,
-                max_work: float | None = None) -> WalkBoundCheck:
+def check_bound(graph, r: int, C: Any, D: Any, rho: Any, within: WalkRange | None = None,
+                **options: Any) -> WalkBoundCheck:
     """Check ``|W^t_{i->j}(r)| <= C D^t rho^kappa`` for every ``t``, ``kappa`` and pair in range.
 
     The condition of ``lem:conditionsForLQR2`` on one graph, for
@@ -503,13 +561,14 @@ def check_bound(graph, r: int, C: Any, D: Any, rho: Any, *, tmax: int = 20, kapp
         ``C > 0``, ``D > 0``, ``0 < rho < 1``; int, Fraction, float (its exact
         binary value), sympy expressions (``n`` and ``f`` are replaced by the
         graph's values) or ``flint.arb`` balls.
-    tmax, kappamax, tmin, kappamin : int
-        The range ``tmin <= t <= tmax``, ``kappamin <= kappa <= kappamax``.
-    pairs : str
-        ``"dist==kappa"`` (default) or ``"dist<=kappa"``.
-    max_work : float, optional
-        Work budget of the exact counts (:func:`walk_profile`); above it only a
-        stated subset of sources is checked (:attr:`WalkBoundCheck.sources`).
+    within : WalkRange, optional
+        The range ``tmin <= t <= tmax``, ``kappamin <= kappa <= kappamax``, the pair reading
+        ``pairs`` (``"dist==kappa"``, default, or ``"dist<=kappa"``) and the work budget ``max_work`` of
+        the exact counts (:func:`walk_profile`; above it only a stated subset of sources is checked,
+        :attr:`WalkBoundCheck.sources`).
+    **options
+        Fields of :class:`WalkRange` given one by one (``tmax=12, kappamax=11``): they replace
+        those of ``within``.
 
     Returns
     -------
@@ -535,13 +594,10 @@ def check_bound(graph, r: int, C: Any, D: Any, rho: Any, *, tmax: int = 20, kapp
     ('violated', (0, 0, 1, 0))
     """
     graph = as_graph(graph)
-    pairs = check_pairs(pairs)
-    tmin, tmax, kappamax = check_t_range(tmin, tmax, kappamax)
-    if isinstance(kappamin, bool) or not isinstance(kappamin, (int, np.integer)) or not 0 <= kappamin:
-        raise InputError(f"kappamin must be a non-negative integer, got {kappamin!r}", culprit="kappamin")
+    w = WalkRange.of(within, **options)
     bound = CertifiedBound(C, D, rho, graph)
-    prof = walk_profile(graph, r, tmax=tmax, kappamax=kappamax, pairs=pairs, max_work=max_work)
-    return decide(graph, prof, bound, tmin, kappamin=int(kappamin))
+    prof = walk_profile(graph, r, tmax=w.tmax, kappamax=w.kappamax, pairs=w.pairs, max_work=w.max_work)
+    return decide(graph, prof, bound, w.tmin, kappamin=w.kappamin)
 
 
 def decide(graph: NetworkGraph, prof: WalkProfile, bound: "CertifiedBound", tmin: int,
@@ -597,6 +653,6 @@ def decide(graph: NetworkGraph, prof: WalkProfile, bound: "CertifiedBound", tmin
                           sources=prof.sources,
                           holds_on_sources=(not violations and not n_undecided) if partial else None)
 
-__all__ = ["clear_caches", "check_bound", "WalkBoundCheck", "walk_profile", "WalkProfile", "check_range", "check_t_range",
+__all__ = ["clear_caches", "check_bound", "WalkRange", "WalkBoundCheck", "walk_profile", "WalkProfile", "check_range", "check_t_range",
            "check_pairs", "range_limits_text", "max_distance", "decide", "PAIR_READINGS", "MAX_TMAX",
            "MAX_KAPPAMAX", "MAX_CELLS", "DEFAULT_MAX_WORK"]

@@ -18,7 +18,7 @@ from ..errors import InputError
 from ..graphs import NetworkGraph, as_graph, cycle, grid, line, tree
 from ..latex import booktabs_table, math_text
 from .analytic import analytic_bound, implied_for_all_t
-from .check import PAIR_READINGS, check_bound, check_pairs, check_t_range, max_distance
+from .check import PAIR_READINGS, WalkRange, check_bound, max_distance
 from .paper import FAMILIES, FAMILY_ALIASES, paper_constants_exact, paper_row
 from .potential import walk_potential_bound
 from .tightest import smallest_D, tightest_constants
@@ -145,6 +145,19 @@ def table_rows(graphs: Iterable | None = None, *, r: int | Sequence[int] = 1, tm
     >>> v["count"] > v["bound"]
     True
     """
+    gs, rs = _check_selection(graphs, r, tightest)
+    within = WalkRange.of(pairs=pairs, tmax=tmax, kappamax=kappamax)
+    rows = []
+    for g in gs:
+        graph_rows = [row for r_req in rs for row in _rows_at(g, int(r_req), within, tightest)]
+        if tightest:
+            _add_fronts(graph_rows, g, within)
+        rows += graph_rows
+    return rows
+
+
+def _check_selection(graphs: Iterable | None, r: int | Sequence[int], tightest: bool) -> tuple[list, list]:
+    """The graphs (default :func:`paper_graphs`) and ranges of :func:`table_rows`, checked."""
     gs = paper_graphs() if graphs is None else [as_graph(g) for g in graphs]
     if not gs:
         raise InputError("no graph selected: give at least one graph", culprit="graphs")
@@ -157,127 +170,163 @@ def table_rows(graphs: Iterable | None = None, *, r: int | Sequence[int] = 1, tm
             raise InputError(f"r must be an integer >= {low}, got {rr!r}"
                              + ("" if not tightest else " (the analytic bound of the tightest constants needs "
                                 "r >= 1; skip the tightest constants for r = 0)"), culprit="r")
-    pairs = check_pairs(pairs)
-    _, tmax, kappamax = check_t_range(0, tmax, kappamax)
-    other = [p for p in PAIR_READINGS if p != pairs][0]
+    return gs, rs
+
+
+def _range_notes(g: NetworkGraph, r_req: int, rr: int, maxd: int, kappamax: int) -> list[str]:
+    """What a row must say about its range: ``r`` beyond the largest distance, an edgeless ``G(r)``,
+    ``kappa`` beyond the largest distance."""
+    notes = []
+    if rr != r_req:
+        notes.append(f"r = {r_req} acts as r = {rr}: no two nodes are farther apart than {maxd}, "
+                     f"so G(r) = G({rr}); everything in this row is computed with r = {rr}")
+    if g.n == 1:
+        notes.append("a single node: the only walk is the one of length 0 from the node to itself "
+                     "(count 1 at t = 0, kappa = 0); there is no walk of length t >= 1")
+    elif rr == 0:
+        notes.append("G(0) has no edges: the only walks are those of length 0")
+    if kappamax > maxd:
+        notes.append(f"kappa > {maxd} (the largest distance) has no pair at distance kappa; under "
+                     "dist<=kappa those kappa repeat the pairs of kappa = "
+                     f"{maxd} against a smaller bound")
+    return notes
+
+
+def _rows_at(g: NetworkGraph, r_req: int, within: WalkRange, tightest: bool) -> list[dict]:
+    """The rows of one graph at one requested range: one per reading of the family's row (the library's
+    constants for a graph outside the paper's families)."""
+    row_def = paper_row(g.family) if g.family in FAMILIES else None
+    maxd = max_distance(g)
+    # no two nodes are farther apart than maxd: G(r) = G(maxd) for r >= maxd (G(1) for one node)
+    rr = min(r_req, max(maxd, 1)) if r_req >= 1 else 0
+    notes = _range_notes(g, r_req, rr, maxd, within.kappamax)
+    lib = None
+    if row_def is None:
+        lib = library_constants(g, max(rr, 1))
+        readings = {"library": (lib["C"], lib["D"], lib["rho"])}
+        notes.append(f"{g.describe()} is not a family of tab:theoretical_bound: no printed row; the row "
+                     f"'library' checks the constants the library proves for every t on this graph "
+                     f"({lib['method']})")
+    else:
+        readings = {reading: None for reading in row_def.readings}
     rows = []
-    for g in gs:
-        row_def = paper_row(g.family) if g.family in FAMILIES else None
-        maxd = max_distance(g)
-        for r_req in rs:
-            r_req = int(r_req)
-            # no two nodes are farther apart than maxd: G(r) = G(maxd) for r >= maxd (G(1) for one node)
-            rr = min(r_req, max(maxd, 1)) if r_req >= 1 else 0
-            notes = []
-            if rr != r_req:
-                notes.append(f"r = {r_req} acts as r = {rr}: no two nodes are farther apart than {maxd}, "
-                             f"so G(r) = G({rr}); everything in this row is computed with r = {rr}")
-            edgeless = g.n == 1 or rr == 0
-            if g.n == 1:
-                notes.append("a single node: the only walk is the one of length 0 from the node to itself "
-                             "(count 1 at t = 0, kappa = 0); there is no walk of length t >= 1")
-            elif rr == 0:
-                notes.append("G(0) has no edges: the only walks are those of length 0")
-            if kappamax > maxd:
-                notes.append(f"kappa > {maxd} (the largest distance) has no pair at distance kappa; under "
-                             "dist<=kappa those kappa repeat the pairs of kappa = "
-                             f"{maxd} against a smaller bound")
-            if row_def is None:
-                lib = library_constants(g, max(rr, 1))
-                readings = {"library": (lib["C"], lib["D"], lib["rho"])}
-                notes.append(f"{g.describe()} is not a family of tab:theoretical_bound: no printed row; the row "
-                             f"'library' checks the constants the library proves for every t on this graph "
-                             f"({lib['method']})")
-            else:
-                readings = {reading: None for reading in row_def.readings}
-            for reading, consts in readings.items():
-                C, D, rho = consts if consts is not None else paper_constants_exact(g, reading)
-                res = check_bound(g, rr, C, D, rho, tmax=tmax, kappamax=kappamax, pairs=pairs)
-                res1 = check_bound(g, rr, C, D, rho, tmax=tmax, kappamax=kappamax, pairs=pairs,
-                                   tmin=min(1, tmax))
-                oth = check_bound(g, rr, C, D, rho, tmax=tmax, kappamax=kappamax, pairs=other)
-                sym = row_def.constants(reading) if row_def is not None else (sp.Rational(C), sp.Rational(D),
-                                                                               sp.Rational(rho))
-                row = {
-                    "family": g.family, "graph": g.describe(), "n": g.n, "r": r_req, "r_effective": rr,
-                    "reading": reading,
-                    "C": float(C), "D": float(D), "rho": float(rho),
-                    "C_expr": sp.latex(sym[0]), "D_expr": sp.latex(sym[1]), "rho_expr": sp.latex(sym[2]),
-                    "bound_printed": row_def.printed["Bound"] if row_def is not None else None,
-                    "row_consistent": row_def.consistent if row_def is not None else None,
-                    "pairs": pairs, "tmax": int(tmax), "kappamax": int(kappamax), "max_distance": maxd,
-                    "holds": res.verdict,
-                    "violations": res.violations, "n_violations": len(res.violations),
-                    "tightness": res.tightness, "tightness_at": res.tightness_at, "n_checked": res.n_checked,
-                    "holds_t_ge_1": res1.verdict, "n_violations_t_ge_1": len(res1.violations),
-                    "other_pairs": {"pairs": other, "holds": oth.verdict, "n_violations": len(oth.violations),
-                                    "first_violation": oth.violations[0] if oth.violations else None},
-                    "notes": list(notes),
-                }
-                if tightest and row_def is None:
-                    d_one = smallest_D(g, rr, 1, rho, tmax=tmax, kappamax=kappamax, pairs=pairs)
-                    row["holds_all_t"] = "violated" if res.verdict == "violated" else "holds"
-                    row["holds_all_t_reason"] = ("violated on the instance (the proof or its implementation is "
-                                                 "wrong)" if res.verdict == "violated" else
-                                                 f"proved for every t on this graph: {lib['method']}")
-                    row["tightest"] = {
-                        "D_same_C_rho": _fmt_fraction(d_one), "D_same_C_rho_note": None if d_one is not None else
-                        "any D > 0 works: G(r) has no edges, so there is no walk of length t >= 1",
-                        "D_C1": _fmt_fraction(d_one), "D_C1_note": None if d_one is not None else
-                        "any D > 0 works: G(r) has no edges, so there is no walk of length t >= 1",
-                        "analytic": {"C": 1.0, "D": float(D), "rho": float(rho), "C_expr": "1",
-                                     "D_expr": sp.latex(sp.Rational(D)), "method": lib["method"], "r": rr,
-                                     "valid": "all t >= 0, this graph"},
-                        "ratio_printed_over_tightest": None if d_one is None else float(D) / float(d_one),
-                    }
-                elif tightest:
-                    an = analytic_bound(g, rr, rho)
-                    d_same = smallest_D(g, rr, C, rho, tmax=tmax, kappamax=kappamax, pairs=pairs)
-                    d_one = smallest_D(g, rr, 1, rho, tmax=tmax, kappamax=kappamax, pairs=pairs)
-                    implied = implied_for_all_t(g, rr, C, D, rho)
-                    scope = ("every t, every size" if rr == r_req else
-                             f"every t on this instance (G({r_req}) = G({rr}) here)")
-                    row["holds_all_t"] = ("violated" if res.verdict == "violated" else
-                                          "holds" if implied else "inconclusive")
-                    row["holds_all_t_reason"] = (
-                        "violated on the instance" if res.verdict == "violated" else
-                        f"C >= C_an and D >= D_an of the analytic bound (derived here): {scope}"
-                        if implied else "not implied by the analytic bound; checked for t <= tmax only")
-                    any_d = "any D > 0 works: G(r) has no edges, so there is no walk of length t >= 1"
-                    c_fails = "no D works: C < 1 fails at t = 0 (one walk of length 0 from a node to itself)"
-                    row["tightest"] = {
-                        "D_same_C_rho": _fmt_fraction(d_same),
-                        "D_same_C_rho_note": None if d_same is not None else
-                        (any_d if edgeless and float(C) >= 1 else c_fails),
-                        "D_C1": _fmt_fraction(d_one),
-                        "D_C1_note": None if d_one is not None else any_d,
-                        "analytic": {"C": float(an.C), "D": float(an.D), "rho": float(rho),
-                                     "C_expr": sp.latex(sp.nsimplify(an.C)), "D_expr": sp.latex(an.D),
-                                     "method": an.method, "r": rr,
-                                     "valid": "all t >= 0, every size of the family" if rr == r_req else
-                                     f"all t >= 0, every size of the family at range {rr}, and this "
-                                     f"instance at range {r_req} (G({r_req}) = G({rr}) here)"},
-                        "ratio_printed_over_tightest": None if d_same is None else float(D) / float(d_same),
-                    }
-                rows.append(row)
-        if tightest:
-            done: dict = {}
-            for row in rows:
-                if row["graph"] != g.describe() or "tightest" not in row or "front" in row["tightest"]:
-                    continue
-                rr = row["r_effective"]
-                if rr not in done:
-                    done[rr] = tightest_constants(g, rr, tmax=tmax, kappamax=kappamax, pairs=pairs)
-                tc = done[rr]
-                row["tightest"]["front"] = [[float(c), float(d), float(q)] for c, d, q in tc.front]
-                row["tightest"]["best"] = None if tc.best is None else [float(x) for x in tc.best]
-                if tc.best is None:
-                    row["tightest"]["best_note"] = ("C = 1 and any D > 0: G(r) has no edges, so no walk of "
-                                                    "length t >= 1 exists" if tc.spectral_radius == 0 else
-                                                    "no point of the front could be certified")
-                row["tightest"]["spectral_radius"] = tc.spectral_radius
-                row["tightest"]["certified"] = tc.certified
+    for reading, consts in readings.items():
+        C, D, rho = consts if consts is not None else paper_constants_exact(g, reading)
+        row, res = _checked_row(g, (r_req, rr), reading, (C, D, rho), row_def, within, notes)
+        if tightest and row_def is None:
+            _library_tightest(row, res, g, rr, (C, D, rho), within, lib)
+        elif tightest:
+            _family_tightest(row, res, g, (r_req, rr), (C, D, rho), within)
+        rows.append(row)
     return rows
+
+
+def _checked_row(g: NetworkGraph, ranges: tuple[int, int], reading: str, consts: tuple, row_def: Any,
+                 within: WalkRange, notes: list[str]) -> tuple[dict, Any]:
+    """One row checked at the requested and effective ranges: the verdict for the pair reading of
+    ``within``, for ``t >= 1`` and for the other pair reading; returns the row and the check."""
+    r_req, rr = ranges
+    C, D, rho = consts
+    other = [p for p in PAIR_READINGS if p != within.pairs][0]
+    res = check_bound(g, rr, C, D, rho, within)
+    res1 = check_bound(g, rr, C, D, rho, within, tmin=min(1, within.tmax))
+    oth = check_bound(g, rr, C, D, rho, within, pairs=other)
+    sym = row_def.constants(reading) if row_def is not None else (sp.Rational(C), sp.Rational(D), sp.Rational(rho))
+    row = {
+        "family": g.family, "graph": g.describe(), "n": g.n, "r": r_req, "r_effective": rr,
+        "reading": reading,
+        "C": float(C), "D": float(D), "rho": float(rho),
+        "C_expr": sp.latex(sym[0]), "D_expr": sp.latex(sym[1]), "rho_expr": sp.latex(sym[2]),
+        "bound_printed": row_def.printed["Bound"] if row_def is not None else None,
+        "row_consistent": row_def.consistent if row_def is not None else None,
+        "pairs": within.pairs, "tmax": int(within.tmax), "kappamax": int(within.kappamax),
+        "max_distance": max_distance(g),
+        "holds": res.verdict,
+        "violations": res.violations, "n_violations": len(res.violations),
+        "tightness": res.tightness, "tightness_at": res.tightness_at, "n_checked": res.n_checked,
+        "holds_t_ge_1": res1.verdict, "n_violations_t_ge_1": len(res1.violations),
+        "other_pairs": {"pairs": other, "holds": oth.verdict, "n_violations": len(oth.violations),
+                        "first_violation": oth.violations[0] if oth.violations else None},
+        "notes": list(notes),
+    }
+    return row, res
+
+
+#: Why no ``D`` is needed, or none works, on the instance.
+ANY_D = "any D > 0 works: G(r) has no edges, so there is no walk of length t >= 1"
+NO_D = "no D works: C < 1 fails at t = 0 (one walk of length 0 from a node to itself)"
+
+
+def _library_tightest(row: dict, res: Any, g: NetworkGraph, rr: int, consts: tuple, within: WalkRange,
+                      lib: dict) -> None:
+    """The tightest ``D`` against the library's constants (proved for every ``t`` on this graph)."""
+    _C, D, rho = consts
+    d_one = smallest_D(g, rr, 1, rho, within)
+    row["holds_all_t"] = "violated" if res.verdict == "violated" else "holds"
+    row["holds_all_t_reason"] = ("violated on the instance (the proof or its implementation is "
+                                 "wrong)" if res.verdict == "violated" else
+                                 f"proved for every t on this graph: {lib['method']}")
+    row["tightest"] = {
+        "D_same_C_rho": _fmt_fraction(d_one), "D_same_C_rho_note": None if d_one is not None else ANY_D,
+        "D_C1": _fmt_fraction(d_one), "D_C1_note": None if d_one is not None else ANY_D,
+        "analytic": {"C": 1.0, "D": float(D), "rho": float(rho), "C_expr": "1",
+                     "D_expr": sp.latex(sp.Rational(D)), "method": lib["method"], "r": rr,
+                     "valid": "all t >= 0, this graph"},
+        "ratio_printed_over_tightest": None if d_one is None else float(D) / float(d_one),
+    }
+
+
+def _family_tightest(row: dict, res: Any, g: NetworkGraph, ranges: tuple[int, int], consts: tuple,
+                     within: WalkRange) -> None:
+    """The tightest ``D`` (same ``C`` and ``rho``, and ``C = 1``) and the analytic bound of a family row."""
+    r_req, rr = ranges
+    C, D, rho = consts
+    edgeless = g.n == 1 or rr == 0
+    an = analytic_bound(g, rr, rho)
+    d_same = smallest_D(g, rr, C, rho, within)
+    d_one = smallest_D(g, rr, 1, rho, within)
+    implied = implied_for_all_t(g, rr, C, D, rho)
+    scope = ("every t, every size" if rr == r_req else
+             f"every t on this instance (G({r_req}) = G({rr}) here)")
+    row["holds_all_t"] = ("violated" if res.verdict == "violated" else
+                          "holds" if implied else "inconclusive")
+    row["holds_all_t_reason"] = (
+        "violated on the instance" if res.verdict == "violated" else
+        f"C >= C_an and D >= D_an of the analytic bound (derived here): {scope}"
+        if implied else "not implied by the analytic bound; checked for t <= tmax only")
+    row["tightest"] = {
+        "D_same_C_rho": _fmt_fraction(d_same),
+        "D_same_C_rho_note": None if d_same is not None else (ANY_D if edgeless and float(C) >= 1 else NO_D),
+        "D_C1": _fmt_fraction(d_one),
+        "D_C1_note": None if d_one is not None else ANY_D,
+        "analytic": {"C": float(an.C), "D": float(an.D), "rho": float(rho),
+                     "C_expr": sp.latex(sp.nsimplify(an.C)), "D_expr": sp.latex(an.D),
+                     "method": an.method, "r": rr,
+                     "valid": "all t >= 0, every size of the family" if rr == r_req else
+                     f"all t >= 0, every size of the family at range {rr}, and this "
+                     f"instance at range {r_req} (G({r_req}) = G({rr}) here)"},
+        "ratio_printed_over_tightest": None if d_same is None else float(D) / float(d_same),
+    }
+
+
+def _add_fronts(rows: list[dict], g: NetworkGraph, within: WalkRange) -> None:
+    """The Pareto front of the tightest constants (:func:`tightest_constants`), once per effective range."""
+    done: dict = {}
+    for row in rows:
+        if "tightest" not in row or "front" in row["tightest"]:
+            continue
+        rr = row["r_effective"]
+        if rr not in done:
+            done[rr] = tightest_constants(g, rr, within)
+        tc = done[rr]
+        row["tightest"]["front"] = [[float(c), float(d), float(q)] for c, d, q in tc.front]
+        row["tightest"]["best"] = None if tc.best is None else [float(x) for x in tc.best]
+        if tc.best is None:
+            row["tightest"]["best_note"] = ("C = 1 and any D > 0: G(r) has no edges, so no walk of "
+                                            "length t >= 1 exists" if tc.spectral_radius == 0 else
+                                            "no point of the front could be certified")
+        row["tightest"]["spectral_radius"] = tc.spectral_radius
+        row["tightest"]["certified"] = tc.certified
 
 
 def _g4(x: Any) -> str:

@@ -18,7 +18,7 @@ import sympy as sp
 from ..errors import InputError
 from ..graphs import NetworkGraph, as_graph
 from .certified import CertifiedBound, as_rational, sympy_number, to_arb
-from .check import WalkProfile, check_bound, decide, walk_profile  # noqa: F401  (check_bound: doctests)
+from .check import WalkProfile, WalkRange, check_bound, decide, walk_profile  # noqa: F401  (check_bound: doctests)
 from .counts import product_plan, sparse_expanded
 from .paper import FAMILIES, paper_constants_exact, paper_row
 
@@ -154,15 +154,16 @@ def _certify(graph, prof: WalkProfile, C: Fraction, D: Fraction, rho: Any, digit
     return None
 
 
-def smallest_D(graph, r: int, C: Any, rho: Any, *, tmax: int = 20, kappamax: int = 20,
-               pairs: str = "dist==kappa", digits: int = 4, max_work: float | None = None) -> Fraction | None:
+def smallest_D(graph, r: int, C: Any, rho: Any, within: WalkRange | None = None, *, digits: int = 4,
+               **options: Any) -> Fraction | None:
     """The least ``D`` (rounded up to ``digits`` significant digits, certified) with ``C``, ``rho`` fixed.
 
     ``D = max_{t >= 1, kappa} (M(t, kappa) / (C rho^kappa))^(1/t)`` over the
-    range; ``None`` when no ``D`` works because ``C`` fails at ``t = 0``
-    (``C < 1``: a node has one walk of length 0 to itself).  Past the work
-    budget ``max_work`` (:func:`walk_profile`) the maxima are those of a subset
-    of sources, and the ``D`` returned is only a lower bound of the least ``D``.
+    range ``within`` (a :class:`~netlqr_theory.walks.check.WalkRange`, or its fields ``tmax``,
+    ``kappamax``, ``pairs``, ``max_work`` as ``options``; every ``t`` and ``kappa`` from 0); ``None``
+    when no ``D`` works because ``C`` fails at ``t = 0`` (``C < 1``: a node has one walk of length 0
+    to itself).  Past the work budget ``max_work`` (:func:`walk_profile`) the maxima are those of a
+    subset of sources, and the ``D`` returned is only a lower bound of the least ``D``.
 
     Examples
     --------
@@ -174,7 +175,8 @@ def smallest_D(graph, r: int, C: Any, rho: Any, *, tmax: int = 20, kappamax: int
     True
     """
     graph = as_graph(graph)
-    prof = walk_profile(graph, r, tmax=tmax, kappamax=kappamax, pairs=pairs, max_work=max_work)
+    w = _from_zero(WalkRange.of(within, **options), "smallest_D")
+    prof = walk_profile(graph, r, tmax=w.tmax, kappamax=w.kappamax, pairs=w.pairs, max_work=w.max_work)
     b = CertifiedBound(C, 1, rho, graph)
     lc, lr = math.log(b.as_float(0, 0)), math.log(float(to_arb(b.raw[2], 64).mid()))
     at0 = decide(graph, _truncate(prof, 0), b, 0, count_pairs=False)
@@ -189,6 +191,14 @@ def smallest_D(graph, r: int, C: Any, rho: Any, *, tmax: int = 20, kappamax: int
     out = _certify(graph, prof, as_rational(C) if as_rational(C) is not None else C,
                    _decimal_up(math.exp(d), digits), rho, digits)
     return None if out is None else out[1]
+
+
+def _from_zero(w: WalkRange, name: str) -> WalkRange:
+    """Refuse a range that does not start at ``t = kappa = 0`` (the tightest constants look at all of it)."""
+    if w.tmin or w.kappamin:
+        raise InputError(f"{name} looks at every t and kappa from 0: tmin and kappamin must be 0, got "
+                         f"{w.tmin} and {w.kappamin}", culprit="tmin" if w.tmin else "kappamin")
+    return w
 
 
 def _truncate(prof: WalkProfile, tmax: int) -> WalkProfile:
@@ -225,9 +235,8 @@ def _default_rhos(graph: NetworkGraph) -> list:
     return sorted(rhos, key=float)
 
 
-def tightest_constants(graph, r: int, *, tmax: int = 20, kappamax: int = 20, rhos: Sequence | None = None,
-                       pairs: str = "dist==kappa", rho_ref: Any = None, digits: int = 4,
-                       max_work: float | None = None) -> TightestConstants:
+def tightest_constants(graph, r: int, within: WalkRange | None = None, *, rhos: Sequence | None = None,
+                       rho_ref: Any = None, digits: int = 4, **options: Any) -> TightestConstants:
     """Pareto front of the constants ``(C, D, rho)`` of ``lem:conditionsForLQR2`` on one instance.
 
     See :class:`TightestConstants` for the construction.  The front is exact
@@ -238,20 +247,20 @@ def tightest_constants(graph, r: int, *, tmax: int = 20, kappamax: int = 20, rho
     ----------
     graph : NetworkGraph or spec string
     r : int
-    tmax, kappamax : int
+    within : WalkRange, optional
+        ``tmax``, ``kappamax`` (from ``t = kappa = 0``), the pair reading ``pairs`` (default
+        ``"dist==kappa"``) and the work budget ``max_work`` of the exact counts (:func:`walk_profile`;
+        above it the front comes from a subset of sources, :attr:`TightestConstants.sources`, and is
+        only a lower bound).
     rhos : sequence, optional
         Values of ``rho`` to try (default ``0.1, ..., 0.9``, ``e^-1``,
         ``e^-1/2`` and the paper's ``rho`` for the family).
-    pairs : str
-        Pair reading (default ``"dist==kappa"``).
     rho_ref : optional
         The ``rho`` of :attr:`TightestConstants.best`.
     digits : int
         Significant digits of the rounded-up ``C`` and ``D``.
-    max_work : float, optional
-        Work budget of the exact counts (:func:`walk_profile`); above it the
-        front comes from a subset of sources (:attr:`TightestConstants.sources`)
-        and is only a lower bound.
+    **options
+        Fields of :class:`~netlqr_theory.walks.check.WalkRange` one by one (``tmax=10``).
 
     Returns
     -------
@@ -268,7 +277,8 @@ def tightest_constants(graph, r: int, *, tmax: int = 20, kappamax: int = 20, rho
     True
     """
     graph = as_graph(graph)
-    prof = walk_profile(graph, r, tmax=tmax, kappamax=kappamax, pairs=pairs, max_work=max_work)
+    w = _from_zero(WalkRange.of(within, **options), "tightest_constants")
+    prof = walk_profile(graph, r, tmax=w.tmax, kappamax=w.kappamax, pairs=w.pairs, max_work=w.max_work)
     if rhos is None:
         rhos = _default_rhos(graph)
         rho_ref = _reference_rho(graph) if rho_ref is None else sympy_number(rho_ref, "rho_ref")
@@ -321,6 +331,6 @@ def tightest_constants(graph, r: int, *, tmax: int = 20, kappamax: int = 20, rho
     if best is None and front:
         best = front[0]
     return TightestConstants(tuple(front), best, rho_ref, lam, certified and prof.sources is None, int(r),
-                             prof.tmax, prof.kappamax, pairs, graph.describe(), prof.sources)
+                             prof.tmax, prof.kappamax, w.pairs, graph.describe(), prof.sources)
 
 __all__ = ["TightestConstants", "tightest_constants", "smallest_D"]
