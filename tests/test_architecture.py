@@ -46,6 +46,10 @@ LONG_FUNCTIONS: dict[str, str] = {
     "netlqr_theory.gap_figure.gap_rows": "the figure's public front door: 14 keyword-only options, each "
                                          "with the paper's default, passed through from `netlqr figure gap`; "
                                          "an options object would only be built and unpacked by every caller",
+    "proofs_check.instances.cases": "a hypothesis strategy of generated cases: keyword-only arguments with "
+                                    "defaults, one per thing drawn (ranges, sizes, noise, step, controller, "
+                                    "families, stress systems), as hypothesis's API guide asks of strategies "
+                                    "(STYLE.md); the registry's 20 calls each set two or three of them",
 }
 
 # ------------------------------------------------------------------ debt (shrink only)
@@ -86,18 +90,12 @@ DEBT_MANY_PARAMETERS: dict[str, int] = {
     "netlqr_theory.decay.lemma2._walk_check": 10,
     "netlqr_theory.decay.section.decay_section": 11,
     "netlqr_theory.localized.LocalizedGradient._finish": 11,
-    "netlqr_theory.report.verify": 18,
     "netlqr_theory.sed.profile.local_decay_profile": 9,
     "netlqr_theory.sed.profile.local_sed_fit": 10,
     "netlqr_theory.sed.profile.sed_fit": 9,
     "netlqr_theory.structured._candidate": 10,
     "netlqr_theory.structured.projected_gradient_descent": 9,
     "netlqr_theory.structured.structured_bracket": 10,
-    "proofs_check.checks.common.make": 20,
-    "proofs_check.checks.figures.Curve.__init__": 10,
-    "proofs_check.checks.sed_checks.SEDCase.__init__": 10,
-    "proofs_check.checks.structure.MatrixCase.__init__": 11,
-    "proofs_check.instances.cases": 10,
 }
 #: Imports that go up a layer: (importer, imported).
 DEBT_UPWARD_IMPORTS: set[tuple[str, str]] = set()

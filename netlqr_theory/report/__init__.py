@@ -15,10 +15,10 @@ and along the run).  See docs/tutorial.md.
 """
 from __future__ import annotations
 
+import dataclasses
 import os
-from typing import Callable, Sequence
+from typing import Any, Callable, Sequence
 
-from ..bounds.settings import PAPER_SETTINGS
 from ..progress import stderr_progress
 from ..provenance import provenance as _provenance
 from ..system import NetworkedSystem
@@ -31,40 +31,40 @@ from .result import Report
 from .sections import algorithm_section, initial_section, optimal_section, system_section
 
 
-def verify(system: NetworkedSystem, *, kappa: int = PAPER_SETTINGS["kappa"], r: int = PAPER_SETTINGS["r"],
-           eta: float = PAPER_SETTINGS["eta"], T: int = PAPER_SETTINGS["T"],
-           epsilon: float | None = None, ed_constants: str = "auto", ed_C: float | None = None,
-           ed_rho: float | None = None, sections: Sequence[str] | None = None, certify: bool = True,
-           iterates: int | None = None, sdp: bool = False, sdp_route: str = "auto", sdp_time_limit: float = 60.0,
-           progress: Callable[[str], None] | None = None, spec_path: str | os.PathLike | None = None,
-           command: str | None = None) -> Report:
+def verify(system: NetworkedSystem, settings: VerifySettings | None = None, *, sections: Sequence[str] | None = None,
+           certify: bool = True, progress: Callable[[str], None] | None = None,
+           spec_path: str | os.PathLike | None = None, command: str | None = None, **options: Any) -> Report:
     """Check the paper's statements for ``system`` at ``kappa``, ``r``, ``eta``, ``T``.
 
     Parameters
     ----------
     system : NetworkedSystem
-    kappa, r : int
-        Communication and control ranges (default 2, the smallest of the paper's lists).
-    eta : float
-        Step size (default the paper's 0.001).
-    T : int
-        Number of steps the theorem speaks of (default the paper's 4000).
-    epsilon : float, optional
-        Target accuracy of ``result:performance of C(K(T))`` (default ``1e-3 C(K*)``).
-    ed_constants : {"auto", "table", "walks", "fitted", "given"}
-        Where the exponential-decay constants ``(C, rho)`` come from: the paper's row of
-        ``tab:theoretical_bound`` (its graph families only), the walk-count constants the library
-        certifies for this graph's ``G(r)`` (any graph), the decay measured at ``K0`` (a lower bound
-        of what the theorem needs uniformly: everything built on it is labelled conditional), or
-        ``ed_C``/``ed_rho`` as given.  ``auto``: given if given, else table where it applies, else walks.
+    settings : VerifySettings, optional
+        What the theorem is checked at, validated once (default ``VerifySettings()``: the paper's
+        values).  Its fields may be given one by one instead, as ``options``:
+
+        ``kappa, r`` (int)
+            Communication and control ranges (default 2, the smallest of the paper's lists).
+        ``eta`` (float)
+            Step size (default the paper's 0.001).
+        ``T`` (int)
+            Number of steps the theorem speaks of (default the paper's 4000).
+        ``epsilon`` (float, optional)
+            Target accuracy of ``result:performance of C(K(T))`` (default ``1e-3 C(K*)``).
+        ``ed_constants`` ({"auto", "table", "walks", "fitted", "given"}), ``ed_C``, ``ed_rho``
+            Where the exponential-decay constants ``(C, rho)`` come from: the paper's row of
+            ``tab:theoretical_bound`` (its graph families only), the walk-count constants the library
+            certifies for this graph's ``G(r)`` (any graph), the decay measured at ``K0`` (a lower bound
+            of what the theorem needs uniformly: everything built on it is labelled conditional), or
+            ``ed_C``/``ed_rho`` as given.  ``auto``: given if given, else table where it applies, else walks.
+        ``iterates`` (int, optional)
+            Steps of the Algorithm 1 run whose iterates are checked (default 100 up to 200 agents, else 0).
+        ``sdp``, ``sdp_route``, ``sdp_time_limit``
+            Solve the SDP for the optimal controller once, with this route and time limit.
     sections : list of str, optional
         Sections to run (default all but ``sdp``); the sections they need run too.
     certify : bool
         Certified enclosures (default); ``False`` labels every number uncertified.
-    iterates : int, optional
-        Steps of the Algorithm 1 run whose iterates are checked (default 100 up to 200 agents, else 0).
-    sdp, sdp_route, sdp_time_limit
-        Solve the SDP for the optimal controller once, with this route and time limit.
     progress : callable, optional
         ``progress(message)``; :func:`~netlqr_theory.progress.stderr_progress` prints to stderr.
     spec_path : path, optional
@@ -72,6 +72,8 @@ def verify(system: NetworkedSystem, *, kappa: int = PAPER_SETTINGS["kappa"], r: 
         the canonical system).
     command : str, optional
         The command recorded in the provenance (default: this process's command line).
+    **options
+        Fields of :class:`VerifySettings` (above); they replace those of ``settings``.
 
     Returns
     -------
@@ -83,10 +85,13 @@ def verify(system: NetworkedSystem, *, kappa: int = PAPER_SETTINGS["kappa"], r: 
     ------
     InputError
         A setting out of range or of the wrong type (the message names it).
+    TypeError
+        An option that is not a field of :class:`VerifySettings`.
     """
-    settings = VerifySettings(kappa=kappa, r=r, eta=eta, T=T, epsilon=epsilon, ed_constants=ed_constants,
-                              ed_C=ed_C, ed_rho=ed_rho, iterates=iterates, sdp=sdp, sdp_route=sdp_route,
-                              sdp_time_limit=sdp_time_limit)
+    if settings is None:
+        settings = VerifySettings(**options)
+    elif options:
+        settings = dataclasses.replace(settings, **options)
     prov = _provenance(system=system if spec_path is None else None, spec_path=spec_path, command=command)
     return run_verification(system, settings, certify=certify, sections=sections, progress=progress,
                             provenance=prov)

@@ -1,12 +1,13 @@
 """Small helpers shared by the checks (norms, eigenvalues, Monte-Carlo tests)."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from ..model import Conclusion, Decision, Entry, Hypothesis, Instances, Mutant, decide_lt, stmt
+from ..model import Conclusion, Decision, Entry, Hypothesis, Instances, decide_lt, stmt
 
 FAIL_Z = 2.0  # a Monte-Carlo z-score beyond FAIL_Z times the threshold is a failure; between: undecided
 
@@ -95,17 +96,27 @@ def diagonal_case(a: float = 0.5, b: float = 1.0, *, offset: float = 0.0, r: int
 
 
 def make(label: str, kind: str, reading: str, statement: str, hypotheses: Iterable[Hypothesis],
-         conclusion_text: str, conclusion: Callable[[Any], Decision], *, paper: Callable | None = None,
-         generated: Callable | None = None, explicit: Callable | None = None, requires: tuple[str, ...] = (),
-         finding: str = "", derivation: str = "", mutants: Iterable[Mutant] = (), severity: str = "",
-         consequence: str = "", norm: str = "", known: bool | None = None, sides: tuple[str, str] = ("", ""),
-         constant: str = "") -> Entry:
-    """Build an :class:`Entry` (a thin keyword wrapper)."""
+         conclusion_text: str, conclusion: Callable[[Any], Decision], **fields: Any) -> Entry:
+    """Build an :class:`Entry`: the statement, its hypotheses and its conclusion, and by keyword the
+    fields of :class:`~proofs_check.model.Instances` (``paper``, ``generated``, ``explicit``, ``known``)
+    and of :class:`~proofs_check.model.Entry` (``requires``, ``finding``, ``derivation``, ``mutants``,
+    ``severity``, ``consequence``, ``norm``, ``sides``, ``constant``), each with the dataclass's default.
+
+    Raises
+    ------
+    TypeError
+        For a keyword that is neither (a mistake in a registry module, not user input).
+    """
+    where = {k: fields.pop(k) for k in _INSTANCE_FIELDS if k in fields}
+    for k in ("mutants", "sides"):
+        if k in fields:
+            fields[k] = tuple(fields[k])
     return Entry(label=label, kind=kind, reading=reading, statement=statement, hypotheses=tuple(hypotheses),
-                 conclusion=Conclusion(conclusion_text, conclusion),
-                 instances=Instances(paper=paper, generated=generated, explicit=explicit, known=known),
-                 requires=requires, finding=finding, derivation=derivation, mutants=tuple(mutants),
-                 severity=severity, consequence=consequence, norm=norm, sides=tuple(sides), constant=constant)
+                 conclusion=Conclusion(conclusion_text, conclusion), instances=Instances(**where), **fields)
+
+
+#: The keywords of :func:`make` that say where the instances come from.
+_INSTANCE_FIELDS = tuple(f.name for f in dataclasses.fields(Instances))
 
 
 def rng_range(name: str, k: int) -> int:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import csv
 import hashlib
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -37,16 +38,27 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+@dataclass(eq=False)
 class Curve:
-    """One curve of the gap figure: a graph, a sweep ("kappa" or "r"), its points and the finite-T floor."""
+    """One curve of the gap figure: a graph, a sweep ("kappa" or "r"), its points and the finite-T floor,
+    the CSV it was read from (with its SHA-256) and the run's ``T``, ``eta`` and estimator."""
 
-    def __init__(self, graph: str, sweep: str, xs, gaps, floor: float, path: Path, sha: str, T: int, eta: float,
-                 estimator: str = ""):
-        self.graph, self.sweep, self.estimator = graph, sweep, estimator
-        self.xs, self.gaps = list(xs), list(gaps)
-        self.floor, self.path, self.sha, self.T, self.eta = floor, path, sha, T, eta
-        self.name = (f"{path.name}: paper {graph} (full size, n = {SIZES.get(graph, '?')}), {sweep} sweep, "
-                     f"T = {T}, eta = {eta:g}")
+    graph: str
+    sweep: str
+    xs: list
+    gaps: list
+    floor: float
+    path: Path
+    sha: str
+    T: int
+    eta: float
+    estimator: str = ""
+    name: str = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.xs, self.gaps = list(self.xs), list(self.gaps)
+        self.name = (f"{self.path.name}: paper {self.graph} (full size, n = {SIZES.get(self.graph, '?')}), "
+                     f"{self.sweep} sweep, T = {self.T}, eta = {self.eta:g}")
 
     def describe(self) -> dict:
         return {"name": self.name, "file": str(self.path.relative_to(ROOT)), "sha256": self.sha, "graph": self.graph,

@@ -9,6 +9,7 @@ constant of each reading.
 from __future__ import annotations
 
 import math
+from dataclasses import KW_ONLY, dataclass
 
 import numpy as np
 
@@ -34,12 +35,19 @@ def _sed_constant(X, g: NetworkGraph, rows, cols, gamma: float) -> float:
         return float(np.max(np.where(fin, N * gamma ** (-np.where(fin, D, 0.0)), 0.0)))
 
 
+@dataclass(eq=False)
 class SEDCase(MatrixCase):
-    """Two SED (or one SED and one M^kappa) matrices on a graph, with their constants."""
+    """Two SED (or one SED and one M^kappa) matrices on a graph, with their constants: ``X`` is
+    ``(x, gamma)``-SED, ``Y`` ``(y, gamma)``-SED or in ``M^kappa`` with ``y`` its largest block norm."""
 
-    def __init__(self, graph, rows, cols, X, Y, *, x: float, y: float, gamma: float, kappa: int = 0, name=None):
-        super().__init__(graph, rows, cols, kappa, X, Y, np.zeros_like(X), 0.0, name=name)
-        self.x, self.y, self.gamma = float(x), float(y), float(gamma)
+    _: KW_ONLY
+    x: float
+    y: float
+    gamma: float
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.x, self.y, self.gamma = float(self.x), float(self.y), float(self.gamma)
 
     def describe(self) -> dict:
         d = super().describe()
@@ -65,10 +73,10 @@ def _sed_pairs(connected: bool = False):
             k = draw(st.integers(0, 3))
             Y = draw(nst.block_matrices_in_M(g, dims, dims, kappa=k))
             ybar = float(block_norms(Y, dims, dims).max())
-            return SEDCase(g, dims, dims, X, Y, x=x, y=max(ybar, 1e-300), gamma=gamma, kappa=k)
+            return SEDCase(g, dims, dims, k, X, Y, x=x, y=max(ybar, 1e-300), gamma=gamma)
         y = draw(st.floats(0.1, 3.0))
         Y = draw(nst.sed_matrices(g, dims, dims, c=y, gamma=gamma))
-        return SEDCase(g, dims, dims, X, Y, x=x, y=y, gamma=gamma)
+        return SEDCase(g, dims, dims, 0, X, Y, x=x, y=y, gamma=gamma)
 
     return build()
 
@@ -120,9 +128,9 @@ def _counterexamples(kind: str):
                     continue
                 X, Y = np.asarray(ce["X"], float), np.asarray(ce["Y"], float)
                 dims = (1,) * g.n
-                out.append(SEDCase(g, dims, dims, X, Y, x=1.0, y=float(block_norms(Y, dims, dims).max()),
-                                   gamma=gamma, kappa=kappa, name=f"sed.algebra_counterexample line(6) gamma={gamma} "
-                                                                  f"kappa={kappa}"))
+                out.append(SEDCase(g, dims, dims, kappa, X, Y, x=1.0, y=float(block_norms(Y, dims, dims).max()),
+                                   gamma=gamma, name=f"sed.algebra_counterexample line(6) gamma={gamma} "
+                                                     f"kappa={kappa}"))
         return out
     return make_list
 
@@ -210,7 +218,7 @@ def _lsed_cases():
         for m in range(g.n):
             for k in range(g.n):
                 X[m, k] = draw(st.floats(-1, 1)) * x * gamma ** (D[m, i] + D[i, k])
-        return SEDCase(g, (1,) * g.n, (1,) * g.n, X, np.zeros_like(X), x=x, y=0.0, gamma=gamma, kappa=i)
+        return SEDCase(g, (1,) * g.n, (1,) * g.n, i, X, np.zeros_like(X), x=x, y=0.0, gamma=gamma)
 
     return build()
 

@@ -2,6 +2,7 @@
 of structured matrices, the shapes in ``equ:def of K'`` / ``equ:def of K''``."""
 from __future__ import annotations
 
+from dataclasses import KW_ONLY, dataclass
 from typing import Any
 
 import numpy as np
@@ -15,16 +16,33 @@ from ..model import stmt as param
 from .common import IN_MR, STABLE, make, rng_for, rng_range
 
 
+@dataclass(eq=False)
 class MatrixCase:
-    """Block matrices on a graph: ``X, Y`` drawn in ``M^kappa``, ``Z`` arbitrary, a scalar ``a``."""
+    """Block matrices on a graph: ``X, Y`` drawn in ``M^kappa``, ``Z`` arbitrary (default 0), a scalar
+    ``a`` (default 0); keyword-only: a ``name`` (default from the graph), the range ``kappa_y`` of ``Y``
+    (default ``kappa``) and the ``inner`` block sizes of a product (default ``cols``)."""
 
-    def __init__(self, graph: NetworkGraph, rows, cols, kappa: int, X, Y, Z, a: float, *, name: str | None = None,
-                 kappa_y: int | None = None, inner=None) -> None:
-        self.graph, self.rows, self.cols, self.kappa = graph, tuple(rows), tuple(cols), int(kappa)
-        self.kappa_y = self.kappa if kappa_y is None else int(kappa_y)
-        self.inner = tuple(inner) if inner is not None else self.cols
-        self.X, self.Y, self.Z, self.a = (np.asarray(X, float), np.asarray(Y, float), np.asarray(Z, float), float(a))
-        self.name = name or f"generated {graph.describe()} kappa={kappa}"
+    graph: NetworkGraph
+    rows: tuple
+    cols: tuple
+    kappa: int
+    X: np.ndarray
+    Y: np.ndarray
+    Z: np.ndarray | None = None
+    a: float = 0.0
+    _: KW_ONLY
+    name: str | None = None
+    kappa_y: int | None = None
+    inner: tuple | None = None
+
+    def __post_init__(self) -> None:
+        self.name = self.name or f"generated {self.graph.describe()} kappa={self.kappa}"
+        self.rows, self.cols, self.kappa = tuple(self.rows), tuple(self.cols), int(self.kappa)
+        self.kappa_y = self.kappa if self.kappa_y is None else int(self.kappa_y)
+        self.inner = tuple(self.inner) if self.inner is not None else self.cols
+        self.X, self.Y = np.asarray(self.X, float), np.asarray(self.Y, float)
+        self.Z = np.zeros_like(self.X) if self.Z is None else np.asarray(self.Z, float)
+        self.a = float(self.a)
 
     def describe(self) -> dict:
         return {"name": self.name, "graph": self.graph.describe(), "edges": [list(e) for e in self.graph.edges],
