@@ -46,7 +46,7 @@ from .sdp import structured_sdp_controller
 from .sdp.dual import optimal_cost_lower_bound
 from .serialize import jsonable
 from .system import NetworkedSystem
-from .validate import check_int
+from .validate import check_int, options_of
 
 
 # ------------------------------------------------------------------------ descent
@@ -87,9 +87,32 @@ class DescentResult:
     time: float
 
 
-def projected_gradient_descent(system: NetworkedSystem, K0: Any, r: int, *, max_iter: int = 500,
-                               gtol: float = 1e-7, ftol: float = 1e-15, armijo: float = 1e-4,
-                               shrink: float = 0.5, max_backtracks: int = 60) -> DescentResult:
+@dataclass(frozen=True)
+class DescentOptions:
+    """The stopping rule and line search of :func:`projected_gradient_descent`.
+
+    Attributes
+    ----------
+    max_iter : int
+        Largest number of accepted steps.
+    gtol : float
+        Converged when ``||G||_F^2 <= gtol^2 C(K)``.
+    ftol : float
+        Stop when a step lowers the cost by less than ``ftol C(K)``.
+    armijo, shrink, max_backtracks : float, float, int
+        Accept ``C(K+) <= C(K) - armijo t ||G||_F^2``; else ``t *= shrink``, at most ``max_backtracks`` times.
+    """
+
+    max_iter: int = 500
+    gtol: float = 1e-7
+    ftol: float = 1e-15
+    armijo: float = 1e-4
+    shrink: float = 0.5
+    max_backtracks: int = 60
+
+
+def projected_gradient_descent(system: NetworkedSystem, K0: Any, r: int, options: DescentOptions | None = None,
+                               **fields: Any) -> DescentResult:
     """Projected gradient descent on ``C`` over ``M^r`` with Armijo backtracking.
 
     Iterates ``K+ = K - t G`` with ``G = P_{M^r}(grad C(K))`` (exact gradient,
@@ -111,6 +134,8 @@ def projected_gradient_descent(system: NetworkedSystem, K0: Any, r: int, *, max_
         Start; projected onto ``M^r``; must stabilize after projection.
     r : int
         Control range.
+    options : DescentOptions, optional
+        The stopping rule and line search; its fields may be given one by one (``max_iter=200``).
 
     Returns
     -------
@@ -132,6 +157,7 @@ def projected_gradient_descent(system: NetworkedSystem, K0: Any, r: int, *, max_
     >>> bool(np.linalg.norm(projected_gradient(s, res.K, 1)) ** 2 <= 1e-14 * res.cost)
     True
     """
+    o = options_of(DescentOptions, options, fields)
     r = check_int(r, "r", minimum=0)
     t_start = time.perf_counter()
     mask = system.mask(r)
@@ -149,30 +175,30 @@ def projected_gradient_descent(system: NetworkedSystem, K0: Any, r: int, *, max_
     it = 0
     S = Y = None
     while True:
-        if g2 <= gtol ** 2 * c:
+        if g2 <= o.gtol ** 2 * c:
             converged, reason = True, "projected gradient below tolerance"
             break
-        if it >= max_iter:
+        if it >= o.max_iter:
             break
         if S is not None:
             sy = float(np.sum(S * Y))
             if sy > 0:
                 t = float(np.sum(S * S)) / sy
         accepted = None
-        for _ in range(max_backtracks):
+        for _ in range(o.max_backtracks):
             Kn = K - t * G
             try:
                 evn = evaluate(system, Kn)
             except UnstableControllerError:
-                t *= shrink
+                t *= o.shrink
                 continue
-            if evn.cost <= c - armijo * t * g2:
+            if evn.cost <= c - o.armijo * t * g2:
                 accepted = evn
                 break
-            t *= shrink
+            t *= o.shrink
         if accepted is None:
             reason = "no step satisfies the Armijo condition (at numerical precision)"
-            converged = g2 <= 1e-2 * gtol * c
+            converged = g2 <= 1e-2 * o.gtol * c
             break
         it += 1
         Gn = np.where(mask, accepted.gradient, 0.0)
@@ -181,9 +207,9 @@ def projected_gradient_descent(system: NetworkedSystem, K0: Any, r: int, *, max_
         K, ev, c, G = accepted.K, accepted, accepted.cost, Gn
         g2 = float(np.sum(G * G))
         costs.append(c)
-        if decrease <= ftol * c:
+        if decrease <= o.ftol * c:
             reason = "cost decrease below ftol"
-            converged = g2 <= gtol ** 2 * c
+            converged = g2 <= o.gtol ** 2 * c
             break
     return DescentResult(np.array(K), c, c0, it, converged, math.sqrt(g2), reason, tuple(costs),
                          time.perf_counter() - t_start)
@@ -280,7 +306,12 @@ class StructuredBracket:
         return None
 
 
-def _candidate(system, method, K, r, c_opt, t, status="ok", iterations=None, note=None, certify=True):
+def _candidate(system: NetworkedSystem, r: int, c_opt: float, certify: bool, method: str, K: Any, t: float,
+               **fields: Any) -> Candidate:
+    """One candidate evaluated (``fields``: the ``status``, ``iterations`` and ``note`` of :class:`Candidate`)."""
+    status, iterations, note = fields.pop("status", "ok"), fields.pop("iterations", None), fields.pop("note", None)
+    if fields:
+        raise TypeError(f"unexpected field(s) {sorted(fields)}")
     if K is None:
         return Candidate(method, None, math.inf, None, None, None, None, t, status, iterations, note)
     in_mr = bool(np.all(np.where(system.mask(r), 0.0, K) == 0.0))
@@ -297,9 +328,40 @@ def _candidate(system, method, K, r, c_opt, t, status="ok", iterations=None, not
     return Candidate(method, K, c, upper, True, in_mr, (c - c_opt) / c_opt, t, status, iterations, note)
 
 
-def structured_bracket(system: NetworkedSystem, r: int, *, optimal=None, lower_bound=None, sdp: bool = True,
-                       sdp_route: str = "auto", sdp_time_limit: float = 60.0, descent: bool = True,
-                       descent_options: dict | None = None, certify: bool = True) -> StructuredBracket:
+@dataclass(frozen=True)
+class BracketOptions:
+    """What :func:`structured_bracket` tries.
+
+    Attributes
+    ----------
+    sdp : bool
+        Include the structured SDP controller (and descent from it).
+    sdp_route, sdp_time_limit
+        Passed to :func:`netlqr_theory.sdp.structured_sdp_controller`.
+    descent : bool
+        Run :func:`projected_gradient_descent` from every stabilizing candidate.
+    descent_options : DescentOptions or dict, optional
+        Its stopping rule and line search (a dict: the fields of :class:`DescentOptions`).
+    certify : bool
+        Certify the lower bound and the candidates' costs.
+    """
+
+    sdp: bool = True
+    sdp_route: str = "auto"
+    sdp_time_limit: float = 60.0
+    descent: bool = True
+    descent_options: DescentOptions | dict | None = None
+    certify: bool = True
+
+    @property
+    def descent_rule(self) -> DescentOptions:
+        """:attr:`descent_options` as a :class:`DescentOptions`."""
+        d = self.descent_options
+        return d if isinstance(d, DescentOptions) else options_of(DescentOptions, None, d)
+
+
+def structured_bracket(system: NetworkedSystem, r: int, options: BracketOptions | None = None, *, optimal=None,
+                       lower_bound=None, **fields: Any) -> StructuredBracket:
     """The bracket ``lower <= C_r* <= upper`` for controllers in ``M^r`` (module docstring).
 
     Parameters
@@ -307,51 +369,44 @@ def structured_bracket(system: NetworkedSystem, r: int, *, optimal=None, lower_b
     system : NetworkedSystem
     r : int
         Control range.
+    options : BracketOptions, optional
+        Which candidates are tried and certified; its fields may be given one by one (``sdp=False``).
     optimal : OptimalController, optional
         The DARE optimum (computed if not given).
     lower_bound : DualBound, optional
         A precomputed certified lower bound on ``C(K*)`` (shared across ``r``).
-    sdp : bool
-        Include the structured SDP controller (and descent from it).
-    sdp_route, sdp_time_limit
-        Passed to :func:`netlqr_theory.sdp.structured_sdp_controller`.
-    descent : bool
-        Run :func:`projected_gradient_descent` from every stabilizing candidate.
-    descent_options : dict, optional
-        Keyword arguments of :func:`projected_gradient_descent`.
-    certify : bool
-        Certify the lower bound and the candidates' costs.
 
     Returns
     -------
     StructuredBracket
     """
+    o = options_of(BracketOptions, options, fields)
     r = check_int(r, "r", minimum=0)
     opt = optimal if optimal is not None else optimal_controller(system)
     if lower_bound is None:
-        lower_bound = optimal_cost_lower_bound(system, optimal=opt, certify=certify)
+        lower_bound = optimal_cost_lower_bound(system, optimal=opt, certify=o.certify)
     c_opt = opt.cost
     cands: list[Candidate] = []
     starts: list[tuple[str, np.ndarray]] = []
-    if sdp:
-        res = structured_sdp_controller(system, r, route=sdp_route, time_limit=sdp_time_limit)
+    if o.sdp:
+        res = structured_sdp_controller(system, r, route=o.sdp_route, time_limit=o.sdp_time_limit)
         note = f"route {res.route}" + (f"; {res.message}" if res.message else "")
-        cand = _candidate(system, "sdp", res.K, r, c_opt, res.solve_time,
-                          status="ok" if res.status == "optimal" else res.status, note=note, certify=certify)
+        cand = _candidate(system, r, c_opt, o.certify, "sdp", res.K, res.solve_time,
+                          status="ok" if res.status == "optimal" else res.status, note=note)
         cands.append(cand)
         if cand.stable:
             starts.append(("sdp", cand.K))
     t0 = time.perf_counter()
     Kt = system.project(opt.K, r)
-    cand = _candidate(system, "truncation", Kt, r, c_opt, time.perf_counter() - t0, certify=certify)
+    cand = _candidate(system, r, c_opt, o.certify, "truncation", Kt, time.perf_counter() - t0)
     cands.append(cand)
     if cand.stable:
         starts.append(("truncation", cand.K))
-    if descent:
+    if o.descent:
         for name, K in starts:
-            d = projected_gradient_descent(system, K, r, **(descent_options or {}))
-            cands.append(_candidate(system, f"{name}+pgd", d.K, r, c_opt, d.time, iterations=d.iterations,
-                                    note=d.reason, certify=certify))
+            d = projected_gradient_descent(system, K, r, o.descent_rule)
+            cands.append(_candidate(system, r, c_opt, o.certify, f"{name}+pgd", d.K, d.time,
+                                    iterations=d.iterations, note=d.reason))
     good = [c for c in cands if c.stable and c.in_Mr]
     best, upper, upper_cert = None, math.inf, False
     if good:
@@ -413,5 +468,6 @@ def brackets_report(brackets: Sequence[StructuredBracket]) -> dict:
     return jsonable({"rows": rows, "brackets": out}, nonfinite="null")
 
 
-__all__ = ["DescentResult", "projected_gradient_descent", "Candidate", "StructuredBracket", "structured_bracket",
+__all__ = ["DescentOptions", "DescentResult", "projected_gradient_descent", "BracketOptions", "Candidate",
+           "StructuredBracket", "structured_bracket",
            "structured_brackets", "brackets_report"]

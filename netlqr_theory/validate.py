@@ -40,13 +40,14 @@ netlqr_theory.errors.InputError: C must be >= 0, got -1
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 from .errors import InputError
 
-__all__ = ["check_int", "check_real", "check_range", "check_choice"]
+__all__ = ["check_int", "check_real", "check_range", "check_choice", "options_of"]
 
 
 def check_int(value: Any, name: str, *, minimum: int | None = None, maximum: int | None = None,
@@ -124,3 +125,34 @@ def check_choice(value: Any, name: str, choices: Sequence[str], *, culprit: str 
     if not isinstance(value, str) or value not in choices:
         raise InputError(f"{name} must be one of {', '.join(choices)}; got {value!r}", culprit=culprit or name)
     return value
+
+
+def options_of(cls: type, given: Any = None, fields: Mapping[str, Any] | None = None) -> Any:
+    """The options object of a function that takes it whole or field by field: ``given`` (an instance of
+    the frozen dataclass ``cls``; default ``cls()``) with the ``fields`` named replaced (validated again
+    by ``cls``).
+
+    >>> from dataclasses import dataclass
+    >>> @dataclass(frozen=True)
+    ... class Opts:
+    ...     tol: float = 1e-6
+    ...     steps: int = 10
+    >>> options_of(Opts, None, {"steps": 3}), options_of(Opts, Opts(tol=0.1), {})
+    (Opts(tol=1e-06, steps=3), Opts(tol=0.1, steps=10))
+
+    Raises
+    ------
+    TypeError
+        For a field ``cls`` does not have (as for any unknown keyword argument), or a ``given`` that is
+        not a ``cls``.
+    """
+    fields = dict(fields or {})
+    names = {f.name for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(set(fields) - names)
+    if unknown:
+        raise TypeError(f"unexpected option(s) {', '.join(unknown)}: {cls.__name__} has {', '.join(sorted(names))}")
+    if given is None:
+        return cls(**fields)
+    if not isinstance(given, cls):
+        raise TypeError(f"expected a {cls.__name__}, got {type(given).__name__}")
+    return dataclasses.replace(given, **fields) if fields else given

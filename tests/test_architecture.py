@@ -93,9 +93,6 @@ DEBT_MANY_PARAMETERS: dict[str, int] = {
     "netlqr_theory.sed.profile.local_decay_profile": 9,
     "netlqr_theory.sed.profile.local_sed_fit": 10,
     "netlqr_theory.sed.profile.sed_fit": 9,
-    "netlqr_theory.structured._candidate": 10,
-    "netlqr_theory.structured.projected_gradient_descent": 9,
-    "netlqr_theory.structured.structured_bracket": 10,
 }
 #: Imports that go up a layer: (importer, imported).
 DEBT_UPWARD_IMPORTS: set[tuple[str, str]] = set()

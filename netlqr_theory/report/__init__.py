@@ -15,13 +15,13 @@ and along the run).  See docs/tutorial.md.
 """
 from __future__ import annotations
 
-import dataclasses
 import os
 from typing import Any, Callable, Sequence
 
 from ..progress import stderr_progress
 from ..provenance import provenance as _provenance
 from ..system import NetworkedSystem
+from ..validate import options_of
 from .build import SECTION_NAMES, SECTIONS, build_report, run_section, run_verification
 from .certification import UNCERTIFIED, Given, label_uncertified
 from .context import (ED_SOURCES, MAX_ITERATES, STABILIZE_HINT, VERDICTS, SummaryEntry, VerifyContext,
@@ -88,10 +88,7 @@ def verify(system: NetworkedSystem, settings: VerifySettings | None = None, *, s
     TypeError
         An option that is not a field of :class:`VerifySettings`.
     """
-    if settings is None:
-        settings = VerifySettings(**options)
-    elif options:
-        settings = dataclasses.replace(settings, **options)
+    settings = options_of(VerifySettings, settings, options)
     prov = _provenance(system=system if spec_path is None else None, spec_path=spec_path, command=command)
     return run_verification(system, settings, certify=certify, sections=sections, progress=progress,
                             provenance=prov)

@@ -31,7 +31,7 @@ Examples
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
@@ -39,6 +39,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..graphs import NetworkGraph, as_graph
+from ..validate import options_of
 from .certified import CertifiedBound
 from .counts import limb_steps, limbs_needed, spread_sources, work_per_source
 
@@ -210,22 +211,9 @@ class WalkRange:
 
     @classmethod
     def of(cls, within: "WalkRange | None" = None, **options: Any) -> "WalkRange":
-        """``within`` (default :class:`WalkRange()`) with the fields named in ``options`` replaced.
-
-        Raises
-        ------
-        InputError
-            For an option that is not a field (the message lists them) or a value out of range.
-        """
-        names = [f.name for f in fields(cls)]
-        unknown = sorted(set(options) - set(names))
-        if unknown:
-            raise InputError(f"unknown walk-range option(s) {unknown}: choose from {names}", culprit=unknown[0])
-        if within is None:
-            return cls(**options)
-        if not isinstance(within, cls):
-            raise InputError(f"within must be a WalkRange, got {type(within).__name__}", culprit="within")
-        return replace(within, **options) if options else within
+        """``within`` (default :class:`WalkRange()`) with the fields named in ``options`` replaced
+        (:func:`netlqr_theory.validate.options_of`: an unknown option is a ``TypeError``)."""
+        return options_of(cls, within, options)
 
 
 @dataclass(frozen=True)
