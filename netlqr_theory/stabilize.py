@@ -284,125 +284,173 @@ def stabilizing_controller(system: NetworkedSystem, r: int, *, best: bool = Fals
     InputError
         ``r`` is not a non-negative integer.
     """
-    from .lqr import evaluate, optimal_controller
-
     r = check_int(r, "r", minimum=0)
     t0 = time.perf_counter()
-    deadline = t0 + float(time_limit)
-    mask = system.mask(r)
-    tried: list[Attempt] = []
-    certified: list[tuple[str, np.ndarray, Any, float]] = []
-    seen: list[np.ndarray] = []
-    seen_by: list[Attempt] = []
+    c = _Candidates(system, r, best)
+    _try_cheap(c, extra)
+    if sdp and not c.done():
+        _try_sdp(c, sdp_time_limit)
+    if descent:
+        _try_descent(c, t0 + float(time_limit))
+    if not c.certified:
+        raise _none_certified(c)
+    return _chosen(c, t0)
 
-    def consider(method: str, K: Any, note: str | None = None) -> bool:
+
+class _Candidates:
+    """The candidates :func:`stabilizing_controller` has tried: each controller (projected onto ``M^r``)
+    certified at most once, every attempt listed in order."""
+
+    def __init__(self, system: NetworkedSystem, r: int, best: bool) -> None:
+        self.system, self.r, self.best = system, r, best
+        self.mask = system.mask(r)
+        self.tried: list[Attempt] = []
+        self.certified: list[tuple[str, np.ndarray, Any, float]] = []
+        self.seen: list[np.ndarray] = []
+        self.seen_by: list[Attempt] = []
+
+    def failed(self, method: str, note: str) -> None:
+        """A candidate that could not be built."""
+        self.tried.append(Attempt(method, math.nan, None, math.inf, note))
+
+    def consider(self, method: str, K: Any, note: str | None = None) -> bool:
+        """Try one controller: certified stable (True) or not."""
+        from .lqr import evaluate
+
         if K is None:
-            tried.append(Attempt(method, math.nan, None, math.inf, note))
+            self.tried.append(Attempt(method, math.nan, None, math.inf, note))
             return False
-        K = np.where(mask, np.asarray(K, float), 0.0)
-        same = next((a for S, a in zip(seen, seen_by) if np.array_equal(K, S)), None)
+        K = np.where(self.mask, np.asarray(K, float), 0.0)
+        same = next((a for S, a in zip(self.seen, self.seen_by) if np.array_equal(K, S)), None)
         if same is not None:                 # listed, not certified twice
-            tried.append(Attempt(method, same.rho_estimate, same.stable, same.cost,
-                                 f"the same controller as {same.method}"))
+            self.tried.append(Attempt(method, same.rho_estimate, same.stable, same.cost,
+                                      f"the same controller as {same.method}"))
             return False
-        est = _rho_float(system, K)
+        est = _rho_float(self.system, K)
         if not (math.isfinite(est) and est < 1 + 1e-6):
-            tried.append(Attempt(method, est, None if not math.isfinite(est) else False, math.inf, note))
-            seen.append(K)
-            seen_by.append(tried[-1])
+            self.tried.append(Attempt(method, est, None if not math.isfinite(est) else False, math.inf, note))
+            self.seen.append(K)
+            self.seen_by.append(self.tried[-1])
             return False
-        stable, rho = certify_controller(system, K)
+        stable, rho = certify_controller(self.system, K)
         c = math.inf
         if stable:
             try:
-                c = evaluate(system, K).cost
+                c = evaluate(self.system, K).cost
             except UnstableControllerError:
                 pass
-            certified.append((method, K, rho, c))
-        tried.append(Attempt(method, est, stable, c, note))
-        seen.append(K)
-        seen_by.append(tried[-1])
+            self.certified.append((method, K, rho, c))
+        self.tried.append(Attempt(method, est, stable, c, note))
+        self.seen.append(K)
+        self.seen_by.append(self.tried[-1])
         return bool(stable)
 
-    def done() -> bool:
-        return bool(certified) and not best
+    def done(self) -> bool:
+        """A certified controller is found and the first one is asked for."""
+        return bool(self.certified) and not self.best
 
-    zero = np.zeros((system.d_u, system.d_x))
-    consider("zero", zero)
-    if not done() and np.any(system.K0):
+
+def _try_cheap(c: _Candidates, extra: Mapping[str, Any] | None) -> None:
+    """Zero, the system's ``K0``, the truncated optimum and its scalings, ``B^+ A``, the user's candidates."""
+    from .lqr import optimal_controller
+
+    system, r = c.system, c.r
+    c.consider("zero", np.zeros((system.d_u, system.d_x)))
+    if not c.done() and np.any(system.K0):
         K0 = np.asarray(system.K0, float)
-        if np.all(K0[~mask] == 0):
-            consider("K0", K0)
+        if np.all(K0[~c.mask] == 0):
+            c.consider("K0", K0)
         else:
-            tried.append(Attempt("K0", math.nan, None, math.inf, f"the system's K0 is not in M^{r}"))
+            c.failed("K0", f"the system's K0 is not in M^{r}")
     Kstar = None
-    if not done():
+    if not c.done():
         try:
             Kstar = optimal_controller(system).K
         except Exception as exc:              # noqa: BLE001 - an unsolvable DARE leaves the other candidates
-            tried.append(Attempt("truncation", math.nan, None, math.inf, f"K* unavailable: {exc}"))
-    if Kstar is not None and not done():
-        consider("truncation", Kstar)
+            c.failed("truncation", f"K* unavailable: {exc}")
+    if Kstar is not None and not c.done():
+        c.consider("truncation", Kstar)
         for s in SCALES:
-            if done():
+            if c.done():
                 break
-            consider(f"truncation x {s:g}", s * Kstar)
-    if not done():
+            c.consider(f"truncation x {s:g}", s * Kstar)
+    if not c.done():
         try:
             Kp = np.linalg.pinv(np.asarray(system.B, float)) @ np.asarray(system.A, float)
         except np.linalg.LinAlgError:
             Kp = None
-        consider("B^+A", Kp, None if Kp is not None else "pseudo-inverse failed")
+        c.consider("B^+A", Kp, None if Kp is not None else "pseudo-inverse failed")
     for name, K in (extra or {}).items():
-        if done():
+        if c.done():
             break
-        consider(str(name), as_matrix(K, str(name), (system.d_u, system.d_x)))
-    if sdp and not done():
-        try:
-            from .sdp import structured_sdp_controller
+        c.consider(str(name), as_matrix(K, str(name), (system.d_u, system.d_x)))
 
-            with warnings.catch_warnings():       # an inaccurate solve is judged by the certificate
-                warnings.simplefilter("ignore")
-                res = structured_sdp_controller(system, r, time_limit=sdp_time_limit)
-            consider("sdp", res.K, None if res.K is not None else f"SDP status {res.status}")
-        except Exception as exc:              # noqa: BLE001 - a failed solve is one failed candidate
-            tried.append(Attempt("sdp", math.nan, None, math.inf, f"SDP failed: {exc}"))
-    if descent and not certified:
-        K, note = _anneal(system, r, zero, ANNEAL_ROUNDS, ANNEAL_STEPS, deadline)
-        consider("discounted pgd", K, note)
-    m, K = min(certified, key=lambda c: c[3])[:2] if certified else (None, None)
-    if descent and best and certified and not m.endswith("pgd"):      # a descended candidate is not descended again
-        from .structured import projected_gradient_descent
 
-        try:
-            d = projected_gradient_descent(system, K, r)
-            consider(f"{m}+pgd", d.K, d.reason)
-        except UnstableControllerError as exc:
-            tried.append(Attempt(f"{m}+pgd", math.nan, None, math.inf, str(exc)))
-    if not certified:
-        fixed = _fixed_modes(system, r, [np.where(mask, K, 0.0) for K in seen])
-        parts = [f"{a.method} (rho {a.rho_estimate:.4g})" if math.isfinite(a.rho_estimate)
-                 else f"{a.method} ({a.note})" for a in tried]
-        if any(a.stable is None and math.isfinite(a.rho_estimate) and a.rho_estimate < 1 for a in tried):
-            parts.append("floating rho < 1 for some, but stability could not be certified")
-        msg = f"no controller in M^{r} was proven to stabilize (rho(A - B K) < 1): tried " + ", ".join(parts)
-        if fixed:
-            l = fixed[0]
-            msg += (f"; the eigenvalue {l:.6g} of A (|lambda| = {abs(l):.4g}) stayed in A - B K for every "
-                    f"controller tried and for random ones in M^{r}, so it looks like a fixed mode of M^{r} "
-                    "(floating point): no controller in M^{r} can move it; try a larger r")
-        else:
-            msg += "; try a larger r, or give a stabilizing K0 in the spec"
-        raise NoStabilizingControllerError(msg, r=r, tried=tuple(tried), fixed_modes=tuple(fixed))
-    if best:
-        method, K, rho, c = min(certified, key=lambda c: c[3])
+def _try_sdp(c: _Candidates, time_limit: float) -> None:
+    """The structured SDP controller (a failed solve is one failed candidate)."""
+    try:
+        from .sdp import structured_sdp_controller
+
+        with warnings.catch_warnings():       # an inaccurate solve is judged by the certificate
+            warnings.simplefilter("ignore")
+            res = structured_sdp_controller(c.system, c.r, time_limit=time_limit)
+        c.consider("sdp", res.K, None if res.K is not None else f"SDP status {res.status}")
+    except Exception as exc:              # noqa: BLE001 - a failed solve is one failed candidate
+        c.failed("sdp", f"SDP failed: {exc}")
+
+
+def _try_descent(c: _Candidates, deadline: float) -> None:
+    """Discount-annealed descent when nothing is certified yet; with ``best``, descent on ``C`` from the
+    cheapest certified candidate (a descended candidate is not descended again)."""
+    system, r = c.system, c.r
+    if not c.certified:
+        K, note = _anneal(system, r, np.zeros((system.d_u, system.d_x)), ANNEAL_ROUNDS, ANNEAL_STEPS, deadline)
+        c.consider("discounted pgd", K, note)
+    if not (c.best and c.certified):
+        return
+    m, K = min(c.certified, key=lambda x: x[3])[:2]
+    if m.endswith("pgd"):
+        return
+    from .structured import projected_gradient_descent
+
+    try:
+        d = projected_gradient_descent(system, K, r)
+        c.consider(f"{m}+pgd", d.K, d.reason)
+    except UnstableControllerError as exc:
+        c.failed(f"{m}+pgd", str(exc))
+
+
+def _none_certified(c: _Candidates) -> NoStabilizingControllerError:
+    """The error when no candidate is certified: what was tried and, when one stays, the fixed mode."""
+    r, tried = c.r, c.tried
+    fixed = _fixed_modes(c.system, r, [np.where(c.mask, K, 0.0) for K in c.seen])
+    parts = [f"{a.method} (rho {a.rho_estimate:.4g})" if math.isfinite(a.rho_estimate)
+             else f"{a.method} ({a.note})" for a in tried]
+    if any(a.stable is None and math.isfinite(a.rho_estimate) and a.rho_estimate < 1 for a in tried):
+        parts.append("floating rho < 1 for some, but stability could not be certified")
+    msg = f"no controller in M^{r} was proven to stabilize (rho(A - B K) < 1): tried " + ", ".join(parts)
+    if fixed:
+        l = fixed[0]
+        msg += (f"; the eigenvalue {l:.6g} of A (|lambda| = {abs(l):.4g}) stayed in A - B K for every "
+                f"controller tried and for random ones in M^{r}, so it looks like a fixed mode of M^{r} "
+                "(floating point): no controller in M^{r} can move it; try a larger r")
     else:
-        method, K, rho, c = certified[0]
+        msg += "; try a larger r, or give a stabilizing K0 in the spec"
+    return NoStabilizingControllerError(msg, r=r, tried=tuple(tried), fixed_modes=tuple(fixed))
+
+
+def _chosen(c: _Candidates, t0: float) -> StabilizingController:
+    """The certified candidate returned (the cheapest with ``best``, else the first), its cost certified
+    when it can be."""
+    if c.best:
+        method, K, rho, cost = min(c.certified, key=lambda x: x[3])
+    else:
+        method, K, rho, cost = c.certified[0]
     cost_enc, cost_note = None, None
     try:
         from .certify import certified_evaluation
 
-        ce = certified_evaluation(system, K)
+        ce = certified_evaluation(c.system, K)
         if ce.cost.certified:
             cost_enc = ce.cost
         else:
@@ -411,5 +459,5 @@ def stabilizing_controller(system: NetworkedSystem, r: int, *, best: bool = Fals
         cost_note = f"C(K) not certified: the certification failed ({type(exc).__name__}: {exc})"
     K = np.array(K)
     K.setflags(write=False)
-    return StabilizingController(K, r, rho, method, float(c), cost_enc, tuple(tried), time.perf_counter() - t0,
+    return StabilizingController(K, c.r, rho, method, float(cost), cost_enc, tuple(c.tried), time.perf_counter() - t0,
                                  cost_note)

@@ -66,7 +66,6 @@ DEBT_LONG_FUNCTIONS: dict[str, int] = {
     "netlqr_theory.certify.evaluation._certify": 105,
     "netlqr_theory.decay.lemma1.lemma1_check": 104,
     "netlqr_theory.localized_plan.prefix_plan": 96,
-    "netlqr_theory.stabilize.stabilizing_controller": 132,
     "netlqr_theory.system.NetworkedSystem.__post_init__": 117,
     "proofs_check.checks.uniform.entries": 105,
 }
