@@ -54,7 +54,7 @@ from .enclosure import Enclosure, add_down, add_up, div_down, div_up, mul_down, 
 from .fast import (Ball, MidRad, REALMIN, U, abs_norm2_upper, as_ball, ball_product, certify_pd, deflate, gamma,
                    inflate, sum_upper, two_diff)
 from .arb import ARB_MAX_N
-from .lyapunov import MatrixEnclosure, enclose_lyapunov, trace_product_enclosure
+from .lyapunov import Known, MatrixEnclosure, enclose_lyapunov, trace_product_enclosure
 from .primitives import min_eig_enclosure, certify_stability, max_eigenvalue_upper
 
 _INF = math.inf
@@ -419,13 +419,13 @@ def certified_evaluation(system: NetworkedSystem, K: Any, *, evaluation=None, ti
                 # floating rho >= 1 but the certificate proves rho < 1: solve and certify anyway
                 M = system.Q + K.T @ system.R @ K
                 pair = mateqn.solve_lyapunov_pair(closed_loop_midrad(system, K).c, M, system.Psi)
-                return _certify(system, K, facts, pair.P, pair.Xi, rho_est, tight)
+                return _certify(system, K, facts, _Floating(pair.P, pair.Xi, rho_est), tight)
             reason = ("rho(A - B K) > 1 is proven" if cert.stable is False
                       else f"floating rho(A - B K) = {rho_est:.6g} >= 1 and stability is undecided: {cert.reason}")
             return _undecided(K, reason, rho_est, cert.stable, cert.rho if cert.stable is False else None,
                               cost_est=math.inf)
-    return _certify(system, K, facts, evaluation.P, evaluation.Xi, _cheap_rho_estimate(evaluation), tight,
-                    products=products, closed_loop=evaluation.closed_loop)
+    return _certify(system, K, facts, _Floating(evaluation.P, evaluation.Xi, _cheap_rho_estimate(evaluation),
+                                                products, evaluation.closed_loop), tight)
 
 
 def _cheap_rho_estimate(evaluation) -> float:
@@ -436,115 +436,148 @@ def _cheap_rho_estimate(evaluation) -> float:
     return float(rho) if rho is not None else math.nan
 
 
-def _certify(system: NetworkedSystem, K: np.ndarray, facts: SystemFacts, P: np.ndarray, Xi: np.ndarray,
-             rho_est: float, tight: bool, products=None, closed_loop: np.ndarray | None = None
+@dataclass(frozen=True, eq=False)
+class _Floating:
+    """The floating evaluation a certification starts from: the centers ``P``, ``Xi``, the estimate of
+    ``rho``, and (optionally) the evaluation's residual products ``(PF, FtPF, FXiFt, M)``
+    (:func:`netlqr_theory.lqr.evaluate_with_products`) with the closed loop they were computed from."""
+
+    P: np.ndarray
+    Xi: np.ndarray
+    rho_est: float
+    products: Any = None
+    closed_loop: np.ndarray | None = None
+
+
+def _certify(system: NetworkedSystem, K: np.ndarray, facts: SystemFacts, fl: _Floating, tight: bool
              ) -> CertifiedEvaluation:
-    """The certification proper.  ``products = (PF, FtPF, FXiFt)``: the floating residual products of the
-    evaluation (:func:`netlqr_theory.lqr.evaluate_with_products`), computed from ``P``, ``Xi`` and ``closed_loop``;
-    reused (their rounding errors bounded, not recomputed) when ``closed_loop`` is bit for bit the
-    center of the enclosure of ``F`` used here.  ``FtPF`` and ``FXiFt`` are overwritten."""
+    """The certification proper.  ``fl.products = (PF, FtPF, FXiFt, M)``: the floating residual products of
+    the evaluation, computed from ``P``, ``Xi`` and ``closed_loop``; reused (their rounding errors bounded,
+    not recomputed) when ``closed_loop`` is bit for bit the center of the enclosure of ``F`` used here.
+    ``FtPF`` and ``FXiFt`` are overwritten."""
     F, RK = closed_loop_ball(system, K)
     p_products = x_products = None
-    if products is not None and closed_loop is not None and np.array_equal(F.c, closed_loop):
-        p_products = (products[0], products[1])
-        x_products = (None, products[2])
-    m_diag = None
-    if RK is None:
-        M = facts.Q
-        m_diag = facts.q_diag
-    else:
-        Kt = RK.T if RK.c is K else Ball.exact(K.T)      # R = I: K^T K (a syrk, exactly symmetric)
-        # (the center need not be symmetric: the residual is symmetrized after C is added)
-        if facts.q_diag is not None and p_products is not None and facts.R.kind == "identity":
-            # the evaluation's M = fl(Q + fl(K^T K)): bound the product (not recomputed), then the diagonal sum
-            M = _add_diagonal(ball_product(Kt, RK, None), facts.q_diag, center=products[3])
-        else:
-            KRK = Kt @ RK
-            M = _add_diagonal(KRK, facts.q_diag) if facts.q_diag is not None else facts.Q + KRK
-    # P_K: its own certificate, lambda_min(M) >= lambda_min(Q) since K^T R K >= 0; for a singular
-    # (positive semidefinite) Q no such bound: enclose_lyapunov then proves stability with the
-    # certificate Y of the identity right-hand side (one more floating solve)
-    q_lo = facts.q_min.lo if facts.q_min.certified and facts.q_min.lo > 0 else None
-    cp = enclose_lyapunov(F, M, P, transpose_left=True, c_lower=q_lo, tight=tight, c_diag=m_diag,
-                          products=p_products)
-    n = P.shape[0]
-    use_arb = n <= ARB_MAX_N
-    if cp.stable is None or (tight and use_arb):
-        # the norm-wise bounds were too loose (or the report wants tight numbers): entrywise bounds,
-        # and the residual in ball arithmetic for moderate sizes
-        cp2 = enclose_lyapunov(closed_loop_midrad(system, K), _M_midrad(system, K), P, transpose_left=True,
-                               c_lower=q_lo, tight=tight, arb=use_arb)
-        if cp.stable is None or (cp2.stable is True and cp2.enclosure.radius <= cp.enclosure.radius):
-            cp = cp2
+    if fl.products is not None and fl.closed_loop is not None and np.array_equal(F.c, fl.closed_loop):
+        p_products = (fl.products[0], fl.products[1])
+        x_products = (None, fl.products[2])
+    M, m_diag = _state_weight(K, facts, RK, p_products, fl.products)
+    use_arb = fl.P.shape[0] <= ARB_MAX_N
+    cp = _enclose_P(system, K, F, M, (fl.P, m_diag, p_products), facts, tight=tight, use_arb=use_arb)
     if cp.stable is not True:
         reason = cp.reason or "stability undecided"
-        rho = Enclosure.undecided(rho_est, reason)
+        rho = Enclosure.undecided(fl.rho_est, reason)
         if cp.stable is False:
             cert = certify_stability(closed_loop_midrad(system, K))
             rho = cert.rho
-        return _undecided(K, reason, rho_est, cp.stable, rho, cost_est=math.nan)
+        return _undecided(K, reason, fl.rho_est, cp.stable, rho, cost_est=math.nan)
     Pe = cp.enclosure
     rho_hi = cp.rho_upper if cp.rho_upper is not None else 1.0
-    rho = Enclosure.from_bounds(0.0, rho_hi, estimate=rho_est if math.isfinite(rho_est) else rho_hi,
+    rho = Enclosure.from_bounds(0.0, rho_hi, estimate=fl.rho_est if math.isfinite(fl.rho_est) else rho_hi,
                                 method="lyapunov-certificate P_K (upper bound; lower bound 0)")
-    # Xi_K, knowing rho(F) < 1
-    psi_lo = facts.psi_min.lo if facts.psi_min.certified and facts.psi_min.lo > 0 else None
-    cx = enclose_lyapunov(F, facts.Psi, Xi, transpose_left=False, c_lower=psi_lo, known_stable=True, tight=tight,
-                          c_diag=facts.psi_diag, products=x_products)
-    if not cx.enclosure.certified or (tight and use_arb):
-        cx2 = enclose_lyapunov(closed_loop_midrad(system, K), MidRad.exact(facts.Psi.c), Xi, transpose_left=False,
-                               c_lower=psi_lo, known_stable=True, tight=tight, arb=use_arb)
-        if not cx.enclosure.certified or (cx2.enclosure.certified and cx2.enclosure.radius <= cx.enclosure.radius):
-            cx = cx2
+    cx = _enclose_Xi(system, K, F, (fl.Xi, x_products), facts, tight=tight, use_arb=use_arb)
     Xe = cx.enclosure
-    Xc = Xe.center
-    # cost via P: tr(P Psi) with |tr((P - P~) Psi)| <= ||P - P~|| ||Psi||_*
-    W = facts.Psi.c if facts.psi_symmetric else facts.Psi.c.T
-    c1 = trace_product_enclosure(Pe, W, w_nuclear_upper=facts.psi_nuclear_upper, method="fast-residual",
-                                 w_diag=facts.psi_diag) + facts.noise
-    cost = c1
-    if Xe.certified and tight:
-        # cost via Xi: tr(M Xi) with M in a ball and Xi~ > 0 (L2(Xi~) >= c I and rho < 1)
-        Mc = M.c
-        xi_tr = _exact_sum_enclosure(np.diag(Xc).copy(), "trace")
-        m_tr = _exact_sum_enclosure(np.diag(Mc).copy(), "trace")
-        m_nuc = add_up(m_tr.hi, mul_up(float(Mc.shape[0]), M.rad))
-        s = trace_product_enclosure(MatrixEnclosure(Xc, 0.0, True), Mc, w_nuclear_upper=0.0)
-        rad = add_up(mul_up(M.rad, xi_tr.hi), mul_up(m_nuc, Xe.radius))
-        c2 = Enclosure.from_bounds(add_down(s.lo, -rad), add_up(s.hi, rad), estimate=s.estimate) + facts.noise
-        lo, hi = max(c1.lo, c2.lo), min(c1.hi, c2.hi)
-        if lo <= hi:
-            cost = Enclosure.from_bounds(lo, hi, estimate=c1.estimate, method="fast-residual (P and Xi)")
-        else:  # cannot happen when both enclosures are correct
-            cost = Enclosure.undecided(c1.estimate, "the two cost enclosures are disjoint (internal error)")
-    # gradient: E = R K - B^T P~ F; G~ = 2 E~ Xi~
-    PF = as_ball(cp.product)                          # P~ F
-    BtPF = facts.B.left(PF, transpose=True)
-    E = (RK - BtPF) if RK is not None else -BtPF
-    Xb = cx.center_ball if cx.center_ball is not None else Ball.exact(Xc)
-    G = E @ Xb
-    Gc = G.c                                          # a fresh product: doubled in place (exact)
-    Gc *= 2.0
-    if Xe.certified and Pe.certified:
-        e_norm = E.norm2_upper()
-        f_norm = F.norm2_upper()
-        xi_norm = add_up(max_eigenvalue_upper(Xb, tight=False), Xe.radius)
-        b_norm = facts.B.ball.norm2_upper()
-        grad_rad = mul_up(2.0, add_up(G.rad, add_up(mul_up(e_norm, Xe.radius),
-                                                    mul_up(mul_up(b_norm, Pe.radius), mul_up(f_norm, xi_norm)))))
-        Ge = MatrixEnclosure(Gc, grad_rad, True, None, "fast-residual")
-        gn = _norm_ball_enclosure(Gc, grad_rad, "fast-residual")
-    else:
-        reason = Xe.reason or "Xi_K not certified"
-        Ge = MatrixEnclosure.undecided(Gc, reason)
-        gn = Enclosure.undecided(float(np.linalg.norm(Gc)), reason)
+    cost = _cost(facts, Pe, Xe, M, tight=tight)
+    Ge, gn = _gradient(facts, (F, RK), cp, cx)
     resid = _rel_residual_enclosure(as_ball(cp.residual), Pe.center) if tight else None
     if tight and cx.residual is not None:
-        r2 = _rel_residual_enclosure(as_ball(cx.residual), Xc)
+        r2 = _rel_residual_enclosure(as_ball(cx.residual), Xe.center)
         if resid.certified and r2.certified:
             resid = Enclosure.from_bounds(max(resid.lo, r2.lo), max(resid.hi, r2.hi),
                                           estimate=max(resid.estimate, r2.estimate), method="fast-residual")
     return CertifiedEvaluation(True, rho, cost, Pe, Xe, Ge, Xe.reason, gn, resid, K)
+
+
+def _state_weight(K: np.ndarray, facts: SystemFacts, RK: Any, p_products: Any, products: Any) -> tuple[Any, Any]:
+    """The enclosure of ``M = Q + K^T R K`` (and the diagonal of ``Q`` when ``M`` is exactly ``Q``)."""
+    if RK is None:
+        return facts.Q, facts.q_diag
+    Kt = RK.T if RK.c is K else Ball.exact(K.T)      # R = I: K^T K (a syrk, exactly symmetric)
+    # (the center need not be symmetric: the residual is symmetrized after C is added)
+    if facts.q_diag is not None and p_products is not None and facts.R.kind == "identity":
+        # the evaluation's M = fl(Q + fl(K^T K)): bound the product (not recomputed), then the diagonal sum
+        return _add_diagonal(ball_product(Kt, RK, None), facts.q_diag, center=products[3]), None
+    KRK = Kt @ RK
+    return (_add_diagonal(KRK, facts.q_diag) if facts.q_diag is not None else facts.Q + KRK), None
+
+
+def _enclose_P(system: NetworkedSystem, K: np.ndarray, F: Ball, M: Any, given: tuple, facts: SystemFacts, *,
+               tight: bool, use_arb: bool) -> Any:
+    """``P_K`` with its own certificate: ``lambda_min(M) >= lambda_min(Q)`` since ``K^T R K >= 0``; for a
+    singular (positive semidefinite) ``Q`` no such bound, and :func:`enclose_lyapunov` proves stability
+    with the certificate of the identity right-hand side (one more floating solve).  When the norm-wise
+    bounds are too loose (or ``tight``): entrywise bounds, and the residual in ball arithmetic for
+    moderate sizes.  ``given = (P, diagonal of M or None, residual products or None)``."""
+    P, m_diag, p_products = given
+    q_lo = facts.q_min.lo if facts.q_min.certified and facts.q_min.lo > 0 else None
+    cp = enclose_lyapunov(F, M, P, transpose_left=True, known=Known(c_lower=q_lo, c_diag=m_diag, products=p_products),
+                          tight=tight)
+    if cp.stable is None or (tight and use_arb):
+        cp2 = enclose_lyapunov(closed_loop_midrad(system, K), _M_midrad(system, K), P, transpose_left=True,
+                               known=Known(c_lower=q_lo), tight=tight, arb=use_arb)
+        if cp.stable is None or (cp2.stable is True and cp2.enclosure.radius <= cp.enclosure.radius):
+            cp = cp2
+    return cp
+
+
+def _enclose_Xi(system: NetworkedSystem, K: np.ndarray, F: Ball, given: tuple, facts: SystemFacts, *,
+                tight: bool, use_arb: bool) -> Any:
+    """``Xi_K``, knowing ``rho(F) < 1``; entrywise (and in ball arithmetic) when the norm-wise enclosure
+    fails or ``tight``.  ``given = (Xi, residual products or None)``."""
+    Xi, x_products = given
+    psi_lo = facts.psi_min.lo if facts.psi_min.certified and facts.psi_min.lo > 0 else None
+    cx = enclose_lyapunov(F, facts.Psi, Xi, transpose_left=False, tight=tight,
+                          known=Known(c_lower=psi_lo, stable=True, c_diag=facts.psi_diag, products=x_products))
+    if not cx.enclosure.certified or (tight and use_arb):
+        cx2 = enclose_lyapunov(closed_loop_midrad(system, K), MidRad.exact(facts.Psi.c), Xi, transpose_left=False,
+                               known=Known(c_lower=psi_lo, stable=True), tight=tight, arb=use_arb)
+        if not cx.enclosure.certified or (cx2.enclosure.certified and cx2.enclosure.radius <= cx.enclosure.radius):
+            cx = cx2
+    return cx
+
+
+def _cost(facts: SystemFacts, Pe: MatrixEnclosure, Xe: MatrixEnclosure, M: Any, *, tight: bool) -> Enclosure:
+    """``C(K) = tr(P Psi) + sigma0^2 tr R`` with ``|tr((P - P~) Psi)| <= ||P - P~|| ||Psi||_*``; with ``tight``
+    intersected with ``tr(M Xi_K)`` (``M`` in a ball and ``Xi~ > 0``)."""
+    W = facts.Psi.c if facts.psi_symmetric else facts.Psi.c.T
+    c1 = trace_product_enclosure(Pe, W, w_nuclear_upper=facts.psi_nuclear_upper, method="fast-residual",
+                                 w_diag=facts.psi_diag) + facts.noise
+    if not (Xe.certified and tight):
+        return c1
+    Xc, Mc = Xe.center, M.c
+    xi_tr = _exact_sum_enclosure(np.diag(Xc).copy(), "trace")
+    m_tr = _exact_sum_enclosure(np.diag(Mc).copy(), "trace")
+    m_nuc = add_up(m_tr.hi, mul_up(float(Mc.shape[0]), M.rad))
+    s = trace_product_enclosure(MatrixEnclosure(Xc, 0.0, True), Mc, w_nuclear_upper=0.0)
+    rad = add_up(mul_up(M.rad, xi_tr.hi), mul_up(m_nuc, Xe.radius))
+    c2 = Enclosure.from_bounds(add_down(s.lo, -rad), add_up(s.hi, rad), estimate=s.estimate) + facts.noise
+    lo, hi = max(c1.lo, c2.lo), min(c1.hi, c2.hi)
+    if lo <= hi:
+        return Enclosure.from_bounds(lo, hi, estimate=c1.estimate, method="fast-residual (P and Xi)")
+    # cannot happen when both enclosures are correct
+    return Enclosure.undecided(c1.estimate, "the two cost enclosures are disjoint (internal error)")
+
+
+def _gradient(facts: SystemFacts, loop: tuple, cp: Any, cx: Any) -> tuple[MatrixEnclosure, Enclosure]:
+    """``grad C(K) = 2 E Xi`` with ``E = R K - B^T P~ F`` (``loop = (F, RK)``), and its Frobenius norm."""
+    F, RK = loop
+    Pe, Xe = cp.enclosure, cx.enclosure
+    PF = as_ball(cp.product)                          # P~ F
+    BtPF = facts.B.left(PF, transpose=True)
+    E = (RK - BtPF) if RK is not None else -BtPF
+    Xb = cx.center_ball if cx.center_ball is not None else Ball.exact(Xe.center)
+    G = E @ Xb
+    Gc = G.c                                          # a fresh product: doubled in place (exact)
+    Gc *= 2.0
+    if not (Xe.certified and Pe.certified):
+        reason = Xe.reason or "Xi_K not certified"
+        return MatrixEnclosure.undecided(Gc, reason), Enclosure.undecided(float(np.linalg.norm(Gc)), reason)
+    e_norm = E.norm2_upper()
+    f_norm = F.norm2_upper()
+    xi_norm = add_up(max_eigenvalue_upper(Xb, tight=False), Xe.radius)
+    b_norm = facts.B.ball.norm2_upper()
+    grad_rad = mul_up(2.0, add_up(G.rad, add_up(mul_up(e_norm, Xe.radius),
+                                                mul_up(mul_up(b_norm, Pe.radius), mul_up(f_norm, xi_norm)))))
+    return MatrixEnclosure(Gc, grad_rad, True, None, "fast-residual"), _norm_ball_enclosure(Gc, grad_rad, "fast-residual")
 
 
 __all__ = ["CertifiedEvaluation", "certified_evaluation", "SystemFacts", "system_facts", "closed_loop_ball"]

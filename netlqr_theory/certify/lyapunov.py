@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -167,9 +168,34 @@ def _ball_residual(Fb: Ball, Cb: Ball, Xb: Ball, *, transpose_left: bool,
     return res, prod
 
 
-def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower: float | None = None,
-                     known_stable: bool = False, tight: bool = False, arb: bool = False,
-                     c_diag: np.ndarray | None = None, products=None) -> LyapunovCertificate:
+@dataclass(frozen=True, eq=False)
+class Known:
+    """What the caller of :func:`enclose_lyapunov` has already proven or computed.
+
+    Attributes
+    ----------
+    c_lower : float, optional
+        A proven lower bound of ``lambda_min(C)``; when it exceeds the residual bound, the center is
+        its own certificate (no extra solve).
+    stable : bool
+        ``rho(F) < 1`` already proven (then ``Y > 0`` need not be shown).
+    c_diag : ndarray, optional
+        (Norm-wise path) the diagonal of ``C`` when ``C``'s center is exactly that diagonal matrix: the
+        residual then adds it to the diagonal only.
+    products : (ndarray or None, ndarray), optional
+        (Norm-wise path) the floating products of the residual, already computed from exactly the
+        center and ``F.c`` (see :func:`_ball_residual`); used only when the center is exactly symmetric
+        (so that it is the center certified).  The second array is overwritten.
+    """
+
+    c_lower: float | None = None
+    stable: bool = False
+    c_diag: np.ndarray | None = None
+    products: Any = None
+
+
+def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, known: Known = Known(), tight: bool = False,
+                     arb: bool = False) -> LyapunovCertificate:
     """Certify a floating center of ``X = C + F X F^T`` (``X = C + F^T X F`` if ``transpose_left``).
 
     Parameters
@@ -178,36 +204,15 @@ def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower:
         Enclosures of the exact data.
     center : ndarray
         Floating solution (symmetrized here if needed).
-    c_lower : float, optional
-        A proven lower bound of ``lambda_min(C)``; when it exceeds the residual
-        bound, the center is its own certificate (no extra solve).
-    known_stable : bool
-        ``rho(F) < 1`` already proven (then ``Y > 0`` need not be shown).
+    known : Known
+        What is already proven (a lower bound of ``lambda_min(C)``, ``rho(F) < 1``) or computed (the
+        diagonal of ``C``, the residual's floating products).
     tight : bool
         Bound ``lambda_max(Y)`` by eigenvalues (``O(n^3)``) rather than by norms.
     arb : bool
         Also bound the residual in ball arithmetic (:mod:`.arb`) and keep the smaller bound.
-    c_diag : ndarray, optional
-        (Norm-wise path) the diagonal of ``C`` when ``C``'s center is exactly that diagonal
-        matrix: the residual then adds it to the diagonal only.
-    products : (ndarray or None, ndarray), optional
-        (Norm-wise path) the floating products of the residual, already computed from exactly
-        ``center`` and ``F.c`` (see :func:`_ball_residual`); used only when ``center`` is exactly
-        symmetric (so that it is the center certified).  The second array is overwritten.
     """
-    method = "fast-residual"
-    if isinstance(F, MidRad):          # entrywise bounds throughout (tighter, one more product each)
-        Fb = F
-        if isinstance(C, MidRad):
-            Cb = C
-        elif isinstance(C, Ball):
-            Cb = MidRad(C.c, np.full(C.c.shape, C.rad)) if C.rad else MidRad.exact(C.c)
-        else:
-            Cb = MidRad.exact(np.asarray(C, float))
-        method = "fast-residual (entrywise)"
-    else:
-        Fb = as_ball(F)
-        Cb = as_ball(C)
+    Fb, Cb, method = _operands(F, C)
     X = np.asarray(center, dtype=float)
     Xb = Ball(X, 0.0)                  # one ball: its | |-norm is computed once and reused
     # one sequential pass first (the | |-norm bound: finite exactly when every entry is), then the
@@ -215,6 +220,7 @@ def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower:
     if not math.isfinite(Xb.absnorm()):
         return LyapunovCertificate(MatrixEnclosure.undecided(X, "non-finite floating solution", method),
                                    None, None, None, None, None, "non-finite floating solution")
+    products = known.products
     if np.array_equal(X, X.T):
         Xb.sym = True
     else:
@@ -225,25 +231,53 @@ def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower:
         LX, prod = lyapunov_operator(Fb, X, transpose_left=transpose_left)
         Res = (Cb - LX).symmetric_part()
     else:
-        Res, prod = _ball_residual(Fb, Cb, Xb, transpose_left=transpose_left, c_diag=c_diag, given=products)
+        Res, prod = _ball_residual(Fb, Cb, Xb, transpose_left=transpose_left, c_diag=known.c_diag, given=products)
     r = Res.norm2_upper()
     if arb:
-        r_arb = arb_residual_norm(F if isinstance(F, MidRad) else MidRad(Fb.c, np.full(Fb.c.shape, Fb.rad))
-                                  if Fb.rad else MidRad.exact(Fb.c),
-                                  X, C if isinstance(C, MidRad) else (MidRad.exact(np.asarray(Cb.c)) if
-                                                                      Cb.is_exact else MidRad(Cb.c, np.full(
-                                                                          Cb.c.shape, Cb.radius_norm2_upper()))),
-                                  transpose_left=transpose_left)
+        r_arb = arb_residual_norm(_as_midrad(F, Fb), X, _as_midrad(C, Cb, norm=True), transpose_left=transpose_left)
         if r_arb < r:
             r = r_arb
             method += "+arb-residual"
-    stable: bool | None = True if known_stable else None
+    return _certified_radius(Fb, Xb, r, (Res, prod), known, transpose_left=transpose_left, tight=tight,
+                             method=method)
+
+
+def _operands(F: Any, C: Any) -> tuple[Any, Any, str]:
+    """``F`` and ``C`` in one arithmetic: entrywise (``MidRad``) when ``F`` is, else norm-wise balls."""
+    if not isinstance(F, MidRad):
+        return as_ball(F), as_ball(C), "fast-residual"
+    if isinstance(C, MidRad):
+        Cb = C
+    elif isinstance(C, Ball):
+        Cb = MidRad(C.c, np.full(C.c.shape, C.rad)) if C.rad else MidRad.exact(C.c)
+    else:
+        Cb = MidRad.exact(np.asarray(C, float))
+    return F, Cb, "fast-residual (entrywise)"     # entrywise bounds throughout (tighter, one more product each)
+
+
+def _as_midrad(given: Any, operand: Any, *, norm: bool = False) -> MidRad:
+    """The entrywise enclosure the ball-arithmetic residual takes: ``given`` when it is one, else from the
+    operand's center and radius (``norm``: the spectral-norm radius of a ball as an entrywise one)."""
+    if isinstance(given, MidRad):
+        return given
+    if norm:
+        return MidRad.exact(np.asarray(operand.c)) if operand.is_exact else MidRad(
+            operand.c, np.full(operand.c.shape, operand.radius_norm2_upper()))
+    return MidRad(operand.c, np.full(operand.c.shape, operand.rad)) if operand.rad else MidRad.exact(operand.c)
+
+
+def _certified_radius(Fb: Any, Xb: Ball, r: float, residual: tuple, known: Known, *, transpose_left: bool,
+                      tight: bool, method: str) -> LyapunovCertificate:
+    """From the residual bound ``r`` to ``||X - X~||_2 <= r ||L^{-1}(I)||_2`` for the center ``X~ = Xb.c``:
+    the certificate ``Y`` (the center itself when ``lambda_min(C)`` exceeds ``r``, else the solution of
+    ``L(Y) = I``), stability, the radius."""
+    Res, prod = residual
+    X = Xb.c
+    stable: bool | None = True if known.stable else None
     rho_up = None
-    reason = None
-    Y = None
     cY = -_INF
-    if c_lower is not None and c_lower > r:
-        Y, cY = X, add_down(c_lower, -r)
+    if known.c_lower is not None and known.c_lower > r:
+        Y, cY = X, add_down(known.c_lower, -r)
     else:
         Y = solve_identity_lyapunov(Fb.c, transpose_left=transpose_left)
         if Y is not None:
@@ -254,7 +288,7 @@ def enclose_lyapunov(F, C, center: np.ndarray, *, transpose_left: bool, c_lower:
     if Y is None:
         reason = "the floating Lyapunov certificate could not be computed"
         return LyapunovCertificate(MatrixEnclosure.undecided(X, reason, method), None, None, Res, prod, None, reason)
-    if not known_stable:
+    if not known.stable:
         stable, rho_up, _, reason = stability_from_certificate(Xb if Y is X else Y, cY, tight=tight)
         if stable is not True:
             reason = reason or "the closed loop is proven unstable: no Lyapunov solution exists as a limit"
@@ -312,7 +346,7 @@ def lyapunov_enclosure(F, C, *, transpose_left: bool = False, tight: bool = Fals
         return MatrixEnclosure.undecided(np.full(Fa.shape, np.nan), f"floating Lyapunov solver failed: {exc}")
     ce = min_eig_enclosure(Cm)
     c_lower = ce.lo if ce.certified and ce.lo > 0 else None
-    return enclose_lyapunov(MidRad.exact(Fa), Cm, X, transpose_left=transpose_left, c_lower=c_lower,
+    return enclose_lyapunov(MidRad.exact(Fa), Cm, X, transpose_left=transpose_left, known=Known(c_lower=c_lower),
                             tight=tight).enclosure
 
 
@@ -343,5 +377,5 @@ def _gamma(k: int) -> float:
     return gamma(k)
 
 
-__all__ = ["MatrixEnclosure", "lyapunov_enclosure", "enclose_lyapunov", "LyapunovCertificate",
+__all__ = ["MatrixEnclosure", "lyapunov_enclosure", "enclose_lyapunov", "Known", "LyapunovCertificate",
            "trace_product_enclosure"]
