@@ -59,7 +59,7 @@ from ..display import summary_repr
 from ..examples import PAPER_PARAMETERS
 from .. import lqr
 from ..system import NetworkedSystem
-from ..validate import check_real
+from ..validate import check_real, options_of
 from ._arith import BALL, FLOAT, ball_from_float, enclosure_of_ball
 from .ed import EDConstants, ed_constants
 from .exact_errors import gradient_error, gradient_sed_constant
@@ -481,21 +481,13 @@ def _step_status(terms: dict[str, Enclosure]) -> tuple[Enclosure, str | None, st
     return Enclosure.minimum(list(terms.values()), method=terms[k].reading, note=note), k, "ok"
 
 
-def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa: float,
-                      ed: EDConstants | None = None, eta: float | None = None,
-                      epsilon: float | None = None, optimal: lqr.OptimalController | None = None,
-                      evaluation: lqr.Evaluation | None = None, certify: bool = True,
-                      oracle: bool = True, prims: Primitives | None = None,
-                      prims0: Primitives | None = None) -> TheoremConstants:
-    """Evaluate every constant of ``theorem:main theorem`` at ``(K, r, kappa)``.
+@dataclass(frozen=True, eq=False)
+class TheoremOptions:
+    """What :func:`theorem_constants` is given besides the system, ``K`` and the ranges: they travel
+    together (a caller builds one and varies the ED inputs or the ranges).
 
-    Parameters
+    Attributes
     ----------
-    system : NetworkedSystem
-    K : array (d_u, d_x), optional
-        Stabilizing controller at which the step-size condition is evaluated (default ``K0``).
-    r, kappa : float
-        Control and communication ranges.
     ed : EDConstants, optional
         ED inputs (default :func:`~netlqr_theory.bounds.ed.ed_constants` at ``K``).
     eta : float, optional
@@ -508,6 +500,35 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
         Enclose the numbers with :mod:`netlqr_theory.certify` when available.
     oracle : bool
         Compute the ``derived_oracle`` reading (needs :mod:`netlqr_theory.localized`).
+    prims, prims0 : Primitives, optional
+        Precomputed scalars at ``K`` and at ``K0``.
+    """
+
+    ed: EDConstants | None = None
+    eta: float | None = None
+    epsilon: float | None = None
+    optimal: lqr.OptimalController | None = None
+    evaluation: lqr.Evaluation | None = None
+    certify: bool = True
+    oracle: bool = True
+    prims: Primitives | None = None
+    prims0: Primitives | None = None
+
+
+def theorem_constants(system: NetworkedSystem, K: Any = None, options: TheoremOptions | None = None, *,
+                      r: float, kappa: float, **fields: Any) -> TheoremConstants:
+    """Evaluate every constant of ``theorem:main theorem`` at ``(K, r, kappa)``.
+
+    Parameters
+    ----------
+    system : NetworkedSystem
+    K : array (d_u, d_x), optional
+        Stabilizing controller at which the step-size condition is evaluated (default ``K0``).
+    options : TheoremOptions, optional
+        The ED inputs, ``eta`` and ``epsilon``, what is already computed, what to certify; its fields
+        may be given one by one (``ed=..., eta=..., certify=False``).
+    r, kappa : float
+        Control and communication ranges.
 
     Returns
     -------
@@ -531,60 +552,93 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
     >>> tc.step_size["derived"].terms["K1_stabilizing"].value == 1 / tc.L_bar["natural"].value
     True
     """
+    o = options_of(TheoremOptions, options, fields)
     r = check_range(r, "r")
     kappa = check_range(kappa, "kappa")
-    eta = PAPER_PARAMETERS["eta"] if eta is None else check_real(eta, "eta", positive=True)
+    eta = PAPER_PARAMETERS["eta"] if o.eta is None else check_real(o.eta, "eta", positive=True)
     K = controller(system, K)
-    opt = optimal if optimal is not None else lqr.optimal_controller(system)
-    p = prims if prims is not None else primitives(system, K, r=r, optimal=opt, evaluation=evaluation,
-                                                    certify=certify)
-    if prims0 is not None:
-        p0 = prims0
+    opt = o.optimal if o.optimal is not None else lqr.optimal_controller(system)
+    p = o.prims if o.prims is not None else primitives(system, K, r=r, optimal=opt, evaluation=o.evaluation,
+                                                         certify=o.certify)
+    if o.prims0 is not None:
+        p0 = o.prims0
     elif np.array_equal(K, system.K0):
         p0 = p
     else:
-        p0 = primitives(system, system.K0, r=r, optimal=opt, evaluation=p.evaluation0, certify=certify)
-    if epsilon is None:
-        epsilon = 1e-3 * opt.cost
-    epsilon = check_real(epsilon, "epsilon", positive=True)
-    if ed is None:
-        ed = ed_constants(system, K, r=r, evaluation=p.evaluation)
-    ed_note = None if ed.finite else ed.status()
-    cond_note = "enclosure conditional on the ED inputs (C, rho, L_i) taken as exact"
-
-    delta_or = gradient_error(system, K, kappa, r, p.evaluation.gradient) if oracle else None
-    fs, bs = _spaces(p, ed, kappa, eta, epsilon, delta_oracle=delta_or)
-    fs0, bs0 = _spaces(p0, ed, kappa, eta, epsilon, delta_oracle=delta_or)
-
-    def ev(fn, reading, note=None, *, zero=False):
-        return evaluate(fn, fs0 if zero else fs, bs0 if zero else bs, reading, note)
-
+        p0 = primitives(system, system.K0, r=r, optimal=opt, evaluation=p.evaluation0, certify=o.certify)
+    epsilon = check_real(1e-3 * opt.cost if o.epsilon is None else o.epsilon, "epsilon", positive=True)
+    ed = o.ed if o.ed is not None else ed_constants(system, K, r=r, evaluation=p.evaluation)
+    delta_or = gradient_error(system, K, kappa, r, p.evaluation.gradient) if o.oracle else None
+    c = _Evaluation(_spaces(p, ed, kappa, eta, epsilon, delta_oracle=delta_or),
+                    _spaces(p0, ed, kappa, eta, epsilon, delta_oracle=delta_or), ed, kappa)
     mixed = "as printed (deferred parts derived here)"
-    Lb = {name: evaluate(lambda q, a=a, b=b: L_bar(q, a, b), fs, bs, mixed if name == "as_printed" else DERIVED,
-                          desc) for name, (a, b, desc) in L_BAR_READINGS.items()}
-    z = ev(zeta, DERIVED)
-    E = ev(lambda q: E_of(q, q.C, q.norm_Rc), AS_PRINTED, "appen:equ:EK' bound at C(K); identified with E(.)")
-    E0 = ev(lambda q: E_of(q, q.C0, q.norm_Rc0), AS_PRINTED, "appen:equ:EK' bound at C(K0)")
-    ups = {"as_printed": ev(upsilon_as_printed, AS_PRINTED), "derived": ev(upsilon_derived, DERIVED)}
+    Lb = {name: c.ev(lambda q, a=a, b=b: L_bar(q, a, b), mixed if name == "as_printed" else DERIVED, desc)
+          for name, (a, b, desc) in L_BAR_READINGS.items()}
+    ups = {"as_printed": c.ev(upsilon_as_printed, AS_PRINTED), "derived": c.ev(upsilon_derived, DERIVED)}
+    steps, fdict, wdict = _step_sizes(c, delta_or is not None)
+    perf, M1, M2, C_grad = _performance(system, c, (p0, r), delta_or is not None)
+    orc: dict[str, Any] = {"delta": delta_or,
+                           "note": "exact ||h(K) - P_{M^r} grad C(K)||_F = ||K'' - K'||_F / eta "
+                                   "(floating point, uncertified)" if delta_or is not None
+                           else "netlqr_theory.localized not available"}
+    tc = TheoremConstants(r, kappa, eta, epsilon, ed, p, p0, steps, Lb, c.ev(zeta, DERIVED),
+                          c.ev(lambda q: E_of(q, q.C, q.norm_Rc), AS_PRINTED,
+                               "appen:equ:EK' bound at C(K); identified with E(.)"),
+                          c.ev(lambda q: E_of(q, q.C0, q.norm_Rc0), AS_PRINTED, "appen:equ:EK' bound at C(K0)"),
+                          ups, fdict, wdict, _descent_variants(c), _kappa_limits(c), orc,
+                          c.ev(T_min, AS_PRINTED, zero=True), c.ev(T_factor, AS_PRINTED, zero=True), perf, M1, M2,
+                          C_grad)
+    tc.findings.extend(_findings(tc))
+    return tc
 
-    spec = {
-        "as_printed": dict(ups=upsilon_as_printed, L=("r_max", "q_max"), printed=True, root=root_condition,
-                           delta="delta_ed", reading=mixed),
-        "derived": dict(ups=upsilon_derived, L=("r_max", "q_min"), printed=False, root=root_corollary,
-                        delta="delta_ed", reading=DERIVED),
-        "derived_oracle": dict(ups=upsilon_derived, L=("r_max", "q_min"), printed=False, root=root_corollary,
-                               delta="delta_oracle", reading=DERIVED + " (exact gradient error for the ED bound)"),
-    }
+
+#: The note of an enclosure that takes the ED inputs as exact.
+COND_NOTE = "enclosure conditional on the ED inputs (C, rho, L_i) taken as exact"
+
+#: The three readings of the step-size condition: Upsilon, the L-bar eigenvalues, printed or derived
+#: varpi and f-terms, the root, the gradient-error bound ``delta`` and the reading's label.
+READING_SPECS = {
+    "as_printed": dict(ups=upsilon_as_printed, L=("r_max", "q_max"), printed=True, root=root_condition,
+                       delta="delta_ed", reading="as printed (deferred parts derived here)"),
+    "derived": dict(ups=upsilon_derived, L=("r_max", "q_min"), printed=False, root=root_corollary,
+                    delta="delta_ed", reading=DERIVED),
+    "derived_oracle": dict(ups=upsilon_derived, L=("r_max", "q_min"), printed=False, root=root_corollary,
+                           delta="delta_oracle", reading=DERIVED + " (exact gradient error for the ED bound)"),
+}
+
+
+@dataclass(frozen=True, eq=False)
+class _Evaluation:
+    """The two pairs of number spaces of one :func:`theorem_constants` call (at ``K`` and at ``K0``: floats
+    and, when certified, arb balls), the ED inputs and ``kappa``; :meth:`ev` evaluates a formula in them."""
+
+    at_K: tuple
+    at_K0: tuple
+    ed: EDConstants
+    kappa: float
+
+    @property
+    def ed_note(self) -> str | None:
+        return None if self.ed.finite else self.ed.status()
+
+    def ev(self, fn: Callable[[Space], Any], reading: str, note: str | None = None, *, zero: bool = False
+           ) -> Enclosure:
+        fs, bs = self.at_K0 if zero else self.at_K
+        return evaluate(fn, fs, bs, reading, note)
+
+
+def _step_sizes(c: _Evaluation, oracle: bool) -> tuple[dict, dict, dict]:
+    """The six terms of ``condition:stepsizecondition`` per reading, with its ``f_1^j`` and ``varpi_j``."""
     steps: dict[str, StepSize] = {}
     fdict: dict[str, dict[str, Enclosure]] = {}
     wdict: dict[str, dict[str, Enclosure]] = {}
-    for name, sp in spec.items():
-        if name == "derived_oracle" and delta_or is None:
+    for name, sp in READING_SPECS.items():
+        if name == "derived_oracle" and not oracle:
             continue
         dname = sp["delta"]
-        note_ed = (cond_note if dname == "delta_ed" else "floating point: exact localized gradient error")
-        if dname == "delta_ed" and ed_note:
-            note_ed = ed_note
+        note_ed = (COND_NOTE if dname == "delta_ed" else "floating point: exact localized gradient error")
+        if dname == "delta_ed" and c.ed_note:
+            note_ed = c.ed_note
 
         def delta(q, dname=dname):
             return getattr(q, dname)
@@ -599,12 +653,12 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
             return varpi(q, Lf(q), cs(q), delta(q), sp["printed"])
 
         terms = {
-            "xi_perturbation": ev(xi_perturbation, AS_PRINTED),
-            "convergence": ev(convergence, AS_PRINTED),
-            "K2_stabilizing": ev(lambda q, sp=sp, delta=delta: K2_stabilizing(q, sp["ups"](q), delta(q)),
-                                 sp["reading"], note_ed),
-            "K1_stabilizing": ev(lambda q, Lf=Lf: 1 / Lf(q), sp["reading"]),
-            "descent": ev(lambda q, sp=sp, ws=ws: sp["root"](q, ws(q)), sp["reading"], note_ed),
+            "xi_perturbation": c.ev(xi_perturbation, AS_PRINTED),
+            "convergence": c.ev(convergence, AS_PRINTED),
+            "K2_stabilizing": c.ev(lambda q, sp=sp, delta=delta: K2_stabilizing(q, sp["ups"](q), delta(q)),
+                                   sp["reading"], note_ed),
+            "K1_stabilizing": c.ev(lambda q, Lf=Lf: 1 / Lf(q), sp["reading"]),
+            "descent": c.ev(lambda q, sp=sp, ws=ws: sp["root"](q, ws(q)), sp["reading"], note_ed),
             "one": Enclosure.exact(1.0, AS_PRINTED),
         }
         val, binding, status = _step_status(terms)
@@ -612,14 +666,18 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
         # f_1^j = c_j s^j with s = delta / rho^(kappa+1); for the oracle only f_1^j rho^(j(kappa+1)) exists
         if dname == "delta_ed":
             def fj(q, j, cs=cs):
-                s = q.delta_ed / q.ed_rho ** (q.c(kappa) + 1)
+                s = q.delta_ed / q.ed_rho ** (q.c(c.kappa) + 1)
                 return cs(q)[j - 1] * s ** j
-            fdict[name] = {f"f{j}": ev(lambda q, j=j, fj=fj: fj(q, j), sp["reading"], note_ed) for j in (1, 2, 3)}
+            fdict[name] = {f"f{j}": c.ev(lambda q, j=j, fj=fj: fj(q, j), sp["reading"], note_ed) for j in (1, 2, 3)}
         else:
-            fdict[name] = {f"f{j}_rho{j}": ev(lambda q, j=j, cs=cs, delta=delta: cs(q)[j - 1] * delta(q) ** j,
-                                              sp["reading"], note_ed) for j in (1, 2, 3)}
-        wdict[name] = {f"varpi_{j}": ev(lambda q, j=j, ws=ws: ws(q)[j], sp["reading"], note_ed) for j in (0, 1, 2)}
+            fdict[name] = {f"f{j}_rho{j}": c.ev(lambda q, j=j, cs=cs, delta=delta: cs(q)[j - 1] * delta(q) ** j,
+                                                sp["reading"], note_ed) for j in (1, 2, 3)}
+        wdict[name] = {f"varpi_{j}": c.ev(lambda q, j=j, ws=ws: ws(q)[j], sp["reading"], note_ed) for j in (0, 1, 2)}
+    return steps, fdict, wdict
 
+
+def _descent_variants(c: _Evaluation) -> dict[str, Enclosure]:
+    """The fifth term in all four combinations of (printed / derived ``varpi``) x (condition / corollary root)."""
     variants = {}
     for vp in ("printed", "derived"):
         for rt, fn in (("condition", root_condition), ("corollary", root_corollary)):
@@ -629,33 +687,57 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
                                  q.delta_ed, True)
                 return varpi(q, L_bar(q, "r_max", "q_min"), c_coefficients(q, upsilon_derived(q), False),
                              q.delta_ed, False)
-            variants[f"{vp}_varpi__{rt}_root"] = ev(lambda q, fn=fn, w=w: fn(q, w(q)), mixed, ed_note or cond_note)
+            variants[f"{vp}_varpi__{rt}_root"] = c.ev(lambda q, fn=fn, w=w: fn(q, w(q)),
+                                                      "as printed (deferred parts derived here)",
+                                                      c.ed_note or COND_NOTE)
+    return variants
 
-    kl = {"as_printed": ev(lambda q: kappa_limit(q, 2), AS_PRINTED + " (E(.) derived here; equals the limit derived "
-                           "from varpi_0 > 0)", ed_note or cond_note),
-          "from_printed_varpi0": ev(lambda q: kappa_limit(q, 1), "from the printed varpi_0 = ||P grad|| - f_1^1 rho^(kappa+1)",
-                                    ed_note or cond_note)}
-    if not math.isfinite(ed.sum_L):
-        kl = {k: Enclosure.uncertified(math.inf, v.reading, ed.status()) for k, v in kl.items()}
 
-    Tf = ev(T_factor, AS_PRINTED, zero=True)
-    Tm = ev(T_min, AS_PRINTED, zero=True)
+def _kappa_limits(c: _Evaluation) -> dict[str, Enclosure]:
+    """``condition:kappa low limit`` as printed and from the printed ``varpi_0`` (``+inf`` without finite ``L_i``)."""
+    kl = {"as_printed": c.ev(lambda q: kappa_limit(q, 2), AS_PRINTED + " (E(.) derived here; equals the limit "
+                             "derived from varpi_0 > 0)", c.ed_note or COND_NOTE),
+          "from_printed_varpi0": c.ev(lambda q: kappa_limit(q, 1), "from the printed varpi_0 = ||P grad|| - f_1^1 "
+                                      "rho^(kappa+1)", c.ed_note or COND_NOTE)}
+    if not math.isfinite(c.ed.sum_L):
+        kl = {k: Enclosure.uncertified(math.inf, v.reading, c.ed.status()) for k, v in kl.items()}
+    return kl
 
-    # performance bound at K0 (F_1, F_2 are functions of C(K(0)))
-    rho = ed.rho
+
+def M1F1(q: Space, x: Any) -> Any:
+    """``M_1 F_1(C(K0)) rho^(kappa+1) = c_1 x + c_2 x^2 + c_3 x^3`` (derived here; ``x = eta delta`` the bound
+    on ``||K'' - K'||_F``, or a function of the space that gives it)."""
+    c = c_coefficients(q, upsilon_derived(q), False)
+    x = x(q) if callable(x) else x
+    return c[0] * x + c[1] * x ** 2 + c[2] * x ** 3
+
+
+def M2F2(q: Space, x: Any) -> Any:
+    """``M_2 F_2(C(K0)) rho^r = C/sigma_1(Q) (2 E(C) x + ||R + (C/mu) B^T B|| x^2)`` (derived here; ``x`` the
+    bound on ``||K' - K^h||_F``, or a function of the space that gives it)."""
+    E_ = E_of(q, q.C, q.norm_Rc)
+    x = x(q) if callable(x) else x
+    return q.C / q.q_min * (q.c(2.0) * E_ * x + q.norm_Rc * x * x)
+
+
+def _performance(system: NetworkedSystem, c: _Evaluation, at: tuple, oracle: bool) -> tuple:
+    """``result:performance of C(K(T))`` at ``K0`` (``F_1``, ``F_2`` are functions of ``C(K(0))``) in the
+    derived readings: the bound, the relative bound, ``M_1 F_1``, ``M_2 F_2``, and ``C_grad``."""
+    p0, r = at
+    fs0, bs0 = c.at_K0
+    ed, rho = c.ed, c.ed.rho
     C_grad = Enclosure.uncertified(math.nan, DERIVED, "rho not available")
     if rho is not None:
         C_grad = Enclosure.uncertified(gradient_sed_constant(system, p0.evaluation.gradient, rho), DERIVED,
-                        f"SED constant of grad C(K0) at rate rho (evaluated at K0, a lower bound on a uniform "
-                        f"constant); {UNCERTIFIED}")
+                                       f"SED constant of grad C(K0) at rate rho (evaluated at K0, a lower bound on "
+                                       f"a uniform constant); {UNCERTIFIED}")
     n_out = int((~system.graph.within(r)).sum(axis=1).max())
     perf: dict[str, dict[str, Enclosure]] = {}
     M1: dict[str, Enclosure] = {}
     M2: dict[str, Enclosure] = {}
     for name, dname, d2 in (("derived", "delta_ed", "ed"), ("derived_oracle", "delta_oracle", "oracle")):
-        if name == "derived_oracle" and delta_or is None:
+        if name == "derived_oracle" and not oracle:
             continue
-        delta_sel = (lambda q, dname=dname: getattr(q, dname))
         if d2 == "ed":
             x2 = (system.n * n_out * C_grad.value * rho ** r) if rho is not None else math.nan
             x2_note = "n max_i |N_i^{-r}| C_grad rho^r (the printed chain)"
@@ -666,17 +748,13 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
         if bs0 is not None:
             bs0._m["x2"] = p0.balls["grad_out_F"] if d2 == "oracle" else None
 
-        def m1(q, delta_sel=delta_sel):
-            c = c_coefficients(q, upsilon_derived(q), False)
-            x = q.eta * delta_sel(q)
-            return c[0] * x + c[1] * x ** 2 + c[2] * x ** 3
+        def m1(q, dname=dname):
+            return M1F1(q, lambda q: q.eta * getattr(q, dname))
 
         def m2(q):
-            E_ = E_of(q, q.C, q.norm_Rc)
-            x = q.eta * q.x2
-            return q.C / q.q_min * (q.c(2.0) * E_ * x + q.norm_Rc * x * x)
+            return M2F2(q, lambda q: q.eta * q.x2)
 
-        note_p = (ed_note or cond_note) if d2 == "ed" else "floating point: exact errors"
+        note_p = (c.ed_note or COND_NOTE) if d2 == "ed" else "floating point: exact errors"
         M1[name] = evaluate(m1, fs0, bs0, DERIVED, "M_1 F_1(C(K0)) rho^(kappa+1): the bound on C(K'')-C(K') at "
                              "eta; " + note_p)
         M2[name] = evaluate(m2, fs0, bs0, DERIVED, f"M_2 F_2(C(K0)) rho^r with ||K'-K^h||_F <= eta x, x = {x2_note}")
@@ -692,15 +770,7 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
         if d2 == "ed" and not math.isfinite(ed.sum_L):
             perf[name] = {k: Enclosure.uncertified(math.inf, v.reading, ed.status()) for k, v in perf[name].items()}
             M1[name] = Enclosure.uncertified(math.inf, DERIVED, ed.status())
-
-    orc: dict[str, Any] = {"delta": delta_or,
-                           "note": "exact ||h(K) - P_{M^r} grad C(K)||_F = ||K'' - K'||_F / eta "
-                                   "(floating point, uncertified)" if delta_or is not None
-                           else "netlqr_theory.localized not available"}
-    tc = TheoremConstants(r, kappa, eta, epsilon, ed, p, p0, steps, Lb, z, E, E0, ups, fdict, wdict, variants,
-                          kl, orc, Tm, Tf, perf, M1, M2, C_grad)
-    tc.findings.extend(_findings(tc))
-    return tc
+    return perf, M1, M2, C_grad
 
 
 def oracle_kappa_min(system: NetworkedSystem, tc: TheoremConstants, *, kappas: Any = None) -> int | None:
@@ -749,6 +819,6 @@ def _findings(tc: TheoremConstants) -> list[str]:
     return out
 
 
-__all__ = ["TERMS", "TERM_PURPOSE", "READINGS", "L_BAR_READINGS", "StepSize", "TheoremConstants", "Space",
-           "evaluate", "E_of", "xi_perturbation", "convergence", "ed_free_terms", "L_bar",
+__all__ = ["TERMS", "TERM_PURPOSE", "READINGS", "L_BAR_READINGS", "StepSize", "TheoremConstants", "TheoremOptions", "Space",
+           "evaluate", "E_of", "xi_perturbation", "convergence", "ed_free_terms", "L_bar", "M1F1", "M2F2",
            "theorem_constants", "gradient_error", "gradient_sed_constant", "oracle_kappa_min"]
