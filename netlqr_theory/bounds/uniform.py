@@ -41,6 +41,7 @@ True
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
@@ -48,13 +49,14 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from .. import lqr
-from ..errors import NetlqrError, InputError, UnstableControllerError
+from ..certify.enclosure import Enclosure
+from ..errors import InputError, NetlqrError, UnstableControllerError
 from ..serialize import json_number
 from ..system import NetworkedSystem
+from ..validate import options_of
 from ._arith import BALL, FLOAT
-from ..certify.enclosure import Enclosure
-from .constants import (E_of, L_bar, Space, convergence, evaluate, gradient_sed_constant, theorem_constants,
-                        xi_perturbation)
+from .constants import (M2F2, E_of, L_bar, Space, TheoremOptions, convergence, evaluate, gradient_sed_constant,
+                        theorem_constants, xi_perturbation)
 from .ed import EDConstants, ed_constants, expected_chi, policy_score_bounds, table_rho
 from .primitives import UNCERTIFIED, check_range, controller, norm2, primitives
 
@@ -343,9 +345,20 @@ def sublevel_bounds(system: NetworkedSystem, *, r: float, rho: float | None = No
     opt = optimal if optimal is not None else lqr.optimal_controller(system)
     K0 = controller(system, None)
     ev0 = lqr.evaluate(system, K0)
+    p0 = primitives(system, K0, r=r, optimal=opt, evaluation=ev0, certify=bool(certify))
+    fq, bq = _sublevel_spaces(system, p0, bool(certify))
+    qpos = p0.values["q_min"] > 0
+    unif, un = _norm_bounds(fq, bq, qpos)
+    _decay_bounds(system, (fq, bq), (r, rho, qpos), unif, un)
+    un["kappa_lower_limit"] = ("sup over S is +inf (derived here): S intersected with M^r is compact and contains a "
+                               "minimizer of C over M^r, where P_{M^r} grad C = 0 and the limit is infinite")
+    return SublevelBounds(unif, un, _ed_free_lower_bound(fq, bq, qpos), bool(bq is not None), p0)
+
+
+def _sublevel_spaces(system: NetworkedSystem, p0: Any, certify: bool) -> tuple[Space, Space | None]:
+    """The scalars at ``K0`` and the noise ``sigma0^2 tr R``, in floats and (certified) arb balls."""
     R = system.R
     s0 = system.sigma0
-    p0 = primitives(system, K0, r=r, optimal=opt, evaluation=ev0, certify=bool(certify))
     fv = {k: np.float64(v) for k, v in p0.values.items()}
     fv["noise"] = np.float64(s0 ** 2 * float(np.trace(R)))
     fq = Space(fv, FLOAT)
@@ -359,9 +372,13 @@ def sublevel_bounds(system: NetworkedSystem, *, r: float, rho: float | None = No
             trR += arb(float(x))
         bv["noise"] = arb(float(s0)) ** 2 * trR
         bq = Space(bv, BALL)
+    return fq, bq
+
+
+def _norm_bounds(fq: Space, bq: Space | None, qpos: bool) -> tuple[dict, dict]:
+    """``||Xi_K||``, ``||P_K||``, ``||E_K||_F``, ``||K||`` over S (and why one is missing)."""
     unif: dict[str, Enclosure | None] = {}
     un: dict[str, str] = {}
-    qpos = p0.values["q_min"] > 0
     if qpos:
         unif["norm_Xi"] = evaluate(_X, fq, bq, DERIVED, "||Xi_K|| <= tr Xi_K <= (C(K) - sigma0^2 tr R)/sigma_1(Q) "
                                "(Fazel et al. 2018, Lemma 13), C(K) <= C(K0)")
@@ -374,6 +391,15 @@ def sublevel_bounds(system: NetworkedSystem, *, r: float, rho: float | None = No
                             "2018, Lemma 11) and B^T P_K B <= (C(K)/mu) B^T B; increasing in C(K)")
     unif["norm_K"] = evaluate(_Kb, fq, bq, DERIVED, "K = (R + B^T P_K B)^{-1}(E_K + B^T P_K A), "
                           "||(R + B^T P_K B)^{-1}|| <= 1/sigma_1(R) (the bound on ||K|| of appen:equ:bound A-BK')")
+    return unif, un
+
+
+def _decay_bounds(system: NetworkedSystem, spaces: tuple, at: tuple, unif: dict, un: dict) -> None:
+    """``||grad C||_F``, ``C_grad``, ``L_i``, ``sum_i L_i`` and the closed-loop decay over S (``at = (r, rho,
+    sigma_1(Q) > 0)``), into ``unif`` (and why one is missing, into ``un``)."""
+    fq, bq = spaces
+    r, rho, qpos = at
+    s0 = system.sigma0
     d_max = float(np.max(np.where(np.isfinite(system.graph.dist), system.graph.dist, 0.0)))
     if qpos:
         unif["norm_grad_F"] = evaluate(_Gb, fq, bq, DERIVED, "grad C = 2 E_K Xi_K: ||grad C||_F <= 2 ||E_K||_F ||Xi_K||")
@@ -414,9 +440,11 @@ def sublevel_bounds(system: NetworkedSystem, *, r: float, rho: float | None = No
     else:
         for k in ("norm_grad_F", "C_grad", "L_max", "sum_L"):
             unif[k], un[k] = None, "none known here: sigma_1(Q) = 0"
-    un["kappa_lower_limit"] = ("sup over S is +inf (derived here): S intersected with M^r is compact and contains a "
-                               "minimizer of C over M^r, where P_{M^r} grad C = 0 and the limit is infinite")
-    # ---- ED-free step-size lower bound over S: 1/L-bar (natural reading) is uniform by construction
+
+
+def _ed_free_lower_bound(fq: Space, bq: Space | None, qpos: bool) -> Enclosure:
+    """A lower bound over S of the four ED-free terms of ``condition:stepsizecondition`` (1/L-bar, natural
+    reading, is uniform by construction)."""
     inv_L = evaluate(lambda q: 1 / L_bar(q, "r_max", "q_min"), fq, bq, DERIVED)
     if qpos:
         xi_b = evaluate(lambda q: _step_ed_free(q)[0], fq, bq, DERIVED)
@@ -428,27 +456,42 @@ def sublevel_bounds(system: NetworkedSystem, *, r: float, rho: float | None = No
             "(||g|| <= ||grad C||_F, ||A - BK|| <= ||A|| + ||B|| ||K||)" + ("" if certified else f"; {UNCERTIFIED}")))
     else:
         step_free = Enclosure.uncertified(math.nan, DERIVED, "undefined: sigma_1(Q) = 0")
-    return SublevelBounds(unif, un, step_free, bool(bq is not None), p0)
+    return step_free
 
 
 # ---------------------------------------------------------------- main
-def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: lqr.OptimalController | None = None,
-                      sdp_K: Any = None, r: float, kappa: float, eta: float | None = None,
-                      ed: EDConstants | None = None, kappas: Sequence[int] | None = None,
-                      sdp: bool | None = None, certify: bool = False, max_iterates: int | None = None,
-                      extra: Sequence[tuple[str, Any]] = (),
-                      progress: Callable[[str], None] | None = None) -> UniformConstants:
+@dataclass(frozen=True, eq=False)
+class UniformOptions:
+    """What :func:`uniform_constants` samples and fits (see its parameters)."""
+
+    iterates: Any = ()
+    optimal: lqr.OptimalController | None = None
+    sdp_K: Any = None
+    eta: float | None = None
+    ed: EDConstants | None = None
+    kappas: Sequence[int] | None = None
+    sdp: bool | None = None
+    certify: bool = False
+    max_iterates: int | None = None
+    extra: Sequence[tuple[str, Any]] = ()
+
+
+def uniform_constants(system: NetworkedSystem, options: UniformOptions | None = None, *, r: float, kappa: float,
+                      progress: Callable[[str], None] | None = None, **fields: Any) -> UniformConstants:
     """The theorem's uniform constants over the sample ``{K0, iterates, K*, K_sdp}`` and over ``S``.
 
     Parameters
     ----------
     system : NetworkedSystem
+    options : UniformOptions, optional
+        The sample, the fits, ``eta`` and what to certify; its fields may be given one by one
+        (``iterates=run, sdp=False``):
+
     iterates : sequence of (t, K) or arrays, or an AlgorithmRun
         Iterates of a run (``K(0)`` first; it is the system's ``K0`` here, the level of ``S``).
     optimal : OptimalController, optional
     sdp_K : array, optional
         A precomputed structured SDP controller (in ``M^r``).
-    r, kappa : float
     eta : float, optional
         Step size of ``M_1 F_1``, ``M_2 F_2`` and the gap bound (default 0.001).
     ed : EDConstants, optional
@@ -466,6 +509,9 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
     extra : sequence of (name, K)
         Further points of the sample (for example :func:`random_sublevel_points`); the labels then
         name them.
+    r, kappa : float
+        Control and communication ranges.
+    progress : callable, optional
 
     Returns
     -------
@@ -478,26 +524,63 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
     UnstableControllerError
         If ``K0`` does not stabilize.
     """
-    from .trajectory import as_iterates
-
+    o = options_of(UniformOptions, options, fields)
     if not isinstance(system, NetworkedSystem):
         raise InputError(f"system must be a NetworkedSystem, got {type(system).__name__}", culprit="system")
     r = check_range(r, "r")
     kappa = check_range(kappa, "kappa")
-    if max_iterates is not None and (isinstance(max_iterates, bool) or not isinstance(max_iterates, int)
-                                     or max_iterates < 2):
-        raise InputError(f"max_iterates must be an integer >= 2, got {max_iterates!r}", culprit="max_iterates")
+    mi = o.max_iterates
+    if mi is not None and (isinstance(mi, bool) or not isinstance(mi, int) or mi < 2):
+        raise InputError(f"max_iterates must be an integer >= 2, got {mi!r}", culprit="max_iterates")
     say = progress or (lambda m: None)
-    opt = optimal if optimal is not None else lqr.optimal_controller(system)
-    notes: list[str] = []
+    opt = o.optimal if o.optimal is not None else lqr.optimal_controller(system)
     K0 = controller(system, None)
     ev0 = lqr.evaluate(system, K0)
-    items = as_iterates(iterates) if not (isinstance(iterates, tuple) and not iterates) else []
-    if items and max_iterates is not None and len(items) > max_iterates:
-        idx = sorted(set(np.linspace(0, len(items) - 1, max_iterates).round().astype(int).tolist()))
+    notes: list[str] = []
+    pts = _sample(system, o, (r, K0, opt), notes, say)
+    kap, rho, rho_src = _rate_and_kappas(system, o)
+    smp = _measure(system, pts, (r, kap, rho, rho_src), (K0, ev0), say)
+    notes += smp.notes
+    # ---- uniform bounds over S
+    sb = sublevel_bounds(system, r=r, rho=smp.rho, optimal=opt, certify=o.certify)
+    unif, un = dict(sb.bounds), dict(sb.notes)
+    unif["ed_C"] = unif["ed_rate"] = unif["ed_C_sum_L"] = None
+    un.update(NO_UNIFORM_BOUND)
+    base = TheoremOptions(eta=o.eta, optimal=opt, certify=bool(o.certify), oracle=False, prims=sb.primitives0,
+                          prims0=sb.primitives0)
+    builds, ed0 = _builds(system, smp, (base, K0, ev0), (o.ed, unif, r, kappa), notes)
+    bounds = _built_bounds(system, builds, ed0, smp.rho, r)
+    if ed0 is not None and not ed0.finite:
+        notes.append(f"ED constants at K0: {ed0.status()}")
+    if o.extra:
+        notes.append(f"the sample also holds {len(o.extra)} further point(s): " + ", ".join(nm for nm, _ in o.extra)
+                     + f"; '{SAMPLE_LABEL}' then includes them")
+    return UniformConstants(r, kappa, smp.rho, tuple(smp.points), smp.vals, unif, un, bounds, sb.step_size_ed_free,
+                            bool(sb.certified), tuple(notes))
+
+
+#: Why the ED constant, its rate and their product have no bound over S here.
+NO_UNIFORM_BOUND = {
+    "ed_C": ("none known: lem:gradient_approximation (b) states a positive constant C without a formula; "
+             "the sample maximum is a lower bound on the uniform constant. The ingredient a walk-count "
+             "argument would need, a uniform closed-loop decay on S, is derived here "
+             "(closed_loop_decay_constant, closed_loop_decay_rate) but the ED constant is not"),
+    "ed_rate": "none known: the rate is measured at the sample points, not bounded over S",
+    "ed_C_sum_L": "none known: needs a uniform ED constant C",
+}
+
+
+def _sample(system: NetworkedSystem, o: UniformOptions, at: tuple, notes: list[str],
+            say: Callable[[str], None]) -> list[tuple[str, int | None, np.ndarray]]:
+    """The sample ``{K0, iterates, K*, extra, K_sdp}`` as ``(name, t, K)`` (``at = (r, K0, optimum)``)."""
+    from .trajectory import as_iterates
+
+    r, K0, opt = at
+    items = as_iterates(o.iterates) if not (isinstance(o.iterates, tuple) and not o.iterates) else []
+    if items and o.max_iterates is not None and len(items) > o.max_iterates:
+        idx = sorted(set(np.linspace(0, len(items) - 1, o.max_iterates).round().astype(int).tolist()))
         items = [items[i] for i in idx]
-        notes.append(f"{len(idx)} of the run's iterates used (evenly spaced, max_iterates = {max_iterates})")
-    # ---- the sample
+        notes.append(f"{len(idx)} of the run's iterates used (evenly spaced, max_iterates = {o.max_iterates})")
     pts: list[tuple[str, int | None, np.ndarray]] = [("K0", None, K0)]
     for t, K in items:
         Kc = controller(system, K)
@@ -505,13 +588,13 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
             continue
         pts.append((f"K({t})", t, Kc))
     pts.append(("K*", None, np.asarray(opt.K, float)))
-    for nm, K in extra:
+    for nm, K in o.extra:
         if not isinstance(nm, str) or nm in ("K0", "K*", "K_sdp") or nm.startswith("K("):
             raise InputError(f"extra point names must be new strings, got {nm!r}", culprit="extra")
         pts.append((nm, None, controller(system, K)))
-    if sdp_K is not None:
-        pts.append(("K_sdp", None, controller(system, sdp_K)))
-    elif sdp or (sdp is None and system.d <= 40):
+    if o.sdp_K is not None:
+        pts.append(("K_sdp", None, controller(system, o.sdp_K)))
+    elif o.sdp or (o.sdp is None and system.d <= 40):
         try:
             from ..sdp import structured_sdp_controller
 
@@ -525,21 +608,43 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
             notes.append(f"structured SDP not available: {type(exc).__name__}: {exc}")
     else:
         notes.append("K_sdp not in the sample (sdp=False, or d > 40 without sdp_K)")
-    # ---- rate and kappas
+    return pts
+
+
+def _rate_and_kappas(system: NetworkedSystem, o: UniformOptions) -> tuple[tuple, float | None, str | None]:
+    """The ``kappa`` values of each fit and the rate ``rho`` (the given ED constants', else the table's)."""
     diam = system.graph.diameter
     top = int(diam) if math.isfinite(diam) else system.n
-    kap = tuple(range(0, max(top, 1))) if kappas is None else tuple(sorted({int(k) for k in kappas}))
-    rho = None if ed is None else ed.rho
+    kap = tuple(range(0, max(top, 1))) if o.kappas is None else tuple(sorted({int(k) for k in o.kappas}))
+    rho = None if o.ed is None else o.ed.rho
     rho_src = "the given ED constants" if rho is not None else None
     if rho is None:
         rho = table_rho(system)
         rho_src = "tab:theoretical_bound (graph family)" if rho is not None else None
-    # ---- values at every point
+    return kap, rho, rho_src
+
+
+@dataclass(eq=False)
+class _Measured:
+    """The constants at every point of the sample (:func:`_measure`)."""
+
+    points: list
+    vals: dict
+    profiles: list
+    Ls: list
+    rho: float | None
+    kappas: tuple
+    notes: list
+
+
+def _measure(system: NetworkedSystem, pts: list, fit: tuple, at_K0: tuple, say: Callable[[str], None]) -> _Measured:
+    """Each constant of :data:`UNIFORM_CONSTANTS` and :data:`NORMS` at every point (``fit = (r, kappas,
+    rho, source of rho)``; without a rate, ``rho`` is fitted at ``K0``)."""
+    r, kap, rho, rho_src = fit
+    K0, ev0 = at_K0
     names = list(UNIFORM_CONSTANTS) + list(NORMS)
     vals = {k: np.full(len(pts), np.nan) for k in names}
-    points: list[SamplePoint] = []
-    profiles: list[np.ndarray | None] = []
-    Ls: list[np.ndarray] = []
+    m = _Measured([], vals, [], [], rho, kap, [])
     mask = system.mask(r)
     C0 = ev0.cost
     for i, (name, t, K) in enumerate(pts):
@@ -547,96 +652,103 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
         try:
             ev = ev0 if i == 0 else lqr.evaluate(system, K)
         except UnstableControllerError:
-            notes.append(f"{name} is not stabilizing: left out of the sample")
-            points.append(SamplePoint(name, t, math.inf, False, bool(np.all(K[~mask] == 0))))
-            profiles.append(None)
-            Ls.append(np.full(system.n, np.nan))
+            m.notes.append(f"{name} is not stabilizing: left out of the sample")
+            m.points.append(SamplePoint(name, t, math.inf, False, bool(np.all(K[~mask] == 0))))
+            m.profiles.append(None)
+            m.Ls.append(np.full(system.n, np.nan))
             continue
-        inS = bool(ev.cost <= C0 * (1 + 1e-12))
-        points.append(SamplePoint(name, t, float(ev.cost), inS, bool(np.all(K[~mask] == 0))))
+        m.points.append(SamplePoint(name, t, float(ev.cost), bool(ev.cost <= C0 * (1 + 1e-12)),
+                                    bool(np.all(K[~mask] == 0))))
         L = policy_score_bounds(system, K, r=r, Xi=ev.Xi)
-        Ls.append(L)
-        vals["L_max"][i] = float(np.max(L))
-        vals["sum_L"][i] = float(np.sum(L))
-        vals["norm_Xi"][i] = norm2(ev.Xi)
-        vals["norm_P"][i] = norm2(ev.P)
-        vals["norm_E_F"][i] = float(np.linalg.norm(ev.E))
-        vals["norm_K"][i] = norm2(K)
-        vals["norm_grad_F"][i] = float(np.linalg.norm(ev.gradient))
-        if rho is not None:
-            vals["C_grad"][i] = gradient_sed_constant(system, ev.gradient, rho)
+        m.Ls.append(L)
+        _norms_at(vals, i, system, (K, ev, L), m.rho)
         prof = _localized_profile(system, K, kap, r, ev) if np.all(np.isfinite(L)) else None
-        profiles.append(prof)
+        m.profiles.append(prof)
         if prof is not None:
             vals["ed_rate"][i] = _rate(prof, L, kap)
-            if i == 0 and rho is None:
-                rho = vals["ed_rate"][0] if 0 < vals["ed_rate"][0] < 1 else None
-                rho_src = "fitted at K0 (log-linear)" if rho is not None else None
-                if rho is not None:
-                    vals["C_grad"][0] = gradient_sed_constant(system, ev.gradient, rho)
-            if rho is not None:
-                vals["ed_C"][i] = _fit(prof, L, rho, kap)
+            if i == 0 and m.rho is None:
+                m.rho = vals["ed_rate"][0] if 0 < vals["ed_rate"][0] < 1 else None
+                rho_src = "fitted at K0 (log-linear)" if m.rho is not None else None
+                if m.rho is not None:
+                    vals["C_grad"][0] = gradient_sed_constant(system, ev.gradient, m.rho)
+            if m.rho is not None:
+                vals["ed_C"][i] = _fit(prof, L, m.rho, kap)
                 vals["ed_C_sum_L"][i] = vals["ed_C"][i] * vals["sum_L"][i]
-    if not math.isfinite(sum(float(np.sum(L)) for L in Ls[:1])):
-        notes.append("sigma0 = 0: L_i is infinite at every point, the ED constant is not fitted")
-    if rho is None:
-        notes.append("no decay rate: the graph is not a family of tab:theoretical_bound, no rate in the given "
-                     "ED constants, and none could be fitted at K0")
+    if not math.isfinite(sum(float(np.sum(L)) for L in m.Ls[:1])):
+        m.notes.append("sigma0 = 0: L_i is infinite at every point, the ED constant is not fitted")
+    if m.rho is None:
+        m.notes.append("no decay rate: the graph is not a family of tab:theoretical_bound, no rate in the given "
+                       "ED constants, and none could be fitted at K0")
     else:
-        notes.append(f"rho = {rho:.6g} from {rho_src}")
-    inS = [i for i, p in enumerate(points) if p.in_sublevel_set]
-    outS = [p.name for p in points if not p.in_sublevel_set]
+        m.notes.append(f"rho = {m.rho:.6g} from {rho_src}")
+    outS = [p.name for p in m.points if not p.in_sublevel_set]
     if outS:
-        notes.append(f"outside S = {{C(K) <= C(K0)}} (left out of the sample maxima): {', '.join(outS)}")
-    # ---- uniform bounds over S
-    sb = sublevel_bounds(system, r=r, rho=rho, optimal=opt, certify=certify)
-    p0, unif, un, step_free, bq = sb.primitives0, dict(sb.bounds), dict(sb.notes), sb.step_size_ed_free, sb.certified
-    unif["ed_C"] = unif["ed_rate"] = unif["ed_C_sum_L"] = None
-    un["ed_C"] = ("none known: lem:gradient_approximation (b) states a positive constant C without a formula; "
-                  "the sample maximum is a lower bound on the uniform constant. The ingredient a walk-count "
-                  "argument would need, a uniform closed-loop decay on S, is derived here "
-                  "(closed_loop_decay_constant, closed_loop_decay_rate) but the ED constant is not")
-    un["ed_rate"] = "none known: the rate is measured at the sample points, not bounded over S"
-    un["ed_C_sum_L"] = "none known: needs a uniform ED constant C"
-    tc_given = theorem_constants(system, K0, r=r, kappa=kappa, ed=ed, eta=eta, optimal=opt, certify=bool(certify),
-                                 oracle=False, prims=p0, prims0=p0)
-    # ---- bounds built on the constants: at K0 (the same fit as at the other points), as given, sample maxima
-    bounds: dict[str, dict[str, Enclosure]] = {}
-    ed0 = tc_given.ed
+        m.notes.append(f"outside S = {{C(K) <= C(K0)}} (left out of the sample maxima): {', '.join(outS)}")
+    return m
+
+
+def _norms_at(vals: dict, i: int, system: NetworkedSystem, point: tuple, rho: float | None) -> None:
+    """The score bounds, the norms and ``C_grad`` at one point of the sample (``point = (K, evaluation, L)``)."""
+    K, ev, L = point
+    vals["L_max"][i] = float(np.max(L))
+    vals["sum_L"][i] = float(np.sum(L))
+    vals["norm_Xi"][i] = norm2(ev.Xi)
+    vals["norm_P"][i] = norm2(ev.P)
+    vals["norm_E_F"][i] = float(np.linalg.norm(ev.E))
+    vals["norm_K"][i] = norm2(K)
+    vals["norm_grad_F"][i] = float(np.linalg.norm(ev.gradient))
+    if rho is not None:
+        vals["C_grad"][i] = gradient_sed_constant(system, ev.gradient, rho)
+
+
+def _builds(system: NetworkedSystem, m: _Measured, base: tuple, given: tuple, notes: list[str]
+            ) -> tuple[dict, EDConstants | None]:
+    """The theorem's constants on which the bounds are built, with ``C_grad``: at ``K0`` (the same fit as
+    at the other points), as given, at the sample maxima and with the uniform ``L_i``; and the ED
+    constants as given (or their default at ``K0``)."""
+    opts, K0, ev0 = base
+    ed, unif, r, kappa = given
+    rho, kap, vals, Ls, profiles = m.rho, m.kappas, m.vals, m.Ls, m.profiles
+    tc_given = theorem_constants(system, K0, opts, r=r, kappa=kappa, ed=ed)
     if rho is not None and math.isfinite(vals["ed_C"][0]):
         ed_fit0 = ed_constants(system, K0, r=r, C=float(vals["ed_C"][0]), rho=rho, L=Ls[0], evaluation=ev0)
-        tc0 = theorem_constants(system, K0, r=r, kappa=kappa, ed=ed_fit0, eta=eta, optimal=opt,
-                                certify=bool(certify), oracle=False, prims=p0, prims0=p0)
-        builds: dict[str, Any] = {"at_K0": (tc0, float(vals["C_grad"][0]))}
+        builds: dict[str, Any] = {"at_K0": (theorem_constants(system, K0, opts, r=r, kappa=kappa, ed=ed_fit0),
+                                            float(vals["C_grad"][0]))}
         if ed is not None:
             builds["given"] = (tc_given, tc_given.C_grad.value)
     else:
         builds = {"at_K0": (tc_given, tc_given.C_grad.value)}
+    inS = [i for i, p in enumerate(m.points) if p.in_sublevel_set]
     if rho is not None and inS and np.isfinite(vals["ed_C"][inS]).any():
-        Lstack = np.array([Ls[i] for i in inS])
-        L_s = np.nanmax(Lstack, axis=0)
+        uncert = dataclasses.replace(opts, certify=False)
+        L_s = np.nanmax(np.array([Ls[i] for i in inS]), axis=0)
         C_s = max(_fit(profiles[i], L_s, rho, kap) for i in inS if profiles[i] is not None)
         ed_s = ed_constants(system, K0, r=r, C=C_s, rho=rho, L=L_s, evaluation=ev0)
-        tcs = theorem_constants(system, K0, r=r, kappa=kappa, ed=ed_s, eta=eta, optimal=opt, certify=False,
-                                oracle=False, prims=p0, prims0=p0)
-        builds["sample_max"] = (tcs, float(np.nanmax(vals["C_grad"][inS])))
+        cg = float(np.nanmax(vals["C_grad"][inS]))
+        builds["sample_max"] = (theorem_constants(system, K0, uncert, r=r, kappa=kappa, ed=ed_s), cg)
         if unif.get("L_max") is not None and unif.get("sum_L") is not None:
             # L_i replaced by the certified uniform bound (every agent: the max), C refitted to it
             Lu = np.full(system.n, unif["L_max"].value)
             C_u = max(_fit(profiles[i], Lu, rho, kap) for i in inS if profiles[i] is not None)
             ed_u = ed_constants(system, K0, r=r, C=C_u, rho=rho, L=Lu, evaluation=ev0)
-            tcu = theorem_constants(system, K0, r=r, kappa=kappa, ed=ed_u, eta=eta, optimal=opt, certify=False,
-                                    oracle=False, prims=p0, prims0=p0)
-            builds["uniform_L"] = (tcu, float(np.nanmax(vals["C_grad"][inS])))
+            builds["uniform_L"] = (theorem_constants(system, K0, uncert, r=r, kappa=kappa, ed=ed_u), cg)
     else:
         notes.append("no sample maximum of the ED constant (sigma0 = 0, no rate, or no localized gradient): "
                      "the bounds built on it are given at K0 only")
+    return builds, tc_given.ed
+
+
+def _built_bounds(system: NetworkedSystem, builds: dict, ed0: EDConstants | None, rho: float | None,
+                  r: float) -> dict:
+    """Each bound of :data:`BUILT_BOUNDS` on each build, labelled with what it rests on (``ed0``: the ED
+    constants as given, or their default at ``K0``)."""
     n_out = int((~system.graph.within(r)).sum(axis=1).max())
     src_C = ed0.source_C if ed0 is not None else "none"
     given_label = (f"the ED constants given (C: {src_C}): " + (AT_K0_LABEL if src_C.startswith("fitted") else
                                                                "not shown to hold uniformly on S"))
     k0_label = (f"ED constant C fitted at K0 with rho = {rho:.6g} and the kappas of the sample: {AT_K0_LABEL}"
                 if "given" in builds else given_label)
+    bounds: dict[str, dict[str, Enclosure]] = {}
     for key, (tc, cgrad) in builds.items():
         rd = "derived"
         M2 = _m2f2(system, tc, cgrad, n_out)
@@ -651,14 +763,7 @@ def uniform_constants(system: NetworkedSystem, *, iterates: Any = (), optimal: l
         }
         for bname, num in vals_b.items():
             bounds.setdefault(bname, {})[key] = _labelled(num, lab, certified=key in ("at_K0", "given"))
-    if ed0 is not None and not ed0.finite:
-        notes.append(f"ED constants at K0: {ed0.status()}")
-    certified = bool(bq)
-    if extra:
-        notes.append(f"the sample also holds {len(extra)} further point(s): " + ", ".join(nm for nm, _ in extra)
-                     + f"; '{SAMPLE_LABEL}' then includes them")
-    return UniformConstants(r, kappa, rho, tuple(points), vals, unif, un, bounds, step_free, certified,
-                            tuple(notes))
+    return bounds
 
 
 def _labelled(num: Enclosure, label: str, *, certified: bool) -> Enclosure:
@@ -710,17 +815,19 @@ def random_sublevel_points(system: NetworkedSystem, *, r: float, count: int, see
 
 
 def _m2f2(system: NetworkedSystem, tc: Any, cgrad: float, n_out: int) -> float:
-    """``M_2 F_2(C(K0)) rho^r`` of :func:`.theorem_constants` (derived reading) with ``C_grad = cgrad``:
-    ``C/sigma_1(Q) (2 E x + ||R + (C/mu) B^T B|| x^2)``, ``x = eta n max_i |N_i^{-r}| C_grad rho^r``."""
+    """``M_2 F_2(C(K0)) rho^r`` (:func:`.constants.M2F2`, the derived reading of :func:`.theorem_constants`)
+    with ``C_grad = cgrad``: ``x = eta n max_i |N_i^{-r}| C_grad rho^r``, in floating point."""
     rho = tc.ed.rho
     if rho is None or not math.isfinite(cgrad):
         return math.nan
     p = tc.primitives0.values
     x = tc.eta * system.n * n_out * cgrad * rho ** tc.r
-    E = math.sqrt(max(p["C0"] - p["C_star"], 0.0) * p["norm_Rc0"] / p["mu"])
+    q = Space({k: np.float64(p[k]) for k in ("C_star", "mu", "q_min")} |
+              {"C": np.float64(p["C0"]), "norm_Rc": np.float64(p["norm_Rc0"])}, FLOAT)
     with np.errstate(all="ignore"):
-        return float(p["C0"] / p["q_min"] * (2.0 * E * x + p["norm_Rc0"] * x * x))
+        return float(M2F2(q, np.float64(x)))
 
 
 __all__ = ["SAMPLE_LABEL", "UNIFORM_CONSTANTS", "NORMS", "BUILT_BOUNDS", "SamplePoint", "UniformConstants",
+           "UniformOptions",
            "uniform_constants", "SublevelBounds", "sublevel_bounds", "random_sublevel_points"]
