@@ -56,7 +56,6 @@ LONG_FUNCTIONS: dict[str, str] = {
 #: Functions above :data:`MAX_FUNCTION_LINES` lines: qualified name -> lines when listed.
 DEBT_LONG_FUNCTIONS: dict[str, int] = {
     "netlqr_theory.algorithm.run_algorithm": 131,
-    "netlqr_theory.bounds.primitives._certify": 109,
     "netlqr_theory.bounds.section.bounds_section": 232,
     "netlqr_theory.bounds.table.bounds_table": 121,
     "netlqr_theory.bounds.trajectory.check_trajectory": 181,
@@ -71,8 +70,6 @@ DEBT_MANY_PARAMETERS: dict[str, int] = {
     "netlqr_theory.algorithm.run_algorithm": 16,
     "netlqr_theory.bounds.ed.ed_constants": 9,
     "netlqr_theory.bounds.empirical.empirical_smoothness": 10,
-    "netlqr_theory.bounds.primitives._certify": 12,
-    "netlqr_theory.bounds.primitives.primitives": 9,
     "netlqr_theory.bounds.section._trajectory": 10,
     "netlqr_theory.bounds.section.bounds_section": 13,
     "netlqr_theory.bounds.table.bounds_table": 14,

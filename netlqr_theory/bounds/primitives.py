@@ -14,7 +14,7 @@ eigenvalue and ``sigma_n`` the largest.  ``mu = sigma_1(Psi)``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Mapping
 
 import numpy as np
@@ -27,6 +27,7 @@ from ..certify.fast import gamma
 from ..display import summary_repr
 from ..errors import NetlqrError
 from ..system import NetworkedSystem, as_matrix
+from ..validate import options_of
 from ._arith import ball_from_interval, interval_of_ball
 
 #: Names of the primitive scalars and what they are (also the glossary in docs/_notation/bounds.md).
@@ -155,11 +156,30 @@ def check_range(value: Any, name: str) -> int | float:
 
 
 # ---------------------------------------------------------------- the values
-def primitives(system: NetworkedSystem, K: Any = None, *, r: float,
-               optimal: lqr.OptimalController | None = None,
-               evaluation: lqr.Evaluation | None = None,
-               evaluation0: lqr.Evaluation | None = None,
-               certify: bool = True, certified: Any = None, bracket: Any = None) -> Primitives:
+@dataclass(frozen=True, eq=False)
+class Precomputed:
+    """What :func:`primitives` reuses instead of computing it again.
+
+    Attributes
+    ----------
+    optimal, evaluation, evaluation0 : optional
+        :func:`~netlqr_theory.lqr.optimal_controller`, :func:`~netlqr_theory.lqr.evaluate` of ``K`` and
+        of ``K0``.
+    certified : CertifiedEvaluation, optional
+        ``certify.certified_evaluation(system, K)``.
+    bracket : Enclosure, optional
+        ``certify.optimal_cost_bracket(system, optimal)`` (for ``C_star``).
+    """
+
+    optimal: lqr.OptimalController | None = None
+    evaluation: lqr.Evaluation | None = None
+    evaluation0: lqr.Evaluation | None = None
+    certified: Any = None
+    bracket: Any = None
+
+
+def primitives(system: NetworkedSystem, K: Any = None, given: Precomputed | None = None, *, r: float,
+               certify: bool = True, **fields: Any) -> Primitives:
     """Compute every scalar of :data:`PRIMITIVES` at ``K`` (default ``K0``).
 
     Parameters
@@ -167,17 +187,14 @@ def primitives(system: NetworkedSystem, K: Any = None, *, r: float,
     system : NetworkedSystem
     K : array (d_u, d_x), optional
         A stabilizing controller (default ``system.K0``).
+    given : Precomputed, optional
+        The optimum, the evaluations of ``K`` and ``K0``, the certified evaluation of ``K`` and the
+        bracket on ``C(K*)`` already computed (reused, not recomputed); its fields may be given one by
+        one (``optimal=..., evaluation=...``).
     r : float
         Control range: the gradient is projected onto ``M^r``.
-    optimal, evaluation, evaluation0 : optional
-        Precomputed :func:`~netlqr_theory.lqr.optimal_controller`,
-        :func:`~netlqr_theory.lqr.evaluate` of ``K`` and of ``K0`` (reused, not recomputed).
     certify : bool
         Enclose every quantity with :mod:`netlqr_theory.certify` when available.
-    certified : CertifiedEvaluation, optional
-        A precomputed ``certify.certified_evaluation(system, K)`` (reused).
-    bracket : Enclosure, optional
-        A precomputed ``certify.optimal_cost_bracket(system, optimal)`` (reused for ``C_star``).
 
     Returns
     -------
@@ -198,16 +215,17 @@ def primitives(system: NetworkedSystem, K: Any = None, *, r: float,
     >>> bool(abs(p["mu"] - 0.5) < 1e-15 and p["norm_B"] == 1.0)
     True
     """
+    g = options_of(Precomputed, given, fields)
     r = check_range(r, "r")
     K = controller(system, K)
-    ev = evaluation if evaluation is not None else lqr.evaluate(system, K)
-    if evaluation0 is not None:
-        ev0 = evaluation0
+    ev = g.evaluation if g.evaluation is not None else lqr.evaluate(system, K)
+    if g.evaluation0 is not None:
+        ev0 = g.evaluation0
     elif np.array_equal(K, system.K0):
         ev0 = ev
     else:
         ev0 = lqr.evaluate(system, system.K0)
-    opt = optimal if optimal is not None else lqr.optimal_controller(system)
+    opt = g.optimal if g.optimal is not None else lqr.optimal_controller(system)
     A, B, Q, R = system.A, system.B, system.Q, system.R
     q_min, q_max = extreme_eigenvalues(Q)
     r_min, r_max = extreme_eigenvalues(R)
@@ -238,7 +256,8 @@ def primitives(system: NetworkedSystem, K: Any = None, *, r: float,
     done = False
     extras: dict[str, Any] = {}
     if certify:
-        done = _certify(system, K, ev, ev0, opt, r, values, balls, reasons, extras, certified, bracket)
+        done = _certify(_Filler(system, balls, reasons), K, (ev, ev0, opt), r, extras,
+                        replace(g, evaluation=ev, evaluation0=ev0, optimal=opt))
     return Primitives(values, balls, reasons, system.d, system.n, r, K, ev, ev0, opt, done, extras)
 
 
@@ -271,25 +290,29 @@ def at_range(p: Primitives, system: NetworkedSystem, r: float) -> Primitives:
 
 
 # ------------------------------------------------------------ certification
-def _certify(system: NetworkedSystem, K: np.ndarray, ev: lqr.Evaluation, ev0: lqr.Evaluation,
-             opt: lqr.OptimalController, r: float, values: dict, balls: dict, reasons: dict,
-             extras: dict, given: Any = None, bracket: Any = None) -> bool:
-    """Fill ``balls`` from :mod:`netlqr_theory.certify` (returns True: the package is always there)."""
-    for k in balls:
-        reasons[k] = f"{UNCERTIFIED}: no certified method for this quantity"
+class _Filler:
+    """The balls of one :func:`primitives` call being filled from :mod:`netlqr_theory.certify`, with the
+    reason of every one left empty."""
 
-    def from_enc(name: str, enc: Any, widen: float = 0.0) -> None:
+    def __init__(self, system: NetworkedSystem, balls: dict, reasons: dict) -> None:
+        self.system, self.balls, self.reasons = system, balls, reasons
+
+    def from_enc(self, name: str, enc: Any, widen: float = 0.0) -> None:
+        """The ball of an enclosure (widened by ``widen``), or the reason it is missing."""
         if enc is None or not getattr(enc, "certified", False):
-            reasons[name] = f"{UNCERTIFIED}: {getattr(enc, 'reason', None) or 'enclosure failed'}"
+            self.reasons[name] = f"{UNCERTIFIED}: {getattr(enc, 'reason', None) or 'enclosure failed'}"
             return
         b = ball_from_interval(enc.lo - widen, enc.hi + widen)
         if b is None:
-            reasons[name] = f"{UNCERTIFIED}: enclosure is not finite"
+            self.reasons[name] = f"{UNCERTIFIED}: enclosure is not finite"
             return
-        balls[name] = b
-        reasons.pop(name, None)
+        self.balls[name] = b
+        self.reasons.pop(name, None)
 
-    def safe(fn, *args, **kwargs):
+    @staticmethod
+    def safe(fn: Any, *args: Any, **kwargs: Any) -> Any:
+        """``fn(*args, **kwargs)`` (``fn`` a name of :mod:`netlqr_theory.certify`), a failed certificate
+        reported (its reason), never raised."""
         if isinstance(fn, str):
             name = fn
             fn = getattr(cert, name, None)
@@ -305,33 +328,60 @@ def _certify(system: NetworkedSystem, K: np.ndarray, ev: lqr.Evaluation, ev0: lq
         except CERTIFICATE_FAILURES as exc:  # a failed certificate is reported (its reason), never raised
             return _Failed(f"{type(exc).__name__}: {exc}")
 
+
+def _certify(f: _Filler, K: np.ndarray, evals: tuple, r: float, extras: dict, given: Precomputed) -> bool:
+    """Fill the balls from :mod:`netlqr_theory.certify` (returns True: the package is always there);
+    ``evals = (evaluation of K, of K0, optimum)``."""
+    system = f.system
+    ev, ev0, opt = evals
+    for k in f.balls:
+        f.reasons[k] = f"{UNCERTIFIED}: no certified method for this quantity"
+    _matrix_facts(f, K, ev)
+    ce = given.certified if given.certified is not None else f.safe("certified_evaluation", system, K, evaluation=ev)
+    same0 = np.array_equal(K, system.K0)
+    ce0 = ce if same0 else f.safe("certified_evaluation", system, system.K0, evaluation=ev0)
+    f.from_enc("C", getattr(ce, "cost", ce))
+    f.from_enc("C0", getattr(ce0, "cost", ce0))
+    f.from_enc("C_star", given.bracket if given.bracket is not None else f.safe("optimal_cost_bracket", system, opt))
+    f.reasons["norm_Xi_star"] = (f"{UNCERTIFIED}: ||Xi_K*|| is evaluated at the computed K*, whose distance "
+                                 "to the exact K* is not enclosed")
+    _value_matrix_norms(f, ce)
+    Gm = getattr(ce, "gradient", None)
+    if Gm is not None and getattr(Gm, "certified", False):
+        extras["gradient_enclosure"] = Gm
+        _gradient_balls(cert, system, Gm, r, f.balls, f.reasons)
+    else:
+        for k in ("grad_proj_2", "grad_proj_F", "grad_out_F"):
+            f.reasons[k] = f"{UNCERTIFIED}: grad C(K) is not enclosed ({getattr(ce, 'reason', None)})"
+    _weight_norms(f, same0)
+    return True
+
+
+def _matrix_facts(f: _Filler, K: np.ndarray, ev: lqr.Evaluation) -> None:
+    """The extreme eigenvalues of ``Q``, ``R``, ``Psi``, the norms of ``A``, ``B`` and ``A - BK``."""
+    system = f.system
     A, B, Q, R = system.A, system.B, system.Q, system.R
     for name, S, which in (("q_min", Q, "min"), ("q_max", Q, "max"), ("r_min", R, "min"),
                            ("r_max", R, "max"), ("mu", system.Psi, "min")):
-        from_enc(name, safe("min_eigenvalue" if which == "min" else "max_eigenvalue", S))
-    from_enc("norm_A", safe("spectral_norm", A))
-    from_enc("norm_B", safe("spectral_norm", B))
+        f.from_enc(name, f.safe("min_eigenvalue" if which == "min" else "max_eigenvalue", S))
+    f.from_enc("norm_A", f.safe("spectral_norm", A))
+    f.from_enc("norm_B", f.safe("spectral_norm", B))
     # ||A - BK||: the float matrix fl(A - B K) differs from the exact one by at most
     # gamma_{d_u+1} (|A| + |B||K|) entrywise (Higham, Thm. 3.5); add its Frobenius norm.
     err_AK = 2.0 * gamma(system.d_u + 1) * float(np.linalg.norm(np.abs(A) + np.abs(B) @ np.abs(K)))
     if np.array_equal(ev.closed_loop, A) and not K.any():
-        balls["norm_AK"] = balls.get("norm_A")        # K = 0: A - BK is A exactly
-        if balls["norm_AK"] is not None:
-            reasons.pop("norm_AK", None)
+        f.balls["norm_AK"] = f.balls.get("norm_A")        # K = 0: A - BK is A exactly
+        if f.balls["norm_AK"] is not None:
+            f.reasons.pop("norm_AK", None)
     else:
-        from_enc("norm_AK", safe("spectral_norm", ev.closed_loop), err_AK)
+        f.from_enc("norm_AK", f.safe("spectral_norm", ev.closed_loop), err_AK)
 
-    ce = given if given is not None else safe("certified_evaluation", system, K, evaluation=ev)
-    same0 = np.array_equal(K, system.K0)
-    ce0 = ce if same0 else safe("certified_evaluation", system, system.K0, evaluation=ev0)
-    from_enc("C", getattr(ce, "cost", ce))
-    from_enc("C0", getattr(ce0, "cost", ce0))
-    from_enc("C_star", bracket if bracket is not None else safe("optimal_cost_bracket", system, opt))
-    reasons["norm_Xi_star"] = (f"{UNCERTIFIED}: ||Xi_K*|| is evaluated at the computed K*, whose distance "
-                               "to the exact K* is not enclosed")
 
+def _value_matrix_norms(f: _Filler, ce: Any) -> None:
+    """``||R + B^T P_K B||`` and ``||B^T P_K A||`` from the enclosure of ``P_K``."""
+    system, balls, reasons = f.system, f.balls, f.reasons
+    A, B, R = system.A, system.B, system.R
     Pm = getattr(ce, "P", None)
-    Gm = getattr(ce, "gradient", None)
     nB = balls.get("norm_B")
     nA = balls.get("norm_A")
     if Pm is not None and getattr(Pm, "certified", False) and nB is not None and nA is not None:
@@ -345,13 +395,13 @@ def _certify(system: NetworkedSystem, K: np.ndarray, ev: lqr.Evaluation, ev0: lq
     else:
         for k in ("norm_RK", "norm_BPA"):
             reasons[k] = f"{UNCERTIFIED}: P_K is not enclosed ({getattr(ce, 'reason', None)})"
-    if Gm is not None and getattr(Gm, "certified", False):
-        extras["gradient_enclosure"] = Gm
-        _gradient_balls(cert, system, Gm, r, balls, reasons)
-    else:
-        for k in ("grad_proj_2", "grad_proj_F", "grad_out_F"):
-            reasons[k] = f"{UNCERTIFIED}: grad C(K) is not enclosed ({getattr(ce, 'reason', None)})"
-    # ||R + c B^T B|| is increasing in c >= 0: enclose at the two ends of the ball of c = C/mu.
+
+
+def _weight_norms(f: _Filler, same0: bool) -> None:
+    """``||R + (C/mu) B^T B||`` at ``C(K)`` and ``C(K0)``: increasing in ``c = C/mu >= 0``, so enclosed at the
+    two ends of the ball of ``c``."""
+    system, balls, reasons = f.system, f.balls, f.reasons
+    B, R = system.B, system.R
     BtB = B.T @ B
     for name, cname in (("norm_Rc", "C"), ("norm_Rc0", "C0")):
         if name == "norm_Rc0" and same0 and balls.get("norm_Rc") is not None:
@@ -370,7 +420,7 @@ def _certify(system: NetworkedSystem, K: np.ndarray, ev: lqr.Evaluation, ev0: lq
         for c in (max(iv[0], 0.0), iv[1]):
             M = R + c * BtB
             err = 2.0 * gamma(system.d_x + 2) * float(np.linalg.norm(np.abs(R) + c * (np.abs(B.T) @ np.abs(B))))
-            enc = safe("spectral_norm", M)
+            enc = f.safe("spectral_norm", M)
             if not getattr(enc, "certified", False):
                 ends = None
                 break
@@ -380,7 +430,6 @@ def _certify(system: NetworkedSystem, K: np.ndarray, ev: lqr.Evaluation, ev0: lq
             continue
         balls[name] = ball_from_interval(max(0.0, ends[0][0]), ends[1][1])
         reasons.pop(name, None)
-    return True
 
 
 def _gradient_balls(cert: Any, system: NetworkedSystem, Gm: Any, r: float, balls: dict, reasons: dict) -> None:
@@ -425,4 +474,4 @@ class _Failed:
     certified: bool = False
 
 
-__all__ = ["PRIMITIVES", "Primitives", "primitives", "at_range"]
+__all__ = ["PRIMITIVES", "Primitives", "Precomputed", "primitives", "at_range"]
