@@ -68,8 +68,6 @@ DEBT_LONG_FUNCTIONS: dict[str, int] = {
 DEBT_MANY_PARAMETERS: dict[str, int] = {
     "netlqr_theory.algorithm._finish_run": 17,
     "netlqr_theory.algorithm.run_algorithm": 16,
-    "netlqr_theory.bounds.ed.ed_constants": 9,
-    "netlqr_theory.bounds.empirical.empirical_smoothness": 10,
     "netlqr_theory.bounds.section._trajectory": 10,
     "netlqr_theory.bounds.section.bounds_section": 13,
     "netlqr_theory.bounds.table.bounds_table": 14,

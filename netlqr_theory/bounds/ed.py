@@ -48,7 +48,7 @@ from ..decay import gradient_error_profile
 from ..display import summary_repr
 from ..errors import InputError
 from ..system import NetworkedSystem
-from ..validate import check_real
+from ..validate import check_real, options_of
 from .primitives import check_range, controller
 
 #: Decay rates of ``tab:theoretical_bound`` by graph family.
@@ -226,9 +226,28 @@ class EDConstants:
         return math.sqrt(d) * self.C * self.sum_L * self.rho ** (kappa + 1)
 
 
-def ed_constants(system: NetworkedSystem, K: Any = None, *, r: float, C: float | None = None,
-                 rho: float | None = None, L: Any = None, sigma0: float | None = None,
-                 evaluation: lqr.Evaluation | None = None, fit_kappas: Any = None) -> EDConstants:
+@dataclass(frozen=True, eq=False)
+class GivenED:
+    """The ED inputs given instead of their defaults (:func:`ed_constants`).
+
+    Attributes
+    ----------
+    C, rho : float, optional
+        The ED constant and rate (for example the fit of the decay module).
+    L : array (n,), optional
+        The score bounds ``L_i``.
+    sigma0 : float, optional
+        Policy noise (default ``system.sigma0``).
+    """
+
+    C: float | None = None
+    rho: float | None = None
+    L: Any = None
+    sigma0: float | None = None
+
+
+def ed_constants(system: NetworkedSystem, K: Any = None, given: GivenED | None = None, *, r: float,
+                 evaluation: lqr.Evaluation | None = None, fit_kappas: Any = None, **fields: Any) -> EDConstants:
     """Resolve the ED inputs, with documented defaults (see the module docstring).
 
     Parameters
@@ -236,14 +255,13 @@ def ed_constants(system: NetworkedSystem, K: Any = None, *, r: float, C: float |
     system : NetworkedSystem
     K : array, optional
         Controller at which ``L_i`` and the default ``C`` are evaluated (default ``K0``).
+    given : GivenED, optional
+        ``C``, ``rho``, ``L``, ``sigma0`` given instead of their defaults; its fields may be given one by
+        one (``C=2.0, rho=0.5``).
     r : float
         Control range.
-    C, rho : float, optional
-        Give them to override the defaults (for example the fit of the decay module).
-    L : array (n,), optional
-        Override ``L_i``.
-    sigma0 : float, optional
-        Policy noise (default ``system.sigma0``).
+    evaluation : optional
+        The evaluation of ``K`` (reused).
     fit_kappas : sequence of int, optional
         The ``kappa`` values of the default fit of ``C`` (default ``0, ..., diam - 1``).
 
@@ -266,9 +284,11 @@ def ed_constants(system: NetworkedSystem, K: Any = None, *, r: float, C: float |
     >>> bool(ed2.finite and 0 < ed2.rho < 1)
     True
     """
+    g = options_of(GivenED, given, fields)
+    C, rho, L = g.C, g.rho, g.L
     r = check_range(r, "r")
     K = controller(system, K)
-    s0 = system.sigma0 if sigma0 is None else float(sigma0)
+    s0 = system.sigma0 if g.sigma0 is None else float(g.sigma0)
     if rho is not None:
         rho = check_real(rho, "rho", minimum=0.0, maximum=1.0, open_interval=True)
     if C is not None:
@@ -329,5 +349,5 @@ def fit_C(system: NetworkedSystem, K: Any, *, r: float, rho: float, L: np.ndarra
                   "(a lower bound on a uniform C)")
 
 
-__all__ = ["EDConstants", "ed_constants", "policy_score_bounds", "expected_gaussian_norm", "expected_chi",
+__all__ = ["EDConstants", "GivenED", "ed_constants", "policy_score_bounds", "expected_gaussian_norm", "expected_chi",
            "table_rho", "fit_C", "TABLE_RHO"]

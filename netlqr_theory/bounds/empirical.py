@@ -39,6 +39,7 @@ from .. import lqr, lqr_structure, mateqn
 from ..errors import InputError, UnstableControllerError
 from ..sed import sparse_operand
 from ..system import NetworkedSystem
+from ..validate import options_of
 from .primitives import check_range, controller
 
 
@@ -381,10 +382,40 @@ class EmpiricalSmoothness:
     notes: list[str] = field(default_factory=list)
 
 
-def empirical_smoothness(system: NetworkedSystem, K: Any = None, *, r: float, path_points: int = 4,
-                         path_eta: float | None = None, samples: int = 3, seed: int = 0,
-                         max_products: int = 60, level: float | None = None,
-                         progress: Callable[[str], None] | None = None) -> EmpiricalSmoothness:
+@dataclass(frozen=True)
+class SmoothnessSearch:
+    """Where :func:`empirical_smoothness` looks, and how hard.
+
+    Attributes
+    ----------
+    path_points : int
+        Points on the path ``K_{t+1} = K_t - eta_path P grad C(K_t)`` (including ``K``).
+    path_eta : float, optional
+        Path step (default: half the largest descent step at ``K``, so that the few points spread over
+        the descent rather than staying near ``K``).
+    samples : int
+        Random directions ``D in M^r`` (Gaussian entries, unit Frobenius norm, oriented downhill); for
+        each, a point ``K + s D`` with ``s`` uniform in ``(0, s_max)`` where ``s_max`` is the first
+        crossing of the level.
+    seed : int
+        Seed of the directions and of ``s``.
+    max_products : int
+        Hessian-vector products of one Lanczos run.
+    level : float, optional
+        The sub-level ``C(K0)`` (default the cost of ``K0``).
+    """
+
+    path_points: int = 4
+    path_eta: float | None = None
+    samples: int = 3
+    seed: int = 0
+    max_products: int = 60
+    level: float | None = None
+
+
+def empirical_smoothness(system: NetworkedSystem, K: Any = None, search: SmoothnessSearch | None = None, *,
+                         r: float, progress: Callable[[str], None] | None = None,
+                         **fields: Any) -> EmpiricalSmoothness:
     """Largest restricted Hessian norm along the gradient path and at sampled sub-level-set points.
 
     Parameters
@@ -393,17 +424,10 @@ def empirical_smoothness(system: NetworkedSystem, K: Any = None, *, r: float, pa
     K : array, optional
         Start (default ``K0``).
     r : float
-    path_points : int
-        Points on the path ``K_{t+1} = K_t - eta_path P grad C(K_t)`` (including ``K``).
-    path_eta : float, optional
-        Path step (default: half the largest descent step at ``K``, so that the
-        few points spread over the descent rather than staying near ``K``).
-    samples : int
-        Random directions ``D in M^r`` (Gaussian entries, unit Frobenius norm,
-        oriented downhill); for each, a point ``K + s D`` with ``s`` uniform in
-        ``(0, s_max)`` where ``s_max`` is the first crossing of the level.
-    level : float, optional
-        The sub-level ``C(K0)`` (default the cost of ``K0``).
+    search : SmoothnessSearch, optional
+        The path, the samples, the seed, the Lanczos budget and the level; its fields may be given one
+        by one (``path_points=2, samples=1``).
+    progress : callable, optional
 
     Examples
     --------
@@ -413,12 +437,14 @@ def empirical_smoothness(system: NetworkedSystem, K: Any = None, *, r: float, pa
     >>> bool(e.value >= e.at_K > 0) and len(e.path) == 2
     True
     """
+    o = options_of(SmoothnessSearch, search, fields)
+    path_points, path_eta, samples, max_products = o.path_points, o.path_eta, o.samples, o.max_products
     r = check_range(r, "r")
     K = controller(system, K)
     say = progress or (lambda m: None)
     ev = lqr.evaluate(system, K)
-    lev = lqr.cost(system, system.K0) if level is None else float(level)
-    rng = np.random.default_rng(seed)
+    lev = lqr.cost(system, system.K0) if o.level is None else float(o.level)
+    rng = np.random.default_rng(o.seed)
     total = [0]
     notes: list[str] = []
 
@@ -545,6 +571,6 @@ def final_gap(system: NetworkedSystem, *, r: float, eta: float, T: int, kappa: f
     return FinalGap(float(eta), int(T), float(r), kappa, gap, float(gap / opt.cost), trace, mono)
 
 
-__all__ = ["hessian_vector_product", "HessianOperator", "HessianNorm", "restricted_hessian_norm", "largest_stable_step",
+__all__ = ["SmoothnessSearch", "hessian_vector_product", "HessianOperator", "HessianNorm", "restricted_hessian_norm", "largest_stable_step",
            "largest_descent_step", "OneStep", "one_step_descent",
            "EmpiricalSmoothness", "empirical_smoothness", "FinalGap", "final_gap"]
