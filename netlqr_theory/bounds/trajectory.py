@@ -50,6 +50,7 @@ Examples
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
@@ -57,14 +58,14 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from .. import lqr
+from ..certify.enclosure import Enclosure
 from ..errors import InputError, UnstableControllerError
 from ..serialize import json_number, jsonable
-from ..validate import check_real
 from ..system import NetworkedSystem
-from ..certify.enclosure import Enclosure
-from .constants import TERMS, StepSize, theorem_constants
+from ..validate import check_real, options_of
+from .constants import TERMS, StepSize, TheoremConstants, TheoremOptions, theorem_constants
 from .ed import EDConstants, ed_constants
-from .primitives import UNCERTIFIED, check_range, controller, primitives
+from .primitives import UNCERTIFIED, Primitives, check_range, controller, primitives
 from .trajectory_records import TrajectoryRecorder, fast_primitives
 
 #: The step-size readings evaluated at every iterate (``derived_oracle`` needs a localized gradient per iterate).
@@ -404,11 +405,22 @@ def as_iterates(iterates: Any) -> list[tuple[int, Any]]:
 
 
 # ---------------------------------------------------------------- main
-def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: int, eta: float,
-                     ed: EDConstants | None, epsilon: float | None = None,
-                     optimal: lqr.OptimalController | None = None, certify: bool = False,
-                     progress: Callable[[str], None] | None = None,
-                     reading: str = "as_printed", records: TrajectoryRecorder | None = None) -> TrajectoryCheck:
+@dataclass(frozen=True, eq=False)
+class TrajectoryOptions:
+    """What :func:`check_trajectory` is given besides the iterates and ``(kappa, r, eta)`` (see its
+    parameters)."""
+
+    ed: EDConstants | None = None
+    epsilon: float | None = None
+    optimal: lqr.OptimalController | None = None
+    certify: bool = False
+    reading: str = "as_printed"
+    records: TrajectoryRecorder | None = None
+
+
+def check_trajectory(system: NetworkedSystem, iterates: Any, options: TrajectoryOptions | None = None, *,
+                     kappa: int, r: int, eta: float, progress: Callable[[str], None] | None = None,
+                     **fields: Any) -> TrajectoryCheck:
     """The step-size condition, the kappa lower limit and stability at every iterate of a run.
 
     Parameters
@@ -418,10 +430,10 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
         The run's iterates, ``K(0)`` first (``AlgorithmRun.snapshots`` of
         ``run_algorithm(..., keep_every=1)``); bare arrays are numbered ``0, 1, ...``.
         ``K(0)`` is the first iterate: ``C(K(0))`` enters ``L-bar`` and ``zeta``.
-    kappa, r : int
-        Communication and control range of the theorem.
-    eta : float
-        The step size, ``> 0``.
+    options : TrajectoryOptions, optional
+        The ED inputs, ``epsilon``, the optimum, certification, the deciding reading and the run's
+        records; its fields may be given one by one (``ed=..., certify=True``):
+
     ed : EDConstants
         The ED inputs ``(C, rho, L_i)`` used at every iterate (``None``:
         :func:`~netlqr_theory.bounds.ed.ed_constants` at ``K(0)``).
@@ -432,7 +444,6 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
     certify : bool
         Enclose every scalar at every iterate (one certified evaluation per
         iterate: costly); otherwise floating point, uncertified.
-    progress : callable(str), optional
     reading : {"as_printed", "derived"}
         The step-size reading that decides :attr:`TrajectoryCheck.first_failure`
         and :attr:`TrajectoryCheck.status` (both are evaluated and reported).
@@ -440,6 +451,11 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
         The recorder the run was made with: its iterates are not evaluated again (``K(0)``
         and unrecorded iterates are).  Ignored with ``certify``, or (with a note) when it was
         made for another system or another ``r``.
+    kappa, r : int
+        Communication and control range of the theorem.
+    eta : float
+        The step size, ``> 0``.
+    progress : callable(str), optional
 
     Returns
     -------
@@ -465,154 +481,213 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
     >>> bool(tr.bounds("derived")[0] == tc.step_size["derived"].value.value)
     True
     """
+    o = options_of(TrajectoryOptions, options, fields)
     if not isinstance(system, NetworkedSystem):
         raise InputError(f"system must be a NetworkedSystem, got {type(system).__name__}", culprit="system")
     kappa = check_range(kappa, "kappa")
     r = check_range(r, "r")
     eta = check_real(eta, "eta", positive=True)
-    if reading not in TRAJECTORY_READINGS:
-        raise InputError(f"reading must be one of {', '.join(TRAJECTORY_READINGS)}, got {reading!r}",
+    if o.reading not in TRAJECTORY_READINGS:
+        raise InputError(f"reading must be one of {', '.join(TRAJECTORY_READINGS)}, got {o.reading!r}",
                          culprit="reading")
     say = progress or (lambda m: None)
     items = as_iterates(iterates)
-    # an AlgorithmRun: reuse its records of rho(A - B K(t)) (no eigenvalue solve here)
-    run_rho = getattr(iterates, "spectral_radius", None) if hasattr(iterates, "snapshots") else None
     Ks = [(t, controller(system, K)) for t, K in items]
-    opt = optimal if optimal is not None else lqr.optimal_controller(system)
-    notes: list[str] = []
-
-    n_it = len(Ks)
-    steps: dict[str, list[StepSize]] = {rd: [] for rd in TRAJECTORY_READINGS}
-    kls: list[Enclosure] = []
-    rho_arr = np.full(n_it, np.nan)
-    cost_arr = np.full(n_it, np.nan)
-    g_arr = np.full(n_it, np.nan)
-    ts: list[int] = []
-    first: dict[tuple[str, str], Failure | None] = {(c, rd): None for c in CONDITIONS for rd in TRAJECTORY_READINGS}
-    undecided: dict[str, int | None] = {rd: None for rd in TRAJECTORY_READINGS}
-    all_cert = bool(certify)
-    p0 = None
-    ed_used = ed
-
-    def fail(key, f):
-        if first[key] is None:
-            first[key] = f
-
-    def decide_iterate(tc, t):
-        nonlocal all_cert
-        kl = tc.kappa_lower_limit["as_printed"]
-        kls.append(kl)
-        okk, why, vac, cert = _decide_kappa(kl, kappa)
-        if okk is False:
-            for rd in TRAJECTORY_READINGS:
-                fail(("kappa_lower_limit", rd), Failure(t, "kappa_lower_limit", kappa, kl.value, "as_printed",
-                                                        why, vac, cert))
-        elif okk is None:
-            for rd in TRAJECTORY_READINGS:
-                undecided[rd] = t if undecided[rd] is None else undecided[rd]
-        all_cert = all_cert and cert
-        for rd in TRAJECTORY_READINGS:
-            s = tc.step_size[rd]
-            steps[rd].append(s)
-            ok, why, vac, cert, bnd = _decide_step(s, eta)
-            all_cert = all_cert and cert
-            if ok is False:
-                fail(("step_size", rd), Failure(t, "step_size", eta, s.value.value if s.status != "undefined"
-                                                else bnd, rd, why, vac, cert))
-            elif ok is None and undecided[rd] is None:
-                undecided[rd] = t
-
+    opt = o.optimal if o.optimal is not None else lqr.optimal_controller(system)
+    w = _Walk(system, len(Ks), (kappa, r, eta), dataclasses.replace(o, optimal=opt))
+    records = o.records
     if records is not None and (records.r != r or records.system is not system):
-        notes.append(f"records ignored: made for {'another system' if records.system is not system else f'r = {records.r:g}'}"
-                     f", not this check's (r = {r:g}); every iterate evaluated")
-    run_cost = getattr(iterates, "cost", None) if run_rho is not None else None
-    run_g = getattr(iterates, "projected_gradient_norm", None) if run_rho is not None else None
-    t_eval: list[int] = []
-    skip_note = None
+        w.notes.append(f"records ignored: made for {'another system' if records.system is not system else f'r = {records.r:g}'}"
+                       f", not this check's (r = {r:g}); every iterate evaluated")
+    run = _RunRecords.of(iterates)
     for i, (t, K) in enumerate(Ks):
-        ts.append(t)
-        if i > 0 and ed_used is not None and not math.isfinite(ed_used.sum_L) and not certify:
-            # the ED inputs are infinite (sigma0 = 0): K2_stabilizing = 0 and the kappa limit = +inf at every
-            # K, whatever K is, so both conditions are vacuous here without evaluating anything but stability
-            skip_note = ("the ED inputs are infinite (" + ed_used.status() + "): at every iterate after K(0) the "
-                         "step-size condition is vacuous (K2_stabilizing = 0) and the kappa lower limit is +inf "
-                         "independently of K, so only stability is checked there (no Lyapunov solve)")
-            if run_rho is not None and t < len(run_rho):
-                rho = float(run_rho[t])
-                stable = not rho >= 1.0         # nan: not recorded (record_rho); the run kept K(t), so stabilizing
-            else:
-                stable = lqr.is_stabilizing(system, K)
-                rho = math.nan if stable else lqr.spectral_radius(lqr.closed_loop(system, K))
-            rho_arr[i] = rho
-            if run_cost is not None and t < len(run_cost):
-                cost_arr[i] = float(run_cost[t])
-            if run_g is not None and t < len(run_g):
-                g_arr[i] = float(run_g[t])
-            if not stable:
-                for rd in TRAJECTORY_READINGS:
-                    fail(("stability", rd), Failure(t, "stability", rho, 1.0, rd,
-                                                    f"K({t}) is not stabilizing: rho(A - B K) = {rho:.6g} >= 1"))
-                notes.append(f"K({t}) is not stabilizing; the iterates after it are not checked")
+        w.ts.append(t)
+        if i > 0 and w.ed is not None and not math.isfinite(w.ed.sum_L) and not o.certify:
+            if not _stability_only(w, i, (t, K), run):
                 break
             continue
-        rec = None if (records is None or certify or i == 0 or records.r != r
+        rec = None if (records is None or o.certify or i == 0 or records.r != r
                        or records.system is not system) else records.records.get(t)
         if rec is not None:
-            rho_arr[i] = float(run_rho[t]) if run_rho is not None and t < len(run_rho) else math.nan
-            cost_arr[i] = rec["C"]
-            p = fast_primitives(system, K, None, p0, r, values_K=rec)
-            g_arr[i] = rec["grad_proj_F"]
-            t_eval.append(t)
-            tc = theorem_constants(system, K, r=r, kappa=kappa, ed=ed_used, eta=eta, epsilon=epsilon, optimal=opt,
-                                   certify=False, oracle=False, prims=p, prims0=p0)
-            decide_iterate(tc, t)
+            _recorded(w, i, (t, K), run, rec)
             continue
-        try:
-            ev = lqr.evaluate(system, K)
-        except UnstableControllerError as exc:
-            if i == 0:
-                raise
-            rho = float(getattr(exc, "spectral_radius", math.nan))
-            rho_arr[i] = rho
-            for rd in TRAJECTORY_READINGS:
-                fail(("stability", rd), Failure(t, "stability", rho, 1.0, rd,
-                                                f"K({t}) is not stabilizing: rho(A - B K) = {rho:.6g} >= 1"))
-            notes.append(f"K({t}) is not stabilizing; the iterates after it are not checked")
+        if not _evaluated(w, i, (t, K), run):
             break
-        if run_rho is not None and t < len(run_rho) and not math.isnan(run_rho[t]):
-            rho_arr[i] = float(run_rho[t])
-        elif ev.spectral_radius_computed is not None:          # free on the eigh path
-            rho_arr[i] = ev.spectral_radius_computed
-        cost_arr[i] = ev.cost
-        if i == 0:
-            p0 = primitives(system, K, r=r, optimal=opt, evaluation=ev, evaluation0=ev, certify=bool(certify))
-            if ed_used is None:
-                ed_used = ed_constants(system, K, r=r, evaluation=ev)
-            p = p0
-        elif certify:
-            p = primitives(system, K, r=r, optimal=opt, evaluation=ev, evaluation0=p0.evaluation, certify=True)
-        else:
-            p = fast_primitives(system, K, ev, p0, r)
-        g_arr[i] = p.values["grad_proj_F"]
-        t_eval.append(t)
-        tc = theorem_constants(system, K, r=r, kappa=kappa, ed=ed_used, eta=eta, epsilon=epsilon, optimal=opt,
-                               certify=bool(certify), oracle=False, prims=p, prims0=p0)
-        decide_iterate(tc, t)
-        if n_it > 10 and (i + 1) % max(1, n_it // 10) == 0:
-            say(f"trajectory: iterate {i + 1}/{n_it}")
+        if w.n > 10 and (i + 1) % max(1, w.n // 10) == 0:
+            say(f"trajectory: iterate {i + 1}/{w.n}")
+    return _result(w, o.reading)
 
+
+@dataclass(frozen=True)
+class _RunRecords:
+    """What an :class:`~netlqr_theory.algorithm.AlgorithmRun` recorded per step (reused, not recomputed):
+    ``rho(A - B K(t))``, ``C(K(t))`` and ``||P grad C(K(t))||_F``; all ``None`` for bare iterates."""
+
+    rho: Any = None
+    cost: Any = None
+    g: Any = None
+
+    @classmethod
+    def of(cls, iterates: Any) -> "_RunRecords":
+        run_rho = getattr(iterates, "spectral_radius", None) if hasattr(iterates, "snapshots") else None
+        if run_rho is None:
+            return cls()
+        return cls(run_rho, getattr(iterates, "cost", None), getattr(iterates, "projected_gradient_norm", None))
+
+    def at(self, name: str, t: int) -> float | None:
+        v = getattr(self, name)
+        return float(v[t]) if v is not None and t < len(v) else None
+
+
+class _Walk:
+    """The state of :func:`check_trajectory` along the iterates: what was decided at each, the first
+    failure of each condition and reading, the arrays of the result."""
+
+    def __init__(self, system: NetworkedSystem, n: int, theorem: tuple, o: TrajectoryOptions) -> None:
+        self.system, self.n = system, n
+        self.kappa, self.r, self.eta = theorem
+        self.epsilon, self.opt, self.certify = o.epsilon, o.optimal, bool(o.certify)
+        self.ed = o.ed
+        self.steps: dict[str, list[StepSize]] = {rd: [] for rd in TRAJECTORY_READINGS}
+        self.kls: list[Enclosure] = []
+        self.rho, self.cost, self.g = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+        self.ts: list[int] = []
+        self.t_eval: list[int] = []
+        self.first: dict[tuple[str, str], Failure | None] = {(c, rd): None for c in CONDITIONS
+                                                            for rd in TRAJECTORY_READINGS}
+        self.undecided: dict[str, int | None] = {rd: None for rd in TRAJECTORY_READINGS}
+        self.all_cert = self.certify
+        self.p0: Primitives | None = None
+        self.notes: list[str] = []
+        self.skip_note: str | None = None
+
+    def fail(self, key: tuple[str, str], f: Failure) -> None:
+        if self.first[key] is None:
+            self.first[key] = f
+
+    def unstable(self, t: int, rho: float) -> None:
+        """``K(t)`` does not stabilize: a failure of every reading, and the walk stops."""
+        for rd in TRAJECTORY_READINGS:
+            self.fail(("stability", rd), Failure(t, "stability", rho, 1.0, rd,
+                                                 f"K({t}) is not stabilizing: rho(A - B K) = {rho:.6g} >= 1"))
+        self.notes.append(f"K({t}) is not stabilizing; the iterates after it are not checked")
+
+    def constants(self, K: np.ndarray, p: Primitives, certify: bool) -> TheoremConstants:
+        return theorem_constants(self.system, K, TheoremOptions(ed=self.ed, eta=self.eta, epsilon=self.epsilon,
+                                                                optimal=self.opt, certify=certify, oracle=False,
+                                                                prims=p, prims0=self.p0),
+                                 r=self.r, kappa=self.kappa)
+
+    def decide(self, tc: TheoremConstants, t: int) -> None:
+        """The kappa limit and the step-size condition (every reading) at ``K(t)``."""
+        kl = tc.kappa_lower_limit["as_printed"]
+        self.kls.append(kl)
+        okk, why, vac, cert = _decide_kappa(kl, self.kappa)
+        if okk is False:
+            for rd in TRAJECTORY_READINGS:
+                self.fail(("kappa_lower_limit", rd), Failure(t, "kappa_lower_limit", self.kappa, kl.value,
+                                                             "as_printed", why, vac, cert))
+        elif okk is None:
+            for rd in TRAJECTORY_READINGS:
+                self.undecided[rd] = t if self.undecided[rd] is None else self.undecided[rd]
+        self.all_cert = self.all_cert and cert
+        for rd in TRAJECTORY_READINGS:
+            s = tc.step_size[rd]
+            self.steps[rd].append(s)
+            ok, why, vac, cert, bnd = _decide_step(s, self.eta)
+            self.all_cert = self.all_cert and cert
+            if ok is False:
+                self.fail(("step_size", rd), Failure(t, "step_size", self.eta, s.value.value if s.status != "undefined"
+                                                     else bnd, rd, why, vac, cert))
+            elif ok is None and self.undecided[rd] is None:
+                self.undecided[rd] = t
+
+
+def _stability_only(w: _Walk, i: int, tK: tuple, run: _RunRecords) -> bool:
+    """An iterate after ``K(0)`` with infinite ED inputs (sigma0 = 0): ``K2_stabilizing = 0`` and the kappa
+    limit is ``+inf`` at every ``K``, whatever ``K`` is, so both conditions are vacuous without evaluating
+    anything but stability.  False when ``K(t)`` does not stabilize (the walk stops)."""
+    t, K = tK
+    system = w.system
+    w.skip_note = ("the ED inputs are infinite (" + w.ed.status() + "): at every iterate after K(0) the "
+                   "step-size condition is vacuous (K2_stabilizing = 0) and the kappa lower limit is +inf "
+                   "independently of K, so only stability is checked there (no Lyapunov solve)")
+    rho = run.at("rho", t)
+    if rho is not None:
+        stable = not rho >= 1.0         # nan: not recorded (record_rho); the run kept K(t), so stabilizing
+    else:
+        stable = lqr.is_stabilizing(system, K)
+        rho = math.nan if stable else lqr.spectral_radius(lqr.closed_loop(system, K))
+    w.rho[i] = rho
+    if run.rho is not None:
+        c, g = run.at("cost", t), run.at("g", t)
+        if c is not None:
+            w.cost[i] = c
+        if g is not None:
+            w.g[i] = g
+    if not stable:
+        w.unstable(t, rho)
+        return False
+    return True
+
+
+def _recorded(w: _Walk, i: int, tK: tuple, run: _RunRecords, rec: dict) -> None:
+    """An iterate the run's recorder evaluated already: its scalars, not a new evaluation."""
+    t, K = tK
+    w.rho[i] = run.at("rho", t) if run.at("rho", t) is not None else math.nan
+    w.cost[i] = rec["C"]
+    p = fast_primitives(w.system, K, None, w.p0, w.r, values_K=rec)
+    w.g[i] = rec["grad_proj_F"]
+    w.t_eval.append(t)
+    w.decide(w.constants(K, p, False), t)
+
+
+def _evaluated(w: _Walk, i: int, tK: tuple, run: _RunRecords) -> bool:
+    """An iterate evaluated here (certified with ``certify``); False when it does not stabilize."""
+    t, K = tK
+    system, r = w.system, w.r
+    try:
+        ev = lqr.evaluate(system, K)
+    except UnstableControllerError as exc:
+        if i == 0:
+            raise
+        rho = float(getattr(exc, "spectral_radius", math.nan))
+        w.rho[i] = rho
+        w.unstable(t, rho)
+        return False
+    rho = run.at("rho", t)
+    if rho is not None and not math.isnan(rho):
+        w.rho[i] = rho
+    elif ev.spectral_radius_computed is not None:          # free on the eigh path
+        w.rho[i] = ev.spectral_radius_computed
+    w.cost[i] = ev.cost
+    if i == 0:
+        w.p0 = primitives(system, K, r=r, optimal=w.opt, evaluation=ev, evaluation0=ev, certify=w.certify)
+        if w.ed is None:
+            w.ed = ed_constants(system, K, r=r, evaluation=ev)
+        p = w.p0
+    elif w.certify:
+        p = primitives(system, K, r=r, optimal=w.opt, evaluation=ev, evaluation0=w.p0.evaluation, certify=True)
+    else:
+        p = fast_primitives(system, K, ev, w.p0, r)
+    w.g[i] = p.values["grad_proj_F"]
+    w.t_eval.append(t)
+    w.decide(w.constants(K, p, w.certify), t)
+    return True
+
+
+def _result(w: _Walk, reading: str) -> TrajectoryCheck:
+    """The first failure under the deciding reading, the status and its reason, the growth of the limit."""
+    ts, undecided = w.ts, w.undecided
     n_done = len(ts)
-    t_arr = np.array(ts, dtype=int)
-    te_arr = np.array(t_eval, dtype=int)
-    if skip_note:
-        notes.append(skip_note)
-    kl_vals = np.array([k.value for k in kls], float)
-    # ---- first failure under the deciding reading
-    cands = [f for c in CONDITIONS for f in [first[(c, reading)]] if f is not None]
+    if w.skip_note:
+        w.notes.append(w.skip_note)
+    kl_vals = np.array([k.value for k in w.kls], float)
+    cands = [f for c in CONDITIONS for f in [w.first[(c, reading)]] if f is not None]
     ff = min(cands, key=lambda f: (f.iterate, CONDITIONS.index(f.condition))) if cands else None
     at_first = tuple(sorted((f for f in cands if ff is not None and f.iterate == ff.iterate),
                             key=lambda f: CONDITIONS.index(f.condition)))
-    ed_src = _ed_source(ed_used)
+    ed_src = _ed_source(w.ed)
     if n_done == 0:
         status, reason = "inconclusive", "no iterate given"
     elif ff is not None:
@@ -629,18 +704,19 @@ def check_trajectory(system: NetworkedSystem, iterates: Any, *, kappa: int, r: i
                                           "number)")
     else:
         status = "holds"
-        reason = (f"eta = {eta:g} and kappa = {kappa:g} satisfy condition:stepsizecondition ({reading}) and "
+        reason = (f"eta = {w.eta:g} and kappa = {w.kappa:g} satisfy condition:stepsizecondition ({reading}) and "
                   f"condition:kappa low limit at all {n_done} iterates; conditional on the ED constants ({ed_src})"
-                  + ("" if all_cert else f"; {UNCERTIFIED}"))
-    ev_idx = np.array([ts.index(x) for x in t_eval], dtype=int)
-    growth = _growth(te_arr, g_arr[ev_idx], kl_vals, kappa, ed_used, kls, cost_arr[ev_idx], system)
-    if skip_note:
-        growth["statement"] = ("the kappa lower limit is +inf at every iterate (" + ed_used.status() + "): no "
+                  + ("" if w.all_cert else f"; {UNCERTIFIED}"))
+    te_arr = np.array(w.t_eval, dtype=int)
+    ev_idx = np.array([ts.index(x) for x in w.t_eval], dtype=int)
+    growth = _growth(te_arr, w.g[ev_idx], kl_vals, w.kappa, w.ed, w.kls, w.cost[ev_idx], w.system)
+    if w.skip_note:
+        growth["statement"] = ("the kappa lower limit is +inf at every iterate (" + w.ed.status() + "): no "
                                "communication range satisfies condition:kappa low limit anywhere on this run")
-    return TrajectoryCheck(n_done, t_arr, kappa, r, eta, reading, {rd: tuple(v) for rd, v in steps.items()},
-                           tuple(kls), rho_arr[:n_done], cost_arr[:n_done], g_arr[:n_done], ff, at_first,
-                           dict(first), status, reason, growth, bool(certify and all_cert), ed_src, tuple(notes),
-                           te_arr)
+    return TrajectoryCheck(n_done, np.array(ts, dtype=int), w.kappa, w.r, w.eta, reading,
+                           {rd: tuple(v) for rd, v in w.steps.items()}, tuple(w.kls), w.rho[:n_done],
+                           w.cost[:n_done], w.g[:n_done], ff, at_first, dict(w.first), status, reason, growth,
+                           bool(w.certify and w.all_cert), ed_src, tuple(w.notes), te_arr)
 
 
 def _ed_source(ed: EDConstants | None) -> str:
@@ -723,5 +799,6 @@ def _growth(t: np.ndarray, g: np.ndarray, kl: np.ndarray, kappa: float, ed: EDCo
     return out
 
 
-__all__ = ["TRAJECTORY_READINGS", "CONDITIONS", "Failure", "TrajectoryCheck", "TrajectoryRecorder", "as_iterates",
+__all__ = ["TRAJECTORY_READINGS", "CONDITIONS", "Failure", "TrajectoryCheck", "TrajectoryOptions", "TrajectoryRecorder",
+           "as_iterates",
            "check_trajectory"]
