@@ -57,7 +57,6 @@ LONG_FUNCTIONS: dict[str, str] = {
 DEBT_LONG_FUNCTIONS: dict[str, int] = {
     "netlqr_theory.algorithm.run_algorithm": 131,
     "netlqr_theory.bounds.section.bounds_section": 232,
-    "netlqr_theory.bounds.table.bounds_table": 121,
     "netlqr_theory.decay.lemma1.lemma1_check": 104,
     "netlqr_theory.localized_plan.prefix_plan": 96,
     "netlqr_theory.system.NetworkedSystem.__post_init__": 117,
@@ -69,7 +68,6 @@ DEBT_MANY_PARAMETERS: dict[str, int] = {
     "netlqr_theory.algorithm.run_algorithm": 16,
     "netlqr_theory.bounds.section._trajectory": 10,
     "netlqr_theory.bounds.section.bounds_section": 13,
-    "netlqr_theory.bounds.table.bounds_table": 14,
     "netlqr_theory.decay.analysis.analyze_controller": 16,
     "netlqr_theory.decay.lemma2._walk_check": 10,
     "netlqr_theory.decay.section.decay_section": 11,

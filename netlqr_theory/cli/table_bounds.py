@@ -111,11 +111,8 @@ def run(args: argparse.Namespace) -> int:
                 raise InputError(f"unknown example {k!r}: choose from {', '.join(KINDS)}", culprit="--example")
             systems.append(paper_system(k, sigma0=args.sigma0 or 0.0, **({} if args.size is None else
                                                                        {"n": args.size})))
-    rows = bounds_table(systems, r=settings.r, kappa=settings.kappa, eta=settings.eta, T=settings.T,
-                        epsilon=settings.epsilon, ed_constants=settings.ed_constants, ed_C=settings.ed_C,
-                        ed_rho=settings.ed_rho, final_gap_T=args.final_gap,
-                        certify=not args.no_certify, empirical=not args.no_empirical,
-                        progress=None if args.quiet else stderr_progress)
+    rows = bounds_table(systems, settings, final_gap_T=args.final_gap, certify=not args.no_certify,
+                        empirical=not args.no_empirical, progress=None if args.quiet else stderr_progress)
     from netlqr_theory.provenance import current_command, file_sha256, provenance, system_sha256
 
     from ._common import with_provenance
