@@ -56,7 +56,6 @@ LONG_FUNCTIONS: dict[str, str] = {
 #: Functions above :data:`MAX_FUNCTION_LINES` lines: qualified name -> lines when listed.
 DEBT_LONG_FUNCTIONS: dict[str, int] = {
     "netlqr_theory.algorithm.run_algorithm": 131,
-    "netlqr_theory.bounds.section.bounds_section": 232,
     "netlqr_theory.decay.lemma1.lemma1_check": 104,
     "netlqr_theory.localized_plan.prefix_plan": 96,
     "netlqr_theory.system.NetworkedSystem.__post_init__": 117,
@@ -66,8 +65,6 @@ DEBT_LONG_FUNCTIONS: dict[str, int] = {
 DEBT_MANY_PARAMETERS: dict[str, int] = {
     "netlqr_theory.algorithm._finish_run": 17,
     "netlqr_theory.algorithm.run_algorithm": 16,
-    "netlqr_theory.bounds.section._trajectory": 10,
-    "netlqr_theory.bounds.section.bounds_section": 13,
     "netlqr_theory.decay.analysis.analyze_controller": 16,
     "netlqr_theory.decay.lemma2._walk_check": 10,
     "netlqr_theory.decay.section.decay_section": 11,

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
@@ -44,6 +44,7 @@ from .ed import EDConstants
 from .ed_sources import resolve_ed, resolve_source
 from .empirical import empirical_smoothness, largest_descent_step, largest_stable_step, one_step_descent
 from .primitives import Primitives, at_range, primitives
+from ..validate import options_of
 from .settings import BoundsSettings
 from .trajectory import check_trajectory
 from .verdicts import VERDICTS, T_verdict, make_verdict, kappa_verdict, q_positive, step_verdict
@@ -227,18 +228,45 @@ def _graph_json(system: NetworkedSystem) -> dict:
 
 
 # ------------------------------------------------------------------- the section
-def bounds_section(system: NetworkedSystem, settings: BoundsSettings, *, optimal: Any, initial: Any,
-                   paper: bool = False, certify: bool = True, certified: Any = None, bracket: Any = None,
-                   run: Any = None, run_records: Any = None, ed_fit: Any = None,
-                   progress: Callable[[str], None] | None = None,
-                   budget: Mapping[str, Any] | None = None) -> dict:
+@dataclass(frozen=True, eq=False)
+class BoundsInputs:
+    """The shared results :func:`bounds_section` reads (computed once by the report, handed down as data).
+
+    Attributes
+    ----------
+    optimal : OptimalController
+        The DARE optimum.
+    initial : Evaluation or None
+        The evaluation of ``K0`` (``None`` when it does not stabilize).
+    certified, bracket : optional
+        The certified evaluation of ``K0`` and the certified bracket on ``C(K*)``.
+    run, run_records : optional
+        The Algorithm 1 run and its per-iterate records.
+    ed_fit : optional
+        The one ED fit of ``K0`` (:func:`netlqr_theory.decay.fitted_decay`).
+    """
+
+    optimal: Any
+    initial: Any
+    certified: Any = None
+    bracket: Any = None
+    run: Any = None
+    run_records: Any = None
+    ed_fit: Any = None
+
+
+def bounds_section(system: NetworkedSystem, settings: BoundsSettings, inputs: BoundsInputs | None = None, *,
+                   paper: bool = False, certify: bool = True, progress: Callable[[str], None] | None = None,
+                   budget: Mapping[str, Any] | None = None, **fields: Any) -> dict:
     """The theorem at the user's ``kappa``, ``r``, ``eta``, ``T`` (keys in the module docstring).
 
-    Plain inputs: the system, the validated settings, the DARE optimum, the evaluation of ``K0``
-    (``None`` when it does not stabilize), and optionally the certified evaluation of ``K0`` and the
-    certified bracket on ``C(K*)`` (``certify=True`` computes what is not given), the Algorithm 1 run and
-    its per-iterate records, the one ED fit of ``K0`` (:func:`netlqr_theory.decay.fitted_decay`, used by
-    the ``fitted`` source; computed when needed and not given), a progress callable, and overrides of the empirical work (:data:`BUDGETS`).  Each verdict is stored beside its
+    Plain inputs: the system, the validated settings, the shared results (:class:`BoundsInputs`, or
+    its fields by keyword: the DARE optimum, the evaluation of ``K0`` (``None`` when it does not
+    stabilize), and optionally the certified evaluation of ``K0`` and the certified bracket on ``C(K*)``
+    (``certify=True`` computes what is not given), the Algorithm 1 run and its per-iterate records, the
+    one ED fit of ``K0`` (:func:`netlqr_theory.decay.fitted_decay`, used by the ``fitted`` source;
+    computed when needed and not given)), a progress callable, and overrides of the empirical work
+    (:data:`BUDGETS`).  Each verdict is stored beside its
     quantity (``step_size.verdict``, ``kappa_lower_limit.verdict``, ``T_min.verdict``,
     ``performance_gap.verdict``, ``ed.verdicts``, ``trajectory.verdicts``); the report turns them
     into summary lines.
@@ -253,14 +281,13 @@ def bounds_section(system: NetworkedSystem, settings: BoundsSettings, *, optimal
     >>> out["ed"]["source"], out["ed"]["rho_source"].split(":")[0]
     ('table', 'table')
     """
+    given = options_of(BoundsInputs, inputs, fields)
     st = settings
     opts: dict[str, Any] = dict(budget or {})
-    r_i, kappa_i, T = st.r, st.kappa, st.T
-    eta = st.eta
+    r_i, kappa_i, T, eta = st.r, st.kappa, st.T, st.eta
     r, kappa = float(r_i), float(kappa_i)
     say: Callable[[str], None] = progress or (lambda m: None)
-
-    if initial is None:
+    if given.initial is None:
         v = make_verdict("vacuous", "K0 does not stabilize: the theorem needs a stabilizing K(0)")
         return {"verdict": "vacuous", "note": "K0 does not stabilize: the theorem needs a stabilizing K(0); "
                                               "C(K0) = +inf and every constant is undefined",
@@ -268,37 +295,78 @@ def bounds_section(system: NetworkedSystem, settings: BoundsSettings, *, optimal
     budget = budget_for(system.d)
     budget.update({k: v for k, v in opts.items() if k in budget})
     dmax = largest_distance(system)
-    words = {"eta": "the paper's eta" if paper else "eta", "T": "the paper's T" if paper else "T"}
     say("bounds: primitives (costs, eigenvalues, norms)")
-    cert = certified if certify else None
-    prims = primitives(system, system.K0, r=r, optimal=optimal, evaluation=initial,
-                       certify=bool(certify), certified=cert, bracket=bracket if certify else None)
+    prims = primitives(system, system.K0, r=r, optimal=given.optimal, evaluation=given.initial,
+                       certify=bool(certify), certified=given.certified if certify else None,
+                       bracket=given.bracket if certify else None)
     q_ok = q_positive(system, prims)
     fit_k = sorted({k for k in PAPER_PARAMETERS["kappa_values"] if k < max(dmax, 1)}
                    | {min(kappa_i, max(dmax - 1, 0))})
     say("bounds: ED constants")
-    requested = st.ed_constants
-    fallback = None
-    try:
-        resolve_source(system, requested)
-    except InputError as exc:
-        fallback = f"{exc}; the walk-count constants were used instead"
-        st = replace(st, ed_constants="walks")
-    res = resolve_ed(system, system.K0, r=r, settings=st, evaluation=initial, fit_kappas=fit_k, ed_fit=ed_fit)
+    res, st_used, fallback = _resolved_ed(system, st, given, (r, fit_k))
     ed = res.ed
     say("bounds: theorem constants")
     tc = theorem_constants(system, system.K0, r=r, kappa=kappa, ed=ed, eta=eta, epsilon=st.epsilon,
-                           optimal=optimal, prims=prims, oracle=bool(budget["oracle"]))
-    ed_out = _ed_json(ed)
+                           optimal=given.optimal, prims=prims, oracle=bool(budget["oracle"]))
+    out = _header(system, st, (tc, prims, res, q_ok), (paper, budget, fallback))
+    cond, cond_note = res.conditional, res.conditional_note
+    out["step_size"], sv = _step_size_json(tc, eta, (cond, cond_note, q_ok, ed))
+    say("bounds: empirical smoothness")
+    out["smoothness"], emp = _smoothness_json(system, tc, (r, prims, budget), say)
+    out["kappa_lower_limit"], kv = _kappa_json(system, tc, (kappa_i, dmax, budget), (cond, q_ok, ed), say)
+    out["T_min"], tv = _T_json(tc, T, eta)
+    out["performance_gap"] = _performance_json(tc, (sv, kv, tv), out["kappa_lower_limit"]["kappa_satisfies"],
+                                               (given.run, given.optimal.cost), (kappa_i, r_i, T, eta, dmax))
+    for label, statement, v in _ed_verdicts(system, ed, res, tc, fit_k, r):
+        out["ed"].setdefault("verdicts", []).append({"label": label, "statement": statement, **v})
+    out["supplementary"] = _supplementary_json(system, tc, prims, kappa)
+    out["empirical"] = _empirical_steps(given.initial, system, tc, emp, budget, r, eta, say)
+    out["trajectory"] = _trajectory(system, given, (kappa_i, r_i, eta, st_used.epsilon), ed, say)
+    say("bounds: eta and T against the theorem" + (" (the paper's values)" if paper else ""))
+    out["simulation"] = simulation_comparison(system, prims, ed, eta=eta, T=T, epsilon=tc.epsilon,
+                                              kappa_values=None if paper else [kappa_i],
+                                              r_values=None if paper else [r_i])
+    if not paper:
+        out["simulation"]["protocol"] = ("the user's kappa (with r = the largest distance) and r (with kappa = the "
+                                         "largest distance), as in Section V-A")
+    words = {"eta": "the paper's eta" if paper else "eta", "T": "the paper's T" if paper else "T"}
+    out["findings"] = list(tc.findings) + _extra_findings(tc, out, words)
+    if not q_ok[0]:
+        out["findings"].insert(0, f"sigma_1(Q) = 0 ({q_ok[1]}): every statement that needs sigma_1(Q) > 0 (the "
+                                  "step-size terms, L-bar natural, the kappa limit) is vacuous")
+    return out
+
+
+def _resolved_ed(system: NetworkedSystem, st: BoundsSettings, given: BoundsInputs, fit: tuple) -> tuple:
+    """The ED constants of the requested source (the walk-count constants, said so, when the source does
+    not apply to this graph): ``(resolved, the settings used, the fallback note or None)``."""
+    r, fit_k = fit
+    fallback = None
+    try:
+        resolve_source(system, st.ed_constants)
+    except InputError as exc:
+        fallback = f"{exc}; the walk-count constants were used instead"
+        st = replace(st, ed_constants="walks")
+    res = resolve_ed(system, system.K0, r=r, settings=st, evaluation=given.initial, fit_kappas=fit_k,
+                     ed_fit=given.ed_fit)
+    return res, st, fallback
+
+
+def _header(system: NetworkedSystem, st: BoundsSettings, at: tuple, how: tuple) -> dict:
+    """``settings``, ``graph``, ``ed`` and ``sigma1_Q_positive`` (``at = (theorem constants, primitives,
+    resolved ED, sigma_1(Q) > 0)``, ``how = (paper, budget, fallback note)``)."""
+    tc, prims, res, q_ok = at
+    paper, budget, fallback = how
+    ed_out = _ed_json(res.ed)
     ed_out.update(res.to_dict())
-    ed_out["requested"] = requested
+    ed_out["requested"] = st.ed_constants
     if fallback:
         ed_out["fallback"] = fallback
-    out: dict[str, Any] = {
-        "settings": {"K": "K0", "r": r_i, "kappa": kappa_i, "eta": eta, "T": T, "epsilon": tc.epsilon,
+    return {
+        "settings": {"K": "K0", "r": st.r, "kappa": st.kappa, "eta": st.eta, "T": st.T, "epsilon": tc.epsilon,
                      "epsilon_note": ("epsilon given" if st.epsilon is not None else
                                       "epsilon = 1e-3 C(K*) (a relative gap of 1e-3), the default"),
-                     "paper_settings": paper, "ed_constants": requested,
+                     "paper_settings": paper, "ed_constants": st.ed_constants,
                      "primary_reading": "as_printed",
                      "readings": {"as_printed": "formulas as printed; deferred quantities derived here",
                                   "derived": "every formula re-derived (docs/theory/)",
@@ -309,8 +377,12 @@ def bounds_section(system: NetworkedSystem, settings: BoundsSettings, *, optimal
         "ed": ed_out,
         "sigma1_Q_positive": {"value": q_ok[0], "evidence": q_ok[1]},
     }
-    cond, cond_note = res.conditional, res.conditional_note
-    # ---- step size
+
+
+def _step_size_json(tc: TheoremConstants, eta: float, why: tuple) -> tuple[dict, dict]:
+    """``step_size`` with its verdict (as printed) and the other readings (``why = (conditional, its note,
+    sigma_1(Q) > 0, ED constants)``); returns the JSON and the verdict."""
+    cond, cond_note, q_ok, ed = why
     s = tc.step_size["as_printed"]
     st_json = _step_json(s)
     sv = step_verdict(s, eta, conditional=cond, cond_note=cond_note, q_ok=q_ok, ed=ed, name="as printed")
@@ -337,8 +409,14 @@ def bounds_section(system: NetworkedSystem, settings: BoundsSettings, *, optimal
         put(ed_terms, name, tc.step_size["derived"].terms[name])
     st_json["ed_terms_note"] = ("the K2_stabilizing term scales as rho^-(kappa+1) (it divides by the ED bound "
                                 "sqrt(d) C sum L_i rho^(kappa+1)); see docs/theory/step_size.md")
-    out["step_size"] = st_json
-    # ---- smoothness
+    return st_json, sv
+
+
+def _smoothness_json(system: NetworkedSystem, tc: TheoremConstants, at: tuple, say: Callable[[str], None]
+                     ) -> tuple[dict, Any]:
+    """``smoothness``: the readings of L-bar beside the largest Hessian norm observed (``at = (r,
+    primitives, budget)``); returns the JSON and the empirical smoothness."""
+    r, prims, budget = at
     sm: dict[str, Any] = {}
     put(sm, "L_bar", tc.L_bar["as_printed"])
     sm["L_bar_reading"] = L_BAR_READINGS["as_printed"][2]
@@ -349,7 +427,6 @@ def bounds_section(system: NetworkedSystem, settings: BoundsSettings, *, optimal
         rd[k]["reading"] = L_BAR_READINGS[k][2]
     sm["readings"] = rd
     put(sm, "zeta", tc.zeta)
-    say("bounds: empirical smoothness")
     emp = empirical_smoothness(system, system.K0, r=r, path_points=int(budget["path_points"]),
                                samples=int(budget["samples"]), max_products=int(budget["max_products"]),
                                level=prims["C0"], progress=say)
@@ -371,8 +448,15 @@ def bounds_section(system: NetworkedSystem, settings: BoundsSettings, *, optimal
             "floating point, uncertified")
         ratios[k]["dominates"] = bool(v.value >= emp.value)
     sm["comparison"] = ratios
-    out["smoothness"] = sm
-    # ---- kappa lower limit
+    return sm, emp
+
+
+def _kappa_json(system: NetworkedSystem, tc: TheoremConstants, at: tuple, why: tuple, say: Callable[[str], None]
+                ) -> tuple[dict, dict]:
+    """``kappa_lower_limit`` with its verdict and, within the budget, the oracle's smallest kappa (``at =
+    (kappa, largest distance, budget)``, ``why = (conditional, sigma_1(Q) > 0, ED constants)``)."""
+    kappa_i, dmax, budget = at
+    cond, q_ok, ed = why
     kl: dict[str, Any] = {}
     put(kl, "value", tc.kappa_lower_limit["as_printed"])
     kl["readings"] = {}
@@ -382,7 +466,7 @@ def bounds_section(system: NetworkedSystem, settings: BoundsSettings, *, optimal
     klv = tc.kappa_lower_limit["as_printed"].value
     kv = kappa_verdict(tc.kappa_lower_limit["as_printed"], kappa_i, conditional=cond, q_ok=q_ok, ed=ed)
     kl["kappa"] = kappa_i
-    kl["kappa_satisfies"] = None if math.isnan(klv) else bool(kappa > klv)
+    kl["kappa_satisfies"] = None if math.isnan(klv) else bool(float(kappa_i) > klv)
     kl["verdict"] = kv
     if budget["oracle_search"]:
         say("bounds: oracle kappa")
@@ -393,8 +477,11 @@ def bounds_section(system: NetworkedSystem, settings: BoundsSettings, *, optimal
         kl["oracle_note"] = ("smallest kappa of oracle_kappas (the paper's list, kappa and the largest distance) with "
                              "varpi_0 > 0 when the exact gradient error replaces the ED bound (derived reading); "
                              "null: none")
-    out["kappa_lower_limit"] = kl
-    # ---- T
+    return kl, kv
+
+
+def _T_json(tc: TheoremConstants, T: int, eta: float) -> tuple[dict, dict]:
+    """``T_min`` with its verdict for the user's ``T``."""
     tm: dict[str, Any] = {}
     put(tm, "value", tc.T_min)
     put(tm, "factor", tc.T_factor, "||Xi_K*|| / (eta mu^2 sigma_1(R)); floating point, uncertified "
@@ -404,8 +491,16 @@ def bounds_section(system: NetworkedSystem, settings: BoundsSettings, *, optimal
     tm["T"] = T
     tv = T_verdict(tc.T_min, T)
     tm["verdict"] = tv
-    out["T_min"] = tm
-    # ---- performance
+    return tm, tv
+
+
+def _performance_json(tc: TheoremConstants, verdicts: tuple, kappa_ok: bool | None, actual_from: tuple,
+                      params: tuple) -> dict:
+    """``performance_gap``: the bound of ``result:performance of C(K(T))`` in each reading, whether the
+    theorem applies, and the actual gap of the algorithm section's run (``actual_from = (run, C(K*))``,
+    ``params = (kappa, r, T, eta, largest distance)``)."""
+    sv, kv, tv = verdicts
+    kappa_i, r_i, T, eta, dmax = params
     pg: dict[str, Any] = {}
     main = tc.performance.get("derived")
     put(pg, "bound", main["bound"])
@@ -421,23 +516,23 @@ def bounds_section(system: NetworkedSystem, settings: BoundsSettings, *, optimal
     pg["kappa"], pg["r"], pg["T"] = kappa_i, r_i, T
     _exact(pg, "eta", eta)
     pg["eta_satisfies_step_size"] = {k: v.admits(eta) for k, v in tc.step_size.items()}
-    pg["kappa_exceeds_lower_limit"] = kl["kappa_satisfies"]
-    pg["applies"] = (None if pg["eta_satisfies_step_size"]["as_printed"] is None or kl["kappa_satisfies"] is None
-                     else bool(pg["eta_satisfies_step_size"]["as_printed"] and kl["kappa_satisfies"]))
+    pg["kappa_exceeds_lower_limit"] = kappa_ok
+    pg["applies"] = (None if pg["eta_satisfies_step_size"]["as_printed"] is None or kappa_ok is None
+                     else bool(pg["eta_satisfies_step_size"]["as_printed"] and kappa_ok))
     pg["applies_note"] = "the theorem's hypotheses at (eta, r, kappa): step-size condition (as printed) and kappa limit"
-    actual = _run_gap(run, optimal.cost)
+    actual = _run_gap(*actual_from)
     pg["actual"] = actual["gap"] if actual else None
     pg["actual_note"] = (actual["note"] if actual else
                          f"no Algorithm 1 run in this report (T = {T} steps are not run by the bounds section); see "
                          "`netlqr verify --iterates T` or `netlqr table bounds --final-gap`")
     exact = kappa_i >= dmax                          # the localized gradient is the exact gradient
-    pv = _performance_verdict(sv, kv, tv, main["bound"], actual, T, exact=exact)
-    pg["verdict"] = pv
-    out["performance_gap"] = pg
-    # ---- ED / Lemma 2
-    for label, statement, v in _ed_verdicts(system, ed, res, tc, fit_k, r):
-        out["ed"].setdefault("verdicts", []).append({"label": label, "statement": statement, **v})
-    # ---- supplementary quantities
+    pg["verdict"] = _performance_verdict(sv, kv, tv, main["bound"], actual, T, exact=exact)
+    return pg
+
+
+def _supplementary_json(system: NetworkedSystem, tc: TheoremConstants, prims: Primitives, kappa: float) -> dict:
+    """``supplementary``: ``E``, ``Upsilon``, ``f_1^j``, ``varpi_j``, ``C_grad`` and the gradient-error bounds."""
+    ed = tc.ed
     sup: dict[str, Any] = {}
     put(sup, "E", tc.E)
     put(sup, "E0", tc.E0)
@@ -461,25 +556,7 @@ def bounds_section(system: NetworkedSystem, settings: BoundsSettings, *, optimal
     put(sup, "ed_gradient_error_bound", ed.error_bound(system.d, kappa),
         "sqrt(d) C sum_i L_i rho^(kappa+1) (appen:equ:K'-K''); " + (ed.status() if not ed.finite else
                                                                     "floating point, uncertified"))
-    out["supplementary"] = sup
-    # ---- empirical steps
-    out["empirical"] = _empirical_steps(initial, system, tc, emp, budget, r, eta, say)
-    # ---- along the run
-    out["trajectory"] = _trajectory(run, run_records, optimal, system, kappa_i, r_i, eta, ed, st.epsilon, say)
-    # ---- simulation parameters
-    say("bounds: eta and T against the theorem" + (" (the paper's values)" if paper else ""))
-    sim_k = None if paper else [kappa_i]
-    sim_r = None if paper else [r_i]
-    out["simulation"] = simulation_comparison(system, prims, ed, eta=eta, T=T, epsilon=tc.epsilon,
-                                              kappa_values=sim_k, r_values=sim_r)
-    if not paper:
-        out["simulation"]["protocol"] = ("the user's kappa (with r = the largest distance) and r (with kappa = the "
-                                         "largest distance), as in Section V-A")
-    out["findings"] = list(tc.findings) + _extra_findings(tc, out, words)
-    if not q_ok[0]:
-        out["findings"].insert(0, f"sigma_1(Q) = 0 ({q_ok[1]}): every statement that needs sigma_1(Q) > 0 (the "
-                                  "step-size terms, L-bar natural, the kappa limit) is vacuous")
-    return out
+    return sup
 
 
 def _exact(d: dict, key: str, x: float) -> None:
@@ -608,8 +685,11 @@ def _empirical_steps(initial: Any, system: NetworkedSystem, tc: TheoremConstants
 NO_RUN_NOTE = "no Algorithm 1 run (netlqr verify --iterates T)"
 
 
-def _trajectory(run: Any, records: Any, optimal: Any, system: NetworkedSystem, kappa: int, r: int, eta: float,
-                ed: EDConstants, epsilon: float | None, say: Callable[[str], None]) -> dict:
+def _trajectory(system: NetworkedSystem, given: BoundsInputs, theorem: tuple, ed: EDConstants,
+                say: Callable[[str], None]) -> dict:
+    """``trajectory``: the hypotheses at every iterate of the run (``theorem = (kappa, r, eta, epsilon)``)."""
+    kappa, r, eta, epsilon = theorem
+    run, records, optimal = given.run, given.run_records, given.optimal
     if run is None:
         return {"iterates_checked": 0, "first_failure": None, "kappa_lower_limit": None, "note": NO_RUN_NOTE}
     iterates = list(getattr(run, "snapshots", ()) or ())
@@ -684,5 +764,5 @@ def _extra_findings(tc: TheoremConstants, out: dict, words: Mapping[str, str] | 
     return f
 
 
-__all__ = ["bounds_section", "simulation_comparison", "budget_for", "put", "BUDGETS", "largest_distance",
+__all__ = ["bounds_section", "BoundsInputs", "simulation_comparison", "budget_for", "put", "BUDGETS", "largest_distance",
            "step_verdict", "kappa_verdict", "T_verdict", "q_positive", "VERDICTS"]
