@@ -59,7 +59,6 @@ DEBT_LONG_FUNCTIONS: dict[str, int] = {
     "netlqr_theory.decay.lemma1.lemma1_check": 104,
     "netlqr_theory.localized_plan.prefix_plan": 96,
     "netlqr_theory.system.NetworkedSystem.__post_init__": 117,
-    "proofs_check.checks.uniform.entries": 105,
 }
 #: Functions above :data:`MAX_PARAMETERS` parameters: qualified name -> parameters when listed.
 DEBT_MANY_PARAMETERS: dict[str, int] = {

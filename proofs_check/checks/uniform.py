@@ -399,41 +399,45 @@ def _mutant_fit_halved(c: UniformCase) -> Decision:
 
 
 # ------------------------------------------------------------------ the entries
-def entries() -> list:
-    stmt = ("theorem:main theorem: for eta satisfying condition:stepsizecondition and kappa above condition:kappa "
-            "low limit (both evaluated at K = K(t): the proof applies corollary: large enough kappa at every "
-            "iterate) and T >= condition:T condition, C(K(T)) - C(K*) <= epsilon + ...")
-    cons = ("The theorem's hypotheses cannot hold at every iterate of a converging run with a fixed kappa: the "
-            "kappa lower limit grows like 2 log(1/||P grad C(K(t))||_F)/(-log rho) and the derived descent term "
-            "turns negative with it; the theorem covers only the iterates before that, not T -> infinity.")
-    finding_a = ("Chosen to hold at K(0) (kappa the smallest integer above the limit at K(0), eta half the derived "
-                 "step-size bound there), the hypotheses fail within a few iterates of Algorithm 1 on every paper "
-                 "system: the kappa lower limit rises above kappa as ||P grad C|| falls, and with it the derived "
-                 "descent term becomes negative (varpi_0 > 0 is the same inequality). With the paper's own "
-                 "eta = 0.001 and kappa = 2 both already fail at K(0) (setup:simulation).")
-    stmt_b = ("After corollary: large enough kappa: 'as the descent of the objective function, ||P(grad C(K))|| may "
-              "decrease, and the required low limit for kappa ... may increase accordingly'")
-    deriv_b = ("derived here: kappa_min(K) = [log(2 sqrt(d) C(K) E(C(K)) C sum L_i / sigma_1(Q)) - 2 log ||g||_F] / "
-               "(-log rho) - 1; on S = {C(K) <= C(K0)} the first logarithm is bounded above (E is increasing in C), "
-               "so kappa_min -> +inf as ||g||_F -> 0 (at least at rate 1/(-log rho) even when the run converges to "
-               "K*, where C - C* is of order ||g||^2); docs/theory/uniform_constants.md")
-    stmt_c = ("Section IV-A: 'while the step-size condition ... appears to be contingent upon K and varies over time "
-              "with each update iteration, it is feasible to establish a universal lower bound through the principle "
-              "of monotonicity'")
-    stmt_d = ("theorem:main theorem assumes that the 'Exponential Decay Property holds during the process': the ED "
-              "constant C, the rate rho, the L_i of lem:gradient_approximation (b) and C_grad hold uniformly on "
-              "the sub-level set {C(K) <= C(K(0))} that the iterates stay in")
-    label_note = ("Each bound built on these constants (third step-size term, kappa lower limit, M1F1, M2F2, gap "
-                  "bound) is conditional on the sample {K0, iterates, K*, K_sdp}: a constant fitted at points of S "
-                  "is a lower bound on the uniform one.")
+_STMT_ALONG = ("theorem:main theorem: for eta satisfying condition:stepsizecondition and kappa above condition:kappa "
+               "low limit (both evaluated at K = K(t): the proof applies corollary: large enough kappa at every "
+               "iterate) and T >= condition:T condition, C(K(T)) - C(K*) <= epsilon + ...")
+_CONSEQUENCE_ALONG = ("The theorem's hypotheses cannot hold at every iterate of a converging run with a fixed kappa: the "
+                      "kappa lower limit grows like 2 log(1/||P grad C(K(t))||_F)/(-log rho) and the derived descent term "
+                      "turns negative with it; the theorem covers only the iterates before that, not T -> infinity.")
+_FINDING_ALONG = ("Chosen to hold at K(0) (kappa the smallest integer above the limit at K(0), eta half the derived "
+                  "step-size bound there), the hypotheses fail within a few iterates of Algorithm 1 on every paper "
+                  "system: the kappa lower limit rises above kappa as ||P grad C|| falls, and with it the derived "
+                  "descent term becomes negative (varpi_0 > 0 is the same inequality). With the paper's own "
+                  "eta = 0.001 and kappa = 2 both already fail at K(0) (setup:simulation).")
+_STMT_GROWTH = ("After corollary: large enough kappa: 'as the descent of the objective function, ||P(grad C(K))|| may "
+                "decrease, and the required low limit for kappa ... may increase accordingly'")
+_DERIVATION_GROWTH = ("derived here: kappa_min(K) = [log(2 sqrt(d) C(K) E(C(K)) C sum L_i / sigma_1(Q)) - 2 log ||g||_F] / "
+                      "(-log rho) - 1; on S = {C(K) <= C(K0)} the first logarithm is bounded above (E is increasing in C), "
+                      "so kappa_min -> +inf as ||g||_F -> 0 (at least at rate 1/(-log rho) even when the run converges to "
+                      "K*, where C - C* is of order ||g||^2); docs/theory/uniform_constants.md")
+_STMT_UNIVERSAL = ("Section IV-A: 'while the step-size condition ... appears to be contingent upon K and varies over time "
+                   "with each update iteration, it is feasible to establish a universal lower bound through the principle "
+                   "of monotonicity'")
+_STMT_ED_UNIFORM = ("theorem:main theorem assumes that the 'Exponential Decay Property holds during the process': the ED "
+                    "constant C, the rate rho, the L_i of lem:gradient_approximation (b) and C_grad hold uniformly on "
+                    "the sub-level set {C(K) <= C(K(0))} that the iterates stay in")
+_LABEL_NOTE = ("Each bound built on these constants (third step-size term, kappa lower limit, M1F1, M2F2, gap "
+               "bound) is conditional on the sample {K0, iterates, K*, K_sdp}: a constant fitted at points of S "
+               "is a lower bound on the uniform one.")
+
+
+def _run_entries() -> list:
+    """The hypotheses along a converging run: both conditions at every iterate, the growth of the kappa limit,
+    the universal lower bound with kappa fixed."""
     return [
         make("theorem:main theorem", "theorem",
              "as the proof needs it: condition:stepsizecondition (derived) and condition:kappa low limit at every "
              "iterate of a converging run (kappa, eta chosen to hold at K(0); sigma0 = 0.1, r = 2; paper sizes)",
-             stmt, [ED_FINITE, CHOSEN_OK],
+             _STMT_ALONG, [ED_FINITE, CHOSEN_OK],
              f"both conditions hold at K(t) for t = 0..{T_PAPER} (Algorithm 1, localized gradient, eta = 0.001)",
-             _along, paper=paper_runs, requires=REQ, known=False, finding=finding_a,
-             consequence=cons,
+             _along, paper=paper_runs, requires=REQ, known=False, finding=_FINDING_ALONG,
+             consequence=_CONSEQUENCE_ALONG,
              sides=("the conditions at every iterate (bounds.trajectory.check_trajectory on algorithm.run_algorithm)",
                     "the step-size bound and kappa lower limit (bounds.theorem_constants)"),
              mutants=[Mutant("eta just above the derived step-size bound at K(0)", test=_mutant_eta_above),
@@ -441,9 +445,9 @@ def entries() -> list:
         make("corollary: large enough kappa", "corollary",
              "along a converging run: the kappa lower limit grows like 2 log(1/||P grad C||_F)/(-log rho) and is "
              "unbounded as the projected gradient vanishes (derived here; paper sizes)",
-             stmt_b, [ED_FINITE, CHOSEN_OK],
+             _STMT_GROWTH, [ED_FINITE, CHOSEN_OK],
              "kappa_min(K(T)) - kappa_min(K(0)) equals the closed form, and the limit exceeds the kappa chosen at "
-             "K(0) within the run", _growth_law, paper=paper_runs, requires=REQ, known=False, derivation=deriv_b,
+             "K(0) within the run", _growth_law, paper=paper_runs, requires=REQ, known=False, derivation=_DERIVATION_GROWTH,
              sides=("the kappa lower limits along the run (bounds.trajectory)", "the closed form from C(K), E(C) and "
                     "||P grad C|| at two iterates (lqr.evaluate)"),
              mutants=[Mutant("the growth 1 log(1/||g||) instead of 2 log(1/||g||)", {"gradient_power": 1.0})],
@@ -454,17 +458,23 @@ def entries() -> list:
         make("condition:stepsizecondition", "condition",
              "the 'universal lower bound' over the iterates: the derived bound stays positive at every iterate of a "
              "converging run, kappa fixed at the smallest integer above its limit at K(0) (paper sizes)",
-             stmt_c, [ED_FINITE, CHOSEN_OK], "min over the iterates of the derived step-size bound > 0",
+             _STMT_UNIVERSAL, [ED_FINITE, CHOSEN_OK], "min over the iterates of the derived step-size bound > 0",
              _universal_lower_bound, paper=paper_runs, requires=REQ, known=False,
              sides=("the derived step-size bound at every iterate (bounds.trajectory)", "0"),
-             consequence=cons,
+             consequence=_CONSEQUENCE_ALONG,
              finding="No positive universal lower bound exists with kappa fixed: the descent term (the only one "
                      "tied to kappa and ||P grad C||) becomes <= 0 once the kappa lower limit passes kappa. The "
                      "ED-free terms do have one (next reading)."),
+    ]
+
+
+def _ed_free_entries() -> list:
+    """The universal lower bound of the four ED-free terms over S (derived here)."""
+    return [
         make("condition:stepsizecondition", "condition",
              "the 'universal lower bound' of the four ED-free terms (xi_perturbation, convergence, 1/L-bar, 1) "
              "over S = {C(K) <= C(K0)}, derived here from the uniform bounds, at every iterate (paper sizes)",
-             stmt_c, [ED_FINITE, CHOSEN_OK], "the derived lower bound <= min of the ED-free terms at every iterate",
+             _STMT_UNIVERSAL, [ED_FINITE, CHOSEN_OK], "the derived lower bound <= min of the ED-free terms at every iterate",
              _ed_free_universal, paper=paper_runs, requires=REQ, known=False,
              sides=("the ED-free step-size terms at every iterate (bounds.trajectory)",
                     "the derived lower bound over S (bounds.uniform.sublevel_bounds)"),
@@ -472,31 +482,38 @@ def entries() -> list:
              derivation="derived here (docs/theory/uniform_constants.md): (sigma_1(Q) mu / C(K))^2 >= "
                         "(sigma_1(Q) mu / C(K0))^2, ||g|| <= 2 E(C(K0)) X, ||A - BK|| <= ||A|| + ||B|| K-bound, "
                         "||R + B^T P_K B|| <= ||R + (C(K0)/mu) B^T B||"),
+    ]
+
+
+def _uniform_entries() -> list:
+    """The ED constants fitted at K(0) against the sample and random points of S, and the uniform bounds
+    derived here."""
+    return [
         make("theorem:main theorem", "theorem",
              "'Exponential Decay Property holds during the process': the ED constant C (rho of "
              "tab:theoretical_bound), L_i, C sum L_i and C_grad fitted at K(0) bound their values at every point of "
              "the sample {K0, iterates, K*, K_sdp} (shrunk sizes)",
-             stmt_d, [], "max over the sample <= the value at K(0), for each constant", _fit_at_K0_is_uniform,
-             explicit=uniform_cases, requires=REQ, known=False, finding=label_note,
+             _STMT_ED_UNIFORM, [], "max over the sample <= the value at K(0), for each constant", _fit_at_K0_is_uniform,
+             explicit=uniform_cases, requires=REQ, known=False, finding=_LABEL_NOTE,
              sides=("the ED constants fitted at each sample point (bounds.uniform.uniform_constants)",
                     "the same constants fitted at K(0)"), constant="the value at K(0)"),
         make("theorem:main theorem", "theorem",
              "the bounds section's reading: the ED constant C, L_i, C sum L_i and C_grad fitted at K(0) hold "
              f"uniformly on S, tested at {N_RANDOM} random points of S in M^r besides the run (shrunk sizes)",
-             stmt_d, [], "max over the sample <= the value at K(0), for each constant", _fit_at_K0_is_uniform,
+             _STMT_ED_UNIFORM, [], "max over the sample <= the value at K(0), for each constant", _fit_at_K0_is_uniform,
              explicit=uniform_random_cases, requires=REQ, known=False,
              consequence="The constants the bounds section fits at K(0) are not uniform on S: every bound built on "
                          "them (third step-size term, kappa lower limit, M1F1, M2F2, gap bound) is conditional on the "
                          "points sampled, not an upper bound.",
              finding="Random points of the sub-level set have larger ED constants than K(0) (the fit at one "
-                     "controller is a lower bound on the uniform constant the theorem needs). " + label_note,
+                     "controller is a lower bound on the uniform constant the theorem needs). " + _LABEL_NOTE,
              sides=("the ED constants fitted at each sample point (bounds.uniform.uniform_constants)",
                     "the same constants fitted at K(0)"), constant="the value at K(0)"),
         make("theorem:main theorem", "theorem",
              "uniform constants derived here over S = {C(K) <= C(K0)}: ||Xi_K|| <= (C(K0) - sigma0^2 tr R)/sigma_1(Q), "
              "||P_K|| <= (C(K0) - sigma0^2 tr R)/mu, ||E_K||_F <= E(C(K0)), ||K||, ||grad C||_F (certified; at the "
              "sample and at random points of S in M^r; shrunk sizes)",
-             stmt_d, [], "every value <= its certified bound over S", _sublevel_bounds_hold, explicit=uniform_cases,
+             _STMT_ED_UNIFORM, [], "every value <= its certified bound over S", _sublevel_bounds_hold, explicit=uniform_cases,
              sides=("||Xi_K||, ||P_K||, ||E_K||_F, ||K||, ||grad C||_F at sample points (lqr.evaluate)",
                     "the certified bounds over S (bounds.uniform)"), constant="each bound",
              requires=REQ, known=False,
@@ -504,6 +521,11 @@ def entries() -> list:
                         "appen:equ:bound A-BK' (docs/theory/uniform_constants.md)",
              norm="spectral for Xi, P, K; Frobenius for E_K and grad C"),
     ]
+
+
+def entries() -> list:
+    """The entries of the uniform constants: along the run, the ED-free lower bound, the constants over S."""
+    return _run_entries() + _ed_free_entries() + _uniform_entries()
 
 
 #: Comparisons of the library with itself (both sides bounds.uniform), checked in tests/test_proofs_identities.py.
