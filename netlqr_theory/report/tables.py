@@ -23,6 +23,7 @@ import json
 import math
 from typing import Any, Callable, Sequence
 
+from ..bounds.settings import PAPER_SETTINGS as P
 from ..bounds.table import BOUND_COLUMNS, DEFAULT_COLUMNS, EXACT_COLUMNS, TABLE_COLUMNS
 from ..display import format_certified
 from ..errors import InputError
@@ -259,9 +260,9 @@ def _reading(rows: Sequence[dict]) -> list[str]:
             "are outside the theorem, and the condition is far from what happens.",
             f"* `L-bar` (natural reading) is {_span(ratio('L_bar_natural', 'L_empirical'))} times the largest "
             "Hessian norm observed.",
-            f"* `T = 4000` guarantees a transient of {_span([r.get('transient_rel') for r in rows])} `C(K*)`; "
+            f"* `T = {P['T']}` guarantees a transient of {_span([r.get('transient_rel') for r in rows])} `C(K*)`; "
             f"`T_min` for a relative gap of 1e-3 is {_span([r.get('T_min') for r in rows])}. The actual relative "
-            f"gap after 4000 exact steps is {_span([r.get('gap_actual_rel') for r in rows])}.",
+            f"gap after {P['T']} exact steps is {_span([r.get('gap_actual_rel') for r in rows])}.",
             f"* With the exact gradient errors, `varpi_0 > 0` first holds at kappa = "
             f"{_span([float(r['kappa_oracle']) for r in rows if r.get('kappa_oracle') is not None])} of the paper's "
             f"list; the oracle performance bound is {_span([r.get('gap_bound_oracle_rel') for r in rows])} `C(K*)`."]
@@ -289,8 +290,8 @@ def docs_markdown(rows_paper: Sequence[dict], rows_noisy: Sequence[dict], *, sig
            "options as `netlqr verify`, validated by `netlqr_theory.bounds.BoundsSettings`; the ED source of each "
            "row is in its `ED source` column, see `docs/theory/exponential_decay.md` section 8). By default the "
            "command prints the few columns an author carries (`--columns` picks others, `--all` gives these).", "",
-           "Evaluated at `K0 = 0`, `r = kappa = 2` (the smallest values of the paper's lists), `eta = 0.001`, "
-           "`T = 4000`, `epsilon = 1e-3 C(K*)`. Each bound stands beside its empirical counterpart: `L-bar` beside "
+           f"Evaluated at `K0 = 0`, `r = kappa = {P['r']}` (the smallest values of the paper's lists), "
+           f"`eta = {P['eta']:g}`, `T = {P['T']}`, `epsilon = 1e-3 C(K*)`. Each bound stands beside its empirical counterpart: `L-bar` beside "
            "the largest restricted Hessian norm observed in the sub-level set (a lower bound on the true "
            "smoothness), the step-size bound beside the largest step that actually decreases the cost, the "
            "performance bound beside the actual gap after `T` steps of exact projected gradient descent "
