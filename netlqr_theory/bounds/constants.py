@@ -102,7 +102,8 @@ class _Missing(Exception):
 
 class Space:
     """Attribute access to the primitive scalars in one number system (floats or arb balls): the one
-    evaluator of the theorem's formulas, used here, by :mod:`.uniform` and by the trajectory checks.
+    evaluator of the theorem's formulas, used here, by :mod:`netlqr_theory.bounds.uniform` and by the trajectory
+    checks.
 
     >>> q = Space({"C0": 2.0, "C_star": 1.0, "norm_Rc0": 4.0, "mu": 1.0}, FLOAT)
     >>> float(E_of(q, q.C0, q.norm_Rc0)), float(E_of(q.with_values(C0=5.0), 5.0, q.norm_Rc0))

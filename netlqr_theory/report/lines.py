@@ -10,22 +10,22 @@ their source).  :func:`claims_of` builds the :class:`~.claims.Claim` list,
 The keys of the claims (``SummaryEntry.key`` in the report, the elements of
 ``depends_on`` and of ``conclusion.chain``):
 
-=================  ===========================================================
-``K0``             ``theorem:main theorem``: K(0) stabilizing and in ``M^r``
-``ed.walks``       ``lem:conditionsForLQR2``: the walks rate's interaction condition at K(0)
-``ed.given``       ``lem:gradient_approximation``: the given C, rho against the errors at K(0)
-``ed.finite``      ``lem:gradient_approximation``: finite ``L_i`` (``sigma0 > 0``)
-``step@K0``        ``condition:stepsizecondition`` at K(0)
-``kappa@K0``       ``condition:kappa low limit`` at K(0)
-``T``              ``condition:T condition``
-``performance``    ``result:performance of C(K(T))`` against a run of T steps
-``step@run``       the step-size condition at every iterate of the run
-``kappa@run``      the kappa limit at every iterate of the run
-``stable@run``     every iterate of the run stabilizing (observed)
-``lemma1``         ``lem:conditionsForLQR1`` over the controllers checked
-``lemma2.table``   ``lem:conditionsForLQR2`` with the table's constants
-``lemma2.tightest`` ``lem:conditionsForLQR2`` with the tightest constants found
-=================  ===========================================================
+===================  ===========================================================
+``K0``               ``theorem:main theorem``: K(0) stabilizing and in ``M^r``
+``ed.walks``         ``lem:conditionsForLQR2``: the walks rate's interaction condition at K(0)
+``ed.given``         ``lem:gradient_approximation``: the given C, rho against the errors at K(0)
+``ed.finite``        ``lem:gradient_approximation``: finite ``L_i`` (``sigma0 > 0``)
+``step@K0``          ``condition:stepsizecondition`` at K(0)
+``kappa@K0``         ``condition:kappa low limit`` at K(0)
+``T``                ``condition:T condition``
+``performance``      ``result:performance of C(K(T))`` against a run of T steps
+``step@run``         the step-size condition at every iterate of the run
+``kappa@run``        the kappa limit at every iterate of the run
+``stable@run``       every iterate of the run stabilizing (observed)
+``lemma1``           ``lem:conditionsForLQR1`` over the controllers checked
+``lemma2.table``     ``lem:conditionsForLQR2`` with the table's constants
+``lemma2.tightest``  ``lem:conditionsForLQR2`` with the tightest constants found
+===================  ===========================================================
 """
 from __future__ import annotations
 
