@@ -423,3 +423,32 @@ def test_hessian_vector_product_on_a_large_sparse_closed_loop():
     h = 1e-5
     fd = (lqr.gradient(s, s.K0 + h * D) - lqr.gradient(s, s.K0 - h * D)) / (2 * h)
     assert np.allclose(H, fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())
+
+
+def test_the_sheet_and_the_bounds_read_one_formula_of_the_first_two_step_size_terms():
+    """bounds.constants.ed_free_terms is the one home of xi_perturbation and convergence: the sheet's
+    one-step checks (proofs_check.checks.lqr_facts) and theorem_constants give the same numbers, and
+    both agree with the closed forms written out here from an independent evaluation."""
+    from netlqr_theory.bounds.constants import ed_free_terms
+    from proofs_check.checks import lqr_facts
+    from proofs_check.instances import Case
+
+    s = paper_system("grid", n=3, sigma0=0.2)
+    K = 0.1 * s.project(lqr.optimal_controller(s).K, 1)
+    case = Case(s, K, r=1, kappa=1, eta=None, name="grid 3x3")
+    tc = theorem_constants(s, K, r=1, kappa=1, certify=False, oracle=False)
+    sheet = lqr_facts.ed_free_terms(case)
+    for name in ("xi_perturbation", "convergence"):
+        assert sheet[name] == pytest.approx(tc.step_size["derived"].terms[name].value, rel=1e-10)
+    F = s.A - s.B @ K
+    P = sla.solve_discrete_lyapunov(F.T, s.Q + K.T @ s.R @ K)
+    Xi = sla.solve_discrete_lyapunov(F, s.Psi)
+    C = float(np.trace(P @ s.Psi)) + s.sigma0 ** 2 * float(np.trace(s.R))
+    G = 2 * ((s.R + s.B.T @ P @ s.B) @ K - s.B.T @ P @ s.A) @ Xi
+    q, mu = np.linalg.eigvalsh(s.Q)[0], np.linalg.eigvalsh(s.Psi)[0]
+    nB, nRK = np.linalg.norm(s.B, 2), np.linalg.norm(s.R + s.B.T @ P @ s.B, 2)
+    xi = (q * mu / C) ** 2 / (16 * nB * np.linalg.norm(s.project(G, 1), 2) * (1 + np.linalg.norm(F, 2)))
+    assert sheet["xi_perturbation"] == pytest.approx(xi, rel=1e-9)
+    assert sheet["convergence"] == pytest.approx(q / (32 * C * nRK), rel=1e-9)
+    plain = ed_free_terms(q_min=q, mu=mu, C=C, norm_B=nB, grad_proj_2=0.0, norm_AK=1.0, norm_RK=nRK)
+    assert plain["xi_perturbation"] == float("inf")          # a stationary point: no first-term limit

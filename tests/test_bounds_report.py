@@ -341,3 +341,25 @@ def test_cli_table_bounds_size_and_columns(capsys):
     assert out[1] == "system,n,T_min" and out[2].startswith("paper-line,5,")
     assert main(["table", "bounds", "--example", "line", "--size", "5", "--quiet", "--columns", "bogus"]) == 2
     assert "--columns" in capsys.readouterr().err
+
+
+def test_one_scalar_certified_number_type_and_the_json_keys():
+    """The theorem's constants are certify.Enclosure (no second number type); put() writes x, x_enclosure
+    and x_note from it, the enclosure containing the value when certified."""
+    from netlqr_theory.bounds.section import put
+    from netlqr_theory.certify.enclosure import UNCERTIFIED, Enclosure
+
+    s = paper_system("line", n=5, sigma0=0.2)
+    tc = theorem_constants(s, r=1, kappa=1, certify=True, oracle=False)
+    nums = [tc.zeta, tc.E, tc.E0, tc.T_min, tc.T_factor, *tc.L_bar.values(), *tc.kappa_lower_limit.values()]
+    nums += [t for st in tc.step_size.values() for t in st.terms.values()] + [st.value for st in tc.step_size.values()]
+    assert all(type(n) is Enclosure for n in nums)
+    cert = tc.L_bar["natural"]
+    assert cert.certified and cert.lo <= cert.value <= cert.hi
+    d: dict = {}
+    put(d, "L", cert)
+    put(d, "u", Enclosure.uncertified(2.5, "derived here"))
+    put(d, "inf", Enclosure.uncertified(math.inf, "derived here", "vacuous: L_i infinite"))
+    assert d["L"] == cert.value and d["L_enclosure"] == [cert.lo, cert.hi] and d["L_note"] == cert.note
+    assert d["u"] == 2.5 and d["u_enclosure"] is None and d["u_note"] == UNCERTIFIED
+    assert d["inf"] is None and d["inf_note"] == "+inf; vacuous: L_i infinite"
