@@ -560,7 +560,7 @@ def _theorem_eta_generated():
 
 def _T_small(c) -> Decision:
     T = c.tc.T_min.value
-    return decide_le(T, 4000.0, rtol=0, T_min=T)
+    return decide_le(T, float(PAPER_T), rtol=0, T_min=T)
 
 
 def _theorem_small_generated():
