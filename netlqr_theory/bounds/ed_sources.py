@@ -49,7 +49,7 @@ from ..errors import InputError, NetlqrError
 from ..sed import block_norm_bounds, closed_loop_error
 from ..system import NetworkedSystem
 from ..walks.potential import POTENTIAL_MAX_WORK, WalkPotential, walk_potential_bound
-from .ed import EDConstants, ed_constants, fit_C, table_rho
+from .ed import EDConstants, ed_constants, table_rho
 
 #: Significant digits of the rounded-up ``rho`` of the walks source, and of the reported ``D``
 #: (rounded up; the interaction condition itself is decided with the exact ``D``).
