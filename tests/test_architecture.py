@@ -46,85 +46,42 @@ LONG_FUNCTIONS: dict[str, str] = {
     "netlqr_theory.gap_figure.gap_rows": "the figure's public front door: 14 keyword-only options, each "
                                          "with the paper's default, passed through from `netlqr figure gap`; "
                                          "an options object would only be built and unpacked by every caller",
+    "proofs_check.instances.cases": "a hypothesis strategy of generated cases: keyword-only arguments with "
+                                    "defaults, one per thing drawn (ranges, sizes, noise, step, controller, "
+                                    "families, stress systems), as hypothesis's API guide asks of strategies "
+                                    "(STYLE.md); the registry's 20 calls each set two or three of them",
 }
 
 # ------------------------------------------------------------------ debt (shrink only)
 #: Functions above :data:`MAX_FUNCTION_LINES` lines: qualified name -> lines when listed.
 DEBT_LONG_FUNCTIONS: dict[str, int] = {
     "netlqr_theory.algorithm.run_algorithm": 131,
-    "netlqr_theory.bounds.constants.theorem_constants": 176,
-    "netlqr_theory.bounds.primitives._certify": 109,
-    "netlqr_theory.bounds.section.bounds_section": 232,
-    "netlqr_theory.bounds.table.bounds_table": 121,
-    "netlqr_theory.bounds.trajectory.check_trajectory": 181,
-    "netlqr_theory.bounds.uniform.sublevel_bounds": 94,
-    "netlqr_theory.bounds.uniform.uniform_constants": 191,
-    "netlqr_theory.certify.evaluation._certify": 105,
     "netlqr_theory.localized_plan.prefix_plan": 96,
-    "netlqr_theory.stabilize.stabilizing_controller": 132,
     "netlqr_theory.system.NetworkedSystem.__post_init__": 120,
-    "netlqr_theory.walks.table.table_rows": 135,
-    "proofs_check.checks.uniform.entries": 105,
 }
 #: Functions above :data:`MAX_PARAMETERS` parameters: qualified name -> parameters when listed.
 DEBT_MANY_PARAMETERS: dict[str, int] = {
     "netlqr_theory.algorithm._finish_run": 17,
     "netlqr_theory.algorithm.run_algorithm": 16,
-    "netlqr_theory.bounds.constants.theorem_constants": 13,
-    "netlqr_theory.bounds.ed.ed_constants": 9,
-    "netlqr_theory.bounds.empirical.empirical_smoothness": 10,
-    "netlqr_theory.bounds.primitives._certify": 12,
-    "netlqr_theory.bounds.primitives.primitives": 9,
-    "netlqr_theory.bounds.section._trajectory": 10,
-    "netlqr_theory.bounds.section.bounds_section": 13,
-    "netlqr_theory.bounds.table.bounds_table": 14,
-    "netlqr_theory.bounds.trajectory.check_trajectory": 12,
-    "netlqr_theory.bounds.uniform.uniform_constants": 14,
-    "netlqr_theory.certify.evaluation._certify": 9,
-    "netlqr_theory.certify.lyapunov.enclose_lyapunov": 10,
     "netlqr_theory.localized.LocalizedGradient._finish": 11,
     "netlqr_theory.sparse.evaluation._certify": 19,
     "netlqr_theory.sparse.local._run": 10,
     "netlqr_theory.sparse.local.local_localized_gradient": 9,
     "netlqr_theory.sparse.local.run_local_algorithm": 9,
     "netlqr_theory.sparse.stein.stein_residual": 9,
-    "netlqr_theory.structured._candidate": 10,
-    "netlqr_theory.structured.projected_gradient_descent": 9,
-    "netlqr_theory.structured.structured_bracket": 10,
-    "netlqr_theory.walks.check.check_bound": 11,
-    "netlqr_theory.walks.tightest.smallest_D": 9,
-    "netlqr_theory.walks.tightest.tightest_constants": 9,
-    "proofs_check.checks.common.make": 20,
-    "proofs_check.checks.figures.Curve.__init__": 10,
-    "proofs_check.checks.sed_checks.SEDCase.__init__": 10,
-    "proofs_check.checks.structure.MatrixCase.__init__": 11,
-    "proofs_check.instances.cases": 10,
 }
 #: Imports that go up a layer: (importer, imported).
 DEBT_UPWARD_IMPORTS: set[tuple[str, str]] = set()
 #: Import edges that close a cycle (of modules or of packages): (importer, imported).
-DEBT_CYCLE_EDGES: set[tuple[str, str]] = {
-    # algorithm -> walks -> bounds -> algorithm and decay -> walks -> bounds -> decay: the walk table
-    # reads the ED sources of the theorem's constants (function-local import)
-    ("netlqr_theory.walks.table", "netlqr_theory.bounds.ed_sources"),
-    # mutation <-> runner
-    ("proofs_check.runner", "proofs_check.mutation"),
-    # cli -> proofs_check -> cli: proofs_check uses the command line's private helpers
-    ("proofs_check.__main__", "netlqr_theory.cli._common"),
-}
+DEBT_CYCLE_EDGES: set[tuple[str, str]] = set()
 #: Imports of another module's private name: (importer, module, name).  The benchmarks time the
-#: internals they name; proofs_check reads three helpers kept private where they live.
+#: internals they name (kept private where they live, in modules being rewritten elsewhere).
 DEBT_PRIVATE_NAMES: set[tuple[str, str, str]] = {
     ("benchmarks.bench_full_range", "netlqr_theory.localized", "_RealEigenbasis"),
     ("benchmarks.bench_system", "netlqr_theory.system", "_pbh_each_eigenvalue"),
-    ("proofs_check.checks.theorem", "proofs_check.checks.lqr_facts", "_eta_computable"),
 }
 #: Imports of a private module from outside its package: (importer, private module).
-DEBT_PRIVATE_MODULES: set[tuple[str, str]] = {
-    ("proofs_check", "netlqr_theory._threads"),
-    ("proofs_check.__main__", "netlqr_theory._threads"),
-    ("proofs_check.__main__", "netlqr_theory.cli._common"),
-}
+DEBT_PRIVATE_MODULES: set[tuple[str, str]] = set()
 
 
 # ------------------------------------------------------------------ the source

@@ -41,10 +41,10 @@ each natural reading is computed and every number says which one it uses:
     ``sqrt(d) C sum_i L_i rho^(kappa+1)`` (what the theorem would give if the
     Exponential Decay bound were tight); needs :mod:`netlqr_theory.localized`.
 
-Certification: a number carries ``enclosure = (lo, hi)`` when all its inputs
-are enclosed by :mod:`netlqr_theory.certify` (ED inputs are then taken as
-exact, as stated in ``note``); otherwise ``enclosure is None`` and the number is
-"floating point, uncertified".
+Every number is a :class:`~netlqr_theory.certify.enclosure.Enclosure` (the library's one scalar
+certified-number type): certified, ``[lo, hi]``, when all its inputs are enclosed by
+:mod:`netlqr_theory.certify` (ED inputs are then taken as exact, as stated in ``note``); otherwise
+undecided and "floating point, uncertified".  ``reading`` says which formula gave it.
 """
 from __future__ import annotations
 
@@ -59,8 +59,8 @@ from ..display import summary_repr
 from ..examples import PAPER_PARAMETERS
 from .. import lqr
 from ..system import NetworkedSystem
-from ..validate import check_real
-from ._arith import BALL, FLOAT, ball_from_float, interval_of_ball
+from ..validate import check_real, options_of
+from ._arith import BALL, FLOAT, ball_from_float, enclosure_of_ball
 from .ed import EDConstants, ed_constants
 from .exact_errors import gradient_error, gradient_sed_constant
 from .primitives import UNCERTIFIED, Primitives, check_range, controller, primitives
@@ -95,60 +95,6 @@ DERIVED = "derived here"
 
 
 # -------------------------------------------------------------------- numbers
-@dataclass(frozen=True)
-class Number:
-    """One constant: its floating-point value, its enclosure and its provenance.
-
-    Attributes
-    ----------
-    value : float
-        Floating-point value (may be ``inf`` or ``nan``).
-    enclosure : (float, float) or None
-        ``(lo, hi)`` provably containing the exact value, or ``None`` (uncertified).
-    reading : str
-        "as printed", "derived here", "as printed (deferred parts derived here)", ...
-    note : str or None
-        Why it is uncertified, vacuous or undefined.
-    """
-
-    value: float
-    enclosure: tuple[float, float] | None
-    reading: str
-    note: str | None = None
-
-    @property
-    def status(self) -> str:
-        """``"finite"``, ``"infinite"``, ``"nonpositive"`` or ``"undefined"`` (nan)."""
-        v = self.value
-        if math.isnan(v):
-            return "undefined"
-        if math.isinf(v):
-            return "infinite"
-        return "finite" if v > 0 else "nonpositive"
-
-    @property
-    def as_enclosure(self) -> Enclosure:
-        """The number as a :class:`~netlqr_theory.certify.enclosure.Enclosure` (undecided when uncertified):
-        the one home of the three-valued comparisons."""
-        if self.enclosure is None:
-            return Enclosure.undecided(self.value, self.note or UNCERTIFIED)
-        return Enclosure.from_bounds(self.enclosure[0], self.enclosure[1], estimate=self.value, method=self.reading)
-
-    @classmethod
-    def from_enclosure(cls, e: Enclosure, reading: str, note: str | None = None) -> "Number":
-        """A constant from a certified enclosure (``enclosure`` ``None`` when it is not certified)."""
-        return cls(float(e.estimate), (float(e.lo), float(e.hi)) if e.certified else None, reading,
-                   note if note is not None or e.certified else e.reason)
-
-    def lt(self, x: float) -> bool | None:
-        """Three-valued ``value < x``: decided only by the enclosure (``None`` when uncertified)."""
-        return self.as_enclosure.lt(x)
-
-    def gt(self, x: float) -> bool | None:
-        """Three-valued ``value > x`` (see :meth:`lt`)."""
-        return self.as_enclosure.gt(x)
-
-
 class _Missing(Exception):
     pass
 
@@ -156,8 +102,8 @@ class _Missing(Exception):
 
 class Space:
     """Attribute access to the primitive scalars in one number system (floats or arb balls): the one
-    evaluator of the theorem's formulas, used here, by :mod:`netlqr_theory.bounds.uniform` and by the
-    trajectory checks.
+    evaluator of the theorem's formulas, used here, by :mod:`netlqr_theory.bounds.uniform` and by the trajectory
+    checks.
 
     >>> q = Space({"C0": 2.0, "C_star": 1.0, "norm_Rc0": 4.0, "mu": 1.0}, FLOAT)
     >>> float(E_of(q, q.C0, q.norm_Rc0)), float(E_of(q.with_values(C0=5.0), 5.0, q.norm_Rc0))
@@ -195,30 +141,26 @@ class Space:
 
 
 def evaluate(formula: Callable[["Space"], Any], fspace: "Space", bspace: "Space | None",
-             reading: str, note: str | None = None) -> Number:
+             reading: str, note: str | None = None) -> Enclosure:
     """A formula in both number systems: the float value and, with ``bspace``, the enclosure
-    (``None`` with the reason in ``note`` when an input is not enclosed)."""
+    (uncertified, with the reason in ``note``, when an input is not enclosed)."""
     with np.errstate(all="ignore"):
         v = float(formula(fspace))
-    enc, why = None, None
+    why = "certification not available"
     if bspace is not None:
         try:
-            b = formula(bspace)
-            enc = interval_of_ball(b)
-            if enc is None:
-                why = "the enclosure is not finite"
+            out = enclosure_of_ball(formula(bspace), v, method=reading, note=note)
+            if out.certified:
+                return out
+            why = "the enclosure is not finite"
         except _Missing as exc:
             why = f"input {exc.args[0]} is not enclosed"
         except (AttributeError, TypeError) as exc:
             why = f"an input is not enclosed ({exc})"
         except (ZeroDivisionError, ValueError) as exc:  # pragma: no cover - defensive
             why = str(exc)
-    else:
-        why = "certification not available"
-    if enc is None:
-        extra = f"{UNCERTIFIED}: {why}"
-        note = extra if note is None else f"{note}; {extra}"
-    return Number(v, enc, reading, note)
+    extra = f"{UNCERTIFIED}: {why}"
+    return Enclosure.uncertified(v, reading, extra if note is None else f"{note}; {extra}")
 
 
 # ------------------------------------------------------------ the formulas
@@ -267,6 +209,27 @@ def xi_perturbation(q: Space) -> Any:
 def convergence(q: Space) -> Any:
     """Second term: ``sigma_1(Q) / (32 C(K) ||R + B^T P_K B||)``."""
     return q.q_min / (q.c(32.0) * q.C * q.norm_RK)
+
+
+def ed_free_terms(*, q_min: float, mu: float, C: float, norm_B: float, grad_proj_2: float, norm_AK: float,
+                  norm_RK: float) -> dict[str, float]:
+    """The first two terms of ``condition:stepsizecondition`` from plain numbers, in floating point.
+
+    ``xi_perturbation`` (:func:`xi_perturbation`) and ``convergence`` (:func:`convergence`): the one
+    home of the two formulas, read at the given scalars (``q_min = sigma_1(Q)``, ``mu = sigma_1(Psi)``,
+    ``C = C(K)``, ``norm_B = ||B||``, ``grad_proj_2 = ||P_{M^r} grad C(K)||``,
+    ``norm_AK = ||A - B K||``, ``norm_RK = ||R + B^T P_K B||``).  A zero projected gradient gives
+    ``xi_perturbation = inf``.
+
+    >>> t = ed_free_terms(q_min=1.0, mu=0.5, C=2.0, norm_B=1.0, grad_proj_2=1.0, norm_AK=1.0, norm_RK=1.0)
+    >>> t["convergence"] == 1 / 64, t["xi_perturbation"] == (1 / 16) * (0.5 / 2.0) ** 2 / 2
+    (True, True)
+    """
+    values = {"q_min": q_min, "mu": mu, "C": C, "norm_B": norm_B, "grad_proj_2": grad_proj_2, "norm_AK": norm_AK,
+              "norm_RK": norm_RK}
+    q = Space({k: np.float64(v) for k, v in values.items()}, FLOAT)
+    with np.errstate(all="ignore"):
+        return {"xi_perturbation": float(xi_perturbation(q)), "convergence": float(convergence(q))}
 
 
 def K2_stabilizing(q: Space, ups: Any, delta: Any) -> Any:
@@ -370,9 +333,9 @@ class StepSize:
     Attributes
     ----------
     reading : str
-    terms : dict name -> Number
+    terms : dict name -> Enclosure
         The six terms, keyed by :data:`TERMS`.
-    value : Number
+    value : Enclosure
         Their minimum (``eta`` must be strictly smaller).
     binding : str or None
         The term that attains the minimum (``None`` when undefined).
@@ -384,8 +347,8 @@ class StepSize:
     __repr__ = summary_repr
 
     reading: str
-    terms: dict[str, Number]
-    value: Number
+    terms: dict[str, Enclosure]
+    value: Enclosure
     binding: str | None
     status: str
 
@@ -416,23 +379,23 @@ class TheoremConstants:
     primitives : Primitives
         Scalars at ``K``; ``primitives0`` at ``K0`` (the same object when ``K = K0``).
     step_size : dict reading -> StepSize
-    L_bar : dict reading -> Number
+    L_bar : dict reading -> Enclosure
         Readings of :data:`L_BAR_READINGS`.
-    zeta, E, E0 : Number
+    zeta, E, E0 : Enclosure
         ``zeta``, ``E(C(K))`` and ``E(C(K0))``.
-    upsilon : dict {"as_printed", "derived"} -> Number
-    f : dict reading -> dict {"f1","f2","f3"} -> Number
+    upsilon : dict {"as_printed", "derived"} -> Enclosure
+    f : dict reading -> dict {"f1","f2","f3"} -> Enclosure
         ``f_1^j(C(K))`` (``c_j s^j`` with ``s = sqrt(d) C sum L_i``).
-    varpi : dict reading -> dict {"varpi_0","varpi_1","varpi_2"} -> Number
+    varpi : dict reading -> dict {"varpi_0","varpi_1","varpi_2"} -> Enclosure
     descent_variants : dict
         All four combinations of (printed / derived ``varpi``) x (condition / corollary root).
-    kappa_lower_limit : dict -> Number
+    kappa_lower_limit : dict -> Enclosure
     oracle : dict
         ``delta`` (the exact ``||h - P grad||_F``) and the oracle's smallest good kappa.
-    T_min, T_factor : Number
-    performance : dict reading -> dict of Number
-    M1F1, M2F2 : dict reading -> Number
-    C_grad : Number
+    T_min, T_factor : Enclosure
+    performance : dict reading -> dict of Enclosure
+    M1F1, M2F2 : dict reading -> Enclosure
+    C_grad : Enclosure
         SED constant of ``grad C(K0)`` at rate ``rho`` (max_ij ||[grad]_ij||_F rho^-dist).
     findings : list of str
     """
@@ -447,25 +410,25 @@ class TheoremConstants:
     primitives: Primitives
     primitives0: Primitives = field(repr=False)
     step_size: dict[str, StepSize]
-    L_bar: dict[str, Number]
-    zeta: Number = field(repr=False)
-    E: Number = field(repr=False)
-    E0: Number = field(repr=False)
-    upsilon: dict[str, Number] = field(repr=False)
-    f: dict[str, dict[str, Number]] = field(repr=False)
-    varpi: dict[str, dict[str, Number]] = field(repr=False)
-    descent_variants: dict[str, Number] = field(repr=False)
-    kappa_lower_limit: dict[str, Number] = field(repr=False)
+    L_bar: dict[str, Enclosure]
+    zeta: Enclosure = field(repr=False)
+    E: Enclosure = field(repr=False)
+    E0: Enclosure = field(repr=False)
+    upsilon: dict[str, Enclosure] = field(repr=False)
+    f: dict[str, dict[str, Enclosure]] = field(repr=False)
+    varpi: dict[str, dict[str, Enclosure]] = field(repr=False)
+    descent_variants: dict[str, Enclosure] = field(repr=False)
+    kappa_lower_limit: dict[str, Enclosure] = field(repr=False)
     oracle: dict[str, Any] = field(repr=False)
-    T_min: Number
-    T_factor: Number = field(repr=False)
-    performance: dict[str, dict[str, Number]] = field(repr=False)
-    M1F1: dict[str, Number] = field(repr=False)
-    M2F2: dict[str, Number] = field(repr=False)
-    C_grad: Number = field(repr=False)
+    T_min: Enclosure
+    T_factor: Enclosure = field(repr=False)
+    performance: dict[str, dict[str, Enclosure]] = field(repr=False)
+    M1F1: dict[str, Enclosure] = field(repr=False)
+    M2F2: dict[str, Enclosure] = field(repr=False)
+    C_grad: Enclosure = field(repr=False)
     findings: list[str] = field(default_factory=list)
 
-    def epsilon_at(self, T: int) -> Number:
+    def epsilon_at(self, T: int) -> Enclosure:
         """The transient ``(1 - eta mu^2 sigma_1(R)/||Xi*||)^T (C(K0) - C*)`` after ``T`` steps."""
         fs, bs = _spaces(self.primitives0, self.ed, self.kappa, self.eta, self.epsilon, T=T)
         return evaluate(first_term_at_T, fs, bs, AS_PRINTED)
@@ -501,42 +464,31 @@ def _spaces(p: Primitives, ed: EDConstants, kappa: float, eta: float, epsilon: f
     return fs, Space(bv, BALL)
 
 
-def _step_status(terms: dict[str, Number]) -> tuple[Number, str | None, str]:
+def _step_status(terms: dict[str, Enclosure]) -> tuple[Enclosure, str | None, str]:
     vals = {k: t.value for k, t in terms.items()}
     nonpos = [k for k, v in vals.items() if not math.isnan(v) and v <= 0]
     nans = [k for k, v in vals.items() if math.isnan(v)]
-    encs = [t.enclosure for t in terms.values()]
     if nonpos:
         k = min(nonpos, key=lambda k: vals[k])
         t = terms[k]
-        return Number(t.value, t.enclosure, t.reading,
-                      f"vacuous: term {k} is {t.value:.6g} <= 0, so no step size satisfies the condition"), k, "vacuous"
+        return t.with_note(f"vacuous: term {k} is {t.value:.6g} <= 0, so no step size satisfies the condition"), k, \
+            "vacuous"
     if nans:
-        return Number(math.nan, None, terms[nans[0]].reading,
-                      f"undefined: term(s) {', '.join(nans)} are not real numbers"), None, "undefined"
+        return Enclosure.uncertified(math.nan, terms[nans[0]].reading,
+                                     f"undefined: term(s) {', '.join(nans)} are not real numbers"), None, "undefined"
     k = min(vals, key=lambda k: vals[k])
-    enc = None
-    if all(e is not None for e in encs):
-        enc = (min(e[0] for e in encs), min(e[1] for e in encs))
-    note = None if enc is not None else f"{UNCERTIFIED}: some term is not enclosed"
-    return Number(vals[k], enc, terms[k].reading, note), k, "ok"
+    certified = all(t.certified for t in terms.values())
+    note = None if certified else f"{UNCERTIFIED}: some term is not enclosed"
+    return Enclosure.minimum(list(terms.values()), method=terms[k].reading, note=note), k, "ok"
 
 
-def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa: float,
-                      ed: EDConstants | None = None, eta: float | None = None,
-                      epsilon: float | None = None, optimal: lqr.OptimalController | None = None,
-                      evaluation: lqr.Evaluation | None = None, certify: bool = True,
-                      oracle: bool = True, prims: Primitives | None = None,
-                      prims0: Primitives | None = None) -> TheoremConstants:
-    """Evaluate every constant of ``theorem:main theorem`` at ``(K, r, kappa)``.
+@dataclass(frozen=True, eq=False)
+class TheoremOptions:
+    """What :func:`theorem_constants` is given besides the system, ``K`` and the ranges: they travel
+    together (a caller builds one and varies the ED inputs or the ranges).
 
-    Parameters
+    Attributes
     ----------
-    system : NetworkedSystem
-    K : array (d_u, d_x), optional
-        Stabilizing controller at which the step-size condition is evaluated (default ``K0``).
-    r, kappa : float
-        Control and communication ranges.
     ed : EDConstants, optional
         ED inputs (default :func:`~netlqr_theory.bounds.ed.ed_constants` at ``K``).
     eta : float, optional
@@ -549,6 +501,35 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
         Enclose the numbers with :mod:`netlqr_theory.certify` when available.
     oracle : bool
         Compute the ``derived_oracle`` reading (needs :mod:`netlqr_theory.localized`).
+    prims, prims0 : Primitives, optional
+        Precomputed scalars at ``K`` and at ``K0``.
+    """
+
+    ed: EDConstants | None = None
+    eta: float | None = None
+    epsilon: float | None = None
+    optimal: lqr.OptimalController | None = None
+    evaluation: lqr.Evaluation | None = None
+    certify: bool = True
+    oracle: bool = True
+    prims: Primitives | None = None
+    prims0: Primitives | None = None
+
+
+def theorem_constants(system: NetworkedSystem, K: Any = None, options: TheoremOptions | None = None, *,
+                      r: float, kappa: float, **fields: Any) -> TheoremConstants:
+    """Evaluate every constant of ``theorem:main theorem`` at ``(K, r, kappa)``.
+
+    Parameters
+    ----------
+    system : NetworkedSystem
+    K : array (d_u, d_x), optional
+        Stabilizing controller at which the step-size condition is evaluated (default ``K0``).
+    options : TheoremOptions, optional
+        The ED inputs, ``eta`` and ``epsilon``, what is already computed, what to certify; its fields
+        may be given one by one (``ed=..., eta=..., certify=False``).
+    r, kappa : float
+        Control and communication ranges.
 
     Returns
     -------
@@ -572,60 +553,93 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
     >>> tc.step_size["derived"].terms["K1_stabilizing"].value == 1 / tc.L_bar["natural"].value
     True
     """
+    o = options_of(TheoremOptions, options, fields)
     r = check_range(r, "r")
     kappa = check_range(kappa, "kappa")
-    eta = PAPER_PARAMETERS["eta"] if eta is None else check_real(eta, "eta", positive=True)
+    eta = PAPER_PARAMETERS["eta"] if o.eta is None else check_real(o.eta, "eta", positive=True)
     K = controller(system, K)
-    opt = optimal if optimal is not None else lqr.optimal_controller(system)
-    p = prims if prims is not None else primitives(system, K, r=r, optimal=opt, evaluation=evaluation,
-                                                    certify=certify)
-    if prims0 is not None:
-        p0 = prims0
+    opt = o.optimal if o.optimal is not None else lqr.optimal_controller(system)
+    p = o.prims if o.prims is not None else primitives(system, K, r=r, optimal=opt, evaluation=o.evaluation,
+                                                         certify=o.certify)
+    if o.prims0 is not None:
+        p0 = o.prims0
     elif np.array_equal(K, system.K0):
         p0 = p
     else:
-        p0 = primitives(system, system.K0, r=r, optimal=opt, evaluation=p.evaluation0, certify=certify)
-    if epsilon is None:
-        epsilon = 1e-3 * opt.cost
-    epsilon = check_real(epsilon, "epsilon", positive=True)
-    if ed is None:
-        ed = ed_constants(system, K, r=r, evaluation=p.evaluation)
-    ed_note = None if ed.finite else ed.status()
-    cond_note = "enclosure conditional on the ED inputs (C, rho, L_i) taken as exact"
-
-    delta_or = gradient_error(system, K, kappa, r, p.evaluation.gradient) if oracle else None
-    fs, bs = _spaces(p, ed, kappa, eta, epsilon, delta_oracle=delta_or)
-    fs0, bs0 = _spaces(p0, ed, kappa, eta, epsilon, delta_oracle=delta_or)
-
-    def ev(fn, reading, note=None, *, zero=False):
-        return evaluate(fn, fs0 if zero else fs, bs0 if zero else bs, reading, note)
-
+        p0 = primitives(system, system.K0, r=r, optimal=opt, evaluation=p.evaluation0, certify=o.certify)
+    epsilon = check_real(1e-3 * opt.cost if o.epsilon is None else o.epsilon, "epsilon", positive=True)
+    ed = o.ed if o.ed is not None else ed_constants(system, K, r=r, evaluation=p.evaluation)
+    delta_or = gradient_error(system, K, kappa, r, p.evaluation.gradient) if o.oracle else None
+    c = _Evaluation(_spaces(p, ed, kappa, eta, epsilon, delta_oracle=delta_or),
+                    _spaces(p0, ed, kappa, eta, epsilon, delta_oracle=delta_or), ed, kappa)
     mixed = "as printed (deferred parts derived here)"
-    Lb = {name: evaluate(lambda q, a=a, b=b: L_bar(q, a, b), fs, bs, mixed if name == "as_printed" else DERIVED,
-                          desc) for name, (a, b, desc) in L_BAR_READINGS.items()}
-    z = ev(zeta, DERIVED)
-    E = ev(lambda q: E_of(q, q.C, q.norm_Rc), AS_PRINTED, "appen:equ:EK' bound at C(K); identified with E(.)")
-    E0 = ev(lambda q: E_of(q, q.C0, q.norm_Rc0), AS_PRINTED, "appen:equ:EK' bound at C(K0)")
-    ups = {"as_printed": ev(upsilon_as_printed, AS_PRINTED), "derived": ev(upsilon_derived, DERIVED)}
+    Lb = {name: c.ev(lambda q, a=a, b=b: L_bar(q, a, b), mixed if name == "as_printed" else DERIVED, desc)
+          for name, (a, b, desc) in L_BAR_READINGS.items()}
+    ups = {"as_printed": c.ev(upsilon_as_printed, AS_PRINTED), "derived": c.ev(upsilon_derived, DERIVED)}
+    steps, fdict, wdict = _step_sizes(c, delta_or is not None)
+    perf, M1, M2, C_grad = _performance(system, c, (p0, r), delta_or is not None)
+    orc: dict[str, Any] = {"delta": delta_or,
+                           "note": "exact ||h(K) - P_{M^r} grad C(K)||_F = ||K'' - K'||_F / eta "
+                                   "(floating point, uncertified)" if delta_or is not None
+                           else "netlqr_theory.localized not available"}
+    tc = TheoremConstants(r, kappa, eta, epsilon, ed, p, p0, steps, Lb, c.ev(zeta, DERIVED),
+                          c.ev(lambda q: E_of(q, q.C, q.norm_Rc), AS_PRINTED,
+                               "appen:equ:EK' bound at C(K); identified with E(.)"),
+                          c.ev(lambda q: E_of(q, q.C0, q.norm_Rc0), AS_PRINTED, "appen:equ:EK' bound at C(K0)"),
+                          ups, fdict, wdict, _descent_variants(c), _kappa_limits(c), orc,
+                          c.ev(T_min, AS_PRINTED, zero=True), c.ev(T_factor, AS_PRINTED, zero=True), perf, M1, M2,
+                          C_grad)
+    tc.findings.extend(_findings(tc))
+    return tc
 
-    spec = {
-        "as_printed": dict(ups=upsilon_as_printed, L=("r_max", "q_max"), printed=True, root=root_condition,
-                           delta="delta_ed", reading=mixed),
-        "derived": dict(ups=upsilon_derived, L=("r_max", "q_min"), printed=False, root=root_corollary,
-                        delta="delta_ed", reading=DERIVED),
-        "derived_oracle": dict(ups=upsilon_derived, L=("r_max", "q_min"), printed=False, root=root_corollary,
-                               delta="delta_oracle", reading=DERIVED + " (exact gradient error for the ED bound)"),
-    }
+
+#: The note of an enclosure that takes the ED inputs as exact.
+COND_NOTE = "enclosure conditional on the ED inputs (C, rho, L_i) taken as exact"
+
+#: The three readings of the step-size condition: Upsilon, the L-bar eigenvalues, printed or derived
+#: varpi and f-terms, the root, the gradient-error bound ``delta`` and the reading's label.
+READING_SPECS = {
+    "as_printed": dict(ups=upsilon_as_printed, L=("r_max", "q_max"), printed=True, root=root_condition,
+                       delta="delta_ed", reading="as printed (deferred parts derived here)"),
+    "derived": dict(ups=upsilon_derived, L=("r_max", "q_min"), printed=False, root=root_corollary,
+                    delta="delta_ed", reading=DERIVED),
+    "derived_oracle": dict(ups=upsilon_derived, L=("r_max", "q_min"), printed=False, root=root_corollary,
+                           delta="delta_oracle", reading=DERIVED + " (exact gradient error for the ED bound)"),
+}
+
+
+@dataclass(frozen=True, eq=False)
+class _Evaluation:
+    """The two pairs of number spaces of one :func:`theorem_constants` call (at ``K`` and at ``K0``: floats
+    and, when certified, arb balls), the ED inputs and ``kappa``; :meth:`ev` evaluates a formula in them."""
+
+    at_K: tuple
+    at_K0: tuple
+    ed: EDConstants
+    kappa: float
+
+    @property
+    def ed_note(self) -> str | None:
+        return None if self.ed.finite else self.ed.status()
+
+    def ev(self, fn: Callable[[Space], Any], reading: str, note: str | None = None, *, zero: bool = False
+           ) -> Enclosure:
+        fs, bs = self.at_K0 if zero else self.at_K
+        return evaluate(fn, fs, bs, reading, note)
+
+
+def _step_sizes(c: _Evaluation, oracle: bool) -> tuple[dict, dict, dict]:
+    """The six terms of ``condition:stepsizecondition`` per reading, with its ``f_1^j`` and ``varpi_j``."""
     steps: dict[str, StepSize] = {}
-    fdict: dict[str, dict[str, Number]] = {}
-    wdict: dict[str, dict[str, Number]] = {}
-    for name, sp in spec.items():
-        if name == "derived_oracle" and delta_or is None:
+    fdict: dict[str, dict[str, Enclosure]] = {}
+    wdict: dict[str, dict[str, Enclosure]] = {}
+    for name, sp in READING_SPECS.items():
+        if name == "derived_oracle" and not oracle:
             continue
         dname = sp["delta"]
-        note_ed = (cond_note if dname == "delta_ed" else "floating point: exact localized gradient error")
-        if dname == "delta_ed" and ed_note:
-            note_ed = ed_note
+        note_ed = (COND_NOTE if dname == "delta_ed" else "floating point: exact localized gradient error")
+        if dname == "delta_ed" and c.ed_note:
+            note_ed = c.ed_note
 
         def delta(q, dname=dname):
             return getattr(q, dname)
@@ -640,27 +654,31 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
             return varpi(q, Lf(q), cs(q), delta(q), sp["printed"])
 
         terms = {
-            "xi_perturbation": ev(xi_perturbation, AS_PRINTED),
-            "convergence": ev(convergence, AS_PRINTED),
-            "K2_stabilizing": ev(lambda q, sp=sp, delta=delta: K2_stabilizing(q, sp["ups"](q), delta(q)),
-                                 sp["reading"], note_ed),
-            "K1_stabilizing": ev(lambda q, Lf=Lf: 1 / Lf(q), sp["reading"]),
-            "descent": ev(lambda q, sp=sp, ws=ws: sp["root"](q, ws(q)), sp["reading"], note_ed),
-            "one": Number(1.0, (1.0, 1.0), AS_PRINTED),
+            "xi_perturbation": c.ev(xi_perturbation, AS_PRINTED),
+            "convergence": c.ev(convergence, AS_PRINTED),
+            "K2_stabilizing": c.ev(lambda q, sp=sp, delta=delta: K2_stabilizing(q, sp["ups"](q), delta(q)),
+                                   sp["reading"], note_ed),
+            "K1_stabilizing": c.ev(lambda q, Lf=Lf: 1 / Lf(q), sp["reading"]),
+            "descent": c.ev(lambda q, sp=sp, ws=ws: sp["root"](q, ws(q)), sp["reading"], note_ed),
+            "one": Enclosure.exact(1.0, AS_PRINTED),
         }
         val, binding, status = _step_status(terms)
         steps[name] = StepSize(name, terms, val, binding, status)
         # f_1^j = c_j s^j with s = delta / rho^(kappa+1); for the oracle only f_1^j rho^(j(kappa+1)) exists
         if dname == "delta_ed":
             def fj(q, j, cs=cs):
-                s = q.delta_ed / q.ed_rho ** (q.c(kappa) + 1)
+                s = q.delta_ed / q.ed_rho ** (q.c(c.kappa) + 1)
                 return cs(q)[j - 1] * s ** j
-            fdict[name] = {f"f{j}": ev(lambda q, j=j, fj=fj: fj(q, j), sp["reading"], note_ed) for j in (1, 2, 3)}
+            fdict[name] = {f"f{j}": c.ev(lambda q, j=j, fj=fj: fj(q, j), sp["reading"], note_ed) for j in (1, 2, 3)}
         else:
-            fdict[name] = {f"f{j}_rho{j}": ev(lambda q, j=j, cs=cs, delta=delta: cs(q)[j - 1] * delta(q) ** j,
-                                              sp["reading"], note_ed) for j in (1, 2, 3)}
-        wdict[name] = {f"varpi_{j}": ev(lambda q, j=j, ws=ws: ws(q)[j], sp["reading"], note_ed) for j in (0, 1, 2)}
+            fdict[name] = {f"f{j}_rho{j}": c.ev(lambda q, j=j, cs=cs, delta=delta: cs(q)[j - 1] * delta(q) ** j,
+                                                sp["reading"], note_ed) for j in (1, 2, 3)}
+        wdict[name] = {f"varpi_{j}": c.ev(lambda q, j=j, ws=ws: ws(q)[j], sp["reading"], note_ed) for j in (0, 1, 2)}
+    return steps, fdict, wdict
 
+
+def _descent_variants(c: _Evaluation) -> dict[str, Enclosure]:
+    """The fifth term in all four combinations of (printed / derived ``varpi``) x (condition / corollary root)."""
     variants = {}
     for vp in ("printed", "derived"):
         for rt, fn in (("condition", root_condition), ("corollary", root_corollary)):
@@ -670,33 +688,57 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
                                  q.delta_ed, True)
                 return varpi(q, L_bar(q, "r_max", "q_min"), c_coefficients(q, upsilon_derived(q), False),
                              q.delta_ed, False)
-            variants[f"{vp}_varpi__{rt}_root"] = ev(lambda q, fn=fn, w=w: fn(q, w(q)), mixed, ed_note or cond_note)
+            variants[f"{vp}_varpi__{rt}_root"] = c.ev(lambda q, fn=fn, w=w: fn(q, w(q)),
+                                                      "as printed (deferred parts derived here)",
+                                                      c.ed_note or COND_NOTE)
+    return variants
 
-    kl = {"as_printed": ev(lambda q: kappa_limit(q, 2), AS_PRINTED + " (E(.) derived here; equals the limit derived "
-                           "from varpi_0 > 0)", ed_note or cond_note),
-          "from_printed_varpi0": ev(lambda q: kappa_limit(q, 1), "from the printed varpi_0 = ||P grad|| - f_1^1 rho^(kappa+1)",
-                                    ed_note or cond_note)}
-    if not math.isfinite(ed.sum_L):
-        kl = {k: Number(math.inf, None, v.reading, ed.status()) for k, v in kl.items()}
 
-    Tf = ev(T_factor, AS_PRINTED, zero=True)
-    Tm = ev(T_min, AS_PRINTED, zero=True)
+def _kappa_limits(c: _Evaluation) -> dict[str, Enclosure]:
+    """``condition:kappa low limit`` as printed and from the printed ``varpi_0`` (``+inf`` without finite ``L_i``)."""
+    kl = {"as_printed": c.ev(lambda q: kappa_limit(q, 2), AS_PRINTED + " (E(.) derived here; equals the limit "
+                             "derived from varpi_0 > 0)", c.ed_note or COND_NOTE),
+          "from_printed_varpi0": c.ev(lambda q: kappa_limit(q, 1), "from the printed varpi_0 = ||P grad|| - f_1^1 "
+                                      "rho^(kappa+1)", c.ed_note or COND_NOTE)}
+    if not math.isfinite(c.ed.sum_L):
+        kl = {k: Enclosure.uncertified(math.inf, v.reading, c.ed.status()) for k, v in kl.items()}
+    return kl
 
-    # performance bound at K0 (F_1, F_2 are functions of C(K(0)))
-    rho = ed.rho
-    C_grad = Number(math.nan, None, DERIVED, "rho not available")
+
+def M1F1(q: Space, x: Any) -> Any:
+    """``M_1 F_1(C(K0)) rho^(kappa+1) = c_1 x + c_2 x^2 + c_3 x^3`` (derived here; ``x = eta delta`` the bound
+    on ``||K'' - K'||_F``, or a function of the space that gives it)."""
+    c = c_coefficients(q, upsilon_derived(q), False)
+    x = x(q) if callable(x) else x
+    return c[0] * x + c[1] * x ** 2 + c[2] * x ** 3
+
+
+def M2F2(q: Space, x: Any) -> Any:
+    """``M_2 F_2(C(K0)) rho^r = C/sigma_1(Q) (2 E(C) x + ||R + (C/mu) B^T B|| x^2)`` (derived here; ``x`` the
+    bound on ``||K' - K^h||_F``, or a function of the space that gives it)."""
+    E_ = E_of(q, q.C, q.norm_Rc)
+    x = x(q) if callable(x) else x
+    return q.C / q.q_min * (q.c(2.0) * E_ * x + q.norm_Rc * x * x)
+
+
+def _performance(system: NetworkedSystem, c: _Evaluation, at: tuple, oracle: bool) -> tuple:
+    """``result:performance of C(K(T))`` at ``K0`` (``F_1``, ``F_2`` are functions of ``C(K(0))``) in the
+    derived readings: the bound, the relative bound, ``M_1 F_1``, ``M_2 F_2``, and ``C_grad``."""
+    p0, r = at
+    fs0, bs0 = c.at_K0
+    ed, rho = c.ed, c.ed.rho
+    C_grad = Enclosure.uncertified(math.nan, DERIVED, "rho not available")
     if rho is not None:
-        C_grad = Number(gradient_sed_constant(system, p0.evaluation.gradient, rho), None, DERIVED,
-                        f"SED constant of grad C(K0) at rate rho (evaluated at K0, a lower bound on a uniform "
-                        f"constant); {UNCERTIFIED}")
+        C_grad = Enclosure.uncertified(gradient_sed_constant(system, p0.evaluation.gradient, rho), DERIVED,
+                                       f"SED constant of grad C(K0) at rate rho (evaluated at K0, a lower bound on "
+                                       f"a uniform constant); {UNCERTIFIED}")
     n_out = int((~system.graph.within(r)).sum(axis=1).max())
-    perf: dict[str, dict[str, Number]] = {}
-    M1: dict[str, Number] = {}
-    M2: dict[str, Number] = {}
+    perf: dict[str, dict[str, Enclosure]] = {}
+    M1: dict[str, Enclosure] = {}
+    M2: dict[str, Enclosure] = {}
     for name, dname, d2 in (("derived", "delta_ed", "ed"), ("derived_oracle", "delta_oracle", "oracle")):
-        if name == "derived_oracle" and delta_or is None:
+        if name == "derived_oracle" and not oracle:
             continue
-        delta_sel = (lambda q, dname=dname: getattr(q, dname))
         if d2 == "ed":
             x2 = (system.n * n_out * C_grad.value * rho ** r) if rho is not None else math.nan
             x2_note = "n max_i |N_i^{-r}| C_grad rho^r (the printed chain)"
@@ -707,17 +749,13 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
         if bs0 is not None:
             bs0._m["x2"] = p0.balls["grad_out_F"] if d2 == "oracle" else None
 
-        def m1(q, delta_sel=delta_sel):
-            c = c_coefficients(q, upsilon_derived(q), False)
-            x = q.eta * delta_sel(q)
-            return c[0] * x + c[1] * x ** 2 + c[2] * x ** 3
+        def m1(q, dname=dname):
+            return M1F1(q, lambda q: q.eta * getattr(q, dname))
 
         def m2(q):
-            E_ = E_of(q, q.C, q.norm_Rc)
-            x = q.eta * q.x2
-            return q.C / q.q_min * (q.c(2.0) * E_ * x + q.norm_Rc * x * x)
+            return M2F2(q, lambda q: q.eta * q.x2)
 
-        note_p = (ed_note or cond_note) if d2 == "ed" else "floating point: exact errors"
+        note_p = (c.ed_note or COND_NOTE) if d2 == "ed" else "floating point: exact errors"
         M1[name] = evaluate(m1, fs0, bs0, DERIVED, "M_1 F_1(C(K0)) rho^(kappa+1): the bound on C(K'')-C(K') at "
                              "eta; " + note_p)
         M2[name] = evaluate(m2, fs0, bs0, DERIVED, f"M_2 F_2(C(K0)) rho^r with ||K'-K^h||_F <= eta x, x = {x2_note}")
@@ -731,17 +769,9 @@ def theorem_constants(system: NetworkedSystem, K: Any = None, *, r: float, kappa
         perf[name] = {"bound": evaluate(gap, fs0, bs0, AS_PRINTED + " (M_1 F_1, M_2 F_2 derived here)", note_p),
                       "relative_bound": evaluate(gap_rel, fs0, bs0, "bound / C(K*)", note_p)}
         if d2 == "ed" and not math.isfinite(ed.sum_L):
-            perf[name] = {k: Number(math.inf, None, v.reading, ed.status()) for k, v in perf[name].items()}
-            M1[name] = Number(math.inf, None, DERIVED, ed.status())
-
-    orc: dict[str, Any] = {"delta": delta_or,
-                           "note": "exact ||h(K) - P_{M^r} grad C(K)||_F = ||K'' - K'||_F / eta "
-                                   "(floating point, uncertified)" if delta_or is not None
-                           else "netlqr_theory.localized not available"}
-    tc = TheoremConstants(r, kappa, eta, epsilon, ed, p, p0, steps, Lb, z, E, E0, ups, fdict, wdict, variants,
-                          kl, orc, Tm, Tf, perf, M1, M2, C_grad)
-    tc.findings.extend(_findings(tc))
-    return tc
+            perf[name] = {k: Enclosure.uncertified(math.inf, v.reading, ed.status()) for k, v in perf[name].items()}
+            M1[name] = Enclosure.uncertified(math.inf, DERIVED, ed.status())
+    return perf, M1, M2, C_grad
 
 
 def oracle_kappa_min(system: NetworkedSystem, tc: TheoremConstants, *, kappas: Any = None) -> int | None:
@@ -790,6 +820,6 @@ def _findings(tc: TheoremConstants) -> list[str]:
     return out
 
 
-__all__ = ["TERMS", "TERM_PURPOSE", "READINGS", "L_BAR_READINGS", "Number", "StepSize", "TheoremConstants", "Space",
-           "evaluate", "E_of", "xi_perturbation", "convergence", "L_bar",
+__all__ = ["TERMS", "TERM_PURPOSE", "READINGS", "L_BAR_READINGS", "StepSize", "TheoremConstants", "TheoremOptions", "Space",
+           "evaluate", "E_of", "xi_perturbation", "convergence", "ed_free_terms", "L_bar", "M1F1", "M2F2",
            "theorem_constants", "gradient_error", "gradient_sed_constant", "oracle_kappa_min"]

@@ -21,6 +21,7 @@ from typing import Any, Callable, Sequence
 from ..progress import stderr_progress
 from ..provenance import provenance as _provenance
 from ..system import NetworkedSystem
+from ..validate import options_of
 from .build import SECTION_NAMES, SECTIONS, build_report, run_section, run_verification
 from .certification import UNCERTIFIED, Given, label_uncertified
 from .context import (ED_SOURCES, MAX_ITERATES, STABILIZE_HINT, VERDICTS, SummaryEntry, VerifyContext,
@@ -30,36 +31,36 @@ from .result import Report
 from .sections import algorithm_section, initial_section, optimal_section, system_section
 
 
-def verify(system: NetworkedSystem, settings: VerifySettings | None = None, *,
-           sections: Sequence[str] | None = None, certify: bool = True,
-           progress: Callable[[str], None] | None = None, spec_path: str | os.PathLike | None = None,
-           command: str | None = None, **theorem: Any) -> Report:
+def verify(system: NetworkedSystem, settings: VerifySettings | None = None, *, sections: Sequence[str] | None = None,
+           certify: bool = True, progress: Callable[[str], None] | None = None,
+           spec_path: str | os.PathLike | None = None, command: str | None = None, **options: Any) -> Report:
     """Check the paper's statements for ``system`` at ``kappa``, ``r``, ``eta``, ``T``.
 
     Parameters
     ----------
     system : NetworkedSystem
     settings : VerifySettings, optional
-        What to check the theorem at (default the paper's settings); the keywords below set or
-        replace its fields one by one.
-    kappa, r : int
-        Communication and control ranges (default 2, the smallest of the paper's lists).
-    eta : float
-        Step size (default the paper's 0.001).
-    T : int
-        Number of steps the theorem speaks of (default the paper's 4000).
-    epsilon : float, optional
-        Target accuracy of ``result:performance of C(K(T))`` (default ``1e-3 C(K*)``).
-    ed_constants : {"auto", "table", "walks", "fitted", "given"}
-        Where the exponential-decay constants ``(C, rho)`` come from: the paper's row of
-        ``tab:theoretical_bound`` (its graph families only), the walk-count constants the library
-        certifies for this graph's ``G(r)`` (any graph), the decay measured at ``K0`` (a lower bound
-        of what the theorem needs uniformly: everything built on it is labelled conditional), or
-        ``ed_C``/``ed_rho`` as given.  ``auto``: given if given, else table where it applies, else walks.
-    iterates : int, optional
-        Steps of the Algorithm 1 run whose iterates are checked (default 100 up to 200 agents, else 0).
-    sdp, sdp_route, sdp_time_limit
-        Solve the SDP for the optimal controller once, with this route and time limit.
+        What the theorem is checked at, validated once (default ``VerifySettings()``: the paper's
+        values).  Its fields may be given one by one instead, as ``options``:
+
+        ``kappa, r`` (int)
+            Communication and control ranges (default 2, the smallest of the paper's lists).
+        ``eta`` (float)
+            Step size (default the paper's 0.001).
+        ``T`` (int)
+            Number of steps the theorem speaks of (default the paper's 4000).
+        ``epsilon`` (float, optional)
+            Target accuracy of ``result:performance of C(K(T))`` (default ``1e-3 C(K*)``).
+        ``ed_constants`` ({"auto", "table", "walks", "fitted", "given"}), ``ed_C``, ``ed_rho``
+            Where the exponential-decay constants ``(C, rho)`` come from: the paper's row of
+            ``tab:theoretical_bound`` (its graph families only), the walk-count constants the library
+            certifies for this graph's ``G(r)`` (any graph), the decay measured at ``K0`` (a lower bound
+            of what the theorem needs uniformly: everything built on it is labelled conditional), or
+            ``ed_C``/``ed_rho`` as given.  ``auto``: given if given, else table where it applies, else walks.
+        ``iterates`` (int, optional)
+            Steps of the Algorithm 1 run whose iterates are checked (default 100 up to 200 agents, else 0).
+        ``sdp``, ``sdp_route``, ``sdp_time_limit``
+            Solve the SDP for the optimal controller once, with this route and time limit.
     sections : list of str, optional
         Sections to run (default all but ``sdp``); the sections they need run too.
     certify : bool
@@ -71,6 +72,8 @@ def verify(system: NetworkedSystem, settings: VerifySettings | None = None, *,
         the canonical system).
     command : str, optional
         The command recorded in the provenance (default: this process's command line).
+    **options
+        Fields of :class:`VerifySettings` (above); they replace those of ``settings``.
 
     Returns
     -------
@@ -81,28 +84,14 @@ def verify(system: NetworkedSystem, settings: VerifySettings | None = None, *,
     Raises
     ------
     InputError
-        A setting out of range, of the wrong type or unknown (the message names it).
+        A setting out of range or of the wrong type (the message names it).
+    TypeError
+        An option that is not a field of :class:`VerifySettings`.
     """
-    settings = _settings(settings, theorem)
+    settings = options_of(VerifySettings, settings, options)
     prov = _provenance(system=system if spec_path is None else None, spec_path=spec_path, command=command)
     return run_verification(system, settings, certify=certify, sections=sections, progress=progress,
                             provenance=prov)
-
-
-def _settings(settings: VerifySettings | None, theorem: dict[str, Any]) -> VerifySettings:
-    """``settings`` (default :class:`VerifySettings`) with the fields of ``theorem`` replaced, validated."""
-    from dataclasses import fields, replace
-
-    from ..errors import InputError
-
-    if settings is not None and not isinstance(settings, VerifySettings):
-        raise InputError(f"settings must be a VerifySettings, got {type(settings).__name__}", culprit="settings")
-    known = {f.name for f in fields(VerifySettings)}
-    unknown = sorted(set(theorem) - known)
-    if unknown:
-        raise InputError(f"unknown setting {unknown[0]!r}: choose from {', '.join(sorted(known))}",
-                         culprit=unknown[0])
-    return replace(settings, **theorem) if settings is not None else VerifySettings(**theorem)
 
 
 __all__ = ["verify", "Report", "SummaryEntry", "VerifySettings", "VerifyContext", "VERDICTS", "ED_SOURCES",
