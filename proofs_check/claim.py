@@ -23,6 +23,13 @@ return floats or certified enclosures (:class:`netlqr_theory.certify.enclosure.E
 ``arb``, or a ``(lo, hi)`` pair); with an enclosure the comparison is decided only when the enclosures
 separate, else the instance is undecided.
 
+Floating point decides a point comparison only inside :data:`SAFE_RANGE` (nonzero magnitudes from
+1.5e-154 to 1.3e154, where squares and products neither underflow nor overflow): an instance holding
+numbers outside it, or whose computed sides fall outside it, is degenerate for the check and skipped
+with that reason (hypothesis's float strategies draw such numbers often; ``numpy.linalg.norm`` of a
+matrix of 1e-200 entries is 0, which would otherwise be reported as a counterexample to a true
+inequality).  Return enclosures to decide such instances.
+
 Examples
 --------
 >>> import numpy as np
@@ -36,10 +43,13 @@ True
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Sequence
 
-from .model import Conclusion, Decision, Entry, Instances, Mutant, decide_close, decide_le, decide_lt, scale, short_name
+import numpy as np
+
+from .model import Conclusion, Decision, Degenerate, Entry, Instances, Mutant, decide_close, decide_le, decide_lt, scale, short_name
 from .model import stmt as param
 
 RELATIONS = ("<=", "<", ">=", ">", "==")
@@ -122,9 +132,50 @@ def _decide(relation: str, a: tuple[float, float], b: tuple[float, float]) -> De
     return Decision(None, None, detail, reason="the enclosures overlap")
 
 
+#: Where binary64 decides a claim: nonzero magnitudes between the square roots of the smallest normal and
+#: the largest finite number, so that a product or a square of two of them neither underflows nor
+#: overflows (``sqrt(2.2e-308) = 1.5e-154``, ``sqrt(1.8e308) = 1.3e154``).  Outside it a computed side can
+#: be wrong by 100 % (``numpy.linalg.norm`` of a matrix of 1e-200 entries is 0), so such an instance is
+#: degenerate for the check: it is reported as such, never as a counterexample.
+SAFE_RANGE = (math.sqrt(sys.float_info.min), math.sqrt(sys.float_info.max))
+
+
+def _unsafe(v: float) -> bool:
+    a = abs(v)
+    return math.isfinite(a) and a != 0.0 and not (SAFE_RANGE[0] <= a <= SAFE_RANGE[1])
+
+
+def _unsafe_instance(x: Any, depth: int = 0) -> bool:
+    """Whether a float, a real array or a (nested, short) list/tuple of them holds a number outside
+    :data:`SAFE_RANGE`."""
+    if isinstance(x, float):
+        return _unsafe(x)
+    if isinstance(x, np.ndarray) and x.dtype.kind == "f":
+        a = np.abs(x[np.isfinite(x)])
+        return bool(np.any((a > 0) & ((a < SAFE_RANGE[0]) | (a > SAFE_RANGE[1]))))
+    if isinstance(x, (list, tuple)) and depth < 3 and len(x) <= 10_000:
+        return any(_unsafe_instance(y, depth + 1) for y in x)
+    return False
+
+
+def _unsafe_sides(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """Point values outside :data:`SAFE_RANGE` (enclosures carry their own error bounds)."""
+    if a[0] != a[1] or b[0] != b[1]:
+        return False
+    return _unsafe(a[0]) or _unsafe(b[0])
+
+
 def _conclusion(lhs: Callable, rhs: Callable, relation: str) -> Callable[[Any], Decision]:
     def test(x: Any) -> Decision:
-        return _decide(relation, _bounds(lhs(x)), _times(_bounds(rhs(x)), scale() * float(param("rhs_factor", 1.0))))
+        if _unsafe_instance(x):
+            raise Degenerate("the instance holds numbers outside [1.5e-154, 1.3e154], where squares "
+                             "underflow or overflow in binary64: floating point, not the claim, would decide it")
+        a = _bounds(lhs(x))
+        b = _times(_bounds(rhs(x)), scale() * float(param("rhs_factor", 1.0)))
+        if _unsafe_sides(a, b):
+            raise Degenerate(f"a side lies outside [1.5e-154, 1.3e154] (lhs = {a[0]:.3g}, rhs = {b[0]:.3g}): "
+                             "floating point cannot decide the claim here")
+        return _decide(relation, a, b)
     return test
 
 

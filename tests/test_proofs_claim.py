@@ -40,6 +40,25 @@ def test_spectral_radius_below_the_frobenius_norm_holds_with_a_killed_mutant():
     assert res.evidence["instances_with_hypotheses"] >= 30
 
 
+@pytest.mark.parametrize("elements", [st.floats(-5, 5), st.floats(-1e6, 1e6),
+                                      st.floats(allow_nan=False, allow_infinity=False)])
+def test_a_true_claim_holds_over_raw_float_matrices(elements):
+    """Hypothesis's float strategies draw subnormal and huge numbers, where numpy's Frobenius norm of a
+    matrix of 2.5e-237 entries underflows to 0 < rho: such instances are degenerate for floating point
+    (outside SAFE_RANGE), never counterexamples of the true claim."""
+    mats = hnp.arrays(np.float64, st.sampled_from([(2, 2), (3, 3)]), elements=elements)
+    res = check_claim(_rho, lambda M: float(np.linalg.norm(M, "fro")), mats, budget=150)
+    assert res.verdict == "holds", res.reason
+
+
+def test_an_instance_outside_the_safe_range_is_degenerate_not_a_counterexample():
+    tiny = np.full((3, 3), 2.5e-237)
+    assert np.linalg.norm(tiny) == 0.0 < _rho(tiny)          # the computed claim fails here
+    res = check_claim(_rho, lambda M: float(np.linalg.norm(M)), [tiny])
+    assert res.verdict == "vacuous", res.reason
+    assert "1.5e-154" in str(res.evidence)
+
+
 def test_a_false_claim_is_violated_with_its_counterexample():
     """||M||_2 <= rho(M) fails on any non-normal matrix; hypothesis shrinks to a small one."""
     res = check_claim(lambda M: float(np.linalg.norm(M, 2)), _rho, MATRICES, budget=60)
